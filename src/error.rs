@@ -1,0 +1,70 @@
+//! The one error type of the core. The Python binding maps every variant to a Python exception
+//! (`ValueError` for all of them); each names the argument at fault.
+
+use thiserror::Error;
+
+/// Everything the core can refuse. Fields are structured so callers can react to them.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum Error {
+    /// An array argument has the wrong number of elements or dimensions.
+    #[error("{arg}: expected shape {expected}, got {got}")]
+    Shape {
+        arg: &'static str,
+        expected: String,
+        got: String,
+    },
+    /// NaN or ±inf in an input.
+    #[error("{arg}: must be finite, found {value} at flat index {index}")]
+    NonFinite {
+        arg: &'static str,
+        index: usize,
+        value: f64,
+    },
+    /// A value outside its documented range (negative length, κR ≥ 1, index out of range …).
+    #[error("{arg}: {reason}")]
+    Domain { arg: &'static str, reason: String },
+    /// Tendon lengths that no configuration of the inextensible robot produces.
+    #[error("{arg}: infeasible for segment {segment}: {reason}")]
+    Infeasible {
+        arg: &'static str,
+        segment: usize,
+        reason: String,
+    },
+    /// An enumerated option with an unknown value.
+    #[error("{arg}: unknown value {got:?}, expected one of {expected}")]
+    Choice {
+        arg: &'static str,
+        got: String,
+        expected: &'static str,
+    },
+    /// A linear system the planner had to solve is singular (use damping > 0).
+    #[error("{arg}: {reason}")]
+    Singular { arg: &'static str, reason: String },
+}
+
+pub type Result<T> = std::result::Result<T, Error>;
+
+/// Checks that every value of `x` is finite.
+pub(crate) fn check_finite(arg: &'static str, x: &[f64]) -> Result<()> {
+    match x.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(index) => Err(Error::NonFinite {
+            arg,
+            index,
+            value: x[index],
+        }),
+    }
+}
+
+/// Checks the length of a flat input.
+pub(crate) fn check_len(arg: &'static str, x: &[f64], n: usize) -> Result<()> {
+    if x.len() == n {
+        Ok(())
+    } else {
+        Err(Error::Shape {
+            arg,
+            expected: format!("({n},)"),
+            got: format!("({},)", x.len()),
+        })
+    }
+}

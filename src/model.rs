@@ -1,0 +1,406 @@
+//! The robot model: segments, conventions and the per-segment constant-curvature geometry.
+//!
+//! Units are SI throughout: metres, 1/m, radians.
+
+use crate::error::{Error, Result};
+use crate::special::{sinc, t_minus_sin_over_t3};
+use nalgebra::{Matrix3, Vector3, Vector6};
+use std::f64::consts::PI;
+
+/// Frame convention of the segment transforms (ERRATA E17).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Convention {
+    /// T = [Rz(φ)·Ry(θ)·Rz(−φ), p]: the parallel-transported (physical disk) frame. Default.
+    TorsionFree,
+    /// The paper's eq (5), (14): T = [Rz(φ)·Ry(θ), p], i.e. T_tf·Rz(φ).
+    Paper,
+}
+
+impl Convention {
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "torsion_free" => Ok(Self::TorsionFree),
+            "paper" => Ok(Self::Paper),
+            _ => Err(Error::Choice {
+                arg: "convention",
+                got: s.into(),
+                expected: "'torsion_free', 'paper'",
+            }),
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::TorsionFree => "torsion_free",
+            Self::Paper => "paper",
+        }
+    }
+}
+
+/// Layout of the configuration vector q (2 entries per segment).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Coordinates {
+    /// q = [κ1, φ1, κ2, φ2, …] (1/m, rad).
+    KappaPhi,
+    /// q = [κx1, κy1, …] with κx = κ cos φ, κy = κ sin φ (1/m). Singularity-free at κ = 0.
+    Curvature,
+}
+
+impl Coordinates {
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "kappa_phi" => Ok(Self::KappaPhi),
+            "curvature" => Ok(Self::Curvature),
+            _ => Err(Error::Choice {
+                arg: "coordinates",
+                got: s.into(),
+                expected: "'kappa_phi', 'curvature'",
+            }),
+        }
+    }
+}
+
+/// Which twist a Jacobian returns; rows are always [v; ω].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum JacobianKind {
+    /// (Ṫ T⁻¹)∨, the paper's eq (33)–(37), (49), (54).
+    Spatial,
+    /// (T⁻¹ Ṫ)∨, in the moving frame.
+    Body,
+    /// [ṗ; ω] with both in base-frame components (ERRATA E12, E16).
+    Hybrid,
+}
+
+impl JacobianKind {
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "spatial" => Ok(Self::Spatial),
+            "body" => Ok(Self::Body),
+            "hybrid" => Ok(Self::Hybrid),
+            _ => Err(Error::Choice {
+                arg: "kind",
+                got: s.into(),
+                expected: "'spatial', 'body', 'hybrid'",
+            }),
+        }
+    }
+}
+
+/// Which length a tendon length means.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Reference {
+    /// The length inside the tendon's own (terminating) segment: the paper's q_{i−1}.
+    Segment,
+    /// From the robot's base disk to the termination disk, through every proximal segment.
+    Base,
+}
+
+impl Reference {
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "segment" => Ok(Self::Segment),
+            "base" => Ok(Self::Base),
+            _ => Err(Error::Choice {
+                arg: "reference",
+                got: s.into(),
+                expected: "'segment', 'base'",
+            }),
+        }
+    }
+}
+
+/// One constant-curvature segment and its tendon routing.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Segment {
+    /// Backbone arc length ℓ (m), inextensible.
+    pub length: f64,
+    /// Radius R of the tendon holes (m).
+    pub tendon_radius: f64,
+    /// Hole angles β_j in the base disk, from x about z (rad).
+    pub tendon_angles: Vec<f64>,
+    /// Number of spacer disks (gaps of ℓ/n); `None` is the continuous-arc tendon law.
+    pub disks: Option<usize>,
+    /// Outer radius for collision checks (m).
+    pub radius: Option<f64>,
+    /// Largest |κ| allowed to the planner (1/m).
+    pub max_curvature: Option<f64>,
+    /// Pseudo-inverse of the fit matrix M = [1, −cos β_j, −sin β_j] (3 × n, row-major).
+    fit_pinv: Vec<f64>,
+}
+
+impl Segment {
+    /// The paper's eq (18) placement: holes at 3π/2, 5π/6 and π/6 (ERRATA C.3).
+    pub fn default_angles() -> Vec<f64> {
+        vec![1.5 * PI, 5.0 * PI / 6.0, PI / 6.0]
+    }
+
+    pub fn new(
+        length: f64,
+        tendon_radius: f64,
+        tendon_angles: Option<Vec<f64>>,
+        disks: Option<usize>,
+        radius: Option<f64>,
+        max_curvature: Option<f64>,
+    ) -> Result<Self> {
+        positive("length", length)?;
+        positive("tendon_radius", tendon_radius)?;
+        if let Some(r) = radius {
+            positive("radius", r)?;
+        }
+        if let Some(k) = max_curvature {
+            positive("max_curvature", k)?;
+        }
+        if disks == Some(0) {
+            return Err(Error::Domain {
+                arg: "disks",
+                reason: "must be a positive integer or None".into(),
+            });
+        }
+        let angles = tendon_angles.unwrap_or_else(Self::default_angles);
+        crate::error::check_finite("tendon_angles", &angles)?;
+        if angles.len() < 3 {
+            return Err(Error::Shape {
+                arg: "tendon_angles",
+                expected: "(n,) with n >= 3".into(),
+                got: format!("({},)", angles.len()),
+            });
+        }
+        let fit_pinv = fit_pseudo_inverse(&angles)?;
+        Ok(Self {
+            length,
+            tendon_radius,
+            tendon_angles: angles,
+            disks,
+            radius,
+            max_curvature,
+            fit_pinv,
+        })
+    }
+
+    pub fn n_tendons(&self) -> usize {
+        self.tendon_angles.len()
+    }
+
+    /// Row `r` (0: offset, 1: cos, 2: sin) of the fit pseudo-inverse.
+    pub(crate) fn fit_row(&self, r: usize) -> &[f64] {
+        let n = self.n_tendons();
+        &self.fit_pinv[r * n..(r + 1) * n]
+    }
+}
+
+fn positive(arg: &'static str, x: f64) -> Result<()> {
+    if x.is_finite() && x > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::Domain {
+            arg,
+            reason: format!("must be a finite positive number (SI units), got {x}"),
+        })
+    }
+}
+
+/// (MᵀM)⁻¹Mᵀ for the tendon fit L_j = a − b cos β_j − c sin β_j (generalised eq 26, 31).
+fn fit_pseudo_inverse(angles: &[f64]) -> Result<Vec<f64>> {
+    let n = angles.len();
+    let m = nalgebra::DMatrix::from_fn(n, 3, |j, k| match k {
+        0 => 1.0,
+        1 => -angles[j].cos(),
+        _ => -angles[j].sin(),
+    });
+    let mtm = m.transpose() * &m;
+    // Holes that are not at three or more distinct angles make MᵀM singular.
+    let det = mtm.determinant();
+    let scale = (n as f64).powi(3);
+    let inv = if det.abs() > 1e-9 * scale {
+        mtm.try_inverse()
+    } else {
+        None
+    };
+    let inv = inv.ok_or_else(|| Error::Domain {
+        arg: "tendon_angles",
+        reason: "need at least three distinct hole angles (mod 2π)".into(),
+    })?;
+    let p = inv * m.transpose();
+    let mut out = vec![0.0; 3 * n];
+    for r in 0..3 {
+        for j in 0..n {
+            out[r * n + j] = p[(r, j)];
+        }
+    }
+    Ok(out)
+}
+
+/// Everything one segment's formulas need at one configuration, over an arc length `len`
+/// (ℓ for the whole segment, less for an interior point). All quantities are smooth at κ = 0.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Arc {
+    /// Arc length of this piece (m).
+    pub len: f64,
+    /// κx, κy (1/m).
+    pub kx: f64,
+    pub ky: f64,
+    /// cos φ, sin φ of the bending direction (φ = 0 at κ = 0, ERRATA E4).
+    pub c: f64,
+    pub s: f64,
+    /// Signed curvature κ as given (kappa_phi) or |κ| (curvature coordinates).
+    pub kappa: f64,
+    /// sinc(t), (1 − cos t)/t², (t − sin t)/t³ and cos t with t = κ·len.
+    pub sinc: f64,
+    pub cosc2: f64,
+    pub tms: f64,
+    pub cos_t: f64,
+}
+
+impl Arc {
+    /// From (κ, φ) given by cos/sin of φ.
+    #[inline]
+    pub fn new(kappa: f64, c: f64, s: f64, len: f64) -> Self {
+        let t = kappa * len;
+        let (sh, ch) = (0.5 * t).sin_cos();
+        let sinc_half = sinc(0.5 * t);
+        Self {
+            len,
+            kx: kappa * c,
+            ky: kappa * s,
+            c,
+            s,
+            kappa,
+            sinc: sinc_half * ch,
+            cosc2: 0.5 * sinc_half * sinc_half,
+            tms: t_minus_sin_over_t3(t),
+            cos_t: ch * ch - sh * sh,
+        }
+    }
+
+    /// From a configuration pair in the given coordinates.
+    #[inline]
+    pub fn from_pair(a: f64, b: f64, coords: Coordinates, len: f64) -> Self {
+        match coords {
+            Coordinates::KappaPhi => {
+                let (s, c) = b.sin_cos();
+                Self::new(a, c, s, len)
+            }
+            Coordinates::Curvature => {
+                let kappa = a.hypot(b);
+                let (c, s) = if kappa > 0.0 {
+                    (a / kappa, b / kappa)
+                } else {
+                    (1.0, 0.0)
+                };
+                let mut arc = Self::new(kappa, c, s, len);
+                // keep κx, κy exactly as given
+                arc.kx = a;
+                arc.ky = b;
+                arc
+            }
+        }
+    }
+
+    /// Rotation of the torsion-free frame, Rz(φ)Ry(t)Rz(−φ) (D1), written in ax = len·κx,
+    /// ay = len·κy so that it is analytic at κ = 0.
+    #[inline]
+    pub fn rotation_tf(&self) -> Matrix3<f64> {
+        let (ax, ay) = (self.len * self.kx, self.len * self.ky);
+        let (cc, sn) = (self.cosc2, self.sinc);
+        Matrix3::new(
+            1.0 - cc * ax * ax,
+            -cc * ax * ay,
+            sn * ax,
+            -cc * ax * ay,
+            1.0 - cc * ay * ay,
+            sn * ay,
+            -sn * ax,
+            -sn * ay,
+            self.cos_t,
+        )
+    }
+
+    /// Rotation in the given convention (paper: eq 14, = R_tf·Rz(φ)).
+    #[inline]
+    pub fn rotation(&self, conv: Convention) -> Matrix3<f64> {
+        let r = self.rotation_tf();
+        match conv {
+            Convention::TorsionFree => r,
+            Convention::Paper => r * rz(self.c, self.s),
+        }
+    }
+
+    /// Position of the arc's end, eq (15) in robust form (ERRATA E3):
+    /// ℓ·[C·ax, C·ay, sinc t] with C = (1 − cos t)/t².
+    #[inline]
+    pub fn position(&self) -> Vector3<f64> {
+        let l = self.len;
+        Vector3::new(
+            l * l * self.cosc2 * self.kx,
+            l * l * self.cosc2 * self.ky,
+            l * self.sinc,
+        )
+    }
+
+    /// Local spatial twist columns (∂T/∂κx·T⁻¹)∨ and (∂T/∂κy·T⁻¹)∨ of the torsion-free arc, in
+    /// the arc's base frame, rows [v; ω]. Derived from (49) (ERRATA E12) by the chain rule
+    /// κ = |κ|, φ = atan2(κy, κx); every 1/κ cancels analytically.
+    #[inline]
+    pub fn twist_curvature(&self) -> (Vector6<f64>, Vector6<f64>) {
+        let l = self.len;
+        let (ax, ay) = (l * self.kx, l * self.ky);
+        let (cc, f) = (self.cosc2, self.tms);
+        let jx = Vector6::new(
+            -l * l * cc,
+            0.0,
+            l * l * f * ax,
+            -l * f * ax * ay,
+            l * (1.0 - f * ay * ay),
+            -l * cc * ay,
+        );
+        let jy = Vector6::new(
+            0.0,
+            -l * l * cc,
+            l * l * f * ay,
+            -l * (1.0 - f * ax * ax),
+            l * f * ax * ay,
+            l * cc * ax,
+        );
+        (jx, jy)
+    }
+
+    /// The two local spatial twist columns in the requested convention and coordinates.
+    pub fn twist(
+        &self,
+        conv: Convention,
+        coords: Coordinates,
+    ) -> Result<(Vector6<f64>, Vector6<f64>)> {
+        let (jx, jy) = self.twist_curvature();
+        // ∂/∂κ = c ∂/∂κx + s ∂/∂κy (valid for signed κ as well).
+        let jk = jx * self.c + jy * self.s;
+        let ez = Vector6::new(0.0, 0.0, 0.0, 0.0, 0.0, 1.0);
+        Ok(match (conv, coords) {
+            (Convention::TorsionFree, Coordinates::Curvature) => (jx, jy),
+            // ∂/∂φ = −κy ∂/∂κx + κx ∂/∂κy
+            (Convention::TorsionFree, Coordinates::KappaPhi) => (jk, jy * self.kx - jx * self.ky),
+            // (49): the φ column of the paper frame is a pure rotation about z.
+            (Convention::Paper, Coordinates::KappaPhi) => (jk, ez),
+            (Convention::Paper, Coordinates::Curvature) => {
+                if self.kappa == 0.0 {
+                    return Err(Error::Domain {
+                        arg: "q",
+                        reason: "the paper-convention frame is not differentiable in curvature \
+                                 coordinates at κ = 0 (ERRATA E17.2); use convention='torsion_free' \
+                                 or coordinates='kappa_phi'"
+                            .into(),
+                    });
+                }
+                let inv = 1.0 / self.kappa;
+                (
+                    jk * self.c - ez * (self.s * inv),
+                    jk * self.s + ez * (self.c * inv),
+                )
+            }
+        })
+    }
+}
+
+/// Rz(φ) from cos φ and sin φ, eq (11).
+#[inline]
+pub(crate) fn rz(c: f64, s: f64) -> Matrix3<f64> {
+    Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+}

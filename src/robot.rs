@@ -1,0 +1,309 @@
+//! The multi-segment robot: forward kinematics by product of exponentials (eq 16), the frame
+//! and Jacobian at any arc length (eq 37–40, 54, corrected per ERRATA E8, E9, E12, E14).
+
+use crate::error::{check_finite, check_len, Error, Result};
+use crate::model::{Arc, Convention, Coordinates, JacobianKind, Segment};
+use nalgebra::{Matrix3, Vector3, Vector6};
+
+/// A rigid transform as rotation and translation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose {
+    pub r: Matrix3<f64>,
+    pub p: Vector3<f64>,
+}
+
+impl Pose {
+    pub fn identity() -> Self {
+        Self {
+            r: Matrix3::identity(),
+            p: Vector3::zeros(),
+        }
+    }
+    #[inline]
+    pub fn compose(&self, other: &Pose) -> Pose {
+        Pose {
+            r: self.r * other.r,
+            p: self.p + self.r * other.p,
+        }
+    }
+    /// Ad_T ξ for a twist [v; ω] (eq 40).
+    #[inline]
+    pub fn adjoint(&self, xi: &Vector6<f64>) -> Vector6<f64> {
+        let v = Vector3::new(xi[0], xi[1], xi[2]);
+        let w = Vector3::new(xi[3], xi[4], xi[5]);
+        let rw = self.r * w;
+        let rv = self.r * v + self.p.cross(&rw);
+        Vector6::new(rv[0], rv[1], rv[2], rw[0], rw[1], rw[2])
+    }
+    /// Row-major 4 × 4 homogeneous matrix.
+    #[inline]
+    pub fn write_matrix(&self, out: &mut [f64]) {
+        for i in 0..3 {
+            for j in 0..3 {
+                out[4 * i + j] = self.r[(i, j)];
+            }
+            out[4 * i + 3] = self.p[i];
+        }
+        out[12] = 0.0;
+        out[13] = 0.0;
+        out[14] = 0.0;
+        out[15] = 1.0;
+    }
+}
+
+/// Where on the backbone a frame or Jacobian is wanted.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Point {
+    /// The frame Σk at the end of segment k (0 = base, m = tip).
+    Frame(usize),
+    /// Arc length s from the base (m), 0 ≤ s ≤ total length.
+    ArcLength(f64),
+}
+
+/// An m-segment tendon-driven continuum robot. Immutable; every call takes q.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Robot {
+    segments: Vec<Segment>,
+    convention: Convention,
+    /// Index of each segment's first tendon in the flat tendon vector.
+    tendon_offsets: Vec<usize>,
+    /// Arc length at the start of each segment, and the total at the end.
+    arc_starts: Vec<f64>,
+}
+
+impl Robot {
+    pub fn new(segments: Vec<Segment>, convention: Convention) -> Result<Self> {
+        if segments.is_empty() {
+            return Err(Error::Domain {
+                arg: "segments",
+                reason: "need at least one segment".into(),
+            });
+        }
+        let mut tendon_offsets = Vec::with_capacity(segments.len() + 1);
+        let mut arc_starts = Vec::with_capacity(segments.len() + 1);
+        let (mut n, mut s) = (0, 0.0);
+        for seg in &segments {
+            tendon_offsets.push(n);
+            arc_starts.push(s);
+            n += seg.n_tendons();
+            s += seg.length;
+        }
+        tendon_offsets.push(n);
+        arc_starts.push(s);
+        Ok(Self {
+            segments,
+            convention,
+            tendon_offsets,
+            arc_starts,
+        })
+    }
+
+    pub fn segments(&self) -> &[Segment] {
+        &self.segments
+    }
+    pub fn convention(&self) -> Convention {
+        self.convention
+    }
+    pub fn n_segments(&self) -> usize {
+        self.segments.len()
+    }
+    pub fn n_config(&self) -> usize {
+        2 * self.segments.len()
+    }
+    pub fn n_tendons(&self) -> usize {
+        self.tendon_offsets[self.segments.len()]
+    }
+    pub fn total_length(&self) -> f64 {
+        self.arc_starts[self.segments.len()]
+    }
+    /// Flat index range of segment i's tendons.
+    pub fn tendon_range(&self, i: usize) -> std::ops::Range<usize> {
+        self.tendon_offsets[i]..self.tendon_offsets[i + 1]
+    }
+    /// Arc length at the start of segment i (i = m gives the total length).
+    pub fn arc_start(&self, i: usize) -> f64 {
+        self.arc_starts[i]
+    }
+
+    /// Checks q's length and finiteness.
+    pub fn check_q(&self, q: &[f64]) -> Result<()> {
+        check_len("q", q, self.n_config())?;
+        check_finite("q", q)
+    }
+
+    #[inline]
+    pub(crate) fn arc(&self, q: &[f64], coords: Coordinates, i: usize, len: f64) -> Arc {
+        Arc::from_pair(q[2 * i], q[2 * i + 1], coords, len)
+    }
+
+    #[inline]
+    fn local(&self, arc: &Arc) -> Pose {
+        Pose {
+            r: arc.rotation(self.convention),
+            p: arc.position(),
+        }
+    }
+
+    /// Frames Σ0 … Σm (eq 16): `out` holds (m+1) row-major 4 × 4 matrices.
+    pub fn forward_into(&self, q: &[f64], coords: Coordinates, out: &mut [f64]) -> Result<()> {
+        self.check_q(q)?;
+        let m = self.n_segments();
+        debug_assert_eq!(out.len(), 16 * (m + 1));
+        let mut t = Pose::identity();
+        t.write_matrix(&mut out[0..16]);
+        for (i, seg) in self.segments.iter().enumerate() {
+            let arc = self.arc(q, coords, i, seg.length);
+            t = t.compose(&self.local(&arc));
+            t.write_matrix(&mut out[16 * (i + 1)..16 * (i + 2)]);
+        }
+        Ok(())
+    }
+
+    /// Frames Σ0 … Σm as poses.
+    pub fn frames(&self, q: &[f64], coords: Coordinates) -> Result<Vec<Pose>> {
+        self.check_q(q)?;
+        let mut out = Vec::with_capacity(self.n_segments() + 1);
+        let mut t = Pose::identity();
+        out.push(t);
+        for (i, seg) in self.segments.iter().enumerate() {
+            t = t.compose(&self.local(&self.arc(q, coords, i, seg.length)));
+            out.push(t);
+        }
+        Ok(out)
+    }
+
+    /// Resolves a point into (segment index, arc length within it); `None` for the base.
+    pub fn locate(&self, point: Point) -> Result<Option<(usize, f64)>> {
+        let m = self.n_segments();
+        match point {
+            Point::Frame(0) => Ok(None),
+            Point::Frame(k) if k <= m => Ok(Some((k - 1, self.segments[k - 1].length))),
+            Point::Frame(k) => Err(Error::Domain {
+                arg: "point",
+                reason: format!("frame index must be in 0..={m}, got {k}"),
+            }),
+            Point::ArcLength(s) => {
+                let total = self.total_length();
+                // a relative slack of a few ulp lets s = total_length pass after round-off
+                if !s.is_finite() || s < 0.0 || s > total * (1.0 + 4.0 * f64::EPSILON) {
+                    return Err(Error::Domain {
+                        arg: "s",
+                        reason: format!("arc length must be in [0, {total}] m, got {s}"),
+                    });
+                }
+                if s == 0.0 {
+                    return Ok(None);
+                }
+                let i = (0..m)
+                    .find(|&i| s <= self.arc_starts[i + 1])
+                    .unwrap_or(m - 1);
+                let sigma = (s - self.arc_starts[i]).clamp(0.0, self.segments[i].length);
+                Ok(Some((i, sigma)))
+            }
+        }
+    }
+
+    /// The frame at a point (base frame for s = 0 or k = 0).
+    pub fn frame_at(&self, q: &[f64], coords: Coordinates, point: Point) -> Result<Pose> {
+        self.check_q(q)?;
+        let Some((seg, sigma)) = self.locate(point)? else {
+            return Ok(Pose::identity());
+        };
+        let mut t = Pose::identity();
+        for i in 0..seg {
+            t = t.compose(&self.local(&self.arc(q, coords, i, self.segments[i].length)));
+        }
+        Ok(t.compose(&self.local(&self.arc(q, coords, seg, sigma))))
+    }
+
+    /// Points along the backbone: the base, then `per_segment` evenly spaced points of each
+    /// segment ending at its tip. `out` holds (m·per_segment + 1) × 3 values.
+    pub fn backbone_into(
+        &self,
+        q: &[f64],
+        coords: Coordinates,
+        per_segment: usize,
+        out: &mut [f64],
+    ) -> Result<()> {
+        self.check_q(q)?;
+        if per_segment == 0 {
+            return Err(Error::Domain {
+                arg: "points_per_segment",
+                reason: "must be at least 1".into(),
+            });
+        }
+        out[0..3].fill(0.0);
+        let mut base = Pose::identity();
+        let mut k = 1;
+        for (i, seg) in self.segments.iter().enumerate() {
+            for j in 1..=per_segment {
+                let sigma = seg.length * (j as f64) / (per_segment as f64);
+                let p = base.r * self.arc(q, coords, i, sigma).position() + base.p;
+                out[3 * k..3 * k + 3].copy_from_slice(p.as_slice());
+                k += 1;
+            }
+            base = base.compose(&self.local(&self.arc(q, coords, i, seg.length)));
+        }
+        Ok(())
+    }
+
+    /// The 6 × 2m Jacobian of a point (rows [v; ω], row-major into `out`).
+    ///
+    /// Column pair i is Ad_{T_{i−1}}·[J_c]_i (eq 39 as corrected in E9, eq 54 as corrected in
+    /// E14); columns of segments beyond the point are zero. The hybrid kind applies
+    /// [[I, −p̂], [0, I]] (E12), the body kind Ad_{T⁻¹}.
+    pub fn jacobian_into(
+        &self,
+        q: &[f64],
+        coords: Coordinates,
+        point: Point,
+        kind: JacobianKind,
+        out: &mut [f64],
+    ) -> Result<()> {
+        self.check_q(q)?;
+        let n = self.n_config();
+        debug_assert_eq!(out.len(), 6 * n);
+        out.fill(0.0);
+        let Some((last, sigma)) = self.locate(point)? else {
+            return Ok(());
+        };
+        let mut t = Pose::identity();
+        for i in 0..=last {
+            let len = if i == last {
+                sigma
+            } else {
+                self.segments[i].length
+            };
+            let arc = self.arc(q, coords, i, len);
+            let (a, b) = arc.twist(self.convention, coords)?;
+            let (a, b) = (t.adjoint(&a), t.adjoint(&b));
+            for r in 0..6 {
+                out[r * n + 2 * i] = a[r];
+                out[r * n + 2 * i + 1] = b[r];
+            }
+            t = t.compose(&self.local(&arc));
+        }
+        match kind {
+            JacobianKind::Spatial => {}
+            JacobianKind::Hybrid | JacobianKind::Body => {
+                let (p, rt) = (t.p, t.r.transpose());
+                for col in 0..2 * (last + 1) {
+                    let v = Vector3::new(out[col], out[n + col], out[2 * n + col]);
+                    let w = Vector3::new(out[3 * n + col], out[4 * n + col], out[5 * n + col]);
+                    // ṗ = v + ω × p
+                    let mut pd = v + w.cross(&p);
+                    let mut wd = w;
+                    if kind == JacobianKind::Body {
+                        pd = rt * pd;
+                        wd = rt * wd;
+                    }
+                    for r in 0..3 {
+                        out[r * n + col] = pd[r];
+                        out[(r + 3) * n + col] = wd[r];
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,399 @@
+//! The map between tendon lengths and configuration (§II.B), both ways, and its Jacobians
+//! (eq 19, 25, 26, 31, 50–51, 53, 55), corrected per ERRATA E4–E7, E13, E17, E19.
+//!
+//! A tendon of segment i has hole radius R_i and angle β_j, keeps them through every proximal
+//! segment, and ends at the end disk of segment i. Inside a segment k it has length
+//!
+//!   arcs  (eq 19, C.3):  L = ℓ_k·[1 − R(κx cos β + κy sin β)]
+//!   disks (E7):          L = ℓ_k·[cos(δ/2) − R·sinc(δ/2)(κx cos β + κy sin β)],  δ = κℓ_k/n
+//!
+//! In the paper convention (κ_k, φ_k) enter these laws exactly as printed (relative φ), which is
+//! physical only for m = 1 (E17.1).
+
+use crate::error::{check_finite, check_len, Error, Result};
+use crate::model::{Arc, Coordinates, Reference, Segment};
+use crate::robot::Robot;
+use crate::special::{atanc, atanc_prime_over_w, sinc, sinc_prime_over_x};
+use nalgebra::DMatrix;
+use std::f64::consts::PI;
+
+/// Default relative tolerance of `configuration` on the inextensibility check.
+pub const DEFAULT_TOLERANCE: f64 = 1e-6;
+
+/// Length of a tendon at hole (radius, angle) inside one segment, and its gradient with respect
+/// to (κx, κy) of that segment.
+#[inline]
+fn passage(seg: &Segment, arc: &Arc, radius: f64, angle: f64) -> (f64, [f64; 2]) {
+    let (sb, cb) = angle.sin_cos();
+    let l = seg.length;
+    let u = arc.kx * cb + arc.ky * sb;
+    match seg.disks {
+        None => (l * (1.0 - radius * u), [-l * radius * cb, -l * radius * sb]),
+        Some(n) => {
+            let ds = l / n as f64;
+            let x = 0.5 * arc.kappa * ds; // δ/2
+            let cx = x.cos();
+            let h1 = sinc(x);
+            let q = 0.25 * ds * ds;
+            let dh0 = [-q * arc.kx * h1, -q * arc.ky * h1];
+            let g = q * sinc_prime_over_x(x);
+            let dh1 = [g * arc.kx, g * arc.ky];
+            (
+                l * (cx - radius * h1 * u),
+                [
+                    l * (dh0[0] - radius * (dh1[0] * u + h1 * cb)),
+                    l * (dh0[1] - radius * (dh1[1] * u + h1 * sb)),
+                ],
+            )
+        }
+    }
+}
+
+/// Converts a gradient row with respect to (κx, κy) into (κ, φ) when asked.
+#[inline]
+fn to_coords(d: [f64; 2], arc: &Arc, coords: Coordinates) -> [f64; 2] {
+    match coords {
+        Coordinates::Curvature => d,
+        Coordinates::KappaPhi => [arc.c * d[0] + arc.s * d[1], -arc.ky * d[0] + arc.kx * d[1]],
+    }
+}
+
+fn check_passage_domain(seg: &Segment, arc: &Arc, i: usize) -> Result<()> {
+    if let Some(n) = seg.disks {
+        let delta = arc.kappa * seg.length / n as f64;
+        if delta.abs() >= PI {
+            return Err(Error::Domain {
+                arg: "q",
+                reason: format!(
+                    "segment {}: the bend between two disks is |δ| = {:.4} rad ≥ π, where the \
+                     chord law is not monotonic (ERRATA S5)",
+                    i + 1,
+                    delta.abs()
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+impl Robot {
+    /// Tendon lengths (m), segment 1's tendons first, each in `tendon_angles` order.
+    pub fn tendon_lengths_into(
+        &self,
+        q: &[f64],
+        coords: Coordinates,
+        reference: Reference,
+        out: &mut [f64],
+    ) -> Result<()> {
+        self.check_q(q)?;
+        out.fill(0.0);
+        let segs = self.segments();
+        for (k, seg) in segs.iter().enumerate() {
+            let arc = self.arc(q, coords, k, seg.length);
+            check_passage_domain(seg, &arc, k)?;
+            // tendons that pass through segment k: its own, and (base reference) all distal ones
+            let owners = match reference {
+                Reference::Segment => k..k + 1,
+                Reference::Base => k..segs.len(),
+            };
+            for i in owners {
+                let owner = &segs[i];
+                for (j, &beta) in owner.tendon_angles.iter().enumerate() {
+                    let (len, _) = passage(seg, &arc, owner.tendon_radius, beta);
+                    if len <= 0.0 {
+                        return Err(Error::Domain {
+                            arg: "q",
+                            reason: format!(
+                                "tendon {} of segment {} would have length {len:.3e} m ≤ 0 in \
+                                 segment {}: κ·R ≥ 1 is outside the physical range (ERRATA S4)",
+                                j + 1,
+                                i + 1,
+                                k + 1
+                            ),
+                        });
+                    }
+                    out[self.tendon_range(i).start + j] += len;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// ∂(tendon lengths)/∂q, n_tendons × 2m row-major (ERRATA E19).
+    pub fn tendon_length_jacobian_into(
+        &self,
+        q: &[f64],
+        coords: Coordinates,
+        reference: Reference,
+        out: &mut [f64],
+    ) -> Result<()> {
+        self.check_q(q)?;
+        let ncol = self.n_config();
+        out.fill(0.0);
+        let segs = self.segments();
+        for (k, seg) in segs.iter().enumerate() {
+            let arc = self.arc(q, coords, k, seg.length);
+            check_passage_domain(seg, &arc, k)?;
+            let owners = match reference {
+                Reference::Segment => k..k + 1,
+                Reference::Base => k..segs.len(),
+            };
+            for i in owners {
+                let owner = &segs[i];
+                for (j, &beta) in owner.tendon_angles.iter().enumerate() {
+                    let (_, d) = passage(seg, &arc, owner.tendon_radius, beta);
+                    let d = to_coords(d, &arc, coords);
+                    let row = self.tendon_range(i).start + j;
+                    out[row * ncol + 2 * k] = d[0];
+                    out[row * ncol + 2 * k + 1] = d[1];
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn check_lengths(&self, lengths: &[f64]) -> Result<()> {
+        check_len("lengths", lengths, self.n_tendons())?;
+        check_finite("lengths", lengths)?;
+        if let Some(j) = lengths.iter().position(|&l| l <= 0.0) {
+            return Err(Error::Domain {
+                arg: "lengths",
+                reason: format!(
+                    "tendon lengths must be > 0 m, got {} at index {j}",
+                    lengths[j]
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// Solves one segment from the lengths of its own tendons inside it. Returns (κx, κy) and,
+    /// when `jac` is given, writes d(κx, κy)/dL (2 × n row-major).
+    fn solve_segment(
+        &self,
+        i: usize,
+        own: &[f64],
+        tolerance: f64,
+        jac: Option<&mut [f64]>,
+    ) -> Result<(f64, f64)> {
+        let seg = &self.segments()[i];
+        let (p0, p1, p2) = (seg.fit_row(0), seg.fit_row(1), seg.fit_row(2));
+        let dot = |p: &[f64]| p.iter().zip(own).map(|(a, b)| a * b).sum::<f64>();
+        let (a, b, c) = (dot(p0), dot(p1), dot(p2));
+        let infeasible = |reason: String| Error::Infeasible {
+            arg: "lengths",
+            segment: i + 1,
+            reason,
+        };
+        if a <= 0.0 {
+            return Err(infeasible(format!(
+                "the mean tendon length {a:.3e} m is not positive"
+            )));
+        }
+        let r = seg.tendon_radius;
+        let l = seg.length;
+        // eq (26) with atan2 and eq (31), generalised to n tendons: homogeneous of degree 0.
+        let (x, y) = (b / (r * a), c / (r * a));
+        let kp = x.hypot(y);
+        let (g, big_g, expected_a) = match seg.disks {
+            None => (1.0, 0.0, l),
+            Some(n) => {
+                // E7: the chord law returns 2 tan(δ/2)/ds; invert with δ = 2 atan(κ′ds/2).
+                let h = 0.5 * l / n as f64;
+                let w = kp * h;
+                let g = atanc(w);
+                let delta_half = g * w;
+                (g, h * h * atanc_prime_over_w(w), l * delta_half.cos())
+            }
+        };
+        let (kx, ky) = (g * x, g * y);
+        let tol = tolerance * l;
+        if (a - expected_a).abs() > tol {
+            return Err(infeasible(format!(
+                "the lengths imply a backbone of {:.9} m, but the segment is inextensible at \
+                 ℓ = {l} m (|error| {:.3e} m > tolerance {tol:.1e} m; admissible length changes \
+                 keep the mean, ERRATA S8)",
+                l * a / expected_a,
+                (a - expected_a).abs()
+            )));
+        }
+        for (j, &beta) in seg.tendon_angles.iter().enumerate() {
+            let fit = a - b * beta.cos() - c * beta.sin();
+            if (own[j] - fit).abs() > tol {
+                return Err(infeasible(format!(
+                    "tendon {} is {:.3e} m off the constant-curvature fit of the others \
+                     (tolerance {tol:.1e} m)",
+                    j + 1,
+                    own[j] - fit
+                )));
+            }
+        }
+        let kappa = kx.hypot(ky);
+        if kappa * r >= 1.0 {
+            return Err(infeasible(format!(
+                "κ·R = {:.4} ≥ 1 is outside the physical range (ERRATA S4)",
+                kappa * r
+            )));
+        }
+        if let Some(out) = jac {
+            let n = own.len();
+            for j in 0..n {
+                let dx = p1[j] / (r * a) - x * p0[j] / a;
+                let dy = p2[j] / (r * a) - y * p0[j] / a;
+                let common = big_g * (x * dx + y * dy);
+                out[j] = g * dx + x * common;
+                out[n + j] = g * dy + y * common;
+            }
+        }
+        Ok((kx, ky))
+    }
+
+    /// Configuration from tendon lengths (eq 26 with atan2 and eq 31, generalised), written to
+    /// `q_out` in the requested coordinates. At κ = 0, φ = 0 (ERRATA E4).
+    pub fn configuration_into(
+        &self,
+        lengths: &[f64],
+        reference: Reference,
+        coords: Coordinates,
+        tolerance: f64,
+        q_out: &mut [f64],
+    ) -> Result<()> {
+        self.configuration_impl(lengths, reference, coords, tolerance, q_out, None)
+    }
+
+    /// ∂q/∂(tendon lengths), 2m × n_tendons row-major (eq 50–51 corrected per E13, generalised).
+    pub fn actuation_jacobian_into(
+        &self,
+        lengths: &[f64],
+        reference: Reference,
+        coords: Coordinates,
+        tolerance: f64,
+        out: &mut [f64],
+    ) -> Result<()> {
+        let mut q = vec![0.0; self.n_config()];
+        self.configuration_impl(lengths, reference, coords, tolerance, &mut q, Some(out))
+    }
+
+    fn configuration_impl(
+        &self,
+        lengths: &[f64],
+        reference: Reference,
+        coords: Coordinates,
+        tolerance: f64,
+        q_out: &mut [f64],
+        mut jac: Option<&mut [f64]>,
+    ) -> Result<()> {
+        self.check_lengths(lengths)?;
+        if !(tolerance.is_finite() && tolerance > 0.0) {
+            return Err(Error::Domain {
+                arg: "tolerance",
+                reason: format!("must be a finite positive number, got {tolerance}"),
+            });
+        }
+        let segs = self.segments();
+        let (m, nt) = (segs.len(), self.n_tendons());
+        // curvature-coordinate solution, and d(κx, κy)/dL as a dense 2m × nt matrix
+        let mut qc = vec![0.0; 2 * m];
+        let mut dq = jac.as_ref().map(|_| DMatrix::<f64>::zeros(2 * m, nt));
+        for i in 0..m {
+            let range = self.tendon_range(i);
+            let n = range.len();
+            let mut own: Vec<f64> = lengths[range.clone()].to_vec();
+            // base reference: remove the passages through the proximal segments (S10)
+            let mut d_prox = DMatrix::<f64>::zeros(n, 2 * m);
+            if reference == Reference::Base {
+                for k in 0..i {
+                    let seg = &segs[k];
+                    let arc = Arc::from_pair(
+                        qc[2 * k],
+                        qc[2 * k + 1],
+                        Coordinates::Curvature,
+                        seg.length,
+                    );
+                    for (j, &beta) in segs[i].tendon_angles.iter().enumerate() {
+                        let (len, d) = passage(seg, &arc, segs[i].tendon_radius, beta);
+                        own[j] -= len;
+                        d_prox[(j, 2 * k)] = d[0];
+                        d_prox[(j, 2 * k + 1)] = d[1];
+                    }
+                }
+                if let Some(j) = own.iter().position(|&l| l <= 0.0) {
+                    return Err(Error::Infeasible {
+                        arg: "lengths",
+                        segment: i + 1,
+                        reason: format!(
+                            "tendon {} is shorter than its path through the proximal segments",
+                            j + 1
+                        ),
+                    });
+                }
+            }
+            let mut local = vec![0.0; 2 * n];
+            let want = dq.is_some();
+            let (kx, ky) = self.solve_segment(
+                i,
+                &own,
+                tolerance,
+                if want { Some(&mut local) } else { None },
+            )?;
+            qc[2 * i] = kx;
+            qc[2 * i + 1] = ky;
+            if let Some(dq) = dq.as_mut() {
+                let ja = DMatrix::from_row_slice(2, n, &local);
+                // d(own)/dL = E_i − D_prox · dq (proximal rows already final)
+                let mut d_own = DMatrix::<f64>::zeros(n, nt);
+                for j in 0..n {
+                    d_own[(j, range.start + j)] = 1.0;
+                }
+                if reference == Reference::Base && i > 0 {
+                    d_own -= &d_prox * &*dq;
+                }
+                let rows = ja * d_own;
+                dq.rows_mut(2 * i, 2).copy_from(&rows);
+            }
+        }
+        for i in 0..m {
+            let (kx, ky) = (qc[2 * i], qc[2 * i + 1]);
+            match coords {
+                Coordinates::Curvature => {
+                    q_out[2 * i] = kx;
+                    q_out[2 * i + 1] = ky;
+                }
+                Coordinates::KappaPhi => {
+                    let kappa = kx.hypot(ky);
+                    q_out[2 * i] = kappa;
+                    q_out[2 * i + 1] = if kappa > 0.0 { ky.atan2(kx) } else { 0.0 };
+                }
+            }
+        }
+        if let (Some(out), Some(dq)) = (jac.as_deref_mut(), dq) {
+            for i in 0..m {
+                let (kx, ky) = (qc[2 * i], qc[2 * i + 1]);
+                let k2 = kx * kx + ky * ky;
+                if coords == Coordinates::KappaPhi && k2 == 0.0 {
+                    return Err(Error::Domain {
+                        arg: "lengths",
+                        reason: format!(
+                            "segment {} is straight, where φ is undefined and ∂φ/∂l is \
+                             unbounded (ERRATA S1); use coordinates='curvature'",
+                            i + 1
+                        ),
+                    });
+                }
+                for col in 0..nt {
+                    let (ax, ay) = (dq[(2 * i, col)], dq[(2 * i + 1, col)]);
+                    let (r0, r1) = match coords {
+                        Coordinates::Curvature => (ax, ay),
+                        Coordinates::KappaPhi => {
+                            let kappa = k2.sqrt();
+                            ((kx * ax + ky * ay) / kappa, (kx * ay - ky * ax) / k2)
+                        }
+                    };
+                    out[2 * i * nt + col] = r0;
+                    out[(2 * i + 1) * nt + col] = r1;
+                }
+            }
+        }
+        Ok(())
+    }
+}
