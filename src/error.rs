@@ -45,7 +45,7 @@ pub enum Error {
 pub type Result<T> = std::result::Result<T, Error>;
 
 /// Checks that every value of `x` is finite.
-pub(crate) fn check_finite(arg: &'static str, x: &[f64]) -> Result<()> {
+pub fn check_finite(arg: &'static str, x: &[f64]) -> Result<()> {
     match x.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
         Some(index) => Err(Error::NonFinite {
@@ -57,7 +57,7 @@ pub(crate) fn check_finite(arg: &'static str, x: &[f64]) -> Result<()> {
 }
 
 /// Checks the length of a flat input.
-pub(crate) fn check_len(arg: &'static str, x: &[f64], n: usize) -> Result<()> {
+pub fn check_len(arg: &'static str, x: &[f64], n: usize) -> Result<()> {
     if x.len() == n {
         Ok(())
     } else {

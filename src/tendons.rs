@@ -274,6 +274,40 @@ impl Robot {
         self.configuration_impl(lengths, reference, coords, tolerance, &mut q, Some(out))
     }
 
+    /// The complete Jacobian from tendon velocities to the twist of a point (6 × n_tendons,
+    /// row-major): eq (53), (55) corrected per ERRATA E14, i.e. jacobian(q) · ∂q/∂lengths.
+    /// Evaluated in curvature coordinates (torsion-free) so it is defined at κ = 0; in the
+    /// paper convention the pose is not differentiable in the lengths at κ = 0 (E17.2).
+    pub fn tendon_jacobian_into(
+        &self,
+        lengths: &[f64],
+        point: crate::Point,
+        kind: crate::JacobianKind,
+        reference: Reference,
+        tolerance: f64,
+        out: &mut [f64],
+    ) -> Result<()> {
+        let coords = match self.convention() {
+            crate::Convention::TorsionFree => Coordinates::Curvature,
+            crate::Convention::Paper => Coordinates::KappaPhi,
+        };
+        let (nq, nt) = (self.n_config(), self.n_tendons());
+        let mut q = vec![0.0; nq];
+        let mut ja = vec![0.0; nq * nt];
+        self.configuration_impl(lengths, reference, coords, tolerance, &mut q, Some(&mut ja))?;
+        let mut jc = vec![0.0; 6 * nq];
+        self.jacobian_into(&q, coords, point, kind, &mut jc)?;
+        let jc = nalgebra::DMatrixView::from_slice_with_strides(&jc, 6, nq, 1, nq);
+        let ja = nalgebra::DMatrixView::from_slice_with_strides(&ja, nq, nt, 1, nt);
+        let prod = jc * ja;
+        for r in 0..6 {
+            for c in 0..nt {
+                out[r * nt + c] = prod[(r, c)];
+            }
+        }
+        Ok(())
+    }
+
     fn configuration_impl(
         &self,
         lengths: &[f64],

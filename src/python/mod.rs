@@ -1,1 +1,18 @@
-//! The pyo3 + rust-numpy binding layer. It only converts arrays and maps errors.
+//! The pyo3 + rust-numpy binding layer. It only converts arrays, releases the GIL for batches
+//! and maps [`crate::Error`] to Python exceptions; all kinematics live in the core.
+
+mod convert;
+mod robot;
+
+use pyo3::prelude::*;
+
+/// The compiled core of tdcr. Import `tdcr`, not this module.
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<robot::PySegment>()?;
+    m.add_class::<robot::PyRobot>()?;
+    m.add_function(wrap_pyfunction!(robot::to_curvature, m)?)?;
+    m.add_function(wrap_pyfunction!(robot::to_kappa_phi, m)?)?;
+    m.add("DEFAULT_TOLERANCE", crate::DEFAULT_TOLERANCE)?;
+    Ok(())
+}

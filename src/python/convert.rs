@@ -1,0 +1,184 @@
+//! Array conversion and error mapping.
+
+use crate::batch;
+use numpy::{
+    PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods,
+};
+use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use std::borrow::Cow;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+/// The binding newtype of the core error: every variant becomes a `ValueError` whose message
+/// names the argument.
+pub struct CoreError(pub crate::Error);
+
+impl From<crate::Error> for CoreError {
+    fn from(e: crate::Error) -> Self {
+        Self(e)
+    }
+}
+
+impl From<CoreError> for PyErr {
+    fn from(e: CoreError) -> PyErr {
+        PyValueError::new_err(e.0.to_string())
+    }
+}
+
+pub fn core_err(e: crate::Error) -> PyErr {
+    CoreError(e).into()
+}
+
+/// Runs core code so that a Rust panic (a bug) surfaces as RuntimeError, never as a panic.
+pub fn guarded<T>(f: impl FnOnce() -> crate::Result<T>) -> PyResult<T> {
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(r) => r.map_err(core_err),
+        Err(_) => Err(PyRuntimeError::new_err(
+            "internal error in the tdcr core (please report it); no result was produced",
+        )),
+    }
+}
+
+/// A float64 view of an array-like argument, with its shape.
+pub struct Input<'py> {
+    pub shape: Vec<usize>,
+    pub data: Cow<'py, [f64]>,
+}
+
+/// Converts `obj` to float64 without copying when it already is a C-contiguous float64 array.
+/// Lists, tuples, integer and float32 arrays and non-contiguous arrays are converted; complex,
+/// bool, string and object arrays that do not hold real numbers raise TypeError naming `arg`.
+pub fn input<'py>(arg: &'static str, obj: &Bound<'py, PyAny>) -> PyResult<Input<'py>> {
+    if let Ok(a) = obj.cast::<PyArrayDyn<f64>>() {
+        if a.is_c_contiguous() {
+            // SAFETY: the GIL is held for as long as the returned view lives (callers release
+            // it only after copying or while holding a readonly borrow, see `map_items`), and
+            // no Python code runs in between, so nothing can mutate or free the buffer.
+            if let Ok(s) = unsafe { a.as_slice() } {
+                let s: &'py [f64] = unsafe { std::mem::transmute::<&[f64], &'py [f64]>(s) };
+                return Ok(Input {
+                    shape: a.shape().to_vec(),
+                    data: Cow::Borrowed(s),
+                });
+            }
+        }
+        let ro = a.readonly();
+        let view = ro.as_array();
+        return Ok(Input {
+            shape: view.shape().to_vec(),
+            data: Cow::Owned(view.iter().copied().collect()),
+        });
+    }
+    slow_input(arg, obj)
+}
+
+fn slow_input<'py>(arg: &'static str, obj: &Bound<'py, PyAny>) -> PyResult<Input<'py>> {
+    let py = obj.py();
+    let np = py.import("numpy")?;
+    let type_err = |what: String| {
+        PyTypeError::new_err(format!(
+            "{arg}: expected a real-valued array-like of float64 (SI units), got {what}"
+        ))
+    };
+    let arr = match np.call_method1("asarray", (obj,)) {
+        Ok(a) => a,
+        Err(_) => return Err(type_err(obj.get_type().name()?.to_string())),
+    };
+    let untyped = arr
+        .cast::<PyUntypedArray>()
+        .map_err(|_| type_err("a non-array".into()))?;
+    let kind = untyped.dtype().kind();
+    match kind {
+        b'f' | b'i' | b'u' | b'O' => {}
+        _ => {
+            return Err(type_err(format!(
+                "an array of dtype {}",
+                untyped.dtype().str()?.to_string()
+            )))
+        }
+    }
+    let converted = match arr.call_method1("astype", (np.getattr("float64")?,)) {
+        Ok(c) => c,
+        Err(_) => {
+            return Err(type_err(
+                "an object array that does not hold real numbers".into(),
+            ))
+        }
+    };
+    let a = converted
+        .cast::<PyArrayDyn<f64>>()
+        .map_err(|_| type_err("an unconvertible object".into()))?;
+    let ro = a.readonly();
+    let view = ro.as_array();
+    Ok(Input {
+        shape: view.shape().to_vec(),
+        data: Cow::Owned(view.iter().copied().collect()),
+    })
+}
+
+fn shape_str(shape: &[usize]) -> String {
+    match shape.len() {
+        1 => format!("({},)", shape[0]),
+        _ => format!(
+            "({})",
+            shape
+                .iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
+/// Applies `f` to one item of length `item_len` (shape `(item_len,)`) or to each row of an
+/// `(N, item_len)` batch, writing `item_out` values per item into a new array of shape
+/// `item_shape` or `(N, *item_shape)`. The batch path releases the GIL and runs on rayon.
+pub fn map_items<'py, F>(
+    py: Python<'py>,
+    arg: &'static str,
+    what: &str,
+    obj: &Bound<'py, PyAny>,
+    item_len: usize,
+    item_shape: &[usize],
+    f: F,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
+where
+    F: Fn(&[f64], &mut [f64]) -> crate::Result<()> + Sync,
+{
+    let x = input(arg, obj)?;
+    let item_out: usize = item_shape.iter().product();
+    let batch = match x.shape.as_slice() {
+        [n] if *n == item_len => None,
+        [n, k] if *k == item_len => Some(*n),
+        s => {
+            return Err(PyValueError::new_err(format!(
+                "{arg}: expected shape ({item_len},) or (N, {item_len}) ({what}), got {}",
+                shape_str(s)
+            )))
+        }
+    };
+    match batch {
+        None => {
+            let out = PyArrayDyn::<f64>::zeros(py, item_shape, false);
+            // SAFETY: `out` is new and not shared with Python yet.
+            let slice = unsafe { out.as_slice_mut() }.expect("new array is contiguous");
+            guarded(|| f(&x.data, slice))?;
+            Ok(out)
+        }
+        Some(n) => {
+            let mut shape = Vec::with_capacity(item_shape.len() + 1);
+            shape.push(n);
+            shape.extend_from_slice(item_shape);
+            let out = PyArrayDyn::<f64>::zeros(py, shape.as_slice(), false);
+            if n == 0 {
+                return Ok(out);
+            }
+            // Own the input while the GIL is released, so no Python thread can change it.
+            let data: Vec<f64> = x.data.into_owned();
+            // SAFETY: `out` is new and not shared with Python yet.
+            let slice = unsafe { out.as_slice_mut() }.expect("new array is contiguous");
+            py.detach(|| guarded(|| batch::for_each(&data, item_len, slice, item_out, &f)))?;
+            Ok(out)
+        }
+    }
+}
