@@ -18,6 +18,9 @@ pub mod robot;
 pub mod special;
 pub mod tendons;
 
+#[cfg(test)]
+mod core_tests;
+
 #[cfg(feature = "python")]
 mod python;
 

@@ -3,7 +3,7 @@
 //! Units are SI throughout: metres, 1/m, radians.
 
 use crate::error::{Error, Result};
-use crate::special::{sinc, t_minus_sin_over_t3};
+use crate::special::t_minus_sin_over_t3;
 use nalgebra::{Matrix3, Vector3, Vector6};
 use std::f64::consts::PI;
 
@@ -123,6 +123,8 @@ pub struct Segment {
     pub radius: Option<f64>,
     /// Largest |κ| allowed to the planner (1/m).
     pub max_curvature: Option<f64>,
+    /// (cos β_j, sin β_j), precomputed.
+    tendon_dirs: Vec<(f64, f64)>,
     /// Pseudo-inverse of the fit matrix M = [1, −cos β_j, −sin β_j] (3 × n, row-major).
     fit_pinv: Vec<f64>,
 }
@@ -165,7 +167,9 @@ impl Segment {
             });
         }
         let fit_pinv = fit_pseudo_inverse(&angles)?;
+        let tendon_dirs = angles.iter().map(|a| (a.cos(), a.sin())).collect();
         Ok(Self {
+            tendon_dirs,
             length,
             tendon_radius,
             tendon_angles: angles,
@@ -178,6 +182,11 @@ impl Segment {
 
     pub fn n_tendons(&self) -> usize {
         self.tendon_angles.len()
+    }
+
+    /// (cos β_j, sin β_j) of each tendon hole.
+    pub fn tendon_directions(&self) -> &[(f64, f64)] {
+        &self.tendon_dirs
     }
 
     /// Row `r` (0: offset, 1: cos, 2: sin) of the fit pseudo-inverse.
@@ -243,10 +252,10 @@ pub(crate) struct Arc {
     pub s: f64,
     /// Signed curvature κ as given (kappa_phi) or |κ| (curvature coordinates).
     pub kappa: f64,
-    /// sinc(t), (1 − cos t)/t², (t − sin t)/t³ and cos t with t = κ·len.
+    /// t = κ·len, sinc(t), (1 − cos t)/t² and cos t.
+    pub t: f64,
     pub sinc: f64,
     pub cosc2: f64,
-    pub tms: f64,
     pub cos_t: f64,
 }
 
@@ -256,7 +265,8 @@ impl Arc {
     pub fn new(kappa: f64, c: f64, s: f64, len: f64) -> Self {
         let t = kappa * len;
         let (sh, ch) = (0.5 * t).sin_cos();
-        let sinc_half = sinc(0.5 * t);
+        // sinc(t/2) from the same sine (no second trig call)
+        let sinc_half = if t == 0.0 { 1.0 } else { sh / (0.5 * t) };
         Self {
             len,
             kx: kappa * c,
@@ -264,9 +274,9 @@ impl Arc {
             c,
             s,
             kappa,
+            t,
             sinc: sinc_half * ch,
             cosc2: 0.5 * sinc_half * sinc_half,
-            tms: t_minus_sin_over_t3(t),
             cos_t: ch * ch - sh * sh,
         }
     }
@@ -343,7 +353,7 @@ impl Arc {
     pub fn twist_curvature(&self) -> (Vector6<f64>, Vector6<f64>) {
         let l = self.len;
         let (ax, ay) = (l * self.kx, l * self.ky);
-        let (cc, f) = (self.cosc2, self.tms);
+        let (cc, f) = (self.cosc2, t_minus_sin_over_t3(self.t));
         let jx = Vector6::new(
             -l * l * cc,
             0.0,

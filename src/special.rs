@@ -107,13 +107,13 @@ mod tests {
     /// against the direct forms where those do not cancel; near the cut-off both sides agree.
     #[test]
     fn series_and_direct_forms_agree_at_cutoff() {
-        for &x in &[0.999_999, 1.0, 1.000_001] {
+        for &x in &[0.999_999f64, 1.0, 1.000_001] {
             let direct = (x - f64::sin(x)) / (x * x * x);
             assert!((t_minus_sin_over_t3(x) - direct).abs() < 1e-15);
             let direct = (x * x.cos() - x.sin()) / (x * x * x);
             assert!((sinc_prime_over_x(x) - direct).abs() < 1e-15);
         }
-        for &w in &[0.499_999, 0.5, 0.500_001] {
+        for &w in &[0.499_999f64, 0.5, 0.500_001] {
             let direct = (w / (1.0 + w * w) - w.atan()) / (w * w * w);
             assert!((atanc_prime_over_w(w) - direct).abs() < 1e-14);
         }
@@ -132,7 +132,7 @@ mod tests {
     /// Finite-difference check of the derivative identities the tendon maps rely on.
     #[test]
     fn derivative_identities() {
-        for &x in &[1e-3, 0.3, 0.9, 1.2, 2.5] {
+        for &x in &[1e-3f64, 0.3, 0.9, 1.2, 2.5] {
             let h = 1e-6;
             let d_sinc = (sinc(x + h) - sinc(x - h)) / (2.0 * h);
             assert!((d_sinc / x - sinc_prime_over_x(x)).abs() < 1e-7);

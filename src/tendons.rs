@@ -23,8 +23,7 @@ pub const DEFAULT_TOLERANCE: f64 = 1e-6;
 /// Length of a tendon at hole (radius, angle) inside one segment, and its gradient with respect
 /// to (κx, κy) of that segment.
 #[inline]
-fn passage(seg: &Segment, arc: &Arc, radius: f64, angle: f64) -> (f64, [f64; 2]) {
-    let (sb, cb) = angle.sin_cos();
+fn passage(seg: &Segment, arc: &Arc, radius: f64, (cb, sb): (f64, f64)) -> (f64, [f64; 2]) {
     let l = seg.length;
     let u = arc.kx * cb + arc.ky * sb;
     match seg.disks {
@@ -98,8 +97,8 @@ impl Robot {
             };
             for i in owners {
                 let owner = &segs[i];
-                for (j, &beta) in owner.tendon_angles.iter().enumerate() {
-                    let (len, _) = passage(seg, &arc, owner.tendon_radius, beta);
+                for (j, &dir) in owner.tendon_directions().iter().enumerate() {
+                    let (len, _) = passage(seg, &arc, owner.tendon_radius, dir);
                     if len <= 0.0 {
                         return Err(Error::Domain {
                             arg: "q",
@@ -140,8 +139,8 @@ impl Robot {
             };
             for i in owners {
                 let owner = &segs[i];
-                for (j, &beta) in owner.tendon_angles.iter().enumerate() {
-                    let (_, d) = passage(seg, &arc, owner.tendon_radius, beta);
+                for (j, &dir) in owner.tendon_directions().iter().enumerate() {
+                    let (_, d) = passage(seg, &arc, owner.tendon_radius, dir);
                     let d = to_coords(d, &arc, coords);
                     let row = self.tendon_range(i).start + j;
                     out[row * ncol + 2 * k] = d[0];
@@ -217,8 +216,8 @@ impl Robot {
                 (a - expected_a).abs()
             )));
         }
-        for (j, &beta) in seg.tendon_angles.iter().enumerate() {
-            let fit = a - b * beta.cos() - c * beta.sin();
+        for (j, &(cb, sb)) in seg.tendon_directions().iter().enumerate() {
+            let fit = a - b * cb - c * sb;
             if (own[j] - fit).abs() > tol {
                 return Err(infeasible(format!(
                     "tendon {} is {:.3e} m off the constant-curvature fit of the others \
@@ -344,8 +343,8 @@ impl Robot {
                         Coordinates::Curvature,
                         seg.length,
                     );
-                    for (j, &beta) in segs[i].tendon_angles.iter().enumerate() {
-                        let (len, d) = passage(seg, &arc, segs[i].tendon_radius, beta);
+                    for (j, &dir) in segs[i].tendon_directions().iter().enumerate() {
+                        let (len, d) = passage(seg, &arc, segs[i].tendon_radius, dir);
                         own[j] -= len;
                         d_prox[(j, 2 * k)] = d[0];
                         d_prox[(j, 2 * k + 1)] = d[1];

@@ -366,7 +366,7 @@ def _planar_arc(length: float, kappa: float) -> Tuple[np.ndarray, np.ndarray]:
     """E(κ) = exp(ξ̂_inp ℓ) (eq 7, 13, 15) and dE/dκ, both 4 × 4, bending in the x–z plane.
 
     R = Ry(t), p = ℓ·[(1 − cos t)/t, 0, sinc t]; dR/dκ = ℓ·Ry′(t),
-    dp/dκ = ℓ²·[g′(t), 0, sinc′(t)] with g(t) = (1 − cos t)/t = sin²(t/2)/(t/2)/2 … in the robust
+    dp/dκ = ℓ²·[g′(t), 0, sinc′(t)] with g(t) = (1 − cos t)/t = sin²(t/2)/(t/2), in the robust
     forms g′(t) = ½ sinc(t/2)(2 cos(t/2) − sinc(t/2)) and sinc′(t) = t·(sinc′(t)/t).
     """
     t = kappa * length
