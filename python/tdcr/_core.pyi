@@ -1,0 +1,169 @@
+"""Type stubs of the compiled core ``tdcr._core`` (import from ``tdcr``). Units are SI."""
+from typing import Literal, Optional, Sequence, Tuple, TypeVar, Union
+
+import numpy as np
+import numpy.typing as npt
+
+ArrayLike = npt.ArrayLike
+Array = npt.NDArray[np.float64]
+Coordinates = Literal["kappa_phi", "curvature"]
+Convention = Literal["torsion_free", "paper"]
+Kind = Literal["hybrid", "spatial", "body"]
+Reference = Literal["segment", "base"]
+_R = TypeVar("_R", bound="Robot")
+
+DEFAULT_TOLERANCE: float
+"""Default relative tolerance (of the segment length) of ``configuration``: 1e-6."""
+
+class Segment:
+    """One constant-curvature segment of a tendon-driven continuum robot (SI units).
+
+    ``length`` ℓ (m, inextensible) and ``tendon_radius`` R (m) are positive;
+    ``tendon_angles`` are n ≥ 3 distinct hole angles β_j (rad, from x about z; default the
+    paper's eq (18) placement 3π/2, 5π/6, π/6); ``disks`` spacer disks switch the tendon law
+    to straight chords (ERRATA E7); ``radius`` (m) is the outer radius for collision checks;
+    ``max_curvature`` (1/m) bounds |κ| for the planner.
+    """
+
+    def __init__(
+        self,
+        length: float,
+        tendon_radius: float,
+        tendon_angles: Optional[ArrayLike] = None,
+        disks: Optional[int] = None,
+        radius: Optional[float] = None,
+        max_curvature: Optional[float] = None,
+    ) -> None: ...
+    @property
+    def length(self) -> float:
+        """Backbone arc length ℓ (m)."""
+    @property
+    def tendon_radius(self) -> float:
+        """Tendon hole radius R (m)."""
+    @property
+    def tendon_angles(self) -> Tuple[float, ...]:
+        """Hole angles β_j (rad)."""
+    @property
+    def disks(self) -> Optional[int]:
+        """Number of spacer disks, or None for continuous arcs."""
+    @property
+    def radius(self) -> Optional[float]:
+        """Outer radius (m) for collision checks, or None."""
+    @property
+    def max_curvature(self) -> Optional[float]:
+        """Largest |κ| (1/m) the planner may command, or None."""
+    @property
+    def n_tendons(self) -> int:
+        """Number of tendons ending in this segment."""
+
+class Robot:
+    """An m-segment tendon-driven continuum robot with piecewise constant curvature.
+
+    Immutable; every method takes q explicitly: q = [κ1, φ1, κ2, φ2, …] (1/m, rad) or, with
+    ``coordinates="curvature"``, [κx1, κy1, …] (1/m). A leading axis is a batch (GIL
+    released, rayon), identical to a loop of single calls.
+    """
+
+    def __init__(self, segments: Sequence[Segment], convention: Convention = "torsion_free") -> None: ...
+    @classmethod
+    def uniform(
+        cls: type[_R],
+        n_segments: int,
+        length: float,
+        tendon_radius: float,
+        *,
+        convention: Convention = "torsion_free",
+        tendon_angles: Optional[ArrayLike] = None,
+        disks: Optional[int] = None,
+        radius: Optional[float] = None,
+        max_curvature: Optional[float] = None,
+    ) -> _R:
+        """A robot of ``n_segments`` identical segments (arguments as for Segment)."""
+    @property
+    def segments(self) -> Tuple[Segment, ...]:
+        """The segments, base first."""
+    @property
+    def n_segments(self) -> int:
+        """Number of segments m."""
+    @property
+    def n_config(self) -> int:
+        """Length of q: 2m."""
+    @property
+    def n_tendons(self) -> int:
+        """Total number of tendons; segment 1's come first."""
+    @property
+    def convention(self) -> Convention:
+        """Frame convention: "torsion_free" or "paper" (ERRATA E17)."""
+    @property
+    def total_length(self) -> float:
+        """Sum of the segment lengths (m)."""
+    def forward(self, q: ArrayLike, *, coordinates: Coordinates = "kappa_phi") -> Array:
+        """Frames Σ0 … Σm, shape (m+1, 4, 4) (or (N, m+1, 4, 4)); translations in m (eq 16)."""
+    def backbone(
+        self, q: ArrayLike, points_per_segment: int = 20, *, coordinates: Coordinates = "kappa_phi"
+    ) -> Array:
+        """Backbone points (m·points_per_segment + 1, 3) in m, base first."""
+    def frame_at(self, q: ArrayLike, s: float, *, coordinates: Coordinates = "kappa_phi") -> Array:
+        """The (4, 4) frame at arc length ``s`` (m) from the base."""
+    def disk_frames(
+        self,
+        q: ArrayLike,
+        disks_per_segment: Optional[int] = None,
+        *,
+        coordinates: Coordinates = "kappa_phi",
+    ) -> Array:
+        """Frames (1 + Σn_i, 4, 4) of the discrete disk chain (torsion-free robots only)."""
+    def jacobian(
+        self,
+        q: ArrayLike,
+        point: Optional[int] = None,
+        *,
+        s: Optional[float] = None,
+        kind: Kind = "hybrid",
+        coordinates: Coordinates = "kappa_phi",
+    ) -> Array:
+        """(6, 2m) Jacobian, rows [v; ω] (m/s, rad/s per unit rate of q), of frame ``point``
+        (default the tip) or of the frame at arc length ``s``."""
+    def tendon_lengths(
+        self, q: ArrayLike, reference: Reference = "segment", *, coordinates: Coordinates = "kappa_phi"
+    ) -> Array:
+        """Tendon lengths (n_tendons,) in m, inside their own segment or from the base."""
+    def tendon_length_jacobian(
+        self, q: ArrayLike, reference: Reference = "segment", *, coordinates: Coordinates = "kappa_phi"
+    ) -> Array:
+        """∂(tendon lengths)/∂q, (n_tendons, 2m) (ERRATA E19)."""
+    def configuration(
+        self,
+        lengths: ArrayLike,
+        reference: Reference = "segment",
+        *,
+        coordinates: Coordinates = "kappa_phi",
+        tolerance: float = ...,
+    ) -> Array:
+        """The configuration (2m,) producing tendon ``lengths`` (m); ValueError if infeasible."""
+    def actuation_jacobian(
+        self,
+        lengths: ArrayLike,
+        reference: Reference = "segment",
+        *,
+        coordinates: Coordinates = "kappa_phi",
+        tolerance: float = ...,
+    ) -> Array:
+        """∂q/∂(tendon lengths), (2m, n_tendons): eq (50)–(51) corrected (ERRATA E13)."""
+    def tendon_jacobian(
+        self,
+        lengths: ArrayLike,
+        point: Optional[int] = None,
+        *,
+        s: Optional[float] = None,
+        kind: Kind = "hybrid",
+        reference: Reference = "segment",
+        tolerance: float = ...,
+    ) -> Array:
+        """(6, n_tendons) map from tendon velocities (m/s) to the twist of a point (eq 53, 55)."""
+
+def to_curvature(q: ArrayLike) -> Array:
+    """[κ1, φ1, …] → [κx1, κy1, …] (1/m); shape (2m,) or (N, 2m)."""
+
+def to_kappa_phi(q: ArrayLike) -> Array:
+    """[κx1, κy1, …] → [κ1, φ1, …] with κ ≥ 0 and φ = 0 at κ = 0."""
