@@ -20,6 +20,10 @@ use std::f64::consts::PI;
 /// Default relative tolerance of `configuration` on the inextensibility check.
 pub const DEFAULT_TOLERANCE: f64 = 1e-6;
 
+/// κ·R at or below which `configuration` in (κ, φ) reports a straight segment: the lengths
+/// determine φ only to about log10(1/(κR)) digits (ERRATA C.5).
+pub const STRAIGHT_BELOW: f64 = 1e-12;
+
 /// Length of a tendon at hole (radius, angle) inside one segment, and its gradient with respect
 /// to (κx, κy) of that segment.
 #[inline]
@@ -394,8 +398,15 @@ impl Robot {
                 }
                 Coordinates::KappaPhi => {
                     let kappa = kx.hypot(ky);
-                    q_out[2 * i] = kappa;
-                    q_out[2 * i + 1] = if kappa > 0.0 { ky.atan2(kx) } else { 0.0 };
+                    // Below round-off level (κR ≤ 1e-12) the bending direction is noise:
+                    // report a straight segment with φ = 0 (ERRATA E4, C.5).
+                    if kappa * segs[i].tendon_radius <= STRAIGHT_BELOW {
+                        q_out[2 * i] = 0.0;
+                        q_out[2 * i + 1] = 0.0;
+                    } else {
+                        q_out[2 * i] = kappa;
+                        q_out[2 * i + 1] = ky.atan2(kx);
+                    }
                 }
             }
         }
@@ -403,7 +414,9 @@ impl Robot {
             for i in 0..m {
                 let (kx, ky) = (qc[2 * i], qc[2 * i + 1]);
                 let k2 = kx * kx + ky * ky;
-                if coords == Coordinates::KappaPhi && k2 == 0.0 {
+                if coords == Coordinates::KappaPhi
+                    && k2.sqrt() * segs[i].tendon_radius <= STRAIGHT_BELOW
+                {
                     return Err(Error::Domain {
                         arg: "lengths",
                         reason: format!(

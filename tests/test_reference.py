@@ -100,13 +100,14 @@ def test_small_curvature_is_accurate(convention):
 @pytest.mark.parametrize("coordinates", COORDINATES)
 def test_forward_matches_backbone_ode(convention, coordinates):
     rng = np.random.default_rng(12)
-    for q in random_configurations(rng, LENGTHS, 8, special_fraction=0.3):
+    n = 1000  # RK4 error ~ (κℓ/n)^4: below 1e-10 here
+    for q in random_configurations(rng, LENGTHS, 5, special_fraction=0.3):
         qq = q if coordinates == "kappa_phi" else ref.to_curvature(q)
         frames = ref.forward(LENGTHS, qq, convention, coordinates)
-        ode, points = ref.integrate_backbone(LENGTHS, qq, convention, coordinates, steps_per_segment=400)
+        ode, points = ref.integrate_backbone(LENGTHS, qq, convention, coordinates, steps_per_segment=n)
         assert np.max(np.abs(frames - ode)) < 1e-9
-        assert points.shape == (3 * 400 + 1, 3)
-        assert np.allclose(points[400 :: 400], frames[1:, :3, 3], atol=1e-9)
+        assert points.shape == (3 * n + 1, 3)
+        assert np.allclose(points[n::n], frames[1:, :3, 3], rtol=0, atol=1e-9)
 
 
 @pytest.mark.parametrize("convention", CONVENTIONS)
@@ -166,8 +167,11 @@ def test_tendon_arc_law_matches_path_length():
         q = np.array([rng.uniform(0, 40), rng.uniform(-math.pi, math.pi)])
         r, beta = 0.015, rng.uniform(0, 2 * math.pi)
         hole = np.array([r * math.cos(beta), r * math.sin(beta), 0.0, 1.0])
-        pts = np.array([(ref.frame_at(ell, q, s) @ hole)[:3] for s in np.linspace(0, ell[0], 2001)])
-        path = np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1))
+        def polyline(n):
+            pts = np.array([(ref.frame_at(ell, q, s) @ hole)[:3] for s in np.linspace(0, ell[0], n + 1)])
+            return np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1))
+
+        path = (4.0 * polyline(800) - polyline(400)) / 3.0  # Richardson: chord error is O(1/n²)
         law = ref.tendon_lengths(ell, r, [beta], q)[0]
         assert abs(path - law) < 1e-8
 

@@ -1,0 +1,1125 @@
+"""Compare tdcr against a MuJoCo disk-chain model of the same robot (the ``tdcr[mujoco]`` extra).
+
+The model is written by :func:`tdcr.mjcf.to_mjcf` (see there for the model and the element
+names). This module needs the MuJoCo Python bindings, ``mujoco>=4,<5``, and imports them only
+when a function needs them; without them it raises ``ImportError`` telling you to
+``pip install 'tdcr[mujoco]'``.
+
+* :func:`solve_equilibrium`: MuJoCo's static equilibrium,
+  ``qfrc_actuator + qfrc_passive − qfrc_bias = 0`` at ``qvel = 0``, by Newton's method with a
+  coloured finite-difference Jacobian, falling back to a damped simulation to rest. Results are
+  accepted only when ``‖f‖∞`` is tiny, the equilibrium is stable and MuJoCo raised no warning.
+* :class:`MujocoChain`: a compiled model of a robot, for repeated, warm-started comparisons.
+* :func:`compare`: one comparison, returned as a frozen :class:`ComparisonReport`.
+* :func:`plot_comparison`: overlay of the tdcr backbone and the MuJoCo disks (matplotlib).
+
+Frames. MuJoCo disks are physical, torsion-free frames. For a robot in the paper convention
+(ERRATA E17), the configuration q = [κ_i, φ_i] is mapped to the physical bending directions
+ψ_i = φ_1 + … + φ_i before it drives MuJoCo, and recovered configurations are mapped back; the
+paper frames then differ from the disks by the roll Rz(ψ_m), which shows as tip rotation error.
+
+Units are SI: m, 1/m, rad, N, N·m, s.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from .mjcf import DEFAULT_BENDING_STIFFNESS, _per_segment, disk_counts, to_mjcf
+
+__all__ = [
+    "EquilibriumResult",
+    "ComparisonReport",
+    "MujocoChain",
+    "solve_equilibrium",
+    "compare",
+    "plot_comparison",
+    "import_mujoco",
+]
+
+_INSTALL_HINT = "pip install 'tdcr[mujoco]'"
+
+
+def import_mujoco() -> Any:
+    """Imports and returns the :mod:`mujoco` module, checking that it is version 4.x.
+
+    Raises:
+        ImportError: mujoco is missing or not ``>=4,<5``; the message says how to install it.
+    """
+    try:
+        import mujoco  # noqa: PLC0415 (lazy on purpose)
+    except ImportError as exc:  # pragma: no cover - exercised by monkeypatching in tests
+        raise ImportError(
+            "tdcr.mujoco needs the MuJoCo Python bindings (mujoco>=4,<5), which are not "
+            f"installed: {_INSTALL_HINT}"
+        ) from exc
+    version = getattr(mujoco, "__version__", "0")
+    try:
+        major = int(str(version).split(".")[0])
+    except ValueError:
+        major = -1
+    if major != 4:
+        raise ImportError(
+            f"tdcr.mujoco needs mujoco>=4,<5, found mujoco {version}: {_INSTALL_HINT}"
+        )
+    return mujoco
+
+
+def _readonly(a: Any) -> np.ndarray:
+    arr = np.array(a, dtype=np.float64, copy=True)
+    arr.setflags(write=False)
+    return arr
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    """Angles wrapped to [−π, π)."""
+    return (np.asarray(a) + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _rotation_angle(ra: np.ndarray, rb: np.ndarray) -> float:
+    """Angle (rad) of the rotation raᵀ·rb, accurate near 0 and π."""
+    r = ra.T @ rb
+    s = 0.5 * math.sqrt(
+        (r[2, 1] - r[1, 2]) ** 2 + (r[0, 2] - r[2, 0]) ** 2 + (r[1, 0] - r[0, 1]) ** 2
+    )
+    c = 0.5 * (np.trace(r) - 1.0)
+    return float(math.atan2(s, c))
+
+
+# --------------------------------------------------------------------------------------------
+# Equilibrium solver
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class EquilibriumResult:
+    """Outcome of :func:`solve_equilibrium`.
+
+    Attributes:
+        converged: True only if ``residual ≤ tolerance``, the equilibrium is stable
+            (``min_stiffness > 0``) and MuJoCo raised no warning during the solve.
+        reason: why it converged or not, in words.
+        method: ``"newton"``, ``"simulation+newton"``, or ``"none"`` (rejected up front).
+        residual: ‖qfrc_actuator + qfrc_passive − qfrc_bias‖∞ at qvel = 0 (N·m) at ``qpos``.
+        tolerance: the acceptance threshold on ``residual`` (N·m).
+        iterations: Newton iterations, all phases.
+        forward_calls: ``mj_forward`` calls made by the solver (simulation steps not counted).
+        simulation_steps: ``mj_step`` calls of the fallback simulation.
+        min_stiffness: smallest eigenvalue of the symmetrised stiffness −∂f/∂q (N·m/rad) at the
+            final point; NaN if not computed. Negative: an unstable (buckling) equilibrium.
+        warnings: names of MuJoCo warnings raised during the solve (e.g. ``"mjWARN_BADQACC"``;
+            MuJoCo then resets mjData to qpos0, which is never accepted as converged).
+        solve_time: wall time of the solve (s).
+        qpos: the final qpos (read-only copy).
+    """
+
+    converged: bool
+    reason: str
+    method: str
+    residual: float
+    tolerance: float
+    iterations: int
+    forward_calls: int
+    simulation_steps: int
+    min_stiffness: float
+    warnings: Tuple[str, ...]
+    solve_time: float
+    qpos: np.ndarray
+
+
+class _Fail(Exception):
+    """Internal: the solve cannot continue (reason in args[0])."""
+
+
+class _Solver:
+    """State shared by the Newton and simulation phases of one solve."""
+
+    def __init__(self, mj: Any, model: Any, data: Any, *, rtol: float, atol: float, eps: float,
+                 time_limit: float, jacobian: str) -> None:
+        self.mj, self.m, self.d = mj, model, data
+        self.rtol, self.atol, self.eps = rtol, atol, eps
+        self.t0 = time.perf_counter()
+        self.deadline = self.t0 + time_limit
+        self.time_limit = time_limit
+        self.nforward = 0
+        self.iterations = 0
+        self.nsteps = 0
+        m = model
+        self.nv = m.nv
+        self.warn_names = [w for w in dir(mj.mjtWarning) if w.startswith("mjWARN_")]
+        self.warn_ids = [int(getattr(mj.mjtWarning, w)) for w in self.warn_names]
+        self.warn0 = self._warn_counts()
+        # ball joints → 3 colours; any other joint type breaks the colouring
+        jtype = np.asarray(m.jnt_type)
+        all_ball = bool(np.all(jtype == int(mj.mjtJoint.mjJNT_BALL))) and m.njnt > 0
+        gravity_on = bool(np.any(np.asarray(m.opt.gravity) != 0.0)) and not (
+            int(m.opt.disableflags) & int(mj.mjtDisableBit.mjDSBL_GRAVITY)
+        )
+        if jacobian == "auto":
+            jacobian = "coloured" if (all_ball and not gravity_on) else "dense"
+        if jacobian == "coloured" and not all_ball:
+            raise ValueError("jacobian='coloured' needs a model whose joints are all ball joints")
+        if jacobian not in ("coloured", "dense"):
+            raise ValueError(f"jacobian: expected 'auto', 'coloured' or 'dense', got {jacobian!r}")
+        self.jacobian = jacobian
+        if all_ball:
+            self.dofadr = np.asarray(m.jnt_dofadr, dtype=np.int64)
+        # tendon Jacobian layout (sparse, fixed at compile time since MuJoCo 3.6)
+        nten = m.ntendon
+        self.nten = nten
+        if nten:
+            rownnz = np.asarray(m.ten_J_rownnz, dtype=np.int64)
+            rowadr = np.asarray(m.ten_J_rowadr, dtype=np.int64)
+            idx = np.concatenate([rowadr[t] + np.arange(rownnz[t]) for t in range(nten)])
+            self.tj_idx = idx
+            self.tj_rows = np.repeat(np.arange(nten), rownnz)
+            self.tj_cols = np.asarray(m.ten_J_colind, dtype=np.int64)[idx]
+        # actuators on tendons: force → tendon-space force w_t = Σ gear·force, and ∂w/∂L
+        trn_tendon = int(mj.mjtTrn.mjTRN_TENDON)
+        self.act_ten = []  # (actuator id, tendon id, gear, dforce/dlength)
+        for a in range(m.nu):
+            if int(m.actuator_trntype[a]) != trn_tendon:
+                continue
+            gear = float(m.actuator_gear[a, 0])
+            dfdl = 0.0
+            if int(m.actuator_biastype[a]) == int(mj.mjtBias.mjBIAS_AFFINE):
+                dfdl = float(m.actuator_biasprm[a, 1])
+            self.act_ten.append((a, int(m.actuator_trnid[a, 0]), gear, dfdl))
+        self.has_coupling = any(x[3] != 0.0 for x in self.act_ten)
+        other = m.nu - len(self.act_ten)
+        if other and jacobian == "coloured":
+            # non-tendon actuators: fall back to a dense Jacobian, which makes no assumption
+            self.jacobian = "dense"
+
+    # -- MuJoCo access ------------------------------------------------------------------------
+    def _warn_counts(self) -> List[int]:
+        return [int(self.d.warning[i].number) for i in self.warn_ids]
+
+    def new_warnings(self) -> Tuple[str, ...]:
+        now = self._warn_counts()
+        return tuple(n for n, a, b in zip(self.warn_names, self.warn0, now) if b > a)
+
+    def check_time(self, what: str) -> None:
+        if time.perf_counter() > self.deadline:
+            raise _Fail(f"time limit of {self.time_limit:g} s reached during {what}")
+
+    def evaluate(self, qpos: np.ndarray) -> None:
+        """Evaluates the forces at qpos, qvel = 0: the position stages that the statics need
+        (kinematics, com, tendons, transmission), velocity stage (passive forces, bias) and
+        actuation; the mass matrix and the constraint solve are skipped."""
+        mj, m, d = self.mj, self.m, self.d
+        d.qpos[:] = qpos
+        d.qvel[:] = 0.0
+        mj.mj_kinematics(m, d)
+        mj.mj_comPos(m, d)
+        mj.mj_tendon(m, d)
+        mj.mj_transmission(m, d)
+        mj.mj_fwdVelocity(m, d)
+        mj.mj_fwdActuation(m, d)
+        self.nforward += 1
+
+    def force(self) -> np.ndarray:
+        d = self.d
+        return np.asarray(d.qfrc_actuator) + np.asarray(d.qfrc_passive) - np.asarray(d.qfrc_bias)
+
+    def scale(self) -> float:
+        d = self.d
+        return float(max(np.max(np.abs(d.qfrc_actuator), initial=0.0),
+                         np.max(np.abs(d.qfrc_passive), initial=0.0),
+                         np.max(np.abs(d.qfrc_bias), initial=0.0)))
+
+    def tolerance(self) -> float:
+        return self.atol + self.rtol * self.scale()
+
+    def tendon_weights(self) -> np.ndarray:
+        w = np.zeros(self.nten)
+        f = np.asarray(self.d.actuator_force)
+        for a, t, gear, _ in self.act_ten:
+            w[t] += gear * f[a]
+        return w
+
+    def tendon_jacobian(self) -> np.ndarray:
+        jt = np.zeros((self.nten, self.nv))
+        if self.nten:
+            jt[self.tj_rows, self.tj_cols] = np.asarray(self.d.ten_J)[self.tj_idx]
+        return jt
+
+    def frozen_force(self, w0: np.ndarray) -> np.ndarray:
+        """f with the tendon forces held at w0: f − ten_Jᵀ·(w − w0). Equal to f for motors."""
+        f = self.force()
+        if self.nten and self.has_coupling:
+            dw = self.tendon_weights() - w0
+            vals = np.asarray(self.d.ten_J)[self.tj_idx] * dw[self.tj_rows]
+            f = f - np.bincount(self.tj_cols, weights=vals, minlength=self.nv)
+        return f
+
+    def coupling(self) -> Optional[np.ndarray]:
+        """ten_Jᵀ·diag(∂w/∂L)·ten_J for the unsaturated length-dependent actuators."""
+        if not self.has_coupling:
+            return None
+        m, d = self.m, self.d
+        jt = self.tendon_jacobian()
+        diag = np.zeros(self.nten)
+        force = np.asarray(d.actuator_force)
+        for a, t, gear, dfdl in self.act_ten:
+            if dfdl == 0.0:
+                continue
+            if int(m.actuator_forcelimited[a]):
+                lo, hi = m.actuator_forcerange[a]
+                f = force[a]
+                if f <= lo or f >= hi:
+                    continue  # saturated: the force no longer depends on the length
+            diag[t] += gear * gear * dfdl
+        return jt.T @ (diag[:, None] * jt)
+
+    # -- Jacobian -----------------------------------------------------------------------------
+    def jacobian_at(self, qpos: np.ndarray, *, evaluated: bool = False) -> Tuple[np.ndarray, Optional[np.ndarray]]:
+        """Returns (A, blocks): A = ∂f/∂v (nv × nv) at qpos, blocks (njnt, 3, 3) in the
+        coloured mode without coupling (else None). ``evaluated``: mjData already holds qpos.
+        Leaves mjData at the last perturbed point."""
+        mj, m = self.mj, self.m
+        eps = self.eps
+        if not evaluated:
+            self.evaluate(qpos)
+        w0 = self.tendon_weights()
+        f0 = self.force()
+        coup = self.coupling()
+        nv = self.nv
+        if self.jacobian == "coloured":
+            nj = m.njnt
+            blocks = np.empty((nj, 3, 3))
+            for c in range(3):
+                dv = np.zeros(nv)
+                dv[self.dofadr + c] = eps
+                qp = qpos.copy()
+                mj.mj_integratePos(m, qp, dv, 1.0)
+                self.evaluate(qp)
+                col = (self.frozen_force(w0) - f0) / eps
+                blocks[:, :, c] = col.reshape(nj, 3)
+            a = np.zeros((nv, nv))
+            for j in range(nj):
+                s = self.dofadr[j]
+                a[s:s + 3, s:s + 3] = blocks[j]
+        else:
+            blocks = None
+            a = np.empty((nv, nv))
+            for c in range(nv):
+                dv = np.zeros(nv)
+                dv[c] = eps
+                qp = qpos.copy()
+                mj.mj_integratePos(m, qp, dv, 1.0)
+                self.evaluate(qp)
+                a[:, c] = (self.frozen_force(w0) - f0) / eps
+                if c % 16 == 15:
+                    self.check_time("the finite-difference Jacobian")
+        if coup is not None:
+            a = a + coup
+            blocks = None
+        return a, blocks
+
+    @staticmethod
+    def min_stiffness(a: np.ndarray, blocks: Optional[np.ndarray]) -> Tuple[float, float]:
+        """(smallest, largest |.|) eigenvalue of the symmetrised stiffness −(A + Aᵀ)/2."""
+        if blocks is not None:
+            k = -0.5 * (blocks + np.swapaxes(blocks, 1, 2))
+            ev = np.linalg.eigvalsh(k)
+        else:
+            ev = np.linalg.eigvalsh(-0.5 * (a + a.T))
+        return float(ev.min()), float(np.abs(ev).max())
+
+    # -- Newton -------------------------------------------------------------------------------
+    def newton(self, qpos: np.ndarray, max_iter: int, max_step: float) -> Tuple[bool, np.ndarray, str, float]:
+        """Newton's method from qpos. Returns (converged, qpos, reason, min_stiffness)."""
+        mj, m = self.mj, self.m
+        q = np.array(qpos, dtype=np.float64)
+        self.evaluate(q)
+        f = self.force()
+        if not np.all(np.isfinite(f)):
+            return False, q, "non-finite generalized force at the initial pose", math.nan
+        jac: Optional[Tuple[np.ndarray, Optional[np.ndarray]]] = None
+        last_step = math.inf
+        for it in range(max_iter + 1):
+            self.check_time("Newton's method")
+            tol = self.tolerance()
+            r = float(np.max(np.abs(f), initial=0.0))
+            if r <= tol:
+                if jac is None or last_step > 1e-3:
+                    jac = self.jacobian_at(q, evaluated=True)
+                    last_step = 0.0
+                kmin, kmax = self.min_stiffness(*jac)
+                if last_step > 0.0 and kmin < 1e-2 * kmax:
+                    # close to the stability margin: re-take the Jacobian at the solution
+                    self.evaluate(q)
+                    jac = self.jacobian_at(q, evaluated=True)
+                    kmin, kmax = self.min_stiffness(*jac)
+                if not kmin > 1e-6 * max(kmax, 1e-300):
+                    return (False, q,
+                            f"unstable equilibrium: the stiffness −∂f/∂q has eigenvalue "
+                            f"{kmin:.3e} N·m/rad ≤ 0 (largest {kmax:.3e}); the chain buckles "
+                            f"under this actuation", kmin)
+                return True, q, f"Newton converged in {it} iterations (‖f‖∞ = {r:.2e} ≤ {tol:.2e} N·m)", kmin
+            if it == max_iter:
+                break
+            self.iterations += 1
+            jac = self.jacobian_at(q, evaluated=True)
+            a, blocks = jac
+            try:
+                if blocks is not None:
+                    dv = np.linalg.solve(blocks, -f.reshape(-1, 3, 1)).reshape(-1)
+                else:
+                    dv = np.linalg.solve(a, -f)
+            except np.linalg.LinAlgError:
+                return False, q, "singular stiffness matrix in Newton's method", math.nan
+            if not np.all(np.isfinite(dv)):
+                return False, q, "non-finite Newton step (singular stiffness)", math.nan
+            # limit the rotation of any joint per iteration
+            big = float(np.max(np.abs(dv)))
+            if big > max_step:
+                dv *= max_step / big
+            # backtracking on ‖f‖₂
+            n0 = float(np.linalg.norm(f))
+            alpha = 1.0
+            accepted = False
+            for _ in range(12):
+                qt = q.copy()
+                mj.mj_integratePos(m, qt, alpha * dv, 1.0)
+                self.evaluate(qt)
+                ft = self.force()
+                if np.all(np.isfinite(ft)) and float(np.linalg.norm(ft)) < (1.0 - 1e-4 * alpha) * n0:
+                    accepted = True
+                    break
+                alpha *= 0.5
+            if not accepted:
+                self.evaluate(q)
+                return False, q, f"Newton's line search failed at ‖f‖∞ = {r:.3e} N·m", math.nan
+            q, f = qt, ft
+            last_step = alpha * float(np.max(np.abs(dv)))
+        r = float(np.max(np.abs(f), initial=0.0))
+        return False, q, f"Newton did not converge in {max_iter} iterations (‖f‖∞ = {r:.3e} N·m)", math.nan
+
+    # -- damped simulation --------------------------------------------------------------------
+    def simulate(self, qpos: np.ndarray, *, max_steps: int, tune: bool) -> Tuple[np.ndarray, str]:
+        """Damped simulation from qpos at rest until it comes to rest. Returns (qpos, note).
+        Raises _Fail on a MuJoCo warning/reset, non-finite state, or limits."""
+        mj, m, d = self.mj, self.m, self.d
+        saved = (np.array(m.dof_damping), np.array(m.dof_armature), float(m.opt.timestep),
+                 int(m.opt.integrator))
+        try:
+            if tune:
+                a, _ = self.jacobian_at(np.asarray(qpos, dtype=np.float64))
+                stiff = np.maximum(np.sum(np.abs(a), axis=1), 1e-12)
+                dt = 1e-3
+                d.qpos[:] = qpos
+                d.qvel[:] = 0.0
+                mj.mj_forward(m, d)
+                full = np.zeros((m.nv, m.nv))
+                mj.mj_fullM(m, d, full)
+                arm = np.maximum(stiff * (dt / 0.2) ** 2 - np.diag(full), 0.0)
+                m.dof_armature[:] = saved[1] + arm
+                m.dof_damping[:] = 2.0 * np.sqrt(stiff * (np.diag(full) + arm))
+                m.opt.timestep = dt
+                m.opt.integrator = int(mj.mjtIntegrator.mjINT_IMPLICITFAST)
+            d.qpos[:] = qpos
+            d.qvel[:] = 0.0
+            d.time = 0.0
+            mj.mj_forward(m, d)
+            chunk = 50
+            t_prev = 0.0
+            vtol = 1e-7
+            while self.nsteps < max_steps:
+                self.check_time("the damped simulation")
+                n = min(chunk, max_steps - self.nsteps)
+                mj.mj_step(m, d, n)
+                self.nsteps += n
+                warned = self.new_warnings()
+                if warned:
+                    raise _Fail(
+                        f"MuJoCo raised {', '.join(warned)} during the damped simulation: it reset "
+                        f"mjData to qpos0 at rest, which is not an equilibrium of this actuation "
+                        f"(false rest detected and rejected)")
+                if d.time < t_prev:
+                    raise _Fail("mjData was reset during the damped simulation (time went back)")
+                t_prev = float(d.time)
+                if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+                    raise _Fail("non-finite state in the damped simulation")
+                if float(np.max(np.abs(d.qvel), initial=0.0)) < vtol:
+                    return np.array(d.qpos), f"came to rest after {self.nsteps} steps"
+            raise _Fail(f"the damped simulation did not come to rest in {max_steps} steps")
+        finally:
+            m.dof_damping[:] = saved[0]
+            m.dof_armature[:] = saved[1]
+            m.opt.timestep = saved[2]
+            m.opt.integrator = saved[3]
+
+
+def solve_equilibrium(
+    model: Any,
+    data: Any,
+    qpos: Optional[np.ndarray] = None,
+    *,
+    method: str = "auto",
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    max_iter: int = 50,
+    max_step: float = 0.5,
+    time_limit: float = 5.0,
+    max_steps: int = 20000,
+    tune_simulation: bool = True,
+    eps: float = 1e-7,
+    jacobian: str = "auto",
+) -> EquilibriumResult:
+    """Static equilibrium of a MuJoCo model at the controls already in ``data.ctrl``.
+
+    Solves ``f(q) = qfrc_actuator + qfrc_passive − qfrc_bias = 0`` at ``qvel = 0``.
+
+    * ``method="newton"``: Newton's method from ``qpos`` (default ``data.qpos``). The Jacobian
+      ∂f/∂q is taken by finite differences with the tendon forces frozen, plus the exact
+      coupling ``ten_Jᵀ·(∂w/∂L)·ten_J`` of length-dependent (servo) actuators. For a
+      :func:`tdcr.mjcf.to_mjcf` chain without gravity each tendon chord spans one ball joint,
+      so that Jacobian is block-diagonal and three coloured perturbations give it exactly
+      (``jacobian="coloured"``: ~4 ``mj_forward`` per iteration); otherwise every column is
+      perturbed (``"dense"``).
+    * ``method="simulate"``: a damped simulation to rest, then Newton to polish. With
+      ``tune_simulation`` (default) the solver picks its own timestep, armature and damping
+      (which do not change the statics) and restores the model afterwards; else it steps the
+      model as it is.
+    * ``method="auto"``: Newton, then the simulation if Newton fails to converge.
+
+    A result is ``converged`` only if ``‖f‖∞ ≤ atol + rtol·scale`` (scale: the largest
+    actuator, passive or bias force), the equilibrium is stable (the symmetrised stiffness
+    −∂f/∂q is positive definite) and MuJoCo raised no warning. MuJoCo silently resets mjData to
+    ``qpos0`` with ``qvel = 0`` when a simulation becomes unstable; that state looks at rest and
+    is detected and rejected. Iteration, step and wall-time limits bound the solve.
+
+    Args:
+        model, data: ``mujoco.MjModel`` and ``mujoco.MjData``; ``data.ctrl`` holds the input.
+        qpos: initial guess (``model.nq``,); default: the current ``data.qpos``.
+        method: ``"auto"``, ``"newton"`` or ``"simulate"``.
+        rtol, atol: acceptance tolerance on ‖f‖∞ (relative, absolute in N·m).
+        max_iter: Newton iterations per Newton phase.
+        max_step: largest change of one joint coordinate per Newton iteration (rad).
+        time_limit: wall-time limit of the whole solve (s).
+        max_steps: step limit of the simulation.
+        tune_simulation: let the simulation use its own stable, damped parameters.
+        eps: finite-difference step (rad).
+        jacobian: ``"auto"``, ``"coloured"`` or ``"dense"``.
+
+    Returns:
+        An :class:`EquilibriumResult`; ``data`` is left evaluated (``mj_forward``) at its
+        ``qpos`` with ``qvel = 0``.
+    """
+    mj = import_mujoco()
+    if method not in ("auto", "newton", "simulate"):
+        raise ValueError(f"method: expected 'auto', 'newton' or 'simulate', got {method!r}")
+    for name, val in (("rtol", rtol), ("atol", atol), ("time_limit", time_limit), ("eps", eps),
+                      ("max_step", max_step)):
+        if not (math.isfinite(val) and val > 0):
+            raise ValueError(f"{name}: must be finite and > 0, got {val!r}")
+    if qpos is None:
+        q0 = np.array(data.qpos, dtype=np.float64)
+    else:
+        q0 = np.array(qpos, dtype=np.float64).reshape(-1)
+        if q0.shape != (model.nq,):
+            raise ValueError(f"qpos: expected shape ({model.nq},), got {np.shape(qpos)}")
+    s = _Solver(mj, model, data, rtol=rtol, atol=atol, eps=eps, time_limit=time_limit,
+                jacobian=jacobian)
+
+    def result(ok: bool, reason: str, meth: str, q: np.ndarray, kmin: float) -> EquilibriumResult:
+        q = np.asarray(q, dtype=np.float64)
+        data.qpos[:] = q
+        data.qvel[:] = 0.0
+        mj.mj_forward(model, data)  # leave mjData fully evaluated at the result
+        s.nforward += 1
+        f = s.force()
+        r = float(np.max(np.abs(f), initial=0.0)) if np.all(np.isfinite(f)) else math.inf
+        tol = s.tolerance()
+        warned = s.new_warnings()
+        if ok and warned:
+            ok, reason = False, f"MuJoCo raised {', '.join(warned)}: {reason}"
+        if ok and not r <= tol:
+            ok, reason = False, f"residual ‖f‖∞ = {r:.3e} N·m above {tol:.3e}"
+        return EquilibriumResult(
+            converged=bool(ok), reason=reason, method=meth, residual=r, tolerance=tol,
+            iterations=s.iterations, forward_calls=s.nforward, simulation_steps=s.nsteps,
+            min_stiffness=float(kmin), warnings=warned,
+            solve_time=time.perf_counter() - s.t0, qpos=_readonly(q),
+        )
+
+    # a chain without stiffness has no isolated static equilibrium: say so up front
+    if model.njnt and np.any(np.asarray(model.jnt_stiffness) <= 0.0):
+        data.qpos[:] = q0
+        return result(False, "zero joint stiffness (bending_stiffness = 0): the chain has no "
+                             "stable static equilibrium", "none", q0, math.nan)
+    notes: List[str] = []
+    try:
+        if method in ("auto", "newton"):
+            ok, q, why, kmin = s.newton(q0, max_iter, max_step)
+            if ok or method == "newton" or why.startswith("unstable"):
+                return result(ok, why, "newton", q, kmin)
+            notes.append(why)
+        qs, note = s.simulate(q0, max_steps=max_steps, tune=tune_simulation)
+        ok, q, why, kmin = s.newton(qs, max_iter, max_step)
+        prefix = "; ".join(notes + [f"damped simulation {note}"])
+        return result(ok, f"{prefix}; then {why}", "simulation+newton", q, kmin)
+    except _Fail as exc:
+        reason = "; ".join(notes + [str(exc)])
+        return result(False, reason, "simulation+newton" if method != "newton" else "newton",
+                      np.array(data.qpos), math.nan)
+
+
+# --------------------------------------------------------------------------------------------
+# Geometry helpers
+# --------------------------------------------------------------------------------------------
+
+
+def _fit_matrix(angles: Sequence[float]) -> np.ndarray:
+    """Pseudo-inverse of M = [1, −cos β, −sin β] (3 × n): (a, b, c) = pinv(M)·L."""
+    b = np.asarray(angles, dtype=np.float64)
+    mat = np.stack([np.ones_like(b), -np.cos(b), -np.sin(b)], axis=1)
+    return np.linalg.pinv(mat)
+
+
+def _recover(lengths: np.ndarray, pinv: np.ndarray, radius: float, length: float,
+             disks: Optional[int]) -> Tuple[float, float]:
+    """(κ, φ) of one segment from its own tendons' lengths inside it.
+
+    Continuous law (disks None): eq (26) with atan2 (E4) and (31), homogeneous of degree 0, so
+    it returns κ′ = 2·tan(δ/2)/ds for disk chords. Disk law (E7): δ = 2·atan(κ′·ds/2), κ = δ/ds.
+    """
+    a, b, c = pinv @ lengths
+    kp = math.hypot(b, c) / (radius * a)
+    phi = math.atan2(c, b) if kp > 0.0 else 0.0
+    if disks is None:
+        return kp, phi
+    ds = length / disks
+    return 2.0 * math.atan(0.5 * kp * ds) / ds, phi
+
+
+def _circle_residual(points: np.ndarray) -> float:
+    """Largest distance (m) of the points from their best-fit circle (or line, if straight)."""
+    p = np.asarray(points, dtype=np.float64)
+    if len(p) < 3:
+        return 0.0
+    c0 = p.mean(axis=0)
+    x = p - c0
+    _, sv, vt = np.linalg.svd(x, full_matrices=False)
+    scale = max(sv[0], 1e-300)
+    if sv[1] <= 1e-12 * scale:  # collinear: a straight segment
+        u = vt[0]
+        return float(np.max(np.linalg.norm(x - np.outer(x @ u, u), axis=1)))
+    e1, e2, nrm = vt[0], vt[1], vt[2]
+    out = x @ nrm
+    u, v = x @ e1, x @ e2
+    # algebraic (Kåsa) fit u² + v² + D u + E v + F = 0, then geometric residual
+    amat = np.stack([u, v, np.ones_like(u)], axis=1)
+    rhs = -(u * u + v * v)
+    sol, *_ = np.linalg.lstsq(amat, rhs, rcond=None)
+    cu, cv = -0.5 * sol[0], -0.5 * sol[1]
+    r2 = cu * cu + cv * cv - sol[2]
+    if not r2 > 0:
+        return math.inf
+    rad = math.sqrt(r2)
+    inplane = np.hypot(u - cu, v - cv) - rad
+    return float(np.max(np.hypot(inplane, out)))
+
+
+def _to_physical(q: np.ndarray, convention: str) -> np.ndarray:
+    """q in the robot's convention → torsion-free (physical) [κ_i, ψ_i] (ERRATA E17)."""
+    q = np.asarray(q, dtype=np.float64).copy()
+    if convention == "paper":
+        q[1::2] = np.cumsum(q[1::2])
+    return q
+
+
+def _from_physical(qp: np.ndarray, convention: str) -> np.ndarray:
+    """Torsion-free [κ_i, ψ_i] → the robot's convention (paper: φ_i = ψ_i − ψ_{i−1})."""
+    q = np.asarray(qp, dtype=np.float64).copy()
+    if convention == "paper":
+        psi = q[1::2].copy()
+        q[1::2] = _wrap(np.diff(np.concatenate([[0.0], psi])))
+    else:
+        q[1::2] = _wrap(q[1::2])
+    return q
+
+
+# --------------------------------------------------------------------------------------------
+# Comparison
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ComparisonReport:
+    """One tdcr-vs-MuJoCo comparison (from :func:`compare` or :meth:`MujocoChain.compare`).
+
+    All arrays are read-only copies; configurations use the robot's convention and the layout
+    q = [κ1, φ1, κ2, φ2, …] (1/m, rad). Lengths in m, tensions in N, angles in rad.
+
+    Attributes:
+        mode: ``"tensions"``, ``"lengths"`` or ``"q"`` (MuJoCo joints driven from q, no solve).
+        convention: the robot's frame convention.
+        actuation: the MJCF actuation, ``"tension"`` or ``"length"``.
+        disks_per_segment: disks per segment of the MuJoCo chain.
+        inputs: the tensions (N), base-referenced target lengths (m) or q given.
+        converged: the MuJoCo equilibrium was found (always True in mode ``"q"``).
+        reason: why it converged or not.
+        solve_time: wall time of the equilibrium solve (s), 0 in mode ``"q"``.
+        equilibrium: the :class:`EquilibriumResult`, or None in mode ``"q"``.
+        disk_frames: MuJoCo disk frames (1 + Σn, 4, 4): base disk, then each disk.
+        tendon_lengths: MuJoCo tendon lengths (n_tendons,), base-referenced (``ten_length``).
+        segment_tendon_lengths: each tendon's length inside its own segment (n_tendons,), from
+            the MuJoCo hole sites.
+        tensions: tendon pulls at the solution (n_tendons,), N; NaN in mode ``"q"``.
+        q_predicted: the constant-curvature prediction the solver started from (tensions:
+            κ = M/EI; lengths: tdcr's disk-law configuration of the targets; q: q).
+        q_continuous: (κ, φ) recovered from the MuJoCo tendon lengths by the continuous law
+            (26), (31): for disk chords it returns 2·tan(δ/2)/ds instead of κ (ERRATA E7).
+        q_disk: (κ, φ) recovered by the chord-corrected (disk) law, δ = 2·atan(κ′ds/2): the
+            exact configuration of an equilibrium without gravity.
+        q_model: the q at which tdcr's FK is evaluated: q itself in mode ``"q"``, else tdcr's
+            own length law for this robot per segment (``model_law``).
+        model_law: ``"input"``, ``"disk"`` (every segment has ``disks``), ``"continuous"`` (no
+            segment has) or ``"mixed"``.
+        tip_position_error: ‖p_tip(tdcr forward(q_model)) − p(MuJoCo end disk)‖ (m).
+        tip_rotation_error: angle between the two tip rotations (rad).
+        max_disk_position_error: largest distance between a MuJoCo disk and the tdcr
+            constant-curvature backbone point at the same arc length (m).
+        chain_position_error, chain_rotation_error: largest position (m) and rotation (rad)
+            error of tdcr's discrete-chain FK (``disk_frames`` of the torsion-free robot with
+            these disks, at q_model) against the MuJoCo disks.
+        circle_fit_residual: per segment, the largest distance of its MuJoCo disk centres
+            (with its base disk) from their best-fit circle (m).
+        tdcr_frames: tdcr ``forward(q_model)`` (m + 1, 4, 4).
+        tdcr_backbone: tdcr ``backbone(q_model)`` points (K, 3).
+    """
+
+    mode: str
+    convention: str
+    actuation: str
+    disks_per_segment: Tuple[int, ...]
+    inputs: np.ndarray
+    converged: bool
+    reason: str
+    solve_time: float
+    equilibrium: Optional[EquilibriumResult]
+    disk_frames: np.ndarray
+    tendon_lengths: np.ndarray
+    segment_tendon_lengths: np.ndarray
+    tensions: np.ndarray
+    q_predicted: np.ndarray
+    q_continuous: np.ndarray
+    q_disk: np.ndarray
+    q_model: np.ndarray
+    model_law: str
+    tip_position_error: float
+    tip_rotation_error: float
+    max_disk_position_error: float
+    chain_position_error: float
+    chain_rotation_error: float
+    circle_fit_residual: np.ndarray
+    tdcr_frames: np.ndarray
+    tdcr_backbone: np.ndarray
+
+
+class MujocoChain:
+    """A compiled MuJoCo disk-chain model of a robot, for repeated comparisons.
+
+    Building it writes the MJCF (:func:`tdcr.mjcf.to_mjcf`) and compiles it once; each
+    :meth:`compare` or :meth:`solve` then reuses the model and warm-starts from the last
+    equilibrium when that is closer than the constant-curvature prediction.
+
+    Args:
+        robot: a :class:`tdcr.Robot` (either convention).
+        disks_per_segment: int or one per segment; ``None``: each segment's ``disks`` or 10.
+        bending_stiffness: EI per segment (N·m²).
+        actuation: ``"tension"`` or ``"length"`` (see :func:`tdcr.mjcf.to_mjcf`).
+        gravity: add gravity along −z.
+        **mjcf_options: further keyword arguments of :func:`tdcr.mjcf.to_mjcf`.
+
+    Attributes:
+        robot, actuation, disks_per_segment, bending_stiffness, xml, model, data.
+    """
+
+    def __init__(self, robot: Any, disks_per_segment: Union[int, Sequence[int], None] = None,
+                 bending_stiffness: Union[float, Sequence[float]] = DEFAULT_BENDING_STIFFNESS,
+                 actuation: str = "tension", gravity: bool = False, **mjcf_options: Any) -> None:
+        mj = import_mujoco()
+        import tdcr  # noqa: PLC0415 (avoid an import cycle at module load)
+
+        self._mj = mj
+        self.robot = robot
+        self.actuation = actuation
+        self.gravity = bool(gravity)
+        counts = disk_counts(robot, disks_per_segment)
+        self.disks_per_segment: Tuple[int, ...] = tuple(counts)
+        m = robot.n_segments
+        self.bending_stiffness: Tuple[float, ...] = tuple(
+            _per_segment("bending_stiffness", bending_stiffness, m, allow_zero=True))
+        self.xml = to_mjcf(robot, disks_per_segment=list(counts),
+                           bending_stiffness=list(self.bending_stiffness),
+                           actuation=actuation, gravity=gravity, **mjcf_options)
+        self.model = mj.MjModel.from_xml_string(self.xml)
+        self.data = mj.MjData(self.model)
+        segs = list(robot.segments)
+        self._phys = tdcr.Robot(
+            [tdcr.Segment(s.length, s.tendon_radius, tendon_angles=list(s.tendon_angles),
+                          disks=counts[i], radius=s.radius, max_curvature=s.max_curvature)
+             for i, s in enumerate(segs)],
+            convention="torsion_free",
+        )
+        self._segs = segs
+        self._pinv = [_fit_matrix(s.tendon_angles) for s in segs]
+        self._starts = np.concatenate([[0], np.cumsum([s.n_tendons for s in segs])]).astype(int)
+        # site ids of every tendon's holes, per segment it traverses, with the base disk of
+        # that segment first: holes[(i, j)][k] = [site ids from disk (k,0)…(k,n_k)]
+        sid = lambda name: mj.mj_name2id(self.model, mj.mjtObj.mjOBJ_SITE, name)  # noqa: E731
+        from .mjcf import site_name  # noqa: PLC0415
+
+        self._holes: Dict[Tuple[int, int], List[np.ndarray]] = {}
+        for i in range(m):
+            for j in range(segs[i].n_tendons):
+                per = []
+                prev = sid(site_name(i + 1, j + 1, 0, 0))
+                for k in range(i + 1):
+                    ids = [prev] + [sid(site_name(i + 1, j + 1, k + 1, x))
+                                    for x in range(1, counts[k] + 1)]
+                    per.append(np.asarray(ids, dtype=np.int64))
+                    prev = ids[-1]
+                self._holes[(i, j)] = per
+        self._disk_bodies = np.arange(1, 1 + 1 + sum(counts))  # body 0 is the world
+        self._last_qpos: Optional[np.ndarray] = None
+
+    # -- configuration ↔ qpos -----------------------------------------------------------------
+    def qpos_from_q(self, q: Sequence[float]) -> np.ndarray:
+        """MuJoCo qpos (unit quaternions) of the chain bent as q (robot's convention)."""
+        qp = _to_physical(np.asarray(q, dtype=np.float64), self.robot.convention)
+        out = []
+        for i, s in enumerate(self._segs):
+            n = self.disks_per_segment[i]
+            ds = s.length / n
+            kappa, psi = qp[2 * i], qp[2 * i + 1]
+            half = 0.5 * kappa * ds
+            quat = [math.cos(half), -math.sin(half) * math.sin(psi),
+                    math.sin(half) * math.cos(psi), 0.0]
+            out.extend(quat * n)
+        return np.asarray(out, dtype=np.float64)
+
+    def _predict_tensions(self, tensions: np.ndarray) -> np.ndarray:
+        """κ = M/EI per segment (physical): the moment of every tendon through the segment."""
+        m = self.robot.n_segments
+        qp = np.zeros(2 * m)
+        for k in range(m):
+            mx = my = 0.0
+            for i in range(k, m):
+                s = self._segs[i]
+                for j, beta in enumerate(s.tendon_angles):
+                    t = tensions[self._starts[i] + j]
+                    mx += t * s.tendon_radius * math.cos(beta)
+                    my += t * s.tendon_radius * math.sin(beta)
+            ei = self.bending_stiffness[k]
+            if ei > 0:
+                qp[2 * k] = math.hypot(mx, my) / ei
+                qp[2 * k + 1] = math.atan2(my, mx) if qp[2 * k] > 0 else 0.0
+        return qp
+
+    # -- measurement ----------------------------------------------------------------------------
+    def _measure(self) -> Dict[str, Any]:
+        d = self.data
+        xpos = np.asarray(d.xpos)[self._disk_bodies]
+        xmat = np.asarray(d.xmat)[self._disk_bodies].reshape(-1, 3, 3)
+        frames = np.zeros((len(xpos), 4, 4))
+        frames[:, :3, :3] = xmat
+        frames[:, :3, 3] = xpos
+        frames[:, 3, 3] = 1.0
+        sites = np.asarray(d.site_xpos)
+        seg_len = np.zeros(self.model.ntendon)
+        for (i, j), per in self._holes.items():
+            p = sites[per[i]]
+            seg_len[self._starts[i] + j] = float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
+        return {"frames": frames, "ten_length": np.array(d.ten_length), "seg_len": seg_len}
+
+    def _recover_all(self, seg_len: np.ndarray, law: Sequence[Optional[int]]) -> np.ndarray:
+        qp = np.zeros(2 * self.robot.n_segments)
+        for i, s in enumerate(self._segs):
+            own = seg_len[self._starts[i]:self._starts[i + 1]]
+            qp[2 * i], qp[2 * i + 1] = _recover(own, self._pinv[i], s.tendon_radius, s.length,
+                                                law[i])
+        return qp
+
+    # -- public -------------------------------------------------------------------------------
+    def solve(self, *, tensions: Optional[Sequence[float]] = None,
+              lengths: Optional[Sequence[float]] = None, warm_start: bool = True,
+              length_tolerance: float = 1e-4,
+              **solver_options: Any) -> Tuple[EquilibriumResult, np.ndarray]:
+        """Sets the controls and solves the static equilibrium.
+
+        Give exactly one of ``tensions`` (N, pull ≥ 0, ``actuation="tension"``) or ``lengths``
+        (m, base-referenced targets, ``actuation="length"``), each (n_tendons,) in
+        ``robot.tendon_lengths`` order. Returns (result, q_predicted in the robot's convention).
+        ``solver_options`` go to :func:`solve_equilibrium`. With ``lengths``, a result is
+        converged only if every tendon ends within ``length_tolerance`` (m) of its target: a
+        servo settles ``|force|/kp`` long, and an infeasible target leaves a tendon slack or
+        overstretched.
+        """
+        mj, model, data = self._mj, self.model, self.data
+        nt = model.ntendon
+        if (tensions is None) == (lengths is None):
+            raise ValueError("give exactly one of tensions= or lengths=")
+        if tensions is not None:
+            if self.actuation != "tension":
+                raise ValueError("tensions= needs a chain built with actuation='tension'")
+            u = np.asarray(tensions, dtype=np.float64).reshape(-1)
+            if u.shape != (nt,):
+                raise ValueError(f"tensions: expected shape ({nt},), got {np.shape(tensions)}")
+            lo, hi = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
+            if not np.all(np.isfinite(u)) or np.any(u < 0.0) or np.any(u > hi):
+                raise ValueError(
+                    f"tensions: expected finite pulls in [0, {hi.max():g}] N (tendons only pull; "
+                    f"raise max_tension to go higher), got {u.tolist()}")
+            qp_pred = self._predict_tensions(u)
+            note = ""
+        else:
+            if self.actuation != "length":
+                raise ValueError("lengths= needs a chain built with actuation='length'")
+            u = np.asarray(lengths, dtype=np.float64).reshape(-1)
+            if u.shape != (nt,):
+                raise ValueError(f"lengths: expected shape ({nt},), got {np.shape(lengths)}")
+            if not np.all(np.isfinite(u)) or np.any(u <= 0.0):
+                raise ValueError(f"lengths: expected finite positive lengths (m), got {u.tolist()}")
+            note = ""
+            try:
+                qp_pred = np.asarray(self._phys.configuration(u, reference="base"), dtype=np.float64)
+            except Exception as exc:  # tdcr reports infeasible targets as exceptions
+                qp_pred = np.zeros(2 * self.robot.n_segments)
+                note = f"tdcr found the length target infeasible ({exc}); started straight"
+        data.ctrl[:] = u
+        q_start = self.qpos_from_q(_from_physical(qp_pred, self.robot.convention))
+        if warm_start and self._last_qpos is not None:
+            # start from whichever of the prediction and the last equilibrium is closer
+            res = []
+            for cand in (q_start, self._last_qpos):
+                data.qpos[:] = cand
+                data.qvel[:] = 0.0
+                mj.mj_forward(model, data)
+                f = np.asarray(data.qfrc_actuator) + np.asarray(data.qfrc_passive) - np.asarray(data.qfrc_bias)
+                res.append(float(np.max(np.abs(f), initial=0.0)))
+            if res[1] < res[0]:
+                q_start = self._last_qpos
+        result = solve_equilibrium(model, data, q_start, **solver_options)
+        if lengths is not None and result.converged:
+            err = np.abs(np.asarray(data.ten_length) - u)
+            tol = length_tolerance
+            if float(err.max()) > tol:
+                worst = int(np.argmax(err))
+                slack = float(data.actuator_force[worst]) >= 0.0
+                why = ("slack (pull-only servo at zero force)" if slack
+                       else f"pulled with {-float(data.actuator_force[worst]):.3g} N")
+                extra = f"; {note}" if note else ""
+                result = _replace(result, converged=False, reason=(
+                    f"length target not reached: tendon {worst} is {err[worst]:.3e} m off its "
+                    f"target (> {tol:g} m), {why}: infeasible length target{extra}"))
+            elif note:
+                result = _replace(result, reason=f"{result.reason}; {note}")
+        elif note:
+            result = _replace(result, reason=f"{result.reason}; {note}")
+        if result.converged:
+            self._last_qpos = np.array(result.qpos)
+        return result, _from_physical(qp_pred, self.robot.convention)
+
+    def compare(self, *, tensions: Optional[Sequence[float]] = None,
+                lengths: Optional[Sequence[float]] = None, q: Optional[Sequence[float]] = None,
+                warm_start: bool = True, points_per_segment: int = 40,
+                **solver_options: Any) -> ComparisonReport:
+        """Runs MuJoCo for one input and compares it with tdcr. Give exactly one of
+        ``tensions``, ``lengths`` (see :meth:`solve`) or ``q`` (robot's convention; the MuJoCo
+        joints are set from it, no equilibrium is solved). Returns a :class:`ComparisonReport`.
+        """
+        given = [x is not None for x in (tensions, lengths, q)]
+        if sum(given) != 1:
+            raise ValueError("give exactly one of tensions=, lengths= or q=")
+        mj, model, data = self._mj, self.model, self.data
+        robot = self.robot
+        conv = robot.convention
+        m = robot.n_segments
+        nt = model.ntendon
+        eq: Optional[EquilibriumResult] = None
+        if q is not None:
+            qin = np.asarray(q, dtype=np.float64).reshape(-1)
+            if qin.shape != (2 * m,):
+                raise ValueError(f"q: expected shape ({2 * m},), got {np.shape(q)}")
+            if not np.all(np.isfinite(qin)):
+                raise ValueError("q: must be finite")
+            data.qpos[:] = self.qpos_from_q(qin)
+            data.qvel[:] = 0.0
+            data.ctrl[:] = 0.0
+            mj.mj_forward(model, data)
+            mode, inputs, converged = "q", qin, True
+            reason = "MuJoCo joints set from q (kinematic comparison, no equilibrium solved)"
+            solve_time = 0.0
+            q_pred = qin
+            tens = np.full(nt, np.nan)
+        else:
+            eq, q_pred = self.solve(tensions=tensions, lengths=lengths, warm_start=warm_start,
+                                    **solver_options)
+            mode = "tensions" if tensions is not None else "lengths"
+            inputs = np.asarray(tensions if tensions is not None else lengths, dtype=np.float64)
+            converged, reason, solve_time = eq.converged, eq.reason, eq.solve_time
+            data.qpos[:] = eq.qpos
+            data.qvel[:] = 0.0
+            mj.mj_forward(model, data)
+            tens = np.zeros(nt)
+            f = np.asarray(data.actuator_force)
+            for a in range(model.nu):
+                t = int(model.actuator_trnid[a, 0])
+                tens[t] += -float(model.actuator_gear[a, 0]) * f[a]
+        meas = self._measure()
+        counts = self.disks_per_segment
+        q_cont = _from_physical(self._recover_all(meas["seg_len"], [None] * m), conv)
+        q_disk = _from_physical(self._recover_all(meas["seg_len"], list(counts)), conv)
+        if mode == "q":
+            q_model, law = np.asarray(inputs), "input"
+        else:
+            own = [s.disks for s in self._segs]
+            q_model = _from_physical(self._recover_all(meas["seg_len"], own), conv)
+            law = ("disk" if all(x is not None for x in own)
+                   else "continuous" if all(x is None for x in own) else "mixed")
+        frames = meas["frames"]
+        tdcr_frames = np.asarray(robot.forward(q_model), dtype=np.float64)
+        tip_pos = float(np.linalg.norm(tdcr_frames[-1, :3, 3] - frames[-1, :3, 3]))
+        tip_rot = _rotation_angle(tdcr_frames[-1, :3, :3], frames[-1, :3, :3])
+        # disks against the continuous arc at the same arc length
+        s_all = [0.0]
+        acc = 0.0
+        for i, s in enumerate(self._segs):
+            ds = s.length / counts[i]
+            s_all.extend(acc + ds * np.arange(1, counts[i] + 1))
+            acc += s.length
+        total = robot.total_length
+        arc_pts = np.array([np.asarray(robot.frame_at(q_model, min(float(x), total)))[:3, 3]
+                            for x in s_all])
+        max_disk = float(np.max(np.linalg.norm(arc_pts - frames[:, :3, 3], axis=1)))
+        chain = np.asarray(self._phys.disk_frames(_to_physical(q_model, conv)), dtype=np.float64)
+        chain_pos = float(np.max(np.linalg.norm(chain[:, :3, 3] - frames[:, :3, 3], axis=1)))
+        chain_rot = max(_rotation_angle(a[:3, :3], b[:3, :3]) for a, b in zip(chain, frames))
+        circ = []
+        start = 0
+        for i in range(m):
+            pts = frames[start:start + counts[i] + 1, :3, 3]
+            circ.append(_circle_residual(pts))
+            start += counts[i]
+        backbone = np.asarray(robot.backbone(q_model, points_per_segment), dtype=np.float64)
+        return ComparisonReport(
+            mode=mode, convention=conv, actuation=self.actuation,
+            disks_per_segment=tuple(counts), inputs=_readonly(inputs),
+            converged=bool(converged), reason=reason, solve_time=float(solve_time),
+            equilibrium=eq, disk_frames=_readonly(frames),
+            tendon_lengths=_readonly(meas["ten_length"]),
+            segment_tendon_lengths=_readonly(meas["seg_len"]), tensions=_readonly(tens),
+            q_predicted=_readonly(q_pred), q_continuous=_readonly(q_cont),
+            q_disk=_readonly(q_disk), q_model=_readonly(q_model), model_law=law,
+            tip_position_error=tip_pos, tip_rotation_error=tip_rot,
+            max_disk_position_error=max_disk, chain_position_error=chain_pos,
+            chain_rotation_error=float(chain_rot), circle_fit_residual=_readonly(circ),
+            tdcr_frames=_readonly(tdcr_frames), tdcr_backbone=_readonly(backbone),
+        )
+
+
+def _replace(res: EquilibriumResult, **changes: Any) -> EquilibriumResult:
+    import dataclasses  # noqa: PLC0415
+
+    return dataclasses.replace(res, **changes)
+
+
+def compare(
+    robot: Any,
+    *,
+    tensions: Optional[Sequence[float]] = None,
+    lengths: Optional[Sequence[float]] = None,
+    q: Optional[Sequence[float]] = None,
+    disks_per_segment: Union[int, Sequence[int], None] = None,
+    bending_stiffness: Union[float, Sequence[float]] = DEFAULT_BENDING_STIFFNESS,
+    gravity: bool = False,
+    mjcf_options: Optional[Dict[str, Any]] = None,
+    **solver_options: Any,
+) -> ComparisonReport:
+    """Compares tdcr with a MuJoCo disk chain of ``robot`` for one input.
+
+    Give exactly one of:
+
+    * ``tensions`` (n_tendons,) N: tendon pulls; MuJoCo (motor actuators) is solved for its
+      static equilibrium, started from the constant-curvature prediction κ = M/EI.
+    * ``lengths`` (n_tendons,) m: base-referenced target lengths of pull-only position servos
+      (see :func:`tdcr.mjcf.to_mjcf`); started from tdcr's disk-law configuration of them. A
+      target the chain cannot reach within 1e-4 m is reported as not converged.
+    * ``q`` (2m,) in the robot's convention: the MuJoCo joints are set from q (no solve).
+
+    Builds and compiles the model on every call; use :class:`MujocoChain` to reuse it.
+    ``mjcf_options`` go to :func:`tdcr.mjcf.to_mjcf`, ``solver_options`` to
+    :func:`solve_equilibrium`. Returns a frozen :class:`ComparisonReport`.
+    """
+    actuation = "length" if lengths is not None else "tension"
+    chain = MujocoChain(robot, disks_per_segment, bending_stiffness, actuation, gravity,
+                        **(mjcf_options or {}))
+    return chain.compare(tensions=tensions, lengths=lengths, q=q, **solver_options)
+
+
+def plot_comparison(report: ComparisonReport, ax: Any = None, *, show_disks: bool = True) -> Dict[str, Any]:
+    """Overlays tdcr's constant-curvature backbone and the MuJoCo disk chain of ``report``.
+
+    Draws on ``ax`` (a 3-D axes; a 2-D axes gets the x–z projection), or on a new
+    ``matplotlib.figure.Figure`` (no pyplot, so it is safe headless) when ``ax`` is None. Never
+    calls ``plt.show()``.
+
+    Returns:
+        A dict of the artists: ``"tdcr"`` (backbone line), ``"mujoco"`` (disk-centre polyline),
+        ``"disks"`` (disk-centre markers, if ``show_disks``), ``"tip"`` (the two tips), and
+        ``"ax"``.
+    """
+    if ax is None:
+        from matplotlib.figure import Figure  # noqa: PLC0415
+
+        fig = Figure(figsize=(5, 5))
+        ax = fig.add_subplot(projection="3d")
+    three_d = hasattr(ax, "zaxis")
+    bb = np.asarray(report.tdcr_backbone)
+    pts = np.asarray(report.disk_frames)[:, :3, 3]
+    tip = np.asarray(report.tdcr_frames)[-1, :3, 3]
+    artists: Dict[str, Any] = {}
+    status = "" if report.converged else " (not converged)"
+    if three_d:
+        (artists["tdcr"],) = ax.plot(bb[:, 0], bb[:, 1], bb[:, 2], "-", lw=2, color="C0",
+                                     label="tdcr (constant curvature)")
+        (artists["mujoco"],) = ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], "--", lw=1, color="C3",
+                                       label=f"MuJoCo disk chain{status}")
+        if show_disks:
+            (artists["disks"],) = ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], "o", ms=3, color="C3")
+        (artists["tip"],) = ax.plot([tip[0], pts[-1, 0]], [tip[1], pts[-1, 1]],
+                                    [tip[2], pts[-1, 2]], "k*", ms=8)
+        allp = np.vstack([bb, pts])
+        lo, hi = allp.min(axis=0), allp.max(axis=0)
+        c, r = 0.5 * (lo + hi), 0.5 * max(float(np.max(hi - lo)), 1e-6)
+        ax.set_xlim(c[0] - r, c[0] + r)
+        ax.set_ylim(c[1] - r, c[1] + r)
+        ax.set_zlim(c[2] - r, c[2] + r)
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.set_zlabel("z (m)")
+    else:
+        (artists["tdcr"],) = ax.plot(bb[:, 0], bb[:, 2], "-", lw=2, color="C0",
+                                     label="tdcr (constant curvature)")
+        (artists["mujoco"],) = ax.plot(pts[:, 0], pts[:, 2], "--", lw=1, color="C3",
+                                       label=f"MuJoCo disk chain{status}")
+        if show_disks:
+            (artists["disks"],) = ax.plot(pts[:, 0], pts[:, 2], "o", ms=3, color="C3")
+        (artists["tip"],) = ax.plot([tip[0], pts[-1, 0]], [tip[2], pts[-1, 2]], "k*", ms=8)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("z (m)")
+    ax.set_title(f"tip error {1e3 * report.tip_position_error:.3g} mm, "
+                 f"{math.degrees(report.tip_rotation_error):.3g}°")
+    ax.legend(loc="best", fontsize="small")
+    artists["ax"] = ax
+    return artists

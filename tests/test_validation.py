@@ -1,0 +1,431 @@
+"""Input validation of the public API: bad input raises ValueError or TypeError whose message
+names the argument (and the expected shape or range); inputs are never mutated; every
+array-like layout gives the same result as a C-contiguous float64 array."""
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+
+import tdcr
+
+M = 3
+N_CONFIG = 2 * M
+ROBOT = tdcr.Robot.uniform(M, 0.2, 0.015)
+DISK_ROBOT = tdcr.Robot.uniform(M, 0.2, 0.015, disks=8)
+PAPER = tdcr.Robot.uniform(M, 0.2, 0.015, convention="paper")
+Q = np.array([5.0, 0.3, 2.0, -1.0, 8.0, 2.5])
+LENGTHS = ROBOT.tendon_lengths(Q)
+BASE_LENGTHS = ROBOT.tendon_lengths(Q, "base")
+N_T = ROBOT.n_tendons
+
+
+def raises_naming(arg, *extra, exc=(ValueError, TypeError)):
+    """pytest.raises that also checks the message names `arg` and contains each of `extra`."""
+
+    class _Check:
+        def __enter__(self):
+            self._cm = pytest.raises(exc)
+            self._info = self._cm.__enter__()
+            return self._info
+
+        def __exit__(self, *a):
+            out = self._cm.__exit__(*a)
+            if not out:  # no exception, or one of another type: pytest reports it
+                return out
+            msg = str(self._info.value)
+            assert re.search(rf"(?<![A-Za-z_]){re.escape(arg)}(?![A-Za-z_])", msg), f"{arg!r} not named in: {msg}"
+            for e in extra:
+                assert e in msg, f"{e!r} not in: {msg}"
+            return out
+
+    return _Check()
+
+
+# ---------------------------------------------------------------------------------------------
+# q: shape, dtype, finiteness
+# ---------------------------------------------------------------------------------------------
+Q_METHODS = {
+    "forward": lambda q: ROBOT.forward(q),
+    "backbone": lambda q: ROBOT.backbone(q),
+    "frame_at": lambda q: ROBOT.frame_at(q, 0.1),
+    "jacobian": lambda q: ROBOT.jacobian(q),
+    "jacobian_s": lambda q: ROBOT.jacobian(q, s=0.3),
+    "tendon_lengths": lambda q: ROBOT.tendon_lengths(q),
+    "tendon_length_jacobian": lambda q: ROBOT.tendon_length_jacobian(q),
+    "disk_frames": lambda q: DISK_ROBOT.disk_frames(q),
+}
+L_METHODS = {
+    "configuration": lambda l: ROBOT.configuration(l),
+    "actuation_jacobian": lambda l: ROBOT.actuation_jacobian(l),
+    "tendon_jacobian": lambda l: ROBOT.tendon_jacobian(l),
+}
+
+
+@pytest.mark.parametrize("method", list(Q_METHODS))
+@pytest.mark.parametrize("shape", [(5,), (7,), (0,), (), (2, 3), (6, 2), (2, 2, 6), (1, 5)])
+def test_q_wrong_shape(method, shape):
+    q = np.ones(shape) if shape != () else np.float64(1.0)
+    with raises_naming("q", str(N_CONFIG), exc=ValueError):
+        Q_METHODS[method](q)
+
+
+@pytest.mark.parametrize("method", list(L_METHODS))
+@pytest.mark.parametrize("shape", [(8,), (10,), (3,), (), (3, 3), (2, 2, 9)])
+def test_lengths_wrong_shape(method, shape):
+    l = np.full(shape, 0.2) if shape != () else np.float64(0.2)
+    with raises_naming("lengths", str(N_T), exc=ValueError):
+        L_METHODS[method](l)
+
+
+BAD_DTYPES = {
+    "complex": Q.astype(complex),
+    "complex_list": [complex(x) for x in Q],
+    "bool": np.ones(N_CONFIG, dtype=bool),
+    "bool_list": [True] * N_CONFIG,
+    "strings": ["1.0"] * N_CONFIG,
+    "string_array": np.array(["a"] * N_CONFIG),
+    "bytes": [b"1"] * N_CONFIG,
+    "none": [None] * N_CONFIG,
+    "object": np.array([object()] * N_CONFIG, dtype=object),
+}
+
+
+@pytest.mark.parametrize("method", list(Q_METHODS))
+@pytest.mark.parametrize("bad", list(BAD_DTYPES))
+def test_q_wrong_dtype(method, bad):
+    with raises_naming("q"):
+        Q_METHODS[method](BAD_DTYPES[bad])
+
+
+@pytest.mark.parametrize("method", list(L_METHODS))
+@pytest.mark.parametrize("bad", ["complex", "bool", "strings"])
+def test_lengths_wrong_dtype(method, bad):
+    value = {"complex": LENGTHS.astype(complex), "bool": np.ones(N_T, dtype=bool), "strings": ["0.2"] * N_T}[bad]
+    with raises_naming("lengths"):
+        L_METHODS[method](value)
+
+
+@pytest.mark.parametrize("method", list(Q_METHODS))
+@pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf])
+@pytest.mark.parametrize("batch", [False, True])
+def test_q_not_finite(method, value, batch):
+    q = Q.copy()
+    q[3] = value
+    if batch:
+        q = np.vstack([Q, q, Q])
+    with raises_naming("q", "finite", exc=ValueError):
+        Q_METHODS[method](q)
+
+
+@pytest.mark.parametrize("method", list(L_METHODS))
+@pytest.mark.parametrize("value", [math.nan, math.inf, 0.0, -0.2])
+def test_lengths_not_finite_or_not_positive(method, value):
+    l = LENGTHS.copy()
+    l[4] = value
+    with raises_naming("lengths", exc=ValueError):
+        L_METHODS[method](l)
+
+
+@pytest.mark.parametrize("fn", [tdcr.to_curvature, tdcr.to_kappa_phi])
+def test_conversions_validate(fn):
+    with raises_naming("q", exc=ValueError):
+        fn(np.ones(5))
+    with raises_naming("q", exc=ValueError):
+        fn([1.0, math.nan])
+    with raises_naming("q"):
+        fn(np.ones(4, dtype=complex))
+    with raises_naming("q"):
+        fn(np.ones(4, dtype=bool))
+
+
+# ---------------------------------------------------------------------------------------------
+# Segment and Robot construction
+# ---------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("arg", ["length", "tendon_radius", "radius", "max_curvature"])
+@pytest.mark.parametrize("value", [0.0, -0.1, math.nan, math.inf])
+def test_segment_positive_numbers(arg, value):
+    kwargs = {"length": 0.2, "tendon_radius": 0.01, arg: value}
+    with raises_naming(arg, exc=ValueError):
+        tdcr.Segment(**kwargs)
+
+
+@pytest.mark.parametrize("arg", ["length", "tendon_radius"])
+@pytest.mark.parametrize("value", ["0.2", 1 + 2j, None, [0.2]])
+def test_segment_wrong_types(arg, value):
+    kwargs = {"length": 0.2, "tendon_radius": 0.01, arg: value}
+    with raises_naming(arg):
+        tdcr.Segment(**kwargs)
+
+
+@pytest.mark.parametrize("angles", [[0.0, 1.0], [1.0], [], [0.0, 2.0, 2.0], [0.0, 1.0, 1.0 + 2 * math.pi]])
+def test_segment_needs_three_distinct_holes(angles):
+    with raises_naming("tendon_angles", "3", exc=ValueError) if len(angles) < 3 else raises_naming("tendon_angles", exc=ValueError):
+        tdcr.Segment(0.2, 0.01, tendon_angles=angles)
+
+
+@pytest.mark.parametrize("angles", [[0.0, 1.0, math.nan], [[0.0, 1.0, 2.0]], [0.0, 1.0, 2.0 + 1j], "abc"])
+def test_segment_bad_angles(angles):
+    with raises_naming("tendon_angles"):
+        tdcr.Segment(0.2, 0.01, tendon_angles=angles)
+
+
+@pytest.mark.parametrize("disks", [0, -1, 2.5, "3"])
+def test_segment_bad_disks(disks):
+    with raises_naming("disks"):
+        tdcr.Segment(0.2, 0.01, disks=disks)
+
+
+def test_segment_attributes():
+    seg = tdcr.Segment(0.2, 0.01, disks=4, radius=0.02, max_curvature=30.0)
+    assert seg.length == 0.2 and seg.tendon_radius == 0.01
+    assert isinstance(seg.tendon_angles, tuple) and len(seg.tendon_angles) == seg.n_tendons == 3
+    assert np.allclose(seg.tendon_angles, [1.5 * math.pi, 5 * math.pi / 6, math.pi / 6], rtol=0, atol=1e-15)
+    assert all(isinstance(a, float) for a in seg.tendon_angles)
+    assert seg.disks == 4 and seg.radius == 0.02 and seg.max_curvature == 30.0
+    plain = tdcr.Segment(0.2, 0.01, tendon_angles=(0.0, 1.0, 2.0, 3.0))
+    assert plain.disks is None and plain.radius is None and plain.max_curvature is None
+    assert plain.n_tendons == 4 and plain.tendon_angles == (0.0, 1.0, 2.0, 3.0)
+
+
+def test_robot_construction():
+    with raises_naming("segments", exc=ValueError):
+        tdcr.Robot([])
+    with raises_naming("segments"):
+        tdcr.Robot([tdcr.Segment(0.2, 0.01), 3])
+    with raises_naming("segments"):
+        tdcr.Robot(5)
+    with raises_naming("convention", "torsion_free", exc=ValueError):
+        tdcr.Robot([tdcr.Segment(0.2, 0.01)], convention="frenet")
+    with raises_naming("convention", exc=ValueError):
+        tdcr.Robot.uniform(2, 0.2, 0.01, convention="Paper")
+    for n in (0, -1):
+        with raises_naming("n_segments"):
+            tdcr.Robot.uniform(n, 0.2, 0.01)
+    with raises_naming("length", exc=ValueError):
+        tdcr.Robot.uniform(2, -0.2, 0.01)
+
+
+def test_robot_attributes_and_immutability():
+    segs = [tdcr.Segment(0.2, 0.01), tdcr.Segment(0.1, 0.008, tendon_angles=[0, 1, 2, 3, 4])]
+    robot = tdcr.Robot(segs, convention="paper")
+    assert robot.n_segments == 2 and robot.n_config == 4 and robot.n_tendons == 8
+    assert robot.convention == "paper"
+    assert isinstance(robot.segments, tuple) and len(robot.segments) == 2
+    assert abs(robot.total_length - 0.3) < 1e-15
+    assert tdcr.Robot(segs).convention == "torsion_free"
+    for attr, value in [("convention", "torsion_free"), ("n_segments", 5), ("segments", ()), ("total_length", 1.0)]:
+        with pytest.raises((AttributeError, TypeError)):
+            setattr(robot, attr, value)
+    with pytest.raises((AttributeError, TypeError)):
+        robot.segments[0].length = 1.0
+
+
+# ---------------------------------------------------------------------------------------------
+# Options and ranges
+# ---------------------------------------------------------------------------------------------
+def test_unknown_options():
+    with raises_naming("kind", "hybrid", exc=ValueError):
+        ROBOT.jacobian(Q, kind="world")
+    with raises_naming("kind", exc=ValueError):
+        ROBOT.tendon_jacobian(LENGTHS, kind="Spatial")
+    with raises_naming("coordinates", "curvature", exc=ValueError):
+        ROBOT.forward(Q, coordinates="cartesian")
+    for f in (ROBOT.backbone, ROBOT.tendon_lengths, ROBOT.tendon_length_jacobian, ROBOT.jacobian):
+        with raises_naming("coordinates", exc=ValueError):
+            f(Q, coordinates="xy")
+    with raises_naming("coordinates", exc=ValueError):
+        ROBOT.frame_at(Q, 0.1, coordinates="xy")
+    with raises_naming("coordinates", exc=ValueError):
+        ROBOT.configuration(LENGTHS, coordinates="xy")
+    for f in (ROBOT.tendon_lengths, ROBOT.tendon_length_jacobian):
+        with raises_naming("reference", "base", exc=ValueError):
+            f(Q, reference="motor")
+    for f in (ROBOT.configuration, ROBOT.actuation_jacobian):
+        with raises_naming("reference", exc=ValueError):
+            f(LENGTHS, reference="motor")
+    with raises_naming("reference", exc=ValueError):
+        ROBOT.tendon_jacobian(LENGTHS, reference="motor")
+
+
+@pytest.mark.parametrize("point", [M + 1, 100, -1])
+def test_point_out_of_range(point):
+    with raises_naming("point", str(M)):
+        ROBOT.jacobian(Q, point)
+    with raises_naming("point", str(M)):
+        ROBOT.tendon_jacobian(LENGTHS, point)
+
+
+@pytest.mark.parametrize("point", [1.5, "tip"])
+def test_point_wrong_type(point):
+    with raises_naming("point"):
+        ROBOT.jacobian(Q, point)
+
+
+@pytest.mark.parametrize("s", [-1e-3, 0.6 + 1e-6, 5.0, math.nan, math.inf])
+def test_arc_length_out_of_range(s):
+    with raises_naming("s", exc=ValueError):
+        ROBOT.frame_at(Q, s)
+    with raises_naming("s", exc=ValueError):
+        ROBOT.jacobian(Q, s=s)
+
+
+def test_point_and_s_together():
+    with raises_naming("s", exc=ValueError):
+        ROBOT.jacobian(Q, 1, s=0.1)
+
+
+def test_backbone_and_disk_arguments():
+    for n in (0, -2):
+        with raises_naming("points_per_segment"):
+            ROBOT.backbone(Q, n)
+    with raises_naming("disks_per_segment"):
+        ROBOT.disk_frames(Q)  # no disks declared
+    for n in (0, -2):
+        with raises_naming("disks_per_segment"):
+            DISK_ROBOT.disk_frames(Q, n)
+    with raises_naming("convention", exc=ValueError):
+        tdcr.Robot.uniform(M, 0.2, 0.015, convention="paper", disks=5).disk_frames(Q)
+
+
+@pytest.mark.parametrize("tolerance", [0.0, -1e-6, math.nan, math.inf])
+def test_tolerance_range(tolerance):
+    for f in (ROBOT.configuration, ROBOT.actuation_jacobian):
+        with raises_naming("tolerance", exc=ValueError):
+            f(LENGTHS, tolerance=tolerance)
+    with raises_naming("tolerance", exc=ValueError):
+        ROBOT.tendon_jacobian(LENGTHS, tolerance=tolerance)
+
+
+# ---------------------------------------------------------------------------------------------
+# Infeasible tendon lengths and configurations
+# ---------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("reference", ["segment", "base"])
+def test_extended_lengths_are_infeasible(reference):
+    """All three scaled up by 1 %: the inextensible backbone cannot produce them (S8)."""
+    lengths = ROBOT.tendon_lengths(Q, reference)
+    for f in (ROBOT.configuration, ROBOT.actuation_jacobian, ROBOT.tendon_jacobian):
+        with raises_naming("lengths", exc=ValueError):
+            f(1.01 * lengths, reference=reference)
+    # a single tendon off its segment's fit (5 tendons: 2 redundant)
+    robot5 = tdcr.Robot.uniform(2, 0.2, 0.015, tendon_angles=[0.1, 1.0, 2.5, 3.9, 5.0])
+    l5 = robot5.tendon_lengths([10.0, 0.5, 3.0, -2.0], reference)
+    l5[1] += 1e-4
+    with raises_naming("lengths", exc=ValueError):
+        robot5.configuration(l5, reference)
+    # within the tolerance it is accepted
+    assert np.all(np.isfinite(ROBOT.configuration(lengths * (1 + 1e-9), reference)))
+
+
+def test_overbent_lengths_are_infeasible():
+    """κR ≥ 1 (S4). At φ = π/2 the two inner holes are 60° off the bending direction, so with
+    κR = 1.5 every arc length is still positive, yet the configuration is unphysical."""
+    robot = tdcr.Robot([tdcr.Segment(0.2, 0.015)])
+    kappa = 1.5 / 0.015
+    beta = np.array(robot.segments[0].tendon_angles)
+    lengths = 0.2 * (1 - 0.015 * kappa * np.cos(math.pi / 2 - beta))  # eq (19)
+    assert np.all(lengths > 0)
+    for f in (robot.configuration, robot.actuation_jacobian):
+        with raises_naming("lengths", exc=ValueError):
+            f(lengths)
+    with raises_naming("q", exc=ValueError):
+        robot.tendon_lengths([3.0 / 0.015, math.pi / 2])  # a tendon would have negative length
+
+
+def test_paper_curvature_jacobian_at_straight_segment():
+    with raises_naming("q", exc=ValueError):
+        PAPER.jacobian(np.zeros(N_CONFIG), coordinates="curvature")
+
+
+# ---------------------------------------------------------------------------------------------
+# Inputs are never mutated; every layout gives the same result
+# ---------------------------------------------------------------------------------------------
+def test_inputs_not_mutated():
+    q = Q.copy()
+    qb = np.vstack([Q, 0.5 * Q, np.zeros(N_CONFIG)])
+    l = LENGTHS.copy()
+    lb = np.vstack([LENGTHS, ROBOT.tendon_lengths(0.5 * Q)])
+    q0, qb0, l0, lb0 = q.copy(), qb.copy(), l.copy(), lb.copy()
+    for f in Q_METHODS.values():
+        f(q)
+        f(qb)
+    for coords in ("kappa_phi", "curvature"):
+        ROBOT.forward(q, coordinates=coords)
+        ROBOT.jacobian(qb[:2], coordinates=coords)
+    for f in L_METHODS.values():
+        f(l)
+        f(lb)
+    ROBOT.configuration(l, coordinates="curvature")
+    tdcr.to_curvature(q)
+    tdcr.to_kappa_phi(qb)
+    assert np.array_equal(q, q0) and np.array_equal(qb, qb0)
+    assert np.array_equal(l, l0) and np.array_equal(lb, lb0)
+
+
+def _layouts(x: np.ndarray) -> dict:
+    """The same values as list, tuple, float32-free conversions, int (when integral),
+    Fortran order, non-contiguous views and read-only arrays."""
+    out = {"list": x.tolist(), "tuple": tuple(map(tuple, x)) if x.ndim == 2 else tuple(x.tolist())}
+    big = np.zeros(x.shape[:-1] + (2 * x.shape[-1],))
+    big[..., ::2] = x
+    out["strided"] = big[..., ::2]
+    out["fortran"] = np.asfortranarray(x)
+    if x.ndim == 2:
+        rev = np.ascontiguousarray(x[::-1])
+        out["reversed_rows"] = rev[::-1]
+        out["transposed_view"] = np.ascontiguousarray(x.T).T
+    ro = x.copy()
+    ro.setflags(write=False)
+    out["readonly"] = ro
+    out["float32_exact"] = None  # placeholder, filled below only when exact
+    if np.array_equal(x.astype(np.float32).astype(np.float64), x):
+        out["float32_exact"] = x.astype(np.float32)
+    else:
+        del out["float32_exact"]
+    if np.array_equal(np.round(x), x):
+        out["int64"] = x.astype(np.int64)
+        out["int32"] = x.astype(np.int32)
+    return out
+
+
+Q_INT = np.array([5, 0, 2, -1, 8, 3], dtype=float)  # integral values: int arrays allowed
+Q_BATCH = np.array([[5.0, 0.3, 2.0, -1.0, 8.0, 2.5], [1.0, 2.0, 3.0, 1.0, 0.0, 0.0], [7, 1, 0, 2, 3, 3]], dtype=float)
+
+
+@pytest.mark.parametrize("method", list(Q_METHODS))
+@pytest.mark.parametrize("q", [Q, Q_INT, Q_BATCH], ids=["single", "integral", "batch"])
+def test_layouts_give_same_q_results(method, q):
+    f = Q_METHODS[method]
+    want = f(np.ascontiguousarray(q, dtype=np.float64))
+    for name, x in _layouts(q).items():
+        got = f(x)
+        assert got.dtype == np.float64
+        assert np.array_equal(got, want), name
+
+
+@pytest.mark.parametrize("method", list(L_METHODS))
+@pytest.mark.parametrize("batch", [False, True])
+def test_layouts_give_same_length_results(method, batch):
+    f = L_METHODS[method]
+    l = np.vstack([LENGTHS, ROBOT.tendon_lengths(0.3 * Q)]) if batch else LENGTHS
+    want = f(np.ascontiguousarray(l))
+    for name, x in _layouts(l).items():
+        assert np.array_equal(f(x), want), name
+
+
+def test_layouts_for_conversions():
+    for fn in (tdcr.to_curvature, tdcr.to_kappa_phi):
+        want = fn(Q_BATCH)
+        for name, x in _layouts(Q_BATCH).items():
+            assert np.array_equal(fn(x), want), name
+
+
+def test_scalar_arguments_accept_numpy_and_int():
+    assert np.array_equal(ROBOT.frame_at(Q, np.float64(0.3)), ROBOT.frame_at(Q, 0.3))
+    assert np.array_equal(ROBOT.jacobian(Q, np.int64(2)), ROBOT.jacobian(Q, 2))
+    assert np.array_equal(ROBOT.backbone(Q, np.int64(5)), ROBOT.backbone(Q, 5))
+    assert np.array_equal(ROBOT.frame_at(Q, 0), np.eye(4))
+    seg = tdcr.Segment(1, 1)  # ints are real numbers
+    assert seg.length == 1.0 and seg.tendon_radius == 1.0
