@@ -23,7 +23,10 @@ N_T = ROBOT.n_tendons
 
 
 def raises_naming(arg, *extra, exc=(ValueError, TypeError)):
-    """pytest.raises that also checks the message names `arg` and contains each of `extra`."""
+    """pytest.raises that also checks the message names `arg` and contains each of `extra`.
+
+    The message includes PEP 678 notes: pyo3 names a failed argument conversion that way
+    ("while processing 'length'"), which tracebacks print under the message."""
 
     class _Check:
         def __enter__(self):
@@ -35,7 +38,8 @@ def raises_naming(arg, *extra, exc=(ValueError, TypeError)):
             out = self._cm.__exit__(*a)
             if not out:  # no exception, or one of another type: pytest reports it
                 return out
-            msg = str(self._info.value)
+            err = self._info.value
+            msg = "\n".join([str(err), *getattr(err, "__notes__", [])])
             assert re.search(rf"(?<![A-Za-z_]){re.escape(arg)}(?![A-Za-z_])", msg), f"{arg!r} not named in: {msg}"
             for e in extra:
                 assert e in msg, f"{e!r} not in: {msg}"

@@ -257,27 +257,38 @@ class _Solver:
             f = f - np.bincount(self.tj_cols, weights=vals, minlength=self.nv)
         return f
 
-    def coupling(self) -> Optional[np.ndarray]:
-        """ten_Jᵀ·diag(∂w/∂L)·ten_J for the unsaturated length-dependent actuators."""
+    def coupling(self, all_active: bool = False) -> Optional[np.ndarray]:
+        """ten_Jᵀ·diag(∂w/∂L)·ten_J of the length-dependent (servo) actuators.
+
+        A pull-only servo's force kp·(ctrl − L) clamped to [lo, hi] = [−max, 0] is piecewise
+        linear in L. Its slope is counted where the unclamped force lies in [lo, hi], with the
+        kink at zero force (a tendon exactly at its target, as at the CC prediction) counted as
+        taut: a semismooth Newton choice that keeps the servo stiffness in the step. With
+        ``all_active`` every servo counts (an upper bound for the simulation's stiffness).
+        """
         if not self.has_coupling:
             return None
         m, d = self.m, self.d
         jt = self.tendon_jacobian()
         diag = np.zeros(self.nten)
-        force = np.asarray(d.actuator_force)
+        ctrl = np.asarray(d.ctrl)
+        alen = np.asarray(d.actuator_length)
         for a, t, gear, dfdl in self.act_ten:
             if dfdl == 0.0:
                 continue
-            if int(m.actuator_forcelimited[a]):
+            if not all_active and int(m.actuator_forcelimited[a]):
                 lo, hi = m.actuator_forcerange[a]
-                f = force[a]
-                if f <= lo or f >= hi:
-                    continue  # saturated: the force no longer depends on the length
+                raw = (float(m.actuator_gainprm[a, 0]) * float(ctrl[a])
+                       + float(m.actuator_biasprm[a, 0]) + dfdl * float(alen[a]))
+                kink = 1e-12 * abs(dfdl) * max(abs(float(alen[a])), 1.0)
+                if raw < lo or raw > hi + kink:
+                    continue  # saturated or slack: the force does not depend on the length
             diag[t] += gear * gear * dfdl
         return jt.T @ (diag[:, None] * jt)
 
     # -- Jacobian -----------------------------------------------------------------------------
-    def jacobian_at(self, qpos: np.ndarray, *, evaluated: bool = False) -> Tuple[np.ndarray, Optional[np.ndarray]]:
+    def jacobian_at(self, qpos: np.ndarray, *, evaluated: bool = False,
+                    all_active: bool = False) -> Tuple[np.ndarray, Optional[np.ndarray]]:
         """Returns (A, blocks): A = ∂f/∂v (nv × nv) at qpos, blocks (njnt, 3, 3) in the
         coloured mode without coupling (else None). ``evaluated``: mjData already holds qpos.
         Leaves mjData at the last perturbed point."""
@@ -287,7 +298,7 @@ class _Solver:
             self.evaluate(qpos)
         w0 = self.tendon_weights()
         f0 = self.force()
-        coup = self.coupling()
+        coup = self.coupling(all_active)
         nv = self.nv
         if self.jacobian == "coloured":
             nj = m.njnt
@@ -410,7 +421,7 @@ class _Solver:
                  int(m.opt.integrator))
         try:
             if tune:
-                a, _ = self.jacobian_at(np.asarray(qpos, dtype=np.float64))
+                a, _ = self.jacobian_at(np.asarray(qpos, dtype=np.float64), all_active=True)
                 stiff = np.maximum(np.sum(np.abs(a), axis=1), 1e-12)
                 dt = 1e-3
                 d.qpos[:] = qpos
