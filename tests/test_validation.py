@@ -176,7 +176,23 @@ def test_segment_bad_angles(angles):
         tdcr.Segment(0.2, 0.01, tendon_angles=angles)
 
 
-@pytest.mark.parametrize("disks", [0, -1, 2.5, "3"])
+NEGATIVE_COUNTS = {
+    "n_segments": lambda: tdcr.Robot.uniform(-1, 0.2, 0.01),
+    "disks": lambda: tdcr.Segment(0.2, 0.01, disks=-1),
+    "point": lambda: ROBOT.jacobian(Q, -1),
+    "points_per_segment": lambda: ROBOT.backbone(Q, -2),
+    "disks_per_segment": lambda: DISK_ROBOT.disk_frames(Q, -2),
+}
+
+
+@pytest.mark.parametrize("arg", list(NEGATIVE_COUNTS))
+def test_negative_counts(arg):
+    """A negative count or index is a ValueError or TypeError naming the argument."""
+    with raises_naming(arg):
+        NEGATIVE_COUNTS[arg]()
+
+
+@pytest.mark.parametrize("disks", [0, 2.5, "3"])
 def test_segment_bad_disks(disks):
     with raises_naming("disks"):
         tdcr.Segment(0.2, 0.01, disks=disks)
@@ -205,9 +221,8 @@ def test_robot_construction():
         tdcr.Robot([tdcr.Segment(0.2, 0.01)], convention="frenet")
     with raises_naming("convention", exc=ValueError):
         tdcr.Robot.uniform(2, 0.2, 0.01, convention="Paper")
-    for n in (0, -1):
-        with raises_naming("n_segments"):
-            tdcr.Robot.uniform(n, 0.2, 0.01)
+    with raises_naming("n_segments"):
+        tdcr.Robot.uniform(0, 0.2, 0.01)
     with raises_naming("length", exc=ValueError):
         tdcr.Robot.uniform(2, -0.2, 0.01)
 
@@ -254,7 +269,7 @@ def test_unknown_options():
         ROBOT.tendon_jacobian(LENGTHS, reference="motor")
 
 
-@pytest.mark.parametrize("point", [M + 1, 100, -1])
+@pytest.mark.parametrize("point", [M + 1, 100])
 def test_point_out_of_range(point):
     with raises_naming("point", str(M)):
         ROBOT.jacobian(Q, point)
@@ -282,14 +297,12 @@ def test_point_and_s_together():
 
 
 def test_backbone_and_disk_arguments():
-    for n in (0, -2):
-        with raises_naming("points_per_segment"):
-            ROBOT.backbone(Q, n)
+    with raises_naming("points_per_segment"):
+        ROBOT.backbone(Q, 0)
     with raises_naming("disks_per_segment"):
         ROBOT.disk_frames(Q)  # no disks declared
-    for n in (0, -2):
-        with raises_naming("disks_per_segment"):
-            DISK_ROBOT.disk_frames(Q, n)
+    with raises_naming("disks_per_segment"):
+        DISK_ROBOT.disk_frames(Q, 0)
     with raises_naming("convention", exc=ValueError):
         tdcr.Robot.uniform(M, 0.2, 0.015, convention="paper", disks=5).disk_frames(Q)
 
@@ -346,26 +359,31 @@ def test_paper_curvature_jacobian_at_straight_segment():
 # ---------------------------------------------------------------------------------------------
 # Inputs are never mutated; every layout gives the same result
 # ---------------------------------------------------------------------------------------------
-def test_inputs_not_mutated():
-    q = Q.copy()
-    qb = np.vstack([Q, 0.5 * Q, np.zeros(N_CONFIG)])
-    l = LENGTHS.copy()
-    lb = np.vstack([LENGTHS, ROBOT.tendon_lengths(0.5 * Q)])
-    q0, qb0, l0, lb0 = q.copy(), qb.copy(), l.copy(), lb.copy()
-    for f in Q_METHODS.values():
-        f(q)
-        f(qb)
-    for coords in ("kappa_phi", "curvature"):
-        ROBOT.forward(q, coordinates=coords)
-        ROBOT.jacobian(qb[:2], coordinates=coords)
-    for f in L_METHODS.values():
-        f(l)
-        f(lb)
-    ROBOT.configuration(l, coordinates="curvature")
-    tdcr.to_curvature(q)
-    tdcr.to_kappa_phi(qb)
-    assert np.array_equal(q, q0) and np.array_equal(qb, qb0)
-    assert np.array_equal(l, l0) and np.array_equal(lb, lb0)
+MUTATION_CALLS = {
+    **{f"{k}-single": (f, "q1") for k, f in Q_METHODS.items()},
+    **{f"{k}-batch": (f, "qb") for k, f in Q_METHODS.items()},
+    "forward_curvature": (lambda q: ROBOT.forward(q, coordinates="curvature"), "q1"),
+    "jacobian_curvature_batch": (lambda q: ROBOT.jacobian(q[:2], coordinates="curvature"), "qb"),
+    "to_curvature": (tdcr.to_curvature, "q1"),
+    "to_kappa_phi": (tdcr.to_kappa_phi, "qb"),
+    **{f"{k}-single": (f, "l1") for k, f in L_METHODS.items()},
+    **{f"{k}-batch": (f, "lb") for k, f in L_METHODS.items()},
+    "configuration_curvature": (lambda l: ROBOT.configuration(l, coordinates="curvature"), "l1"),
+}
+
+
+@pytest.mark.parametrize("call", list(MUTATION_CALLS))
+def test_inputs_not_mutated(call):
+    f, which = MUTATION_CALLS[call]
+    x = {
+        "q1": Q.copy(),
+        "qb": np.vstack([Q, 0.5 * Q, np.zeros(N_CONFIG)]),
+        "l1": LENGTHS.copy(),
+        "lb": np.vstack([LENGTHS, ROBOT.tendon_lengths(0.5 * Q)]),
+    }[which]
+    before = x.copy()
+    f(x)
+    assert np.array_equal(x, before)
 
 
 def _layouts(x: np.ndarray) -> dict:
