@@ -409,6 +409,17 @@ impl Arc {
     }
 }
 
+/// φ = atan2(κy, κx) in (−π, π] (atan2 gives −π for κy = −0).
+#[inline]
+pub fn phi_of(kx: f64, ky: f64) -> f64 {
+    let phi = ky.atan2(kx);
+    if phi == -PI {
+        PI
+    } else {
+        phi
+    }
+}
+
 /// Rz(φ) from cos φ and sin φ, eq (11).
 #[inline]
 pub(crate) fn rz(c: f64, s: f64) -> Matrix3<f64> {

@@ -79,6 +79,23 @@ fn check_passage_domain(seg: &Segment, arc: &Arc, i: usize) -> Result<()> {
     Ok(())
 }
 
+/// κ·R < 1 for the tendons of segment `owner` passing through segment `k` (ERRATA S4).
+fn check_physical(arc: &Arc, radius: f64, owner: usize, k: usize) -> Result<()> {
+    let kr = arc.kappa.abs() * radius;
+    if kr >= 1.0 {
+        return Err(Error::Domain {
+            arg: "q",
+            reason: format!(
+                "κ·R = {kr:.4} ≥ 1 in segment {} for the tendons of segment {}: outside the \
+                 physical range κ < 1/R (ERRATA S4)",
+                k + 1,
+                owner + 1
+            ),
+        });
+    }
+    Ok(())
+}
+
 impl Robot {
     /// Tendon lengths (m), segment 1's tendons first, each in `tendon_angles` order.
     pub fn tendon_lengths_into(
@@ -101,6 +118,7 @@ impl Robot {
             };
             for i in owners {
                 let owner = &segs[i];
+                check_physical(&arc, owner.tendon_radius, i, k)?;
                 for (j, &dir) in owner.tendon_directions().iter().enumerate() {
                     let (len, _) = passage(seg, &arc, owner.tendon_radius, dir);
                     if len <= 0.0 {
@@ -143,6 +161,7 @@ impl Robot {
             };
             for i in owners {
                 let owner = &segs[i];
+                check_physical(&arc, owner.tendon_radius, i, k)?;
                 for (j, &dir) in owner.tendon_directions().iter().enumerate() {
                     let (_, d) = passage(seg, &arc, owner.tendon_radius, dir);
                     let d = to_coords(d, &arc, coords);
@@ -181,8 +200,10 @@ impl Robot {
     ) -> Result<(f64, f64)> {
         let seg = &self.segments()[i];
         let (p0, p1, p2) = (seg.fit_row(0), seg.fit_row(1), seg.fit_row(2));
-        let dot = |p: &[f64]| p.iter().zip(own).map(|(a, b)| a * b).sum::<f64>();
-        let (a, b, c) = (dot(p0), dot(p1), dot(p2));
+        let dot = |p: &[f64], off: f64| p.iter().zip(own).map(|(a, b)| a * (b - off)).sum::<f64>();
+        // The bending rows of the fit annihilate a common offset (M⁺·1 = e1), so they are
+        // evaluated on differences: equal lengths give exactly κ = 0.
+        let (a, b, c) = (dot(p0, 0.0), dot(p1, own[0]), dot(p2, own[0]));
         let infeasible = |reason: String| Error::Infeasible {
             arg: "lengths",
             segment: i + 1,
@@ -300,9 +321,7 @@ impl Robot {
         self.configuration_impl(lengths, reference, coords, tolerance, &mut q, Some(&mut ja))?;
         let mut jc = vec![0.0; 6 * nq];
         self.jacobian_into(&q, coords, point, kind, &mut jc)?;
-        let jc = nalgebra::DMatrixView::from_slice_with_strides(&jc, 6, nq, 1, nq);
-        let ja = nalgebra::DMatrixView::from_slice_with_strides(&ja, nq, nt, 1, nt);
-        let prod = jc * ja;
+        let prod = DMatrix::from_row_slice(6, nq, &jc) * DMatrix::from_row_slice(nq, nt, &ja);
         for r in 0..6 {
             for c in 0..nt {
                 out[r * nt + c] = prod[(r, c)];
@@ -405,7 +424,7 @@ impl Robot {
                         q_out[2 * i + 1] = 0.0;
                     } else {
                         q_out[2 * i] = kappa;
-                        q_out[2 * i + 1] = ky.atan2(kx);
+                        q_out[2 * i + 1] = crate::model::phi_of(kx, ky);
                     }
                 }
             }

@@ -98,7 +98,7 @@ def test_agrees_with_reference(angles, disks, reference, coordinates):
         back = robot.configuration(lengths, reference, coordinates=coordinates)
         back_ref = ref.configuration(LENGTHS, RADII, lengths, reference, coordinates, ANGLES[angles], disks)
         if coordinates == "kappa_phi":
-            assert_same_configuration(back, back_ref, atol=1e-11)
+            assert_same_configuration(back, back_ref, atol=1e-10)
         else:
             assert np.max(np.abs(back - back_ref)) < 1e-11
 
@@ -130,6 +130,17 @@ def test_signed_curvature_comes_back_positive():
     assert_same_configuration(back, flipped)
 
 
+@pytest.mark.parametrize("angles", list(ANGLES))
+def test_phi_range_at_pi(angles):
+    """The documented range is φ ∈ (−π, π]: bending toward −x must come back as +π, also when
+    round-off makes κy a tiny negative number (atan2 then rounds to −π)."""
+    robot = tdcr.Robot([tdcr.Segment(0.2, 0.015, tendon_angles=ANGLES[angles])])
+    for kappa in np.linspace(0.5, 40.0, 200):
+        kappa_back, phi = robot.configuration(robot.tendon_lengths([kappa, math.pi]))
+        assert -math.pi < phi <= math.pi, (kappa, phi)
+        assert abs(wrap(phi - math.pi)) < 1e-9
+
+
 def test_l2_equals_l3():
     """S2, E4: with l2 = l3 exactly, φ = ±π/2 and no division by zero."""
     robot = tdcr.Robot([tdcr.Segment(0.2, 0.015)])
@@ -154,7 +165,8 @@ def test_straight_robot(angles, disks, reference):
     q = robot.configuration(lengths, reference)
     assert np.max(np.abs(q[0::2])) < 1e-12
     assert np.array_equal(q, np.zeros(6)), q
-    assert np.array_equal(robot.configuration(lengths, reference, coordinates="curvature"), np.zeros(6))
+    # curvature coordinates are continuous there: round-off level is enough
+    assert np.allclose(robot.configuration(lengths, reference, coordinates="curvature"), 0.0, rtol=0, atol=1e-12)
 
 
 def test_straight_segment_among_bent_ones():

@@ -387,8 +387,8 @@ def test_inputs_not_mutated(call):
 
 
 def _layouts(x: np.ndarray) -> dict:
-    """The same values as list, tuple, float32-free conversions, int (when integral),
-    Fortran order, non-contiguous views and read-only arrays."""
+    """The same values as list, tuple, Fortran order, non-contiguous views, a read-only array,
+    and float32/int arrays when those hold the values exactly."""
     out = {"list": x.tolist(), "tuple": tuple(map(tuple, x)) if x.ndim == 2 else tuple(x.tolist())}
     big = np.zeros(x.shape[:-1] + (2 * x.shape[-1],))
     big[..., ::2] = x
@@ -401,11 +401,8 @@ def _layouts(x: np.ndarray) -> dict:
     ro = x.copy()
     ro.setflags(write=False)
     out["readonly"] = ro
-    out["float32_exact"] = None  # placeholder, filled below only when exact
     if np.array_equal(x.astype(np.float32).astype(np.float64), x):
         out["float32_exact"] = x.astype(np.float32)
-    else:
-        del out["float32_exact"]
     if np.array_equal(np.round(x), x):
         out["int64"] = x.astype(np.int64)
         out["int32"] = x.astype(np.int32)

@@ -100,7 +100,7 @@ class Robot:
     def forward(self, q: ArrayLike, *, coordinates: Coordinates = "kappa_phi") -> Array:
         """Frames Σ0 … Σm, shape (m+1, 4, 4) (or (N, m+1, 4, 4)); translations in m (eq 16)."""
     def backbone(
-        self, q: ArrayLike, points_per_segment: int = 20, *, coordinates: Coordinates = "kappa_phi"
+        self, q: ArrayLike, points_per_segment: Optional[int] = None, *, coordinates: Coordinates = "kappa_phi"
     ) -> Array:
         """Backbone points (m·points_per_segment + 1, 3) in m, base first."""
     def frame_at(self, q: ArrayLike, s: float, *, coordinates: Coordinates = "kappa_phi") -> Array:

@@ -53,7 +53,7 @@ from __future__ import annotations
 
 import math
 from numbers import Integral, Real
-from typing import Any, List, Optional, Sequence, Union
+from typing import Any, List, Sequence, Union
 from xml.sax.saxutils import quoteattr
 
 __all__ = [

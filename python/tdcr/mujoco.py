@@ -131,6 +131,63 @@ class EquilibriumResult:
     qpos: np.ndarray
 
 
+class _Jac:
+    """∂f/∂v of the statics: block-diagonal (one 3 × 3 block per ball joint) plus the low-rank
+    servo coupling Jᵀ·diag(D)·J, or dense. Solves with the Woodbury identity, so no dense
+    factorisation is needed in the coloured mode."""
+
+    def __init__(self, *, blocks: Optional[np.ndarray] = None, dense: Optional[np.ndarray] = None,
+                 coupling: Optional[Tuple[np.ndarray, np.ndarray]] = None) -> None:
+        self.blocks, self.dense, self.coupling = blocks, dense, coupling
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        if self.dense is not None:
+            return np.linalg.solve(self.dense, rhs)
+        b = self.blocks
+        nj = len(b)
+        z = np.linalg.solve(b, rhs.reshape(nj, 3, 1)).reshape(-1)
+        if self.coupling is None:
+            return z
+        jc, dc = self.coupling
+        k = len(dc)
+        y = np.linalg.solve(b, jc.T.reshape(nj, 3, k)).reshape(-1, k)  # B⁻¹Jᵀ
+        cap = np.diag(1.0 / dc) + jc @ y
+        return z - y @ np.linalg.solve(cap, jc @ z)
+
+    def stiffness_bounds(self) -> Tuple[float, float]:
+        """(smallest, largest |.|) eigenvalue of the symmetrised stiffness K = −(A + Aᵀ)/2.
+
+        With a servo coupling (which adds Jᵀ·diag(−D)·J ⪰ 0 to K), the smallest eigenvalue of
+        the block part is returned when positive: a lower bound, enough to prove stability;
+        otherwise K is formed and its exact smallest eigenvalue is returned."""
+        if self.dense is not None:
+            ev = np.linalg.eigvalsh(-0.5 * (self.dense + self.dense.T))
+            return float(ev.min()), float(np.abs(ev).max())
+        kb = -0.5 * (self.blocks + np.swapaxes(self.blocks, 1, 2))
+        ev = np.linalg.eigvalsh(kb)
+        kmin, kmax = float(ev.min()), float(np.abs(ev).max())
+        if self.coupling is None or kmin > 1e-6 * kmax:
+            return kmin, kmax
+        nv = 3 * len(kb)
+        k = np.zeros((nv, nv))
+        for j in range(len(kb)):
+            k[3 * j:3 * j + 3, 3 * j:3 * j + 3] = kb[j]
+        jc, dc = self.coupling
+        k -= jc.T @ (dc[:, None] * jc)
+        ev = np.linalg.eigvalsh(k)
+        return float(ev.min()), float(np.abs(ev).max())
+
+    def row_abs_sum(self) -> np.ndarray:
+        """Σ_j |A_ij| (an upper bound of the stiffness felt by each coordinate)."""
+        if self.dense is not None:
+            return np.sum(np.abs(self.dense), axis=1)
+        out = np.sum(np.abs(self.blocks), axis=2).reshape(-1)
+        if self.coupling is not None:
+            jc, dc = self.coupling
+            out = out + np.abs(jc).T @ (np.abs(dc) * np.sum(np.abs(jc), axis=1))
+        return out
+
+
 class _Fail(Exception):
     """Internal: the solve cannot continue (reason in args[0])."""
 
@@ -152,22 +209,28 @@ class _Solver:
         self.nv = m.nv
         self.warn_names = [w for w in dir(mj.mjtWarning) if w.startswith("mjWARN_")]
         self.warn_ids = [int(getattr(mj.mjtWarning, w)) for w in self.warn_names]
+        # MuJoCo zeroes these counters when it resets mjData, so a count taken before the solve
+        # could hide a reset: start every solve from zero
+        for i in self.warn_ids:
+            data.warning[i].number = 0
         self.warn0 = self._warn_counts()
         # ball joints → 3 colours; any other joint type breaks the colouring
         jtype = np.asarray(m.jnt_type)
         all_ball = bool(np.all(jtype == int(mj.mjtJoint.mjJNT_BALL))) and m.njnt > 0
+        self.dofadr = np.asarray(m.jnt_dofadr, dtype=np.int64)
+        all_ball = all_ball and bool(np.array_equal(self.dofadr, 3 * np.arange(m.njnt)))
+        all_ball = all_ball and m.nv == 3 * m.njnt
         gravity_on = bool(np.any(np.asarray(m.opt.gravity) != 0.0)) and not (
             int(m.opt.disableflags) & int(mj.mjtDisableBit.mjDSBL_GRAVITY)
         )
         if jacobian == "auto":
             jacobian = "coloured" if (all_ball and not gravity_on) else "dense"
         if jacobian == "coloured" and not all_ball:
-            raise ValueError("jacobian='coloured' needs a model whose joints are all ball joints")
+            raise ValueError("jacobian='coloured' needs a model whose joints are all ball joints "
+                             "with consecutive dofs")
         if jacobian not in ("coloured", "dense"):
             raise ValueError(f"jacobian: expected 'auto', 'coloured' or 'dense', got {jacobian!r}")
         self.jacobian = jacobian
-        if all_ball:
-            self.dofadr = np.asarray(m.jnt_dofadr, dtype=np.int64)
         # tendon Jacobian layout (sparse, fixed at compile time since MuJoCo 3.6)
         nten = m.ntendon
         self.nten = nten
@@ -190,6 +253,21 @@ class _Solver:
                 dfdl = float(m.actuator_biasprm[a, 1])
             self.act_ten.append((a, int(m.actuator_trnid[a, 0]), gear, dfdl))
         self.has_coupling = any(x[3] != 0.0 for x in self.act_ten)
+        # length-dependent (servo) actuators: force = clamp(gain·ctrl + b0 + b1·length, lo, hi)
+        sv = [x for x in self.act_ten if x[3] != 0.0]
+        self.sv_act = np.array([x[0] for x in sv], dtype=np.int64)
+        self.sv_ten = np.array([x[1] for x in sv], dtype=np.int64)
+        self.sv_gear = np.array([x[2] for x in sv], dtype=np.float64)
+        self.sv_b1 = np.array([x[3] for x in sv], dtype=np.float64)
+        self.sv_gain = np.array([m.actuator_gainprm[a, 0] for a in self.sv_act], dtype=np.float64)
+        self.sv_b0 = np.array([m.actuator_biasprm[a, 0] for a in self.sv_act], dtype=np.float64)
+        lim = np.array([bool(m.actuator_forcelimited[a]) for a in self.sv_act], dtype=bool)
+        rng = np.array([m.actuator_forcerange[a] for a in self.sv_act]).reshape(-1, 2)
+        self.sv_lo = np.where(lim, rng[:, 0], -np.inf) if len(sv) else np.zeros(0)
+        self.sv_hi = np.where(lim, rng[:, 1], np.inf) if len(sv) else np.zeros(0)
+        # active set of the servos: None → MuJoCo's clamped forces; else the force of each
+        # servo is held at this value, or follows its unclamped law where NaN ("taut")
+        self.fixed: Optional[np.ndarray] = None
         other = m.nu - len(self.act_ten)
         if other and jacobian == "coloured":
             # non-tendon actuators: fall back to a dense Jacobian, which makes no assumption
@@ -222,9 +300,36 @@ class _Solver:
         mj.mj_fwdActuation(m, d)
         self.nforward += 1
 
-    def force(self) -> np.ndarray:
+    def _servo_raw(self) -> np.ndarray:
+        """Unclamped servo forces gain·ctrl + b0 + b1·actuator_length (N)."""
         d = self.d
-        return np.asarray(d.qfrc_actuator) + np.asarray(d.qfrc_passive) - np.asarray(d.qfrc_bias)
+        return (self.sv_gain * np.asarray(d.ctrl)[self.sv_act] + self.sv_b0
+                + self.sv_b1 * np.asarray(d.actuator_length)[self.sv_act])
+
+    def _servo_delta(self) -> Optional[np.ndarray]:
+        """Tendon-space force of the active set minus MuJoCo's, or None if they agree."""
+        if self.fixed is None or not len(self.sv_act):
+            return None
+        raw = self._servo_raw()
+        want = np.where(np.isnan(self.fixed), raw, self.fixed)
+        dw = np.zeros(self.nten)
+        np.add.at(dw, self.sv_ten,
+                  self.sv_gear * (want - np.asarray(self.d.actuator_force)[self.sv_act]))
+        return dw
+
+    def _jt_dot(self, w: np.ndarray) -> np.ndarray:
+        vals = np.asarray(self.d.ten_J)[self.tj_idx] * w[self.tj_rows]
+        return np.bincount(self.tj_cols, weights=vals, minlength=self.nv)
+
+    def force(self) -> np.ndarray:
+        """f = qfrc_actuator + qfrc_passive − qfrc_bias at the evaluated point (with the servo
+        forces of the active set, if one is imposed)."""
+        d = self.d
+        f = np.asarray(d.qfrc_actuator) + np.asarray(d.qfrc_passive) - np.asarray(d.qfrc_bias)
+        dw = self._servo_delta()
+        if dw is not None:
+            f = f + self._jt_dot(dw)
+        return f
 
     def scale(self) -> float:
         d = self.d
@@ -235,12 +340,18 @@ class _Solver:
     def tolerance(self) -> float:
         return self.atol + self.rtol * self.scale()
 
-    def tendon_weights(self) -> np.ndarray:
+    def _mujoco_weights(self) -> np.ndarray:
         w = np.zeros(self.nten)
         f = np.asarray(self.d.actuator_force)
         for a, t, gear, _ in self.act_ten:
             w[t] += gear * f[a]
         return w
+
+    def tendon_weights(self) -> np.ndarray:
+        """Tendon-space forces w (N) consistent with :meth:`force`."""
+        w = self._mujoco_weights()
+        dw = self._servo_delta()
+        return w if dw is None else w + dw
 
     def tendon_jacobian(self) -> np.ndarray:
         jt = np.zeros((self.nten, self.nv))
@@ -249,49 +360,51 @@ class _Solver:
         return jt
 
     def frozen_force(self, w0: np.ndarray) -> np.ndarray:
-        """f with the tendon forces held at w0: f − ten_Jᵀ·(w − w0). Equal to f for motors."""
-        f = self.force()
+        """f with the tendon forces held at w0: passive − bias + ten_Jᵀ·w0 (+ other actuators).
+        Equal to :meth:`force` for motors, whose force does not depend on the pose."""
+        d = self.d
+        f = np.asarray(d.qfrc_actuator) + np.asarray(d.qfrc_passive) - np.asarray(d.qfrc_bias)
         if self.nten and self.has_coupling:
-            dw = self.tendon_weights() - w0
-            vals = np.asarray(self.d.ten_J)[self.tj_idx] * dw[self.tj_rows]
-            f = f - np.bincount(self.tj_cols, weights=vals, minlength=self.nv)
+            f = f + self._jt_dot(w0 - self._mujoco_weights())
         return f
 
-    def coupling(self, all_active: bool = False) -> Optional[np.ndarray]:
-        """ten_Jᵀ·diag(∂w/∂L)·ten_J of the length-dependent (servo) actuators.
+    def classify(self, raw: np.ndarray) -> np.ndarray:
+        """Active set of the servos for unclamped forces raw: NaN (taut, the kink at zero force
+        included), or the bound the force is clamped to (0 for a slack pull-only tendon)."""
+        kink = 1e-12 * np.abs(self.sv_b1) * np.maximum(
+            np.abs(np.asarray(self.d.actuator_length)[self.sv_act]), 1.0)
+        out = np.full(len(raw), np.nan)
+        out = np.where(raw < self.sv_lo, self.sv_lo, out)
+        out = np.where(raw > self.sv_hi + kink, self.sv_hi, out)
+        return out
 
-        A pull-only servo's force kp·(ctrl − L) clamped to [lo, hi] = [−max, 0] is piecewise
-        linear in L. Its slope is counted where the unclamped force lies in [lo, hi], with the
-        kink at zero force (a tendon exactly at its target, as at the CC prediction) counted as
-        taut: a semismooth Newton choice that keeps the servo stiffness in the step. With
-        ``all_active`` every servo counts (an upper bound for the simulation's stiffness).
-        """
+    def coupling(self, all_active: bool = False) -> Optional[Tuple[np.ndarray, np.ndarray]]:
+        """(J, D) with J the rows of ten_J and D = ∂w/∂L of the taut servos: their coupling is
+        Jᵀ·diag(D)·J (their force kp·(ctrl − L) depends on
+        the length; a clamped one does not). Without an imposed active set, the servos are
+        classified by :meth:`classify`; ``all_active`` counts every servo (an upper bound of
+        the stiffness, for the simulation)."""
         if not self.has_coupling:
             return None
-        m, d = self.m, self.d
-        jt = self.tendon_jacobian()
+        if all_active:
+            taut = np.ones(len(self.sv_act), dtype=bool)
+        elif self.fixed is not None:
+            taut = np.isnan(self.fixed)
+        else:
+            taut = np.isnan(self.classify(self._servo_raw()))
         diag = np.zeros(self.nten)
-        ctrl = np.asarray(d.ctrl)
-        alen = np.asarray(d.actuator_length)
-        for a, t, gear, dfdl in self.act_ten:
-            if dfdl == 0.0:
-                continue
-            if not all_active and int(m.actuator_forcelimited[a]):
-                lo, hi = m.actuator_forcerange[a]
-                raw = (float(m.actuator_gainprm[a, 0]) * float(ctrl[a])
-                       + float(m.actuator_biasprm[a, 0]) + dfdl * float(alen[a]))
-                kink = 1e-12 * abs(dfdl) * max(abs(float(alen[a])), 1.0)
-                if raw < lo or raw > hi + kink:
-                    continue  # saturated or slack: the force does not depend on the length
-            diag[t] += gear * gear * dfdl
-        return jt.T @ (diag[:, None] * jt)
+        np.add.at(diag, self.sv_ten[taut], (self.sv_gear ** 2 * self.sv_b1)[taut])
+        rows = np.nonzero(diag)[0]
+        if not len(rows):
+            return None
+        return self.tendon_jacobian()[rows], diag[rows]
 
     # -- Jacobian -----------------------------------------------------------------------------
     def jacobian_at(self, qpos: np.ndarray, *, evaluated: bool = False,
-                    all_active: bool = False) -> Tuple[np.ndarray, Optional[np.ndarray]]:
-        """Returns (A, blocks): A = ∂f/∂v (nv × nv) at qpos, blocks (njnt, 3, 3) in the
-        coloured mode without coupling (else None). ``evaluated``: mjData already holds qpos.
-        Leaves mjData at the last perturbed point."""
+                    all_active: bool = False) -> "_Jac":
+        """∂f/∂v at qpos by finite differences with the tendon forces frozen, plus the servo
+        coupling. ``evaluated``: mjData already holds qpos. Leaves mjData at the last perturbed
+        point."""
         mj, m = self.mj, self.m
         eps = self.eps
         if not evaluated:
@@ -311,62 +424,51 @@ class _Solver:
                 self.evaluate(qp)
                 col = (self.frozen_force(w0) - f0) / eps
                 blocks[:, :, c] = col.reshape(nj, 3)
-            a = np.zeros((nv, nv))
-            for j in range(nj):
-                s = self.dofadr[j]
-                a[s:s + 3, s:s + 3] = blocks[j]
-        else:
-            blocks = None
-            a = np.empty((nv, nv))
-            for c in range(nv):
-                dv = np.zeros(nv)
-                dv[c] = eps
-                qp = qpos.copy()
-                mj.mj_integratePos(m, qp, dv, 1.0)
-                self.evaluate(qp)
-                a[:, c] = (self.frozen_force(w0) - f0) / eps
-                if c % 16 == 15:
-                    self.check_time("the finite-difference Jacobian")
+            return _Jac(blocks=blocks, coupling=coup)
+        a = np.empty((nv, nv))
+        for c in range(nv):
+            dv = np.zeros(nv)
+            dv[c] = eps
+            qp = qpos.copy()
+            mj.mj_integratePos(m, qp, dv, 1.0)
+            self.evaluate(qp)
+            a[:, c] = (self.frozen_force(w0) - f0) / eps
+            if c % 16 == 15:
+                self.check_time("the finite-difference Jacobian")
         if coup is not None:
-            a = a + coup
-            blocks = None
-        return a, blocks
-
-    @staticmethod
-    def min_stiffness(a: np.ndarray, blocks: Optional[np.ndarray]) -> Tuple[float, float]:
-        """(smallest, largest |.|) eigenvalue of the symmetrised stiffness −(A + Aᵀ)/2."""
-        if blocks is not None:
-            k = -0.5 * (blocks + np.swapaxes(blocks, 1, 2))
-            ev = np.linalg.eigvalsh(k)
-        else:
-            ev = np.linalg.eigvalsh(-0.5 * (a + a.T))
-        return float(ev.min()), float(np.abs(ev).max())
+            jc, dc = coup
+            a = a + jc.T @ (dc[:, None] * jc)
+        return _Jac(dense=a)
 
     # -- Newton -------------------------------------------------------------------------------
-    def newton(self, qpos: np.ndarray, max_iter: int, max_step: float) -> Tuple[bool, np.ndarray, str, float]:
-        """Newton's method from qpos. Returns (converged, qpos, reason, min_stiffness)."""
+    def newton(self, qpos: np.ndarray, max_iter: int, max_step: float,
+               stability: bool = True) -> Tuple[bool, np.ndarray, str, float]:
+        """Newton's method from qpos. Returns (converged, qpos, reason, min_stiffness).
+        Without ``stability`` a point with a small residual is accepted unchecked."""
         mj, m = self.mj, self.m
         q = np.array(qpos, dtype=np.float64)
         self.evaluate(q)
         f = self.force()
         if not np.all(np.isfinite(f)):
             return False, q, "non-finite generalized force at the initial pose", math.nan
-        jac: Optional[Tuple[np.ndarray, Optional[np.ndarray]]] = None
+        jac: Optional[_Jac] = None
         last_step = math.inf
         for it in range(max_iter + 1):
             self.check_time("Newton's method")
             tol = self.tolerance()
             r = float(np.max(np.abs(f), initial=0.0))
+            if r <= tol and not stability:
+                return True, q, f"‖f‖∞ = {r:.2e} ≤ {tol:.2e} N·m", math.nan
             if r <= tol:
                 if jac is None or last_step > 1e-3:
                     jac = self.jacobian_at(q, evaluated=True)
                     last_step = 0.0
-                kmin, kmax = self.min_stiffness(*jac)
+                kmin, kmax = jac.stiffness_bounds()
                 if last_step > 0.0 and kmin < 1e-2 * kmax:
                     # close to the stability margin: re-take the Jacobian at the solution
                     self.evaluate(q)
                     jac = self.jacobian_at(q, evaluated=True)
-                    kmin, kmax = self.min_stiffness(*jac)
+                    kmin, kmax = jac.stiffness_bounds()
                 if not kmin > 1e-6 * max(kmax, 1e-300):
                     return (False, q,
                             f"unstable equilibrium: the stiffness −∂f/∂q has eigenvalue "
@@ -377,12 +479,8 @@ class _Solver:
                 break
             self.iterations += 1
             jac = self.jacobian_at(q, evaluated=True)
-            a, blocks = jac
             try:
-                if blocks is not None:
-                    dv = np.linalg.solve(blocks, -f.reshape(-1, 3, 1)).reshape(-1)
-                else:
-                    dv = np.linalg.solve(a, -f)
+                dv = jac.solve(-f)
             except np.linalg.LinAlgError:
                 return False, q, "singular stiffness matrix in Newton's method", math.nan
             if not np.all(np.isfinite(dv)):
@@ -412,6 +510,54 @@ class _Solver:
         r = float(np.max(np.abs(f), initial=0.0))
         return False, q, f"Newton did not converge in {max_iter} iterations (‖f‖∞ = {r:.3e} N·m)", math.nan
 
+    def solve_newton(self, qpos: np.ndarray, max_iter: int, max_step: float) -> Tuple[bool, np.ndarray, str, float]:
+        """Newton's method; with servos, inside an active-set loop over their clamping.
+
+        Each round solves the smooth problem with the servo states fixed (taut, slack or
+        saturated), then re-classifies them by their unclamped force; it stops when the states
+        are consistent, where the smooth and MuJoCo's clamped forces agree."""
+        if not self.has_coupling:
+            return self.newton(qpos, max_iter, max_step)
+        q = np.array(qpos, dtype=np.float64)
+        self.evaluate(q)
+        # start with every pulling servo taut, even one that is saturated here: the linear
+        # spring keeps the first solve smooth and near the solution
+        raw = self._servo_raw()
+        self.fixed = np.where(raw > self.sv_hi + 1e-12 * np.abs(self.sv_b1), self.sv_hi, np.nan)
+        limit = 3 * len(self.sv_act) + 5
+        rounds = 0
+        try:
+            for rounds in range(1, limit + 1):
+                ok, q, why, kmin = self.newton(q, max_iter, max_step, stability=False)
+                if not ok:
+                    return ok, q, why, kmin
+                self.evaluate(q)
+                raw = self._servo_raw()
+                tol = 1e-9 * (1.0 + float(np.max(np.abs(raw), initial=0.0)))
+                taut = np.isnan(self.fixed)
+                held = np.nan_to_num(self.fixed)
+                # violation of each servo's state; flip only the worst one per round
+                viol = np.where(
+                    taut, np.maximum(raw - self.sv_hi, self.sv_lo - raw),
+                    np.where(held >= self.sv_hi, self.sv_hi - raw,  # slack/at hi: should pull
+                             raw - self.sv_lo))                     # at lo: should relax
+                worst = int(np.argmax(viol)) if len(viol) else 0
+                if not len(viol) or viol[worst] <= tol:
+                    break
+                if taut[worst]:
+                    self.fixed[worst] = self.sv_hi[worst] if raw[worst] > self.sv_hi[worst] else self.sv_lo[worst]
+                else:
+                    self.fixed[worst] = np.nan
+            else:
+                return False, q, f"the servo active set did not settle in {limit} rounds", math.nan
+        finally:
+            self.fixed = None
+        ok, q, why, kmin = self.newton(q, max_iter, max_step)
+        if ok:
+            why = (f"Newton converged ({self.iterations} iterations, {rounds} rounds over the "
+                   f"servos' slack/taut states; final {why.split('(', 1)[-1].rstrip(')')})")
+        return ok, q, why, kmin
+
     # -- damped simulation --------------------------------------------------------------------
     def simulate(self, qpos: np.ndarray, *, max_steps: int, tune: bool) -> Tuple[np.ndarray, str]:
         """Damped simulation from qpos at rest until it comes to rest. Returns (qpos, note).
@@ -421,8 +567,8 @@ class _Solver:
                  int(m.opt.integrator))
         try:
             if tune:
-                a, _ = self.jacobian_at(np.asarray(qpos, dtype=np.float64), all_active=True)
-                stiff = np.maximum(np.sum(np.abs(a), axis=1), 1e-12)
+                jac = self.jacobian_at(np.asarray(qpos, dtype=np.float64), all_active=True)
+                stiff = np.maximum(jac.row_abs_sum(), 1e-12)
                 dt = 1e-3
                 d.qpos[:] = qpos
                 d.qvel[:] = 0.0
@@ -504,7 +650,9 @@ def solve_equilibrium(
     actuator, passive or bias force), the equilibrium is stable (the symmetrised stiffness
     −∂f/∂q is positive definite) and MuJoCo raised no warning. MuJoCo silently resets mjData to
     ``qpos0`` with ``qvel = 0`` when a simulation becomes unstable; that state looks at rest and
-    is detected and rejected. Iteration, step and wall-time limits bound the solve.
+    is detected and rejected (the solve clears the ``data.warning`` counters when it starts, so
+    that every warning it reports is its own). Iteration, step and wall-time limits bound the
+    solve.
 
     Args:
         model, data: ``mujoco.MjModel`` and ``mujoco.MjData``; ``data.ctrl`` holds the input.
@@ -568,12 +716,12 @@ def solve_equilibrium(
     notes: List[str] = []
     try:
         if method in ("auto", "newton"):
-            ok, q, why, kmin = s.newton(q0, max_iter, max_step)
+            ok, q, why, kmin = s.solve_newton(q0, max_iter, max_step)
             if ok or method == "newton" or why.startswith("unstable"):
                 return result(ok, why, "newton", q, kmin)
             notes.append(why)
         qs, note = s.simulate(q0, max_steps=max_steps, tune=tune_simulation)
-        ok, q, why, kmin = s.newton(qs, max_iter, max_step)
+        ok, q, why, kmin = s.solve_newton(qs, max_iter, max_step)
         prefix = "; ".join(notes + [f"damped simulation {note}"])
         return result(ok, f"{prefix}; then {why}", "simulation+newton", q, kmin)
     except _Fail as exc:
@@ -903,23 +1051,20 @@ class MujocoChain:
             note = ""
             try:
                 qp_pred = np.asarray(self._phys.configuration(u, reference="base"), dtype=np.float64)
-            except Exception as exc:  # tdcr reports infeasible targets as exceptions
+            except (ValueError, RuntimeError) as exc:  # tdcr: infeasible target
                 qp_pred = np.zeros(2 * self.robot.n_segments)
                 note = f"tdcr found the length target infeasible ({exc}); started straight"
         data.ctrl[:] = u
         q_start = self.qpos_from_q(_from_physical(qp_pred, self.robot.convention))
+        t0 = time.perf_counter()
         if warm_start and self._last_qpos is not None:
             # start from whichever of the prediction and the last equilibrium is closer
-            res = []
-            for cand in (q_start, self._last_qpos):
-                data.qpos[:] = cand
-                data.qvel[:] = 0.0
-                mj.mj_forward(model, data)
-                f = np.asarray(data.qfrc_actuator) + np.asarray(data.qfrc_passive) - np.asarray(data.qfrc_bias)
-                res.append(float(np.max(np.abs(f), initial=0.0)))
-            if res[1] < res[0]:
+            if _static_residual(mj, model, data, self._last_qpos) < _static_residual(
+                    mj, model, data, q_start):
                 q_start = self._last_qpos
+        t_pick = time.perf_counter() - t0
         result = solve_equilibrium(model, data, q_start, **solver_options)
+        result = _replace(result, solve_time=result.solve_time + t_pick)
         if lengths is not None and result.converged:
             err = np.abs(np.asarray(data.ten_length) - u)
             tol = length_tolerance
@@ -1036,6 +1181,18 @@ class MujocoChain:
             chain_rotation_error=float(chain_rot), circle_fit_residual=_readonly(circ),
             tdcr_frames=_readonly(tdcr_frames), tdcr_backbone=_readonly(backbone),
         )
+
+
+def _static_residual(mj: Any, model: Any, data: Any, qpos: np.ndarray) -> float:
+    """‖qfrc_actuator + qfrc_passive − qfrc_bias‖∞ at qpos, qvel = 0 (statics stages only)."""
+    data.qpos[:] = qpos
+    data.qvel[:] = 0.0
+    for stage in (mj.mj_kinematics, mj.mj_comPos, mj.mj_tendon, mj.mj_transmission,
+                  mj.mj_fwdVelocity, mj.mj_fwdActuation):
+        stage(model, data)
+    f = np.asarray(data.qfrc_actuator) + np.asarray(data.qfrc_passive) - np.asarray(data.qfrc_bias)
+    r = float(np.max(np.abs(f), initial=0.0))
+    return r if math.isfinite(r) else math.inf
 
 
 def _replace(res: EquilibriumResult, **changes: Any) -> EquilibriumResult:

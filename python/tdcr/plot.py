@@ -21,6 +21,8 @@ paper's convention those are the torsion-free frames of the cumulative angles
 the robot's own (rolled) frames Σ_k. Tendon j of segment i runs through the hole
 (R_i cos β_ij, R_i sin β_ij, 0) of every disk from the base disk to the end disk of segment i:
 in straight chords between disks when the segment has ``disks``, along the arc otherwise.
+``disk_model="chain"`` places the disks by the discrete disk chain of ERRATA E7 instead
+(:meth:`tdcr.Robot.disk_frames`), whose chords have exactly the modelled tendon lengths.
 """
 from __future__ import annotations
 
@@ -28,16 +30,15 @@ import math
 import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
+from typing import TYPE_CHECKING, Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
 try:
-    import matplotlib
     import matplotlib.pyplot as plt
     from matplotlib import colors as mcolors
     from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the 3-D projection)
-    from mpl_toolkits.mplot3d.art3d import Line3D, Line3DCollection, Poly3DCollection
+    from mpl_toolkits.mplot3d.art3d import Line3D, Poly3DCollection
 except ImportError as exc:  # pragma: no cover - exercised only without matplotlib
     raise ImportError(
         "tdcr.plot needs matplotlib (and pillow for GIFs): pip install 'tdcr[plot]'"
@@ -50,7 +51,6 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
-    from matplotlib.text import Text
 
 __all__ = [
     "RobotArtists",
@@ -100,8 +100,8 @@ def _grow_bounds(ax: "Axes", points: np.ndarray) -> Tuple[np.ndarray, np.ndarray
             lo, hi = np.minimum(lo, old[0]), np.maximum(hi, old[1])
     elif old is not None:
         lo, hi = old
-    else:
-        lo, hi = np.full(3, -0.1), np.full(3, 0.1)
+    else:  # nothing drawn yet: a 0.2 m cube about the origin, not remembered
+        return np.full(3, -0.1), np.full(3, 0.1)
     ax._tdcr_bounds = (lo, hi)  # type: ignore[attr-defined]
     return lo, hi
 
@@ -194,7 +194,10 @@ class _RobotGeometry:
     """Sample points of a robot drawing, recomputed for each configuration."""
 
     def __init__(self, robot: Robot, *, points_per_segment: int, n_around: int,
-                 disks_per_segment: Optional[int], frame_length: Optional[float]) -> None:
+                 disks_per_segment: Optional[int], frame_length: Optional[float],
+                 disk_model: str = "arc") -> None:
+        if disk_model not in ("arc", "chain"):
+            raise ValueError(f"disk_model: expected 'arc' or 'chain', got {disk_model!r}")
         self.robot = robot
         segs = list(robot.segments)
         self.lengths = np.array([s.length for s in segs])
@@ -206,6 +209,12 @@ class _RobotGeometry:
         self.n_disks = [int(s.disks) if s.disks else int(disks_per_segment or _DEFAULT_DISKS)
                         for s in segs]
         self.chords = [bool(s.disks) for s in segs]
+        self.chain = disk_model == "chain"
+        if self.chain:
+            if not all(self.chords):  # one count for all: disk_frames takes a single n
+                n = int(disks_per_segment or _DEFAULT_DISKS)
+                self.n_disks = [n] * len(segs)
+            self.chords = [True] * len(segs)
         pps = max(int(points_per_segment), 2)
         self.tube_s = [s0 + ell * np.linspace(0.0, 1.0, pps + 1)
                        for s0, ell in zip(self.starts, self.lengths)]
@@ -234,10 +243,19 @@ class _RobotGeometry:
     def compute(self, q: np.ndarray) -> Dict[str, Any]:
         phys, qp = _physical(self.robot, q)
         tube_f = [self.frames(phys, qp, s) for s in self.tube_s]
-        route_f = [tf if not chord else self.frames(phys, qp, s)
-                   for tf, chord, s in zip(tube_f, self.chords, self.route_s)]
-        base = phys.frame_at(qp, 0.0)[None]
-        disk_f = [self.frames(phys, qp, s) for s in self.disk_s]
+        if self.chain:  # the discrete disk chain of ERRATA E7 (the MuJoCo model)
+            declared = [s.disks for s in phys.segments]
+            chain = phys.disk_frames(qp) if declared == self.n_disks else \
+                phys.disk_frames(qp, self.n_disks[0])
+            ends = np.cumsum([0] + self.n_disks)
+            base = chain[:1]
+            disk_f = [chain[1 + a:1 + b] for a, b in zip(ends[:-1], ends[1:])]
+            route_f = [np.concatenate([chain[a:a + 1], f]) for a, f in zip(ends[:-1], disk_f)]
+        else:
+            route_f = [tf if not chord else self.frames(phys, qp, s)
+                       for tf, chord, s in zip(tube_f, self.chords, self.route_s)]
+            base = phys.frame_at(qp, 0.0)[None]
+            disk_f = [self.frames(phys, qp, s) for s in self.disk_s]
         out: Dict[str, Any] = {"centerline": [f[:, :3, 3] for f in tube_f]}
         tubes, normals = [], []
         for f, r in zip(tube_f, self.radii):
@@ -253,12 +271,11 @@ class _RobotGeometry:
         out["tube"], out["tube_normals"] = tubes, normals
         disks = []
         all_disk_f = [np.concatenate([base, disk_f[0]])] + disk_f[1:]
-        for i, (f, r) in enumerate(zip(all_disk_f, self.disk_radii)):
+        for f, r in zip(all_disk_f, self.disk_radii):
             ring = (self.disk_ring[None, :, 0, None] * f[:, None, :3, 0]
                     + self.disk_ring[None, :, 1, None] * f[:, None, :3, 1])
             disks.append(f[:, None, :3, 3] + r * ring)  # (n_disks, n_ring, 3)
         out["disks"] = disks
-        out["disk_normals"] = [f[:, :3, 2] for f in all_disk_f]
         tendons = []
         for seg, hole in self.tendons:
             pts = []
@@ -275,7 +292,7 @@ class _RobotGeometry:
         return out
 
 
-def _geometry_points(geo: Dict[str, Any], radii: Sequence[Optional[float]]) -> np.ndarray:
+def _geometry_points(geo: Dict[str, Any]) -> np.ndarray:
     pts = [c for c in geo["centerline"]]
     pts += [t.reshape(-1, 3) for t in geo["tube"] if t is not None]
     pts += [d.reshape(-1, 3) for d in geo["disks"]]
@@ -313,7 +330,7 @@ class RobotArtists:
     ``backbone`` holds one artist per segment: a ``Poly3DCollection`` tube when the segment has
     a radius and ``tube=True``, else a ``Line3D``. ``disks`` holds one ``Poly3DCollection`` per
     segment, the first including the base disk. ``tendons`` holds one ``Line3D`` per tendon in
-    the robot's tendon order. ``frames`` holds one ``Line3DCollection`` (x red, y green,
+    the robot's tendon order. ``frames`` holds one triad of ``Line3D`` (x red, y green,
     z blue) per frame Σ0 … Σm. Parts that were switched off are empty tuples.
     """
 
@@ -323,7 +340,7 @@ class RobotArtists:
     backbone: Tuple[Any, ...]
     disks: Tuple[Poly3DCollection, ...]
     tendons: Tuple[Line3D, ...]
-    frames: Tuple[Line3DCollection, ...]
+    frames: Tuple[Tuple[Line3D, Line3D, Line3D], ...]
     obstacles: Optional[ObstacleArtists] = None
     _geometry: Optional[_RobotGeometry] = field(default=None, repr=False, compare=False)
     _style: Dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
@@ -338,13 +355,13 @@ class RobotArtists:
         """Every matplotlib artist drawn (robot parts, then obstacles)."""
         obs = self.obstacles.artists if self.obstacles is not None else ()
         return tuple(self.backbone) + tuple(self.disks) + tuple(self.tendons) + \
-            tuple(self.frames) + tuple(obs)
+            tuple(line for triad in self.frames for line in triad) + tuple(obs)
 
     def points(self, q: Optional[np.ndarray] = None) -> np.ndarray:
         """Every drawn robot vertex (N, 3) in m at ``q`` (default: the drawn q)."""
         assert self._geometry is not None
         q = self.q if q is None else _check_q(self.robot, q)
-        return _geometry_points(self._geometry.compute(q), self._geometry.radii)
+        return _geometry_points(self._geometry.compute(q))
 
     def update(self, q: Any) -> None:
         """Move every robot artist to configuration ``q`` (2m,) in place (limits unchanged).
@@ -367,8 +384,10 @@ class RobotArtists:
         for i, art in enumerate(self.tendons):
             t = geo["tendons"][i]
             art.set_data_3d(t[:, 0], t[:, 1], t[:, 2])
-        for k, art in enumerate(self.frames):
-            art.set_segments(list(geo["frames"][k]))
+        for k, triad in enumerate(self.frames):
+            for a, line in enumerate(triad):
+                seg = geo["frames"][k, a]
+                line.set_data_3d(seg[:, 0], seg[:, 1], seg[:, 2])
 
 
 @dataclass(frozen=True)
@@ -395,7 +414,8 @@ class PlanArtists:
         """Every matplotlib artist drawn."""
         out: Tuple[Any, ...] = ()
         for s in self.snapshots:
-            out += tuple(s.backbone) + tuple(s.disks) + tuple(s.tendons) + tuple(s.frames)
+            out += tuple(s.backbone) + tuple(s.disks) + tuple(s.tendons)
+            out += tuple(line for triad in s.frames for line in triad)
         out += (self.tip_path,) + ((self.target,) if self.target is not None else ())
         out += tuple(self.points)
         if self.obstacles is not None:
@@ -406,26 +426,28 @@ class PlanArtists:
 @dataclass(frozen=True)
 class MetricsArtists:
     """What :func:`plot_metrics` drew: the axes (tip error, clearance, α), the twin axis of
-    the orientation error, and the lines by name: "tip_position_error",
-    "tip_orientation_error", "clearance", "alphas"."""
+    the orientation error (None for a position task), and the lines by name:
+    "tip_position_error", "tip_orientation_error", "clearance", "alphas" (empty tuples for
+    what the plan does not have)."""
 
     figure: "Figure"
     axes: Tuple["Axes", ...]
-    orientation_axis: "Axes"
+    orientation_axis: Optional["Axes"]
     lines: Dict[str, Tuple["Line2D", ...]]
 
 
 @dataclass(frozen=True)
 class AnimationResult:
     """What :func:`animate_plan` wrote: the file, the plan steps shown (``indices``), the
-    frame rate (1/s), the figure (closed after writing unless ``close=False``) and the arm's
-    artists, left at the last frame."""
+    frame rate (1/s), the figure (closed after writing unless ``close=False``), and the arm's
+    artists and the tip trail, left at the last frame."""
 
     path: Path
     indices: np.ndarray
     fps: float
     figure: "Figure"
     robot: RobotArtists
+    tip_trail: Line3D
 
     @property
     def n_frames(self) -> int:
@@ -534,7 +556,8 @@ def plot_robot(robot: Robot, q: Any, ax: Optional["Axes"] = None, *, tube: bool 
                obstacles: Sequence[Obstacle] = (), colors: Optional[Sequence[ColorLike]] = None,
                alpha: float = 1.0, tube_alpha: Optional[float] = None,
                points_per_segment: int = 16, n_around: int = 16,
-               disks_per_segment: Optional[int] = None, frame_length: Optional[float] = None,
+               disks_per_segment: Optional[int] = None, disk_model: str = "arc",
+               frame_length: Optional[float] = None,
                linewidth: float = 3.0, equal: bool = True, label: Optional[str] = None
                ) -> RobotArtists:
     """Draw a robot at configuration ``q`` on 3-D axes (a new figure when ``ax`` is None).
@@ -547,6 +570,12 @@ def plot_robot(robot: Robot, q: Any, ax: Optional["Axes"] = None, *, tube: bool 
             without a radius, or ``tube=False``, get a line of width ``linewidth`` (pt).
         disks: draw the spacer disks (radius: the segment's ``radius``, else 1.3 R); a
             segment without ``disks`` shows ``disks_per_segment`` (default 5) for reference.
+        disk_model: where the disks and tendon holes sit. "arc" (default): on the
+            constant-curvature backbone, ``frame_at(q, s)`` at the disk arc lengths;
+            "chain": the discrete disk chain of :meth:`tdcr.Robot.disk_frames` (half-link,
+            bend, half-link; ERRATA E7, the MuJoCo model), whose straight tendon chords have
+            exactly the lengths of ``tendon_lengths`` for a robot with disks. The two differ
+            by O(ds²), well under a millimetre for ten disks per 0.2 m segment.
         tendons: draw every tendon through its holes, from the base disk to the end disk of
             its segment.
         frames: draw the segment-end frames Σ0 … Σm as triads (x red, y green, z blue) of
@@ -564,11 +593,13 @@ def plot_robot(robot: Robot, q: Any, ax: Optional["Axes"] = None, *, tube: bool 
     Returns:
         :class:`RobotArtists` (artists by part; ``update(q)`` moves them).
     """
-    q = _check_q(robot, q)
+    q = _check_q(robot, q).copy()
+    q.setflags(write=False)
     ax = _new_axes3d(ax)
     obs_art = plot_obstacles(obstacles, ax, equal=False) if len(obstacles) else None
     geo_obj = _RobotGeometry(robot, points_per_segment=points_per_segment, n_around=n_around,
-                             disks_per_segment=disks_per_segment, frame_length=frame_length)
+                             disks_per_segment=disks_per_segment, frame_length=frame_length,
+                             disk_model=disk_model)
     geo = geo_obj.compute(q)
     m = robot.n_segments
     cols = _segment_colors(m, colors)
@@ -613,14 +644,17 @@ def plot_robot(robot: Robot, q: Any, ax: Optional["Axes"] = None, *, tube: bool 
             c[:3] *= 0.55
             (line,) = ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color=c, lw=1.2, alpha=alpha)
             tendon_art.append(line)
-    frame_art: List[Line3DCollection] = []
+    frame_art: List[Tuple[Line3D, Line3D, Line3D]] = []
     if frames:
         for k in range(m + 1):
-            coll = Line3DCollection(list(geo["frames"][k]), colors=_AXIS_COLORS,
-                                    linewidths=1.5, alpha=alpha)
-            ax.add_collection3d(coll)
-            frame_art.append(coll)
-    _grow_bounds(ax, _geometry_points(geo, geo_obj.radii))
+            triad = []
+            for a in range(3):
+                seg = geo["frames"][k, a]
+                (line,) = ax.plot(seg[:, 0], seg[:, 1], seg[:, 2], color=_AXIS_COLORS[a],
+                                  lw=1.5, alpha=alpha)
+                triad.append(line)
+            frame_art.append((triad[0], triad[1], triad[2]))
+    _grow_bounds(ax, _geometry_points(geo))
     if equal:
         set_axes_equal(ax)
     return RobotArtists(ax=ax, robot=robot, q=q, backbone=tuple(backbone),
@@ -633,8 +667,18 @@ def plot_robot(robot: Robot, q: Any, ax: Optional["Axes"] = None, *, tube: bool 
 # Plans
 # --------------------------------------------------------------------------------------------
 
+def _plan_q(plan: Any) -> np.ndarray:
+    """The plan's configurations (T, 2m) as [κ1, φ1, …], whatever coordinates it stores."""
+    q = np.asarray(plan.q, dtype=float)
+    if getattr(plan, "coordinates", "kappa_phi") == "curvature":
+        from ._core import to_kappa_phi
+
+        q = np.asarray(to_kappa_phi(q), dtype=float)
+    return q
+
+
 def _plan_tip(plan: Any) -> np.ndarray:
-    frames = np.asarray(plan.robot.forward(np.asarray(plan.q, dtype=float)))
+    frames = np.asarray(plan.robot.forward(_plan_q(plan)))
     return frames[:, -1, :3, 3]
 
 
@@ -674,7 +718,7 @@ def plot_plan(plan: Any, times: Optional[Sequence[float]] = None, ax: Optional["
     obs = tuple(getattr(plan, "obstacles", ()) or ())
     obs_art = plot_obstacles(obs, ax, equal=False) if obs else None
     idx = _plan_indices(plan, times, n_snapshots)
-    q_all = np.asarray(plan.q, dtype=float)
+    q_all = _plan_q(plan)
     alphas = np.linspace(min_alpha, 1.0, len(idx)) if len(idx) > 1 else np.ones(1)
     snaps = []
     for a, k in zip(alphas, idx):
@@ -711,8 +755,9 @@ def plot_metrics(plan: Any, axes: Optional[Sequence["Axes"]] = None) -> MetricsA
     """Plot a plan's tip error, clearance and DCM scale factors α against time.
 
     Panels: (1) tip position error in mm, with the orientation error in degrees on a twin
-    axis; (2) clearance to the obstacles in mm (0 is contact); (3) α_k of each characteristic
-    point. Time in s.
+    axis when the plan has one (it is NaN for a position task); (2) clearance to the obstacles
+    in mm (0 is contact, negative is penetration); (3) α_k of each characteristic point
+    (0: inactive). Time in s.
 
     Args:
         plan: a :class:`tdcr.Plan`.
@@ -734,11 +779,16 @@ def plot_metrics(plan: Any, axes: Optional[Sequence["Axes"]] = None) -> MetricsA
     lines["tip_position_error"] = tuple(axes[0].plot(t, ep, color="tab:blue",
                                                      label="position"))
     axes[0].set_ylabel("tip position error [mm]", color="tab:blue")
-    twin = axes[0].twinx()
     eo = np.degrees(np.asarray(plan.tip_orientation_error, dtype=float))
-    lines["tip_orientation_error"] = tuple(twin.plot(t, eo, color="tab:orange", ls="--",
-                                                     label="orientation"))
-    twin.set_ylabel("orientation error [deg]", color="tab:orange")
+    twin = None
+    if np.any(np.isfinite(eo)):  # NaN throughout: a position task, orientation free
+        twin = axes[0].twinx()
+        lines["tip_orientation_error"] = tuple(twin.plot(t, eo, color="tab:orange", ls="--",
+                                                         label="orientation"))
+        twin.set_ylabel("orientation error [deg]", color="tab:orange")
+    else:
+        lines["tip_orientation_error"] = ()
+        axes[0].set_title("orientation free (position task)", fontsize="small")
     clear = np.asarray(plan.clearance, dtype=float)
     ax = axes[1]
     if np.any(np.isfinite(clear)):
@@ -815,7 +865,7 @@ def animate_plan(plan: Any, path: Union[str, Path], *, fps: float = 15.0, max_fr
     if not fps > 0:
         raise ValueError(f"fps: must be positive, got {fps!r}")
 
-    q_all = np.asarray(plan.q, dtype=float)
+    q_all = _plan_q(plan)
     t = np.asarray(plan.t, dtype=float)
     idx = _frame_indices(len(t), max_frames)
     tip = _plan_tip(plan)
@@ -883,7 +933,8 @@ def animate_plan(plan: Any, path: Union[str, Path], *, fps: float = 15.0, max_fr
             bar.close()
         if close:
             plt.close(fig)
-    return AnimationResult(path=path, indices=idx, fps=float(fps), figure=fig, robot=art)
+    return AnimationResult(path=path, indices=idx, fps=float(fps), figure=fig, robot=art,
+                           tip_trail=trail)
 
 
 # --------------------------------------------------------------------------------------------

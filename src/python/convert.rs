@@ -116,6 +116,44 @@ fn slow_input<'py>(arg: &'static str, obj: &Bound<'py, PyAny>) -> PyResult<Input
     })
 }
 
+/// An integer argument (count or index) ≥ `min`; bools and negative values are refused with
+/// an exception naming `arg` (never an OverflowError).
+pub fn int_arg(arg: &'static str, obj: &Bound<'_, PyAny>, min: i64) -> PyResult<usize> {
+    if obj.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(PyTypeError::new_err(format!(
+            "{arg}: expected an integer, got bool"
+        )));
+    }
+    let v: i64 = obj.extract().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "{arg}: expected an integer, got {}",
+            obj.get_type()
+                .name()
+                .map(|n| n.to_string())
+                .unwrap_or_default()
+        ))
+    })?;
+    if v < min {
+        return Err(PyValueError::new_err(format!(
+            "{arg}: must be an integer >= {min}, got {v}"
+        )));
+    }
+    Ok(v as usize)
+}
+
+/// An optional integer argument, see [`int_arg`].
+pub fn opt_int_arg(
+    arg: &'static str,
+    obj: Option<&Bound<'_, PyAny>>,
+    min: i64,
+) -> PyResult<Option<usize>> {
+    match obj {
+        None => Ok(None),
+        Some(o) if o.is_none() => Ok(None),
+        Some(o) => int_arg(arg, o, min).map(Some),
+    }
+}
+
 fn shape_str(shape: &[usize]) -> String {
     match shape.len() {
         1 => format!("({},)", shape[0]),

@@ -1,6 +1,6 @@
 //! `Segment` and `Robot` classes.
 
-use super::convert::{core_err, guarded, input, map_items};
+use super::convert::{core_err, guarded, input, int_arg, map_items, opt_int_arg};
 use crate::{Convention, Coordinates, JacobianKind, Point, Reference, Robot, Segment};
 use numpy::{PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -32,10 +32,11 @@ impl PySegment {
         length: f64,
         tendon_radius: f64,
         tendon_angles: Option<&Bound<'_, PyAny>>,
-        disks: Option<usize>,
+        disks: Option<&Bound<'_, PyAny>>,
         radius: Option<f64>,
         max_curvature: Option<f64>,
     ) -> PyResult<Self> {
+        let disks = opt_int_arg("disks", disks, 1)?;
         let angles = match tendon_angles {
             None => None,
             Some(a) => {
@@ -192,18 +193,16 @@ impl PyRobot {
     #[allow(clippy::too_many_arguments)]
     fn uniform<'py>(
         cls: &Bound<'py, PyType>,
-        n_segments: usize,
+        n_segments: &Bound<'py, PyAny>,
         length: f64,
         tendon_radius: f64,
         convention: &str,
         tendon_angles: Option<&Bound<'py, PyAny>>,
-        disks: Option<usize>,
+        disks: Option<&Bound<'py, PyAny>>,
         radius: Option<f64>,
         max_curvature: Option<f64>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        if n_segments == 0 {
-            return Err(PyValueError::new_err("n_segments: must be at least 1"));
-        }
+        let n_segments = int_arg("n_segments", n_segments, 1)?;
         let seg = PySegment::new(
             length,
             tendon_radius,
@@ -299,20 +298,17 @@ impl PyRobot {
 
     /// Backbone points (m·points_per_segment + 1, 3) in m: the base, then evenly spaced
     /// points of each segment ending at its tip.
-    #[pyo3(signature = (q, points_per_segment=20, *, coordinates="kappa_phi"))]
+    #[pyo3(signature = (q, points_per_segment=None, *, coordinates="kappa_phi"))]
     fn backbone<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
-        points_per_segment: usize,
+        points_per_segment: Option<&Bound<'py, PyAny>>,
         coordinates: &str,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let c = coords(coordinates)?;
-        if points_per_segment == 0 {
-            return Err(PyValueError::new_err(
-                "points_per_segment: must be at least 1",
-            ));
-        }
+        let points_per_segment =
+            opt_int_arg("points_per_segment", points_per_segment, 1)?.unwrap_or(20);
         let m = self.inner.n_segments();
         let k = m * points_per_segment + 1;
         map_items(
@@ -361,10 +357,11 @@ impl PyRobot {
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
-        disks_per_segment: Option<usize>,
+        disks_per_segment: Option<&Bound<'py, PyAny>>,
         coordinates: &str,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let c = coords(coordinates)?;
+        let disks_per_segment = opt_int_arg("disks_per_segment", disks_per_segment, 1)?;
         let counts = self
             .inner
             .disk_counts(disks_per_segment)
@@ -399,7 +396,7 @@ impl PyRobot {
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
-        point: Option<usize>,
+        point: Option<&Bound<'py, PyAny>>,
         s: Option<f64>,
         kind: &str,
         coordinates: &str,
@@ -407,7 +404,7 @@ impl PyRobot {
         let c = coords(coordinates)?;
         let kind = JacobianKind::parse(kind).map_err(core_err)?;
         let m = self.inner.n_segments();
-        let p = point_of(point, s, m)?;
+        let p = point_of(opt_int_arg("point", point, 0)?, s, m)?;
         self.inner.locate(p).map_err(core_err)?;
         map_items(
             py,
@@ -538,7 +535,7 @@ impl PyRobot {
         &self,
         py: Python<'py>,
         lengths: &Bound<'py, PyAny>,
-        point: Option<usize>,
+        point: Option<&Bound<'py, PyAny>>,
         s: Option<f64>,
         kind: &str,
         reference: &str,
@@ -548,7 +545,7 @@ impl PyRobot {
         let r = Reference::parse(reference).map_err(core_err)?;
         let m = self.inner.n_segments();
         let n = self.inner.n_tendons();
-        let p = point_of(point, s, m)?;
+        let p = point_of(opt_int_arg("point", point, 0)?, s, m)?;
         self.inner.locate(p).map_err(core_err)?;
         map_items(
             py,
@@ -584,7 +581,14 @@ pub fn to_kappa_phi<'py>(
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     convert_pairs(py, q, |x, y| {
         let k = x.hypot(y);
-        (k, if k > 0.0 { y.atan2(x) } else { 0.0 })
+        (
+            k,
+            if k > 0.0 {
+                crate::model::phi_of(x, y)
+            } else {
+                0.0
+            },
+        )
     })
 }
 

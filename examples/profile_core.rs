@@ -1,0 +1,35 @@
+//! A fixed workload for instruction-count profiling of the core:
+//! `valgrind --tool=callgrind target/release/examples/profile_core [forward|jacobian] [m]`.
+use tdcr::{Convention, Coordinates, JacobianKind, Point, Robot, Segment};
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let what = args.get(1).map(String::as_str).unwrap_or("jacobian");
+    let m: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(6);
+    let segs = (0..m)
+        .map(|_| Segment::new(0.2, 0.015, None, None, Some(0.02), None).unwrap())
+        .collect();
+    let r = Robot::new(segs, Convention::TorsionFree).unwrap();
+    let q: Vec<f64> = (0..2 * m).map(|i| 0.5 + 0.1 * i as f64).collect();
+    let mut out = vec![0.0; 16 * (m + 1) + 12 * m];
+    let n = 10_000;
+    let mut acc = 0.0;
+    for _ in 0..n {
+        match what {
+            "forward" => r
+                .forward_into(&q, Coordinates::KappaPhi, &mut out[..16 * (m + 1)])
+                .unwrap(),
+            _ => r
+                .jacobian_into(
+                    &q,
+                    Coordinates::KappaPhi,
+                    Point::Frame(m),
+                    JacobianKind::Hybrid,
+                    &mut out[..12 * m],
+                )
+                .unwrap(),
+        }
+        acc += out[3];
+    }
+    println!("{what} m={m}: {acc}");
+}
