@@ -1,7 +1,7 @@
 """The public Robot class: the compiled core's Robot plus Python-side conveniences."""
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Optional
 
 from . import _core
 
@@ -13,10 +13,11 @@ class Robot(_core.Robot):
     __slots__ = ()
     __module__ = "tdcr"
 
-    def to_mjcf(self, disks_per_segment: int = 10, **kwargs: Any) -> str:
+    def to_mjcf(self, disks_per_segment: Optional[int] = None, **kwargs: Any) -> str:
         """MuJoCo MJCF XML of this robot as a disk chain with spatial tendons.
 
-        See :func:`tdcr.mjcf.to_mjcf` for the arguments. Does not need mujoco installed.
+        ``disks_per_segment=None`` uses each segment's ``disks`` (10 where unset). See
+        :func:`tdcr.mjcf.to_mjcf` for the arguments. Does not need mujoco installed.
         """
         from .mjcf import to_mjcf
 
