@@ -13,10 +13,12 @@
 pub mod batch;
 pub mod disks;
 pub mod error;
+pub mod ik;
 pub mod model;
 pub mod robot;
 pub mod special;
 pub mod tendons;
+pub mod workspace;
 
 #[cfg(test)]
 mod core_tests;
@@ -25,6 +27,8 @@ mod core_tests;
 mod python;
 
 pub use error::{Error, Result};
+pub use ik::{IkOptions, IkSolution, Target, Task};
 pub use model::{Convention, Coordinates, JacobianKind, Reference, Segment};
 pub use robot::{Point, Pose, Robot};
 pub use tendons::DEFAULT_TOLERANCE;
+pub use workspace::ManipulabilityKind;

@@ -1,0 +1,734 @@
+//! Inverse kinematics: damped least squares / Levenberg–Marquardt on the analytic hybrid
+//! Jacobian, in curvature-vector coordinates, with curvature limits and seeded multi-start.
+//!
+//! **Coordinates.** The solver works in x = [κx1, κy1, …] (ERRATA D1). In (κ, φ) the
+//! position Jacobian loses rank at every straight segment (S1) and the straight arm is a
+//! fixed point of a Newton-type iteration; in x every formula is analytic and the straight
+//! arm has rank 2 per segment (S6). The step is the damped least-squares form of E15,
+//! Δx = Jᵀ(JJᵀ + λI)⁻¹e, solved by Cholesky (never an explicit inverse), with λ adapted by
+//! Nielsen's gain-ratio rule. Results are returned in the caller's coordinates
+//! (default kappa_phi: κ ≥ 0, φ = atan2(κy, κx), φ = 0 at κ = 0).
+//!
+//! **Residual.** e = [p* − p] (position task) or [p* − p; L·log(R*Rᵀ)] (pose task), with L the
+//! robot's total length so both blocks are in metres; the hybrid Jacobian rows [ṗ; ω] (E12,
+//! E16) are the first-order model of both blocks. Convergence: |p* − p| ≤ tol (m) and, for the
+//! pose task, |log(R*Rᵀ)| ≤ tol (rad).
+//!
+//! **Limits.** Every iterate stays in the disks |κ_k| ≤ K_k of
+//! [`Robot::curvature_limits`](crate::Robot::curvature_limits) (max_curvature and the tendons'
+//! κR < 1, S4). A step leaving a disk is projected radially onto it; a segment on its limit
+//! whose descent direction points outward is held on the circle (its radial Jacobian
+//! column is removed, so it can still turn its bending plane).
+//!
+//! **Multi-start.** A start ends when it converges, when it stalls (the damping blows up or
+//! the cost stops decreasing) or after `max_iterations` trial steps. Then up to `restarts`
+//! further starts are drawn uniformly in the limits from a generator seeded by `seed` alone,
+//! so a result depends only on (robot, target, q0, options), never on thread scheduling or on
+//! the other targets of a batch. The best start (least weighted residual) is returned; an
+//! unreachable target is not an error: it comes back with `converged = false`. The total
+//! work is bounded by (1 + restarts)·max_iterations steps.
+
+use crate::error::{check_finite, Error, Result};
+use crate::model::{Convention, Coordinates, Reference};
+use crate::robot::{Pose, Robot};
+use crate::workspace::{tip_pose_and_jacobian, to_curvature, SplitMix64};
+use nalgebra::{Matrix3, Vector3};
+
+/// What the IK matches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Task {
+    /// The tip position (3 equations).
+    Position,
+    /// Tip position and orientation (6 equations).
+    Pose,
+}
+
+impl Task {
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "position" => Ok(Self::Position),
+            "pose" => Ok(Self::Pose),
+            _ => Err(Error::Choice {
+                arg: "task",
+                got: s.into(),
+                expected: "'position', 'pose'",
+            }),
+        }
+    }
+}
+
+/// A validated IK target.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Target {
+    /// A tip position (m), base frame.
+    Position(Vector3<f64>),
+    /// A tip pose (rigid transform in the base frame).
+    Pose(Pose),
+}
+
+/// Largest deviation of RᵀR from I accepted in a target rotation.
+pub const RIGID_TOLERANCE: f64 = 1e-6;
+
+impl Target {
+    /// From 3 values (a position) or 16 (a row-major 4 × 4 homogeneous transform), checked:
+    /// finite, and for a transform a rotation block with |RᵀR − I| ≤ 1e-6 and det R > 0, and
+    /// a last row [0, 0, 0, 1] (to 1e-9). Errors name `target`.
+    pub fn from_slice(data: &[f64]) -> Result<Self> {
+        check_finite("target", data)?;
+        match data.len() {
+            3 => Ok(Self::Position(Vector3::new(data[0], data[1], data[2]))),
+            16 => {
+                let bottom = [data[12], data[13], data[14], data[15] - 1.0];
+                if bottom.iter().any(|v| v.abs() > 1e-9) {
+                    return Err(Error::Domain {
+                        arg: "target",
+                        reason: format!(
+                            "not a rigid transform: the last row must be [0, 0, 0, 1], got {:?}",
+                            &data[12..16]
+                        ),
+                    });
+                }
+                let r = Matrix3::new(
+                    data[0], data[1], data[2], data[4], data[5], data[6], data[8], data[9],
+                    data[10],
+                );
+                let dev = (r.transpose() * r - Matrix3::identity()).abs().max();
+                if dev > RIGID_TOLERANCE || r.determinant() <= 0.0 {
+                    return Err(Error::Domain {
+                        arg: "target",
+                        reason: format!(
+                            "not a rigid transform: the rotation block must be orthonormal with \
+                             det +1 (|RᵀR − I| = {dev:.2e}, det = {:.6})",
+                            r.determinant()
+                        ),
+                    });
+                }
+                Ok(Self::Pose(Pose {
+                    r,
+                    p: Vector3::new(data[3], data[7], data[11]),
+                }))
+            }
+            n => Err(Error::Shape {
+                arg: "target",
+                expected: "(3,) position or (4, 4) transform".into(),
+                got: format!("({n},)"),
+            }),
+        }
+    }
+
+    pub fn position(&self) -> Vector3<f64> {
+        match self {
+            Self::Position(p) => *p,
+            Self::Pose(t) => t.p,
+        }
+    }
+}
+
+/// Solver options (SI units).
+#[derive(Debug, Clone, PartialEq)]
+pub struct IkOptions {
+    pub task: Task,
+    /// Position tolerance (m) and, for the pose task, orientation tolerance (rad).
+    pub tol: f64,
+    /// Trial steps per start.
+    pub max_iterations: usize,
+    /// Extra random starts after the first one stalls.
+    pub restarts: usize,
+    pub seed: u64,
+    /// Coordinates of q0 and of the returned q.
+    pub coordinates: Coordinates,
+}
+
+impl Default for IkOptions {
+    fn default() -> Self {
+        Self {
+            task: Task::Position,
+            tol: 1e-6,
+            max_iterations: 100,
+            restarts: 8,
+            seed: 0,
+            coordinates: Coordinates::KappaPhi,
+        }
+    }
+}
+
+impl IkOptions {
+    pub fn validate(&self) -> Result<()> {
+        if !(self.tol.is_finite() && self.tol > 0.0) {
+            return Err(Error::Domain {
+                arg: "tol",
+                reason: format!("must be a finite positive number, got {}", self.tol),
+            });
+        }
+        if self.max_iterations == 0 {
+            return Err(Error::Domain {
+                arg: "max_iterations",
+                reason: "must be at least 1".into(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The outcome of one IK solve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IkSolution {
+    /// Configuration (2m,) in `IkOptions::coordinates`.
+    pub q: Vec<f64>,
+    /// Base-referenced tendon lengths (m) at q.
+    pub tendon_lengths: Vec<f64>,
+    pub converged: bool,
+    /// Trial steps over all starts.
+    pub iterations: usize,
+    /// |p* − p(q)| (m).
+    pub position_error: f64,
+    /// |log(R* R(q)ᵀ)| (rad); NaN when the target is a bare position.
+    pub orientation_error: f64,
+}
+
+impl IkSolution {
+    /// Values per solution in the flat layout of [`Robot::inverse_kinematics_into`].
+    pub fn stride(robot: &Robot) -> usize {
+        robot.n_config() + robot.n_tendons() + 4
+    }
+
+    /// Writes [q, tendon_lengths, converged (0/1), iterations, position_error,
+    /// orientation_error].
+    pub fn write(&self, out: &mut [f64]) {
+        let (n, nt) = (self.q.len(), self.tendon_lengths.len());
+        out[..n].copy_from_slice(&self.q);
+        out[n..n + nt].copy_from_slice(&self.tendon_lengths);
+        out[n + nt] = if self.converged { 1.0 } else { 0.0 };
+        out[n + nt + 1] = self.iterations as f64;
+        out[n + nt + 2] = self.position_error;
+        out[n + nt + 3] = self.orientation_error;
+    }
+}
+
+/// Rotation vector of R (the inverse of Rodrigues' formula), accurate for every angle in
+/// [0, π], including near π where the skew part vanishes.
+pub fn so3_log(r: &Matrix3<f64>) -> Vector3<f64> {
+    let cos = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
+    let w = Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    );
+    let sin = 0.5 * w.norm();
+    let theta = sin.atan2(cos);
+    if cos > -0.9 {
+        // θ/(2 sin θ), by its series for small θ
+        let f = if theta < 1e-4 {
+            0.5 * (1.0 + theta * theta / 6.0)
+        } else {
+            0.5 * theta / sin
+        };
+        w * f
+    } else {
+        // (R + Rᵀ)/2 − cos θ·I = (1 − cos θ)·a aᵀ: take its largest column.
+        let m = (r + r.transpose()) * 0.5 - Matrix3::identity() * cos;
+        let k = (0..3)
+            .max_by(|&i, &j| m[(i, i)].total_cmp(&m[(j, j)]))
+            .unwrap_or(0);
+        let mut a = m.column(k).into_owned();
+        let an = a.norm();
+        if an == 0.0 {
+            return Vector3::zeros();
+        }
+        a /= an;
+        if a.dot(&w) < 0.0 {
+            a = -a;
+        }
+        a * theta
+    }
+}
+
+/// In-place Cholesky solve of the SPD k × k system A y = b (A row-major, overwritten).
+/// Returns false if A is not numerically positive definite.
+fn cholesky_solve(a: &mut [f64], b: &mut [f64], k: usize) -> bool {
+    for j in 0..k {
+        let mut d = a[j * k + j];
+        for p in 0..j {
+            d -= a[j * k + p] * a[j * k + p];
+        }
+        if !(d > 0.0) || !d.is_finite() {
+            return false;
+        }
+        let d = d.sqrt();
+        a[j * k + j] = d;
+        for i in j + 1..k {
+            let mut s = a[i * k + j];
+            for p in 0..j {
+                s -= a[i * k + p] * a[j * k + p];
+            }
+            a[i * k + j] = s / d;
+        }
+    }
+    for i in 0..k {
+        let mut s = b[i];
+        for p in 0..i {
+            s -= a[i * k + p] * b[p];
+        }
+        b[i] = s / a[i * k + i];
+    }
+    for i in (0..k).rev() {
+        let mut s = b[i];
+        for p in i + 1..k {
+            s -= a[p * k + i] * b[p];
+        }
+        b[i] = s / a[i * k + i];
+    }
+    true
+}
+
+/// Buffers of one solve, allocated once and reused by every start and iteration.
+struct Work {
+    x: Vec<f64>,
+    trial: Vec<f64>,
+    best: Vec<f64>,
+    step: Vec<f64>,
+    jac: Vec<f64>,
+    /// Jacobian with the radial columns of held segments removed (k × n rows used).
+    jr: Vec<f64>,
+    gram: Vec<f64>,
+    y: Vec<f64>,
+}
+
+/// Residual, weighted cost and errors at one point.
+#[derive(Clone, Copy)]
+struct Eval {
+    e: [f64; 6],
+    cost: f64,
+    perr: f64,
+    oerr: f64,
+}
+
+struct Problem<'a> {
+    robot: &'a Robot,
+    target: Target,
+    task: Task,
+    limits: Vec<f64>,
+    /// Weight of the orientation rows (m/rad).
+    w_rot: f64,
+    tol: f64,
+}
+
+impl Problem<'_> {
+    fn rows(&self) -> usize {
+        match self.task {
+            Task::Position => 3,
+            Task::Pose => 6,
+        }
+    }
+
+    fn evaluate(&self, tip: &Pose) -> Eval {
+        let dp = self.target.position() - tip.p;
+        let mut e = [dp[0], dp[1], dp[2], 0.0, 0.0, 0.0];
+        let perr = dp.norm();
+        let mut oerr = f64::NAN;
+        if let Target::Pose(t) = &self.target {
+            let w = so3_log(&(t.r * tip.r.transpose()));
+            oerr = w.norm();
+            if self.task == Task::Pose {
+                for a in 0..3 {
+                    e[3 + a] = self.w_rot * w[a];
+                }
+            }
+        }
+        let k = self.rows();
+        let cost = 0.5 * e[..k].iter().map(|v| v * v).sum::<f64>();
+        Eval {
+            e,
+            cost,
+            perr,
+            oerr,
+        }
+    }
+
+    fn converged(&self, ev: &Eval) -> bool {
+        ev.perr <= self.tol && (self.task == Task::Position || ev.oerr <= self.tol)
+    }
+
+    /// Radial projection of every segment's (κx, κy) onto its limit disk.
+    fn project(&self, x: &mut [f64]) {
+        for (k, &lim) in self.limits.iter().enumerate() {
+            let r = x[2 * k].hypot(x[2 * k + 1]);
+            if r > lim {
+                let s = lim / r;
+                x[2 * k] *= s;
+                x[2 * k + 1] *= s;
+            }
+        }
+    }
+
+    /// One start of damped least squares from `w.x`. Returns (best eval, steps used); the
+    /// best point is left in `w.x`.
+    fn run(&self, w: &mut Work, budget: usize) -> (Eval, usize) {
+        let robot = self.robot;
+        let n = robot.n_config();
+        let k = self.rows();
+        self.project(&mut w.x);
+        let tip = tip_pose_and_jacobian(robot, &w.x, Some(&mut w.jac));
+        let mut cur = self.evaluate(&tip);
+        if self.converged(&cur) {
+            return (cur, 0);
+        }
+        // λ in units of JJᵀ (m²): start at 1e-3 of its largest diagonal entry
+        let mut lambda = -1.0;
+        let mut nu = 2.0;
+        let mut steps = 0;
+        let mut rejections = 0;
+        // cost a few accepted steps ago, to detect stagnation
+        let mut window_cost = cur.cost;
+        let mut window_len = 0;
+        while steps < budget {
+            // Jacobian rows used by the task, orientation rows weighted.
+            for r in 0..k {
+                let wr = if r >= 3 { self.w_rot } else { 1.0 };
+                for c in 0..n {
+                    w.jr[r * n + c] = wr * w.jac[r * n + c];
+                }
+            }
+            // Hold segments on their limit circle when descent points outward.
+            for (seg, &lim) in self.limits.iter().enumerate() {
+                let (kx, ky) = (w.x[2 * seg], w.x[2 * seg + 1]);
+                let rad = kx.hypot(ky);
+                if rad >= lim * (1.0 - 1e-12) && rad > 0.0 {
+                    let (ux, uy) = (kx / rad, ky / rad);
+                    let g: f64 = (0..k)
+                        .map(|r| {
+                            cur.e[r] * (w.jr[r * n + 2 * seg] * ux + w.jr[r * n + 2 * seg + 1] * uy)
+                        })
+                        .sum();
+                    if g > 0.0 {
+                        for r in 0..k {
+                            let (a, b) = (w.jr[r * n + 2 * seg], w.jr[r * n + 2 * seg + 1]);
+                            let cr = a * ux + b * uy;
+                            w.jr[r * n + 2 * seg] = a - cr * ux;
+                            w.jr[r * n + 2 * seg + 1] = b - cr * uy;
+                        }
+                    }
+                }
+            }
+            // Gram matrix JJᵀ (k × k)
+            for a in 0..k {
+                for b in 0..=a {
+                    let s: f64 = (0..n).map(|c| w.jr[a * n + c] * w.jr[b * n + c]).sum();
+                    w.gram[a * k + b] = s;
+                    w.gram[b * k + a] = s;
+                }
+            }
+            if lambda < 0.0 {
+                let dmax = (0..k).map(|a| w.gram[a * k + a]).fold(0.0, f64::max);
+                lambda = 1e-3 * dmax.max(f64::MIN_POSITIVE);
+            }
+            let scale = (0..k).map(|a| w.gram[a * k + a]).fold(0.0, f64::max);
+            let mut solved = false;
+            while !solved && steps < budget {
+                let mut g = [0.0f64; 36];
+                g[..k * k].copy_from_slice(&w.gram[..k * k]);
+                for a in 0..k {
+                    g[a * k + a] += lambda;
+                }
+                w.y[..k].copy_from_slice(&cur.e[..k]);
+                if !cholesky_solve(&mut g, &mut w.y[..k], k) {
+                    lambda = lambda.max(1e-12 * scale.max(1e-300)) * 10.0;
+                    steps += 1;
+                    continue;
+                }
+                solved = true;
+            }
+            if !solved {
+                break;
+            }
+            steps += 1;
+            // Δx = Jᵀ y; predicted decrease ½|e|² − ½|e − JΔ|²
+            for c in 0..n {
+                w.step[c] = (0..k).map(|r| w.jr[r * n + c] * w.y[r]).sum();
+            }
+            let mut pred = 0.0;
+            for r in 0..k {
+                let jd: f64 = (0..n).map(|c| w.jr[r * n + c] * w.step[c]).sum();
+                pred += cur.e[r] * jd - 0.5 * jd * jd;
+            }
+            let step_norm = w.step.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let x_norm = w.x.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if !(pred > 0.0) || step_norm <= 1e-15 * (x_norm + 1.0) {
+                // zero gradient (e.g. a target on the axis of a straight arm): a stall
+                break;
+            }
+            for c in 0..n {
+                w.trial[c] = w.x[c] + w.step[c];
+            }
+            self.project(&mut w.trial);
+            let ttip = tip_pose_and_jacobian(robot, &w.trial, None);
+            let tev = self.evaluate(&ttip);
+            let rho = (cur.cost - tev.cost) / pred;
+            if tev.cost < cur.cost && rho > 1e-4 {
+                std::mem::swap(&mut w.x, &mut w.trial);
+                tip_pose_and_jacobian(robot, &w.x, Some(&mut w.jac));
+                cur = tev;
+                if self.converged(&cur) {
+                    return (cur, steps);
+                }
+                let t = 2.0 * rho - 1.0;
+                lambda *= (1.0f64 / 3.0).max(1.0 - t * t * t);
+                nu = 2.0;
+                rejections = 0;
+                window_len += 1;
+                if window_len >= 10 {
+                    // less than a 10% decrease over 10 accepted steps: stagnation
+                    if cur.cost > 0.9 * window_cost {
+                        break;
+                    }
+                    window_cost = cur.cost;
+                    window_len = 0;
+                }
+            } else {
+                lambda *= nu;
+                nu *= 2.0;
+                rejections += 1;
+                if rejections > 30 || !lambda.is_finite() {
+                    break;
+                }
+            }
+        }
+        (cur, steps)
+    }
+}
+
+impl Robot {
+    /// Solves the inverse kinematics of the tip (see the module docs).
+    ///
+    /// `q0` (in `opts.coordinates`) is the first start; `None` starts from the straight arm.
+    /// Errors only for invalid input (a bad target, q0 or option); an unreachable target
+    /// returns `converged = false` with the least residual found.
+    ///
+    /// In the paper convention only the position task is supported: it is solved on the
+    /// equivalent torsion-free chain and mapped back with φ_i = ψ_i − ψ_{i−1} (ERRATA E17).
+    pub fn inverse_kinematics(
+        &self,
+        target: &Target,
+        q0: Option<&[f64]>,
+        opts: &IkOptions,
+    ) -> Result<IkSolution> {
+        opts.validate()?;
+        if opts.task == Task::Pose && matches!(target, Target::Position(_)) {
+            return Err(Error::Shape {
+                arg: "target",
+                expected: "(4, 4) transform for task='pose'".into(),
+                got: "(3,)".into(),
+            });
+        }
+        if self.convention() == Convention::Paper && opts.task == Task::Pose {
+            return Err(Error::Domain {
+                arg: "task",
+                reason: "task='pose' needs convention='torsion_free': the paper frame rolls the \
+                         tip by ψ_m (ERRATA E17)"
+                    .into(),
+            });
+        }
+        let n = self.n_config();
+        let m = self.n_segments();
+        let mut w = Work {
+            x: vec![0.0; n],
+            trial: vec![0.0; n],
+            best: vec![0.0; n],
+            step: vec![0.0; n],
+            jac: vec![0.0; 6 * n],
+            jr: vec![0.0; 6 * n],
+            gram: vec![0.0; 36],
+            y: vec![0.0; 6],
+        };
+        if let Some(q0) = q0 {
+            self.check_q(q0).map_err(|e| rename(e, "q0"))?;
+            match (self.convention(), opts.coordinates) {
+                (Convention::Paper, _) => {
+                    // paper (κ, φ_rel) → torsion-free (κ, ψ) with ψ cumulative
+                    let mut psi = 0.0;
+                    for i in 0..m {
+                        let (a, b) = (q0[2 * i], q0[2 * i + 1]);
+                        let (kappa, phi) = match opts.coordinates {
+                            Coordinates::KappaPhi => (a, b),
+                            Coordinates::Curvature => {
+                                let k = a.hypot(b);
+                                (k, if k > 0.0 { b.atan2(a) } else { 0.0 })
+                            }
+                        };
+                        psi += phi;
+                        w.x[2 * i] = kappa * psi.cos();
+                        w.x[2 * i + 1] = kappa * psi.sin();
+                    }
+                }
+                (_, c) => to_curvature(q0, c, &mut w.x),
+            }
+        }
+        let problem = Problem {
+            robot: self,
+            target: *target,
+            task: opts.task,
+            limits: self.curvature_limits(),
+            w_rot: self.total_length(),
+            tol: opts.tol,
+        };
+        let mut rng = SplitMix64::new(opts.seed);
+        let mut best: Option<Eval> = None;
+        let mut iterations = 0;
+        for start in 0..=opts.restarts {
+            if start > 0 {
+                self.random_curvature_config(&problem.limits, 1.0, &mut rng, &mut w.x);
+            }
+            let (ev, used) = problem.run(&mut w, opts.max_iterations);
+            iterations += used;
+            if best.is_none_or(|b| ev.cost < b.cost) {
+                best = Some(ev);
+                w.best.copy_from_slice(&w.x);
+            }
+            if problem.converged(&ev) {
+                break;
+            }
+        }
+        let ev = best.expect("at least one start");
+        let x = &w.best;
+        // back to the robot's configuration in the requested coordinates
+        let mut q = vec![0.0; n];
+        let mut prev_psi = 0.0;
+        for i in 0..m {
+            let (kx, ky) = (x[2 * i], x[2 * i + 1]);
+            let kappa = kx.hypot(ky);
+            let psi = if kappa > 0.0 { ky.atan2(kx) } else { 0.0 };
+            let phi = match self.convention() {
+                Convention::TorsionFree => psi,
+                Convention::Paper => {
+                    if kappa > 0.0 {
+                        let d = psi - prev_psi;
+                        prev_psi = psi;
+                        d.sin().atan2(d.cos())
+                    } else {
+                        0.0
+                    }
+                }
+            };
+            match (self.convention(), opts.coordinates) {
+                (Convention::TorsionFree, Coordinates::Curvature) => {
+                    q[2 * i] = kx;
+                    q[2 * i + 1] = ky;
+                }
+                (_, Coordinates::KappaPhi) => {
+                    q[2 * i] = kappa;
+                    q[2 * i + 1] = phi;
+                }
+                (Convention::Paper, Coordinates::Curvature) => {
+                    q[2 * i] = kappa * phi.cos();
+                    q[2 * i + 1] = kappa * phi.sin();
+                }
+            }
+        }
+        let mut tendon_lengths = vec![0.0; self.n_tendons()];
+        self.tendon_lengths_into(&q, opts.coordinates, Reference::Base, &mut tendon_lengths)?;
+        Ok(IkSolution {
+            q,
+            tendon_lengths,
+            converged: problem.converged(&ev),
+            iterations,
+            position_error: ev.perr,
+            orientation_error: ev.oerr,
+        })
+    }
+
+    /// Flat form for batches: `target` is 3 or 16 values, `out` receives
+    /// [`IkSolution::stride`] values (see [`IkSolution::write`]).
+    pub fn inverse_kinematics_into(
+        &self,
+        target: &[f64],
+        q0: Option<&[f64]>,
+        opts: &IkOptions,
+        out: &mut [f64],
+    ) -> Result<()> {
+        let t = Target::from_slice(target)?;
+        let sol = self.inverse_kinematics(&t, q0, opts)?;
+        sol.write(out);
+        Ok(())
+    }
+}
+
+fn rename(e: Error, arg: &'static str) -> Error {
+    match e {
+        Error::Shape { expected, got, .. } => Error::Shape { arg, expected, got },
+        Error::NonFinite { index, value, .. } => Error::NonFinite { arg, index, value },
+        other => other,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Segment;
+    use crate::workspace::SplitMix64;
+
+    fn robot(m: usize, max_curvature: Option<f64>) -> Robot {
+        let segs = (0..m)
+            .map(|_| Segment::new(0.2, 0.015, None, None, None, max_curvature).unwrap())
+            .collect();
+        Robot::new(segs, Convention::TorsionFree).unwrap()
+    }
+
+    fn tip(r: &Robot, q: &[f64], c: Coordinates) -> Pose {
+        *r.frames(q, c).unwrap().last().unwrap()
+    }
+
+    /// FK of a random limited configuration: a reachable target.
+    fn reachable(r: &Robot, rng: &mut SplitMix64) -> Pose {
+        let mut x = vec![0.0; r.n_config()];
+        r.random_curvature_config(&r.curvature_limits(), 1.0, rng, &mut x);
+        tip(r, &x, Coordinates::Curvature)
+    }
+
+    fn success_rate(m: usize, task: Task, n: usize) -> (f64, f64) {
+        let r = robot(m, Some(10.0));
+        let mut rng = SplitMix64::new(1234 + m as u64);
+        let opts = IkOptions {
+            task,
+            ..Default::default()
+        };
+        let (mut ok, mut iters) = (0, 0);
+        for _ in 0..n {
+            let t = reachable(&r, &mut rng);
+            let target = match task {
+                Task::Position => Target::Position(t.p),
+                Task::Pose => Target::Pose(t),
+            };
+            let sol = r.inverse_kinematics(&target, None, &opts).unwrap();
+            if sol.converged {
+                ok += 1;
+                let back = tip(&r, &sol.q, Coordinates::KappaPhi);
+                assert!((back.p - t.p).norm() <= 1.0001 * opts.tol);
+            }
+            iters += sol.iterations;
+        }
+        (ok as f64 / n as f64, iters as f64 / n as f64)
+    }
+
+    #[test]
+    fn converges_on_reachable_targets() {
+        for m in [1usize, 2, 3, 5, 7] {
+            let (rate, _) = success_rate(m, Task::Position, 100);
+            assert!(rate >= 0.97, "position m={m}: {rate}");
+            if m >= 2 {
+                let (rate, _) = success_rate(m, Task::Pose, 100);
+                assert!(rate >= 0.95, "pose m={m}: {rate}");
+            }
+        }
+    }
+
+    #[test]
+    #[ignore]
+    fn print_success_rates() {
+        for m in 1..=7 {
+            for task in [Task::Position, Task::Pose] {
+                let (rate, it) = success_rate(m, task, 2000);
+                println!("m={m} {task:?}: {rate:.4} mean iters {it:.1}");
+            }
+        }
+    }
+}

@@ -1,0 +1,293 @@
+//! Configuration limits, seeded sampling of the reachable workspace, and manipulability.
+//!
+//! **Limits.** Segment k may bend to |κ_k| ≤ K_k, with K_k the smaller of its
+//! `max_curvature` and the physical limit of every tendon that passes through it (its own and,
+//! routed through it, every distal one; ERRATA S4, S10): a tendon at hole radius R keeps a
+//! positive length in segment k only while
+//!
+//! - arcs: κR < 1, i.e. κ < 1/R;
+//! - disks (E7, n disks, ds = ℓ/n): cos(δ/2) > κR·sinc(δ/2), i.e. κ < 2·atan(ds/(2R))/ds,
+//!   which also keeps the bend between two disks δ < π (S5).
+//!
+//! The physical bound is shrunk by the relative margin [`PHYSICAL_MARGIN`] so that every
+//! tendon length stays strictly positive. In curvature coordinates the admissible set of
+//! each segment is the disk κx² + κy² ≤ K².
+//!
+//! **Sampling** is uniform over that disk (in curvature-vector coordinates, D1) for every
+//! segment independently, from a counter-based generator: sample i depends on (seed, i) only,
+//! so parallel and serial runs agree bit for bit.
+
+use crate::error::{Error, Result};
+use crate::model::{Arc, Coordinates};
+use crate::robot::{Point, Pose, Robot};
+use crate::JacobianKind;
+use nalgebra::DMatrix;
+use rayon::prelude::*;
+use std::f64::consts::PI;
+
+/// Relative margin below the physical curvature limit of the tendons (κR < 1, ERRATA S4).
+pub const PHYSICAL_MARGIN: f64 = 1e-6;
+
+/// SplitMix64: a tiny, fast, well-mixed deterministic generator (no dependency).
+#[derive(Debug, Clone)]
+pub struct SplitMix64(u64);
+
+impl SplitMix64 {
+    pub fn new(seed: u64) -> Self {
+        Self(seed)
+    }
+    /// A generator for stream `index` of `seed`, decorrelated from every other stream.
+    pub fn stream(seed: u64, index: u64) -> Self {
+        let mut g = Self(seed ^ 0x6A09_E667_F3BC_C909);
+        let a = g.next_u64();
+        Self(a ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15))
+    }
+    #[inline]
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1).
+    #[inline]
+    pub fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+}
+
+impl Robot {
+    /// Per-segment curvature limits K_k (1/m): min(max_curvature, physical tendon limit).
+    pub fn curvature_limits(&self) -> Vec<f64> {
+        let segs = self.segments();
+        (0..segs.len())
+            .map(|k| {
+                let seg = &segs[k];
+                let phys = segs[k..]
+                    .iter()
+                    .map(|owner| {
+                        let r = owner.tendon_radius;
+                        match seg.disks {
+                            None => 1.0 / r,
+                            Some(n) => {
+                                let ds = seg.length / n as f64;
+                                2.0 * (ds / (2.0 * r)).atan() / ds
+                            }
+                        }
+                    })
+                    .fold(f64::INFINITY, f64::min)
+                    * (1.0 - PHYSICAL_MARGIN);
+                seg.max_curvature.map_or(phys, |k| k.min(phys))
+            })
+            .collect()
+    }
+
+    /// A random configuration in curvature coordinates, uniform over every segment's disk
+    /// |κ_k| ≤ scale·K_k.
+    pub fn random_curvature_config(
+        &self,
+        limits: &[f64],
+        scale: f64,
+        rng: &mut SplitMix64,
+        out: &mut [f64],
+    ) {
+        for (k, &lim) in limits.iter().enumerate() {
+            let r = scale * lim * rng.uniform().sqrt();
+            let (s, c) = (2.0 * PI * rng.uniform()).sin_cos();
+            out[2 * k] = r * c;
+            out[2 * k + 1] = r * s;
+        }
+    }
+}
+
+/// Which Jacobian a manipulability measure is taken of.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ManipulabilityKind {
+    /// The 3 × 2m tip position Jacobian (m per 1/m).
+    Position,
+    /// The 6 × 2m hybrid Jacobian [ṗ; ω] (mixed units: m and rad per 1/m).
+    Hybrid,
+}
+
+impl ManipulabilityKind {
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "position" => Ok(Self::Position),
+            "hybrid" => Ok(Self::Hybrid),
+            _ => Err(Error::Choice {
+                arg: "kind",
+                got: s.into(),
+                expected: "'position', 'hybrid'",
+            }),
+        }
+    }
+}
+
+/// Yoshikawa's measure w = √det(J Jᵀ) (0 when J has more rows than columns) and the condition
+/// number σ_max/σ_min over the min(rows, cols) singular values (∞ if rank-deficient), from a
+/// row-major `rows` × `cols` matrix.
+pub fn manipulability_of(j: &[f64], rows: usize, cols: usize) -> (f64, f64) {
+    let jm = DMatrix::from_row_slice(rows, cols, j);
+    let sv = jm.singular_values();
+    let smax = sv.iter().cloned().fold(0.0, f64::max);
+    let smin = sv.iter().cloned().fold(f64::INFINITY, f64::min);
+    let w = if rows > cols {
+        0.0
+    } else {
+        sv.iter().product::<f64>()
+    };
+    let cond = if smin > 0.0 {
+        smax / smin
+    } else {
+        f64::INFINITY
+    };
+    (w, cond)
+}
+
+impl Robot {
+    /// (Yoshikawa measure, condition number) of the tip Jacobian at q, taken with respect to
+    /// the curvature-vector coordinates (D1) whatever `coords` q is given in, so that it is
+    /// smooth at the straight pose (ERRATA S1, S6).
+    pub fn manipulability(
+        &self,
+        q: &[f64],
+        coords: Coordinates,
+        kind: ManipulabilityKind,
+    ) -> Result<(f64, f64)> {
+        self.check_q(q)?;
+        let n = self.n_config();
+        let mut x = vec![0.0; n];
+        to_curvature(q, coords, &mut x);
+        let mut jac = vec![0.0; 6 * n];
+        self.jacobian_into(
+            &x,
+            Coordinates::Curvature,
+            Point::Frame(self.n_segments()),
+            JacobianKind::Hybrid,
+            &mut jac,
+        )?;
+        let rows = match kind {
+            ManipulabilityKind::Position => 3,
+            ManipulabilityKind::Hybrid => 6,
+        };
+        Ok(manipulability_of(&jac[..rows * n], rows, n))
+    }
+
+    /// Number of values per workspace sample: q (2m, kappa_phi), tip position (3), tip
+    /// rotation (9, row-major), position Yoshikawa measure, position condition number.
+    pub fn workspace_stride(&self) -> usize {
+        self.n_config() + 3 + 9 + 2
+    }
+
+    /// Samples `samples` configurations uniformly in the limits (see the module docs) and
+    /// writes, per sample, the values listed by [`Robot::workspace_stride`]. Parallel on rayon;
+    /// sample i depends only on (seed, i).
+    pub fn sample_workspace_into(&self, samples: usize, seed: u64, out: &mut [f64]) -> Result<()> {
+        let stride = self.workspace_stride();
+        if out.len() != samples * stride {
+            return Err(Error::Shape {
+                arg: "out",
+                expected: format!("({samples} * {stride},)"),
+                got: format!("({},)", out.len()),
+            });
+        }
+        let limits = self.curvature_limits();
+        let n = self.n_config();
+        let one = |i: usize, row: &mut [f64]| -> Result<()> {
+            let mut rng = SplitMix64::stream(seed, i as u64);
+            let mut x = vec![0.0; n];
+            self.random_curvature_config(&limits, 1.0, &mut rng, &mut x);
+            let mut jac = vec![0.0; 6 * n];
+            let tip = tip_pose_and_jacobian(self, &x, Some(&mut jac));
+            for k in 0..self.n_segments() {
+                let (kx, ky) = (x[2 * k], x[2 * k + 1]);
+                let kappa = kx.hypot(ky);
+                row[2 * k] = kappa;
+                row[2 * k + 1] = if kappa > 0.0 { ky.atan2(kx) } else { 0.0 };
+            }
+            row[n..n + 3].copy_from_slice(tip.p.as_slice());
+            for a in 0..3 {
+                for b in 0..3 {
+                    row[n + 3 + 3 * a + b] = tip.r[(a, b)];
+                }
+            }
+            let (w, c) = manipulability_of(&jac[..3 * n], 3, n);
+            row[n + 12] = w;
+            row[n + 13] = c;
+            Ok(())
+        };
+        if samples < 64 {
+            for (i, row) in out.chunks_exact_mut(stride).enumerate() {
+                one(i, row)?;
+            }
+            Ok(())
+        } else {
+            out.par_chunks_exact_mut(stride)
+                .enumerate()
+                .with_min_len(64)
+                .try_for_each(|(i, row)| one(i, row))
+        }
+    }
+}
+
+/// q in `coords` → curvature-vector coordinates.
+pub(crate) fn to_curvature(q: &[f64], coords: Coordinates, out: &mut [f64]) {
+    match coords {
+        Coordinates::Curvature => out.copy_from_slice(q),
+        Coordinates::KappaPhi => {
+            for (o, p) in out.chunks_exact_mut(2).zip(q.chunks_exact(2)) {
+                let (s, c) = p[1].sin_cos();
+                o[0] = p[0] * c;
+                o[1] = p[0] * s;
+            }
+        }
+    }
+}
+
+/// Tip pose of the torsion-free chain at curvature coordinates `x` and, when `jac` is given,
+/// its 6 × 2m hybrid Jacobian [ṗ; ω] (row-major) in curvature coordinates. No allocation.
+///
+/// This is `Robot::frames` + `Robot::jacobian_into(.., Hybrid)` fused into one pass for the
+/// IK inner loop; it ignores the robot's convention (the caller handles the paper frame).
+pub(crate) fn tip_pose_and_jacobian(robot: &Robot, x: &[f64], jac: Option<&mut [f64]>) -> Pose {
+    let n = robot.n_config();
+    let mut t = Pose::identity();
+    match jac {
+        None => {
+            for (i, seg) in robot.segments().iter().enumerate() {
+                let arc =
+                    Arc::from_pair(x[2 * i], x[2 * i + 1], Coordinates::Curvature, seg.length);
+                t = t.compose(&Pose {
+                    r: arc.rotation_tf(),
+                    p: arc.position(),
+                });
+            }
+        }
+        Some(out) => {
+            for (i, seg) in robot.segments().iter().enumerate() {
+                let arc =
+                    Arc::from_pair(x[2 * i], x[2 * i + 1], Coordinates::Curvature, seg.length);
+                let (a, b) = arc.twist_curvature();
+                let (a, b) = (t.adjoint(&a), t.adjoint(&b));
+                for r in 0..6 {
+                    out[r * n + 2 * i] = a[r];
+                    out[r * n + 2 * i + 1] = b[r];
+                }
+                t = t.compose(&Pose {
+                    r: arc.rotation_tf(),
+                    p: arc.position(),
+                });
+            }
+            // spatial → hybrid: ṗ = v + ω × p (ERRATA E12)
+            let p = t.p;
+            for col in 0..n {
+                let (w0, w1, w2) = (out[3 * n + col], out[4 * n + col], out[5 * n + col]);
+                out[col] += w1 * p[2] - w2 * p[1];
+                out[n + col] += w2 * p[0] - w0 * p[2];
+                out[2 * n + col] += w0 * p[1] - w1 * p[0];
+            }
+        }
+    }
+    t
+}
