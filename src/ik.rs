@@ -9,8 +9,8 @@
 //! Nielsen's gain-ratio rule. Results are returned in the caller's coordinates
 //! (default kappa_phi: κ ≥ 0, φ = atan2(κy, κx), φ = 0 at κ = 0).
 //!
-//! **Residual.** e = [p* − p] (position task) or [p* − p; L·log(R*Rᵀ)] (pose task), with L the
-//! robot's total length so both blocks are in metres; the hybrid Jacobian rows [ṗ; ω] (E12,
+//! **Residual.** e = [p* − p] (position task) or [p* − p; w·log(R*Rᵀ)] (pose task), with
+//! w = [`ORIENTATION_WEIGHT`]·L and L the robot's total length, so both blocks are in metres; the hybrid Jacobian rows [ṗ; ω] (E12,
 //! E16) are the first-order model of both blocks. Convergence: |p* − p| ≤ tol (m) and, for the
 //! pose task, |log(R*Rᵀ)| ≤ tol (rad).
 //!
@@ -33,6 +33,19 @@ use crate::model::{Convention, Coordinates, Reference};
 use crate::robot::{Pose, Robot};
 use crate::workspace::{tip_pose_and_jacobian, to_curvature, SplitMix64};
 use nalgebra::{Matrix3, Vector3};
+
+/// Random configurations drawn (and ranked by residual, FK only) for each restart.
+pub const CANDIDATES: usize = 32;
+
+/// Weight of the orientation residual, as a fraction of the robot's total length L: the pose
+/// residual is [p* − p; 0.2·L·log(R*Rᵀ)] (m). Tuned on random reachable poses for m = 2…7
+/// (a weight of 1·L left 0.5–1.5% of them in local minima, 0.1–0.3·L none in 2,000).
+pub const ORIENTATION_WEIGHT: f64 = 0.2;
+
+/// A start is abandoned when its cost falls by less than the factor STALL_RATIO over
+/// STALL_WINDOW accepted steps.
+const STALL_WINDOW: usize = 10;
+const STALL_RATIO: f64 = 0.9;
 
 /// What the IK matches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -476,9 +489,9 @@ impl Problem<'_> {
                 nu = 2.0;
                 rejections = 0;
                 window_len += 1;
-                if window_len >= 10 {
-                    // less than a 10% decrease over 10 accepted steps: stagnation
-                    if cur.cost > 0.9 * window_cost {
+                if window_len >= STALL_WINDOW {
+                    // less than a 10% decrease over STALL_WINDOW accepted steps: stagnation
+                    if cur.cost > STALL_RATIO * window_cost {
                         break;
                     }
                     window_cost = cur.cost;
@@ -568,7 +581,7 @@ impl Robot {
             target: *target,
             task: opts.task,
             limits: self.curvature_limits(),
-            w_rot: self.total_length(),
+            w_rot: ORIENTATION_WEIGHT * self.total_length(),
             tol: opts.tol,
         };
         let mut rng = SplitMix64::new(opts.seed);
@@ -576,7 +589,21 @@ impl Robot {
         let mut iterations = 0;
         for start in 0..=opts.restarts {
             if start > 0 {
-                self.random_curvature_config(&problem.limits, 1.0, &mut rng, &mut w.x);
+                // the best of a few random configurations (FK only) seeds the next start
+                let mut best_cost = f64::INFINITY;
+                for j in 0..CANDIDATES {
+                    // at several scales, so that a robot with loose limits (only κR < 1)
+                    // still gets moderate starts
+                    let scale = 0.5f64.powi((j % 4) as i32);
+                    self.random_curvature_config(&problem.limits, scale, &mut rng, &mut w.trial);
+                    let c = problem
+                        .evaluate(&tip_pose_and_jacobian(self, &w.trial, None))
+                        .cost;
+                    if c < best_cost {
+                        best_cost = c;
+                        w.x.copy_from_slice(&w.trial);
+                    }
+                }
             }
             let (ev, used) = problem.run(&mut w, opts.max_iterations);
             iterations += used;
@@ -729,6 +756,275 @@ mod tests {
                 let (rate, it) = success_rate(m, task, 2000);
                 println!("m={m} {task:?}: {rate:.4} mean iters {it:.1}");
             }
+        }
+    }
+
+    #[test]
+    fn respects_curvature_and_tendon_limits() {
+        // a tight max_curvature, and a segment with none (only κR < 1 of every tendon that
+        // passes through it: its own R = 0.015 and the distal R = 0.03)
+        let segs = vec![
+            Segment::new(0.2, 0.015, None, None, None, None).unwrap(),
+            Segment::new(0.2, 0.03, None, None, None, Some(4.0)).unwrap(),
+        ];
+        let r = Robot::new(segs, Convention::TorsionFree).unwrap();
+        let lim = r.curvature_limits();
+        assert!((lim[0] - (1.0 - crate::workspace::PHYSICAL_MARGIN) / 0.03).abs() < 1e-9);
+        assert_eq!(lim[1], 4.0);
+        let mut rng = SplitMix64::new(7);
+        for task in [Task::Position, Task::Pose] {
+            let opts = IkOptions {
+                task,
+                ..Default::default()
+            };
+            for _ in 0..50 {
+                // targets from configurations at up to 1.5× the limits: some unreachable
+                let mut x = vec![0.0; 4];
+                r.random_curvature_config(&lim, 1.5, &mut rng, &mut x);
+                let t = Pose {
+                    r: Matrix3::identity(),
+                    ..tip(&r, &x, Coordinates::Curvature)
+                };
+                let t = Pose {
+                    r: tip(&r, &x, Coordinates::Curvature).r,
+                    ..t
+                };
+                let target = if task == Task::Pose {
+                    Target::Pose(t)
+                } else {
+                    Target::Position(t.p)
+                };
+                let sol = r.inverse_kinematics(&target, None, &opts).unwrap();
+                for i in 0..2 {
+                    assert!(
+                        sol.q[2 * i] <= lim[i] * (1.0 + 1e-12),
+                        "{:?} {:?}",
+                        sol.q,
+                        lim
+                    );
+                }
+                assert!(sol.tendon_lengths.iter().all(|&l| l > 0.0));
+                let back = tip(&r, &sol.q, Coordinates::KappaPhi);
+                assert!(((back.p - t.p).norm() - sol.position_error).abs() < 1e-12);
+                if sol.converged {
+                    assert!(sol.position_error <= opts.tol);
+                }
+            }
+        }
+        // a disk robot: its physical limit keeps every chord length positive
+        let segs = vec![Segment::new(0.2, 0.015, None, Some(4), None, None).unwrap()];
+        let r = Robot::new(segs, Convention::TorsionFree).unwrap();
+        let k = r.curvature_limits()[0];
+        let mut lengths = vec![0.0; 3];
+        r.tendon_lengths_into(
+            &[k, 1.5 * std::f64::consts::PI],
+            Coordinates::KappaPhi,
+            Reference::Base,
+            &mut lengths,
+        )
+        .unwrap();
+        assert!(lengths.iter().all(|&l| l > 0.0));
+        assert!(lengths.iter().any(|&l| l < 1e-5));
+    }
+
+    #[test]
+    fn unreachable_targets_return_best_residual() {
+        let r = robot(3, Some(10.0));
+        let opts = IkOptions {
+            restarts: 3,
+            max_iterations: 50,
+            ..Default::default()
+        };
+        for p in [
+            Vector3::new(2.0, 0.0, 0.0),
+            Vector3::new(0.0, 0.0, 0.7),
+            Vector3::new(0.0, 0.0, -1.0),
+        ] {
+            let sol = r
+                .inverse_kinematics(&Target::Position(p), None, &opts)
+                .unwrap();
+            assert!(!sol.converged);
+            assert!(sol.position_error.is_finite() && sol.position_error > 1e-3);
+            assert!(sol.iterations <= (1 + opts.restarts) * opts.max_iterations);
+            let back = tip(&r, &sol.q, Coordinates::KappaPhi);
+            assert!(((back.p - p).norm() - sol.position_error).abs() < 1e-12);
+        }
+        // just beyond full reach straight up: the best is the straight arm
+        let sol = r
+            .inverse_kinematics(&Target::Position(Vector3::new(0.0, 0.0, 0.61)), None, &opts)
+            .unwrap();
+        assert!(!sol.converged);
+        assert!(
+            (sol.position_error - 0.01).abs() < 1e-9,
+            "{}",
+            sol.position_error
+        );
+        // a pose with an unreachable orientation (tip pointing down at reach 0.1 m)
+        let down = Pose {
+            r: Matrix3::new(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0),
+            p: Vector3::new(0.0, 0.0, 0.59),
+        };
+        let sol = r
+            .inverse_kinematics(
+                &Target::Pose(down),
+                None,
+                &IkOptions {
+                    task: Task::Pose,
+                    ..opts
+                },
+            )
+            .unwrap();
+        assert!(!sol.converged && sol.orientation_error > 0.1);
+    }
+
+    #[test]
+    fn straight_start_and_on_axis_targets() {
+        let r = robot(2, None);
+        let opts = IkOptions::default();
+        // the straight tip itself: zero iterations
+        let sol = r
+            .inverse_kinematics(&Target::Position(Vector3::new(0.0, 0.0, 0.4)), None, &opts)
+            .unwrap();
+        assert!(sol.converged && sol.iterations == 0);
+        // on the axis but shorter: the straight start has zero gradient (S6) and a restart
+        // must find an S-bend
+        let sol = r
+            .inverse_kinematics(&Target::Position(Vector3::new(0.0, 0.0, 0.3)), None, &opts)
+            .unwrap();
+        assert!(sol.converged, "{sol:?}");
+        // a lateral target from the straight pose converges without restarts
+        let sol = r
+            .inverse_kinematics(
+                &Target::Position(Vector3::new(0.05, 0.02, 0.38)),
+                None,
+                &opts,
+            )
+            .unwrap();
+        assert!(
+            sol.converged && sol.iterations < opts.max_iterations,
+            "{sol:?}"
+        );
+    }
+
+    #[test]
+    fn deterministic_and_q0_coordinates() {
+        let r = robot(4, Some(10.0));
+        let mut rng = SplitMix64::new(3);
+        let t = reachable(&r, &mut rng);
+        for coordinates in [Coordinates::KappaPhi, Coordinates::Curvature] {
+            let opts = IkOptions {
+                task: Task::Pose,
+                coordinates,
+                seed: 5,
+                ..Default::default()
+            };
+            let a = r.inverse_kinematics(&Target::Pose(t), None, &opts).unwrap();
+            let b = r.inverse_kinematics(&Target::Pose(t), None, &opts).unwrap();
+            assert_eq!(a, b);
+            assert!(a.converged);
+            let back = tip(&r, &a.q, coordinates);
+            assert!((back.p - t.p).norm() <= opts.tol);
+            assert!(so3_log(&(t.r * back.r.transpose())).norm() <= opts.tol);
+            // starting at the answer takes no step
+            let c = r
+                .inverse_kinematics(&Target::Pose(t), Some(&a.q), &opts)
+                .unwrap();
+            assert_eq!(c.iterations, 0);
+        }
+    }
+
+    #[test]
+    fn paper_convention_position_task() {
+        let segs = (0..3)
+            .map(|_| Segment::new(0.2, 0.015, None, None, None, Some(10.0)).unwrap())
+            .collect();
+        let r = Robot::new(segs, Convention::Paper).unwrap();
+        let mut rng = SplitMix64::new(11);
+        for _ in 0..20 {
+            let mut q = vec![0.0; 6];
+            r.random_curvature_config(&r.curvature_limits(), 1.0, &mut rng, &mut q);
+            let p = tip(&r, &q, Coordinates::Curvature).p;
+            let sol = r
+                .inverse_kinematics(&Target::Position(p), None, &IkOptions::default())
+                .unwrap();
+            assert!(sol.converged);
+            assert!((tip(&r, &sol.q, Coordinates::KappaPhi).p - p).norm() <= 1e-6);
+        }
+        let pose = Pose::identity();
+        let opts = IkOptions {
+            task: Task::Pose,
+            ..Default::default()
+        };
+        assert!(matches!(
+            r.inverse_kinematics(&Target::Pose(pose), None, &opts),
+            Err(Error::Domain { arg: "task", .. })
+        ));
+    }
+
+    #[test]
+    fn bad_targets_and_options() {
+        let r = robot(2, None);
+        let opts = IkOptions::default();
+        let mut out = vec![0.0; IkSolution::stride(&r)];
+        let e = r.inverse_kinematics_into(&[0.0, f64::NAN, 0.3], None, &opts, &mut out);
+        assert!(matches!(e, Err(Error::NonFinite { arg: "target", .. })));
+        let e = r.inverse_kinematics_into(&[0.0, 0.3], None, &opts, &mut out);
+        assert!(matches!(e, Err(Error::Shape { arg: "target", .. })));
+        let mut t = [0.0; 16];
+        for i in 0..4 {
+            t[5 * i] = 1.0;
+        }
+        t[0] = 2.0; // scaled, not rigid
+        let e = r.inverse_kinematics_into(&t, None, &opts, &mut out);
+        assert!(matches!(e, Err(Error::Domain { arg: "target", .. })));
+        t[0] = -1.0; // a reflection
+        let e = r.inverse_kinematics_into(&t, None, &opts, &mut out);
+        assert!(matches!(e, Err(Error::Domain { arg: "target", .. })));
+        t[0] = 1.0;
+        t[14] = 0.5; // bad last row
+        let e = r.inverse_kinematics_into(&t, None, &opts, &mut out);
+        assert!(matches!(e, Err(Error::Domain { arg: "target", .. })));
+        let e = r.inverse_kinematics(
+            &Target::Position(Vector3::zeros()),
+            None,
+            &IkOptions {
+                task: Task::Pose,
+                ..opts.clone()
+            },
+        );
+        assert!(matches!(e, Err(Error::Shape { arg: "target", .. })));
+        let e = r.inverse_kinematics(
+            &Target::Position(Vector3::zeros()),
+            None,
+            &IkOptions {
+                tol: 0.0,
+                ..opts.clone()
+            },
+        );
+        assert!(matches!(e, Err(Error::Domain { arg: "tol", .. })));
+        let e = r.inverse_kinematics(&Target::Position(Vector3::zeros()), Some(&[0.0; 3]), &opts);
+        assert!(matches!(e, Err(Error::Shape { arg: "q0", .. })));
+    }
+
+    #[test]
+    fn so3_log_inverts_rodrigues() {
+        for &theta in &[
+            0.0,
+            1e-9,
+            1e-3,
+            0.5,
+            2.0,
+            3.0,
+            3.14,
+            std::f64::consts::PI - 1e-9,
+            std::f64::consts::PI,
+        ] {
+            let a = Vector3::new(0.3, -0.5, 0.8).normalize();
+            let r = nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(a), theta);
+            let w = so3_log(r.matrix());
+            assert!((w.norm() - theta).abs() < 1e-9, "{theta}");
+            let back = nalgebra::Rotation3::new(w);
+            assert!((back.matrix() - r.matrix()).abs().max() < 1e-9, "{theta}");
         }
     }
 }
