@@ -18,7 +18,7 @@
 //! so parallel and serial runs agree bit for bit.
 
 use crate::error::{Error, Result};
-use crate::model::{Arc, Coordinates};
+use crate::model::{Arc, Convention, Coordinates};
 use crate::robot::{Point, Pose, Robot};
 use crate::JacobianKind;
 use nalgebra::DMatrix;
@@ -200,11 +200,22 @@ impl Robot {
             self.random_curvature_config(&limits, 1.0, &mut rng, &mut x);
             let mut jac = vec![0.0; 6 * n];
             let tip = tip_pose_and_jacobian(self, &x, Some(&mut jac));
+            // kappa_phi of the robot's own convention (paper: φ_i = ψ_i − ψ_{i−1}, E17)
+            let mut prev = 0.0;
             for k in 0..self.n_segments() {
                 let (kx, ky) = (x[2 * k], x[2 * k + 1]);
                 let kappa = kx.hypot(ky);
+                let psi = if kappa > 0.0 { ky.atan2(kx) } else { 0.0 };
                 row[2 * k] = kappa;
-                row[2 * k + 1] = if kappa > 0.0 { ky.atan2(kx) } else { 0.0 };
+                row[2 * k + 1] = match self.convention() {
+                    Convention::TorsionFree => psi,
+                    Convention::Paper if kappa > 0.0 => {
+                        let d = psi - prev;
+                        prev = psi;
+                        d.sin().atan2(d.cos())
+                    }
+                    Convention::Paper => 0.0,
+                };
             }
             row[n..n + 3].copy_from_slice(tip.p.as_slice());
             for a in 0..3 {

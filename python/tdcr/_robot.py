@@ -1,9 +1,12 @@
 """The public Robot class: the compiled core's Robot plus Python-side conveniences."""
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from . import _core
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .ik import IkResult
 
 __all__ = ["Robot"]
 
@@ -21,3 +24,38 @@ class Robot(_core.Robot):
         from .mjcf import to_mjcf
 
         return to_mjcf(self, disks_per_segment=disks_per_segment, **kwargs)
+
+    def inverse_kinematics(
+        self,
+        target: Any,
+        q0: Any = None,
+        *,
+        task: str = "position",
+        tol: float = 1e-6,
+        max_iterations: int = 100,
+        restarts: int = 8,
+        seed: int = 0,
+        coordinates: str = "kappa_phi",
+    ) -> "IkResult":
+        """Configuration(s) that put the tip at ``target`` (SI units); see
+        :func:`tdcr.ik.inverse_kinematics` for the arguments.
+
+        ``target`` is a position (3,) in m or a pose (4, 4); a leading batch axis solves many
+        targets in parallel. Returns a frozen :class:`tdcr.ik.IkResult` with ``q`` (default
+        kappa_phi), base-referenced ``tendon_lengths`` (m), ``converged``, ``iterations``,
+        ``position_error`` (m) and ``orientation_error`` (rad). Unreachable targets return
+        ``converged=False``; bad targets raise ValueError naming ``target``.
+        """
+        from .ik import inverse_kinematics
+
+        return inverse_kinematics(
+            self,
+            target,
+            q0,
+            task=task,  # type: ignore[arg-type]
+            tol=tol,
+            max_iterations=max_iterations,
+            restarts=restarts,
+            seed=seed,
+            coordinates=coordinates,  # type: ignore[arg-type]
+        )

@@ -2,6 +2,7 @@
 //! and maps [`crate::Error`] to Python exceptions; all kinematics live in the core.
 
 mod convert;
+mod ik;
 mod robot;
 
 use pyo3::prelude::*;
@@ -13,6 +14,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<robot::PyRobot>()?;
     m.add_function(wrap_pyfunction!(robot::to_curvature, m)?)?;
     m.add_function(wrap_pyfunction!(robot::to_kappa_phi, m)?)?;
+    ik::register(m)?;
     m.add("DEFAULT_TOLERANCE", crate::DEFAULT_TOLERANCE)?;
     Ok(())
 }

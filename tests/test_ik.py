@@ -1,0 +1,190 @@
+"""Inverse kinematics (tdcr.ik): FK round trips, batches, success rates, limits, errors."""
+from __future__ import annotations
+
+import math
+import pickle
+
+import numpy as np
+import pytest
+
+import tdcr
+from tdcr.ik import IkResult, inverse_kinematics
+
+K_MAX = 10.0  # 1/m, the test robots' max_curvature (κℓ ≤ 2 rad per segment)
+
+
+def robot(m: int, **kw) -> tdcr.Robot:
+    kw.setdefault("max_curvature", K_MAX)
+    return tdcr.Robot.uniform(m, 0.2, 0.015, **kw)
+
+
+def random_configs(m: int, n: int, seed: int, k_max: float = K_MAX) -> np.ndarray:
+    """kappa_phi configurations, each curvature vector uniform in its disk |κ| ≤ k_max."""
+    rng = np.random.default_rng(seed)
+    kappa = k_max * np.sqrt(rng.random((n, m)))
+    phi = rng.uniform(-math.pi, math.pi, (n, m))
+    return np.stack([kappa, phi], axis=-1).reshape(n, 2 * m)
+
+
+def rot_angle(a: np.ndarray, b: np.ndarray) -> float:
+    c = (np.trace(a @ b.T) - 1.0) / 2.0
+    return float(np.arccos(np.clip(c, -1.0, 1.0)))
+
+
+@pytest.mark.parametrize("m", [2, 3, 4, 5, 6, 7])
+@pytest.mark.parametrize("task", ["position", "pose"])
+def test_quick_success_rate_and_fk_round_trip(m, task):
+    r = robot(m)
+    q = random_configs(m, 200, seed=100 + m)
+    tips = r.forward(q)[:, -1]
+    target = tips if task == "pose" else tips[:, :3, 3]
+    res = r.inverse_kinematics(target, task=task)
+    assert res.q.shape == (200, 2 * m) and res.converged.shape == (200,)
+    assert res.converged.mean() >= 0.95, res.converged.mean()
+    # FK of every converged answer is back on its target within tol
+    back = r.forward(res.q)[:, -1]
+    ok = res.converged
+    perr = np.linalg.norm(back[:, :3, 3] - tips[:, :3, 3], axis=1)
+    assert np.all(perr[ok] <= 1e-6 * (1 + 1e-9))
+    np.testing.assert_allclose(perr, res.position_error, rtol=1e-6, atol=1e-12)
+    if task == "pose":
+        angles = np.array([rot_angle(back[i, :3, :3], tips[i, :3, :3]) for i in range(200)])
+        assert np.all(angles[ok] <= 2e-6)  # arccos is less precise than the log map near 0
+        assert np.all(res.orientation_error[ok] <= 1e-6)
+    else:
+        assert np.all(np.isnan(res.orientation_error))
+    # the limits hold and the tendon lengths are those of q, base-referenced
+    assert np.all(res.q[:, 0::2] <= K_MAX * (1 + 1e-12)) and np.all(res.q[:, 0::2] >= 0)
+    np.testing.assert_allclose(res.tendon_lengths, r.tendon_lengths(res.q, "base"), rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("task", ["position", "pose"])
+def test_batch_equals_loop_bit_for_bit(task):
+    r = robot(4)
+    q = random_configs(4, 80, seed=3)  # ≥ 64 items: the parallel path
+    tips = r.forward(q)[:, -1]
+    target = tips if task == "pose" else tips[:, :3, 3]
+    # include an unreachable one
+    target = np.concatenate([target, target[:1] * 0 + (np.eye(4) if task == "pose" else 0)])
+    if task == "pose":
+        target[-1, 2, 3] = -0.5
+    else:
+        target[-1] = [0.0, 0.0, -0.5]
+    batch = r.inverse_kinematics(target, task=task, seed=7)
+    for i in range(len(target)):
+        one = r.inverse_kinematics(target[i], task=task, seed=7)
+        assert np.array_equal(batch.q[i], one.q)
+        assert np.array_equal(batch.tendon_lengths[i], one.tendon_lengths)
+        assert batch.converged[i] == one.converged
+        assert batch.iterations[i] == one.iterations
+        assert batch.position_error[i] == one.position_error
+        assert np.array_equal(batch.orientation_error[i], one.orientation_error, equal_nan=True)
+        item = batch[i]
+        assert isinstance(item, IkResult) and np.array_equal(item.q, one.q)
+    assert not batch.converged[-1]
+
+
+def test_q0_and_coordinates():
+    r = robot(3)
+    q = random_configs(3, 1, seed=9)[0]
+    t = r.forward(q)[-1]
+    res = r.inverse_kinematics(t, task="pose", coordinates="curvature")
+    assert res.converged
+    back = r.forward(res.q, coordinates="curvature")[-1]
+    assert np.linalg.norm(back[:3, 3] - t[:3, 3]) <= 1e-6
+    # starting at the answer takes no step; per-target q0 rows in a batch
+    again = r.inverse_kinematics(t, res.q, task="pose", coordinates="curvature")
+    assert again.iterations == 0
+    b = r.inverse_kinematics(np.stack([t, t]), np.stack([res.q, res.q]), task="pose",
+                             coordinates="curvature")
+    assert np.all(b.iterations == 0)
+    # the module-level function is the same solver
+    f = inverse_kinematics(r, t[:3, 3])
+    assert np.array_equal(f.q, r.inverse_kinematics(t[:3, 3]).q)
+    # a position task with a 4×4 target uses its translation only
+    g = r.inverse_kinematics(t)
+    assert np.array_equal(g.q, f.q) and g.orientation_error >= 0
+
+
+def test_unreachable_never_raises_and_terminates():
+    r = robot(2)
+    for target in ([1.0, 0.0, 0.0], [0.0, 0.0, -0.3], [0.0, 0.0, 0.41]):
+        res = r.inverse_kinematics(target, max_iterations=30, restarts=2)
+        assert not res.converged
+        assert np.isfinite(res.position_error) and res.position_error > 1e-3
+        assert res.iterations <= 3 * 30
+        back = r.forward(res.q)[-1, :3, 3]
+        assert abs(np.linalg.norm(back - target) - res.position_error) < 1e-12
+    # just above full reach: the best answer is the straight arm, 1 cm short
+    res = r.inverse_kinematics([0.0, 0.0, 0.41])
+    assert abs(res.position_error - 0.01) < 1e-9
+
+
+def test_physical_limit_without_max_curvature():
+    # no max_curvature: the bound is κR < 1 of every tendon through the segment
+    r = tdcr.Robot([tdcr.Segment(0.2, 0.015), tdcr.Segment(0.2, 0.03)])
+    rng = np.random.default_rng(0)
+    targets = rng.uniform([-0.4, -0.4, -0.2], [0.4, 0.4, 0.4], (40, 3))
+    res = r.inverse_kinematics(targets, max_iterations=40, restarts=2)
+    assert np.all(res.q[:, 0] * 0.03 < 1) and np.all(res.q[:, 2] * 0.03 < 1)
+    assert np.all(res.tendon_lengths > 0)
+
+
+@pytest.mark.parametrize(
+    "target, match",
+    [
+        ([0.0, np.nan, 0.3], "target"),
+        ([0.0, 0.3], "target"),
+        (np.zeros((2, 2)), "target"),
+        (np.zeros((3, 4, 3)), "target"),
+        (np.diag([2.0, 1.0, 1.0, 1.0]), "target"),  # scaled
+        (np.diag([-1.0, 1.0, 1.0, 1.0]), "target"),  # reflection
+        (np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0.5, 1.0]]), "target"),
+        (np.array([np.eye(4), np.full((4, 4), np.inf)]), "target"),
+    ],
+)
+def test_bad_targets_raise_value_error(target, match):
+    r = robot(2)
+    with pytest.raises(ValueError, match=match):
+        r.inverse_kinematics(target, task="pose" if np.ndim(target) >= 2 else "position")
+
+
+def test_bad_options_raise():
+    r = robot(2)
+    with pytest.raises(ValueError, match="target"):
+        r.inverse_kinematics([0.0, 0.0, 0.3], task="pose")  # pose needs (4, 4)
+    with pytest.raises(ValueError, match="task"):
+        r.inverse_kinematics([0.0, 0.0, 0.3], task="orientation")
+    with pytest.raises(ValueError, match="tol"):
+        r.inverse_kinematics([0.0, 0.0, 0.3], tol=-1)
+    with pytest.raises(ValueError, match="q0"):
+        r.inverse_kinematics([0.0, 0.0, 0.3], [0.0, 0.0])
+    with pytest.raises(ValueError, match="max_iterations"):
+        r.inverse_kinematics([0.0, 0.0, 0.3], max_iterations=0)
+    with pytest.raises(ValueError, match="task"):
+        tdcr.Robot.uniform(2, 0.2, 0.015, convention="paper").inverse_kinematics(
+            np.eye(4), task="pose")
+
+
+def test_paper_convention_position():
+    r = robot(3, convention="paper")
+    q = random_configs(3, 20, seed=5)
+    p = r.forward(q)[:, -1, :3, 3]
+    res = r.inverse_kinematics(p)
+    assert res.converged.all()
+    assert np.abs(r.forward(res.q)[:, -1, :3, 3] - p).max() <= 1e-6
+
+
+def test_result_is_frozen_and_pickles():
+    r = robot(3)
+    res = r.inverse_kinematics(r.forward(random_configs(3, 1, 1)[0])[-1], task="pose")
+    with pytest.raises(AttributeError):
+        res.converged = False  # type: ignore[misc]
+    with pytest.raises(ValueError):
+        res.q[0] = 1.0
+    back = pickle.loads(pickle.dumps(res))
+    assert np.array_equal(back.q, res.q) and back.converged == res.converged
+    assert back.iterations == res.iterations and not back.q.flags.writeable
+    rb = pickle.loads(pickle.dumps(r))
+    assert np.array_equal(rb.inverse_kinematics([0.05, 0.0, 0.5]).q,
+                          r.inverse_kinematics([0.05, 0.0, 0.5]).q)
