@@ -264,7 +264,7 @@ fn cholesky_solve(a: &mut [f64], b: &mut [f64], k: usize) -> bool {
         for p in 0..j {
             d -= a[j * k + p] * a[j * k + p];
         }
-        if !(d > 0.0) || !d.is_finite() {
+        if d.is_nan() || d <= 0.0 || !d.is_finite() {
             return false;
         }
         let d = d.sqrt();
@@ -466,7 +466,7 @@ impl Problem<'_> {
             }
             let step_norm = w.step.iter().map(|v| v * v).sum::<f64>().sqrt();
             let x_norm = w.x.iter().map(|v| v * v).sum::<f64>().sqrt();
-            if !(pred > 0.0) || step_norm <= 1e-15 * (x_norm + 1.0) {
+            if pred.is_nan() || pred <= 0.0 || step_norm <= 1e-15 * (x_norm + 1.0) {
                 // zero gradient (e.g. a target on the axis of a straight arm): a stall
                 break;
             }

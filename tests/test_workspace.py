@@ -80,3 +80,9 @@ def test_plots_headless():
         plot_workspace(w, color_by="bogus")
     with pytest.raises(ValueError, match="ax"):
         plot_workspace(w, ax=art2.axes)
+
+
+def test_paper_convention_workspace_q_is_the_robots_own():
+    r = robot(3, convention="paper")
+    w = workspace(r, samples=200, seed=2)
+    np.testing.assert_allclose(r.forward(w.q)[:, -1, :3, 3], w.points, atol=1e-13)
