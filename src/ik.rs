@@ -337,7 +337,8 @@ impl Problem<'_> {
     fn evaluate(&self, tip: &Pose) -> Eval {
         let dp = self.target.position() - tip.p;
         let mut e = [dp[0], dp[1], dp[2], 0.0, 0.0, 0.0];
-        let perr = dp.norm();
+        // hypot: no overflow for absurd but finite targets
+        let perr = dp[0].hypot(dp[1]).hypot(dp[2]);
         let mut oerr = f64::NAN;
         if let Target::Pose(t) = &self.target {
             let w = so3_log(&(t.r * tip.r.transpose()));
@@ -849,6 +850,12 @@ mod tests {
             let back = tip(&r, &sol.q, Coordinates::KappaPhi);
             assert!(((back.p - p).norm() - sol.position_error).abs() < 1e-12);
         }
+        // absurd but finite: no overflow, no hang
+        let far = Vector3::new(1e300, -1e300, 0.0);
+        let sol = r
+            .inverse_kinematics(&Target::Position(far), None, &opts)
+            .unwrap();
+        assert!(!sol.converged && sol.position_error.is_finite());
         // just beyond full reach straight up: the best is the straight arm
         let sol = r
             .inverse_kinematics(&Target::Position(Vector3::new(0.0, 0.0, 0.61)), None, &opts)

@@ -302,3 +302,70 @@ pub(crate) fn tip_pose_and_jacobian(robot: &Robot, x: &[f64], jac: Option<&mut [
     }
     t
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Segment;
+    use nalgebra::{Matrix3, Vector3};
+
+    fn robot(conv: Convention) -> Robot {
+        let segs = (0..3)
+            .map(|_| Segment::new(0.2, 0.015, None, None, None, Some(10.0)).unwrap())
+            .collect();
+        Robot::new(segs, conv).unwrap()
+    }
+
+    #[test]
+    fn samples_are_deterministic_fk_of_limited_configurations() {
+        for conv in [Convention::TorsionFree, Convention::Paper] {
+            let r = robot(conv);
+            let s = r.workspace_stride();
+            let (mut a, mut b) = (vec![0.0; 200 * s], vec![0.0; 300 * s]);
+            r.sample_workspace_into(200, 9, &mut a).unwrap();
+            r.sample_workspace_into(300, 9, &mut b).unwrap();
+            assert_eq!(a[..], b[..200 * s]);
+            for row in a.chunks_exact(s) {
+                let q = &row[..6];
+                assert!((0..3).all(|k| q[2 * k] <= 10.0));
+                let tip = *r.frames(q, Coordinates::KappaPhi).unwrap().last().unwrap();
+                assert!((tip.p - Vector3::from_column_slice(&row[6..9])).norm() < 1e-14);
+                if conv == Convention::TorsionFree {
+                    let rot = Matrix3::from_row_slice(&row[9..18]);
+                    assert!((tip.r - rot).abs().max() < 1e-14);
+                }
+                let (w, c) = r
+                    .manipulability(q, Coordinates::KappaPhi, ManipulabilityKind::Position)
+                    .unwrap();
+                if conv == Convention::TorsionFree {
+                    assert!(
+                        (w - row[18]).abs() <= 1e-12 * w.max(1e-300)
+                            && (c - row[19]).abs() <= 1e-9 * c
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn manipulability_at_the_straight_arm() {
+        let r = robot(Convention::TorsionFree);
+        let (w, c) = r
+            .manipulability(
+                &[0.0; 6],
+                Coordinates::Curvature,
+                ManipulabilityKind::Position,
+            )
+            .unwrap();
+        assert!(w.abs() < 1e-15 && c == f64::INFINITY);
+        let (w, c) = r
+            .manipulability(
+                &[1.0, 0.2, 3.0, 1.0, 5.0, -2.0],
+                Coordinates::KappaPhi,
+                ManipulabilityKind::Hybrid,
+            )
+            .unwrap();
+        assert!(w > 0.0 && c.is_finite());
+        assert!(ManipulabilityKind::parse("body").is_err());
+    }
+}
