@@ -11,17 +11,26 @@ from __future__ import annotations
 from . import _core
 from ._core import DEFAULT_TOLERANCE, Segment, to_curvature, to_kappa_phi
 from ._robot import Robot
+from ._sweep import sweep
+from ._workspace import ManipulabilityResult, WorkspaceResult, manipulability, workspace
+from .ik import IkResult
 from .obstacles import Box, Capsule, Sphere
 
 __all__ = [
     "DEFAULT_TOLERANCE",
     "Box",
     "Capsule",
+    "IkResult",
+    "ManipulabilityResult",
     "Robot",
     "Segment",
     "Sphere",
+    "WorkspaceResult",
+    "manipulability",
+    "sweep",
     "to_curvature",
     "to_kappa_phi",
+    "workspace",
 ]
 
 __version__ = "0.1.0"

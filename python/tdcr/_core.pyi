@@ -1,5 +1,5 @@
 """Type stubs of the compiled core ``tdcr._core`` (import from ``tdcr``). Units are SI."""
-from typing import Literal, Optional, Sequence, Tuple, TypeVar, Union
+from typing import Any, Dict, Literal, Optional, Sequence, Tuple, TypeVar, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -167,3 +167,35 @@ def to_curvature(q: ArrayLike) -> Array:
 
 def to_kappa_phi(q: ArrayLike) -> Array:
     """[κx1, κy1, …] → [κ1, φ1, …] with κ ≥ 0 and φ = 0 at κ = 0."""
+
+# Private IK / workspace entry points (public API: tdcr.ik, tdcr.workspace, tdcr.manipulability).
+
+def _ik_solve(
+    robot: Robot,
+    target: ArrayLike,
+    q0: Optional[ArrayLike] = None,
+    *,
+    task: Literal["position", "pose"] = "position",
+    tol: float = 1e-6,
+    max_iterations: int = 100,
+    restarts: int = 8,
+    seed: int = 0,
+    coordinates: Literal["kappa_phi", "curvature"] = "kappa_phi",
+) -> Dict[str, Any]:
+    """IK of target (3,) / (4, 4) or a batch (N, 3) / (N, 4, 4): a dict with keys q,
+    tendon_lengths, converged, iterations, position_error, orientation_error (the fields of
+    tdcr.ik.IkResult)."""
+
+def _workspace_sample(robot: Robot, samples: int, seed: int = 0) -> Dict[str, Array]:
+    """Seeded workspace samples: q (N, 2m), points (N, 3), orientations (N, 3, 3),
+    manipulability (N,), condition (N,)."""
+
+def _manipulability(
+    robot: Robot,
+    q: ArrayLike,
+    kind: Literal["position", "hybrid"] = "position",
+    *,
+    coordinates: Literal["kappa_phi", "curvature"] = "kappa_phi",
+) -> Array:
+    """[Yoshikawa measure, condition number] of the tip Jacobian (curvature coordinates),
+    shape (2,) or (N, 2)."""
