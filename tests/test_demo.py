@@ -16,7 +16,11 @@ pytest.importorskip("matplotlib")
 pytest.importorskip("tqdm")
 Image = pytest.importorskip("PIL.Image")
 
-import tdcr  # noqa: E402
+def scenarios():
+    """tdcr.scenarios (the paper's Figs 4-6), imported when a test needs a plan."""
+    from tdcr import scenarios as module
+
+    return module
 
 
 def run(args, cwd: Path, timeout: float = 300.0) -> subprocess.CompletedProcess:
@@ -44,12 +48,12 @@ def test_demo_defaults_no_animation(tmp_path: Path):
     assert record["files"] == ["fig5.png", "metrics.json"]
     assert record["parameters"]["n_steps"] >= 2 and record["parameters"]["dt_s"] > 0
     # the metrics are those of the scenario (run times aside), and printed as a table
-    expected = tdcr.scenarios.metrics(tdcr.scenarios.fig5().run())
+    expected = scenarios().metrics(scenarios().fig5().run())
     assert set(record["metrics"]) == set(expected)
     for key, value in expected.items():
         assert key in res.stdout
-        if "time" in key:
-            continue
+        if any(word in key.lower() for word in ("time", "wall", "elapsed", "per_s")):
+            continue  # timings differ from run to run
         value = value.item() if isinstance(value, np.generic) else value
         if isinstance(value, float) and not math.isfinite(value):
             assert record["metrics"][key] is None

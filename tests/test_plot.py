@@ -23,6 +23,13 @@ from PIL import Image  # noqa: E402
 Q3 = np.array([6.0, 0.4, 8.0, 2.2, 5.0, -1.3])
 
 
+def scenarios():
+    """tdcr.scenarios (the paper's Figs 4-6), imported when a test needs a plan."""
+    from tdcr import scenarios as module
+
+    return module
+
+
 @pytest.fixture(autouse=True)
 def _no_show_and_close(monkeypatch):
     def fail(*args, **kwargs):
@@ -40,12 +47,12 @@ def robot():
 
 @pytest.fixture(scope="module")
 def fig5_plan():
-    return tdcr.scenarios.fig5().run()
+    return scenarios().fig5().run()
 
 
 @pytest.fixture(scope="module")
 def fig4_plan():
-    return tdcr.scenarios.fig4().run()
+    return scenarios().fig4().run()
 
 
 def plan_q(plan):
@@ -343,7 +350,7 @@ def test_plot_metrics(fig5_plan):
 
 
 def test_plot_metrics_orientation_held():
-    plan = tdcr.scenarios.fig6().run()  # orientation held: its error is plotted (deg)
+    plan = scenarios().fig6().run()  # orientation held: its error is plotted (deg)
     art = plot.plot_metrics(plan)
     assert np.all(np.isfinite(plan.tip_orientation_error))
     (line,) = art.lines["tip_orientation_error"]
@@ -410,7 +417,11 @@ def test_interactive_config(robot):
     assert len(view.sliders) == robot.n_config
     np.testing.assert_allclose(view.q, Q3)
     before = line_xyz(view.artists.tendons[-1]).copy()
+    image = view.widget.children[-1]  # inline backend: the figure as a PNG Image widget
+    png = image.value
+    assert png[:8] == b"\x89PNG\r\n\x1a\n"
     view.sliders[4].value = 1.0  # κ3
+    assert image.value != png  # redrawn
     q = Q3.copy()
     q[4] = 1.0
     np.testing.assert_allclose(view.q, q)

@@ -34,3 +34,13 @@ __all__ = [
 ]
 
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str):
+    # Submodules with heavy optional dependencies load on first use, so ``import tdcr``
+    # needs neither matplotlib nor mujoco.
+    if name in ("plot", "cli", "mujoco", "mjcf", "workspace_plot", "reference"):
+        import importlib
+
+        return importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module 'tdcr' has no attribute {name!r}")

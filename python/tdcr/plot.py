@@ -80,7 +80,7 @@ _DEFAULT_DISKS = 5
 # Axes helpers
 # --------------------------------------------------------------------------------------------
 
-def _new_axes3d(ax: Optional["Axes"], figsize: Tuple[float, float] = (6.0, 6.0)) -> "Axes":
+def _new_axes3d(ax: Optional[Axes], figsize: Tuple[float, float] = (6.0, 6.0)) -> Axes:
     if ax is None:
         fig = plt.figure(figsize=figsize)
         ax = fig.add_subplot(projection="3d")
@@ -89,7 +89,7 @@ def _new_axes3d(ax: Optional["Axes"], figsize: Tuple[float, float] = (6.0, 6.0))
     return ax
 
 
-def _grow_bounds(ax: "Axes", points: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+def _grow_bounds(ax: Axes, points: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     """Union of what tdcr drew on ``ax`` so far and ``points`` (N, 3), stored on the axes."""
     pts = np.asarray(points, dtype=float).reshape(-1, 3)
     pts = pts[np.all(np.isfinite(pts), axis=1)]
@@ -106,8 +106,8 @@ def _grow_bounds(ax: "Axes", points: np.ndarray) -> Tuple[np.ndarray, np.ndarray
     return lo, hi
 
 
-def set_axes_equal(ax: "Axes", lo: Optional[Sequence[float]] = None,
-                   hi: Optional[Sequence[float]] = None, *, pad: float = 0.05) -> "Axes":
+def set_axes_equal(ax: Axes, lo: Optional[Sequence[float]] = None,
+                   hi: Optional[Sequence[float]] = None, *, pad: float = 0.05) -> Axes:
     """Give 3-D axes a cube of limits around ``lo``…``hi`` (m) and an equal box aspect.
 
     Without ``lo``/``hi`` the box is everything tdcr has drawn on ``ax``. ``pad`` is a
@@ -308,12 +308,12 @@ def _geometry_points(geo: Dict[str, Any]) -> np.ndarray:
 class ObstacleArtists:
     """What :func:`plot_obstacles` drew: one ``Poly3DCollection`` per obstacle."""
 
-    ax: "Axes"
+    ax: Axes
     surfaces: Tuple[Poly3DCollection, ...]
     obstacles: Tuple[Obstacle, ...]
 
     @property
-    def figure(self) -> "Figure":
+    def figure(self) -> Figure:
         """The figure of ``ax``."""
         return self.ax.figure
 
@@ -334,7 +334,7 @@ class RobotArtists:
     z blue) per frame Σ0 … Σm. Parts that were switched off are empty tuples.
     """
 
-    ax: "Axes"
+    ax: Axes
     robot: Robot
     q: np.ndarray
     backbone: Tuple[Any, ...]
@@ -346,7 +346,7 @@ class RobotArtists:
     _style: Dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     @property
-    def figure(self) -> "Figure":
+    def figure(self) -> Figure:
         """The figure of ``ax``."""
         return self.ax.figure
 
@@ -395,7 +395,7 @@ class PlanArtists:
     """What :func:`plot_plan` drew: robot snapshots, tip path, target, characteristic
     points' paths and obstacles. ``indices``/``times`` (s) are the snapshot steps."""
 
-    ax: "Axes"
+    ax: Axes
     snapshots: Tuple[RobotArtists, ...]
     tip_path: Line3D
     target: Optional[Line3D]
@@ -405,7 +405,7 @@ class PlanArtists:
     times: np.ndarray
 
     @property
-    def figure(self) -> "Figure":
+    def figure(self) -> Figure:
         """The figure of ``ax``."""
         return self.ax.figure
 
@@ -430,10 +430,10 @@ class MetricsArtists:
     "tip_position_error", "tip_orientation_error", "clearance", "alphas" (empty tuples for
     what the plan does not have)."""
 
-    figure: "Figure"
-    axes: Tuple["Axes", ...]
-    orientation_axis: Optional["Axes"]
-    lines: Dict[str, Tuple["Line2D", ...]]
+    figure: Figure
+    axes: Tuple[Axes, ...]
+    orientation_axis: Optional[Axes]
+    lines: Dict[str, Tuple[Line2D, ...]]
 
 
 @dataclass(frozen=True)
@@ -445,7 +445,7 @@ class AnimationResult:
     path: Path
     indices: np.ndarray
     fps: float
-    figure: "Figure"
+    figure: Figure
     robot: RobotArtists
     tip_trail: Line3D
 
@@ -510,7 +510,7 @@ def _obstacle_mesh(obs: Obstacle, resolution: int) -> Tuple[np.ndarray, np.ndarr
     raise TypeError(f"obstacle: expected tdcr.Sphere, Capsule or Box, got {type(obs).__name__}")
 
 
-def plot_obstacles(obstacles: Union[Obstacle, Sequence[Obstacle]], ax: Optional["Axes"] = None,
+def plot_obstacles(obstacles: Union[Obstacle, Sequence[Obstacle]], ax: Optional[Axes] = None,
                    *, color: ColorLike = "0.6", alpha: float = 0.45, resolution: int = 24,
                    edgecolor: ColorLike = "none", equal: bool = True) -> ObstacleArtists:
     """Draw obstacles as shaded surfaces on 3-D axes (a new figure when ``ax`` is None).
@@ -551,9 +551,10 @@ def plot_obstacles(obstacles: Union[Obstacle, Sequence[Obstacle]], ax: Optional[
 # Robot
 # --------------------------------------------------------------------------------------------
 
-def plot_robot(robot: Robot, q: Any, ax: Optional["Axes"] = None, *, tube: bool = True,
+def plot_robot(robot: Robot, q: Any, ax: Optional[Axes] = None, *, tube: bool = True,
                disks: bool = True, tendons: bool = True, frames: bool = True,
-               obstacles: Sequence[Obstacle] = (), colors: Optional[Sequence[ColorLike]] = None,
+               obstacles: Union[Obstacle, Sequence[Obstacle]] = (),
+               colors: Optional[Sequence[ColorLike]] = None,
                alpha: float = 1.0, tube_alpha: Optional[float] = None,
                points_per_segment: int = 16, n_around: int = 16,
                disks_per_segment: Optional[int] = None, disk_model: str = "arc",
@@ -596,6 +597,8 @@ def plot_robot(robot: Robot, q: Any, ax: Optional["Axes"] = None, *, tube: bool 
     q = _check_q(robot, q).copy()
     q.setflags(write=False)
     ax = _new_axes3d(ax)
+    if isinstance(obstacles, (Sphere, Capsule, Box)):
+        obstacles = (obstacles,)
     obs_art = plot_obstacles(obstacles, ax, equal=False) if len(obstacles) else None
     geo_obj = _RobotGeometry(robot, points_per_segment=points_per_segment, n_around=n_around,
                              disks_per_segment=disks_per_segment, frame_length=frame_length,
@@ -695,7 +698,7 @@ def _plan_indices(plan: Any, times: Optional[Sequence[float]], n_snapshots: int)
     return np.array([int(np.argmin(np.abs(t - x))) for x in times])
 
 
-def plot_plan(plan: Any, times: Optional[Sequence[float]] = None, ax: Optional["Axes"] = None,
+def plot_plan(plan: Any, times: Optional[Sequence[float]] = None, ax: Optional[Axes] = None,
               *, n_snapshots: int = 5, tube: bool = True, disks: bool = False,
               tendons: bool = False, frames: bool = False, show_points: bool = True,
               min_alpha: float = 0.25, **robot_kwargs: Any) -> PlanArtists:
@@ -751,7 +754,7 @@ def plot_plan(plan: Any, times: Optional[Sequence[float]] = None, ax: Optional["
                        points=tuple(point_lines), obstacles=obs_art, indices=idx, times=t[idx])
 
 
-def plot_metrics(plan: Any, axes: Optional[Sequence["Axes"]] = None) -> MetricsArtists:
+def plot_metrics(plan: Any, axes: Optional[Sequence[Axes]] = None) -> MetricsArtists:
     """Plot a plan's tip error, clearance and DCM scale factors α against time.
 
     Panels: (1) tip position error in mm, with the orientation error in degrees on a twin
@@ -953,14 +956,16 @@ class InteractiveView:
     shows ``widget``; moving a slider redraws ``artists`` at the new configuration."""
 
     def __init__(self, robot: Robot, mode: str, widget: Any, sliders: Tuple[Any, ...],
-                 artists: RobotArtists, status: Any, output: Any, q: np.ndarray) -> None:
+                 artists: RobotArtists, status: Any, image: Any, q: np.ndarray,
+                 dpi: float = 80.0) -> None:
         self._robot = robot
         self._mode = mode
         self._widget = widget
         self._sliders = sliders
         self._artists = artists
         self._status = status
-        self._output = output
+        self._image = image
+        self._dpi = dpi
         self._q = q
 
     @property
@@ -975,7 +980,7 @@ class InteractiveView:
 
     @property
     def widget(self) -> Any:
-        """The ipywidgets box (sliders, status line, figure)."""
+        """The ipywidgets box (sliders, status line, figure: the ipympl canvas or an Image)."""
         return self._widget
 
     @property
@@ -989,7 +994,7 @@ class InteractiveView:
         return self._artists
 
     @property
-    def figure(self) -> "Figure":
+    def figure(self) -> Figure:
         """The matplotlib figure."""
         return self._artists.figure
 
@@ -1003,8 +1008,10 @@ class InteractiveView:
         """The status line (tendon mode: how far the lengths are from admissible)."""
         return str(self._status.value)
 
-    def _repr_mimebundle_(self, **kwargs: Any) -> Any:
-        return self._widget._repr_mimebundle_(**kwargs)
+    def _ipython_display_(self) -> None:
+        from IPython.display import display
+
+        display(self._widget)
 
     def _refresh(self) -> None:
         import ipywidgets as widgets
@@ -1013,17 +1020,13 @@ class InteractiveView:
         if isinstance(fig.canvas, widgets.DOMWidget):  # ipympl: the canvas is live
             fig.canvas.draw_idle()
             return
-        fig.canvas.draw_idle()
-        try:
-            from IPython import get_ipython
-            from IPython.display import display
-        except ImportError:  # pragma: no cover
-            return
-        if get_ipython() is None:
-            return
-        with self._output:
-            self._output.clear_output(wait=True)
-            display(fig)
+        # Any other backend (inline, Agg): render a PNG into the Image widget. No Output
+        # widget capture and no display() calls, so it also works outside a live front end.
+        import io
+
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=self._dpi)
+        self._image.value = buf.getvalue()
 
     def _on_change(self, _change: Any = None) -> None:
         values = np.array([s.value for s in self._sliders], dtype=float)
@@ -1050,15 +1053,15 @@ class InteractiveView:
 
 def interactive(robot: Robot, mode: str = "config", *, q0: Optional[Any] = None,
                 continuous_update: bool = True, figsize: Tuple[float, float] = (6.0, 6.0),
-                **plot_kwargs: Any) -> InteractiveView:
+                dpi: float = 80.0, **plot_kwargs: Any) -> InteractiveView:
     """A robot drawing with sliders, redrawn live, for Jupyter notebooks.
 
     mode="config": one slider per κ_i (1/m, ±min(π/ℓ, 0.95/R, max_curvature)) and per φ_i
     (rad, ±π). mode="tendons": one slider per tendon length inside its segment (m,
     reference="segment"), the configuration from :meth:`tdcr.Robot.configuration`; lengths
     that no inextensible robot produces are shown as their least-squares fit, with a status
-    line. Works with the inline backend (the figure is redisplayed) and with ipympl
-    (``%matplotlib widget``, redrawn in place).
+    line. With ipympl (``%matplotlib widget``) the canvas is redrawn in place; with any other
+    backend (inline) the figure is rendered as a PNG into an ``ipywidgets.Image``.
 
     Args:
         robot: the :class:`~tdcr.Robot`.
@@ -1066,6 +1069,7 @@ def interactive(robot: Robot, mode: str = "config", *, q0: Optional[Any] = None,
         q0: initial configuration (2m,), default straight.
         continuous_update: redraw while a slider is dragged, not only on release.
         figsize: figure size in inches.
+        dpi: resolution of the PNG (dots per inch) without ipympl.
         plot_kwargs: :func:`plot_robot` arguments.
 
     Returns:
@@ -1122,13 +1126,13 @@ def interactive(robot: Robot, mode: str = "config", *, q0: Optional[Any] = None,
                     layout=layout))
                 j += 1
     status = widgets.Label(value="")
-    output = widgets.Output()
+    image = widgets.Image(format="png")
     canvas_is_widget = isinstance(fig.canvas, widgets.DOMWidget)
-    box = widgets.VBox(list(sliders) + [status, fig.canvas if canvas_is_widget else output])
-    view = InteractiveView(robot, mode, box, tuple(sliders), art, status, output, q)
+    box = widgets.VBox(list(sliders) + [status, fig.canvas if canvas_is_widget else image])
+    view = InteractiveView(robot, mode, box, tuple(sliders), art, status, image, q, dpi=dpi)
     for s in sliders:
         s.observe(view._on_change, names="value")
     if not canvas_is_widget:
-        plt.close(fig)  # shown through the Output widget, not by the inline backend
+        plt.close(fig)  # shown as the Image widget, not by the inline backend
     view._on_change()
     return view
