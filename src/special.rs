@@ -107,13 +107,13 @@ mod tests {
     /// against the direct forms where those do not cancel; near the cut-off both sides agree.
     #[test]
     fn series_and_direct_forms_agree_at_cutoff() {
-        for &x in &[0.999_999, 1.0, 1.000_001] {
+        for &x in &[0.999_999_f64, 1.0, 1.000_001] {
             let direct = (x - f64::sin(x)) / (x * x * x);
             assert!((t_minus_sin_over_t3(x) - direct).abs() < 1e-15);
             let direct = (x * x.cos() - x.sin()) / (x * x * x);
             assert!((sinc_prime_over_x(x) - direct).abs() < 1e-15);
         }
-        for &w in &[0.499_999, 0.5, 0.500_001] {
+        for &w in &[0.499_999_f64, 0.5, 0.500_001] {
             let direct = (w / (1.0 + w * w) - w.atan()) / (w * w * w);
             assert!((atanc_prime_over_w(w) - direct).abs() < 1e-14);
         }
