@@ -15,6 +15,7 @@ pub mod dcm;
 pub mod disks;
 pub mod error;
 pub mod model;
+pub mod obstacles;
 pub mod robot;
 pub mod special;
 pub mod tendons;
