@@ -200,6 +200,16 @@ impl DcmWorkspace {
         }
     }
 
+    /// Loads the kinematics at q (not checked) for a following [`Self::solve`].
+    pub(crate) fn load(&mut self, robot: &Robot, q: &[f64], coords: Coordinates) -> Result<()> {
+        self.kin.update(robot, q, coords)
+    }
+
+    /// Makes room for `n_points` characteristic points.
+    pub(crate) fn reserve_points(&mut self, robot: &Robot, n_points: usize) {
+        self.ensure(robot, n_points);
+    }
+
     /// The tip pose of the last call (frame Σm).
     pub fn tip_pose(&self) -> Pose {
         *self.kin.tip()

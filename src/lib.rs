@@ -16,6 +16,7 @@ pub mod disks;
 pub mod error;
 pub mod model;
 pub mod obstacles;
+pub mod plan;
 pub mod robot;
 pub mod special;
 pub mod tendons;
