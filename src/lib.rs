@@ -18,6 +18,7 @@ pub mod model;
 pub mod obstacles;
 pub mod plan;
 pub mod robot;
+pub mod scenarios;
 pub mod special;
 pub mod tendons;
 

@@ -90,8 +90,8 @@ impl Default for PlanOptions {
             gain: 5.0,
             damping: 1e-4,
             margin: 0.01,
-            influence: 0.05,
-            repulsion_speed: 0.05,
+            influence: 0.08,
+            repulsion_speed: 0.5,
             alpha_max: 5.0,
             method: Method::Paper,
         }
