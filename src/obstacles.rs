@@ -414,7 +414,7 @@ pub(crate) struct LocalArc {
 
 impl LocalArc {
     pub fn new(kx: f64, ky: f64, len: f64) -> Self {
-        let k = kx.hypot(ky);
+        let k = (kx * kx + ky * ky).sqrt();
         let (c, s) = if k > 0.0 {
             (kx / k, ky / k)
         } else {

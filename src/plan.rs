@@ -251,14 +251,14 @@ impl ClearanceTable {
         frames: &[Pose],
         obstacles: &[Obstacle],
         influence: f64,
+        wanted: &[bool],
     ) -> f64 {
         if self.n_obs == 0 {
             return f64::INFINITY;
         }
         self.bounds.clear();
         for (i, seg) in robot.segments().iter().enumerate() {
-            let arc = robot.arc(q, coords, i, seg.length);
-            let la = LocalArc::new(arc.kx, arc.ky, seg.length);
+            let la = LocalArc::new(q_kx(q, coords, i), q_ky(q, coords, i), seg.length);
             let mid = frames[i].p + frames[i].r * la.point(0.5 * seg.length).0;
             let rad = seg.radius.unwrap_or(0.0);
             for (o, obs) in obstacles.iter().enumerate() {
@@ -272,16 +272,15 @@ impl ClearanceTable {
             .sort_unstable_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(std::cmp::Ordering::Equal));
         let mut best = f64::INFINITY;
         for &(lb, idx) in &self.bounds {
-            if lb >= influence && lb >= best {
-                break;
-            }
             let (i, o) = (idx / self.n_obs, idx % self.n_obs);
+            if lb >= best && !(wanted[i] && lb < influence) {
+                continue;
+            }
             let seg = &robot.segments()[i];
-            let arc = robot.arc(q, coords, i, seg.length);
             let c = obstacles[o].closest_on_arc(
                 &frames[i],
-                arc.kx,
-                arc.ky,
+                q_kx(q, coords, i),
+                q_ky(q, coords, i),
                 seg.length,
                 seg.radius.unwrap_or(0.0),
                 i,
@@ -291,6 +290,22 @@ impl ClearanceTable {
             self.entries[idx] = Some(c);
         }
         best
+    }
+}
+
+#[inline]
+fn q_kx(q: &[f64], coords: Coordinates, i: usize) -> f64 {
+    match coords {
+        Coordinates::Curvature => q[2 * i],
+        Coordinates::KappaPhi => q[2 * i] * q[2 * i + 1].cos(),
+    }
+}
+
+#[inline]
+fn q_ky(q: &[f64], coords: Coordinates, i: usize) -> f64 {
+    match coords {
+        Coordinates::Curvature => q[2 * i + 1],
+        Coordinates::KappaPhi => q[2 * i] * q[2 * i + 1].sin(),
     }
 }
 
@@ -429,6 +444,12 @@ pub fn plan_dcm(
         })
         .collect();
 
+    // segments whose clearance feeds a characteristic point (they meet at its frame)
+    let mut wanted = vec![false; m];
+    for &k in points {
+        wanted[k - 1] = true;
+        wanted[k] = true;
+    }
     // Records sample i at the current q; `ws` must hold the kinematics of q.
     let record = |i: usize,
                   q: &[f64],
@@ -444,7 +465,7 @@ pub fn plan_dcm(
         if let Some(r) = &reference.r {
             plan.tip_orientation_error[i] = rotation_log(&(r[i] * tip.r.transpose())).norm();
         }
-        let c = table.update(robot, q, coords, frames, obstacles, opt.influence);
+        let c = table.update(robot, q, coords, frames, obstacles, opt.influence, &wanted);
         plan.clearance[i] = c;
         if c < 0.0 {
             plan.collided = true;
@@ -504,49 +525,53 @@ pub fn plan_dcm(
             ),
             None => (None, Vector3::zeros()),
         };
-        let rhs = |tau: f64, qx: &[f64], out: &mut [f64], ws: &mut DcmWorkspace| -> Result<()> {
-            ws.load(robot, qx, coords)?;
-            let tip = ws.tip_pose();
-            let e = p0 + v_ff * tau - tip.p;
-            let lin = v_ff + e * opt.gain;
-            let mut xd = [lin[0], lin[1], lin[2], 0.0, 0.0, 0.0];
-            if let Some(ri) = r_i {
-                let rd = if w_ff == Vector3::zeros() {
-                    ri
-                } else {
-                    Rotation3::new(w_ff * tau).into_inner() * ri
-                };
-                let er = rotation_log(&(rd * tip.r.transpose()));
-                let ang = w_ff + er * opt.gain;
-                xd[3] = ang[0];
-                xd[4] = ang[1];
-                xd[5] = ang[2];
-            }
-            ws.solve(
-                &xd[..task.rows()],
-                task,
-                points,
-                &pvel,
-                &alpha_now,
-                opt.damping,
-                opt.method,
-                out,
-            )
-        };
+        let rhs =
+            |tau: f64, qx: Option<&[f64]>, out: &mut [f64], ws: &mut DcmWorkspace| -> Result<()> {
+                if let Some(qx) = qx {
+                    ws.load(robot, qx, coords)?;
+                }
+                let tip = ws.tip_pose();
+                let e = p0 + v_ff * tau - tip.p;
+                let lin = v_ff + e * opt.gain;
+                let mut xd = [lin[0], lin[1], lin[2], 0.0, 0.0, 0.0];
+                if let Some(ri) = r_i {
+                    let rd = if w_ff == Vector3::zeros() {
+                        ri
+                    } else {
+                        Rotation3::new(w_ff * tau).into_inner() * ri
+                    };
+                    let er = rotation_log(&(rd * tip.r.transpose()));
+                    let ang = w_ff + er * opt.gain;
+                    xd[3] = ang[0];
+                    xd[4] = ang[1];
+                    xd[5] = ang[2];
+                }
+                ws.solve(
+                    &xd[..task.rows()],
+                    task,
+                    points,
+                    &pvel,
+                    &alpha_now,
+                    opt.damping,
+                    opt.method,
+                    out,
+                )
+            };
         let h = dt;
-        rhs(0.0, &q, &mut k1, &mut ws)?;
+        // the workspace holds q already (loaded for the record)
+        rhs(0.0, None, &mut k1, &mut ws)?;
         for c in 0..n {
             qs[c] = q[c] + 0.5 * h * k1[c];
         }
-        rhs(0.5 * h, &qs, &mut k2, &mut ws)?;
+        rhs(0.5 * h, Some(&qs), &mut k2, &mut ws)?;
         for c in 0..n {
             qs[c] = q[c] + 0.5 * h * k2[c];
         }
-        rhs(0.5 * h, &qs, &mut k3, &mut ws)?;
+        rhs(0.5 * h, Some(&qs), &mut k3, &mut ws)?;
         for c in 0..n {
             qs[c] = q[c] + h * k3[c];
         }
-        rhs(h, &qs, &mut k4, &mut ws)?;
+        rhs(h, Some(&qs), &mut k4, &mut ws)?;
         for c in 0..n {
             q[c] += h / 6.0 * (k1[c] + 2.0 * k2[c] + 2.0 * k3[c] + k4[c]);
         }

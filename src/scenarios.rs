@@ -194,10 +194,7 @@ pub fn fig6() -> Scenario {
         robot,
         q0,
         dt: DT,
-        obstacles: FIG6_OBSTACLES
-            .iter()
-            .map(|o| o.build())
-            .collect(),
+        obstacles: FIG6_OBSTACLES.iter().map(|o| o.build()).collect(),
         points: vec![5],
         alphas: None,
         options: PlanOptions {

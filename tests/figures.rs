@@ -81,7 +81,11 @@ fn robustness_random_lines_and_circles() {
                 let e = p.tip_position_error[p.n_steps - 1];
                 let g = e < 1e-3 && !p.collided;
                 if !g {
-                    fails.push(format!("{}: end err {e:.2e}, min clearance {:.4}", sc.name, p.min_clearance()));
+                    fails.push(format!(
+                        "{}: end err {e:.2e}, min clearance {:.4}",
+                        sc.name,
+                        p.min_clearance()
+                    ));
                 }
                 g
             }
