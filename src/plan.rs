@@ -91,7 +91,7 @@ impl Default for PlanOptions {
             damping: 1e-4,
             margin: 0.01,
             influence: 0.08,
-            repulsion_speed: 0.5,
+            repulsion_speed: 0.1,
             alpha_max: 5.0,
             method: Method::Paper,
         }

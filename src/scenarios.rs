@@ -146,8 +146,15 @@ pub fn fig5() -> Scenario {
     s.obstacles = vec![Obstacle::sphere(FIG5_SPHERE, 0.05).expect("valid sphere")];
     s.points = vec![2];
     s.options.hold_orientation = true;
+    // With the orientation held only 4 null-space DOF are left and the arm approaches the
+    // sphere steadily: a stronger repulsion than the default 0.1 m/s is needed.
+    s.options.repulsion_speed = FIG56_REPULSION_SPEED;
     s
 }
+
+/// Repulsive speed of Figs 5 and 6 (m/s); the default (0.1 m/s) suits the random scenes,
+/// where the sphere starts close and a strong push overshoots.
+pub const FIG56_REPULSION_SPEED: f64 = 0.5;
 
 /// Centre of the Fig 5 sphere (m).
 pub const FIG5_SPHERE: [f64; 3] = [-0.065, -0.005, 0.30];
@@ -199,6 +206,7 @@ pub fn fig6() -> Scenario {
         alphas: None,
         options: PlanOptions {
             hold_orientation: true,
+            repulsion_speed: FIG56_REPULSION_SPEED,
             method: Method::Paper,
             ..PlanOptions::default()
         },
