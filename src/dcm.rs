@@ -27,6 +27,9 @@
 //! The hot path is [`DcmWorkspace::step`]: it allocates nothing after the workspace exists.
 //! [`dcm_step`] uses a thread-local workspace, so repeated calls do not allocate either.
 
+// The small dense kernels index several arrays in lockstep.
+#![allow(clippy::needless_range_loop)]
+
 use crate::error::{check_finite, check_len, Error, Result};
 use crate::model::{Arc, Coordinates};
 use crate::robot::{Pose, Robot};

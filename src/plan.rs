@@ -243,6 +243,7 @@ impl ClearanceTable {
     }
 
     /// Returns the minimum clearance.
+    #[allow(clippy::too_many_arguments)]
     fn update(
         &mut self,
         robot: &Robot,
