@@ -22,6 +22,9 @@ pub mod scenarios;
 pub mod special;
 pub mod tendons;
 
+#[cfg(test)]
+mod core_tests;
+
 #[cfg(feature = "python")]
 mod python;
 

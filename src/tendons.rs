@@ -20,11 +20,14 @@ use std::f64::consts::PI;
 /// Default relative tolerance of `configuration` on the inextensibility check.
 pub const DEFAULT_TOLERANCE: f64 = 1e-6;
 
+/// κ·R at or below which `configuration` in (κ, φ) reports a straight segment: the lengths
+/// determine φ only to about log10(1/(κR)) digits (ERRATA C.5).
+pub const STRAIGHT_BELOW: f64 = 1e-12;
+
 /// Length of a tendon at hole (radius, angle) inside one segment, and its gradient with respect
 /// to (κx, κy) of that segment.
 #[inline]
-fn passage(seg: &Segment, arc: &Arc, radius: f64, angle: f64) -> (f64, [f64; 2]) {
-    let (sb, cb) = angle.sin_cos();
+fn passage(seg: &Segment, arc: &Arc, radius: f64, (cb, sb): (f64, f64)) -> (f64, [f64; 2]) {
     let l = seg.length;
     let u = arc.kx * cb + arc.ky * sb;
     match seg.disks {
@@ -76,6 +79,23 @@ fn check_passage_domain(seg: &Segment, arc: &Arc, i: usize) -> Result<()> {
     Ok(())
 }
 
+/// κ·R < 1 for the tendons of segment `owner` passing through segment `k` (ERRATA S4).
+fn check_physical(arc: &Arc, radius: f64, owner: usize, k: usize) -> Result<()> {
+    let kr = arc.kappa.abs() * radius;
+    if kr >= 1.0 {
+        return Err(Error::Domain {
+            arg: "q",
+            reason: format!(
+                "κ·R = {kr:.4} ≥ 1 in segment {} for the tendons of segment {}: outside the \
+                 physical range κ < 1/R (ERRATA S4)",
+                k + 1,
+                owner + 1
+            ),
+        });
+    }
+    Ok(())
+}
+
 impl Robot {
     /// Tendon lengths (m), segment 1's tendons first, each in `tendon_angles` order.
     pub fn tendon_lengths_into(
@@ -98,8 +118,9 @@ impl Robot {
             };
             for i in owners {
                 let owner = &segs[i];
-                for (j, &beta) in owner.tendon_angles.iter().enumerate() {
-                    let (len, _) = passage(seg, &arc, owner.tendon_radius, beta);
+                check_physical(&arc, owner.tendon_radius, i, k)?;
+                for (j, &dir) in owner.tendon_directions().iter().enumerate() {
+                    let (len, _) = passage(seg, &arc, owner.tendon_radius, dir);
                     if len <= 0.0 {
                         return Err(Error::Domain {
                             arg: "q",
@@ -140,8 +161,9 @@ impl Robot {
             };
             for i in owners {
                 let owner = &segs[i];
-                for (j, &beta) in owner.tendon_angles.iter().enumerate() {
-                    let (_, d) = passage(seg, &arc, owner.tendon_radius, beta);
+                check_physical(&arc, owner.tendon_radius, i, k)?;
+                for (j, &dir) in owner.tendon_directions().iter().enumerate() {
+                    let (_, d) = passage(seg, &arc, owner.tendon_radius, dir);
                     let d = to_coords(d, &arc, coords);
                     let row = self.tendon_range(i).start + j;
                     out[row * ncol + 2 * k] = d[0];
@@ -178,8 +200,10 @@ impl Robot {
     ) -> Result<(f64, f64)> {
         let seg = &self.segments()[i];
         let (p0, p1, p2) = (seg.fit_row(0), seg.fit_row(1), seg.fit_row(2));
-        let dot = |p: &[f64]| p.iter().zip(own).map(|(a, b)| a * b).sum::<f64>();
-        let (a, b, c) = (dot(p0), dot(p1), dot(p2));
+        let dot = |p: &[f64], off: f64| p.iter().zip(own).map(|(a, b)| a * (b - off)).sum::<f64>();
+        // The bending rows of the fit annihilate a common offset (M⁺·1 = e1), so they are
+        // evaluated on differences: equal lengths give exactly κ = 0.
+        let (a, b, c) = (dot(p0, 0.0), dot(p1, own[0]), dot(p2, own[0]));
         let infeasible = |reason: String| Error::Infeasible {
             arg: "lengths",
             segment: i + 1,
@@ -217,8 +241,8 @@ impl Robot {
                 (a - expected_a).abs()
             )));
         }
-        for (j, &beta) in seg.tendon_angles.iter().enumerate() {
-            let fit = a - b * beta.cos() - c * beta.sin();
+        for (j, &(cb, sb)) in seg.tendon_directions().iter().enumerate() {
+            let fit = a - b * cb - c * sb;
             if (own[j] - fit).abs() > tol {
                 return Err(infeasible(format!(
                     "tendon {} is {:.3e} m off the constant-curvature fit of the others \
@@ -274,6 +298,38 @@ impl Robot {
         self.configuration_impl(lengths, reference, coords, tolerance, &mut q, Some(out))
     }
 
+    /// The complete Jacobian from tendon velocities to the twist of a point (6 × n_tendons,
+    /// row-major): eq (53), (55) corrected per ERRATA E14, i.e. jacobian(q) · ∂q/∂lengths.
+    /// Evaluated in curvature coordinates (torsion-free) so it is defined at κ = 0; in the
+    /// paper convention the pose is not differentiable in the lengths at κ = 0 (E17.2).
+    pub fn tendon_jacobian_into(
+        &self,
+        lengths: &[f64],
+        point: crate::Point,
+        kind: crate::JacobianKind,
+        reference: Reference,
+        tolerance: f64,
+        out: &mut [f64],
+    ) -> Result<()> {
+        let coords = match self.convention() {
+            crate::Convention::TorsionFree => Coordinates::Curvature,
+            crate::Convention::Paper => Coordinates::KappaPhi,
+        };
+        let (nq, nt) = (self.n_config(), self.n_tendons());
+        let mut q = vec![0.0; nq];
+        let mut ja = vec![0.0; nq * nt];
+        self.configuration_impl(lengths, reference, coords, tolerance, &mut q, Some(&mut ja))?;
+        let mut jc = vec![0.0; 6 * nq];
+        self.jacobian_into(&q, coords, point, kind, &mut jc)?;
+        let prod = DMatrix::from_row_slice(6, nq, &jc) * DMatrix::from_row_slice(nq, nt, &ja);
+        for r in 0..6 {
+            for c in 0..nt {
+                out[r * nt + c] = prod[(r, c)];
+            }
+        }
+        Ok(())
+    }
+
     fn configuration_impl(
         &self,
         lengths: &[f64],
@@ -310,8 +366,8 @@ impl Robot {
                         Coordinates::Curvature,
                         seg.length,
                     );
-                    for (j, &beta) in segs[i].tendon_angles.iter().enumerate() {
-                        let (len, d) = passage(seg, &arc, segs[i].tendon_radius, beta);
+                    for (j, &dir) in segs[i].tendon_directions().iter().enumerate() {
+                        let (len, d) = passage(seg, &arc, segs[i].tendon_radius, dir);
                         own[j] -= len;
                         d_prox[(j, 2 * k)] = d[0];
                         d_prox[(j, 2 * k + 1)] = d[1];
@@ -361,8 +417,15 @@ impl Robot {
                 }
                 Coordinates::KappaPhi => {
                     let kappa = kx.hypot(ky);
-                    q_out[2 * i] = kappa;
-                    q_out[2 * i + 1] = if kappa > 0.0 { ky.atan2(kx) } else { 0.0 };
+                    // Below round-off level (κR ≤ 1e-12) the bending direction is noise:
+                    // report a straight segment with φ = 0 (ERRATA E4, C.5).
+                    if kappa * segs[i].tendon_radius <= STRAIGHT_BELOW {
+                        q_out[2 * i] = 0.0;
+                        q_out[2 * i + 1] = 0.0;
+                    } else {
+                        q_out[2 * i] = kappa;
+                        q_out[2 * i + 1] = crate::model::phi_of(kx, ky);
+                    }
                 }
             }
         }
@@ -370,7 +433,9 @@ impl Robot {
             for i in 0..m {
                 let (kx, ky) = (qc[2 * i], qc[2 * i + 1]);
                 let k2 = kx * kx + ky * ky;
-                if coords == Coordinates::KappaPhi && k2 == 0.0 {
+                if coords == Coordinates::KappaPhi
+                    && k2.sqrt() * segs[i].tendon_radius <= STRAIGHT_BELOW
+                {
                     return Err(Error::Domain {
                         arg: "lengths",
                         reason: format!(
