@@ -33,7 +33,6 @@
 use crate::error::{check_finite, check_len, Error, Result};
 use crate::model::{Arc, Coordinates};
 use crate::robot::{Pose, Robot};
-use crate::special::t_minus_sin_over_t3;
 use nalgebra::{Matrix3, Vector3};
 use std::cell::RefCell;
 
@@ -146,8 +145,7 @@ impl Kinematics {
     }
 }
 
-/// [`Arc::from_pair`] with two transcendental calls instead of four (sinc(t/2) from the sine
-/// already computed, no hypot). Same values to the last ulp or so.
+/// [`Arc::from_pair`] without the hypot of the curvature coordinates.
 #[inline]
 pub(crate) fn fast_arc(a: f64, b: f64, coords: Coordinates, len: f64) -> Arc {
     let (kappa, c, s) = match coords {
@@ -164,31 +162,13 @@ pub(crate) fn fast_arc(a: f64, b: f64, coords: Coordinates, len: f64) -> Arc {
             }
         }
     };
-    let t = kappa * len;
-    let half = 0.5 * t;
-    let (sh, ch) = half.sin_cos();
-    let sinc_half = if half == 0.0 { 1.0 } else { sh / half };
-    let tms = if t.abs() < 1.0 {
-        t_minus_sin_over_t3(t)
-    } else {
-        (t - 2.0 * sh * ch) / (t * t * t)
-    };
-    let (kx, ky) = match coords {
-        Coordinates::KappaPhi => (kappa * c, kappa * s),
-        Coordinates::Curvature => (a, b),
-    };
-    Arc {
-        len,
-        kx,
-        ky,
-        c,
-        s,
-        kappa,
-        sinc: sinc_half * ch,
-        cosc2: 0.5 * sinc_half * sinc_half,
-        tms,
-        cos_t: ch * ch - sh * sh,
+    let mut arc = Arc::new(kappa, c, s, len);
+    if coords == Coordinates::Curvature {
+        // keep κx, κy exactly as given
+        arc.kx = a;
+        arc.ky = b;
     }
+    arc
 }
 
 /// Reusable buffers for [`DcmWorkspace::step`]; sized for one robot (m segments) and grown on
