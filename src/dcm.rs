@@ -177,8 +177,9 @@ pub(crate) fn fast_arc(a: f64, b: f64, coords: Coordinates, len: f64) -> Arc {
 pub struct DcmWorkspace {
     m: usize,
     kin: Kinematics,
-    /// Primary Jacobian, r × n row-major.
+    /// Primary Jacobian, r × n row-major (task priority only) and by columns.
     j: Vec<f64>,
+    jc: Vec<[f64; 6]>,
     /// Stacked point Jacobian (3s × n) and derived matrices.
     js: Vec<f64>,
     gs: Vec<f64>,
@@ -200,6 +201,7 @@ impl DcmWorkspace {
             m,
             kin: Kinematics::new(m),
             j: vec![0.0; 6 * n],
+            jc: vec![[0.0; 6]; n],
             js: vec![0.0; 3 * s * n],
             gs: vec![0.0; 9 * s * s],
             y: vec![0.0; 6.max(3 * s)],
@@ -342,28 +344,42 @@ impl DcmWorkspace {
         let m = self.m;
         let n = 2 * m;
         let d2 = damping * damping;
-        // primary Jacobian (hybrid rows)
+        // primary Jacobian (hybrid rows), by columns
         let tip = self.kin.tip().p;
         for c in 0..n {
             let pc = self.kin.hybrid_position_col(c, &tip);
-            self.j[c] = pc[0];
-            self.j[n + c] = pc[1];
-            self.j[2 * n + c] = pc[2];
-            if R == 6 {
-                let x = &self.kin.cols[c];
-                self.j[3 * n + c] = x[3];
-                self.j[4 * n + c] = x[4];
-                self.j[5 * n + c] = x[5];
+            let x = &self.kin.cols[c];
+            self.jc[c] = [pc[0], pc[1], pc[2], x[3], x[4], x[5]];
+        }
+        if method == Method::TaskPriority {
+            for c in 0..n {
+                for i in 0..R {
+                    self.j[i * n + c] = self.jc[c][i];
+                }
             }
         }
-        let j = &self.j[..R * n];
-        let mut g = gram_fixed::<R>(j, n, n, d2);
+        let mut g = [[0.0; R]; R];
+        for col in &self.jc[..n] {
+            for i in 0..R {
+                for k in 0..=i {
+                    g[i][k] += col[i] * col[k];
+                }
+            }
+        }
+        for i in 0..R {
+            g[i][i] += d2;
+            for k in 0..i {
+                g[k][i] = g[i][k];
+            }
+        }
         chol_fixed(&mut g).map_err(|_| singular("the tip Jacobian", damping))?;
         // θ0 = J⁺ẋ
         let mut y = [0.0; R];
         y.copy_from_slice(xdot);
         solve_fixed(&g, &mut y);
-        mul_t(j, R, n, &y, &mut self.th0);
+        for (t, col) in self.th0.iter_mut().zip(&self.jc[..n]) {
+            *t = (0..R).map(|i| col[i] * y[i]).sum();
+        }
 
         match method {
             Method::Paper => {
@@ -399,13 +415,17 @@ impl DcmWorkspace {
                     }
                 }
                 // out = θ0 + v − J⁺(J v)
-                let j = &self.j[..R * n];
                 let mut z = [0.0; R];
-                mul(j, R, n, &self.v, &mut z);
+                for (col, &vc) in self.jc[..n].iter().zip(&self.v) {
+                    for i in 0..R {
+                        z[i] += col[i] * vc;
+                    }
+                }
                 solve_fixed(&g, &mut z);
-                mul_t(j, R, n, &z, &mut self.w);
                 for c in 0..n {
-                    out[c] = self.th0[c] + self.v[c] - self.w[c];
+                    let col = &self.jc[c];
+                    let w: f64 = (0..R).map(|i| col[i] * z[i]).sum();
+                    out[c] = self.th0[c] + self.v[c] - w;
                 }
             }
             Method::TaskPriority => {
