@@ -11,11 +11,15 @@
 //! vector [κx1, κy1, …]; twists are [v; ω].
 
 pub mod batch;
+pub mod dcm;
 pub mod disks;
 pub mod error;
 pub mod ik;
 pub mod model;
+pub mod obstacles;
+pub mod plan;
 pub mod robot;
+pub mod scenarios;
 pub mod special;
 pub mod tendons;
 pub mod workspace;
