@@ -15,6 +15,8 @@ from ._sweep import sweep
 from ._workspace import ManipulabilityResult, WorkspaceResult, manipulability, workspace
 from .ik import IkResult
 from .obstacles import Box, Capsule, Sphere
+from .planning import Plan, dcm_step, plan_dcm
+from . import scenarios
 
 __all__ = [
     "DEFAULT_TOLERANCE",
@@ -22,11 +24,15 @@ __all__ = [
     "Capsule",
     "IkResult",
     "ManipulabilityResult",
+    "Plan",
     "Robot",
     "Segment",
     "Sphere",
     "WorkspaceResult",
+    "dcm_step",
     "manipulability",
+    "plan_dcm",
+    "scenarios",
     "sweep",
     "to_curvature",
     "to_kappa_phi",

@@ -2,6 +2,7 @@
 //! and maps [`crate::Error`] to Python exceptions; all kinematics live in the core.
 
 mod convert;
+mod dcm;
 mod ik;
 mod robot;
 
@@ -15,6 +16,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(robot::to_curvature, m)?)?;
     m.add_function(wrap_pyfunction!(robot::to_kappa_phi, m)?)?;
     ik::register(m)?;
+    m.add_function(wrap_pyfunction!(dcm::dcm_step, m)?)?;
+    m.add_function(wrap_pyfunction!(dcm::_plan_dcm, m)?)?;
+    m.add_function(wrap_pyfunction!(dcm::_scenario, m)?)?;
     m.add("DEFAULT_TOLERANCE", crate::DEFAULT_TOLERANCE)?;
     Ok(())
 }

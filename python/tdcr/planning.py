@@ -1,0 +1,198 @@
+"""DCM motion planning (paper §IV, eq 56 corrected per ERRATA E15, E16, E18).
+
+The planning loop runs in the Rust core with the GIL released; this module converts the
+obstacles and wraps the result in a frozen :class:`Plan`. Units are SI: m, s, rad.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from . import _core
+from .obstacles import Box, Capsule, Obstacle, Sphere
+
+__all__ = ["Plan", "plan_dcm", "dcm_step"]
+
+dcm_step = _core.dcm_step
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a = np.asarray(a)
+    a.setflags(write=False)
+    return a
+
+
+def _obstacle_tuple(i: int, o: Any) -> tuple:
+    if isinstance(o, Sphere):
+        return ("sphere", o.center, o.radius)
+    if isinstance(o, Capsule):
+        return ("capsule", o.a, o.b, o.radius)
+    if isinstance(o, Box):
+        return ("box", o.center, o.half_extents, o.rotation)
+    raise TypeError(f"obstacles[{i}]: expected tdcr.Sphere, tdcr.Capsule or tdcr.Box, got {type(o).__name__}")
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A planned motion. Every per-step array has T rows, sampled at ``t`` (s); arrays are
+    read-only.
+
+    Fields: ``q`` (T, 2m) in ``coordinates``; ``tendon_lengths`` (T, n_tendons), base-referenced
+    (m); ``tip_position_error`` (T,) m; ``tip_orientation_error`` (T,) rad (NaN where the
+    orientation is free); ``clearance`` (T,) m, the minimum over obstacles and the whole
+    backbone minus each segment's outer radius (+inf without obstacles); ``alphas`` (T, s) the
+    scale factors used; ``collided`` whether any clearance was negative; ``clipped`` (T, m)
+    where a curvature limit saturated, ``clip_count`` how often; ``target`` (T, 3) the tip
+    path; ``run_time`` the planner's wall time (s).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    tendon_lengths: np.ndarray
+    tip_position_error: np.ndarray
+    tip_orientation_error: np.ndarray
+    clearance: np.ndarray
+    alphas: np.ndarray
+    collided: bool
+    clipped: np.ndarray
+    clip_count: int
+    target: np.ndarray
+    robot: Any
+    obstacles: Tuple[Obstacle, ...]
+    points: Tuple[int, ...]
+    coordinates: str
+    hold_orientation: bool
+    run_time: float
+
+    @property
+    def max_tip_position_error(self) -> float:
+        """Largest tip position error over the plan (m)."""
+        return float(np.max(self.tip_position_error))
+
+    @property
+    def max_tip_orientation_error(self) -> float:
+        """Largest tip orientation error (rad); NaN when the orientation was free."""
+        e = self.tip_orientation_error
+        return float(np.max(e)) if np.all(np.isfinite(e)) else float("nan")
+
+    @property
+    def min_clearance(self) -> float:
+        """Smallest clearance over the plan (m); +inf without obstacles."""
+        return float(np.min(self.clearance))
+
+    def q_kappa_phi(self) -> np.ndarray:
+        """``q`` as [κ1, φ1, …] whatever ``coordinates`` the plan was made in."""
+        return self.q if self.coordinates == "kappa_phi" else _core.to_kappa_phi(self.q)
+
+    def q_curvature(self) -> np.ndarray:
+        """``q`` as the curvature vector [κx1, κy1, …]."""
+        return self.q if self.coordinates == "curvature" else _core.to_curvature(self.q)
+
+
+def plan_dcm(
+    robot: Any,
+    q0: Any,
+    tip_path: Any,
+    *,
+    dt: float,
+    obstacles: Sequence[Obstacle] = (),
+    points: Sequence[int] = (),
+    alphas: Union[str, Any] = "auto",
+    hold_orientation: bool = False,
+    gain: float = 5.0,
+    damping: float = 1e-4,
+    margin: float = 0.01,
+    influence: float = 0.08,
+    repulsion_speed: float = 0.1,
+    alpha_max: float = 5.0,
+    method: str = "paper",
+    coordinates: str = "kappa_phi",
+) -> Plan:
+    """Plans a closed-loop DCM motion of ``robot`` from ``q0`` along ``tip_path``.
+
+    Args:
+        robot: a :class:`tdcr.Robot`.
+        q0: the start configuration (2m,) in ``coordinates``; bent, or use ``damping > 0``
+            (a straight arm is singular, ERRATA S6).
+        tip_path: (T, 3) tip positions (m) or (T, 4, 4) tip poses, sampled every ``dt`` (s).
+        dt: sample time (s), > 0. The loop integrates each sample interval by RK4.
+        obstacles: :class:`tdcr.Sphere`, :class:`tdcr.Capsule`, :class:`tdcr.Box`.
+        points: frame indices k (1 … m−1) of the characteristic points (§IV step 2).
+        alphas: ``"auto"`` (α_k grows with obstacle proximity, up to ``alpha_max``), an (s,)
+            array of fixed scale factors, or a (T, s) schedule.
+        hold_orientation: keep the tip orientation of q0 (a pose task), as in Figs 5–6.
+        gain: closed-loop gain K (1/s) on the tip error: ẋ = ẋ_d + K·e.
+        damping: d ≥ 0 of every pseudo-inverse Jᵀ(JJᵀ + d²I)⁻¹ (ERRATA E15).
+        margin: clearance (m) at which the repulsion has unit weight.
+        influence: clearance (m) beyond which an obstacle does not act (> margin).
+        repulsion_speed: the characteristic points' repulsive speed (m/s) at unit weight.
+        alpha_max: largest α of ``alphas="auto"``.
+        method: ``"paper"`` (eq 56) or ``"task_priority"`` (ERRATA E18).
+        coordinates: of ``q0`` and of the returned ``Plan.q``.
+
+    Returns:
+        A frozen :class:`Plan`.
+    """
+    if coordinates not in ("kappa_phi", "curvature"):
+        raise ValueError(f"coordinates: unknown value {coordinates!r}, expected 'kappa_phi' or 'curvature'")
+    q0 = np.array(q0, dtype=np.float64, copy=True) if not isinstance(q0, np.ndarray) else q0
+    if q0.shape != (robot.n_config,):
+        raise ValueError(f"q0: expected shape ({robot.n_config},), got {np.shape(q0)}")
+    if not np.all(np.isfinite(q0)):
+        raise ValueError("q0: must be finite")
+    qc = _core.to_curvature(q0) if coordinates == "kappa_phi" else np.array(q0, dtype=np.float64)
+    path = np.asarray(tip_path, dtype=np.float64) if not isinstance(tip_path, np.ndarray) else tip_path
+    obstacles = tuple(obstacles)
+    obs = [_obstacle_tuple(i, o) for i, o in enumerate(obstacles)]
+    pts = tuple(int(p) for p in points) if not isinstance(points, (str, bytes)) else points
+    if isinstance(alphas, str):
+        if alphas != "auto":
+            raise ValueError(f"alphas: expected 'auto' or an array, got {alphas!r}")
+        al = None
+    else:
+        al = alphas
+    start = time.perf_counter()
+    d = _core._plan_dcm(
+        robot,
+        qc,
+        path,
+        float(dt),
+        obs,
+        pts,
+        al,
+        hold_orientation=bool(hold_orientation),
+        gain=float(gain),
+        damping=float(damping),
+        margin=float(margin),
+        influence=float(influence),
+        repulsion_speed=float(repulsion_speed),
+        alpha_max=float(alpha_max),
+        method=method,
+        coordinates="curvature",
+    )
+    run_time = time.perf_counter() - start
+    q = d["q"] if coordinates == "curvature" else _core.to_kappa_phi(d["q"])
+    p = np.asarray(path, dtype=np.float64)
+    target = p[:, :3, 3] if p.ndim == 3 else p
+    return Plan(
+        t=_readonly(d["t"]),
+        q=_readonly(q),
+        tendon_lengths=_readonly(d["tendon_lengths"]),
+        tip_position_error=_readonly(d["tip_position_error"]),
+        tip_orientation_error=_readonly(d["tip_orientation_error"]),
+        clearance=_readonly(d["clearance"]),
+        alphas=_readonly(d["alphas"]),
+        collided=bool(d["collided"]),
+        clipped=_readonly(d["clipped"]),
+        clip_count=int(d["clip_count"]),
+        target=_readonly(np.array(target, copy=True)),
+        robot=robot,
+        obstacles=obstacles,
+        points=tuple(pts),
+        coordinates=coordinates,
+        hold_orientation=bool(hold_orientation),
+        run_time=run_time,
+    )

@@ -1,0 +1,342 @@
+//! DCM step, planner and scenario bindings.
+
+use super::convert::{core_err, guarded, input, int_arg};
+use super::robot::PyRobot;
+use crate::dcm::{Method, Task};
+use crate::obstacles::Obstacle;
+use crate::plan::{plan_dcm, Alphas, Plan, PlanOptions, TipPath};
+use crate::{Coordinates, Robot};
+use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyTuple};
+
+fn vector(arg: &'static str, obj: &Bound<'_, PyAny>, shape: &[usize]) -> PyResult<Vec<f64>> {
+    let x = input(arg, obj)?;
+    if x.shape != shape {
+        return Err(PyValueError::new_err(format!(
+            "{arg}: expected shape {shape:?}, got {:?}",
+            x.shape
+        )));
+    }
+    Ok(x.data.into_owned())
+}
+
+fn points_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<usize>> {
+    let Some(obj) = obj else {
+        return Ok(Vec::new());
+    };
+    if obj.is_none() {
+        return Ok(Vec::new());
+    }
+    let iter = obj
+        .try_iter()
+        .map_err(|_| PyTypeError::new_err("points: expected a sequence of frame indices"))?;
+    iter.map(|p| int_arg("points", &p?, 1)).collect()
+}
+
+/// One step of the dynamic coordination method (eq 56 corrected per ERRATA E15, E16, E18).
+///
+/// Returns q̇ (2m,) in the units of q per second. ``tip_velocity`` is ṗ (3,) in m/s for
+/// ``task="position"`` or [ṗ; ω] (6,) in m/s and rad/s for ``task="pose"``, matched with the
+/// hybrid Jacobian rows. ``points`` are frame indices k (1 … m−1) of the characteristic
+/// points, ``point_velocities`` (s, 3) their planned velocities Ṗ_k (m/s) and ``alphas``
+/// (s,) their scale factors (default 1). ``method="paper"``: θ̇ = J⁺ẋ + (I − J⁺J) Σ α_k J_k⁺Ṗ_k;
+/// ``method="task_priority"``: θ̇ = J⁺ẋ + (J_k N)⁺(α_k Ṗ_k − J_k J⁺ẋ), stacked over the points.
+/// ``damping`` d ≥ 0 gives J⁺ = Jᵀ(JJᵀ + d²I)⁻¹; with d = 0 a rank-deficient J raises
+/// ValueError (a straight arm, ERRATA S6).
+#[pyfunction]
+#[pyo3(signature = (robot, q, tip_velocity, *, points=None, point_velocities=None, alphas=None, task="position", damping=0.0, method="paper", coordinates="kappa_phi"))]
+#[allow(clippy::too_many_arguments)]
+pub fn dcm_step<'py>(
+    py: Python<'py>,
+    robot: &Bound<'py, PyRobot>,
+    q: &Bound<'py, PyAny>,
+    tip_velocity: &Bound<'py, PyAny>,
+    points: Option<&Bound<'py, PyAny>>,
+    point_velocities: Option<&Bound<'py, PyAny>>,
+    alphas: Option<&Bound<'py, PyAny>>,
+    task: &str,
+    damping: f64,
+    method: &str,
+    coordinates: &str,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let r: &Robot = &robot.get().inner;
+    let coords = Coordinates::parse(coordinates).map_err(core_err)?;
+    let task = Task::parse(task).map_err(core_err)?;
+    let method = Method::parse(method).map_err(core_err)?;
+    let n = r.n_config();
+    let qx = input("q", q)?;
+    if qx.shape != [n] {
+        return Err(PyValueError::new_err(format!(
+            "q: expected shape ({n},) (2m configuration values), got {:?}",
+            qx.shape
+        )));
+    }
+    let xd = input("tip_velocity", tip_velocity)?;
+    if xd.shape != [task.rows()] {
+        return Err(PyValueError::new_err(format!(
+            "tip_velocity: expected shape ({},) for this task, got {:?}",
+            task.rows(),
+            xd.shape
+        )));
+    }
+    let pts = points_arg(points)?;
+    let s = pts.len();
+    let pv: Vec<[f64; 3]> = match point_velocities {
+        None if s == 0 => Vec::new(),
+        None => {
+            return Err(PyValueError::new_err(format!(
+                "point_velocities: expected shape ({s}, 3) for {s} points, got None"
+            )))
+        }
+        Some(v) => vector("point_velocities", v, &[s, 3])?
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect(),
+    };
+    let al = match alphas {
+        None => vec![1.0; s],
+        Some(a) => vector("alphas", a, &[s])?,
+    };
+    let out = PyArray1::<f64>::zeros(py, n, false);
+    // SAFETY: `out` is new and not shared with Python yet.
+    let slice = unsafe { out.as_slice_mut() }.expect("new array is contiguous");
+    guarded(|| {
+        crate::dcm::dcm_step(
+            r, &qx.data, coords, &xd.data, task, &pts, &pv, &al, damping, method, slice,
+        )
+    })?;
+    Ok(out)
+}
+
+fn obstacle_of(i: usize, item: &Bound<'_, PyAny>) -> PyResult<Obstacle> {
+    let err = |e: PyErr| PyValueError::new_err(format!("obstacles[{i}]: {e}"));
+    let t = item
+        .cast::<PyTuple>()
+        .map_err(|_| PyTypeError::new_err(format!("obstacles[{i}]: expected a tdcr obstacle")))?;
+    let kind: String = t.get_item(0)?.extract()?;
+    let v3 = |k: usize, name: &'static str| -> PyResult<[f64; 3]> {
+        let v = vector(name, &t.get_item(k)?, &[3]).map_err(err)?;
+        Ok([v[0], v[1], v[2]])
+    };
+    let o = match kind.as_str() {
+        "sphere" => Obstacle::sphere(v3(1, "center")?, t.get_item(2)?.extract()?),
+        "capsule" => Obstacle::capsule(v3(1, "a")?, v3(2, "b")?, t.get_item(3)?.extract()?),
+        "box" => {
+            let r = vector("rotation", &t.get_item(3)?, &[3, 3]).map_err(err)?;
+            let rot = [[r[0], r[1], r[2]], [r[3], r[4], r[5]], [r[6], r[7], r[8]]];
+            Obstacle::oriented_box(v3(1, "center")?, v3(2, "half_extents")?, rot)
+        }
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "obstacles[{i}]: unknown kind {other:?}"
+            )))
+        }
+    };
+    o.map_err(|e| PyValueError::new_err(format!("obstacles[{i}]: {e}")))
+}
+
+fn array2<'py>(
+    py: Python<'py>,
+    data: Vec<f64>,
+    rows: usize,
+    cols: usize,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    Ok(PyArray1::from_vec(py, data).reshape(vec![rows, cols])?)
+}
+
+fn plan_dict<'py>(py: Python<'py>, plan: Plan, m: usize) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let t = plan.n_steps;
+    d.set_item("t", PyArray1::from_vec(py, plan.t))?;
+    d.set_item("q", array2(py, plan.q, t, plan.n_config)?)?;
+    d.set_item(
+        "tendon_lengths",
+        array2(py, plan.tendon_lengths, t, plan.n_tendons)?,
+    )?;
+    d.set_item(
+        "tip_position_error",
+        PyArray1::from_vec(py, plan.tip_position_error),
+    )?;
+    d.set_item(
+        "tip_orientation_error",
+        PyArray1::from_vec(py, plan.tip_orientation_error),
+    )?;
+    d.set_item("clearance", PyArray1::from_vec(py, plan.clearance))?;
+    d.set_item("alphas", array2(py, plan.alphas, t, plan.n_points)?)?;
+    d.set_item("collided", plan.collided)?;
+    let clipped = numpy::PyArray1::from_vec(py, plan.clipped).reshape(vec![t, m])?;
+    d.set_item("clipped", clipped)?;
+    d.set_item("clip_count", plan.clip_count)?;
+    Ok(d)
+}
+
+/// The planner's core (see ``tdcr.plan_dcm``, which wraps it): returns a dict of arrays.
+#[pyfunction]
+#[pyo3(signature = (robot, q0, tip_path, dt, obstacles, points, alphas, *, hold_orientation, gain, damping, margin, influence, repulsion_speed, alpha_max, method, coordinates))]
+#[allow(clippy::too_many_arguments)]
+pub fn _plan_dcm<'py>(
+    py: Python<'py>,
+    robot: &Bound<'py, PyRobot>,
+    q0: &Bound<'py, PyAny>,
+    tip_path: &Bound<'py, PyAny>,
+    dt: f64,
+    obstacles: &Bound<'py, PyList>,
+    points: &Bound<'py, PyAny>,
+    alphas: Option<&Bound<'py, PyAny>>,
+    hold_orientation: bool,
+    gain: f64,
+    damping: f64,
+    margin: f64,
+    influence: f64,
+    repulsion_speed: f64,
+    alpha_max: f64,
+    method: &str,
+    coordinates: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    let r: &Robot = &robot.get().inner;
+    let options = PlanOptions {
+        coords: Coordinates::parse(coordinates).map_err(core_err)?,
+        hold_orientation,
+        gain,
+        damping,
+        margin,
+        influence,
+        repulsion_speed,
+        alpha_max,
+        method: Method::parse(method).map_err(core_err)?,
+    };
+    let q0 = input("q0", q0)?.data.into_owned();
+    let path = input("tip_path", tip_path)?;
+    let (poses, t) = match path.shape.as_slice() {
+        [t, 3] => (false, *t),
+        [t, 4, 4] => (true, *t),
+        s => {
+            return Err(PyValueError::new_err(format!(
+                "tip_path: expected shape (T, 3) positions or (T, 4, 4) poses, got {s:?}"
+            )))
+        }
+    };
+    let path_data = path.data.into_owned();
+    let obs = obstacles
+        .iter()
+        .enumerate()
+        .map(|(i, o)| obstacle_of(i, &o))
+        .collect::<PyResult<Vec<_>>>()?;
+    let pts = points_arg(Some(points))?;
+    let s = pts.len();
+    let al: Option<(Vec<f64>, bool)> = match alphas {
+        None => None,
+        Some(a) => {
+            let x = input("alphas", a)?;
+            if x.shape == [s] || (x.shape == [t, s]) {
+                Some((x.data.into_owned(), x.shape.len() == 2))
+            } else {
+                return Err(PyValueError::new_err(format!(
+                    "alphas: expected \"auto\", shape ({s},) or ({t}, {s}) for {s} points and {t} samples, got {:?}",
+                    x.shape
+                )));
+            }
+        }
+    };
+    let m = r.n_segments();
+    let plan = py.detach(|| {
+        guarded(|| {
+            let tip = if poses {
+                TipPath::Poses(&path_data)
+            } else {
+                TipPath::Positions(&path_data)
+            };
+            let alphas = match &al {
+                None => Alphas::Auto,
+                Some((a, false)) => Alphas::Fixed(a),
+                Some((a, true)) => Alphas::Schedule(a),
+            };
+            plan_dcm(r, &q0, tip, dt, &obs, &pts, alphas, &options)
+        })
+    })?;
+    plan_dict(py, plan, m)
+}
+
+/// The geometry of a built-in scenario ("fig4", "fig5", "fig6" or "random" with `seed`) as a
+/// dict, so the Python layer reuses the Rust definitions (one source of truth).
+#[pyfunction]
+#[pyo3(signature = (name, seed=0))]
+pub fn _scenario<'py>(py: Python<'py>, name: &str, seed: u64) -> PyResult<Bound<'py, PyDict>> {
+    let sc = match name {
+        "fig4" => crate::scenarios::fig4(),
+        "fig5" => crate::scenarios::fig5(),
+        "fig6" => crate::scenarios::fig6(),
+        "random" => crate::scenarios::random_scene(seed),
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "name: unknown scenario {other:?}, expected 'fig4', 'fig5', 'fig6' or 'random'"
+            )))
+        }
+    };
+    let d = PyDict::new(py);
+    d.set_item("name", &sc.name)?;
+    let segs = sc
+        .robot
+        .segments()
+        .iter()
+        .map(|s| Py::new(py, super::robot::PySegment { inner: s.clone() }))
+        .collect::<PyResult<Vec<_>>>()?;
+    d.set_item("segments", segs)?;
+    d.set_item("convention", sc.robot.convention().name())?;
+    d.set_item("q0_curvature", PyArray1::from_vec(py, sc.q0))?;
+    let t = sc.path.len() / 3;
+    d.set_item("tip_path", array2(py, sc.path, t, 3)?)?;
+    d.set_item("dt", sc.dt)?;
+    let obs = PyList::empty(py);
+    for o in &sc.obstacles {
+        match o {
+            Obstacle::Sphere { center, radius } => {
+                obs.append(("sphere", center.as_slice().to_vec(), *radius))?
+            }
+            Obstacle::Capsule { a, b, radius } => obs.append((
+                "capsule",
+                a.as_slice().to_vec(),
+                b.as_slice().to_vec(),
+                *radius,
+            ))?,
+            Obstacle::Box {
+                center,
+                half_extents,
+                rotation,
+            } => {
+                let rows: Vec<Vec<f64>> = (0..3)
+                    .map(|i| (0..3).map(|j| rotation[(i, j)]).collect())
+                    .collect();
+                obs.append((
+                    "box",
+                    center.as_slice().to_vec(),
+                    half_extents.as_slice().to_vec(),
+                    rows,
+                ))?
+            }
+        }
+    }
+    d.set_item("obstacles", obs)?;
+    d.set_item("points", sc.points)?;
+    d.set_item("alphas", sc.alphas)?;
+    let o = &sc.options;
+    let opts = PyDict::new(py);
+    opts.set_item("hold_orientation", o.hold_orientation)?;
+    opts.set_item("gain", o.gain)?;
+    opts.set_item("damping", o.damping)?;
+    opts.set_item("margin", o.margin)?;
+    opts.set_item("influence", o.influence)?;
+    opts.set_item("repulsion_speed", o.repulsion_speed)?;
+    opts.set_item("alpha_max", o.alpha_max)?;
+    opts.set_item(
+        "method",
+        match o.method {
+            Method::Paper => "paper",
+            Method::TaskPriority => "task_priority",
+        },
+    )?;
+    d.set_item("options", opts)?;
+    Ok(d)
+}
