@@ -97,16 +97,18 @@ fn check_physical(arc: &Arc, radius: f64, owner: usize, k: usize) -> Result<()> 
 }
 
 impl Robot {
-    /// Tendon lengths (m), segment 1's tendons first, each in `tendon_angles` order.
-    pub fn tendon_lengths_into(
+    /// Visits every passage of a tendon through a segment: `f(row, k, arc, length, gradient)`
+    /// with the tendon's flat index `row`, the segment `k` it passes, that segment's arc, the
+    /// length inside it (m) and its gradient with respect to (κx, κy) of segment k. With
+    /// `Reference::Segment` only each tendon's own segment is visited.
+    fn for_each_passage(
         &self,
         q: &[f64],
         coords: Coordinates,
         reference: Reference,
-        out: &mut [f64],
+        mut f: impl FnMut(usize, usize, &Arc, f64, [f64; 2]),
     ) -> Result<()> {
         self.check_q(q)?;
-        out.fill(0.0);
         let segs = self.segments();
         for (k, seg) in segs.iter().enumerate() {
             let arc = self.arc(q, coords, k, seg.length);
@@ -120,24 +122,36 @@ impl Robot {
                 let owner = &segs[i];
                 check_physical(&arc, owner.tendon_radius, i, k)?;
                 for (j, &dir) in owner.tendon_directions().iter().enumerate() {
-                    let (len, _) = passage(seg, &arc, owner.tendon_radius, dir);
+                    let (len, grad) = passage(seg, &arc, owner.tendon_radius, dir);
                     if len <= 0.0 {
                         return Err(Error::Domain {
                             arg: "q",
                             reason: format!(
                                 "tendon {} of segment {} would have length {len:.3e} m ≤ 0 in \
-                                 segment {}: κ·R ≥ 1 is outside the physical range (ERRATA S4)",
+                                 segment {}: outside the physical range (ERRATA S4)",
                                 j + 1,
                                 i + 1,
                                 k + 1
                             ),
                         });
                     }
-                    out[self.tendon_range(i).start + j] += len;
+                    f(self.tendon_range(i).start + j, k, &arc, len, grad);
                 }
             }
         }
         Ok(())
+    }
+
+    /// Tendon lengths (m), segment 1's tendons first, each in `tendon_angles` order.
+    pub fn tendon_lengths_into(
+        &self,
+        q: &[f64],
+        coords: Coordinates,
+        reference: Reference,
+        out: &mut [f64],
+    ) -> Result<()> {
+        out.fill(0.0);
+        self.for_each_passage(q, coords, reference, |row, _, _, len, _| out[row] += len)
     }
 
     /// ∂(tendon lengths)/∂q, n_tendons × 2m row-major (ERRATA E19).
@@ -148,30 +162,13 @@ impl Robot {
         reference: Reference,
         out: &mut [f64],
     ) -> Result<()> {
-        self.check_q(q)?;
         let ncol = self.n_config();
         out.fill(0.0);
-        let segs = self.segments();
-        for (k, seg) in segs.iter().enumerate() {
-            let arc = self.arc(q, coords, k, seg.length);
-            check_passage_domain(seg, &arc, k)?;
-            let owners = match reference {
-                Reference::Segment => k..k + 1,
-                Reference::Base => k..segs.len(),
-            };
-            for i in owners {
-                let owner = &segs[i];
-                check_physical(&arc, owner.tendon_radius, i, k)?;
-                for (j, &dir) in owner.tendon_directions().iter().enumerate() {
-                    let (_, d) = passage(seg, &arc, owner.tendon_radius, dir);
-                    let d = to_coords(d, &arc, coords);
-                    let row = self.tendon_range(i).start + j;
-                    out[row * ncol + 2 * k] = d[0];
-                    out[row * ncol + 2 * k + 1] = d[1];
-                }
-            }
-        }
-        Ok(())
+        self.for_each_passage(q, coords, reference, |row, k, arc, _, grad| {
+            let d = to_coords(grad, arc, coords);
+            out[row * ncol + 2 * k] = d[0];
+            out[row * ncol + 2 * k + 1] = d[1];
+        })
     }
 
     fn check_lengths(&self, lengths: &[f64]) -> Result<()> {
