@@ -48,7 +48,13 @@ def test_demo_defaults_no_animation(tmp_path: Path):
     assert record["files"] == ["fig5.png", "metrics.json"]
     assert record["parameters"]["n_steps"] >= 2 and record["parameters"]["dt_s"] > 0
     # the metrics are those of the scenario (run times aside), and printed as a table
-    expected = scenarios().metrics(scenarios().fig5().run())
+    sc = scenarios().fig5()
+    expected = scenarios().metrics(sc.run())
+    # and the α = 0 baseline of the same scene, which collides (the paper's comparison)
+    baseline = sc.run(alphas=[0.0] * len(sc.points))
+    expected["baseline_alpha0_min_clearance_m"] = baseline.min_clearance
+    expected["baseline_alpha0_collided"] = baseline.collided
+    assert baseline.collided and record["metrics"]["baseline_alpha0_collided"] is True
     assert set(record["metrics"]) == set(expected)
     for key, value in expected.items():
         assert key in res.stdout

@@ -141,6 +141,11 @@ def run_demo(scenario: str = "fig5", out: "str | Path" = "tdcr-demo", *,
         wall = time.perf_counter() - t0
         bar.update(len(plan.t) if n_steps is None else n_steps)
     metrics = dict(scenarios.metrics(plan))
+    if sc.points:
+        # the same scene without the DCM's secondary task (α = 0): the paper's comparison
+        baseline = sc.run(alphas=[0.0] * len(sc.points))
+        metrics["baseline_alpha0_min_clearance_m"] = baseline.min_clearance
+        metrics["baseline_alpha0_collided"] = baseline.collided
     print(format_metrics(sc.name, metrics), file=stream)
 
     files: List[str] = []
