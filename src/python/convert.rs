@@ -171,6 +171,9 @@ fn shape_str(shape: &[usize]) -> String {
 /// Applies `f` to one item of length `item_len` (shape `(item_len,)`) or to each row of an
 /// `(N, item_len)` batch, writing `item_out` values per item into a new array of shape
 /// `item_shape` or `(N, *item_shape)`. The batch path releases the GIL and runs on rayon.
+///
+/// Contract: `f` writes every one of its `item_out` output values (the arrays are created
+/// uninitialised, so the core's own zero-fill is not repeated). On error the array is dropped.
 pub fn map_items<'py, F>(
     py: Python<'py>,
     arg: &'static str,
@@ -197,7 +200,9 @@ where
     };
     match batch {
         None => {
-            let out = PyArrayDyn::<f64>::zeros(py, item_shape, false);
+            // SAFETY: uninitialised f64s are never read: `f` writes all of them (contract
+            // above), or the array is dropped on error.
+            let out = unsafe { PyArrayDyn::<f64>::new(py, item_shape, false) };
             // SAFETY: `out` is new and not shared with Python yet.
             let slice = unsafe { out.as_slice_mut() }.expect("new array is contiguous");
             guarded(|| f(&x.data, slice))?;
@@ -207,7 +212,8 @@ where
             let mut shape = Vec::with_capacity(item_shape.len() + 1);
             shape.push(n);
             shape.extend_from_slice(item_shape);
-            let out = PyArrayDyn::<f64>::zeros(py, shape.as_slice(), false);
+            // SAFETY: as above; `batch::for_each` calls `f` on every row or fails.
+            let out = unsafe { PyArrayDyn::<f64>::new(py, shape.as_slice(), false) };
             if n == 0 {
                 return Ok(out);
             }
