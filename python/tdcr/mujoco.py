@@ -735,29 +735,6 @@ def solve_equilibrium(
 # --------------------------------------------------------------------------------------------
 
 
-def _fit_matrix(angles: Sequence[float]) -> np.ndarray:
-    """Pseudo-inverse of M = [1, −cos β, −sin β] (3 × n): (a, b, c) = pinv(M)·L."""
-    b = np.asarray(angles, dtype=np.float64)
-    mat = np.stack([np.ones_like(b), -np.cos(b), -np.sin(b)], axis=1)
-    return np.linalg.pinv(mat)
-
-
-def _recover(lengths: np.ndarray, pinv: np.ndarray, radius: float, length: float,
-             disks: Optional[int]) -> Tuple[float, float]:
-    """(κ, φ) of one segment from its own tendons' lengths inside it.
-
-    Continuous law (disks None): eq (26) with atan2 (E4) and (31), homogeneous of degree 0, so
-    it returns κ′ = 2·tan(δ/2)/ds for disk chords. Disk law (E7): δ = 2·atan(κ′·ds/2), κ = δ/ds.
-    """
-    a, b, c = pinv @ lengths
-    kp = math.hypot(b, c) / (radius * a)
-    phi = math.atan2(c, b) if kp > 0.0 else 0.0
-    if disks is None:
-        return kp, phi
-    ds = length / disks
-    return 2.0 * math.atan(0.5 * kp * ds) / ds, phi
-
-
 def _circle_residual(points: np.ndarray) -> float:
     """Largest distance (m) of the points from their best-fit circle (or line, if straight)."""
     p = np.asarray(points, dtype=np.float64)
@@ -930,7 +907,7 @@ class MujocoChain:
             convention="torsion_free",
         )
         self._segs = segs
-        self._pinv = [_fit_matrix(s.tendon_angles) for s in segs]
+        self._recovery: Dict[Tuple[Optional[int], ...], Any] = {}
         self._starts = np.concatenate([[0], np.cumsum([s.n_tendons for s in segs])]).astype(int)
         # site ids of every tendon's holes, per segment it traverses, with the base disk of
         # that segment first: holes[(i, j)][k] = [site ids from disk (k,0)…(k,n_k)]
@@ -1001,12 +978,23 @@ class MujocoChain:
         return {"frames": frames, "ten_length": np.array(d.ten_length), "seg_len": seg_len}
 
     def _recover_all(self, seg_len: np.ndarray, law: Sequence[Optional[int]]) -> np.ndarray:
-        qp = np.zeros(2 * self.robot.n_segments)
-        for i, s in enumerate(self._segs):
-            own = seg_len[self._starts[i]:self._starts[i + 1]]
-            qp[2 * i], qp[2 * i + 1] = _recover(own, self._pinv[i], s.tendon_radius, s.length,
-                                                law[i])
-        return qp
+        """Torsion-free (κ, φ) from each tendon's length inside its own segment, by the core's
+        inverse map with segment i's tendon law ``law[i]`` (None: continuous arcs, eq 26 with
+        atan2 and 31, which returns κ′ = 2 tan(δ/2)/ds for disk chords; n: the disk chord
+        law of ERRATA E7). The tolerance is loose on purpose: chords are shorter than arcs,
+        and reporting that mismatch is the point of the comparison."""
+        import tdcr  # noqa: PLC0415 (avoid an import cycle at module load)
+
+        key = tuple(law)
+        robot = self._recovery.get(key)
+        if robot is None:
+            robot = tdcr.Robot(
+                [tdcr.Segment(s.length, s.tendon_radius, tendon_angles=list(s.tendon_angles),
+                              disks=key[i]) for i, s in enumerate(self._segs)],
+                convention="torsion_free",
+            )
+            self._recovery[key] = robot
+        return robot.configuration(seg_len, "segment", tolerance=0.5)
 
     # -- public -------------------------------------------------------------------------------
     def solve(self, *, tensions: Optional[Sequence[float]] = None,
