@@ -309,3 +309,59 @@ fn bad_input_is_an_error_not_a_panic() {
         )
         .is_err());
 }
+
+/// Stroke ranges: saturation brings every tendon of a limited segment within its range, keeps
+/// the bending direction, and leaves configurations within range untouched.
+#[test]
+fn stroke_saturation() {
+    let segs = vec![
+        Segment::new(0.2, 0.015, None, None, None, None)
+            .unwrap()
+            .with_stroke(-0.004, 0.004)
+            .unwrap(),
+        Segment::new(0.2, 0.015, None, None, None, None)
+            .unwrap()
+            .with_stroke(-0.006, 0.006)
+            .unwrap(),
+    ];
+    assert!(Segment::new(0.2, 0.015, None, None, None, None)
+        .unwrap()
+        .with_stroke(0.001, 0.002)
+        .is_err());
+    let r = Robot::new(segs, Convention::TorsionFree).unwrap();
+    let straight = [0.2, 0.2, 0.2, 0.4, 0.4, 0.4];
+    for q0 in [
+        [4.0, 0.3, 3.0, -1.0],
+        [0.5, 0.3, 0.4, 2.0],
+        [6.0, 1.0, -5.0, 1.0],
+    ] {
+        let mut q = q0;
+        let mut flagged = vec![];
+        r.saturate_stroke(&mut q, Coordinates::KappaPhi, |i| flagged.push(i))
+            .unwrap();
+        let mut l = vec![0.0; 6];
+        r.tendon_lengths_into(&q, Coordinates::KappaPhi, Reference::Base, &mut l)
+            .unwrap();
+        for (j, (&len, &l0)) in l.iter().zip(&straight).enumerate() {
+            let lim = if j < 3 { 0.004 } else { 0.006 };
+            assert!(
+                (len - l0).abs() <= lim + 1e-12,
+                "{q0:?}: tendon {j} changes {}",
+                len - l0
+            );
+        }
+        assert_eq!(q[1], q0[1]);
+        assert_eq!(q[3], q0[3]);
+        if flagged.is_empty() {
+            assert_eq!(q, q0);
+        } else {
+            // the limiting tendon sits on its bound (the bisection is tight)
+            let i = flagged[0];
+            let (lim, range) = if i == 0 { (0.004, 0..3) } else { (0.006, 3..6) };
+            let worst = range
+                .map(|j| (l[j] - straight[j]).abs())
+                .fold(0.0, f64::max);
+            assert!(q[2 * i] == 0.0 || (worst - lim).abs() < 1e-9, "{worst}");
+        }
+    }
+}

@@ -123,6 +123,9 @@ pub struct Segment {
     pub radius: Option<f64>,
     /// Largest |κ| allowed to the planner (1/m).
     pub max_curvature: Option<f64>,
+    /// Stroke range (lo, hi) of this segment's tendons (m): the allowed change of each one's
+    /// base-referenced length from its straight-robot value, lo ≤ 0 ≤ hi. `None`: unlimited.
+    pub stroke: Option<(f64, f64)>,
     /// (cos β_j, sin β_j), precomputed.
     tendon_dirs: Vec<(f64, f64)>,
     /// Pseudo-inverse of the fit matrix M = [1, −cos β_j, −sin β_j] (3 × n, row-major).
@@ -176,8 +179,24 @@ impl Segment {
             disks,
             radius,
             max_curvature,
+            stroke: None,
             fit_pinv,
         })
+    }
+
+    /// The same segment with a tendon stroke range (lo, hi) in m, lo ≤ 0 ≤ hi, lo < hi.
+    pub fn with_stroke(mut self, lo: f64, hi: f64) -> Result<Self> {
+        if !(lo.is_finite() && hi.is_finite() && lo <= 0.0 && hi >= 0.0 && lo < hi) {
+            return Err(Error::Domain {
+                arg: "stroke",
+                reason: format!(
+                    "expected (lo, hi) in m with lo ≤ 0 ≤ hi and lo < hi: the allowed change of \
+                     a tendon's base-referenced length from the straight robot; got ({lo}, {hi})"
+                ),
+            });
+        }
+        self.stroke = Some((lo, hi));
+        Ok(self)
     }
 
     pub fn n_tendons(&self) -> usize {

@@ -171,6 +171,75 @@ impl Robot {
         })
     }
 
+    /// Whether any segment declares a tendon stroke range.
+    pub fn has_stroke_limits(&self) -> bool {
+        self.segments().iter().any(|s| s.stroke.is_some())
+    }
+
+    /// Largest change (m) beyond the stroke range of segment i's tendons, from the
+    /// straight-robot base-referenced lengths; ≤ 0 when all are within range.
+    fn stroke_excess(&self, q: &[f64], coords: Coordinates, i: usize) -> Result<f64> {
+        let segs = self.segments();
+        let Some((lo, hi)) = segs[i].stroke else {
+            return Ok(f64::NEG_INFINITY);
+        };
+        let owner = &segs[i];
+        let mut worst = f64::NEG_INFINITY;
+        for &dir in owner.tendon_directions() {
+            // base-referenced change: Σ_{k ≤ i} (passage length − ℓ_k), the straight length
+            let mut change = 0.0;
+            for (k, seg) in segs.iter().enumerate().take(i + 1) {
+                let arc = self.arc(q, coords, k, seg.length);
+                change += passage(seg, &arc, owner.tendon_radius, dir).0 - seg.length;
+            }
+            worst = worst.max(change - hi).max(lo - change);
+        }
+        Ok(worst)
+    }
+
+    /// Enforces the declared tendon stroke ranges on q in place, from the base outwards: a
+    /// segment whose own tendons leave their range has its curvature scaled back radially (φ
+    /// kept) to the largest factor s ∈ [0, 1] that brings them within range (bisection). If
+    /// even the straight segment (s = 0) does not, the proximal segments alone exceed the
+    /// range; the segment is then straightened. `flag(i)` is called for every segment changed.
+    pub fn saturate_stroke(
+        &self,
+        q: &mut [f64],
+        coords: Coordinates,
+        mut flag: impl FnMut(usize),
+    ) -> Result<()> {
+        self.check_q(q)?;
+        for i in 0..self.n_segments() {
+            if self.segments()[i].stroke.is_none() || self.stroke_excess(q, coords, i)? <= 0.0 {
+                continue;
+            }
+            let (a, b) = (q[2 * i], q[2 * i + 1]);
+            let mut set = |q: &mut [f64], s: f64| match coords {
+                Coordinates::Curvature => {
+                    q[2 * i] = a * s;
+                    q[2 * i + 1] = b * s;
+                }
+                Coordinates::KappaPhi => q[2 * i] = a * s,
+            };
+            let (mut ok, mut bad) = (0.0, 1.0);
+            set(q, 0.0);
+            if self.stroke_excess(q, coords, i)? <= 0.0 {
+                for _ in 0..48 {
+                    let mid = 0.5 * (ok + bad);
+                    set(q, mid);
+                    if self.stroke_excess(q, coords, i)? <= 0.0 {
+                        ok = mid;
+                    } else {
+                        bad = mid;
+                    }
+                }
+            }
+            set(q, ok);
+            flag(i);
+        }
+        Ok(())
+    }
+
     fn check_lengths(&self, lengths: &[f64]) -> Result<()> {
         check_len("lengths", lengths, self.n_tendons())?;
         check_finite("lengths", lengths)?;

@@ -22,7 +22,8 @@ class Segment:
     ``tendon_angles`` are n ≥ 3 distinct hole angles β_j (rad, from x about z; default the
     paper's eq (18) placement 3π/2, 5π/6, π/6); ``disks`` spacer disks switch the tendon law
     to straight chords (ERRATA E7); ``radius`` (m) is the outer radius for collision checks;
-    ``max_curvature`` (1/m) bounds |κ| for the planner.
+    ``max_curvature`` (1/m) bounds |κ| for the planner; ``stroke`` (lo, hi) in m bounds the
+    change of each of its tendons' base-referenced length from the straight robot.
     """
 
     def __init__(
@@ -33,6 +34,7 @@ class Segment:
         disks: Optional[int] = None,
         radius: Optional[float] = None,
         max_curvature: Optional[float] = None,
+        stroke: Optional[Tuple[float, float]] = None,
     ) -> None: ...
     @property
     def length(self) -> float:
@@ -52,6 +54,10 @@ class Segment:
     @property
     def max_curvature(self) -> Optional[float]:
         """Largest |κ| (1/m) the planner may command, or None."""
+    @property
+    def stroke(self) -> Optional[Tuple[float, float]]:
+        """Stroke range (lo, hi) in m of this segment's tendons (change of the base-referenced
+        length from the straight robot), or None."""
     @property
     def n_tendons(self) -> int:
         """Number of tendons ending in this segment."""
@@ -77,6 +83,7 @@ class Robot:
         disks: Optional[int] = None,
         radius: Optional[float] = None,
         max_curvature: Optional[float] = None,
+        stroke: Optional[Tuple[float, float]] = None,
     ) -> _R:
         """A robot of ``n_segments`` identical segments (arguments as for Segment)."""
     @property

@@ -18,6 +18,9 @@ use pyo3::types::{PyTuple, PyType};
 ///         straight-chord law between disks (ERRATA E7) instead of continuous arcs.
 ///     radius: outer radius in m, used for collision checks by the planner.
 ///     max_curvature: the largest |κ| in 1/m the planner may command.
+///     stroke: (lo, hi) in m, lo ≤ 0 ≤ hi: the allowed change of each of this segment's
+///         tendons' base-referenced length from its straight-robot value; the planner
+///         saturates the curvature to respect it.
 #[pyclass(frozen, module = "tdcr._core", name = "Segment", eq)]
 #[derive(Clone, PartialEq)]
 pub struct PySegment {
@@ -27,7 +30,7 @@ pub struct PySegment {
 #[pymethods]
 impl PySegment {
     #[new]
-    #[pyo3(signature = (length, tendon_radius, tendon_angles=None, disks=None, radius=None, max_curvature=None))]
+    #[pyo3(signature = (length, tendon_radius, tendon_angles=None, disks=None, radius=None, max_curvature=None, stroke=None))]
     fn new(
         length: f64,
         tendon_radius: f64,
@@ -35,6 +38,7 @@ impl PySegment {
         disks: Option<&Bound<'_, PyAny>>,
         radius: Option<f64>,
         max_curvature: Option<f64>,
+        stroke: Option<(f64, f64)>,
     ) -> PyResult<Self> {
         let disks = opt_int_arg("disks", disks, 1)?;
         let angles = match tendon_angles {
@@ -50,9 +54,12 @@ impl PySegment {
                 Some(x.data.into_owned())
             }
         };
-        Segment::new(length, tendon_radius, angles, disks, radius, max_curvature)
-            .map(|inner| Self { inner })
-            .map_err(core_err)
+        let mut inner = Segment::new(length, tendon_radius, angles, disks, radius, max_curvature)
+            .map_err(core_err)?;
+        if let Some((lo, hi)) = stroke {
+            inner = inner.with_stroke(lo, hi).map_err(core_err)?;
+        }
+        Ok(Self { inner })
     }
 
     /// Backbone arc length ℓ (m).
@@ -85,6 +92,11 @@ impl PySegment {
     fn max_curvature(&self) -> Option<f64> {
         self.inner.max_curvature
     }
+    /// Stroke range (lo, hi) in m of this segment's tendons, or None (see class doc).
+    #[getter]
+    fn stroke(&self) -> Option<(f64, f64)> {
+        self.inner.stroke
+    }
     /// Number of tendons that end in this segment.
     #[getter]
     fn n_tendons(&self) -> usize {
@@ -94,13 +106,14 @@ impl PySegment {
     fn __repr__(&self) -> String {
         let s = &self.inner;
         format!(
-            "Segment(length={}, tendon_radius={}, tendon_angles={:?}, disks={}, radius={}, max_curvature={})",
+            "Segment(length={}, tendon_radius={}, tendon_angles={:?}, disks={}, radius={}, max_curvature={}, stroke={})",
             s.length,
             s.tendon_radius,
             s.tendon_angles,
             opt(s.disks),
             opt(s.radius),
-            opt(s.max_curvature)
+            opt(s.max_curvature),
+            s.stroke.map_or_else(|| "None".to_string(), |(a, b)| format!("({a}, {b})"))
         )
     }
 
@@ -116,6 +129,7 @@ impl PySegment {
             s.disks,
             s.radius,
             s.max_curvature,
+            s.stroke,
         )
             .into_pyobject(py)?;
         Ok((slf.get_type(), args))
@@ -189,7 +203,7 @@ impl PyRobot {
 
     /// A robot of `n_segments` identical segments (keyword arguments as for Segment).
     #[classmethod]
-    #[pyo3(signature = (n_segments, length, tendon_radius, *, convention="torsion_free", tendon_angles=None, disks=None, radius=None, max_curvature=None))]
+    #[pyo3(signature = (n_segments, length, tendon_radius, *, convention="torsion_free", tendon_angles=None, disks=None, radius=None, max_curvature=None, stroke=None))]
     #[allow(clippy::too_many_arguments)]
     fn uniform<'py>(
         cls: &Bound<'py, PyType>,
@@ -201,6 +215,7 @@ impl PyRobot {
         disks: Option<&Bound<'py, PyAny>>,
         radius: Option<f64>,
         max_curvature: Option<f64>,
+        stroke: Option<(f64, f64)>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let n_segments = int_arg("n_segments", n_segments, 1)?;
         let seg = PySegment::new(
@@ -210,6 +225,7 @@ impl PyRobot {
             disks,
             radius,
             max_curvature,
+            stroke,
         )?;
         let py = cls.py();
         let segs = (0..n_segments)
