@@ -214,7 +214,7 @@ impl Robot {
                 continue;
             }
             let (a, b) = (q[2 * i], q[2 * i + 1]);
-            let mut set = |q: &mut [f64], s: f64| match coords {
+            let set = |q: &mut [f64], s: f64| match coords {
                 Coordinates::Curvature => {
                     q[2 * i] = a * s;
                     q[2 * i + 1] = b * s;
