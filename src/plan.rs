@@ -29,7 +29,8 @@
 //!
 //! **Limits.** After each step, a segment whose |κ| exceeds its `max_curvature` (when
 //! declared) or 0.99/R (the physical range, ERRATA S4) is saturated radially (κ scaled, φ
-//! kept) and flagged in `clipped`.
+//! kept) and flagged in `clipped`; so is a segment whose tendons leave their declared stroke
+//! range (`Robot::saturate_stroke`). Saturation breaks tip tracking while it is active.
 
 use crate::dcm::{rotation_log, DcmWorkspace, Method, Task};
 use crate::error::{check_finite, Error, Result};
@@ -445,6 +446,41 @@ pub fn plan_dcm(
         })
         .collect();
 
+    let has_stroke = robot.has_stroke_limits();
+    // the plan starts at q0, so q0 itself must respect the declared limits
+    for (seg, &lim) in limits.iter().enumerate() {
+        let kappa = match coords {
+            Coordinates::Curvature => q0[2 * seg].hypot(q0[2 * seg + 1]),
+            Coordinates::KappaPhi => q0[2 * seg].abs(),
+        };
+        if kappa > lim {
+            return Err(Error::Domain {
+                arg: "q0",
+                reason: format!(
+                    "segment {} starts at |κ| = {kappa} 1/m, beyond its limit {lim} 1/m \
+                     (max_curvature or 0.99/R)",
+                    seg + 1
+                ),
+            });
+        }
+    }
+    if has_stroke {
+        let mut probe = q0.to_vec();
+        let mut first = None;
+        robot.saturate_stroke(&mut probe, coords, |i| {
+            first.get_or_insert(i);
+        })?;
+        if let Some(i) = first {
+            return Err(Error::Domain {
+                arg: "q0",
+                reason: format!(
+                    "the tendons of segment {} start outside their stroke range",
+                    i + 1
+                ),
+            });
+        }
+    }
+
     // segments whose clearance feeds a characteristic point (they meet at its frame)
     let mut wanted = vec![false; m];
     for &k in points {
@@ -600,6 +636,17 @@ pub fn plan_dcm(
                 plan.clipped[(i + 1) * m + seg] = true;
                 plan.clip_count += 1;
             }
+        }
+        // saturation to the tendon stroke ranges, where declared
+        if has_stroke {
+            let row = &mut plan.clipped[(i + 1) * m..(i + 2) * m];
+            let count = &mut plan.clip_count;
+            robot.saturate_stroke(&mut q, coords, |seg| {
+                if !row[seg] {
+                    row[seg] = true;
+                    *count += 1;
+                }
+            })?;
         }
         ws.load(robot, &q, coords)?;
         record(i + 1, &q, &ws, &mut frames, &mut table, &mut plan)?;

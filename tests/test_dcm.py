@@ -278,3 +278,39 @@ def test_bad_paths_and_obstacles():
         tdcr.Sphere([0, 0, 0], -0.1)
     with pytest.raises(TypeError, match="obstacles"):
         tdcr.plan_dcm(sc.robot, sc.q0, sc.tip_path, dt=0.01, obstacles=[(0, 0, 0)])
+
+
+def test_stroke_and_curvature_limits_are_respected_and_recorded():
+    sc = tdcr.scenarios.fig4()
+    free = sc.run()
+    straight = np.array([s.length for s in sc.robot.segments]).cumsum().repeat(3)
+    change = np.abs(free.tendon_lengths - straight).reshape(len(free.t), -1, 3).max(axis=2)
+    start, used = change[0], change.max(axis=0)
+    assert np.any(used > start * 1.05)
+    # stroke ranges that hold at the start but are tighter than the free motion needs
+    lim = np.where(used > start, start + 0.5 * (used - start), used + 1e-3)
+    segs = [tdcr.Segment(s.length, s.tendon_radius, radius=s.radius, stroke=(-lim[i], lim[i]))
+            for i, s in enumerate(sc.robot.segments)]
+    limited = tdcr.Robot(segs)
+    q0 = sc.q0
+    plan = tdcr.plan_dcm(limited, q0, sc.tip_path, dt=sc.dt, damping=1e-3)
+    change = np.abs(plan.tendon_lengths - straight)
+    assert np.all(change <= np.repeat(lim, 3) + 1e-9)
+    assert plan.clip_count > 0 and plan.clip_count == int(plan.clipped.sum())
+    # curvature limits
+    kmax = 0.9 * np.abs(free.q_kappa_phi()[:, 0::2]).max()
+    segs = [tdcr.Segment(s.length, s.tendon_radius, radius=s.radius, max_curvature=kmax) for s in sc.robot.segments]
+    plan = tdcr.plan_dcm(tdcr.Robot(segs), q0, sc.tip_path, dt=sc.dt, damping=1e-3)
+    assert np.abs(plan.q_kappa_phi()[:, 0::2]).max() <= kmax * (1 + 1e-12)
+    assert plan.clip_count > 0
+
+
+def test_start_outside_the_limits_is_refused():
+    sc = tdcr.scenarios.fig4()
+    kmax = 0.5 * np.abs(sc.q0[0::2]).max()
+    segs = [tdcr.Segment(s.length, s.tendon_radius, max_curvature=kmax) for s in sc.robot.segments]
+    with pytest.raises(ValueError, match="q0"):
+        tdcr.plan_dcm(tdcr.Robot(segs), sc.q0, sc.tip_path, dt=sc.dt)
+    segs = [tdcr.Segment(s.length, s.tendon_radius, stroke=(-1e-4, 1e-4)) for s in sc.robot.segments]
+    with pytest.raises(ValueError, match="stroke"):
+        tdcr.plan_dcm(tdcr.Robot(segs), sc.q0, sc.tip_path, dt=sc.dt)
