@@ -7,8 +7,18 @@
 //! * Characteristic point k (1 ≤ k ≤ m−1) is the origin of frame Σk; J_k is its 3 × 2k hybrid
 //!   position Jacobian, zero-padded to 2m columns (C.6).
 //! * J⁺ = Jᵀ(JJᵀ + d²I)⁻¹ (E15). It is never formed: JJᵀ + d²I is factored by Cholesky and
-//!   solved. d = 0 is the exact Moore–Penrose inverse and needs full row rank; a singular (or
-//!   numerically singular) JJᵀ then gives [`Error::Singular`] naming `damping` (S6, S7).
+//!   solved (nalgebra `Cholesky`, fixed-size on the stack for the R × R tip and 3 × 3 point
+//!   Gram matrices). d = 0 is the exact Moore–Penrose inverse and needs full row rank; a
+//!   singular (or numerically singular: a pivot L_jj² ≤ 1e-13 · max G_ii) JJᵀ then gives
+//!   [`Error::Singular`] naming `damping` (S6, S7).
+//! * A point at k = 1 has a tall 3 × 2 J_1, so J_1J_1ᵀ is always singular; its pseudo-inverse
+//!   uses the identical column form (J_1ᵀJ_1 + d²I)⁻¹J_1ᵀ, at d = 0 the Moore–Penrose
+//!   (J_1ᵀJ_1)⁻¹J_1ᵀ of a full-column-rank J_1.
+//! * Task priority: J_s N may be row-rank-deficient (a k = 1 point, or 3s > the rank the tip
+//!   leaves). Its solve is the only one that never refuses: when the Cholesky test fails, the
+//!   SVD of (J_s N)ᵀ gives the minimum-norm least-squares solution (singular values with
+//!   σ² ≤ 1e-13 σ_max² dropped). The result is projected into N(J), so the tip task stays
+//!   exact; only the (infeasible part of the) point task is approximated.
 //!
 //! Two methods:
 //!
@@ -33,7 +43,11 @@
 use crate::error::{check_finite, check_len, Error, Result};
 use crate::model::{Arc, Coordinates};
 use crate::robot::{Pose, Robot};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::allocator::Allocator;
+use nalgebra::{
+    Cholesky, DMatrix, DVector, DVectorViewMut, DefaultAllocator, Dim, Dyn, Matrix2, Matrix3,
+    OMatrix, SMatrix, SVector, Vector2, Vector3, Vector6, SVD, U3, U6,
+};
 use std::cell::RefCell;
 
 /// The primary (tip) task.
@@ -171,24 +185,57 @@ pub(crate) fn fast_arc(a: f64, b: f64, coords: Coordinates, len: f64) -> Arc {
     arc
 }
 
+/// Relative tolerance of the singularity test of every Cholesky factorisation: G = AAᵀ + d²I
+/// is refused as numerically singular when a pivot L_jj² ≤ `SINGULAR_RTOL` · max_i G_ii
+/// (about σ_min/σ_max ≤ 3e-7 for A).
+const SINGULAR_RTOL: f64 = 1e-13;
+
+/// Cholesky factorisation of the SPD matrix `g` with the numerical-singularity test of
+/// [`SINGULAR_RTOL`]. nalgebra's `Cholesky::new` only fails on non-positive pivots; here the
+/// unchecked factorisation runs (a negative pivot gives a NaN diagonal, never a panic) and
+/// every diagonal entry of L is then tested, so that a (numerically) rank-deficient G is
+/// refused. On refusal the buffer is handed back, so a workspace keeps it.
+#[inline]
+fn factor<D: Dim>(
+    g: OMatrix<f64, D, D>,
+) -> std::result::Result<Cholesky<f64, D>, OMatrix<f64, D, D>>
+where
+    DefaultAllocator: Allocator<D, D>,
+{
+    let r = g.nrows();
+    let scale = (0..r).map(|i| g[(i, i)]).fold(0.0, f64::max);
+    let ch = Cholesky::new_unchecked(g);
+    let tol = SINGULAR_RTOL * scale;
+    let l = ch.l_dirty();
+    if scale > 0.0 && scale.is_finite() && (0..r).all(|i| l[(i, i)] * l[(i, i)] > tol) {
+        Ok(ch)
+    } else {
+        Err(ch.unpack_dirty())
+    }
+}
+
 /// Reusable buffers for [`DcmWorkspace::step`]; sized for one robot (m segments) and grown on
 /// demand if more characteristic points than m − 1 are passed.
 #[derive(Debug, Clone)]
 pub struct DcmWorkspace {
     m: usize,
     kin: Kinematics,
-    /// Primary Jacobian, r × n row-major (task priority only) and by columns.
-    j: Vec<f64>,
-    jc: Vec<[f64; 6]>,
-    /// Stacked point Jacobian (3s × n) and derived matrices.
-    js: Vec<f64>,
+    /// Primary Jacobian J (6 × n, the first R rows used), by contiguous columns: the Gram
+    /// matrix is a sum of fixed-size outer products and Jᵀy a fixed-size dot per column.
+    jc: OMatrix<f64, U6, Dyn>,
+    /// Jacobian J_k of one characteristic point (3 × n, the first 2k columns used), paper form.
+    jk: OMatrix<f64, U3, Dyn>,
+    /// Transposed stacked point Jacobian J_sᵀ (n × 3s), then (J_s N)ᵀ, task priority.
+    jst: DMatrix<f64>,
+    /// Storage of the 3s × 3s Gram matrix of the stacked system, moved into a `DMatrix` for
+    /// the factorisation and back.
     gs: Vec<f64>,
-    /// Scratch (n and 3s sized).
-    y: Vec<f64>,
-    v: Vec<f64>,
-    w: Vec<f64>,
+    /// Scratch vectors (n values).
+    v: DVector<f64>,
+    w: DVector<f64>,
+    th0: DVector<f64>,
+    /// Right-hand side of the stacked system (3s values).
     ys: Vec<f64>,
-    th0: Vec<f64>,
     active: Vec<usize>,
 }
 
@@ -200,15 +247,14 @@ impl DcmWorkspace {
         Self {
             m,
             kin: Kinematics::new(m),
-            j: vec![0.0; 6 * n],
-            jc: vec![[0.0; 6]; n],
-            js: vec![0.0; 3 * s * n],
-            gs: vec![0.0; 9 * s * s],
-            y: vec![0.0; 6.max(3 * s)],
-            v: vec![0.0; n],
-            w: vec![0.0; n],
+            jc: OMatrix::<f64, U6, Dyn>::zeros(n),
+            jk: OMatrix::<f64, U3, Dyn>::zeros(n),
+            jst: DMatrix::zeros(n, 3 * s),
+            gs: Vec::with_capacity(9 * s * s),
+            v: DVector::zeros(n),
+            w: DVector::zeros(n),
+            th0: DVector::zeros(n),
             ys: vec![0.0; 3 * s],
-            th0: vec![0.0; n],
             active: Vec::with_capacity(s),
         }
     }
@@ -219,11 +265,10 @@ impl DcmWorkspace {
         }
         let n = 2 * self.m;
         let s = n_points.max(1);
-        if self.js.len() < 3 * s * n {
-            self.js.resize(3 * s * n, 0.0);
-            self.gs.resize(9 * s * s, 0.0);
+        if self.jst.ncols() < 3 * s {
+            self.jst = DMatrix::zeros(n, 3 * s);
+            self.gs.reserve(9 * s * s);
             self.ys.resize(3 * s, 0.0);
-            self.y.resize(6.max(3 * s), 0.0);
             self.active.reserve(s);
         }
     }
@@ -344,46 +389,34 @@ impl DcmWorkspace {
         let m = self.m;
         let n = 2 * m;
         let d2 = damping * damping;
-        // primary Jacobian (hybrid rows), by columns
-        let tip = self.kin.tip().p;
+        let kin = &self.kin;
+        // primary Jacobian (hybrid rows), R × n
+        let tip = kin.tip().p;
+        for (c, mut col) in self.jc.column_iter_mut().enumerate() {
+            let pc = kin.hybrid_position_col(c, &tip);
+            let x = &kin.cols[c];
+            col.copy_from(&Vector6::new(pc[0], pc[1], pc[2], x[3], x[4], x[5]));
+        }
+        let jr = self.jc.fixed_rows::<R>(0);
+        // G = JJᵀ + d²I = Σ_c J_c J_cᵀ + d²I (R × R, on the stack)
+        let mut g = SMatrix::<f64, R, R>::from_diagonal_element(d2);
         for c in 0..n {
-            let pc = self.kin.hybrid_position_col(c, &tip);
-            let x = &self.kin.cols[c];
-            self.jc[c] = [pc[0], pc[1], pc[2], x[3], x[4], x[5]];
+            let col = jr.fixed_columns::<1>(c);
+            g += col * col.transpose();
         }
-        if method == Method::TaskPriority {
-            for c in 0..n {
-                for i in 0..R {
-                    self.j[i * n + c] = self.jc[c][i];
-                }
-            }
-        }
-        let mut g = [[0.0; R]; R];
-        for col in &self.jc[..n] {
-            for i in 0..R {
-                for k in 0..=i {
-                    g[i][k] += col[i] * col[k];
-                }
-            }
-        }
-        for i in 0..R {
-            g[i][i] += d2;
-            for k in 0..i {
-                g[k][i] = g[i][k];
-            }
-        }
-        chol_fixed(&mut g).map_err(|_| singular("the tip Jacobian", damping))?;
-        // θ0 = J⁺ẋ
-        let mut y = [0.0; R];
-        y.copy_from_slice(xdot);
-        solve_fixed(&g, &mut y);
-        for (t, col) in self.th0.iter_mut().zip(&self.jc[..n]) {
-            *t = (0..R).map(|i| col[i] * y[i]).sum();
-        }
+        let chol = factor(g).map_err(|_| singular("the tip Jacobian", damping))?;
+        // θ0 = J⁺ẋ = Jᵀ G⁻¹ ẋ
+        let mut y = SVector::<f64, R>::from_column_slice(xdot);
+        chol.solve_mut(&mut y);
+        self.th0.gemv_tr(1.0, &jr, &y, 0.0);
+        let mut out = DVectorViewMut::from_slice(out, n);
 
         match method {
             Method::Paper => {
-                // v = Σ α_k J_k⁺ Ṗ_k (each J_k⁺ with its own 3 × 3 Gram matrix)
+                // v = Σ α_k J_k⁺ Ṗ_k, each J_k⁺ (3 × 2k) through the smaller Gram matrix:
+                // Jᵀ(JJᵀ + d²I)⁻¹ = (JᵀJ + d²I)⁻¹Jᵀ, rows (3 × 3) when 2k ≥ 3, columns
+                // (2 × 2, k = 1) otherwise; at d = 0 the latter is (JᵀJ)⁻¹Jᵀ, the
+                // Moore–Penrose inverse of a tall J_1 of full column rank.
                 self.v.fill(0.0);
                 for (idx, &k) in points.iter().enumerate() {
                     let a = alphas[idx];
@@ -391,42 +424,44 @@ impl DcmWorkspace {
                         continue;
                     }
                     let nk = 2 * k;
-                    let pk = self.kin.frames[k].p;
+                    let pk = kin.frames[k].p;
                     for c in 0..nk {
-                        let pc = self.kin.hybrid_position_col(c, &pk);
-                        self.js[c] = pc[0];
-                        self.js[n + c] = pc[1];
-                        self.js[2 * n + c] = pc[2];
+                        let pc = kin.hybrid_position_col(c, &pk);
+                        self.jk.set_column(c, &Vector3::from(pc));
                     }
-                    let mut g3 = gram_fixed::<3>(&self.js[..3 * n], nk, n, d2);
-                    chol_fixed(&mut g3).map_err(|_| {
-                        singular(
-                            "the Jacobian of a characteristic point (ERRATA S7)",
-                            damping,
-                        )
-                    })?;
-                    let mut yk = pvel[idx];
-                    solve_fixed(&g3, &mut yk);
-                    for c in 0..nk {
-                        self.v[c] += a
-                            * (self.js[c] * yk[0]
-                                + self.js[n + c] * yk[1]
-                                + self.js[2 * n + c] * yk[2]);
+                    let what = "the Jacobian of a characteristic point (ERRATA S7)";
+                    let p = Vector3::from(pvel[idx]);
+                    if nk >= 3 {
+                        // rows: J_kᵀ(J_k J_kᵀ + d²I)⁻¹ Ṗ_k
+                        let jk = self.jk.columns(0, nk);
+                        let mut g3 = Matrix3::from_diagonal_element(d2);
+                        for c in 0..nk {
+                            let col = jk.fixed_columns::<1>(c);
+                            g3 += col * col.transpose();
+                        }
+                        let c3 = factor(g3).map_err(|_| singular(what, damping))?;
+                        let mut yk = p;
+                        c3.solve_mut(&mut yk);
+                        self.v.rows_mut(0, nk).gemv_tr(a, &jk, &yk, 1.0);
+                    } else {
+                        // k = 1, columns: (J_1ᵀJ_1 + d²I)⁻¹ J_1ᵀ Ṗ_1, J_1 is 3 × 2
+                        let j1 = self.jk.fixed_columns::<2>(0);
+                        let mut g2: Matrix2<f64> = j1.tr_mul(&j1);
+                        for i in 0..2 {
+                            g2[(i, i)] += d2;
+                        }
+                        let c2 = factor(g2).map_err(|_| singular(what, damping))?;
+                        let mut u: Vector2<f64> = j1.tr_mul(&p);
+                        c2.solve_mut(&mut u);
+                        self.v.fixed_rows_mut::<2>(0).axpy(a, &u, 1.0);
                     }
                 }
                 // out = θ0 + v − J⁺(J v)
-                let mut z = [0.0; R];
-                for (col, &vc) in self.jc[..n].iter().zip(&self.v) {
-                    for i in 0..R {
-                        z[i] += col[i] * vc;
-                    }
-                }
-                solve_fixed(&g, &mut z);
-                for c in 0..n {
-                    let col = &self.jc[c];
-                    let w: f64 = (0..R).map(|i| col[i] * z[i]).sum();
-                    out[c] = self.th0[c] + self.v[c] - w;
-                }
+                let mut z: SVector<f64, R> = jr * &self.v;
+                chol.solve_mut(&mut z);
+                out.copy_from(&self.th0);
+                out += &self.v;
+                out.gemv_tr(-1.0, &jr, &z, 1.0);
             }
             Method::TaskPriority => {
                 self.active.clear();
@@ -434,128 +469,82 @@ impl DcmWorkspace {
                     .extend((0..points.len()).filter(|&i| alphas[i] != 0.0));
                 let s = self.active.len();
                 if s == 0 {
-                    out.copy_from_slice(&self.th0);
+                    out.copy_from(&self.th0);
                     return Ok(());
                 }
                 let rs = 3 * s;
-                // stacked J_s (rs × n), zero-padded
-                self.js[..rs * n].fill(0.0);
+                // stacked J_sᵀ (n × rs), zero-padded
+                let mut at = self.jst.columns_mut(0, rs);
+                at.fill(0.0);
                 for (row, &idx) in self.active.iter().enumerate() {
-                    let k = points[idx];
-                    let pk = self.kin.frames[k].p;
-                    for c in 0..2 * k {
-                        let pc = self.kin.hybrid_position_col(c, &pk);
-                        for (e, &val) in pc.iter().enumerate() {
-                            self.js[(3 * row + e) * n + c] = val;
+                    let pk = kin.frames[points[idx]].p;
+                    for c in 0..2 * points[idx] {
+                        let pc = kin.hybrid_position_col(c, &pk);
+                        for e in 0..3 {
+                            at[(c, 3 * row + e)] = pc[e];
                         }
                     }
-                    // ẋ_s − J_s θ0
+                }
+                // b = ẋ_s − J_s θ0
+                let mut b = DVectorViewMut::from_slice(&mut self.ys[..rs], rs);
+                b.gemv_tr(-1.0, &at, &self.th0, 0.0);
+                for (row, &idx) in self.active.iter().enumerate() {
                     for e in 0..3 {
-                        let rowv = &self.js[(3 * row + e) * n..(3 * row + e + 1) * n];
-                        let dot: f64 = rowv.iter().zip(&self.th0).map(|(a, b)| a * b).sum();
-                        self.ys[3 * row + e] = alphas[idx] * pvel[idx][e] - dot;
+                        b[3 * row + e] += alphas[idx] * pvel[idx][e];
                     }
                 }
-                // A = J_s N = J_s − (J_s Jᵀ)(JJᵀ + d²)⁻¹ J, row by row, in place
-                let j = &self.j[..R * n];
-                for row in 0..rs {
-                    let a_row = &mut self.js[row * n..(row + 1) * n];
-                    let mut z = [0.0; R];
-                    mul(j, R, n, a_row, &mut z);
-                    solve_fixed(&g, &mut z);
-                    for (i, zi) in z.iter().enumerate() {
-                        for (a, &jv) in a_row.iter_mut().zip(&j[i * n..(i + 1) * n]) {
-                            *a -= zi * jv;
+                // Aᵀ = (J_s N)ᵀ = N J_sᵀ (N = I − Jᵀ G⁻¹ J is symmetric), column by column
+                for mut col in at.column_iter_mut() {
+                    let mut z: SVector<f64, R> = jr * &col;
+                    chol.solve_mut(&mut z);
+                    col.gemv_tr(-1.0, &jr, &z, 1.0);
+                }
+                // w = A⁺b = Aᵀ(AAᵀ + d²I)⁻¹b by Cholesky when AAᵀ + d²I is numerically
+                // regular. A is rank-deficient at d = 0 when a k = 1 point contributes
+                // (rank J_1 ≤ 2) or 3s exceeds the rank left by the tip: then the
+                // rank-revealing SVD of Aᵀ gives the minimum-norm least-squares (damped)
+                // solution, singular values with σ² ≤ SINGULAR_RTOL·σ_max² treated as zero.
+                // That branch allocates (nalgebra's SVD); the regular path does not.
+                let mut buf = std::mem::take(&mut self.gs);
+                buf.clear();
+                buf.resize(rs * rs, 0.0);
+                let mut gs = DMatrix::from_vec(rs, rs, buf);
+                gs.gemm_tr(1.0, &at, &at, 0.0);
+                for i in 0..rs {
+                    gs[(i, i)] += d2;
+                }
+                match factor(gs) {
+                    Ok(cs) => {
+                        cs.solve_mut(&mut b);
+                        self.gs = cs.unpack_dirty().data.into();
+                        self.w.gemv(1.0, &at, &b, 0.0);
+                    }
+                    Err(gs) => {
+                        self.gs = gs.data.into();
+                        // Aᵀ = U Σ Vᵀ, so A⁺b = U Σ⁺ Vᵀ b (damped: σ/(σ² + d²))
+                        let svd = SVD::new(at.clone_owned(), true, true);
+                        let (u, v_t) = (svd.u.as_ref().unwrap(), svd.v_t.as_ref().unwrap());
+                        let sv = &svd.singular_values;
+                        let tol = SINGULAR_RTOL * sv.max().powi(2);
+                        let mut t = v_t * &b;
+                        for (ti, &sg) in t.iter_mut().zip(sv.iter()) {
+                            let sg2 = sg * sg;
+                            *ti *= if sg2 > tol { sg / (sg2 + d2) } else { 0.0 };
                         }
+                        self.w.gemv(1.0, u, &t, 0.0);
                     }
                 }
-                gram(&self.js[..rs * n], rs, n, n, d2, &mut self.gs);
-                cholesky(&mut self.gs, rs).map_err(|_| {
-                    singular("the projected characteristic-point Jacobian J_s·N", damping)
-                })?;
-                chol_solve(&self.gs, rs, &mut self.ys[..rs]);
-                mul_t(&self.js[..rs * n], rs, n, &self.ys[..rs], &mut self.w);
                 // A⁺b lies in the null space of J in exact arithmetic; when A is ill-conditioned
                 // it is large, and one more projection w ← w − J⁺(J w) removes the round-off
                 // that would leak into the primary task.
-                let j = &self.j[..R * n];
-                let mut z = [0.0; R];
-                mul(j, R, n, &self.w, &mut z);
-                solve_fixed(&g, &mut z);
-                mul_t(j, R, n, &z, &mut self.v);
-                for c in 0..n {
-                    out[c] = self.th0[c] + self.w[c] - self.v[c];
-                }
+                let mut z: SVector<f64, R> = jr * &self.w;
+                chol.solve_mut(&mut z);
+                out.copy_from(&self.th0);
+                out += &self.w;
+                out.gemv_tr(-1.0, &jr, &z, 1.0);
             }
         }
         Ok(())
-    }
-}
-
-/// G = A Aᵀ + d² I (R × R) for the first `cols` columns of the rows of A (stride `stride`).
-#[inline]
-fn gram_fixed<const R: usize>(a: &[f64], cols: usize, stride: usize, d2: f64) -> [[f64; R]; R] {
-    let mut g = [[0.0; R]; R];
-    for i in 0..R {
-        let ai = &a[i * stride..i * stride + cols];
-        for k in 0..=i {
-            let ak = &a[k * stride..k * stride + cols];
-            let mut s: f64 = ai.iter().zip(ak).map(|(x, y)| x * y).sum();
-            if i == k {
-                s += d2;
-            }
-            g[i][k] = s;
-            g[k][i] = s;
-        }
-    }
-    g
-}
-
-/// Fixed-size version of [`cholesky`].
-#[inline]
-fn chol_fixed<const R: usize>(g: &mut [[f64; R]; R]) -> std::result::Result<(), ()> {
-    let scale = (0..R).map(|i| g[i][i]).fold(0.0, f64::max);
-    if scale <= 0.0 || !scale.is_finite() {
-        return Err(());
-    }
-    let tol = 1e-13 * scale;
-    for j in 0..R {
-        let mut d = g[j][j];
-        for k in 0..j {
-            d -= g[j][k] * g[j][k];
-        }
-        if d <= tol {
-            return Err(());
-        }
-        let d = d.sqrt();
-        g[j][j] = d;
-        for i in j + 1..R {
-            let mut s = g[i][j];
-            for k in 0..j {
-                s -= g[i][k] * g[j][k];
-            }
-            g[i][j] = s / d;
-        }
-    }
-    Ok(())
-}
-
-/// Fixed-size version of [`chol_solve`].
-#[inline]
-fn solve_fixed<const R: usize>(l: &[[f64; R]; R], b: &mut [f64; R]) {
-    for i in 0..R {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[i][k] * b[k];
-        }
-        b[i] = s / l[i][i];
-    }
-    for i in (0..R).rev() {
-        let mut s = b[i];
-        for k in i + 1..R {
-            s -= l[k][i] * b[k];
-        }
-        b[i] = s / l[i][i];
     }
 }
 
@@ -567,96 +556,6 @@ fn singular(what: &str, damping: f64) -> Error {
              {damping}: its pseudo-inverse does not exist (ERRATA E15, S6, S7); use damping > 0 \
              or a bent configuration"
         ),
-    }
-}
-
-/// G = A Aᵀ + d² I for the first `cols` columns of the rows of A (row stride `stride`).
-#[inline]
-fn gram(a: &[f64], rows: usize, cols: usize, stride: usize, d2: f64, g: &mut [f64]) {
-    for i in 0..rows {
-        let ai = &a[i * stride..i * stride + cols];
-        for k in 0..=i {
-            let ak = &a[k * stride..k * stride + cols];
-            let mut s: f64 = ai.iter().zip(ak).map(|(x, y)| x * y).sum();
-            if i == k {
-                s += d2;
-            }
-            g[i * rows + k] = s;
-            g[k * rows + i] = s;
-        }
-    }
-}
-
-/// In-place lower Cholesky factor of an r × r SPD matrix. Refuses a pivot below
-/// 1e-13 × the largest diagonal entry (numerically rank-deficient).
-#[inline]
-fn cholesky(g: &mut [f64], r: usize) -> std::result::Result<(), ()> {
-    let scale = (0..r).map(|i| g[i * r + i]).fold(0.0, f64::max);
-    let tol = 1e-13 * scale;
-    if scale <= 0.0 || !scale.is_finite() {
-        return Err(());
-    }
-    for j in 0..r {
-        let mut d = g[j * r + j];
-        for k in 0..j {
-            d -= g[j * r + k] * g[j * r + k];
-        }
-        if d <= tol {
-            return Err(());
-        }
-        let d = d.sqrt();
-        g[j * r + j] = d;
-        for i in j + 1..r {
-            let mut s = g[i * r + j];
-            for k in 0..j {
-                s -= g[i * r + k] * g[j * r + k];
-            }
-            g[i * r + j] = s / d;
-        }
-    }
-    Ok(())
-}
-
-/// Solves L Lᵀ x = b in place.
-#[inline]
-fn chol_solve(l: &[f64], r: usize, b: &mut [f64]) {
-    for i in 0..r {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[i * r + k] * b[k];
-        }
-        b[i] = s / l[i * r + i];
-    }
-    for i in (0..r).rev() {
-        let mut s = b[i];
-        for k in i + 1..r {
-            s -= l[k * r + i] * b[k];
-        }
-        b[i] = s / l[i * r + i];
-    }
-}
-
-/// out = A x (A r × n row-major).
-#[inline]
-fn mul(a: &[f64], r: usize, n: usize, x: &[f64], out: &mut [f64]) {
-    for i in 0..r {
-        out[i] = a[i * n..(i + 1) * n]
-            .iter()
-            .zip(x)
-            .map(|(p, q)| p * q)
-            .sum();
-    }
-}
-
-/// out = Aᵀ y (A r × n row-major).
-#[inline]
-fn mul_t(a: &[f64], r: usize, n: usize, y: &[f64], out: &mut [f64]) {
-    out[..n].fill(0.0);
-    for i in 0..r {
-        let yi = y[i];
-        for (o, &v) in out[..n].iter_mut().zip(&a[i * n..(i + 1) * n]) {
-            *o += yi * v;
-        }
     }
 }
 
@@ -933,6 +832,171 @@ mod tests {
         let got = matvec(&jk, 3, 2 * m, &paper);
         let want: Vec<f64> = pv[0].iter().map(|v| v * alphas[0]).collect();
         assert!(rel_err(&got, &want) > 1e-3);
+    }
+
+    /// n × n matrix of the first `rows` rows of a 6 × n row-major Jacobian.
+    fn dmat(j: &[f64], rows: usize, n: usize) -> nalgebra::DMatrix<f64> {
+        nalgebra::DMatrix::from_row_slice(rows, n, &j[..rows * n])
+    }
+
+    /// A point at frame k = 1 (J_1 is 3 × 2, tall) at damping 0, paper form: J θ̇ = ẋ, and the
+    /// secondary term is N·α·J_1⁺Ṗ with the closed form J_1⁺ = (J_1ᵀJ_1)⁻¹J_1ᵀ.
+    #[test]
+    fn k1_point_paper_at_zero_damping() {
+        for (m, coords) in [
+            (2, Coordinates::Curvature),
+            (4, Coordinates::Curvature),
+            (4, Coordinates::KappaPhi),
+        ] {
+            let r = robot(m, Convention::TorsionFree);
+            let n = 2 * m;
+            for seed in 0..20 {
+                let q = bent(m, seed);
+                let pv = [[0.03, -0.02, 0.01]];
+                let alpha = 2.5;
+                for task in [Task::Position, Task::Pose] {
+                    let rows = task.rows();
+                    if rows > n {
+                        continue; // a pose task needs m ≥ 3
+                    }
+                    let xd = &[0.01, -0.02, 0.005, 0.1, -0.05, 0.02][..rows];
+                    let mut out = vec![0.0; n];
+                    dcm_step(
+                        &r,
+                        &q,
+                        coords,
+                        xd,
+                        task,
+                        &[1],
+                        &pv,
+                        &[alpha],
+                        0.0,
+                        Method::Paper,
+                        &mut out,
+                    )
+                    .unwrap();
+                    let jm = hybrid(&r, &q, coords, m);
+                    let got = matvec(&jm, rows, n, &out);
+                    assert!(
+                        rel_err(&got, xd) < 1e-9,
+                        "m={m} {task:?}: {got:?} vs {xd:?}"
+                    );
+                    // closed form
+                    let j = dmat(&jm, rows, n);
+                    let jp = j.transpose() * (&j * j.transpose()).try_inverse().unwrap();
+                    let nsp = nalgebra::DMatrix::identity(n, n) - &jp * &j;
+                    let j1 = dmat(&hybrid(&r, &q, coords, 1), 3, n)
+                        .columns(0, 2)
+                        .into_owned();
+                    let j1p = (j1.transpose() * &j1).try_inverse().unwrap() * j1.transpose();
+                    let mut v = nalgebra::DVector::zeros(n);
+                    v.rows_mut(0, 2)
+                        .copy_from(&(&j1p * nalgebra::DVector::from_row_slice(&pv[0]) * alpha));
+                    let want = &jp * nalgebra::DVector::from_row_slice(xd) + &nsp * v;
+                    assert!(
+                        rel_err(&out, want.as_slice()) < 1e-9,
+                        "m={m} {task:?}: {out:?} vs {want:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// Points including k = 1 at damping 0, task priority: J_s N is row-rank-deficient (rank
+    /// J_1 ≤ 2; and 3s > n − R for three points on m = 4). The primary task stays exact, and a
+    /// feasible point task (ẋ = J θ̇*, Ṗ_k = J_k θ̇*) is still realised exactly.
+    #[test]
+    fn k1_point_task_priority_at_zero_damping() {
+        let m = 4;
+        let n = 2 * m;
+        let r = robot(m, Convention::TorsionFree);
+        for coords in [Coordinates::Curvature, Coordinates::KappaPhi] {
+            for seed in 0..20 {
+                let q = bent(m, seed + 100);
+                let qref = bent(m, seed + 1000);
+                for task in [Task::Position, Task::Pose] {
+                    let rows = task.rows();
+                    for points in [&[1usize][..], &[1, 2], &[1, 2, 3]] {
+                        let jm = hybrid(&r, &q, coords, m);
+                        // arbitrary (infeasible) and feasible point velocities
+                        let xd = matvec(&jm, rows, n, &qref);
+                        let feasible: Vec<[f64; 3]> = points
+                            .iter()
+                            .map(|&k| {
+                                let v = matvec(&hybrid(&r, &q, coords, k), 3, n, &qref);
+                                [v[0], v[1], v[2]]
+                            })
+                            .collect();
+                        let arbitrary: Vec<[f64; 3]> = (0..points.len())
+                            .map(|i| [0.02 * i as f64 - 0.01, 0.03, -0.02])
+                            .collect();
+                        let alphas = vec![1.0; points.len()];
+                        for (pv, exact) in [(&arbitrary, false), (&feasible, true)] {
+                            let mut out = vec![0.0; n];
+                            dcm_step(
+                                &r,
+                                &q,
+                                coords,
+                                &xd,
+                                task,
+                                points,
+                                pv,
+                                &alphas,
+                                0.0,
+                                Method::TaskPriority,
+                                &mut out,
+                            )
+                            .unwrap();
+                            assert!(out.iter().all(|x| x.is_finite()));
+                            let got = matvec(&jm, rows, n, &out);
+                            assert!(
+                                rel_err(&got, &xd) < 1e-9,
+                                "{task:?} {points:?}: {got:?} vs {xd:?}"
+                            );
+                            if exact {
+                                for (i, &k) in points.iter().enumerate() {
+                                    let gk = matvec(&hybrid(&r, &q, coords, k), 3, n, &out);
+                                    assert!(
+                                        rel_err(&gk, &pv[i]) < 1e-8,
+                                        "{task:?} {points:?} k={k}: {gk:?} vs {:?}",
+                                        pv[i]
+                                    );
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The primary tip system at damping 0 on a straight arm (S6) still refuses, for both
+    /// methods and with a k = 1 point.
+    #[test]
+    fn straight_arm_refuses_both_methods() {
+        let m = 3;
+        let r = robot(m, Convention::TorsionFree);
+        let q = vec![0.0; 2 * m];
+        let mut out = vec![0.0; 2 * m];
+        for method in [Method::Paper, Method::TaskPriority] {
+            let e = dcm_step(
+                &r,
+                &q,
+                Coordinates::Curvature,
+                &[0.0, 0.0, 0.01],
+                Task::Position,
+                &[1],
+                &[[0.0, 0.01, 0.0]],
+                &[1.0],
+                0.0,
+                method,
+                &mut out,
+            );
+            assert!(
+                matches!(e, Err(Error::Singular { arg: "damping", .. })),
+                "{method:?}: {e:?}"
+            );
+        }
     }
 
     /// A straight arm is singular (S6): d = 0 refuses, d > 0 returns a finite answer.

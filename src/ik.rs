@@ -32,7 +32,7 @@ use crate::error::{check_finite, Error, Result};
 use crate::model::{Convention, Coordinates, Reference};
 use crate::robot::{Pose, Robot};
 use crate::workspace::{tip_pose_and_jacobian, to_curvature, SplitMix64};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Cholesky, DMatrix, DVector, Matrix3, Vector3};
 
 /// Random configurations drawn (and ranked by residual, FK only) for each restart.
 pub const CANDIDATES: usize = 32;
@@ -256,42 +256,21 @@ pub fn so3_log(r: &Matrix3<f64>) -> Vector3<f64> {
     }
 }
 
-/// In-place Cholesky solve of the SPD k × k system A y = b (A row-major, overwritten).
-/// Returns false if A is not numerically positive definite.
-fn cholesky_solve(a: &mut [f64], b: &mut [f64], k: usize) -> bool {
-    for j in 0..k {
-        let mut d = a[j * k + j];
-        for p in 0..j {
-            d -= a[j * k + p] * a[j * k + p];
-        }
-        if d.is_nan() || d <= 0.0 || !d.is_finite() {
-            return false;
-        }
-        let d = d.sqrt();
-        a[j * k + j] = d;
-        for i in j + 1..k {
-            let mut s = a[i * k + j];
-            for p in 0..j {
-                s -= a[i * k + p] * a[j * k + p];
-            }
-            a[i * k + j] = s / d;
-        }
+/// Solves the SPD system G y = b in place by nalgebra's Cholesky factorisation, which reuses
+/// the storage of `g`; that storage is handed back (holding the factor), so the caller keeps
+/// its buffer whether or not the solve succeeds. Returns false, leaving `b` untouched, if G is
+/// not numerically positive definite (a pivot ≤ 0 or not finite): the factorisation runs
+/// unchecked (a negative pivot gives a NaN diagonal, never a panic) and every diagonal entry
+/// of L is tested.
+fn cholesky_solve(g: DMatrix<f64>, b: &mut DVector<f64>) -> (bool, DMatrix<f64>) {
+    let k = g.nrows();
+    let ch = Cholesky::new_unchecked(g);
+    let l = ch.l_dirty();
+    let ok = (0..k).all(|i| l[(i, i)] > 0.0 && l[(i, i)].is_finite());
+    if ok {
+        ch.solve_mut(b);
     }
-    for i in 0..k {
-        let mut s = b[i];
-        for p in 0..i {
-            s -= a[i * k + p] * b[p];
-        }
-        b[i] = s / a[i * k + i];
-    }
-    for i in (0..k).rev() {
-        let mut s = b[i];
-        for p in i + 1..k {
-            s -= a[p * k + i] * b[p];
-        }
-        b[i] = s / a[i * k + i];
-    }
-    true
+    (ok, ch.unpack_dirty())
 }
 
 /// Buffers of one solve, allocated once and reused by every start and iteration.
@@ -299,12 +278,17 @@ struct Work {
     x: Vec<f64>,
     trial: Vec<f64>,
     best: Vec<f64>,
-    step: Vec<f64>,
+    step: DVector<f64>,
     jac: Vec<f64>,
-    /// Jacobian with the radial columns of held segments removed (k × n rows used).
-    jr: Vec<f64>,
-    gram: Vec<f64>,
-    y: Vec<f64>,
+    /// Transposed task Jacobian (n × k; column r is row r of J, orientation rows weighted),
+    /// with the radial columns of held segments removed.
+    jr: DMatrix<f64>,
+    /// JJᵀ (k × k) and the buffer of its damped Cholesky factor.
+    gram: DMatrix<f64>,
+    chol: DMatrix<f64>,
+    /// k-vectors: the solution y of (JJᵀ + λI) y = e, and J·Δx.
+    y: DVector<f64>,
+    jd: DVector<f64>,
 }
 
 /// Residual, weighted cost and errors at one point.
@@ -400,7 +384,7 @@ impl Problem<'_> {
             for r in 0..k {
                 let wr = if r >= 3 { self.w_rot } else { 1.0 };
                 for c in 0..n {
-                    w.jr[r * n + c] = wr * w.jac[r * n + c];
+                    w.jr[(c, r)] = wr * w.jac[r * n + c];
                 }
             }
             // Hold segments on their limit circle when descent points outward.
@@ -410,42 +394,37 @@ impl Problem<'_> {
                 if rad >= lim * (1.0 - 1e-12) && rad > 0.0 {
                     let (ux, uy) = (kx / rad, ky / rad);
                     let g: f64 = (0..k)
-                        .map(|r| {
-                            cur.e[r] * (w.jr[r * n + 2 * seg] * ux + w.jr[r * n + 2 * seg + 1] * uy)
-                        })
+                        .map(|r| cur.e[r] * (w.jr[(2 * seg, r)] * ux + w.jr[(2 * seg + 1, r)] * uy))
                         .sum();
                     if g > 0.0 {
                         for r in 0..k {
-                            let (a, b) = (w.jr[r * n + 2 * seg], w.jr[r * n + 2 * seg + 1]);
+                            let (a, b) = (w.jr[(2 * seg, r)], w.jr[(2 * seg + 1, r)]);
                             let cr = a * ux + b * uy;
-                            w.jr[r * n + 2 * seg] = a - cr * ux;
-                            w.jr[r * n + 2 * seg + 1] = b - cr * uy;
+                            w.jr[(2 * seg, r)] = a - cr * ux;
+                            w.jr[(2 * seg + 1, r)] = b - cr * uy;
                         }
                     }
                 }
             }
-            // Gram matrix JJᵀ (k × k)
-            for a in 0..k {
-                for b in 0..=a {
-                    let s: f64 = (0..n).map(|c| w.jr[a * n + c] * w.jr[b * n + c]).sum();
-                    w.gram[a * k + b] = s;
-                    w.gram[b * k + a] = s;
-                }
-            }
+            // Gram matrix JJᵀ (k × k) = (Jᵀ)ᵀ Jᵀ
+            let jt = w.jr.columns(0, k);
+            w.gram.gemm_tr(1.0, &jt, &jt, 0.0);
             if lambda < 0.0 {
-                let dmax = (0..k).map(|a| w.gram[a * k + a]).fold(0.0, f64::max);
+                let dmax = (0..k).map(|a| w.gram[(a, a)]).fold(0.0, f64::max);
                 lambda = 1e-3 * dmax.max(f64::MIN_POSITIVE);
             }
-            let scale = (0..k).map(|a| w.gram[a * k + a]).fold(0.0, f64::max);
+            let scale = (0..k).map(|a| w.gram[(a, a)]).fold(0.0, f64::max);
             let mut solved = false;
             while !solved && steps < budget {
-                let mut g = [0.0f64; 36];
-                g[..k * k].copy_from_slice(&w.gram[..k * k]);
+                let mut g = std::mem::replace(&mut w.chol, DMatrix::zeros(0, 0));
+                g.copy_from(&w.gram);
                 for a in 0..k {
-                    g[a * k + a] += lambda;
+                    g[(a, a)] += lambda;
                 }
-                w.y[..k].copy_from_slice(&cur.e[..k]);
-                if !cholesky_solve(&mut g, &mut w.y[..k], k) {
+                w.y.copy_from_slice(&cur.e[..k]);
+                let (ok, buf) = cholesky_solve(g, &mut w.y);
+                w.chol = buf;
+                if !ok {
                     lambda = lambda.max(1e-12 * scale.max(1e-300)) * 10.0;
                     steps += 1;
                     continue;
@@ -457,15 +436,13 @@ impl Problem<'_> {
             }
             steps += 1;
             // Δx = Jᵀ y; predicted decrease ½|e|² − ½|e − JΔ|²
-            for c in 0..n {
-                w.step[c] = (0..k).map(|r| w.jr[r * n + c] * w.y[r]).sum();
-            }
-            let mut pred = 0.0;
-            for r in 0..k {
-                let jd: f64 = (0..n).map(|c| w.jr[r * n + c] * w.step[c]).sum();
-                pred += cur.e[r] * jd - 0.5 * jd * jd;
-            }
-            let step_norm = w.step.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let jt = w.jr.columns(0, k);
+            w.step.gemv(1.0, &jt, &w.y, 0.0);
+            w.jd.gemv_tr(1.0, &jt, &w.step, 0.0);
+            let pred: f64 = (0..k)
+                .map(|r| cur.e[r] * w.jd[r] - 0.5 * w.jd[r] * w.jd[r])
+                .sum();
+            let step_norm = w.step.norm();
             let x_norm = w.x.iter().map(|v| v * v).sum::<f64>().sqrt();
             if pred.is_nan() || pred <= 0.0 || step_norm <= 1e-15 * (x_norm + 1.0) {
                 // zero gradient (e.g. a target on the axis of a straight arm): a stall
@@ -544,15 +521,18 @@ impl Robot {
         }
         let n = self.n_config();
         let m = self.n_segments();
+        let k = if opts.task == Task::Pose { 6 } else { 3 };
         let mut w = Work {
             x: vec![0.0; n],
             trial: vec![0.0; n],
             best: vec![0.0; n],
-            step: vec![0.0; n],
+            step: DVector::zeros(n),
             jac: vec![0.0; 6 * n],
-            jr: vec![0.0; 6 * n],
-            gram: vec![0.0; 36],
-            y: vec![0.0; 6],
+            jr: DMatrix::zeros(n, 6),
+            gram: DMatrix::zeros(k, k),
+            chol: DMatrix::zeros(k, k),
+            y: DVector::zeros(k),
+            jd: DVector::zeros(k),
         };
         if let Some(q0) = q0 {
             self.check_q(q0).map_err(|e| rename(e, "q0"))?;
