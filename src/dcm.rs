@@ -50,35 +50,7 @@ use nalgebra::{
 };
 use std::cell::RefCell;
 
-/// The primary (tip) task.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Task {
-    /// ẋ = ṗ_m (3 values).
-    Position,
-    /// ẋ = [ṗ_m; ω_m] (6 values), base-frame components.
-    Pose,
-}
-
-impl Task {
-    pub fn parse(s: &str) -> Result<Self> {
-        match s {
-            "position" => Ok(Self::Position),
-            "pose" => Ok(Self::Pose),
-            _ => Err(Error::Choice {
-                arg: "task",
-                got: s.into(),
-                expected: "'position', 'pose'",
-            }),
-        }
-    }
-    /// Number of task rows.
-    pub fn rows(self) -> usize {
-        match self {
-            Self::Position => 3,
-            Self::Pose => 6,
-        }
-    }
-}
+pub use crate::model::Task;
 
 /// How the characteristic points enter the solution.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

@@ -47,28 +47,7 @@ pub const ORIENTATION_WEIGHT: f64 = 0.2;
 const STALL_WINDOW: usize = 10;
 const STALL_RATIO: f64 = 0.9;
 
-/// What the IK matches.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Task {
-    /// The tip position (3 equations).
-    Position,
-    /// Tip position and orientation (6 equations).
-    Pose,
-}
-
-impl Task {
-    pub fn parse(s: &str) -> Result<Self> {
-        match s {
-            "position" => Ok(Self::Position),
-            "pose" => Ok(Self::Pose),
-            _ => Err(Error::Choice {
-                arg: "task",
-                got: s.into(),
-                expected: "'position', 'pose'",
-            }),
-        }
-    }
-}
+pub use crate::model::Task;
 
 /// A validated IK target.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -312,10 +291,7 @@ struct Problem<'a> {
 
 impl Problem<'_> {
     fn rows(&self) -> usize {
-        match self.task {
-            Task::Position => 3,
-            Task::Pose => 6,
-        }
+        self.task.rows()
     }
 
     fn evaluate(&self, tip: &Pose) -> Eval {
@@ -521,7 +497,7 @@ impl Robot {
         }
         let n = self.n_config();
         let m = self.n_segments();
-        let k = if opts.task == Task::Pose { 6 } else { 3 };
+        let k = opts.task.rows();
         let mut w = Work {
             x: vec![0.0; n],
             trial: vec![0.0; n],

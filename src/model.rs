@@ -59,6 +59,36 @@ impl Coordinates {
     }
 }
 
+/// What a tip task matches (DCM step, planner, IK).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Task {
+    /// ẋ = ṗ_m (3 values).
+    Position,
+    /// ẋ = [ṗ_m; ω_m] (6 values), base-frame components.
+    Pose,
+}
+
+impl Task {
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "position" => Ok(Self::Position),
+            "pose" => Ok(Self::Pose),
+            _ => Err(Error::Choice {
+                arg: "task",
+                got: s.into(),
+                expected: "'position', 'pose'",
+            }),
+        }
+    }
+    /// Number of task rows.
+    pub fn rows(self) -> usize {
+        match self {
+            Self::Position => 3,
+            Self::Pose => 6,
+        }
+    }
+}
+
 /// Which twist a Jacobian returns; rows are always [v; ω].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum JacobianKind {
