@@ -41,7 +41,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::error::{check_finite, check_len, Error, Result};
-use crate::model::{Arc, Coordinates};
+use crate::model::Coordinates;
 use crate::robot::{Pose, Robot};
 use nalgebra::allocator::Allocator;
 use nalgebra::{
@@ -96,21 +96,17 @@ impl Kinematics {
 
     /// Fills the columns and frames at q. q is not checked here.
     pub fn update(&mut self, robot: &Robot, q: &[f64], coords: Coordinates) -> Result<()> {
-        let conv = robot.convention();
-        let mut t = Pose::identity();
-        self.frames[0] = t;
-        for (i, seg) in robot.segments().iter().enumerate() {
-            let arc = fast_arc(q[2 * i], q[2 * i + 1], coords, seg.length);
-            let (a, b) = arc.twist(conv, coords)?;
-            let (a, b) = (t.adjoint(&a), t.adjoint(&b));
-            self.cols[2 * i] = [a[0], a[1], a[2], a[3], a[4], a[5]];
-            self.cols[2 * i + 1] = [b[0], b[1], b[2], b[3], b[4], b[5]];
-            t = t.compose(&Pose {
-                r: arc.rotation(conv),
-                p: arc.position(),
-            });
-            self.frames[i + 1] = t;
-        }
+        let m = robot.n_segments();
+        let (cols, frames) = (&mut self.cols, &mut self.frames);
+        frames[0] = Pose::identity();
+        robot.visit_chain(
+            q,
+            coords,
+            m - 1,
+            robot.segments()[m - 1].length,
+            |c, x| cols[c] = [x[0], x[1], x[2], x[3], x[4], x[5]],
+            |k, t| frames[k] = *t,
+        )?;
         Ok(())
     }
 
@@ -129,32 +125,6 @@ impl Kinematics {
     pub fn tip(&self) -> &Pose {
         self.frames.last().unwrap()
     }
-}
-
-/// [`Arc::from_pair`] without the hypot of the curvature coordinates.
-#[inline]
-pub(crate) fn fast_arc(a: f64, b: f64, coords: Coordinates, len: f64) -> Arc {
-    let (kappa, c, s) = match coords {
-        Coordinates::KappaPhi => {
-            let (s, c) = b.sin_cos();
-            (a, c, s)
-        }
-        Coordinates::Curvature => {
-            let k = (a * a + b * b).sqrt();
-            if k > 0.0 {
-                (k, a / k, b / k)
-            } else {
-                (0.0, 1.0, 0.0)
-            }
-        }
-    };
-    let mut arc = Arc::new(kappa, c, s, len);
-    if coords == Coordinates::Curvature {
-        // keep κx, κy exactly as given
-        arc.kx = a;
-        arc.ky = b;
-    }
-    arc
 }
 
 /// Relative tolerance of the singularity test of every Cholesky factorisation: G = AAᵀ + d²I

@@ -339,7 +339,13 @@ impl Arc {
                 Self::new(a, c, s, len)
             }
             Coordinates::Curvature => {
-                let kappa = a.hypot(b);
+                // sqrt of the squares unless they could over- or underflow (hypot is slower)
+                let big = a.abs().max(b.abs());
+                let kappa = if big > 1e-150 && big < 1e150 {
+                    (a * a + b * b).sqrt()
+                } else {
+                    a.hypot(b)
+                };
                 let (c, s) = if kappa > 0.0 {
                     (a / kappa, b / kappa)
                 } else {

@@ -247,6 +247,36 @@ impl Robot {
         Ok(())
     }
 
+    /// Walks the chain up to arc length `sigma` of segment `last`: `column(c, ξ)` receives the
+    /// spatial twist column c = 2i, 2i + 1 of segment i, Ad_{T_{i−1}}·[J_c]_i (eq 39 as
+    /// corrected in E9), and `frame(i + 1, T)` each segment-end frame. Returns the final frame.
+    /// Shared by [`Robot::jacobian_into`] and the DCM step. q is not checked here.
+    pub(crate) fn visit_chain(
+        &self,
+        q: &[f64],
+        coords: Coordinates,
+        last: usize,
+        sigma: f64,
+        mut column: impl FnMut(usize, &Vector6<f64>),
+        mut frame: impl FnMut(usize, &Pose),
+    ) -> Result<Pose> {
+        let mut t = Pose::identity();
+        for i in 0..=last {
+            let len = if i == last {
+                sigma
+            } else {
+                self.segments[i].length
+            };
+            let arc = self.arc(q, coords, i, len);
+            let (a, b) = arc.twist(self.convention, coords)?;
+            column(2 * i, &t.adjoint(&a));
+            column(2 * i + 1, &t.adjoint(&b));
+            t = t.compose(&self.local(&arc));
+            frame(i + 1, &t);
+        }
+        Ok(t)
+    }
+
     /// The 6 × 2m Jacobian of a point (rows [v; ω], row-major into `out`).
     ///
     /// Column pair i is Ad_{T_{i−1}}·[J_c]_i (eq 39 as corrected in E9, eq 54 as corrected in
@@ -267,22 +297,18 @@ impl Robot {
         let Some((last, sigma)) = self.locate(point)? else {
             return Ok(());
         };
-        let mut t = Pose::identity();
-        for i in 0..=last {
-            let len = if i == last {
-                sigma
-            } else {
-                self.segments[i].length
-            };
-            let arc = self.arc(q, coords, i, len);
-            let (a, b) = arc.twist(self.convention, coords)?;
-            let (a, b) = (t.adjoint(&a), t.adjoint(&b));
-            for r in 0..6 {
-                out[r * n + 2 * i] = a[r];
-                out[r * n + 2 * i + 1] = b[r];
-            }
-            t = t.compose(&self.local(&arc));
-        }
+        let t = self.visit_chain(
+            q,
+            coords,
+            last,
+            sigma,
+            |c, x| {
+                for r in 0..6 {
+                    out[r * n + c] = x[r];
+                }
+            },
+            |_, _| {},
+        )?;
         match kind {
             JacobianKind::Spatial => {}
             JacobianKind::Hybrid | JacobianKind::Body => {
