@@ -99,9 +99,10 @@ impl Kinematics {
         let m = robot.n_segments();
         let (cols, frames) = (&mut self.cols, &mut self.frames);
         frames[0] = Pose::identity();
-        robot.visit_chain(
+        robot.visit_chain::<true>(
             q,
             coords,
+            robot.convention(),
             m - 1,
             robot.segments()[m - 1].length,
             |c, x| cols[c] = [x[0], x[1], x[2], x[3], x[4], x[5]],

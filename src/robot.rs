@@ -137,9 +137,9 @@ impl Robot {
     }
 
     #[inline]
-    fn local(&self, arc: &Arc) -> Pose {
+    fn local(arc: &Arc, conv: Convention) -> Pose {
         Pose {
-            r: arc.rotation(self.convention),
+            r: arc.rotation(conv),
             p: arc.position(),
         }
     }
@@ -149,26 +149,35 @@ impl Robot {
         self.check_q(q)?;
         let m = self.n_segments();
         debug_assert_eq!(out.len(), 16 * (m + 1));
-        let mut t = Pose::identity();
-        t.write_matrix(&mut out[0..16]);
-        for (i, seg) in self.segments.iter().enumerate() {
-            let arc = self.arc(q, coords, i, seg.length);
-            t = t.compose(&self.local(&arc));
-            t.write_matrix(&mut out[16 * (i + 1)..16 * (i + 2)]);
-        }
+        Pose::identity().write_matrix(&mut out[0..16]);
+        let last = self.segments[m - 1].length;
+        self.visit_chain::<false>(
+            q,
+            coords,
+            self.convention,
+            m - 1,
+            last,
+            |_, _| {},
+            |k, t| t.write_matrix(&mut out[16 * k..16 * (k + 1)]),
+        )?;
         Ok(())
     }
 
     /// Frames Σ0 … Σm as poses.
     pub fn frames(&self, q: &[f64], coords: Coordinates) -> Result<Vec<Pose>> {
         self.check_q(q)?;
-        let mut out = Vec::with_capacity(self.n_segments() + 1);
-        let mut t = Pose::identity();
-        out.push(t);
-        for (i, seg) in self.segments.iter().enumerate() {
-            t = t.compose(&self.local(&self.arc(q, coords, i, seg.length)));
-            out.push(t);
-        }
+        let m = self.n_segments();
+        let mut out = vec![Pose::identity(); m + 1];
+        let last = self.segments[m - 1].length;
+        self.visit_chain::<false>(
+            q,
+            coords,
+            self.convention,
+            m - 1,
+            last,
+            |_, _| {},
+            |k, t| out[k] = *t,
+        )?;
         Ok(out)
     }
 
@@ -209,11 +218,7 @@ impl Robot {
         let Some((seg, sigma)) = self.locate(point)? else {
             return Ok(Pose::identity());
         };
-        let mut t = Pose::identity();
-        for i in 0..seg {
-            t = t.compose(&self.local(&self.arc(q, coords, i, self.segments[i].length)));
-        }
-        Ok(t.compose(&self.local(&self.arc(q, coords, seg, sigma))))
+        self.visit_chain::<false>(q, coords, self.convention, seg, sigma, |_, _| {}, |_, _| {})
     }
 
     /// Points along the backbone: the base, then `per_segment` evenly spaced points of each
@@ -242,19 +247,27 @@ impl Robot {
                 out[3 * k..3 * k + 3].copy_from_slice(p.as_slice());
                 k += 1;
             }
-            base = base.compose(&self.local(&self.arc(q, coords, i, seg.length)));
+            base = base.compose(&Self::local(
+                &self.arc(q, coords, i, seg.length),
+                self.convention,
+            ));
         }
         Ok(())
     }
 
-    /// Walks the chain up to arc length `sigma` of segment `last`: `column(c, ξ)` receives the
-    /// spatial twist column c = 2i, 2i + 1 of segment i, Ad_{T_{i−1}}·[J_c]_i (eq 39 as
-    /// corrected in E9), and `frame(i + 1, T)` each segment-end frame. Returns the final frame.
-    /// Shared by [`Robot::jacobian_into`] and the DCM step. q is not checked here.
-    pub(crate) fn visit_chain(
+    /// Walks the chain in convention `conv` up to arc length `sigma` of segment `last`:
+    /// `frame(i + 1, T)` receives each segment-end frame (the last one at `sigma`) and, with
+    /// `TWISTS`, `column(c, ξ)` the spatial twist column c = 2i, 2i + 1 of segment i,
+    /// Ad_{T_{i−1}}·[J_c]_i (eq 39 as corrected in E9). Returns the final frame. The one chain
+    /// walk behind forward kinematics, frames, Jacobians, the DCM step and the IK. q is not
+    /// checked here.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub(crate) fn visit_chain<const TWISTS: bool>(
         &self,
         q: &[f64],
         coords: Coordinates,
+        conv: Convention,
         last: usize,
         sigma: f64,
         mut column: impl FnMut(usize, &Vector6<f64>),
@@ -268,10 +281,12 @@ impl Robot {
                 self.segments[i].length
             };
             let arc = self.arc(q, coords, i, len);
-            let (a, b) = arc.twist(self.convention, coords)?;
-            column(2 * i, &t.adjoint(&a));
-            column(2 * i + 1, &t.adjoint(&b));
-            t = t.compose(&self.local(&arc));
+            if TWISTS {
+                let (a, b) = arc.twist(conv, coords)?;
+                column(2 * i, &t.adjoint(&a));
+                column(2 * i + 1, &t.adjoint(&b));
+            }
+            t = t.compose(&Self::local(&arc, conv));
             frame(i + 1, &t);
         }
         Ok(t)
@@ -290,16 +305,31 @@ impl Robot {
         kind: JacobianKind,
         out: &mut [f64],
     ) -> Result<()> {
+        self.jacobian_pose_into(q, coords, self.convention, point, kind, out)
+            .map(|_| ())
+    }
+
+    /// [`Robot::jacobian_into`] in convention `conv`, also returning the point's frame.
+    pub(crate) fn jacobian_pose_into(
+        &self,
+        q: &[f64],
+        coords: Coordinates,
+        conv: Convention,
+        point: Point,
+        kind: JacobianKind,
+        out: &mut [f64],
+    ) -> Result<Pose> {
         self.check_q(q)?;
         let n = self.n_config();
         debug_assert_eq!(out.len(), 6 * n);
         out.fill(0.0);
         let Some((last, sigma)) = self.locate(point)? else {
-            return Ok(());
+            return Ok(Pose::identity());
         };
-        let t = self.visit_chain(
+        let t = self.visit_chain::<true>(
             q,
             coords,
+            conv,
             last,
             sigma,
             |c, x| {
@@ -330,6 +360,6 @@ impl Robot {
                 }
             }
         }
-        Ok(())
+        Ok(t)
     }
 }

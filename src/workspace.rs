@@ -18,7 +18,7 @@
 //! so parallel and serial runs agree bit for bit.
 
 use crate::error::{Error, Result};
-use crate::model::{Arc, Convention, Coordinates};
+use crate::model::{Convention, Coordinates};
 use crate::robot::{Point, Pose, Robot};
 use crate::JacobianKind;
 use nalgebra::DMatrix;
@@ -257,50 +257,26 @@ pub(crate) fn to_curvature(q: &[f64], coords: Coordinates, out: &mut [f64]) {
 }
 
 /// Tip pose of the torsion-free chain at curvature coordinates `x` and, when `jac` is given,
-/// its 6 × 2m hybrid Jacobian [ṗ; ω] (row-major) in curvature coordinates. No allocation.
-///
-/// This is `Robot::frames` + `Robot::jacobian_into(.., Hybrid)` fused into one pass for the
-/// IK inner loop; it ignores the robot's convention (the caller handles the paper frame).
+/// its 6 × 2m hybrid Jacobian [ṗ; ω] (row-major) in curvature coordinates, from one chain walk.
+/// It ignores the robot's convention (the caller handles the paper frame). No allocation.
 pub(crate) fn tip_pose_and_jacobian(robot: &Robot, x: &[f64], jac: Option<&mut [f64]>) -> Pose {
-    let n = robot.n_config();
-    let mut t = Pose::identity();
-    match jac {
+    let (conv, coords) = (Convention::TorsionFree, Coordinates::Curvature);
+    let m = robot.n_segments();
+    // torsion-free in curvature coordinates fails only for a non-finite x: then the pose is
+    // NaN, as the arithmetic would give, so the caller's residual test rejects the step
+    let result = match jac {
         None => {
-            for (i, seg) in robot.segments().iter().enumerate() {
-                let arc =
-                    Arc::from_pair(x[2 * i], x[2 * i + 1], Coordinates::Curvature, seg.length);
-                t = t.compose(&Pose {
-                    r: arc.rotation_tf(),
-                    p: arc.position(),
-                });
-            }
+            let len = robot.segments()[m - 1].length;
+            robot.visit_chain::<false>(x, coords, conv, m - 1, len, |_, _| {}, |_, _| {})
         }
         Some(out) => {
-            for (i, seg) in robot.segments().iter().enumerate() {
-                let arc =
-                    Arc::from_pair(x[2 * i], x[2 * i + 1], Coordinates::Curvature, seg.length);
-                let (a, b) = arc.twist_curvature();
-                let (a, b) = (t.adjoint(&a), t.adjoint(&b));
-                for r in 0..6 {
-                    out[r * n + 2 * i] = a[r];
-                    out[r * n + 2 * i + 1] = b[r];
-                }
-                t = t.compose(&Pose {
-                    r: arc.rotation_tf(),
-                    p: arc.position(),
-                });
-            }
-            // spatial → hybrid: ṗ = v + ω × p (ERRATA E12)
-            let p = t.p;
-            for col in 0..n {
-                let (w0, w1, w2) = (out[3 * n + col], out[4 * n + col], out[5 * n + col]);
-                out[col] += w1 * p[2] - w2 * p[1];
-                out[n + col] += w2 * p[0] - w0 * p[2];
-                out[2 * n + col] += w0 * p[1] - w1 * p[0];
-            }
+            robot.jacobian_pose_into(x, coords, conv, Point::Frame(m), JacobianKind::Hybrid, out)
         }
-    }
-    t
+    };
+    result.unwrap_or(Pose {
+        r: nalgebra::Matrix3::from_element(f64::NAN),
+        p: nalgebra::Vector3::from_element(f64::NAN),
+    })
 }
 
 #[cfg(test)]
