@@ -434,14 +434,36 @@ impl Arc {
         conv: Convention,
         coords: Coordinates,
     ) -> Result<(Vector6<f64>, Vector6<f64>)> {
-        let (jx, jy) = self.twist_curvature();
-        // ∂/∂κ = c ∂/∂κx + s ∂/∂κy (valid for signed κ as well).
-        let jk = jx * self.c + jy * self.s;
+        if coords == Coordinates::Curvature && conv == Convention::TorsionFree {
+            return Ok(self.twist_curvature());
+        }
+        // ∂/∂κ = c ∂/∂κx + s ∂/∂κy (valid for signed κ), simplified: (49)'s first column,
+        // [c·a, s·a, b, −ℓs, ℓc, 0] with a = (cos t − 1)/κ² = −ℓ²C, b = (κℓ − sin t)/κ².
+        let l = self.len;
+        let (c, s) = (self.c, self.s);
+        let a = -l * l * self.cosc2;
+        let b = l * l * self.t * t_minus_sin_over_t3(self.t);
+        let jk = Vector6::new(c * a, s * a, b, -l * s, l * c, 0.0);
         let ez = Vector6::new(0.0, 0.0, 0.0, 0.0, 0.0, 1.0);
         Ok(match (conv, coords) {
-            (Convention::TorsionFree, Coordinates::Curvature) => (jx, jy),
-            // ∂/∂φ = −κy ∂/∂κx + κx ∂/∂κy
-            (Convention::TorsionFree, Coordinates::KappaPhi) => (jk, jy * self.kx - jx * self.ky),
+            (Convention::TorsionFree, Coordinates::Curvature) => unreachable!("returned above"),
+            // ∂/∂φ = −κy ∂/∂κx + κx ∂/∂κy, simplified: [−p × z_tip; e3 − z_tip] in
+            // ax = ℓκx, ay = ℓκy: [ℓC·ay, −ℓC·ax, 0, −ax·sinc t, −ay·sinc t, C·t²].
+            (Convention::TorsionFree, Coordinates::KappaPhi) => {
+                let (ax, ay) = (l * self.kx, l * self.ky);
+                let lc = l * self.cosc2;
+                (
+                    jk,
+                    Vector6::new(
+                        lc * ay,
+                        -lc * ax,
+                        0.0,
+                        -ax * self.sinc,
+                        -ay * self.sinc,
+                        self.cosc2 * self.t * self.t,
+                    ),
+                )
+            }
             // (49): the φ column of the paper frame is a pure rotation about z.
             (Convention::Paper, Coordinates::KappaPhi) => (jk, ez),
             (Convention::Paper, Coordinates::Curvature) => {
@@ -455,10 +477,7 @@ impl Arc {
                     });
                 }
                 let inv = 1.0 / self.kappa;
-                (
-                    jk * self.c - ez * (self.s * inv),
-                    jk * self.s + ez * (self.c * inv),
-                )
+                (jk * c - ez * (s * inv), jk * s + ez * (c * inv))
             }
         })
     }
