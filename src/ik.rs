@@ -284,6 +284,8 @@ struct Problem<'a> {
     target: Target,
     task: Task,
     limits: Vec<f64>,
+    /// Whether tendon stroke ranges are enforced (declared, torsion-free robot).
+    stroke: bool,
     /// Weight of the orientation rows (m/rad).
     w_rot: f64,
     tol: f64,
@@ -323,7 +325,8 @@ impl Problem<'_> {
         ev.perr <= self.tol && (self.task == Task::Position || ev.oerr <= self.tol)
     }
 
-    /// Radial projection of every segment's (κx, κy) onto its limit disk.
+    /// Radial projection of every segment's (κx, κy) onto its limit disk, then onto the
+    /// declared tendon stroke ranges (the planner's saturation, `Robot::saturate_stroke`).
     fn project(&self, x: &mut [f64]) {
         for (k, &lim) in self.limits.iter().enumerate() {
             let r = x[2 * k].hypot(x[2 * k + 1]);
@@ -332,6 +335,16 @@ impl Problem<'_> {
                 x[2 * k] *= s;
                 x[2 * k + 1] *= s;
             }
+        }
+        // x is the torsion-free chain; the tendon law is the robot's own only in that
+        // convention (E17.1), so stroke ranges are enforced for torsion-free robots.
+        if self.stroke
+            && self
+                .robot
+                .saturate_stroke(x, Coordinates::Curvature, |_| {})
+                .is_err()
+        {
+            x.fill(f64::NAN); // a non-finite x: the step is rejected by the residual test
         }
     }
 
@@ -538,6 +551,7 @@ impl Robot {
             target: *target,
             task: opts.task,
             limits: self.curvature_limits(),
+            stroke: self.has_stroke_limits() && self.convention() == Convention::TorsionFree,
             w_rot: ORIENTATION_WEIGHT * self.total_length(),
             tol: opts.tol,
         };

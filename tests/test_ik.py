@@ -188,3 +188,31 @@ def test_result_is_frozen_and_pickles():
     rb = pickle.loads(pickle.dumps(r))
     assert np.array_equal(rb.inverse_kinematics([0.05, 0.0, 0.5]).q,
                           r.inverse_kinematics([0.05, 0.0, 0.5]).q)
+
+
+def test_ik_respects_tendon_stroke_ranges():
+    """Solutions stay within the declared stroke ranges; reachable targets inside them are met."""
+    stroke = 0.004
+    segs = [tdcr.Segment(0.2, 0.015, max_curvature=10.0, stroke=(-stroke, stroke)) for _ in range(3)]
+    robot = tdcr.Robot(segs)
+    straight = np.repeat(np.cumsum([s.length for s in segs]), 3)
+    rng = np.random.default_rng(11)
+    ok = total = 0
+    for _ in range(60):
+        q = np.empty(6)
+        q[0::2] = rng.uniform(0.0, 1.5, 3)  # |Δl| ≈ Rℓκ per segment: 4 mm at κ ≈ 1.3 1/m
+        q[1::2] = rng.uniform(-np.pi, np.pi, 3)
+        change = np.abs(robot.tendon_lengths(q, "base") - straight)
+        if change.max() > stroke:
+            continue  # targets from configurations that respect the ranges: reachable
+        total += 1
+        target = robot.forward(q)[-1][:3, 3]
+        res = robot.inverse_kinematics(target, seed=1)
+        assert np.all(np.abs(res.tendon_lengths - straight) <= stroke + 1e-12)
+        ok += bool(res.converged)
+    assert total >= 10 and ok >= 0.9 * total
+    # a target that needs more stroke than allowed: not converged, limits still respected
+    far = robot.forward(np.array([9.0, 0.0, 9.0, 0.0, 9.0, 0.0]))[-1][:3, 3]
+    res = robot.inverse_kinematics(far, seed=1)
+    assert not res.converged
+    assert np.all(np.abs(res.tendon_lengths - straight) <= stroke + 1e-12)
