@@ -3,12 +3,5 @@
 # Usage: bash scripts/demo.sh [demo options, see python -m tdcr demo --help]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-PYTHON=${PYTHON:-python3}
-export CARGO_TARGET_DIR="$PWD/target"
-if [ ! -x .venv/bin/python ]; then
-  "$PYTHON" -m venv .venv
-fi
-. .venv/bin/activate
-python -m pip install --quiet --upgrade pip
-python -m pip install --quiet ".[plot]"
+. scripts/setup-venv.sh plot "import tdcr, matplotlib, PIL, tqdm"
 python -m tdcr demo "$@"
