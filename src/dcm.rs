@@ -296,7 +296,21 @@ impl DcmWorkspace {
             damping,
             method,
             out,
-        )
+        )?;
+        // finite but huge velocities (or α·Ṗ) can overflow: never return a silent NaN
+        if let Some(j) = out.iter().position(|v| !v.is_finite()) {
+            // the primary part J⁺ẋ finite: the secondary task (α_k·Ṗ_k) overflowed
+            let primary_ok = self.th0.iter().all(|v| v.is_finite());
+            return Err(Error::Domain {
+                arg: if primary_ok { "alphas" } else { "tip_velocity" },
+                reason: format!(
+                    "the step overflows (q̇[{j}] = {}): tip_velocity, point_velocities or \
+                     alphas are too large",
+                    out[j]
+                ),
+            });
+        }
+        Ok(())
     }
 
     /// The linear algebra of the step, on the kinematics already in `self.kin`.

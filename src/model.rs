@@ -315,7 +315,12 @@ impl Arc {
         let t = kappa * len;
         let (sh, ch) = (0.5 * t).sin_cos();
         // sinc(t/2) from the same sine (no second trig call)
-        let sinc_half = if t == 0.0 { 1.0 } else { sh / (0.5 * t) };
+        // below |t/2| = 1e-8, sinc(t/2) = 1 − (t/2)²/6 is 1 in f64 (and t/2 may underflow)
+        let sinc_half = if (0.5 * t).abs() < 1e-8 {
+            1.0
+        } else {
+            sh / (0.5 * t)
+        };
         Self {
             len,
             kx: kappa * c,
@@ -467,7 +472,8 @@ impl Arc {
             // (49): the φ column of the paper frame is a pure rotation about z.
             (Convention::Paper, Coordinates::KappaPhi) => (jk, ez),
             (Convention::Paper, Coordinates::Curvature) => {
-                if self.kappa == 0.0 {
+                // 1/κ overflows below ~1e-308; a bend this small is κ = 0 for the frame
+                if self.kappa < 1e-150 {
                     return Err(Error::Domain {
                         arg: "q",
                         reason: "the paper-convention frame is not differentiable in curvature \

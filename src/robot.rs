@@ -51,6 +51,9 @@ impl Pose {
     }
 }
 
+/// Largest |κ|·ℓ, |κx|·ℓ, |κy|·ℓ or |φ| (rad) accepted in q.
+pub const MAX_ANGLE: f64 = 1e15;
+
 /// Where on the backbone a frame or Jacobian is wanted.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Point {
@@ -128,7 +131,23 @@ impl Robot {
     /// Checks q's length and finiteness.
     pub fn check_q(&self, q: &[f64]) -> Result<()> {
         check_len("q", q, self.n_config())?;
-        check_finite("q", q)
+        check_finite("q", q)?;
+        // Bend angles t = κℓ (and angles φ) beyond 1e15 rad carry no information: floats there
+        // are spaced by more than 2π/8, and products like (κℓ)² overflow near 1e154.
+        for (i, seg) in self.segments.iter().enumerate() {
+            let big = q[2 * i].abs().max(q[2 * i + 1].abs()) * seg.length.max(1.0);
+            if big > MAX_ANGLE {
+                return Err(Error::Domain {
+                    arg: "q",
+                    reason: format!(
+                        "segment {}: |q|·max(ℓ, 1) = {big:e} exceeds {MAX_ANGLE:e} (a bend or \
+                         direction angle of no meaning in floating point)",
+                        i + 1
+                    ),
+                });
+            }
+        }
+        Ok(())
     }
 
     #[inline]

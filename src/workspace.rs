@@ -128,6 +128,10 @@ impl ManipulabilityKind {
 /// number σ_max/σ_min over the min(rows, cols) singular values (∞ if rank-deficient), from a
 /// row-major `rows` × `cols` matrix.
 pub fn manipulability_of(j: &[f64], rows: usize, cols: usize) -> (f64, f64) {
+    // nalgebra's SVD does not terminate on non-finite input: never hand it one
+    if j.iter().any(|v| !v.is_finite()) {
+        return (f64::NAN, f64::NAN);
+    }
     let jm = DMatrix::from_row_slice(rows, cols, j);
     let sv = jm.singular_values();
     let smax = sv.iter().cloned().fold(0.0, f64::max);
@@ -171,7 +175,16 @@ impl Robot {
             ManipulabilityKind::Position => 3,
             ManipulabilityKind::Hybrid => 6,
         };
-        Ok(manipulability_of(&jac[..rows * n], rows, n))
+        let (wy, cond) = manipulability_of(&jac[..rows * n], rows, n);
+        if wy.is_nan() || cond.is_nan() {
+            return Err(Error::Domain {
+                arg: "q",
+                reason: "the Jacobian at this configuration is not finite, or its singular \
+                         values overflow; no manipulability measure exists"
+                    .into(),
+            });
+        }
+        Ok((wy, cond))
     }
 
     /// Number of values per workspace sample: q (2m, kappa_phi), tip position (3), tip

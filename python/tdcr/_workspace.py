@@ -99,6 +99,8 @@ def workspace(robot: "Robot", samples: int = 10_000, seed: int = 0) -> Workspace
     Returns:
         A :class:`WorkspaceResult`.
     """
+    if seed is None:
+        raise TypeError("seed: expected a non-negative integer, got None")
     d = _core._workspace_sample(robot, samples, seed)
     return WorkspaceResult(seed=int(seed), **d)
 

@@ -13,8 +13,20 @@ import numpy as np
 __all__ = ["Sphere", "Capsule", "Box", "Obstacle"]
 
 
+def _real(name: str, value) -> np.ndarray:
+    arr = np.asarray(value)
+    if arr.dtype.kind == "O":
+        try:
+            arr = arr.astype(np.float64)
+        except (TypeError, ValueError):
+            raise TypeError(f"{name}: expected real numbers in metres, got an object array") from None
+    if arr.dtype.kind not in "fiu":
+        raise TypeError(f"{name}: expected real numbers in metres, got dtype {arr.dtype}")
+    return np.array(arr, dtype=np.float64, copy=True)
+
+
 def _vec3(name: str, value) -> np.ndarray:
-    arr = np.array(value, dtype=np.float64, copy=True)
+    arr = _real(name, value)
     if arr.shape != (3,):
         raise ValueError(f"{name}: expected shape (3,) in metres, got {arr.shape}")
     if not np.all(np.isfinite(arr)):
@@ -24,6 +36,8 @@ def _vec3(name: str, value) -> np.ndarray:
 
 
 def _positive(name: str, value) -> float:
+    if isinstance(value, (bool, np.bool_, str, bytes, complex, np.complexfloating)):
+        raise TypeError(f"{name}: expected a real number in metres, got {type(value).__name__}")
     try:
         v = float(value)
     except (TypeError, ValueError):
@@ -74,7 +88,7 @@ class Box:
         if np.any(h <= 0):
             raise ValueError(f"half_extents: must be positive (m), got {h.tolist()}")
         object.__setattr__(self, "half_extents", h)
-        r = np.eye(3) if self.rotation is None else np.array(self.rotation, dtype=np.float64, copy=True)
+        r = np.eye(3) if self.rotation is None else _real("rotation", self.rotation)
         if r.shape != (3, 3) or not np.all(np.isfinite(r)):
             raise ValueError(f"rotation: expected a finite (3, 3) rotation matrix, got shape {r.shape}")
         if not np.allclose(r.T @ r, np.eye(3), atol=1e-9) or np.linalg.det(r) < 0:

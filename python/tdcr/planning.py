@@ -5,6 +5,7 @@ obstacles and wraps the result in a frozen :class:`Plan`. Units are SI: m, s, ra
 """
 from __future__ import annotations
 
+import numbers
 import time
 from dataclasses import dataclass
 from typing import Any, Optional, Sequence, Tuple, Union
@@ -17,6 +18,26 @@ from .obstacles import Box, Capsule, Obstacle, Sphere
 __all__ = ["Plan", "plan_dcm", "dcm_step"]
 
 dcm_step = _core.dcm_step
+
+
+def _real_array(name: str, value: Any) -> np.ndarray:
+    """``value`` as a float64 array; TypeError naming ``name`` for complex, bool, string or
+    object arrays that do not hold real numbers."""
+    arr = np.asarray(value)
+    if arr.dtype.kind == "O":
+        try:
+            arr = arr.astype(np.float64)
+        except (TypeError, ValueError):
+            raise TypeError(f"{name}: expected real numbers, got an object array") from None
+    if arr.dtype.kind not in "fiu":
+        raise TypeError(f"{name}: expected a real-valued array of float64 (SI units), got dtype {arr.dtype}")
+    return np.array(arr, dtype=np.float64, copy=True)
+
+
+def _real_scalar(name: str, value: Any) -> float:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.floating, np.integer)):
+        raise TypeError(f"{name}: expected a real number, got {type(value).__name__}")
+    return float(value)
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -138,28 +159,41 @@ def plan_dcm(
     """
     if coordinates not in ("kappa_phi", "curvature"):
         raise ValueError(f"coordinates: unknown value {coordinates!r}, expected 'kappa_phi' or 'curvature'")
-    q0 = np.array(q0, dtype=np.float64, copy=True) if not isinstance(q0, np.ndarray) else q0
+    if not isinstance(robot, _core.Robot):
+        raise TypeError(f"robot: expected a tdcr.Robot, got {type(robot).__name__}")
+    q0 = _real_array("q0", q0)
     if q0.shape != (robot.n_config,):
-        raise ValueError(f"q0: expected shape ({robot.n_config},), got {np.shape(q0)}")
+        raise ValueError(f"q0: expected shape ({robot.n_config},), got {q0.shape}")
     if not np.all(np.isfinite(q0)):
         raise ValueError("q0: must be finite")
-    qc = _core.to_curvature(q0) if coordinates == "kappa_phi" else np.array(q0, dtype=np.float64)
-    path = np.asarray(tip_path, dtype=np.float64) if not isinstance(tip_path, np.ndarray) else tip_path
-    obstacles = tuple(obstacles)
+    qc = _core.to_curvature(q0) if coordinates == "kappa_phi" else q0
+    path = _real_array("tip_path", tip_path)
+    dt = _real_scalar("dt", dt)
+    try:
+        obstacles = tuple(obstacles)
+    except TypeError:
+        raise TypeError("obstacles: expected a sequence of tdcr.Sphere, tdcr.Capsule or tdcr.Box") from None
     obs = [_obstacle_tuple(i, o) for i, o in enumerate(obstacles)]
-    pts = tuple(int(p) for p in points) if not isinstance(points, (str, bytes)) else points
+    if isinstance(points, (str, bytes)) or not hasattr(points, "__iter__"):
+        raise TypeError(f"points: expected a sequence of frame indices, got {type(points).__name__}")
+    pts = []
+    for p in points:
+        if isinstance(p, (bool, np.bool_)) or not isinstance(p, (numbers.Integral, np.integer)):
+            raise TypeError(f"points: expected integer frame indices, got {p!r}")
+        pts.append(int(p))
+    pts = tuple(pts)
     if isinstance(alphas, str):
         if alphas != "auto":
             raise ValueError(f"alphas: expected 'auto' or an array, got {alphas!r}")
         al = None
     else:
-        al = alphas
+        al = _real_array("alphas", alphas)
     start = time.perf_counter()
     d = _core._plan_dcm(
         robot,
         qc,
         path,
-        float(dt),
+        dt,
         obs,
         pts,
         al,

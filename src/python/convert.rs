@@ -154,6 +154,29 @@ pub fn opt_int_arg(
     }
 }
 
+/// The number of elements of an output shape; ValueError when it overflows.
+pub fn checked_size(shape: &[usize]) -> PyResult<usize> {
+    shape
+        .iter()
+        .try_fold(1usize, |acc, &d| acc.checked_mul(d))
+        .filter(|&n| n < (1usize << 56))
+        .ok_or_else(|| PyValueError::new_err(format!("the result of shape {shape:?} is too large")))
+}
+
+/// An uninitialised float64 array (callers write every element). Large ones are allocated by
+/// numpy itself, so that a failed allocation is a MemoryError, never a panic.
+pub fn new_array<'py>(py: Python<'py>, shape: &[usize]) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    if checked_size(shape)? <= 1 << 20 {
+        // SAFETY: uninitialised f64s are never read: the caller writes all of them, or the
+        // array is dropped on error.
+        return Ok(unsafe { PyArrayDyn::<f64>::new(py, shape, false) });
+    }
+    let np = py.import("numpy")?;
+    let a = np.call_method1("empty", (shape.to_vec(),))?;
+    Ok(a.cast_into::<PyArrayDyn<f64>>()
+        .map_err(|_| PyRuntimeError::new_err("numpy.empty did not return a float64 array"))?)
+}
+
 fn shape_str(shape: &[usize]) -> String {
     match shape.len() {
         1 => format!("({},)", shape[0]),
@@ -187,7 +210,7 @@ where
     F: Fn(&[f64], &mut [f64]) -> crate::Result<()> + Sync,
 {
     let x = input(arg, obj)?;
-    let item_out: usize = item_shape.iter().product();
+    let item_out: usize = checked_size(item_shape)?;
     let batch = match x.shape.as_slice() {
         [n] if *n == item_len => None,
         [n, k] if *k == item_len => Some(*n),
@@ -202,7 +225,7 @@ where
         None => {
             // SAFETY: uninitialised f64s are never read: `f` writes all of them (contract
             // above), or the array is dropped on error.
-            let out = unsafe { PyArrayDyn::<f64>::new(py, item_shape, false) };
+            let out = new_array(py, item_shape)?;
             // SAFETY: `out` is new and not shared with Python yet.
             let slice = unsafe { out.as_slice_mut() }.expect("new array is contiguous");
             guarded(|| f(&x.data, slice))?;
@@ -212,8 +235,9 @@ where
             let mut shape = Vec::with_capacity(item_shape.len() + 1);
             shape.push(n);
             shape.extend_from_slice(item_shape);
-            // SAFETY: as above; `batch::for_each` calls `f` on every row or fails.
-            let out = unsafe { PyArrayDyn::<f64>::new(py, shape.as_slice(), false) };
+            // `batch::for_each` calls `f` on every row or fails.
+            checked_size(&shape)?;
+            let out = new_array(py, &shape)?;
             if n == 0 {
                 return Ok(out);
             }

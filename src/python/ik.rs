@@ -3,7 +3,7 @@
 //! The functions are private (`_core._ik_solve`, `_core._workspace_sample`,
 //! `_core._manipulability`); the public API is `tdcr.ik`, `tdcr._workspace`.
 
-use super::convert::{core_err, guarded, input, map_items};
+use super::convert::{core_err, guarded, input, int_arg, map_items, opt_int_arg};
 use super::robot::PyRobot;
 use crate::ik::{IkOptions, IkSolution, Task};
 use crate::workspace::ManipulabilityKind;
@@ -35,7 +35,7 @@ fn shape_str(s: &[usize]) -> String {
 /// of the IkResult fields (arrays with a leading N for a batch). Batches release the GIL and
 /// run on rayon; each item is the same single solve, so results equal a loop bit for bit.
 #[pyfunction]
-#[pyo3(name = "_ik_solve", signature = (robot, target, q0=None, *, task="position", tol=1e-6, max_iterations=100, restarts=8, seed=0, coordinates="kappa_phi"))]
+#[pyo3(name = "_ik_solve", signature = (robot, target, q0=None, *, task="position", tol=1e-6, max_iterations=None, restarts=None, seed=None, coordinates="kappa_phi"))]
 #[allow(clippy::too_many_arguments)]
 fn ik_solve<'py>(
     py: Python<'py>,
@@ -44,27 +44,25 @@ fn ik_solve<'py>(
     q0: Option<&Bound<'py, PyAny>>,
     task: &str,
     tol: f64,
-    max_iterations: i64,
-    restarts: i64,
-    seed: u64,
+    max_iterations: Option<&Bound<'py, PyAny>>,
+    restarts: Option<&Bound<'py, PyAny>>,
+    seed: Option<&Bound<'py, PyAny>>,
     coordinates: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let r = &robot.get().inner;
-    if max_iterations < 1 {
-        return Err(PyValueError::new_err(format!(
-            "max_iterations: must be at least 1, got {max_iterations}"
-        )));
-    }
-    if restarts < 0 {
-        return Err(PyValueError::new_err(format!(
-            "restarts: must be >= 0, got {restarts}"
-        )));
-    }
+    // bounded so that (1 + restarts) · max_iterations cannot overflow
+    let max_iterations = opt_int_arg("max_iterations", max_iterations, 1)?
+        .unwrap_or(100)
+        .min(1 << 31);
+    let restarts = opt_int_arg("restarts", restarts, 0)?
+        .unwrap_or(8)
+        .min(1 << 31);
+    let seed = opt_int_arg("seed", seed, 0)?.unwrap_or(0) as u64;
     let opts = IkOptions {
         task: Task::parse(task).map_err(core_err)?,
         tol,
-        max_iterations: max_iterations as usize,
-        restarts: restarts as usize,
+        max_iterations,
+        restarts,
         seed,
         coordinates: Coordinates::parse(coordinates).map_err(core_err)?,
     };
@@ -183,22 +181,27 @@ fn ik_solve<'py>(
 /// points (N, 3) m, orientations (N, 3, 3), manipulability (N,), condition (N,) of the
 /// position Jacobian in curvature coordinates.
 #[pyfunction]
-#[pyo3(name = "_workspace_sample", signature = (robot, samples, seed=0))]
+#[pyo3(name = "_workspace_sample", signature = (robot, samples, seed=None))]
 fn workspace_sample<'py>(
     py: Python<'py>,
     robot: &Bound<'py, PyRobot>,
-    samples: i64,
-    seed: u64,
+    samples: &Bound<'py, PyAny>,
+    seed: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    if samples < 1 {
-        return Err(PyValueError::new_err(format!(
-            "samples: must be at least 1, got {samples}"
-        )));
-    }
+    let n = int_arg("samples", samples, 1)?;
+    let seed = opt_int_arg("seed", seed, 0)?.unwrap_or(0) as u64;
     let r = &robot.get().inner;
-    let n = samples as usize;
     let stride = r.workspace_stride();
-    let mut out = vec![0.0; n * stride];
+    let len = n.checked_mul(stride).ok_or_else(|| {
+        PyValueError::new_err(format!("samples: {n} samples do not fit in memory"))
+    })?;
+    let mut out: Vec<f64> = Vec::new();
+    out.try_reserve_exact(len).map_err(|_| {
+        pyo3::exceptions::PyMemoryError::new_err(format!(
+            "samples: cannot allocate {n} workspace samples ({len} floats)"
+        ))
+    })?;
+    out.resize(len, 0.0);
     py.detach(|| guarded(|| r.sample_workspace_into(n, seed, &mut out)))?;
     let nq = r.n_config();
     let col = |a: usize, w: usize| -> Vec<f64> {

@@ -326,7 +326,10 @@ impl PyRobot {
         let points_per_segment =
             opt_int_arg("points_per_segment", points_per_segment, 1)?.unwrap_or(20);
         let m = self.inner.n_segments();
-        let k = m * points_per_segment + 1;
+        let k = m
+            .checked_mul(points_per_segment)
+            .and_then(|v| v.checked_add(1))
+            .ok_or_else(|| PyValueError::new_err("points_per_segment: too large"))?;
         map_items(
             py,
             "q",
@@ -382,7 +385,10 @@ impl PyRobot {
             .inner
             .disk_counts(disks_per_segment)
             .map_err(core_err)?;
-        let total = 1 + counts.iter().sum::<usize>();
+        let total = counts
+            .iter()
+            .try_fold(1usize, |a, &c| a.checked_add(c))
+            .ok_or_else(|| PyValueError::new_err("disks_per_segment: too many disks"))?;
         let m = self.inner.n_segments();
         map_items(
             py,
@@ -627,6 +633,12 @@ fn convert_pairs<'py>(
     let slice = unsafe { out.as_slice_mut() }.expect("new array is contiguous");
     for (o, i) in slice.chunks_exact_mut(2).zip(x.data.chunks_exact(2)) {
         let (a, b) = f(i[0], i[1]);
+        if !(a.is_finite() && b.is_finite()) {
+            return Err(PyValueError::new_err(format!(
+                "q: the pair ({}, {}) converts to a non-finite value (it overflows the float range)",
+                i[0], i[1]
+            )));
+        }
         o[0] = a;
         o[1] = b;
     }
