@@ -1,0 +1,327 @@
+"""Minimal reproducers of the bugs found by the reliability suite (docs/reliability.md,
+"Known bugs"). Each test states the contract and is marked ``xfail(strict=True)``: when a bug
+is fixed the test XPASSes, which fails the run; then remove the marker here and the matching
+predicate in tests/_fuzz_util.py (``known_*``), which lets the fuzz tests tolerate the bug.
+
+Crashes and hangs run in a subprocess with a timeout, so they cannot take the suite down.
+"""
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+import textwrap
+import warnings
+
+import numpy as np
+import pytest
+
+import tdcr
+from _fuzz_util import HAS_DCM, assert_names
+
+ROBOT = tdcr.Robot.uniform(3, 0.2, 0.015)
+PAPER = tdcr.Robot.uniform(2, 0.2, 0.015, convention="paper")
+Q = np.array([5.0, 0.3, 2.0, -1.0, 8.0, 2.5])
+
+
+def bug(reason: str):
+    return pytest.mark.xfail(strict=True, reason=reason)
+
+
+def finite_or_value_error(f, *args, arg="q", **kwargs):
+    """The contract: a finite result, or ValueError naming ``arg``."""
+    try:
+        out = f(*args, **kwargs)
+    except ValueError as exc:
+        assert_names(exc, arg)
+        return
+    arrays = [getattr(out, k) for k in ("yoshikawa", "condition")] if hasattr(out, "yoshikawa") else [out]
+    assert all(np.all(np.isfinite(np.asarray(a, dtype=float))) for a in arrays), out
+
+
+def run_isolated(code: str, timeout: float = 30.0) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True,
+                          text=True, timeout=timeout)
+
+
+# --- B1: subnormal bend angle t = κℓ -------------------------------------------------------------
+@pytest.mark.parametrize("call", ["forward", "jacobian", "backbone", "curvature", "frame_at_interior"])
+def test_b1_subnormal_bend_angle_gives_nan(call):
+    r = tdcr.Robot.uniform(1, 1.0, 0.01)
+    if call == "frame_at_interior":  # κℓ = 3e-12 is fine, but κ·s = 4e-324 at s = 2.2e-313 m
+        finite_or_value_error(tdcr.Robot.uniform(1, 0.2, 0.015).frame_at, [1.6666666666666667e-11, 0.0], 2.2250738585e-313)
+    elif call == "curvature":  # hypot(1e-323, 1e-323)·0.2 is the smallest subnormal as well
+        finite_or_value_error(tdcr.Robot.uniform(1, 0.2, 0.015).forward, [1e-323, 1e-323], coordinates="curvature")
+    else:
+        finite_or_value_error(getattr(r, call), [5e-324, 0.0])
+
+
+# --- B2: overflow of t = κℓ ----------------------------------------------------------------------
+@pytest.mark.parametrize("coordinates", ["kappa_phi", "curvature"])
+def test_b2_overflowing_bend_angle_gives_nan(coordinates):
+    if coordinates == "kappa_phi":
+        finite_or_value_error(tdcr.Robot.uniform(1, 2.0, 0.05).forward, [1e308, 0.3])
+    else:
+        finite_or_value_error(tdcr.Robot.uniform(1, 0.2, 0.05).forward, [1.7e308, 0.85e308], coordinates="curvature")
+
+
+# --- B3: paper frame differentiated in curvature coordinates near κ = 0 --------------------------------
+def test_b3_paper_curvature_jacobian_at_subnormal_kappa():
+    finite_or_value_error(PAPER.jacobian, [1e-310, 0.0, 4.5, 0.0], coordinates="curvature")
+
+
+# --- B4: huge counts panic -------------------------------------------------------------------------
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
+@pytest.mark.parametrize("call", ["backbone", "backbone_overflow", "disk_frames", "segment_disks"])
+def test_b4_huge_counts_panic(call):
+    with pytest.raises((ValueError, MemoryError)):
+        if call == "backbone":
+            ROBOT.backbone(Q, 2**40)
+        elif call == "backbone_overflow":
+            ROBOT.backbone(Q, 2**62)
+        elif call == "disk_frames":
+            tdcr.Robot.uniform(1, 0.2, 0.01).disk_frames([1.0, 0.0], 2**40)
+        else:
+            tdcr.Robot.uniform(1, 0.2, 0.01, disks=2**40).disk_frames([1.0, 0.0])
+
+
+def test_b4_huge_workspace_aborts_the_process():
+    p = run_isolated("""
+        import tdcr
+        try:
+            tdcr.workspace(tdcr.Robot.uniform(2, 0.2, 0.01), 2**40)
+        except (ValueError, MemoryError) as exc:
+            print("refused:", exc)
+    """)
+    assert p.returncode == 0 and "refused" in p.stdout, (p.returncode, p.stderr[-500:])
+
+
+def test_b4_workspace_capacity_overflow_panics():
+    with pytest.raises((ValueError, MemoryError)):
+        tdcr.workspace(tdcr.Robot.uniform(2, 0.2, 0.01), 2**62)
+
+
+# --- B5: to_kappa_phi overflow -----------------------------------------------------------------------
+def test_b5_to_kappa_phi_overflows():
+    finite_or_value_error(tdcr.to_kappa_phi, [1.7e308, 1.7e308])
+
+
+# --- B6: OverflowError for out-of-range integers --------------------------------------------------------
+@pytest.mark.parametrize("case", ["ik_seed_negative", "ik_seed_huge", "ik_max_iterations", "ik_restarts",
+                                  "workspace_samples", "workspace_seed"])
+def test_b6_out_of_range_integers_raise_overflow_error(case):
+    ik = tdcr.ik.inverse_kinematics
+    target = [0.1, 0.0, 0.4]
+    call, arg = {
+        "ik_seed_negative": (lambda: ik(ROBOT, target, seed=-1), "seed"),
+        "ik_seed_huge": (lambda: ik(ROBOT, target, seed=2**64), "seed"),
+        "ik_max_iterations": (lambda: ik(ROBOT, target, max_iterations=2**70), "max_iterations"),
+        "ik_restarts": (lambda: ik(ROBOT, target, restarts=2**70), "restarts"),
+        "workspace_samples": (lambda: tdcr.workspace(ROBOT, 2**70), "samples"),
+        "workspace_seed": (lambda: tdcr.workspace(ROBOT, 10, -1), "seed"),
+    }[case]
+    with pytest.raises((ValueError, TypeError)) as info:
+        call()
+    assert_names(info.value, arg)
+
+
+# --- B7: IK position error overflows ----------------------------------------------------------------------
+@bug("B7: a finite target whose distance from the robot exceeds the float range gives position_error = inf")
+def test_b7_ik_position_error_overflows():
+    res = tdcr.ik.inverse_kinematics(ROBOT, [1.7e308, 1.7e308, 1.7e308], max_iterations=5, restarts=0)
+    assert math.isfinite(res.position_error)
+
+
+# --- B8: manipulability hangs --------------------------------------------------------------------------
+@pytest.mark.parametrize("case", ["paper_subnormal_kappa", "overflowing_bend"])
+def test_b8_manipulability_hangs(case):
+    call = {
+        "paper_subnormal_kappa": "tdcr.manipulability(tdcr.Robot.uniform(2, 0.2, 0.015, convention='paper'), [5e-324, 0, 4.5, 0])",
+        "overflowing_bend": "tdcr.manipulability(tdcr.Robot.uniform(1, 10.0, 0.05), [1e308, 0.0])",
+    }[case]
+    try:
+        p = run_isolated(f"""
+            import tdcr
+            try:
+                print({call})
+            except ValueError as exc:
+                print("refused:", exc)
+        """, timeout=20)
+    except subprocess.TimeoutExpired:
+        pytest.fail("manipulability did not return within 20 s")
+    assert p.returncode == 0, p.stderr[-500:]
+
+
+# --- B9: DCM step overflow ----------------------------------------------------------------------------
+@pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
+@pytest.mark.parametrize("case", ["tip_velocity", "alpha"])
+def test_b9_dcm_step_overflow(case):
+    if case == "tip_velocity":
+        finite_or_value_error(tdcr.dcm_step, ROBOT, Q, [1.7e308] * 3, arg="tip_velocity")
+    else:
+        finite_or_value_error(tdcr.dcm_step, ROBOT, Q, [0.1, 0, 0], points=[1], point_velocities=[[0, 1.0, 0]],
+                              alphas=[1e308], arg="alphas")
+
+
+# --- B10: plan_dcm's Python wrapper ------------------------------------------------------------------------
+@pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
+@pytest.mark.parametrize("case", ["complex_q0_curvature", "complex_q0_list", "complex_q0_array", "object_q0",
+                                  "string_path", "string_dt", "fractional_point", "points_none",
+                                  "obstacles_int", "robot_none"])
+def test_b10_plan_dcm_wrapper_validation(case):
+    q = Q
+    path = np.tile(ROBOT.forward(q)[-1, :3, 3], (3, 1))
+    args = {"robot": ROBOT, "q0": q, "tip_path": path, "dt": 0.01}
+    arg = {
+        "complex_q0_curvature": ("q0", {"q0": tdcr.to_curvature(q) + 1j, "coordinates": "curvature"}),
+        "complex_q0_list": ("q0", {"q0": [1j] * 6}),
+        "complex_q0_array": ("q0", {"q0": np.zeros(6, complex)}),
+        "object_q0": ("q0", {"q0": np.array([object()] * 6)}),
+        "string_path": ("tip_path", {"tip_path": [["a"] * 3] * 3}),
+        "string_dt": ("dt", {"dt": "0.01"}),
+        "fractional_point": ("points", {"points": [1.5]}),
+        "points_none": ("points", {"points": None}),
+        "obstacles_int": ("obstacles", {"obstacles": 3}),
+        "robot_none": ("robot", {"robot": None}),
+    }[case]
+    name, changes = arg
+    args.update(changes)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with pytest.raises((ValueError, TypeError)) as info:
+            tdcr.plan_dcm(args.pop("robot"), args.pop("q0"), args.pop("tip_path"), **args)
+    assert_names(info.value, name)
+
+
+# --- B11: obstacle constructors -------------------------------------------------------------------------
+@pytest.mark.parametrize("case", ["complex_array", "complex_list", "strings", "complex_rotation"])
+def test_b11_obstacle_arguments(case):
+    make, name = {
+        "complex_array": (lambda: tdcr.Sphere(np.array([0.1j, 0, 0]), 0.1), "center"),
+        "complex_list": (lambda: tdcr.Sphere([1j, 0, 0], 0.1), "center"),
+        "strings": (lambda: tdcr.Capsule([0, 0, 0], ["x", "y", "z"], 0.1), "b"),
+        "complex_rotation": (lambda: tdcr.Box([0, 0, 0], [1, 1, 1], np.eye(3) * (1 + 0j) + 1e-3j), "rotation"),
+    }[case]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with pytest.raises((ValueError, TypeError)) as info:
+            make()
+    assert_names(info.value, name)
+
+
+# --- B12: plan_dcm names q for q0 ---------------------------------------------------------------------------
+@pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
+@bug("B12: plan_dcm maps only Shape/NonFinite errors of q0 to 'q0'; a q0 the tendon law refuses "
+     "(δ ≥ π between disks, κR ≥ 1) raises ValueError naming 'q'")
+def test_b12_plan_dcm_names_q_instead_of_q0():
+    robot = tdcr.Robot.uniform(1, 0.2, 0.015, disks=1)
+    with pytest.raises(ValueError) as info:
+        tdcr.plan_dcm(robot, [math.pi / 0.2 * 1.05, 0.0], np.tile([0.1, 0.0, 0.1], (3, 1)), dt=0.01)
+    assert_names(info.value, "q0")
+
+
+# --- B13: to_mjcf scalar options ----------------------------------------------------------------------------
+@bug("B13: to_mjcf converts disk_thickness, armature, kp, max_tension, timestep (and the per-segment "
+     "options' items) with float() without naming the option")
+@pytest.mark.parametrize("option", ["timestep", "kp", "max_tension", "armature", "disk_thickness", "disk_mass"])
+def test_b13_to_mjcf_names_the_option(option):
+    with pytest.raises((ValueError, TypeError)) as info:
+        tdcr.Robot.uniform(1, 0.2, 0.01).to_mjcf(**{option: "x"})
+    assert_names(info.value, option)
+
+
+# --- B14: manipulability NaN for a finite Jacobian --------------------------------------------------------
+@bug("B14: manipulability returns yoshikawa = NaN for a finite Jacobian with ~1e189 entries (paper robot, "
+     "κ ≈ 1e-189 in curvature coordinates); the SVD overflows internally")
+def test_b14_manipulability_nan_for_finite_jacobian():
+    r = tdcr.Robot.uniform(3, 1e-6, 1e-9, convention="paper")
+    q = np.array([499999999.99999994, 1.0, 499999999.99999994, 0.0, 1.476773006643816e-189, 0.0])
+    assert np.all(np.isfinite(r.jacobian(tdcr.to_curvature(q), coordinates="curvature")))
+    finite_or_value_error(tdcr.manipulability, r, q)
+
+
+# --- B15: plan_dcm with a far tip path --------------------------------------------------------------------
+@pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
+@bug("B15: a finite tip path far away (1e154 m) gives a Plan with tip_position_error = inf (|e| overflows); "
+     "at 1e300 m the planner raises a ValueError blaming damping instead of naming tip_path")
+@pytest.mark.parametrize("case", ["error_overflows", "blames_damping"])
+def test_b15_plan_dcm_far_tip_path(case):
+    robot = tdcr.Robot.uniform(2, 0.2, 0.015)
+    q0 = [3.0, 0.5, 2.0, 0.0]
+    if case == "error_overflows":
+        plan = tdcr.plan_dcm(robot, q0, np.full((3, 3), 1e154), dt=0.01, gain=0.0)
+        assert np.all(np.isfinite(plan.tip_position_error)), plan.tip_position_error
+    else:
+        with pytest.raises(ValueError) as info:
+            tdcr.plan_dcm(robot, q0, np.full((3, 3), 1e300), dt=0.01)
+        assert_names(info.value, "tip_path")
+
+
+# --- Residuals of partly fixed bugs (found by the fuzz tests against the first fixes) ---------------------
+def test_b6_residual_workspace_seed_none():
+    """B6 (residual, fixed): workspace(robot, samples, seed=None) names seed."""
+    with pytest.raises((ValueError, TypeError)) as info:
+        tdcr.workspace(ROBOT, 1, None)
+    assert_names(info.value, "seed")
+
+
+@pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
+@bug("B10 (residual): plan_dcm converts gain, damping, margin, influence, repulsion_speed and alpha_max with "
+     "float(): None, strings, complex and lists raise numpy/float()'s message without the option's name")
+@pytest.mark.parametrize("option", ["gain", "damping", "margin", "influence", "repulsion_speed", "alpha_max"])
+@pytest.mark.parametrize("value", [None, "x", 1j, [1.0]])
+def test_b10_residual_plan_dcm_float_options(option, value):
+    path = np.tile(ROBOT.forward(Q)[-1, :3, 3], (3, 1))
+    with pytest.raises((ValueError, TypeError)) as info:
+        tdcr.plan_dcm(ROBOT, Q, path, dt=0.01, **{option: value})
+    assert_names(info.value, option)
+
+
+@pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
+@bug("B10 (residual): plan_dcm takes bool(hold_orientation): the string 'no' holds the orientation")
+@pytest.mark.parametrize("value", ["no", "False", 2, None])
+def test_b10_residual_hold_orientation_must_be_bool(value):
+    path = np.tile(ROBOT.forward(Q)[-1, :3, 3], (3, 1))
+    with pytest.raises((ValueError, TypeError)) as info:
+        tdcr.plan_dcm(ROBOT, Q, path, dt=0.01, hold_orientation=value)
+    assert_names(info.value, "hold_orientation")
+
+
+@bug("B11 (residual): a ragged list for an obstacle vector raises numpy's 'inhomogeneous shape' ValueError "
+     "without the argument's name")
+@pytest.mark.parametrize("case", ["sphere_center", "box_rotation"])
+def test_b11_residual_ragged_vectors(case):
+    make, name = {
+        "sphere_center": (lambda: tdcr.Sphere([[1, 1, 1], [1, 1, 1, 1]], 0.1), "center"),
+        "box_rotation": (lambda: tdcr.Box([0, 0, 0], [1, 1, 1], [[1, 0, 0], [0, 1]]), "rotation"),
+    }[case]
+    with pytest.raises((ValueError, TypeError)) as info:
+        make()
+    assert_names(info.value, name)
+
+
+@pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
+def test_b9_residual_overflow_names_the_culprit():
+    """B9 (residual, fixed): an overflowing step caused by tip_velocity names tip_velocity."""
+    with pytest.raises(ValueError) as info:
+        tdcr.dcm_step(ROBOT, Q, [0.0, 1.7976931348623157e308, 0.0])
+    assert_names(info.value, "tip_velocity")
+
+
+# --- B20: actuation_jacobian of vanishing lengths ------------------------------------------------------------
+@bug("B20: with a large tolerance, lengths that (nearly) vanish are accepted, and actuation_jacobian / "
+     "tendon_jacobian return NaN (1/Σl overflows) while configuration returns the straight robot")
+@pytest.mark.parametrize("method", ["actuation_jacobian", "tendon_jacobian"])
+def test_b20_vanishing_lengths_give_nan_jacobians(method):
+    robot = tdcr.Robot.uniform(1, 0.2, 0.015)
+    kw = {"coordinates": "curvature"} if method == "actuation_jacobian" else {}
+    finite_or_value_error(getattr(robot, method), [1e-310] * 3, tolerance=10.0, arg="lengths", **kw)
+
+
+# --- B21: IK names q for q0 ------------------------------------------------------------------------------------
+@bug("B21: inverse_kinematics refuses an out-of-range q0 (|q|·max(ℓ, 1) > 1e15, from the B2 fix) with a "
+     "ValueError naming 'q' instead of 'q0'")
+def test_b21_ik_names_q_instead_of_q0():
+    with pytest.raises(ValueError) as info:
+        tdcr.ik.inverse_kinematics(ROBOT, [0.1, 0.0, 0.4], [1e150, 1e150] * 3, coordinates="curvature")
+    assert_names(info.value, "q0")

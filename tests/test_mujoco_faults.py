@@ -1,0 +1,289 @@
+"""MuJoCo bridge faults, with mujoco really installed (complements tests/test_mujoco.py).
+
+tests/test_mujoco.py already covers: buckling tensions under Newton (``unstable``), MuJoCo's
+silent reset to qpos0 (``mjWARN_BADQACC``), length targets ±5 mm off (``infeasible``), zero
+stiffness under tension (method ``none``), and the iteration (``max_iter=1``) and step
+(``max_steps=10``) limits. Added here:
+
+* unstable actuation through the *simulation* path and the ``auto`` fallback, and under
+  gravity; NaN controls written into ``data.ctrl`` directly (±inf and out-of-range controls
+  are clamped silently: known bug B19, strict xfail);
+* zero stiffness for length actuation, for one segment of two, and through every method;
+* length targets tdcr itself finds infeasible (κR ≥ 1, shrunk, stretched, one tendon short):
+  not converged, and the reason says so;
+* the wall-time limit: honoured by Newton's method and the simulation on a small chain, and a
+  limit of 1 ns returns at once; the coarse granularity of the check on large chains is a
+  known bug (B16, strict xfail);
+* never a false convergence: over seeded random and extreme inputs, every converged result
+  is re-checked independently with a fresh ``MjData`` — the residual, the stiffness (central
+  differences on the joint manifold, symmetrised, positive definite) and, for length targets,
+  the tendon lengths;
+* option validation (B17, strict xfail: negative ``max_iter`` is accepted).
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+
+import mujoco  # noqa: F401  (a real dependency of these tests)
+import tdcr
+from tdcr.mujoco import MujocoChain, compare, solve_equilibrium
+
+SLACK = 0.15  # s, allowed over a time limit for one check interval on a small chain
+
+
+@pytest.fixture(autouse=True)
+def _tmp_cwd(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo appends warnings to MUJOCO_LOG.TXT in the cwd
+
+
+def one_segment(disks=10):
+    return tdcr.Robot.uniform(1, 0.2, 0.01, disks=disks)
+
+
+def force(model, data):
+    return np.asarray(data.qfrc_actuator) + np.asarray(data.qfrc_passive) - np.asarray(data.qfrc_bias)
+
+
+def independent_check(chain, res, ctrl, lengths=None, length_tolerance=1e-4):
+    """Re-verifies a converged equilibrium with a fresh MjData."""
+    model = chain.model
+    d = mujoco.MjData(model)
+    d.qpos[:] = res.qpos
+    d.qvel[:] = 0.0
+    d.ctrl[:] = ctrl
+    mujoco.mj_forward(model, d)
+    f0 = force(model, d)
+    assert np.all(np.isfinite(f0))
+    assert float(np.max(np.abs(f0))) <= res.tolerance, (np.max(np.abs(f0)), res.tolerance)
+    if lengths is not None:
+        assert float(np.max(np.abs(np.asarray(d.ten_length) - lengths))) <= length_tolerance
+    # stiffness −∂f/∂q on the joint manifold (ball joints: integrate a tangent step)
+    nv, h = model.nv, 1e-6
+    k = np.zeros((nv, nv))
+    for i in range(nv):
+        cols = []
+        for sign in (1.0, -1.0):
+            dq = np.zeros(nv)
+            dq[i] = sign * h
+            qp = np.array(res.qpos)
+            mujoco.mj_integratePos(model, qp, dq, 1.0)
+            d.qpos[:] = qp
+            mujoco.mj_forward(model, d)
+            cols.append(force(model, d))
+        k[:, i] = -(cols[0] - cols[1]) / (2 * h)
+    eig = np.linalg.eigvalsh(0.5 * (k + k.T))
+    assert eig.min() > 0, f"converged at an unstable equilibrium: min eigenvalue {eig.min():.3e}"
+
+
+# ---------------------------------------------------------------------------------------------
+# Unstable actuation
+# ---------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("method", ["simulate", "auto", "newton"])
+@pytest.mark.parametrize("tensions", [[300, 300, 300], [300, 0, 300], [1000, 1000, 1000]])
+def test_unstable_actuation_every_method(method, tensions):
+    chain = MujocoChain(one_segment())
+    chain.data.ctrl[:] = tensions
+    t0 = time.perf_counter()
+    res = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q([0.0, 0.0]), method=method, time_limit=2.0)
+    assert time.perf_counter() - t0 < 2.0 + SLACK
+    assert not res.converged
+    assert "unstable" in res.reason or "did not" in res.reason or "limit" in res.reason, res.reason
+    if "unstable" in res.reason:
+        assert res.min_stiffness < 0
+
+
+def test_gravity_on_a_limp_heavy_chain_is_unstable_not_converged():
+    rep = compare(one_segment(), tensions=[0, 0, 0], gravity=True, bending_stiffness=1e-6,
+                  mjcf_options={"disk_mass": 1.0})
+    assert not rep.converged and rep.reason
+
+
+def test_nan_control_is_not_converged():
+    """solve_equilibrium reads data.ctrl as it is: a NaN is MuJoCo's BADCTRL warning."""
+    chain = MujocoChain(one_segment())
+    chain.data.ctrl[:] = [math.nan, 0.0, 0.0]
+    res = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q([1.0, 0.0]), time_limit=2.0)
+    assert not res.converged
+    assert "mjWARN_BADCTRL" in res.warnings and "mjWARN_BADCTRL" in res.reason
+
+
+@pytest.mark.xfail(strict=True, reason="B19: solve_equilibrium does not check data.ctrl: ±inf (and any value "
+                                       "outside ctrlrange) is clamped by MuJoCo without a warning, so ctrl = -inf "
+                                       "'converges' at 0 N and +inf is reported as buckling under 1000 N; the "
+                                       "reason never mentions the control")
+@pytest.mark.parametrize("value", [math.inf, -math.inf, -5.0])
+def test_b19_out_of_range_controls_are_reported(value):
+    chain = MujocoChain(one_segment())
+    chain.data.ctrl[:] = [value, 0.0, 0.0]
+    res = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q([1.0, 0.0]), time_limit=2.0)
+    assert not res.converged and "ctrl" in res.reason, res.reason
+
+
+# ---------------------------------------------------------------------------------------------
+# Zero stiffness
+# ---------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("method", ["auto", "newton", "simulate"])
+def test_zero_stiffness_every_method(method):
+    chain = MujocoChain(one_segment(), bending_stiffness=0.0)
+    chain.data.ctrl[:] = [1.0, 0.0, 0.0]
+    res = solve_equilibrium(chain.model, chain.data, method=method)
+    assert not res.converged and res.method == "none"
+    assert "stiffness" in res.reason
+
+
+def test_zero_stiffness_for_length_actuation_and_one_segment_of_two():
+    robot = one_segment()
+    rep = compare(robot, lengths=robot.tendon_lengths([3.0, 0.4], "base"), bending_stiffness=0.0)
+    assert not rep.converged and "stiffness" in rep.reason
+    two = tdcr.Robot.uniform(2, 0.2, 0.01, disks=10)
+    rep = compare(two, tensions=[1, 0, 0, 0, 1, 0], bending_stiffness=[0.02, 0.0])
+    assert not rep.converged and "stiffness" in rep.reason
+
+
+# ---------------------------------------------------------------------------------------------
+# Infeasible length targets
+# ---------------------------------------------------------------------------------------------
+def kappa_r_above_one(robot):
+    seg = robot.segments[0]
+    kappa = 1.5 / seg.tendon_radius
+    return np.array([seg.length * (1 - seg.tendon_radius * kappa * math.cos(math.pi / 2 - b)) for b in seg.tendon_angles])
+
+
+@pytest.mark.parametrize("case", ["shrunk_half", "stretched_double", "one_short", "kappa_r_above_one"])
+def test_tdcr_infeasible_length_targets_are_not_converged(case):
+    robot = one_segment()
+    base = robot.tendon_lengths([3.0, 0.4], "base")
+    target = {"shrunk_half": 0.5 * base, "stretched_double": 2.0 * base,
+              "one_short": base * np.array([0.8, 1.0, 1.0]),
+              "kappa_r_above_one": kappa_r_above_one(robot)}[case]
+    with pytest.raises(ValueError):
+        robot.configuration(target, "base")  # tdcr itself refuses the target
+    t0 = time.perf_counter()
+    rep = compare(robot, lengths=target, time_limit=3.0)
+    assert time.perf_counter() - t0 < 3.0 + 1.0
+    assert not rep.converged
+    assert "infeasible" in rep.reason, rep.reason
+
+
+# ---------------------------------------------------------------------------------------------
+# Time limits
+# ---------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("method", ["newton", "simulate"])
+@pytest.mark.parametrize("limit", [0.01, 0.05])
+def test_time_limit_is_honoured_on_a_small_chain(method, limit):
+    robot = tdcr.Robot.uniform(2, 0.2, 0.01, disks=10)
+    chain = MujocoChain(robot)
+    chain.data.ctrl[:] = [2, 0, 0, 0, 2, 0]
+    kw = dict(max_iter=10**6, jacobian="dense") if method == "newton" else dict(max_steps=10**9, tune_simulation=False)
+    t0 = time.perf_counter()
+    res = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q([0, 0, 0, 0]), method=method,
+                            time_limit=limit, **kw)
+    elapsed = time.perf_counter() - t0
+    assert elapsed <= limit + SLACK, elapsed
+    if not res.converged:
+        assert "time limit" in res.reason or "did not converge" in res.reason, res.reason
+    else:
+        independent_check(chain, res, [2, 0, 0, 0, 2, 0])
+
+
+def test_a_one_nanosecond_limit_returns_at_once():
+    chain = MujocoChain(tdcr.Robot.uniform(3, 0.2, 0.01, disks=10))
+    chain.data.ctrl[:] = np.linspace(0, 2, 9)
+    t0 = time.perf_counter()
+    res = solve_equilibrium(chain.model, chain.data, time_limit=1e-9)
+    assert time.perf_counter() - t0 < SLACK
+    assert not res.converged and "time limit" in res.reason
+
+
+@pytest.mark.xfail(strict=True, reason="B16: the wall-time limit is checked only between 50-step chunks of the "
+                                       "damped simulation and between whole finite-difference Jacobians; on a "
+                                       "6-segment chain of 40 disks each a 0.05 s limit returns after ~1-3 s")
+@pytest.mark.parametrize("method", ["simulate", "newton"])
+def test_b16_time_limit_on_a_large_chain(method):
+    robot = tdcr.Robot.uniform(6, 0.2, 0.01, disks=40)
+    chain = MujocoChain(robot)
+    chain.data.ctrl[:] = np.linspace(0, 2, robot.n_tendons)
+    kw = dict(max_iter=10**6, jacobian="dense") if method == "newton" else dict(max_steps=10**9, tune_simulation=False)
+    limit = 0.02 if method == "newton" else 0.05
+    t0 = time.perf_counter()
+    res = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q(np.zeros(12)), method=method,
+                            time_limit=limit, **kw)
+    elapsed = time.perf_counter() - t0
+    assert not res.converged
+    assert elapsed <= 2 * limit + 0.05, f"{elapsed:.3f} s for a {limit} s limit"
+
+
+# ---------------------------------------------------------------------------------------------
+# Never a false convergence
+# ---------------------------------------------------------------------------------------------
+def tension_cases(rng, n_tendons):
+    out = [np.zeros(n_tendons), np.full(n_tendons, 50.0), np.r_[200.0, np.zeros(n_tendons - 1)]]
+    out += [rng.uniform(0, 3, n_tendons) for _ in range(8)]
+    out += [rng.uniform(0, 1, n_tendons) * rng.choice([1e-6, 10.0, 100.0]) for _ in range(4)]
+    return out
+
+
+@pytest.mark.parametrize("m", [1, 2])
+def test_converged_tension_results_are_true_equilibria(m):
+    rng = np.random.default_rng(40 + m)
+    robot = tdcr.Robot.uniform(m, 0.2, 0.01, disks=8)
+    chain = MujocoChain(robot, bending_stiffness=0.02)
+    converged = 0
+    for u in tension_cases(rng, robot.n_tendons):
+        res, _ = chain.solve(tensions=u, time_limit=3.0)
+        assert res.reason
+        if res.converged:
+            converged += 1
+            assert res.residual <= res.tolerance and res.min_stiffness > 0 and not res.warnings
+            independent_check(chain, res, u)
+    assert converged >= 8
+
+
+@pytest.mark.parametrize("m", [1, 2])
+def test_converged_length_results_reach_their_targets(m):
+    rng = np.random.default_rng(50 + m)
+    robot = tdcr.Robot.uniform(m, 0.2, 0.01, disks=12)
+    chain = MujocoChain(robot, actuation="length")
+    converged = 0
+    for _ in range(8):
+        q = np.column_stack([rng.uniform(0, 5, m), rng.uniform(-math.pi, math.pi, m)]).ravel()
+        target = robot.tendon_lengths(q, "base") + rng.choice([0.0, 0.0, 2e-3, -2e-3]) * rng.uniform(0, 1, robot.n_tendons)
+        res, _ = chain.solve(lengths=target, time_limit=3.0)
+        assert res.reason
+        if res.converged:
+            converged += 1
+            independent_check(chain, res, target, lengths=target)
+        else:
+            assert "infeasible" in res.reason or "unstable" in res.reason or "limit" in res.reason, res.reason
+    assert converged >= 3
+
+
+# ---------------------------------------------------------------------------------------------
+# Known bugs of the bridge (strict xfail)
+# ---------------------------------------------------------------------------------------------
+@pytest.mark.xfail(strict=True, reason="B17: solve_equilibrium accepts max_iter <= 0 and negative max_steps; "
+                                       "with max_iter=-1 'auto' skips Newton and simulates until the 5 s limit")
+@pytest.mark.parametrize("option", [{"max_iter": -1}, {"max_iter": 0}, {"max_steps": -5}])
+def test_b17_iteration_limits_are_validated(option):
+    chain = MujocoChain(one_segment())
+    chain.data.ctrl[:] = [1.0, 0.0, 0.0]
+    with pytest.raises(ValueError, match=next(iter(option))):
+        solve_equilibrium(chain.model, chain.data, **option)
+
+
+@pytest.mark.xfail(strict=True, reason="B18: compare() raises ValueError('lengths: infeasible … κR ≥ 1') from "
+                                       "its continuous-law recovery (_recover_all) when the MuJoCo chain curls "
+                                       "past κR = 1, instead of returning a report; the message names 'lengths' "
+                                       "even for a tension input")
+@pytest.mark.parametrize("case", ["soft_chain_under_tension", "tiny_length_target"])
+def test_b18_compare_raises_from_the_recovery(case):
+    robot = one_segment()
+    if case == "soft_chain_under_tension":
+        rep = compare(robot, tensions=[1, 0, 0], bending_stiffness=1e-12)
+    else:
+        rep = compare(robot, lengths=[1e-300, 0.2, 0.2])
+    assert rep.reason
