@@ -27,7 +27,7 @@ import sys
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, note, settings
+from hypothesis import HealthCheck, given, note, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
@@ -53,6 +53,7 @@ from _fuzz_util import (
 )
 
 SCALE = float(os.environ.get("TDCR_FUZZ_SCALE", "1"))
+COMPLEX_WARNING = getattr(getattr(np, "exceptions", np), "ComplexWarning")  # numpy < 1.25: np.ComplexWarning
 RANDOM = bool(os.environ.get("TDCR_FUZZ_RANDOM"))
 
 
@@ -950,7 +951,7 @@ def test_plan_dcm(data):
 # ---------------------------------------------------------------------------------------------
 # Obstacles, to_mjcf, sweep
 # ---------------------------------------------------------------------------------------------
-@pytest.mark.filterwarnings("ignore::numpy.exceptions.ComplexWarning")
+@pytest.mark.filterwarnings("ignore:Casting complex values")
 @fuzz(300)
 @given(data=st.data())
 def test_obstacles(data):
@@ -972,7 +973,7 @@ def test_obstacles(data):
     try:
         o, err = attempt(cls, **kw)
     except AssertionError as exc:
-        if isinstance(exc.__cause__, np.exceptions.ComplexWarning):
+        if isinstance(exc.__cause__, COMPLEX_WARNING):
             hit("B11")
             return
         raise

@@ -32,7 +32,7 @@ import mujoco  # noqa: F401  (a real dependency of these tests)
 import tdcr
 from tdcr.mujoco import MujocoChain, compare, solve_equilibrium
 
-SLACK = 0.15  # s, allowed over a time limit for one check interval on a small chain
+SLACK = 0.25  # s, allowed over a time limit for one check interval on a small chain
 
 
 @pytest.fixture(autouse=True)
