@@ -10,19 +10,13 @@ from typing import Optional, Union
 
 import numpy as np
 
+from ._validate import real_array
+
 __all__ = ["Sphere", "Capsule", "Box", "Obstacle"]
 
 
 def _real(name: str, value) -> np.ndarray:
-    arr = np.asarray(value)
-    if arr.dtype.kind == "O":
-        try:
-            arr = arr.astype(np.float64)
-        except (TypeError, ValueError):
-            raise TypeError(f"{name}: expected real numbers in metres, got an object array") from None
-    if arr.dtype.kind not in "fiu":
-        raise TypeError(f"{name}: expected real numbers in metres, got dtype {arr.dtype}")
-    return np.array(arr, dtype=np.float64, copy=True)
+    return real_array(name, value, "metres")
 
 
 def _vec3(name: str, value) -> np.ndarray:

@@ -13,25 +13,12 @@ from typing import Any, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from . import _core
+from ._validate import real_array
 from .obstacles import Box, Capsule, Obstacle, Sphere
 
 __all__ = ["Plan", "plan_dcm", "dcm_step"]
 
 dcm_step = _core.dcm_step
-
-
-def _real_array(name: str, value: Any) -> np.ndarray:
-    """``value`` as a float64 array; TypeError naming ``name`` for complex, bool, string or
-    object arrays that do not hold real numbers."""
-    arr = np.asarray(value)
-    if arr.dtype.kind == "O":
-        try:
-            arr = arr.astype(np.float64)
-        except (TypeError, ValueError):
-            raise TypeError(f"{name}: expected real numbers, got an object array") from None
-    if arr.dtype.kind not in "fiu":
-        raise TypeError(f"{name}: expected a real-valued array of float64 (SI units), got dtype {arr.dtype}")
-    return np.array(arr, dtype=np.float64, copy=True)
 
 
 def _real_scalar(name: str, value: Any) -> float:
@@ -161,13 +148,13 @@ def plan_dcm(
         raise ValueError(f"coordinates: unknown value {coordinates!r}, expected 'kappa_phi' or 'curvature'")
     if not isinstance(robot, _core.Robot):
         raise TypeError(f"robot: expected a tdcr.Robot, got {type(robot).__name__}")
-    q0 = _real_array("q0", q0)
+    q0 = real_array("q0", q0)
     if q0.shape != (robot.n_config,):
         raise ValueError(f"q0: expected shape ({robot.n_config},), got {q0.shape}")
     if not np.all(np.isfinite(q0)):
         raise ValueError("q0: must be finite")
     qc = _core.to_curvature(q0) if coordinates == "kappa_phi" else q0
-    path = _real_array("tip_path", tip_path)
+    path = real_array("tip_path", tip_path)
     dt = _real_scalar("dt", dt)
     try:
         obstacles = tuple(obstacles)
@@ -187,7 +174,7 @@ def plan_dcm(
             raise ValueError(f"alphas: expected 'auto' or an array, got {alphas!r}")
         al = None
     else:
-        al = _real_array("alphas", alphas)
+        al = real_array("alphas", alphas)
     start = time.perf_counter()
     d = _core._plan_dcm(
         robot,
