@@ -28,7 +28,8 @@
 //! (zero-order hold); the tip task is integrated to RK4 accuracy.
 //!
 //! **Limits.** After each step, a segment whose |κ| exceeds its `max_curvature` (when
-//! declared) or 0.99/R (the physical range, ERRATA S4) is saturated radially (κ scaled, φ
+//! declared) or the physical range of the tendons through it (`Robot::curvature_limits`,
+//! ERRATA S4, S10) is saturated radially (κ scaled, φ
 //! kept) and flagged in `clipped`; so is a segment whose tendons leave their declared stroke
 //! range (`Robot::saturate_stroke`). Saturation breaks tip tracking while it is active.
 
@@ -311,6 +312,15 @@ fn q_ky(q: &[f64], coords: Coordinates, i: usize) -> f64 {
     }
 }
 
+/// |κ| of segment `seg` of q.
+#[inline]
+fn segment_kappa(q: &[f64], coords: Coordinates, seg: usize) -> f64 {
+    match coords {
+        Coordinates::Curvature => q[2 * seg].hypot(q[2 * seg + 1]),
+        Coordinates::KappaPhi => q[2 * seg].abs(),
+    }
+}
+
 /// Plans a motion of the robot from q0 along the tip path; see the module documentation.
 ///
 /// `points` are frame indices k ∈ 1..=m−1 (characteristic points at the origins of Σk).
@@ -437,28 +447,19 @@ pub fn plan_dcm(
     let mut k3 = vec![0.0; n];
     let mut k4 = vec![0.0; n];
     let mut qs = vec![0.0; n];
-    let limits: Vec<f64> = robot
-        .segments()
-        .iter()
-        .map(|seg| {
-            let phys = 0.99 / seg.tendon_radius;
-            seg.max_curvature.map_or(phys, |k| k.min(phys))
-        })
-        .collect();
+    // max_curvature and the physical range of every tendon through each segment (S4, S10)
+    let limits = robot.curvature_limits();
 
     let has_stroke = robot.has_stroke_limits();
     // the plan starts at q0, so q0 itself must respect the declared limits
     for (seg, &lim) in limits.iter().enumerate() {
-        let kappa = match coords {
-            Coordinates::Curvature => q0[2 * seg].hypot(q0[2 * seg + 1]),
-            Coordinates::KappaPhi => q0[2 * seg].abs(),
-        };
+        let kappa = segment_kappa(q0, coords, seg);
         if kappa > lim {
             return Err(Error::Domain {
                 arg: "q0",
                 reason: format!(
                     "segment {} starts at |κ| = {kappa} 1/m, beyond its limit {lim} 1/m \
-                     (max_curvature or 0.99/R)",
+                     (max_curvature or the tendons' κ < 1/R)",
                     seg + 1
                 ),
             });
@@ -623,10 +624,7 @@ pub fn plan_dcm(
         }
         // saturation of |κ|
         for (seg, &lim) in limits.iter().enumerate() {
-            let kappa = match coords {
-                Coordinates::Curvature => q[2 * seg].hypot(q[2 * seg + 1]),
-                Coordinates::KappaPhi => q[2 * seg].abs(),
-            };
+            let kappa = segment_kappa(&q, coords, seg);
             if kappa > lim {
                 let f = lim / kappa;
                 q[2 * seg] *= f;
