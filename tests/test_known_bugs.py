@@ -211,8 +211,6 @@ def test_b11_obstacle_arguments(case):
 
 # --- B12: plan_dcm names q for q0 ---------------------------------------------------------------------------
 @pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
-@bug("B12: plan_dcm maps only Shape/NonFinite errors of q0 to 'q0'; a q0 the tendon law refuses "
-     "(δ ≥ π between disks, κR ≥ 1) raises ValueError naming 'q'")
 def test_b12_plan_dcm_names_q_instead_of_q0():
     robot = tdcr.Robot.uniform(1, 0.2, 0.015, disks=1)
     with pytest.raises(ValueError) as info:
