@@ -3,6 +3,7 @@
 
 use crate::error::{check_finite, check_len, Error, Result};
 use crate::model::{Arc, Convention, Coordinates, JacobianKind, Segment};
+use crate::special::t_minus_sin_over_t3;
 use nalgebra::{Matrix3, Vector3, Vector6};
 
 /// A rigid transform as rotation and translation.
@@ -131,9 +132,18 @@ impl Robot {
     /// Checks q's length and finiteness.
     pub fn check_q(&self, q: &[f64]) -> Result<()> {
         check_len("q", q, self.n_config())?;
-        check_finite("q", q)?;
         // Bend angles t = κℓ (and angles φ) beyond 1e15 rad carry no information: floats there
-        // are spaced by more than 2π/8, and products like (κℓ)² overflow near 1e154.
+        // are spaced by more than 2π/8, and products like (κℓ)² overflow near 1e154. One pass
+        // for the hot path, where a failed `<=` also catches NaN; the slow path below names
+        // the first offending value.
+        let ok = self.segments.iter().zip(q.chunks_exact(2)).all(|(seg, x)| {
+            let l = seg.length.max(1.0);
+            x[0].abs() * l <= MAX_ANGLE && x[1].abs() * l <= MAX_ANGLE
+        });
+        if ok {
+            return Ok(());
+        }
+        check_finite("q", q)?;
         for (i, seg) in self.segments.iter().enumerate() {
             let big = q[2 * i].abs().max(q[2 * i + 1].abs()) * seg.length.max(1.0);
             if big > MAX_ANGLE {
@@ -300,12 +310,64 @@ impl Robot {
                 self.segments[i].length
             };
             let arc = self.arc(q, coords, i, len);
+            let (r0, r1, z) = (
+                t.r.column(0).into_owned(),
+                t.r.column(1).into_owned(),
+                t.r.column(2).into_owned(),
+            );
             if TWISTS {
-                let (a, b) = arc.twist(conv, coords)?;
-                column(2 * i, &t.adjoint(&a));
-                column(2 * i + 1, &t.adjoint(&b));
+                // Ad_{T_{i−1}}·[J_c]_i (eq 39, E9): [R v + p × R w; R w].
+                let spatial = |rv: Vector3<f64>, rw: Vector3<f64>| {
+                    let v = rv + t.p.cross(&rw);
+                    Vector6::new(v[0], v[1], v[2], rw[0], rw[1], rw[2])
+                };
+                if coords == Coordinates::KappaPhi {
+                    // (49) rotated into the base frame (see Arc::twist for the local columns):
+                    // R_{i−1}·Rz(φ) = [e1, e2, z] spans the bending plane (eq 11).
+                    let e1 = r0 * arc.c + r1 * arc.s;
+                    let e2 = r1 * arc.c - r0 * arc.s;
+                    let l = len;
+                    let (a, b) = (
+                        -l * l * arc.cosc2,
+                        l * l * arc.t * t_minus_sin_over_t3(arc.t),
+                    );
+                    column(2 * i, &spatial(e1 * a + z * b, e2 * l));
+                    let col = match conv {
+                        Convention::TorsionFree => spatial(
+                            e2 * (-l * arc.cosc2 * arc.t),
+                            z * (arc.cosc2 * arc.t * arc.t) - e1 * (arc.t * arc.sinc),
+                        ),
+                        Convention::Paper => spatial(Vector3::zeros(), z),
+                    };
+                    column(2 * i + 1, &col);
+                } else {
+                    let (a, b) = arc.twist(conv, coords)?;
+                    let rot = |x: f64, y: f64, w: f64| r0 * x + r1 * y + z * w;
+                    column(
+                        2 * i,
+                        &spatial(rot(a[0], a[1], a[2]), rot(a[3], a[4], a[5])),
+                    );
+                    column(
+                        2 * i + 1,
+                        &spatial(rot(b[0], b[1], b[2]), rot(b[3], b[4], b[5])),
+                    );
+                }
             }
-            t = t.compose(&Self::local(&arc, conv));
+            // T_i = T_{i−1}·T_loc (eq 16), T_loc from Arc::rotation_tf (D1) and eq (15) (E3),
+            // written as R_loc = I + D so that κ = 0 gives R exactly: with u = R·[ax, ay, 0]
+            // and g = R·p_loc/ℓ = C·u + sinc(t)·z, R·R_loc = [r0 − ax·g, r1 − ay·g,
+            // z + sinc(t)·u − (1 − cos t)·z]. The paper frame (eq 14) is R_tf·Rz(φ).
+            let (ax, ay) = (len * arc.kx, len * arc.ky);
+            let u = r0 * ax + r1 * ay;
+            let g = u * arc.cosc2 + z * arc.sinc;
+            t.p += g * len;
+            let (a0, a1) = (r0 - g * ax, r1 - g * ay);
+            let z1 = z + u * arc.sinc - z * (arc.cosc2 * arc.t * arc.t);
+            let (c0, c1) = match conv {
+                Convention::TorsionFree => (a0, a1),
+                Convention::Paper => (a0 * arc.c + a1 * arc.s, a1 * arc.c - a0 * arc.s),
+            };
+            t.r = Matrix3::from_columns(&[c0, c1, z1]);
             frame(i + 1, &t);
         }
         Ok(t)
@@ -345,6 +407,12 @@ impl Robot {
         let Some((last, sigma)) = self.locate(point)? else {
             return Ok(Pose::identity());
         };
+        let cols = 2 * (last + 1);
+        let (v, w) = out.split_at_mut(3 * n);
+        let (v0, v) = v.split_at_mut(n);
+        let (v1, v2) = v.split_at_mut(n);
+        let (w0, w) = w.split_at_mut(n);
+        let (w1, w2) = w.split_at_mut(n);
         let t = self.visit_chain::<true>(
             q,
             coords,
@@ -352,32 +420,29 @@ impl Robot {
             last,
             sigma,
             |c, x| {
-                for r in 0..6 {
-                    out[r * n + c] = x[r];
-                }
+                (v0[c], v1[c], v2[c]) = (x[0], x[1], x[2]);
+                (w0[c], w1[c], w2[c]) = (x[3], x[4], x[5]);
             },
             |_, _| {},
         )?;
-        match kind {
-            JacobianKind::Spatial => {}
-            JacobianKind::Hybrid | JacobianKind::Body => {
-                let (p, rt) = (t.p, t.r.transpose());
-                for col in 0..2 * (last + 1) {
-                    let v = Vector3::new(out[col], out[n + col], out[2 * n + col]);
-                    let w = Vector3::new(out[3 * n + col], out[4 * n + col], out[5 * n + col]);
-                    // ṗ = v + ω × p
-                    let mut pd = v + w.cross(&p);
-                    let mut wd = w;
-                    if kind == JacobianKind::Body {
-                        pd = rt * pd;
-                        wd = rt * wd;
-                    }
-                    for r in 0..3 {
-                        out[r * n + col] = pd[r];
-                        out[(r + 3) * n + col] = wd[r];
-                    }
-                }
+        if kind == JacobianKind::Spatial {
+            return Ok(t);
+        }
+        let (p, rt) = (t.p, t.r.transpose());
+        for c in 0..cols {
+            let (x, y, z) = (w0[c], w1[c], w2[c]);
+            // ṗ = v + ω × p
+            let mut pd = Vector3::new(
+                v0[c] + y * p[2] - z * p[1],
+                v1[c] + z * p[0] - x * p[2],
+                v2[c] + x * p[1] - y * p[0],
+            );
+            if kind == JacobianKind::Body {
+                pd = rt * pd;
+                let wd = rt * Vector3::new(x, y, z);
+                (w0[c], w1[c], w2[c]) = (wd[0], wd[1], wd[2]);
             }
+            (v0[c], v1[c], v2[c]) = (pd[0], pd[1], pd[2]);
         }
         Ok(t)
     }
