@@ -285,15 +285,14 @@ def test_b10_residual_hold_orientation_must_be_bool(value):
     assert_names(info.value, "hold_orientation")
 
 
-@bug("B11 (residual): a ragged list for an obstacle vector raises numpy's 'inhomogeneous shape' ValueError "
-     "without the argument's name")
 @pytest.mark.parametrize("case", ["sphere_center", "box_rotation"])
 def test_b11_residual_ragged_vectors(case):
+    """B11 (residual, fixed): a ragged list for an obstacle vector is a ValueError naming it."""
     make, name = {
         "sphere_center": (lambda: tdcr.Sphere([[1, 1, 1], [1, 1, 1, 1]], 0.1), "center"),
         "box_rotation": (lambda: tdcr.Box([0, 0, 0], [1, 1, 1], [[1, 0, 0], [0, 1]]), "rotation"),
     }[case]
-    with pytest.raises((ValueError, TypeError)) as info:
+    with pytest.raises(ValueError) as info:
         make()
     assert_names(info.value, name)
 

@@ -10,7 +10,7 @@ from typing import Optional, Union
 
 import numpy as np
 
-from ._validate import real_array
+from ._validate import real_array, real_scalar
 
 __all__ = ["Sphere", "Capsule", "Box", "Obstacle"]
 
@@ -30,15 +30,7 @@ def _vec3(name: str, value) -> np.ndarray:
 
 
 def _positive(name: str, value) -> float:
-    if isinstance(value, (bool, np.bool_, str, bytes, complex, np.complexfloating)):
-        raise TypeError(f"{name}: expected a real number in metres, got {type(value).__name__}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name}: expected a real number in metres, got {type(value).__name__}") from None
-    if not np.isfinite(v) or v <= 0.0:
-        raise ValueError(f"{name}: must be a finite positive number (m), got {value!r}")
-    return v
+    return real_scalar(name, value, unit="m", gt=0.0)
 
 
 @dataclass(frozen=True)
