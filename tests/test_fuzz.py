@@ -867,6 +867,34 @@ def plan_problem(draw):
     return robot, q0, path
 
 
+def _real_number(v) -> bool:
+    if isinstance(v, np.ndarray) and v.ndim == 0:
+        v = v[()]
+    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_))
+
+
+def valid_plan_option(name, v, kw) -> bool:
+    """Whether the junk value ``v`` drawn for plan_dcm's ``name`` is in fact valid."""
+    if name in ("dt", "gain", "damping", "margin", "influence", "repulsion_speed", "alpha_max"):
+        if not _real_number(v) or not math.isfinite(float(v)):
+            return False
+        x = float(v)
+        if name == "dt":
+            return x > 0
+        if name == "influence":
+            return x > kw.get("margin", 0.01)
+        if name == "margin":
+            return 0 <= x < kw.get("influence", 0.08)
+        return x >= 0
+    if name == "tip_path":  # a path of one sample
+        return isinstance(v, np.ndarray) and v.shape == (1, 3) and all_finite(v)
+    if name == "points":  # a valid list of frame indices, e.g. [1] or (1,)
+        return isinstance(v, (list, tuple)) and all(_real_number(p) and not isinstance(p, float) for p in v)
+    if name == "alphas":  # an array-like of real scale factors of the right length
+        return bool(np.ndim(v) >= 1) and all_finite(v)
+    return False
+
+
 @needs_dcm
 @fuzz(300)
 @given(data=st.data())
@@ -907,7 +935,7 @@ def test_plan_dcm(data):
     try:
         plan, err = attempt(tdcr.plan_dcm, robot, q0, path, **kw)
     except AssertionError as exc:
-        # B10: the Python wrapper lets numpy/AttributeError messages through unnamed
+        # B10 (fixed): the Python wrapper let numpy/AttributeError messages through unnamed
         if junk in ("q0", "tip_path", "dt", "points", "obstacles") or junk in kw and junk in ("gain", "damping", "margin", "influence", "repulsion_speed", "alpha_max"):
             hit("B10")
             return
@@ -929,8 +957,9 @@ def test_plan_dcm(data):
         assert_names(err, "q0", "tip_path", *kw)
         return
     if junk is not None:
-        # B10: silently accepted junk (complex q0 in curvature coordinates, points=[1.5], dt="0.01")
-        hit("B10")
+        # accepted junk must have been a valid value after all (since the B10 fix)
+        assert valid_plan_option(junk, q0 if junk == "q0" else path if junk == "tip_path" else kw[junk], kw), \
+            f"{junk}={kw.get(junk)!r} accepted"
     T = np.asarray(path).shape[0]
     assert plan.q.shape == (T, m * 2) and plan.t.shape == (T,)
     if not all_finite(plan.tip_position_error) and np.max(np.abs(np.asarray(path, dtype=float))) > 1e150:

@@ -264,25 +264,56 @@ def test_b6_residual_workspace_seed_none():
 
 
 @pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
-@bug("B10 (residual): plan_dcm converts gain, damping, margin, influence, repulsion_speed and alpha_max with "
-     "float(): None, strings, complex and lists raise numpy/float()'s message without the option's name")
-@pytest.mark.parametrize("option", ["gain", "damping", "margin", "influence", "repulsion_speed", "alpha_max"])
-@pytest.mark.parametrize("value", [None, "x", 1j, [1.0]])
+@pytest.mark.parametrize("option", ["dt", "gain", "damping", "margin", "influence", "repulsion_speed", "alpha_max"])
+@pytest.mark.parametrize("value", [None, "x", "0.1", 1j, [1.0], np.array([1.0]), True, np.bool_(False),
+                                   math.nan, math.inf, -math.inf, 2**2000])
 def test_b10_residual_plan_dcm_float_options(option, value):
+    """B10 (residual, fixed): plan_dcm's scalar options go through one real-scalar check: a
+    TypeError naming the option for non-numbers (bools, strings, complex, sequences and arrays),
+    a ValueError naming it for NaN, ±inf and ints beyond the float range."""
     path = np.tile(ROBOT.forward(Q)[-1, :3, 3], (3, 1))
-    with pytest.raises((ValueError, TypeError)) as info:
-        tdcr.plan_dcm(ROBOT, Q, path, dt=0.01, **{option: value})
+    kw = {"dt": 0.01, option: value}
+    expected = ValueError if isinstance(value, (float, int)) and not isinstance(value, bool) else TypeError
+    with pytest.raises(expected) as info:
+        tdcr.plan_dcm(ROBOT, Q, path, **kw)
     assert_names(info.value, option)
 
 
 @pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
-@bug("B10 (residual): plan_dcm takes bool(hold_orientation): the string 'no' holds the orientation")
-@pytest.mark.parametrize("value", ["no", "False", 2, None])
-def test_b10_residual_hold_orientation_must_be_bool(value):
+@pytest.mark.parametrize("value", [np.float64(0.02), np.int64(1), np.array(0.05), 3])
+def test_b10_residual_plan_dcm_numpy_scalars_accepted(value):
+    """numpy scalars and 0-d arrays are real numbers: accepted, with the float's result."""
     path = np.tile(ROBOT.forward(Q)[-1, :3, 3], (3, 1))
-    with pytest.raises((ValueError, TypeError)) as info:
+    a = tdcr.plan_dcm(ROBOT, Q, path, dt=0.01, gain=value)
+    b = tdcr.plan_dcm(ROBOT, Q, path, dt=0.01, gain=float(value))
+    assert np.array_equal(a.q, b.q)
+
+
+@pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
+def test_b10_residual_influence_must_exceed_margin():
+    path = np.tile(ROBOT.forward(Q)[-1, :3, 3], (3, 1))
+    with pytest.raises(ValueError) as info:
+        tdcr.plan_dcm(ROBOT, Q, path, dt=0.01, margin=0.5)
+    assert_names(info.value, "margin")
+    assert_names(info.value, "influence")
+
+
+@pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
+@pytest.mark.parametrize("value", ["no", "False", 2, 0, None, np.array([True])])
+def test_b10_residual_hold_orientation_must_be_bool(value):
+    """B10 (residual, fixed): hold_orientation is a bool, not a truth test ("no" held the
+    orientation)."""
+    path = np.tile(ROBOT.forward(Q)[-1, :3, 3], (3, 1))
+    with pytest.raises(TypeError) as info:
         tdcr.plan_dcm(ROBOT, Q, path, dt=0.01, hold_orientation=value)
     assert_names(info.value, "hold_orientation")
+
+
+@pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
+def test_b10_residual_hold_orientation_numpy_bool():
+    path = np.tile(ROBOT.forward(Q)[-1, :3, 3], (3, 1))
+    plan = tdcr.plan_dcm(ROBOT, Q, path, dt=0.01, hold_orientation=np.bool_(True))
+    assert plan.hold_orientation is True and np.all(np.isfinite(plan.tip_orientation_error))
 
 
 @pytest.mark.parametrize("case", ["sphere_center", "box_rotation"])

@@ -5,7 +5,6 @@ obstacles and wraps the result in a frozen :class:`Plan`. Units are SI: m, s, ra
 """
 from __future__ import annotations
 
-import numbers
 import time
 from dataclasses import dataclass
 from typing import Any, Optional, Sequence, Tuple, Union
@@ -13,18 +12,12 @@ from typing import Any, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from . import _core
-from ._validate import real_array
+from ._validate import boolean, integer, real_array, real_scalar
 from .obstacles import Box, Capsule, Obstacle, Sphere
 
 __all__ = ["Plan", "plan_dcm", "dcm_step"]
 
 dcm_step = _core.dcm_step
-
-
-def _real_scalar(name: str, value: Any) -> float:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.floating, np.integer)):
-        raise TypeError(f"{name}: expected a real number, got {type(value).__name__}")
-    return float(value)
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -131,7 +124,8 @@ def plan_dcm(
         points: frame indices k (1 … m−1) of the characteristic points (§IV step 2).
         alphas: ``"auto"`` (α_k grows with obstacle proximity, up to ``alpha_max``), an (s,)
             array of fixed scale factors, or a (T, s) schedule.
-        hold_orientation: keep the tip orientation of q0 (a pose task), as in Figs 5–6.
+        hold_orientation: keep the tip orientation of q0 (a pose task), as in Figs 5–6. A
+            bool (numpy bools too); anything else is a TypeError, not a truth test.
         gain: closed-loop gain K (1/s) on the tip error: ẋ = ẋ_d + K·e.
         damping: d ≥ 0 of every pseudo-inverse Jᵀ(JJᵀ + d²I)⁻¹ (ERRATA E15).
         margin: clearance (m) at which the repulsion has unit weight.
@@ -140,6 +134,10 @@ def plan_dcm(
         alpha_max: largest α of ``alphas="auto"``.
         method: ``"paper"`` (eq 56) or ``"task_priority"`` (ERRATA E18).
         coordinates: of ``q0`` and of the returned ``Plan.q``.
+
+    The scalar options are real numbers (Python or numpy ints and floats, or 0-d arrays of
+    them; not bools, strings, complex numbers or sequences), finite, and ≥ 0 (``dt`` > 0);
+    violations raise TypeError or ValueError naming the option.
 
     Returns:
         A frozen :class:`Plan`.
@@ -155,7 +153,17 @@ def plan_dcm(
         raise ValueError("q0: must be finite")
     qc = _core.to_curvature(q0) if coordinates == "kappa_phi" else q0
     path = real_array("tip_path", tip_path)
-    dt = _real_scalar("dt", dt)
+    dt = real_scalar("dt", dt, unit="s", gt=0.0)
+    hold_orientation = boolean("hold_orientation", hold_orientation)
+    gain = real_scalar("gain", gain, unit="1/s", ge=0.0)
+    damping = real_scalar("damping", damping, ge=0.0)
+    margin = real_scalar("margin", margin, unit="m", ge=0.0)
+    influence = real_scalar("influence", influence, unit="m")
+    if not influence > margin:
+        raise ValueError(f"influence, margin: influence must exceed margin, got influence = {influence!r} m "
+                         f"and margin = {margin!r} m")
+    repulsion_speed = real_scalar("repulsion_speed", repulsion_speed, unit="m/s", ge=0.0)
+    alpha_max = real_scalar("alpha_max", alpha_max, ge=0.0)
     try:
         obstacles = tuple(obstacles)
     except TypeError:
@@ -163,12 +171,7 @@ def plan_dcm(
     obs = [_obstacle_tuple(i, o) for i, o in enumerate(obstacles)]
     if isinstance(points, (str, bytes)) or not hasattr(points, "__iter__"):
         raise TypeError(f"points: expected a sequence of frame indices, got {type(points).__name__}")
-    pts = []
-    for p in points:
-        if isinstance(p, (bool, np.bool_)) or not isinstance(p, (numbers.Integral, np.integer)):
-            raise TypeError(f"points: expected integer frame indices, got {p!r}")
-        pts.append(int(p))
-    pts = tuple(pts)
+    pts = tuple(integer(f"points[{i}]", p) for i, p in enumerate(points))
     if isinstance(alphas, str):
         if alphas != "auto":
             raise ValueError(f"alphas: expected 'auto' or an array, got {alphas!r}")
@@ -184,13 +187,13 @@ def plan_dcm(
         obs,
         pts,
         al,
-        hold_orientation=bool(hold_orientation),
-        gain=float(gain),
-        damping=float(damping),
-        margin=float(margin),
-        influence=float(influence),
-        repulsion_speed=float(repulsion_speed),
-        alpha_max=float(alpha_max),
+        hold_orientation=hold_orientation,
+        gain=gain,
+        damping=damping,
+        margin=margin,
+        influence=influence,
+        repulsion_speed=repulsion_speed,
+        alpha_max=alpha_max,
         method=method,
         coordinates="curvature",
     )
@@ -214,6 +217,6 @@ def plan_dcm(
         obstacles=obstacles,
         points=tuple(pts),
         coordinates=coordinates,
-        hold_orientation=bool(hold_orientation),
+        hold_orientation=hold_orientation,
         run_time=run_time,
     )
