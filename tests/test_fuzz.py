@@ -1027,19 +1027,27 @@ def test_to_mjcf(data):
     case("to_mjcf")
     robot = data.draw(robots(max_segments=2), label="robot")
     opt = data.draw(st.sampled_from(["disks_per_segment", "bending_stiffness", "actuation", "disk_mass",
-                                     "disk_radius", "timestep", "kp", "max_tension"]), label="option")
+                                     "disk_radius", "timestep", "kp", "max_tension", "disk_thickness",
+                                     "armature", "damping"]), label="option")
     v = data.draw(st.one_of(junk_scalars(), st.lists(st.floats(-1, 1), max_size=3)), label="value")
     if opt == "disks_per_segment" and isinstance(v, int) and not isinstance(v, bool) and v > 60:
         v = 60
     xml, err = attempt(robot.to_mjcf, **{opt: v})
     if err is not None:
         if not names(err, opt) and opt in ("timestep", "kp", "max_tension", "disk_mass", "disk_radius",
-                                            "bending_stiffness", "disk_thickness", "armature"):
-            hit("B13")  # float(value) without the option's name
+                                            "bending_stiffness", "disk_thickness", "armature", "damping"):
+            hit("B13")  # (fixed) float(value) without the option's name
             return
         assert_names(err, opt)
     else:
         assert xml.startswith("<mujoco")
+        if opt not in ("disks_per_segment", "actuation"):  # accepted: a valid number, or m of them
+            if opt in ("disk_radius", "damping") and v is None:
+                return
+            items = list(v) if isinstance(v, (list, tuple)) or (isinstance(v, np.ndarray) and v.ndim) else [v]
+            assert len(items) in (1, robot.n_segments) and all(_real_number(x) for x in items), (opt, v)
+            zero_ok = opt in ("bending_stiffness", "armature", "damping")
+            assert all(math.isfinite(float(x)) and (float(x) > 0 or zero_ok and float(x) == 0) for x in items), (opt, v)
 
 
 @fuzz(100)

@@ -219,13 +219,28 @@ def test_b12_plan_dcm_names_q_instead_of_q0():
 
 
 # --- B13: to_mjcf scalar options ----------------------------------------------------------------------------
-@bug("B13: to_mjcf converts disk_thickness, armature, kp, max_tension, timestep (and the per-segment "
-     "options' items) with float() without naming the option")
-@pytest.mark.parametrize("option", ["timestep", "kp", "max_tension", "armature", "disk_thickness", "disk_mass"])
-def test_b13_to_mjcf_names_the_option(option):
+@pytest.mark.parametrize("option", ["timestep", "kp", "max_tension", "armature", "disk_thickness", "disk_mass",
+                                    "disk_radius", "bending_stiffness", "damping"])
+@pytest.mark.parametrize("value", ["x", "0.1", None, True, 1j, np.array([1.0]), [1.0, "x"], math.nan, -math.inf,
+                                   2**2000])
+def test_b13_to_mjcf_names_the_option(option, value):
+    """B13 (fixed): every numeric to_mjcf option goes through the shared real-scalar check (per item
+    for the per-segment options): TypeError or ValueError naming the option."""
+    if value is None and option in ("disk_radius", "damping"):
+        return  # None is these options' default
     with pytest.raises((ValueError, TypeError)) as info:
-        tdcr.Robot.uniform(1, 0.2, 0.01).to_mjcf(**{option: "x"})
+        tdcr.Robot.uniform(2, 0.2, 0.01).to_mjcf(**{option: value})
     assert_names(info.value, option)
+
+
+@pytest.mark.parametrize("option", ["timestep", "kp", "max_tension", "armature", "disk_thickness", "disk_mass"])
+def test_b13_to_mjcf_numpy_scalars(option):
+    """numpy scalars and 0-d arrays are accepted and give the same XML as the float."""
+    r = tdcr.Robot.uniform(2, 0.2, 0.01)
+    v = 0.5 if option != "timestep" else 2.0**-10  # exact in float32
+    xml = r.to_mjcf(**{option: v})
+    assert r.to_mjcf(**{option: np.float32(v)}) == xml
+    assert r.to_mjcf(**{option: np.array(v)}) == xml
 
 
 # --- B14: manipulability NaN for a finite Jacobian --------------------------------------------------------

@@ -52,9 +52,13 @@ Units are SI (m, kg, s, N, rad).
 from __future__ import annotations
 
 import math
-from numbers import Integral, Real
+from numbers import Integral
 from typing import Any, List, Sequence, Union
 from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+from ._validate import real_scalar
 
 __all__ = [
     "to_mjcf",
@@ -113,24 +117,21 @@ def _vec(*xs: float) -> str:
 
 
 def _per_segment(name: str, value: Any, m: int, *, allow_zero: bool) -> List[float]:
-    """Broadcasts a scalar or a length-m sequence of non-negative (or positive) reals."""
-    if isinstance(value, (Real,)) and not isinstance(value, bool):
-        values = [float(value)] * m
-    else:
-        try:
-            values = [float(v) for v in value]
-        except TypeError:
-            raise TypeError(
-                f"{name}: expected a real number or a sequence of {m} reals, got "
-                f"{type(value).__name__}"
-            ) from None
-        if len(values) != m:
-            raise ValueError(f"{name}: expected {m} values (one per segment), got {len(values)}")
-    for v in values:
-        if not math.isfinite(v) or v < 0.0 or (v == 0.0 and not allow_zero):
-            bound = "≥ 0" if allow_zero else "> 0"
-            raise ValueError(f"{name}: every value must be finite and {bound}, got {value!r}")
-    return values
+    """Broadcasts a scalar or a length-m sequence of finite non-negative (or positive) reals;
+    each item is checked by :func:`tdcr._validate.real_scalar` (named ``name[i]``)."""
+    bound = {"ge": 0.0} if allow_zero else {"gt": 0.0}
+    if isinstance(value, (str, bytes)) or not (
+            hasattr(value, "__iter__") and not (isinstance(value, np.ndarray) and value.ndim == 0)):
+        return [real_scalar(name, value, **bound)] * m
+    try:
+        items = list(value)
+    except TypeError:
+        raise TypeError(
+            f"{name}: expected a real number or a sequence of {m} reals, got {type(value).__name__}"
+        ) from None
+    if len(items) != m:
+        raise ValueError(f"{name}: expected {m} values (one per segment), got {len(items)}")
+    return [real_scalar(f"{name}[{i}]", v, **bound) for i, v in enumerate(items)]
 
 
 def disk_counts(robot: Any, disks_per_segment: Union[int, Sequence[int], None] = None) -> List[int]:
@@ -213,6 +214,11 @@ def to_mjcf(
         timestep: simulation time step (s) written to ``<option>``.
         integrator: MuJoCo integrator written to ``<option>``.
 
+    Every numeric option is a real number (Python or numpy ints and floats, or 0-d arrays of
+    them), finite and positive (``armature``, ``bending_stiffness`` and ``damping`` may be 0);
+    per-segment options take one such number or a sequence of m. Anything else raises
+    TypeError or ValueError naming the option (``disk_mass[1]: …`` for an item).
+
     Returns:
         The MJCF document as text.
     """
@@ -220,20 +226,19 @@ def to_mjcf(
         raise ValueError(f"actuation: expected one of {_ACTUATIONS}, got {actuation!r}")
     if integrator not in _INTEGRATORS:
         raise ValueError(f"integrator: expected one of {_INTEGRATORS}, got {integrator!r}")
-    if not isinstance(gravity, (bool, int)):
+    if not isinstance(gravity, (bool, np.bool_, int)):
         raise TypeError(f"gravity: expected a bool, got {type(gravity).__name__}")
+    gravity = bool(gravity)
     m = robot.n_segments
     segs = list(robot.segments)
     counts = disk_counts(robot, disks_per_segment)
     ei = _per_segment("bending_stiffness", bending_stiffness, m, allow_zero=True)
     mass = _per_segment("disk_mass", disk_mass, m, allow_zero=False)
-    for name, val in (("disk_thickness", disk_thickness), ("kp", kp), ("max_tension", max_tension),
-                      ("timestep", timestep)):
-        v = float(val)
-        if not math.isfinite(v) or v <= 0.0:
-            raise ValueError(f"{name}: must be finite and > 0, got {val!r}")
-    if not math.isfinite(float(armature)) or float(armature) < 0.0:
-        raise ValueError(f"armature: must be finite and ≥ 0, got {armature!r}")
+    disk_thickness = real_scalar("disk_thickness", disk_thickness, unit="m", gt=0.0)
+    kp = real_scalar("kp", kp, unit="N/m", gt=0.0)
+    max_tension = real_scalar("max_tension", max_tension, unit="N", gt=0.0)
+    timestep = real_scalar("timestep", timestep, unit="s", gt=0.0)
+    armature = real_scalar("armature", armature, unit="kg·m²", ge=0.0)
 
     # holes through segment k: the tendons of segments k…m
     max_hole = [max(s.tendon_radius for s in segs[k:]) for k in range(m)]
