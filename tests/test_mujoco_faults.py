@@ -18,7 +18,8 @@ stiffness under tension (method ``none``), and the iteration (``max_iter=1``) an
   is re-checked independently with a fresh ``MjData`` — the residual, the stiffness (central
   differences on the joint manifold, symmetrised, positive definite) and, for length targets,
   the tendon lengths;
-* option validation (B17, strict xfail: negative ``max_iter`` is accepted).
+* option validation (B17, fixed: ``max_iter`` and ``max_steps`` must be integers ≥ 1; the
+  tolerances and the time limit finite and > 0; all named).
 """
 from __future__ import annotations
 
@@ -31,6 +32,8 @@ import pytest
 import mujoco  # noqa: F401  (a real dependency of these tests)
 import tdcr
 from tdcr.mujoco import MujocoChain, compare, solve_equilibrium
+
+from _fuzz_util import assert_names
 
 SLACK = 0.25  # s, allowed over a time limit for one check interval on a small chain
 
@@ -265,14 +268,43 @@ def test_converged_length_results_reach_their_targets(m):
 # ---------------------------------------------------------------------------------------------
 # Known bugs of the bridge (strict xfail)
 # ---------------------------------------------------------------------------------------------
-@pytest.mark.xfail(strict=True, reason="B17: solve_equilibrium accepts max_iter <= 0 and negative max_steps; "
-                                       "with max_iter=-1 'auto' skips Newton and simulates until the 5 s limit")
-@pytest.mark.parametrize("option", [{"max_iter": -1}, {"max_iter": 0}, {"max_steps": -5}])
+@pytest.mark.parametrize("option", [{"max_iter": -1}, {"max_iter": 0}, {"max_steps": -5}, {"max_steps": 0}])
 def test_b17_iteration_limits_are_validated(option):
+    """B17 (fixed): max_iter and max_steps must be ≥ 1 (max_iter=-1 made 'auto' skip Newton and
+    simulate until the 5 s limit)."""
     chain = MujocoChain(one_segment())
     chain.data.ctrl[:] = [1.0, 0.0, 0.0]
-    with pytest.raises(ValueError, match=next(iter(option))):
+    t0 = time.perf_counter()
+    with pytest.raises(ValueError) as info:
         solve_equilibrium(chain.model, chain.data, **option)
+    assert time.perf_counter() - t0 < SLACK
+    assert_names(info.value, next(iter(option)))
+
+
+@pytest.mark.parametrize("option", ["max_iter", "max_steps"])
+@pytest.mark.parametrize("value", [True, 10.0, "10", None, 1j, np.array([10])])
+def test_b17_iteration_limits_must_be_integers(option, value):
+    chain = MujocoChain(one_segment())
+    with pytest.raises(TypeError) as info:
+        solve_equilibrium(chain.model, chain.data, **{option: value})
+    assert_names(info.value, option)
+
+
+@pytest.mark.parametrize("option", ["rtol", "atol", "time_limit", "eps", "max_step"])
+@pytest.mark.parametrize("value", ["x", None, True, 1j, [1.0], math.nan, math.inf, 0.0, -1.0])
+def test_solver_tolerances_are_validated(option, value):
+    chain = MujocoChain(one_segment())
+    with pytest.raises((TypeError, ValueError)) as info:
+        solve_equilibrium(chain.model, chain.data, **{option: value})
+    assert_names(info.value, option)
+
+
+def test_numpy_integer_limits_are_accepted():
+    chain = MujocoChain(one_segment())
+    chain.data.ctrl[:] = [1.0, 0.0, 0.0]
+    res = solve_equilibrium(chain.model, chain.data, max_iter=np.int64(50), max_steps=np.int32(1000),
+                            time_limit=np.float64(2.0))
+    assert res.converged, res.reason
 
 
 @pytest.mark.xfail(strict=True, reason="B18: compare() raises ValueError('lengths: infeasible … κR ≥ 1') from "

@@ -29,6 +29,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
+from ._validate import boolean, integer, real_array, real_scalar
 from .mjcf import DEFAULT_BENDING_STIFFNESS, _per_segment, disk_counts, to_mjcf
 
 __all__ = [
@@ -226,7 +227,7 @@ class _Solver:
         if jacobian == "auto":
             jacobian = "coloured" if (all_ball and not gravity_on) else "dense"
         if jacobian == "coloured" and not all_ball:
-            raise ValueError("jacobian='coloured' needs a model whose joints are all ball joints "
+            raise ValueError("jacobian: 'coloured' needs a model whose joints are all ball joints "
                              "with consecutive dofs")
         if jacobian not in ("coloured", "dense"):
             raise ValueError(f"jacobian: expected 'auto', 'coloured' or 'dense', got {jacobian!r}")
@@ -658,13 +659,13 @@ def solve_equilibrium(
         model, data: ``mujoco.MjModel`` and ``mujoco.MjData``; ``data.ctrl`` holds the input.
         qpos: initial guess (``model.nq``,); default: the current ``data.qpos``.
         method: ``"auto"``, ``"newton"`` or ``"simulate"``.
-        rtol, atol: acceptance tolerance on ‖f‖∞ (relative, absolute in N·m).
-        max_iter: Newton iterations per Newton phase.
-        max_step: largest change of one joint coordinate per Newton iteration (rad).
-        time_limit: wall-time limit of the whole solve (s).
-        max_steps: step limit of the simulation.
-        tune_simulation: let the simulation use its own stable, damped parameters.
-        eps: finite-difference step (rad).
+        rtol, atol: acceptance tolerance on ‖f‖∞ (relative, absolute in N·m), > 0.
+        max_iter: Newton iterations per Newton phase, an int ≥ 1.
+        max_step: largest change of one joint coordinate per Newton iteration (rad), > 0.
+        time_limit: wall-time limit of the whole solve (s), > 0.
+        max_steps: step limit of the simulation, an int ≥ 1.
+        tune_simulation: let the simulation use its own stable, damped parameters (a bool).
+        eps: finite-difference step (rad), > 0.
         jacobian: ``"auto"``, ``"coloured"`` or ``"dense"``.
 
     Returns:
@@ -674,16 +675,22 @@ def solve_equilibrium(
     mj = import_mujoco()
     if method not in ("auto", "newton", "simulate"):
         raise ValueError(f"method: expected 'auto', 'newton' or 'simulate', got {method!r}")
-    for name, val in (("rtol", rtol), ("atol", atol), ("time_limit", time_limit), ("eps", eps),
-                      ("max_step", max_step)):
-        if not (math.isfinite(val) and val > 0):
-            raise ValueError(f"{name}: must be finite and > 0, got {val!r}")
+    rtol = real_scalar("rtol", rtol, gt=0.0)
+    atol = real_scalar("atol", atol, unit="N·m", gt=0.0)
+    time_limit = real_scalar("time_limit", time_limit, unit="s", gt=0.0)
+    eps = real_scalar("eps", eps, unit="rad", gt=0.0)
+    max_step = real_scalar("max_step", max_step, unit="rad", gt=0.0)
+    max_iter = integer("max_iter", max_iter, ge=1)
+    max_steps = integer("max_steps", max_steps, ge=1)
+    tune_simulation = boolean("tune_simulation", tune_simulation)
     if qpos is None:
         q0 = np.array(data.qpos, dtype=np.float64)
     else:
-        q0 = np.array(qpos, dtype=np.float64).reshape(-1)
+        q0 = real_array("qpos", qpos).reshape(-1)
         if q0.shape != (model.nq,):
             raise ValueError(f"qpos: expected shape ({model.nq},), got {np.shape(qpos)}")
+        if not np.all(np.isfinite(q0)):
+            raise ValueError("qpos: must be finite")
     s = _Solver(mj, model, data, rtol=rtol, atol=atol, eps=eps, time_limit=time_limit,
                 jacobian=jacobian)
 
@@ -1014,11 +1021,13 @@ class MujocoChain:
         mj, model, data = self._mj, self.model, self.data
         nt = model.ntendon
         if (tensions is None) == (lengths is None):
-            raise ValueError("give exactly one of tensions= or lengths=")
+            raise ValueError("tensions, lengths: give exactly one of tensions= or lengths=")
+        warm_start = boolean("warm_start", warm_start)
+        length_tolerance = real_scalar("length_tolerance", length_tolerance, unit="m", gt=0.0)
         if tensions is not None:
             if self.actuation != "tension":
                 raise ValueError("tensions= needs a chain built with actuation='tension'")
-            u = np.asarray(tensions, dtype=np.float64).reshape(-1)
+            u = real_array("tensions", tensions, "N").reshape(-1)
             if u.shape != (nt,):
                 raise ValueError(f"tensions: expected shape ({nt},), got {np.shape(tensions)}")
             lo, hi = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
@@ -1031,7 +1040,7 @@ class MujocoChain:
         else:
             if self.actuation != "length":
                 raise ValueError("lengths= needs a chain built with actuation='length'")
-            u = np.asarray(lengths, dtype=np.float64).reshape(-1)
+            u = real_array("lengths", lengths, "m").reshape(-1)
             if u.shape != (nt,):
                 raise ValueError(f"lengths: expected shape ({nt},), got {np.shape(lengths)}")
             if not np.all(np.isfinite(u)) or np.any(u <= 0.0):
@@ -1083,7 +1092,7 @@ class MujocoChain:
         """
         given = [x is not None for x in (tensions, lengths, q)]
         if sum(given) != 1:
-            raise ValueError("give exactly one of tensions=, lengths= or q=")
+            raise ValueError("tensions, lengths, q: give exactly one of tensions=, lengths= or q=")
         mj, model, data = self._mj, self.model, self.data
         robot = self.robot
         conv = robot.convention
@@ -1091,7 +1100,7 @@ class MujocoChain:
         nt = model.ntendon
         eq: Optional[EquilibriumResult] = None
         if q is not None:
-            qin = np.asarray(q, dtype=np.float64).reshape(-1)
+            qin = real_array("q", q).reshape(-1)
             if qin.shape != (2 * m,):
                 raise ValueError(f"q: expected shape ({2 * m},), got {np.shape(q)}")
             if not np.all(np.isfinite(qin)):
