@@ -12,8 +12,8 @@ stiffness under tension (method ``none``), and the iteration (``max_iter=1``) an
 * length targets tdcr itself finds infeasible (κR ≥ 1, shrunk, stretched, one tendon short):
   not converged, and the reason says so;
 * the wall-time limit: honoured by Newton's method and the simulation on a small chain, and a
-  limit of 1 ns returns at once; the coarse granularity of the check on large chains is a
-  known bug (B16, strict xfail);
+  limit of 1 ns returns at once; on a large chain (6 × 40 disks, tens of ms per step) within
+  2·limit + 0.05 s (B16, fixed: it was checked only every 50 steps and per whole Jacobian);
 * never a false convergence: over seeded random and extreme inputs, every converged result
   is re-checked independently with a fresh ``MjData`` — the residual, the stiffness (central
   differences on the joint manifold, symmetrised, positive definite) and, for length targets,
@@ -202,21 +202,23 @@ def test_a_one_nanosecond_limit_returns_at_once():
     assert not res.converged and "time limit" in res.reason
 
 
-@pytest.mark.xfail(strict=True, reason="B16: the wall-time limit is checked only between 50-step chunks of the "
-                                       "damped simulation and between whole finite-difference Jacobians; on a "
-                                       "6-segment chain of 40 disks each a 0.05 s limit returns after ~1-3 s")
-@pytest.mark.parametrize("method", ["simulate", "newton"])
+@pytest.mark.parametrize("method", ["simulate", "newton", "auto"])
 def test_b16_time_limit_on_a_large_chain(method):
+    """B16 (fixed): the limit was checked only between 50-step chunks of the damped simulation
+    and between whole finite-difference Jacobians (a 0.05 s limit returned after ~1-3 s on this
+    chain); now before every Jacobian column and every step batch sized to the step cost."""
     robot = tdcr.Robot.uniform(6, 0.2, 0.01, disks=40)
     chain = MujocoChain(robot)
     chain.data.ctrl[:] = np.linspace(0, 2, robot.n_tendons)
-    kw = dict(max_iter=10**6, jacobian="dense") if method == "newton" else dict(max_steps=10**9, tune_simulation=False)
+    kw = {"newton": dict(max_iter=10**6, jacobian="dense"), "simulate": dict(max_steps=10**9, tune_simulation=False),
+          "auto": dict(jacobian="dense")}[method]
     limit = 0.02 if method == "newton" else 0.05
     t0 = time.perf_counter()
     res = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q(np.zeros(12)), method=method,
                             time_limit=limit, **kw)
     elapsed = time.perf_counter() - t0
     assert not res.converged
+    assert "time limit" in res.reason, res.reason
     assert elapsed <= 2 * limit + 0.05, f"{elapsed:.3f} s for a {limit} s limit"
 
 

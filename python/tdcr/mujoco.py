@@ -282,8 +282,10 @@ class _Solver:
         now = self._warn_counts()
         return tuple(n for n, a, b in zip(self.warn_names, self.warn0, now) if b > a)
 
-    def check_time(self, what: str) -> None:
-        if time.perf_counter() > self.deadline:
+    def check_time(self, what: str, ahead: float = 0.0) -> None:
+        """Raises _Fail if the deadline has passed, or would pass during the next ``ahead``
+        seconds of work (an estimate of one indivisible unit, e.g. a simulation step)."""
+        if time.perf_counter() + ahead > self.deadline:
             raise _Fail(f"time limit of {self.time_limit:g} s reached during {what}")
 
     def evaluate(self, qpos: np.ndarray) -> None:
@@ -418,6 +420,7 @@ class _Solver:
             nj = m.njnt
             blocks = np.empty((nj, 3, 3))
             for c in range(3):
+                self.check_time("the finite-difference Jacobian")
                 dv = np.zeros(nv)
                 dv[self.dofadr + c] = eps
                 qp = qpos.copy()
@@ -428,14 +431,15 @@ class _Solver:
             return _Jac(blocks=blocks, coupling=coup)
         a = np.empty((nv, nv))
         for c in range(nv):
+            # one column costs one evaluation: check the deadline before each (a clock read is
+            # negligible next to it), so a large chain overshoots the limit by one evaluation
+            self.check_time("the finite-difference Jacobian")
             dv = np.zeros(nv)
             dv[c] = eps
             qp = qpos.copy()
             mj.mj_integratePos(m, qp, dv, 1.0)
             self.evaluate(qp)
             a[:, c] = (self.frozen_force(w0) - f0) / eps
-            if c % 16 == 15:
-                self.check_time("the finite-difference Jacobian")
         if coup is not None:
             jc, dc = coup
             a = a + jc.T @ (dc[:, None] * jc)
@@ -495,6 +499,7 @@ class _Solver:
             alpha = 1.0
             accepted = False
             for _ in range(12):
+                self.check_time("Newton's line search")
                 qt = q.copy()
                 mj.mj_integratePos(m, qt, alpha * dv, 1.0)
                 self.evaluate(qt)
@@ -584,14 +589,27 @@ class _Solver:
             d.qpos[:] = qpos
             d.qvel[:] = 0.0
             d.time = 0.0
+            t_fwd = time.perf_counter()
             mj.mj_forward(m, d)
+            # steps are taken in chunks of up to 50 between checks (warnings, rest, deadline);
+            # the chunk shrinks to what fits in a short window before the deadline at the
+            # measured cost of a step, and no step is started that would end after the
+            # deadline, so a large chain (tens of ms per step) keeps to the time limit instead
+            # of overshooting it by 50 steps
             chunk = 50
+            # s per step: estimated from the mj_forward above (a step is one forward pass and
+            # the integration), then measured on every chunk
+            step_cost = 1.5 * (time.perf_counter() - t_fwd)
             t_prev = 0.0
             vtol = 1e-7
             while self.nsteps < max_steps:
-                self.check_time("the damped simulation")
-                n = min(chunk, max_steps - self.nsteps)
+                self.check_time("the damped simulation", ahead=step_cost)
+                window = min(0.01, 0.25 * self.time_limit, self.deadline - time.perf_counter())
+                n = max(1, min(chunk, int(window / max(step_cost, 1e-9))))
+                n = min(n, max_steps - self.nsteps)
+                t_step = time.perf_counter()
                 mj.mj_step(m, d, n)
+                step_cost = (time.perf_counter() - t_step) / n
                 self.nsteps += n
                 warned = self.new_warnings()
                 if warned:
