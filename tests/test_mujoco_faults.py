@@ -309,15 +309,40 @@ def test_numpy_integer_limits_are_accepted():
     assert res.converged, res.reason
 
 
-@pytest.mark.xfail(strict=True, reason="B18: compare() raises ValueError('lengths: infeasible … κR ≥ 1') from "
-                                       "its continuous-law recovery (_recover_all) when the MuJoCo chain curls "
-                                       "past κR = 1, instead of returning a report; the message names 'lengths' "
-                                       "even for a tension input")
 @pytest.mark.parametrize("case", ["soft_chain_under_tension", "tiny_length_target"])
 def test_b18_compare_raises_from_the_recovery(case):
+    """B18 (fixed): compare() raised ValueError('lengths: infeasible … κR ≥ 1') from its
+    continuous-law recovery when the MuJoCo chain curls past κR = 1 (naming 'lengths' even
+    for a tension input); now a report, not converged, whose reason names the failed law."""
     robot = one_segment()
     if case == "soft_chain_under_tension":
         rep = compare(robot, tensions=[1, 0, 0], bending_stiffness=1e-12)
+        assert "lengths:" not in rep.reason, rep.reason
     else:
         rep = compare(robot, lengths=[1e-300, 0.2, 0.2])
-    assert rep.reason
+        assert "infeasible" in rep.reason, rep.reason
+    assert not rep.converged and rep.reason
+    assert "q_continuous is NaN" in rep.reason and "κ·R" in rep.reason, rep.reason
+    assert np.all(np.isnan(rep.q_continuous))
+    # the disk law (the robot's own, disks=10) still represents the chain: it is compared
+    assert rep.model_law == "disk" and np.all(np.isfinite(rep.q_model)) and math.isfinite(rep.tip_position_error)
+
+
+def test_b18_own_law_failure_is_not_compared():
+    """A robot without disks is modelled by the continuous law: when that law cannot represent
+    the MuJoCo chain the report says so, is not converged, and its tdcr side is NaN."""
+    rep = compare(tdcr.Robot.uniform(1, 0.2, 0.01), tensions=[1, 0, 0], bending_stiffness=1e-12,
+                  disks_per_segment=10)
+    assert not rep.converged and rep.model_law == "continuous"
+    assert "not compared" in rep.reason and "lengths:" not in rep.reason, rep.reason
+    assert np.all(np.isnan(rep.q_model)) and np.all(np.isnan(rep.tdcr_frames))
+    assert math.isnan(rep.tip_position_error) and math.isnan(rep.chain_position_error)
+    assert np.all(np.isfinite(rep.disk_frames)) and np.all(np.isfinite(rep.q_disk))
+
+
+@pytest.mark.parametrize("lengths", [[math.nan, 0.2, 0.2], [0.0, 0.2, 0.2], [-0.1, 0.2, 0.2], [0.2, 0.2],
+                                     [math.inf, 0.2, 0.2]])
+def test_b18_bad_length_input_is_still_refused_up_front(lengths):
+    with pytest.raises(ValueError) as info:
+        compare(one_segment(), lengths=lengths)
+    assert_names(info.value, "lengths")

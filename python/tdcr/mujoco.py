@@ -825,8 +825,9 @@ class ComparisonReport:
         actuation: the MJCF actuation, ``"tension"`` or ``"length"``.
         disks_per_segment: disks per segment of the MuJoCo chain.
         inputs: the tensions (N), base-referenced target lengths (m) or q given.
-        converged: the MuJoCo equilibrium was found (always True in mode ``"q"``).
-        reason: why it converged or not.
+        converged: the MuJoCo equilibrium was found and tdcr's own law (``model_law``)
+            represents it (always True in mode ``"q"``).
+        reason: why it converged or not, and any recovery that failed (see below).
         solve_time: wall time of the equilibrium solve (s), 0 in mode ``"q"``.
         equilibrium: the :class:`EquilibriumResult`, or None in mode ``"q"``.
         disk_frames: MuJoCo disk frames (1 + Σn, 4, 4): base disk, then each disk.
@@ -855,6 +856,13 @@ class ComparisonReport:
             (with its base disk) from their best-fit circle (m).
         tdcr_frames: tdcr ``forward(q_model)`` (m + 1, 4, 4).
         tdcr_backbone: tdcr ``backbone(q_model)`` points (K, 3).
+
+    Recovery failures. The MuJoCo chain can curl beyond what a constant-curvature segment
+    represents (κR ≥ 1 for a tendon, e.g. a very soft chain or an infeasible length target).
+    The recovered configuration of such a law is then NaN and the reason says so; if it is
+    the law of ``q_model`` (modes ``"tensions"`` and ``"lengths"``), ``q_model``,
+    ``tdcr_frames``, ``tdcr_backbone`` and the five errors are NaN too and ``converged`` is
+    False. The report is still returned: no exception is raised for a MuJoCo state.
     """
 
     mode: str
@@ -1111,6 +1119,7 @@ class MujocoChain:
         given = [x is not None for x in (tensions, lengths, q)]
         if sum(given) != 1:
             raise ValueError("tensions, lengths, q: give exactly one of tensions=, lengths= or q=")
+        points_per_segment = integer("points_per_segment", points_per_segment, ge=1)
         mj, model, data = self._mj, self.model, self.data
         robot = self.robot
         conv = robot.convention
@@ -1148,17 +1157,47 @@ class MujocoChain:
                 tens[t] += -float(model.actuator_gear[a, 0]) * f[a]
         meas = self._measure()
         counts = self.disks_per_segment
-        q_cont = _from_physical(self._recover_all(meas["seg_len"], [None] * m), conv)
-        q_disk = _from_physical(self._recover_all(meas["seg_len"], list(counts)), conv)
+        notes: List[str] = []
+
+        def recover(law: Sequence[Optional[int]], field: str, law_name: str) -> np.ndarray:
+            # the MuJoCo chain can curl past what a constant-curvature segment can represent
+            # (κR ≥ 1, e.g. a very soft chain or an infeasible length target): that is a
+            # finding of the comparison, reported in the reason, never an exception (and the
+            # core's message names its own argument, "lengths", which the user did not give)
+            try:
+                return _from_physical(self._recover_all(meas["seg_len"], law), conv)
+            except ValueError as exc:
+                msg = str(exc)
+                msg = msg[len("lengths: "):] if msg.startswith("lengths: ") else msg
+                notes.append(f"{field} is NaN: the MuJoCo chain's tendon lengths map to no "
+                             f"configuration under the {law_name} law ({msg})")
+                return np.full(2 * m, np.nan)
+
+        q_cont = recover([None] * m, "q_continuous", "continuous")
+        q_disk = recover(list(counts), "q_disk", "disk")
         if mode == "q":
             q_model, law = np.asarray(inputs), "input"
         else:
             own = [s.disks for s in self._segs]
-            q_model = _from_physical(self._recover_all(meas["seg_len"], own), conv)
             law = ("disk" if all(x is not None for x in own)
                    else "continuous" if all(x is None for x in own) else "mixed")
+            if own == [None] * m:
+                q_model = q_cont
+            elif own == list(counts):
+                q_model = q_disk
+            else:
+                q_model = recover(own, "q_model", law)
+            if not np.all(np.isfinite(q_model)):
+                converged = False  # tdcr cannot represent this MuJoCo state: no comparison
+                notes.append(f"not compared (not converged): the robot's own {law} law cannot "
+                             f"represent the MuJoCo chain, so q_model, the tdcr frames and "
+                             f"every error are NaN")
+        if notes:
+            reason = "; ".join([reason] + notes)
         frames = meas["frames"]
-        tdcr_frames = np.asarray(robot.forward(q_model), dtype=np.float64)
+        compared = bool(np.all(np.isfinite(q_model)))
+        q_eval = q_model if compared else np.zeros(2 * m)
+        tdcr_frames = np.asarray(robot.forward(q_eval), dtype=np.float64)
         tip_pos = float(np.linalg.norm(tdcr_frames[-1, :3, 3] - frames[-1, :3, 3]))
         tip_rot = _rotation_angle(tdcr_frames[-1, :3, :3], frames[-1, :3, :3])
         # disks against the continuous arc at the same arc length
@@ -1169,19 +1208,23 @@ class MujocoChain:
             s_all.extend(acc + ds * np.arange(1, counts[i] + 1))
             acc += s.length
         total = robot.total_length
-        arc_pts = np.array([np.asarray(robot.frame_at(q_model, min(float(x), total)))[:3, 3]
+        arc_pts = np.array([np.asarray(robot.frame_at(q_eval, min(float(x), total)))[:3, 3]
                             for x in s_all])
         max_disk = float(np.max(np.linalg.norm(arc_pts - frames[:, :3, 3], axis=1)))
-        chain = np.asarray(self._phys.disk_frames(_to_physical(q_model, conv)), dtype=np.float64)
+        chain = np.asarray(self._phys.disk_frames(_to_physical(q_eval, conv)), dtype=np.float64)
         chain_pos = float(np.max(np.linalg.norm(chain[:, :3, 3] - frames[:, :3, 3], axis=1)))
         chain_rot = max(_rotation_angle(a[:3, :3], b[:3, :3]) for a, b in zip(chain, frames))
+        backbone = np.asarray(robot.backbone(q_eval, points_per_segment), dtype=np.float64)
+        if not compared:
+            tdcr_frames = np.full_like(tdcr_frames, np.nan)
+            backbone = np.full_like(backbone, np.nan)
+            tip_pos = tip_rot = max_disk = chain_pos = chain_rot = math.nan
         circ = []
         start = 0
         for i in range(m):
             pts = frames[start:start + counts[i] + 1, :3, 3]
             circ.append(_circle_residual(pts))
             start += counts[i]
-        backbone = np.asarray(robot.backbone(q_model, points_per_segment), dtype=np.float64)
         return ComparisonReport(
             mode=mode, convention=conv, actuation=self.actuation,
             disks_per_segment=tuple(counts), inputs=_readonly(inputs),
@@ -1282,6 +1325,7 @@ def plot_comparison(report: ComparisonReport, ax: Any = None, *, show_disks: boo
         (artists["tip"],) = ax.plot([tip[0], pts[-1, 0]], [tip[1], pts[-1, 1]],
                                     [tip[2], pts[-1, 2]], "k*", ms=8)
         allp = np.vstack([bb, pts])
+        allp = allp[np.all(np.isfinite(allp), axis=1)]  # (NaN tdcr side: not compared)
         lo, hi = allp.min(axis=0), allp.max(axis=0)
         c, r = 0.5 * (lo + hi), 0.5 * max(float(np.max(hi - lo)), 1e-6)
         ax.set_xlim(c[0] - r, c[0] + r)
