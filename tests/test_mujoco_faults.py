@@ -6,8 +6,8 @@ stiffness under tension (method ``none``), and the iteration (``max_iter=1``) an
 (``max_steps=10``) limits. Added here:
 
 * unstable actuation through the *simulation* path and the ``auto`` fallback, and under
-  gravity; NaN controls written into ``data.ctrl`` directly (±inf and out-of-range controls
-  are clamped silently: known bug B19, strict xfail);
+  gravity; NaN, ±inf and out-of-ctrlrange controls written into ``data.ctrl`` directly (not
+  solved, the reason names the control; B19, fixed: MuJoCo clamped them silently);
 * zero stiffness for length actuation, for one segment of two, and through every method;
 * length targets tdcr itself finds infeasible (κR ≥ 1, shrunk, stretched, one tendon short):
   not converged, and the reason says so;
@@ -114,16 +114,44 @@ def test_nan_control_is_not_converged():
     assert "mjWARN_BADCTRL" in res.warnings and "mjWARN_BADCTRL" in res.reason
 
 
-@pytest.mark.xfail(strict=True, reason="B19: solve_equilibrium does not check data.ctrl: ±inf (and any value "
-                                       "outside ctrlrange) is clamped by MuJoCo without a warning, so ctrl = -inf "
-                                       "'converges' at 0 N and +inf is reported as buckling under 1000 N; the "
-                                       "reason never mentions the control")
-@pytest.mark.parametrize("value", [math.inf, -math.inf, -5.0])
+@pytest.mark.parametrize("value", [math.inf, -math.inf, -5.0, 1000.5, 1e300])
 def test_b19_out_of_range_controls_are_reported(value):
+    """B19 (fixed): ±inf and out-of-ctrlrange controls were clamped by MuJoCo silently (ctrl = -inf
+    'converged' at 0 N); now they are not solved: not converged, method 'none', the reason names
+    the control and what MuJoCo would have done with it."""
     chain = MujocoChain(one_segment())
     chain.data.ctrl[:] = [value, 0.0, 0.0]
     res = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q([1.0, 0.0]), time_limit=2.0)
-    assert not res.converged and "ctrl" in res.reason, res.reason
+    assert not res.converged and res.method == "none", res.reason
+    assert "ctrl[0] (actuator_1_1)" in res.reason, res.reason
+    assert ("clamp" in res.reason) or ("mjWARN_BADCTRL" in res.reason), res.reason
+    assert np.array_equal(chain.data.ctrl, [value, 0.0, 0.0])  # the input is left as it was
+
+
+def test_b19_controls_at_the_ends_of_ctrlrange_are_solved():
+    chain = MujocoChain(one_segment())
+    chain.data.ctrl[:] = [0.0, 0.0, 0.0]
+    assert solve_equilibrium(chain.model, chain.data).converged
+    chain.data.ctrl[:] = [1000.0, 0.0, 0.0]  # the largest pull: solved (it buckles)
+    res = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q([1.0, 0.0]), time_limit=2.0)
+    assert res.method != "none" and "ctrl" not in res.reason
+
+
+def test_b19_unlimited_servo_targets_are_not_range_checked():
+    """Length servos are not ctrllimited: any finite target (up to mjMAXVAL) is solved."""
+    robot = one_segment()
+    chain = MujocoChain(robot, actuation="length")
+    chain.data.ctrl[:] = robot.tendon_lengths([3.0, 0.4], "base")
+    res = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q([3.0, 0.4]), time_limit=3.0)
+    assert res.method != "none" and res.converged, res.reason
+
+
+def test_b19_clamping_disabled_skips_the_range_check():
+    chain = MujocoChain(one_segment())
+    chain.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CLAMPCTRL)
+    chain.data.ctrl[:] = [-0.5, 0.0, 0.0]  # a push MuJoCo applies as given
+    res = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q([0.0, 0.0]), time_limit=2.0)
+    assert res.method != "none", res.reason
 
 
 # ---------------------------------------------------------------------------------------------

@@ -632,6 +632,40 @@ class _Solver:
             m.opt.integrator = saved[3]
 
 
+def _control_problem(mj: Any, model: Any, data: Any) -> Optional[str]:
+    """Why ``data.ctrl`` is not a usable input, naming the first bad control, or None.
+
+    Refused: NaN, ±inf and |ctrl| > mjMAXVAL (MuJoCo raises mjWARN_BADCTRL and ignores the
+    controls, or clamps ±inf of a limited actuator silently), and, unless the model disables
+    clamping (``mjDSBL_CLAMPCTRL``), a control outside the ``ctrlrange`` of a ``ctrllimited``
+    actuator, which MuJoCo clamps without a warning (ctrl = −5 N on a pull-only motor would
+    "converge" at 0 N)."""
+    u = np.asarray(data.ctrl, dtype=np.float64)
+    if not len(u):
+        return None
+    maxval = float(getattr(mj, "mjMAXVAL", 1e10))
+
+    def label(i: int) -> str:
+        name = mj.mj_id2name(model, mj.mjtObj.mjOBJ_ACTUATOR, i)
+        return f"ctrl[{i}]" + (f" ({name})" if name else "")
+
+    bad = np.nonzero(~np.isfinite(u) | (np.abs(np.nan_to_num(u, nan=0.0, posinf=np.inf)) > maxval))[0]
+    if len(bad):
+        i = int(bad[0])
+        return (f"{label(i)} = {float(u[i])!r} is not a usable control (NaN, ±inf or beyond MuJoCo's "
+                f"mjMAXVAL = {maxval:g}, which MuJoCo clamps or rejects with mjWARN_BADCTRL)")
+    if int(model.opt.disableflags) & int(mj.mjtDisableBit.mjDSBL_CLAMPCTRL):
+        return None
+    limited = np.asarray(model.actuator_ctrllimited, dtype=bool)
+    lo, hi = np.asarray(model.actuator_ctrlrange, dtype=np.float64).T
+    out = limited & ((u < lo) | (u > hi))
+    if np.any(out):
+        i = int(np.nonzero(out)[0][0])
+        return (f"{label(i)} = {u[i]:g} is outside its ctrlrange [{lo[i]:g}, {hi[i]:g}]: MuJoCo "
+                f"would clamp it to {min(max(u[i], lo[i]), hi[i]):g} silently and solve another input")
+    return None
+
+
 def solve_equilibrium(
     model: Any,
     data: Any,
@@ -671,7 +705,14 @@ def solve_equilibrium(
     ``qpos0`` with ``qvel = 0`` when a simulation becomes unstable; that state looks at rest and
     is detected and rejected (the solve clears the ``data.warning`` counters when it starts, so
     that every warning it reports is its own). Iteration, step and wall-time limits bound the
-    solve.
+    solve; the wall time is checked before every finite-difference column and every batch of
+    simulation steps, so it is exceeded by about one ``mj_forward`` and one step at most.
+
+    Controls are checked first. A NaN, ±inf or |ctrl| > ``mujoco.mjMAXVAL`` in ``data.ctrl``,
+    or a control outside the ``ctrlrange`` of a ``ctrllimited`` actuator (which MuJoCo would
+    clamp silently, so the equilibrium would be that of another input; not checked when the
+    model sets ``mjDSBL_CLAMPCTRL``) is not solved: the result is not converged, ``method`` is
+    ``"none"`` and the reason names the control (``"ctrl[0] (actuator_1_1) = -inf …"``).
 
     Args:
         model, data: ``mujoco.MjModel`` and ``mujoco.MjData``; ``data.ctrl`` holds the input.
@@ -724,6 +765,8 @@ def solve_equilibrium(
         warned = s.new_warnings()
         if ok and warned:
             ok, reason = False, f"MuJoCo raised {', '.join(warned)}: {reason}"
+        elif warned and not all(w in reason for w in warned):
+            reason = f"{reason} (MuJoCo raised {', '.join(w for w in warned if w not in reason)})"
         if ok and not r <= tol:
             ok, reason = False, f"residual ‖f‖∞ = {r:.3e} N·m above {tol:.3e}"
         return EquilibriumResult(
@@ -733,6 +776,11 @@ def solve_equilibrium(
             solve_time=time.perf_counter() - s.t0, qpos=_readonly(q),
         )
 
+    # the input first: a control MuJoCo would reject or clamp is not the input asked for
+    bad_ctrl = _control_problem(mj, model, data)
+    if bad_ctrl is not None:
+        data.qpos[:] = q0
+        return result(False, f"{bad_ctrl}: no equilibrium solved", "none", q0, math.nan)
     # a chain without stiffness has no isolated static equilibrium: say so up front
     if model.njnt and np.any(np.asarray(model.jnt_stiffness) <= 0.0):
         data.qpos[:] = q0
