@@ -296,7 +296,7 @@ def test_converged_length_results_reach_their_targets(m):
 
 
 # ---------------------------------------------------------------------------------------------
-# Known bugs of the bridge (strict xfail)
+# Bugs of the bridge found by this suite (B17, B18; fixed, now regression tests)
 # ---------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("option", [{"max_iter": -1}, {"max_iter": 0}, {"max_steps": -5}, {"max_steps": 0}])
 def test_b17_iteration_limits_are_validated(option):
