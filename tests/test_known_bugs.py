@@ -219,13 +219,28 @@ def test_b12_plan_dcm_names_q_instead_of_q0():
 
 
 # --- B13: to_mjcf scalar options ----------------------------------------------------------------------------
-@bug("B13: to_mjcf converts disk_thickness, armature, kp, max_tension, timestep (and the per-segment "
-     "options' items) with float() without naming the option")
-@pytest.mark.parametrize("option", ["timestep", "kp", "max_tension", "armature", "disk_thickness", "disk_mass"])
-def test_b13_to_mjcf_names_the_option(option):
+@pytest.mark.parametrize("option", ["timestep", "kp", "max_tension", "armature", "disk_thickness", "disk_mass",
+                                    "disk_radius", "bending_stiffness", "damping"])
+@pytest.mark.parametrize("value", ["x", "0.1", None, True, 1j, np.array([1.0]), [1.0, "x"], math.nan, -math.inf,
+                                   2**2000])
+def test_b13_to_mjcf_names_the_option(option, value):
+    """B13 (fixed): every numeric to_mjcf option goes through the shared real-scalar check (per item
+    for the per-segment options): TypeError or ValueError naming the option."""
+    if value is None and option in ("disk_radius", "damping"):
+        return  # None is these options' default
     with pytest.raises((ValueError, TypeError)) as info:
-        tdcr.Robot.uniform(1, 0.2, 0.01).to_mjcf(**{option: "x"})
+        tdcr.Robot.uniform(2, 0.2, 0.01).to_mjcf(**{option: value})
     assert_names(info.value, option)
+
+
+@pytest.mark.parametrize("option", ["timestep", "kp", "max_tension", "armature", "disk_thickness", "disk_mass"])
+def test_b13_to_mjcf_numpy_scalars(option):
+    """numpy scalars and 0-d arrays are accepted and give the same XML as the float."""
+    r = tdcr.Robot.uniform(2, 0.2, 0.01)
+    v = 0.5 if option != "timestep" else 2.0**-10  # exact in float32
+    xml = r.to_mjcf(**{option: v})
+    assert r.to_mjcf(**{option: np.float32(v)}) == xml
+    assert r.to_mjcf(**{option: np.array(v)}) == xml
 
 
 # --- B14: manipulability NaN for a finite Jacobian --------------------------------------------------------
@@ -264,36 +279,66 @@ def test_b6_residual_workspace_seed_none():
 
 
 @pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
-@bug("B10 (residual): plan_dcm converts gain, damping, margin, influence, repulsion_speed and alpha_max with "
-     "float(): None, strings, complex and lists raise numpy/float()'s message without the option's name")
-@pytest.mark.parametrize("option", ["gain", "damping", "margin", "influence", "repulsion_speed", "alpha_max"])
-@pytest.mark.parametrize("value", [None, "x", 1j, [1.0]])
+@pytest.mark.parametrize("option", ["dt", "gain", "damping", "margin", "influence", "repulsion_speed", "alpha_max"])
+@pytest.mark.parametrize("value", [None, "x", "0.1", 1j, [1.0], np.array([1.0]), True, np.bool_(False),
+                                   math.nan, math.inf, -math.inf, 2**2000])
 def test_b10_residual_plan_dcm_float_options(option, value):
+    """B10 (residual, fixed): plan_dcm's scalar options go through one real-scalar check: a
+    TypeError naming the option for non-numbers (bools, strings, complex, sequences and arrays),
+    a ValueError naming it for NaN, ±inf and ints beyond the float range."""
     path = np.tile(ROBOT.forward(Q)[-1, :3, 3], (3, 1))
-    with pytest.raises((ValueError, TypeError)) as info:
-        tdcr.plan_dcm(ROBOT, Q, path, dt=0.01, **{option: value})
+    kw = {"dt": 0.01, option: value}
+    expected = ValueError if isinstance(value, (float, int)) and not isinstance(value, bool) else TypeError
+    with pytest.raises(expected) as info:
+        tdcr.plan_dcm(ROBOT, Q, path, **kw)
     assert_names(info.value, option)
 
 
 @pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
-@bug("B10 (residual): plan_dcm takes bool(hold_orientation): the string 'no' holds the orientation")
-@pytest.mark.parametrize("value", ["no", "False", 2, None])
-def test_b10_residual_hold_orientation_must_be_bool(value):
+@pytest.mark.parametrize("value", [np.float64(0.02), np.int64(1), np.array(0.05), 3])
+def test_b10_residual_plan_dcm_numpy_scalars_accepted(value):
+    """numpy scalars and 0-d arrays are real numbers: accepted, with the float's result."""
     path = np.tile(ROBOT.forward(Q)[-1, :3, 3], (3, 1))
-    with pytest.raises((ValueError, TypeError)) as info:
+    a = tdcr.plan_dcm(ROBOT, Q, path, dt=0.01, gain=value)
+    b = tdcr.plan_dcm(ROBOT, Q, path, dt=0.01, gain=float(value))
+    assert np.array_equal(a.q, b.q)
+
+
+@pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
+def test_b10_residual_influence_must_exceed_margin():
+    path = np.tile(ROBOT.forward(Q)[-1, :3, 3], (3, 1))
+    with pytest.raises(ValueError) as info:
+        tdcr.plan_dcm(ROBOT, Q, path, dt=0.01, margin=0.5)
+    assert_names(info.value, "margin")
+    assert_names(info.value, "influence")
+
+
+@pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
+@pytest.mark.parametrize("value", ["no", "False", 2, 0, None, np.array([True])])
+def test_b10_residual_hold_orientation_must_be_bool(value):
+    """B10 (residual, fixed): hold_orientation is a bool, not a truth test ("no" held the
+    orientation)."""
+    path = np.tile(ROBOT.forward(Q)[-1, :3, 3], (3, 1))
+    with pytest.raises(TypeError) as info:
         tdcr.plan_dcm(ROBOT, Q, path, dt=0.01, hold_orientation=value)
     assert_names(info.value, "hold_orientation")
 
 
-@bug("B11 (residual): a ragged list for an obstacle vector raises numpy's 'inhomogeneous shape' ValueError "
-     "without the argument's name")
+@pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
+def test_b10_residual_hold_orientation_numpy_bool():
+    path = np.tile(ROBOT.forward(Q)[-1, :3, 3], (3, 1))
+    plan = tdcr.plan_dcm(ROBOT, Q, path, dt=0.01, hold_orientation=np.bool_(True))
+    assert plan.hold_orientation is True and np.all(np.isfinite(plan.tip_orientation_error))
+
+
 @pytest.mark.parametrize("case", ["sphere_center", "box_rotation"])
 def test_b11_residual_ragged_vectors(case):
+    """B11 (residual, fixed): a ragged list for an obstacle vector is a ValueError naming it."""
     make, name = {
         "sphere_center": (lambda: tdcr.Sphere([[1, 1, 1], [1, 1, 1, 1]], 0.1), "center"),
         "box_rotation": (lambda: tdcr.Box([0, 0, 0], [1, 1, 1], [[1, 0, 0], [0, 1]]), "rotation"),
     }[case]
-    with pytest.raises((ValueError, TypeError)) as info:
+    with pytest.raises(ValueError) as info:
         make()
     assert_names(info.value, name)
 

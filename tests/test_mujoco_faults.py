@@ -6,19 +6,20 @@ stiffness under tension (method ``none``), and the iteration (``max_iter=1``) an
 (``max_steps=10``) limits. Added here:
 
 * unstable actuation through the *simulation* path and the ``auto`` fallback, and under
-  gravity; NaN controls written into ``data.ctrl`` directly (±inf and out-of-range controls
-  are clamped silently: known bug B19, strict xfail);
+  gravity; NaN, ±inf and out-of-ctrlrange controls written into ``data.ctrl`` directly (not
+  solved, the reason names the control; B19, fixed: MuJoCo clamped them silently);
 * zero stiffness for length actuation, for one segment of two, and through every method;
 * length targets tdcr itself finds infeasible (κR ≥ 1, shrunk, stretched, one tendon short):
   not converged, and the reason says so;
 * the wall-time limit: honoured by Newton's method and the simulation on a small chain, and a
-  limit of 1 ns returns at once; the coarse granularity of the check on large chains is a
-  known bug (B16, strict xfail);
+  limit of 1 ns returns at once; on a large chain (6 × 40 disks, tens of ms per step) within
+  2·limit + 0.05 s (B16, fixed: it was checked only every 50 steps and per whole Jacobian);
 * never a false convergence: over seeded random and extreme inputs, every converged result
   is re-checked independently with a fresh ``MjData`` — the residual, the stiffness (central
   differences on the joint manifold, symmetrised, positive definite) and, for length targets,
   the tendon lengths;
-* option validation (B17, strict xfail: negative ``max_iter`` is accepted).
+* option validation (B17, fixed: ``max_iter`` and ``max_steps`` must be integers ≥ 1; the
+  tolerances and the time limit finite and > 0; all named).
 """
 from __future__ import annotations
 
@@ -31,6 +32,8 @@ import pytest
 import mujoco  # noqa: F401  (a real dependency of these tests)
 import tdcr
 from tdcr.mujoco import MujocoChain, compare, solve_equilibrium
+
+from _fuzz_util import assert_names
 
 SLACK = 0.25  # s, allowed over a time limit for one check interval on a small chain
 
@@ -111,16 +114,44 @@ def test_nan_control_is_not_converged():
     assert "mjWARN_BADCTRL" in res.warnings and "mjWARN_BADCTRL" in res.reason
 
 
-@pytest.mark.xfail(strict=True, reason="B19: solve_equilibrium does not check data.ctrl: ±inf (and any value "
-                                       "outside ctrlrange) is clamped by MuJoCo without a warning, so ctrl = -inf "
-                                       "'converges' at 0 N and +inf is reported as buckling under 1000 N; the "
-                                       "reason never mentions the control")
-@pytest.mark.parametrize("value", [math.inf, -math.inf, -5.0])
+@pytest.mark.parametrize("value", [math.inf, -math.inf, -5.0, 1000.5, 1e300])
 def test_b19_out_of_range_controls_are_reported(value):
+    """B19 (fixed): ±inf and out-of-ctrlrange controls were clamped by MuJoCo silently (ctrl = -inf
+    'converged' at 0 N); now they are not solved: not converged, method 'none', the reason names
+    the control and what MuJoCo would have done with it."""
     chain = MujocoChain(one_segment())
     chain.data.ctrl[:] = [value, 0.0, 0.0]
     res = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q([1.0, 0.0]), time_limit=2.0)
-    assert not res.converged and "ctrl" in res.reason, res.reason
+    assert not res.converged and res.method == "none", res.reason
+    assert "ctrl[0] (actuator_1_1)" in res.reason, res.reason
+    assert ("clamp" in res.reason) or ("mjWARN_BADCTRL" in res.reason), res.reason
+    assert np.array_equal(chain.data.ctrl, [value, 0.0, 0.0])  # the input is left as it was
+
+
+def test_b19_controls_at_the_ends_of_ctrlrange_are_solved():
+    chain = MujocoChain(one_segment())
+    chain.data.ctrl[:] = [0.0, 0.0, 0.0]
+    assert solve_equilibrium(chain.model, chain.data).converged
+    chain.data.ctrl[:] = [1000.0, 0.0, 0.0]  # the largest pull: solved (it buckles)
+    res = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q([1.0, 0.0]), time_limit=2.0)
+    assert res.method != "none" and "ctrl" not in res.reason
+
+
+def test_b19_unlimited_servo_targets_are_not_range_checked():
+    """Length servos are not ctrllimited: any finite target (up to mjMAXVAL) is solved."""
+    robot = one_segment()
+    chain = MujocoChain(robot, actuation="length")
+    chain.data.ctrl[:] = robot.tendon_lengths([3.0, 0.4], "base")
+    res = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q([3.0, 0.4]), time_limit=3.0)
+    assert res.method != "none" and res.converged, res.reason
+
+
+def test_b19_clamping_disabled_skips_the_range_check():
+    chain = MujocoChain(one_segment())
+    chain.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CLAMPCTRL)
+    chain.data.ctrl[:] = [-0.5, 0.0, 0.0]  # a push MuJoCo applies as given
+    res = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q([0.0, 0.0]), time_limit=2.0)
+    assert res.method != "none", res.reason
 
 
 # ---------------------------------------------------------------------------------------------
@@ -199,21 +230,23 @@ def test_a_one_nanosecond_limit_returns_at_once():
     assert not res.converged and "time limit" in res.reason
 
 
-@pytest.mark.xfail(strict=True, reason="B16: the wall-time limit is checked only between 50-step chunks of the "
-                                       "damped simulation and between whole finite-difference Jacobians; on a "
-                                       "6-segment chain of 40 disks each a 0.05 s limit returns after ~1-3 s")
-@pytest.mark.parametrize("method", ["simulate", "newton"])
+@pytest.mark.parametrize("method", ["simulate", "newton", "auto"])
 def test_b16_time_limit_on_a_large_chain(method):
+    """B16 (fixed): the limit was checked only between 50-step chunks of the damped simulation
+    and between whole finite-difference Jacobians (a 0.05 s limit returned after ~1-3 s on this
+    chain); now before every Jacobian column and every step batch sized to the step cost."""
     robot = tdcr.Robot.uniform(6, 0.2, 0.01, disks=40)
     chain = MujocoChain(robot)
     chain.data.ctrl[:] = np.linspace(0, 2, robot.n_tendons)
-    kw = dict(max_iter=10**6, jacobian="dense") if method == "newton" else dict(max_steps=10**9, tune_simulation=False)
+    kw = {"newton": dict(max_iter=10**6, jacobian="dense"), "simulate": dict(max_steps=10**9, tune_simulation=False),
+          "auto": dict(jacobian="dense")}[method]
     limit = 0.02 if method == "newton" else 0.05
     t0 = time.perf_counter()
     res = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q(np.zeros(12)), method=method,
                             time_limit=limit, **kw)
     elapsed = time.perf_counter() - t0
     assert not res.converged
+    assert "time limit" in res.reason, res.reason
     assert elapsed <= 2 * limit + 0.05, f"{elapsed:.3f} s for a {limit} s limit"
 
 
@@ -263,27 +296,81 @@ def test_converged_length_results_reach_their_targets(m):
 
 
 # ---------------------------------------------------------------------------------------------
-# Known bugs of the bridge (strict xfail)
+# Bugs of the bridge found by this suite (B17, B18; fixed, now regression tests)
 # ---------------------------------------------------------------------------------------------
-@pytest.mark.xfail(strict=True, reason="B17: solve_equilibrium accepts max_iter <= 0 and negative max_steps; "
-                                       "with max_iter=-1 'auto' skips Newton and simulates until the 5 s limit")
-@pytest.mark.parametrize("option", [{"max_iter": -1}, {"max_iter": 0}, {"max_steps": -5}])
+@pytest.mark.parametrize("option", [{"max_iter": -1}, {"max_iter": 0}, {"max_steps": -5}, {"max_steps": 0}])
 def test_b17_iteration_limits_are_validated(option):
+    """B17 (fixed): max_iter and max_steps must be ≥ 1 (max_iter=-1 made 'auto' skip Newton and
+    simulate until the 5 s limit)."""
     chain = MujocoChain(one_segment())
     chain.data.ctrl[:] = [1.0, 0.0, 0.0]
-    with pytest.raises(ValueError, match=next(iter(option))):
+    t0 = time.perf_counter()
+    with pytest.raises(ValueError) as info:
         solve_equilibrium(chain.model, chain.data, **option)
+    assert time.perf_counter() - t0 < SLACK
+    assert_names(info.value, next(iter(option)))
 
 
-@pytest.mark.xfail(strict=True, reason="B18: compare() raises ValueError('lengths: infeasible … κR ≥ 1') from "
-                                       "its continuous-law recovery (_recover_all) when the MuJoCo chain curls "
-                                       "past κR = 1, instead of returning a report; the message names 'lengths' "
-                                       "even for a tension input")
+@pytest.mark.parametrize("option", ["max_iter", "max_steps"])
+@pytest.mark.parametrize("value", [True, 10.0, "10", None, 1j, np.array([10])])
+def test_b17_iteration_limits_must_be_integers(option, value):
+    chain = MujocoChain(one_segment())
+    with pytest.raises(TypeError) as info:
+        solve_equilibrium(chain.model, chain.data, **{option: value})
+    assert_names(info.value, option)
+
+
+@pytest.mark.parametrize("option", ["rtol", "atol", "time_limit", "eps", "max_step"])
+@pytest.mark.parametrize("value", ["x", None, True, 1j, [1.0], math.nan, math.inf, 0.0, -1.0])
+def test_solver_tolerances_are_validated(option, value):
+    chain = MujocoChain(one_segment())
+    with pytest.raises((TypeError, ValueError)) as info:
+        solve_equilibrium(chain.model, chain.data, **{option: value})
+    assert_names(info.value, option)
+
+
+def test_numpy_integer_limits_are_accepted():
+    chain = MujocoChain(one_segment())
+    chain.data.ctrl[:] = [1.0, 0.0, 0.0]
+    res = solve_equilibrium(chain.model, chain.data, max_iter=np.int64(50), max_steps=np.int32(1000),
+                            time_limit=np.float64(2.0))
+    assert res.converged, res.reason
+
+
 @pytest.mark.parametrize("case", ["soft_chain_under_tension", "tiny_length_target"])
 def test_b18_compare_raises_from_the_recovery(case):
+    """B18 (fixed): compare() raised ValueError('lengths: infeasible … κR ≥ 1') from its
+    continuous-law recovery when the MuJoCo chain curls past κR = 1 (naming 'lengths' even
+    for a tension input); now a report, not converged, whose reason names the failed law."""
     robot = one_segment()
     if case == "soft_chain_under_tension":
         rep = compare(robot, tensions=[1, 0, 0], bending_stiffness=1e-12)
+        assert "lengths:" not in rep.reason, rep.reason
     else:
         rep = compare(robot, lengths=[1e-300, 0.2, 0.2])
-    assert rep.reason
+        assert "infeasible" in rep.reason, rep.reason
+    assert not rep.converged and rep.reason
+    assert "q_continuous is NaN" in rep.reason and "κ·R" in rep.reason, rep.reason
+    assert np.all(np.isnan(rep.q_continuous))
+    # the disk law (the robot's own, disks=10) still represents the chain: it is compared
+    assert rep.model_law == "disk" and np.all(np.isfinite(rep.q_model)) and math.isfinite(rep.tip_position_error)
+
+
+def test_b18_own_law_failure_is_not_compared():
+    """A robot without disks is modelled by the continuous law: when that law cannot represent
+    the MuJoCo chain the report says so, is not converged, and its tdcr side is NaN."""
+    rep = compare(tdcr.Robot.uniform(1, 0.2, 0.01), tensions=[1, 0, 0], bending_stiffness=1e-12,
+                  disks_per_segment=10)
+    assert not rep.converged and rep.model_law == "continuous"
+    assert "not compared" in rep.reason and "lengths:" not in rep.reason, rep.reason
+    assert np.all(np.isnan(rep.q_model)) and np.all(np.isnan(rep.tdcr_frames))
+    assert math.isnan(rep.tip_position_error) and math.isnan(rep.chain_position_error)
+    assert np.all(np.isfinite(rep.disk_frames)) and np.all(np.isfinite(rep.q_disk))
+
+
+@pytest.mark.parametrize("lengths", [[math.nan, 0.2, 0.2], [0.0, 0.2, 0.2], [-0.1, 0.2, 0.2], [0.2, 0.2],
+                                     [math.inf, 0.2, 0.2]])
+def test_b18_bad_length_input_is_still_refused_up_front(lengths):
+    with pytest.raises(ValueError) as info:
+        compare(one_segment(), lengths=lengths)
+    assert_names(info.value, "lengths")

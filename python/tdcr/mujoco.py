@@ -29,6 +29,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
+from ._validate import boolean, integer, real_array, real_scalar
 from .mjcf import DEFAULT_BENDING_STIFFNESS, _per_segment, disk_counts, to_mjcf
 
 __all__ = [
@@ -226,7 +227,7 @@ class _Solver:
         if jacobian == "auto":
             jacobian = "coloured" if (all_ball and not gravity_on) else "dense"
         if jacobian == "coloured" and not all_ball:
-            raise ValueError("jacobian='coloured' needs a model whose joints are all ball joints "
+            raise ValueError("jacobian: 'coloured' needs a model whose joints are all ball joints "
                              "with consecutive dofs")
         if jacobian not in ("coloured", "dense"):
             raise ValueError(f"jacobian: expected 'auto', 'coloured' or 'dense', got {jacobian!r}")
@@ -281,8 +282,10 @@ class _Solver:
         now = self._warn_counts()
         return tuple(n for n, a, b in zip(self.warn_names, self.warn0, now) if b > a)
 
-    def check_time(self, what: str) -> None:
-        if time.perf_counter() > self.deadline:
+    def check_time(self, what: str, ahead: float = 0.0) -> None:
+        """Raises _Fail if the deadline has passed, or would pass during the next ``ahead``
+        seconds of work (an estimate of one indivisible unit, e.g. a simulation step)."""
+        if time.perf_counter() + ahead > self.deadline:
             raise _Fail(f"time limit of {self.time_limit:g} s reached during {what}")
 
     def evaluate(self, qpos: np.ndarray) -> None:
@@ -417,6 +420,7 @@ class _Solver:
             nj = m.njnt
             blocks = np.empty((nj, 3, 3))
             for c in range(3):
+                self.check_time("the finite-difference Jacobian")
                 dv = np.zeros(nv)
                 dv[self.dofadr + c] = eps
                 qp = qpos.copy()
@@ -427,14 +431,15 @@ class _Solver:
             return _Jac(blocks=blocks, coupling=coup)
         a = np.empty((nv, nv))
         for c in range(nv):
+            # one column costs one evaluation: check the deadline before each (a clock read is
+            # negligible next to it), so a large chain overshoots the limit by one evaluation
+            self.check_time("the finite-difference Jacobian")
             dv = np.zeros(nv)
             dv[c] = eps
             qp = qpos.copy()
             mj.mj_integratePos(m, qp, dv, 1.0)
             self.evaluate(qp)
             a[:, c] = (self.frozen_force(w0) - f0) / eps
-            if c % 16 == 15:
-                self.check_time("the finite-difference Jacobian")
         if coup is not None:
             jc, dc = coup
             a = a + jc.T @ (dc[:, None] * jc)
@@ -494,6 +499,7 @@ class _Solver:
             alpha = 1.0
             accepted = False
             for _ in range(12):
+                self.check_time("Newton's line search")
                 qt = q.copy()
                 mj.mj_integratePos(m, qt, alpha * dv, 1.0)
                 self.evaluate(qt)
@@ -583,14 +589,27 @@ class _Solver:
             d.qpos[:] = qpos
             d.qvel[:] = 0.0
             d.time = 0.0
+            t_fwd = time.perf_counter()
             mj.mj_forward(m, d)
+            # steps are taken in chunks of up to 50 between checks (warnings, rest, deadline);
+            # the chunk shrinks to what fits in a short window before the deadline at the
+            # measured cost of a step, and no step is started that would end after the
+            # deadline, so a large chain (tens of ms per step) keeps to the time limit instead
+            # of overshooting it by 50 steps
             chunk = 50
+            # s per step: estimated from the mj_forward above (a step is one forward pass and
+            # the integration), then measured on every chunk
+            step_cost = 1.5 * (time.perf_counter() - t_fwd)
             t_prev = 0.0
             vtol = 1e-7
             while self.nsteps < max_steps:
-                self.check_time("the damped simulation")
-                n = min(chunk, max_steps - self.nsteps)
+                self.check_time("the damped simulation", ahead=step_cost)
+                window = min(0.01, 0.25 * self.time_limit, self.deadline - time.perf_counter())
+                n = max(1, min(chunk, int(window / max(step_cost, 1e-9))))
+                n = min(n, max_steps - self.nsteps)
+                t_step = time.perf_counter()
                 mj.mj_step(m, d, n)
+                step_cost = (time.perf_counter() - t_step) / n
                 self.nsteps += n
                 warned = self.new_warnings()
                 if warned:
@@ -611,6 +630,40 @@ class _Solver:
             m.dof_armature[:] = saved[1]
             m.opt.timestep = saved[2]
             m.opt.integrator = saved[3]
+
+
+def _control_problem(mj: Any, model: Any, data: Any) -> Optional[str]:
+    """Why ``data.ctrl`` is not a usable input, naming the first bad control, or None.
+
+    Refused: NaN, ±inf and |ctrl| > mjMAXVAL (MuJoCo raises mjWARN_BADCTRL and ignores the
+    controls, or clamps ±inf of a limited actuator silently), and, unless the model disables
+    clamping (``mjDSBL_CLAMPCTRL``), a control outside the ``ctrlrange`` of a ``ctrllimited``
+    actuator, which MuJoCo clamps without a warning (ctrl = −5 N on a pull-only motor would
+    "converge" at 0 N)."""
+    u = np.asarray(data.ctrl, dtype=np.float64)
+    if not len(u):
+        return None
+    maxval = float(getattr(mj, "mjMAXVAL", 1e10))
+
+    def label(i: int) -> str:
+        name = mj.mj_id2name(model, mj.mjtObj.mjOBJ_ACTUATOR, i)
+        return f"ctrl[{i}]" + (f" ({name})" if name else "")
+
+    bad = np.nonzero(~np.isfinite(u) | (np.abs(np.nan_to_num(u, nan=0.0, posinf=np.inf)) > maxval))[0]
+    if len(bad):
+        i = int(bad[0])
+        return (f"{label(i)} = {float(u[i])!r} is not a usable control (NaN, ±inf or beyond MuJoCo's "
+                f"mjMAXVAL = {maxval:g}, which MuJoCo clamps or rejects with mjWARN_BADCTRL)")
+    if int(model.opt.disableflags) & int(mj.mjtDisableBit.mjDSBL_CLAMPCTRL):
+        return None
+    limited = np.asarray(model.actuator_ctrllimited, dtype=bool)
+    lo, hi = np.asarray(model.actuator_ctrlrange, dtype=np.float64).T
+    out = limited & ((u < lo) | (u > hi))
+    if np.any(out):
+        i = int(np.nonzero(out)[0][0])
+        return (f"{label(i)} = {u[i]:g} is outside its ctrlrange [{lo[i]:g}, {hi[i]:g}]: MuJoCo "
+                f"would clamp it to {min(max(u[i], lo[i]), hi[i]):g} silently and solve another input")
+    return None
 
 
 def solve_equilibrium(
@@ -652,19 +705,26 @@ def solve_equilibrium(
     ``qpos0`` with ``qvel = 0`` when a simulation becomes unstable; that state looks at rest and
     is detected and rejected (the solve clears the ``data.warning`` counters when it starts, so
     that every warning it reports is its own). Iteration, step and wall-time limits bound the
-    solve.
+    solve; the wall time is checked before every finite-difference column and every batch of
+    simulation steps, so it is exceeded by about one ``mj_forward`` and one step at most.
+
+    Controls are checked first. A NaN, ±inf or |ctrl| > ``mujoco.mjMAXVAL`` in ``data.ctrl``,
+    or a control outside the ``ctrlrange`` of a ``ctrllimited`` actuator (which MuJoCo would
+    clamp silently, so the equilibrium would be that of another input; not checked when the
+    model sets ``mjDSBL_CLAMPCTRL``) is not solved: the result is not converged, ``method`` is
+    ``"none"`` and the reason names the control (``"ctrl[0] (actuator_1_1) = -inf …"``).
 
     Args:
         model, data: ``mujoco.MjModel`` and ``mujoco.MjData``; ``data.ctrl`` holds the input.
         qpos: initial guess (``model.nq``,); default: the current ``data.qpos``.
         method: ``"auto"``, ``"newton"`` or ``"simulate"``.
-        rtol, atol: acceptance tolerance on ‖f‖∞ (relative, absolute in N·m).
-        max_iter: Newton iterations per Newton phase.
-        max_step: largest change of one joint coordinate per Newton iteration (rad).
-        time_limit: wall-time limit of the whole solve (s).
-        max_steps: step limit of the simulation.
-        tune_simulation: let the simulation use its own stable, damped parameters.
-        eps: finite-difference step (rad).
+        rtol, atol: acceptance tolerance on ‖f‖∞ (relative, absolute in N·m), > 0.
+        max_iter: Newton iterations per Newton phase, an int ≥ 1.
+        max_step: largest change of one joint coordinate per Newton iteration (rad), > 0.
+        time_limit: wall-time limit of the whole solve (s), > 0.
+        max_steps: step limit of the simulation, an int ≥ 1.
+        tune_simulation: let the simulation use its own stable, damped parameters (a bool).
+        eps: finite-difference step (rad), > 0.
         jacobian: ``"auto"``, ``"coloured"`` or ``"dense"``.
 
     Returns:
@@ -674,16 +734,22 @@ def solve_equilibrium(
     mj = import_mujoco()
     if method not in ("auto", "newton", "simulate"):
         raise ValueError(f"method: expected 'auto', 'newton' or 'simulate', got {method!r}")
-    for name, val in (("rtol", rtol), ("atol", atol), ("time_limit", time_limit), ("eps", eps),
-                      ("max_step", max_step)):
-        if not (math.isfinite(val) and val > 0):
-            raise ValueError(f"{name}: must be finite and > 0, got {val!r}")
+    rtol = real_scalar("rtol", rtol, gt=0.0)
+    atol = real_scalar("atol", atol, unit="N·m", gt=0.0)
+    time_limit = real_scalar("time_limit", time_limit, unit="s", gt=0.0)
+    eps = real_scalar("eps", eps, unit="rad", gt=0.0)
+    max_step = real_scalar("max_step", max_step, unit="rad", gt=0.0)
+    max_iter = integer("max_iter", max_iter, ge=1)
+    max_steps = integer("max_steps", max_steps, ge=1)
+    tune_simulation = boolean("tune_simulation", tune_simulation)
     if qpos is None:
         q0 = np.array(data.qpos, dtype=np.float64)
     else:
-        q0 = np.array(qpos, dtype=np.float64).reshape(-1)
+        q0 = real_array("qpos", qpos).reshape(-1)
         if q0.shape != (model.nq,):
             raise ValueError(f"qpos: expected shape ({model.nq},), got {np.shape(qpos)}")
+        if not np.all(np.isfinite(q0)):
+            raise ValueError("qpos: must be finite")
     s = _Solver(mj, model, data, rtol=rtol, atol=atol, eps=eps, time_limit=time_limit,
                 jacobian=jacobian)
 
@@ -699,6 +765,8 @@ def solve_equilibrium(
         warned = s.new_warnings()
         if ok and warned:
             ok, reason = False, f"MuJoCo raised {', '.join(warned)}: {reason}"
+        elif warned and not all(w in reason for w in warned):
+            reason = f"{reason} (MuJoCo raised {', '.join(w for w in warned if w not in reason)})"
         if ok and not r <= tol:
             ok, reason = False, f"residual ‖f‖∞ = {r:.3e} N·m above {tol:.3e}"
         return EquilibriumResult(
@@ -708,6 +776,11 @@ def solve_equilibrium(
             solve_time=time.perf_counter() - s.t0, qpos=_readonly(q),
         )
 
+    # the input first: a control MuJoCo would reject or clamp is not the input asked for
+    bad_ctrl = _control_problem(mj, model, data)
+    if bad_ctrl is not None:
+        data.qpos[:] = q0
+        return result(False, f"{bad_ctrl}: no equilibrium solved", "none", q0, math.nan)
     # a chain without stiffness has no isolated static equilibrium: say so up front
     if model.njnt and np.any(np.asarray(model.jnt_stiffness) <= 0.0):
         data.qpos[:] = q0
@@ -800,8 +873,9 @@ class ComparisonReport:
         actuation: the MJCF actuation, ``"tension"`` or ``"length"``.
         disks_per_segment: disks per segment of the MuJoCo chain.
         inputs: the tensions (N), base-referenced target lengths (m) or q given.
-        converged: the MuJoCo equilibrium was found (always True in mode ``"q"``).
-        reason: why it converged or not.
+        converged: the MuJoCo equilibrium was found and tdcr's own law (``model_law``)
+            represents it (always True in mode ``"q"``).
+        reason: why it converged or not, and any recovery that failed (see below).
         solve_time: wall time of the equilibrium solve (s), 0 in mode ``"q"``.
         equilibrium: the :class:`EquilibriumResult`, or None in mode ``"q"``.
         disk_frames: MuJoCo disk frames (1 + Σn, 4, 4): base disk, then each disk.
@@ -830,6 +904,13 @@ class ComparisonReport:
             (with its base disk) from their best-fit circle (m).
         tdcr_frames: tdcr ``forward(q_model)`` (m + 1, 4, 4).
         tdcr_backbone: tdcr ``backbone(q_model)`` points (K, 3).
+
+    Recovery failures. The MuJoCo chain can curl beyond what a constant-curvature segment
+    represents (κR ≥ 1 for a tendon, e.g. a very soft chain or an infeasible length target).
+    The recovered configuration of such a law is then NaN and the reason says so; if it is
+    the law of ``q_model`` (modes ``"tensions"`` and ``"lengths"``), ``q_model``,
+    ``tdcr_frames``, ``tdcr_backbone`` and the five errors are NaN too and ``converged`` is
+    False. The report is still returned: no exception is raised for a MuJoCo state.
     """
 
     mode: str
@@ -1014,11 +1095,13 @@ class MujocoChain:
         mj, model, data = self._mj, self.model, self.data
         nt = model.ntendon
         if (tensions is None) == (lengths is None):
-            raise ValueError("give exactly one of tensions= or lengths=")
+            raise ValueError("tensions, lengths: give exactly one of tensions= or lengths=")
+        warm_start = boolean("warm_start", warm_start)
+        length_tolerance = real_scalar("length_tolerance", length_tolerance, unit="m", gt=0.0)
         if tensions is not None:
             if self.actuation != "tension":
                 raise ValueError("tensions= needs a chain built with actuation='tension'")
-            u = np.asarray(tensions, dtype=np.float64).reshape(-1)
+            u = real_array("tensions", tensions, "N").reshape(-1)
             if u.shape != (nt,):
                 raise ValueError(f"tensions: expected shape ({nt},), got {np.shape(tensions)}")
             lo, hi = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
@@ -1031,7 +1114,7 @@ class MujocoChain:
         else:
             if self.actuation != "length":
                 raise ValueError("lengths= needs a chain built with actuation='length'")
-            u = np.asarray(lengths, dtype=np.float64).reshape(-1)
+            u = real_array("lengths", lengths, "m").reshape(-1)
             if u.shape != (nt,):
                 raise ValueError(f"lengths: expected shape ({nt},), got {np.shape(lengths)}")
             if not np.all(np.isfinite(u)) or np.any(u <= 0.0):
@@ -1083,7 +1166,8 @@ class MujocoChain:
         """
         given = [x is not None for x in (tensions, lengths, q)]
         if sum(given) != 1:
-            raise ValueError("give exactly one of tensions=, lengths= or q=")
+            raise ValueError("tensions, lengths, q: give exactly one of tensions=, lengths= or q=")
+        points_per_segment = integer("points_per_segment", points_per_segment, ge=1)
         mj, model, data = self._mj, self.model, self.data
         robot = self.robot
         conv = robot.convention
@@ -1091,7 +1175,7 @@ class MujocoChain:
         nt = model.ntendon
         eq: Optional[EquilibriumResult] = None
         if q is not None:
-            qin = np.asarray(q, dtype=np.float64).reshape(-1)
+            qin = real_array("q", q).reshape(-1)
             if qin.shape != (2 * m,):
                 raise ValueError(f"q: expected shape ({2 * m},), got {np.shape(q)}")
             if not np.all(np.isfinite(qin)):
@@ -1121,17 +1205,47 @@ class MujocoChain:
                 tens[t] += -float(model.actuator_gear[a, 0]) * f[a]
         meas = self._measure()
         counts = self.disks_per_segment
-        q_cont = _from_physical(self._recover_all(meas["seg_len"], [None] * m), conv)
-        q_disk = _from_physical(self._recover_all(meas["seg_len"], list(counts)), conv)
+        notes: List[str] = []
+
+        def recover(law: Sequence[Optional[int]], field: str, law_name: str) -> np.ndarray:
+            # the MuJoCo chain can curl past what a constant-curvature segment can represent
+            # (κR ≥ 1, e.g. a very soft chain or an infeasible length target): that is a
+            # finding of the comparison, reported in the reason, never an exception (and the
+            # core's message names its own argument, "lengths", which the user did not give)
+            try:
+                return _from_physical(self._recover_all(meas["seg_len"], law), conv)
+            except ValueError as exc:
+                msg = str(exc)
+                msg = msg[len("lengths: "):] if msg.startswith("lengths: ") else msg
+                notes.append(f"{field} is NaN: the MuJoCo chain's tendon lengths map to no "
+                             f"configuration under the {law_name} law ({msg})")
+                return np.full(2 * m, np.nan)
+
+        q_cont = recover([None] * m, "q_continuous", "continuous")
+        q_disk = recover(list(counts), "q_disk", "disk")
         if mode == "q":
             q_model, law = np.asarray(inputs), "input"
         else:
             own = [s.disks for s in self._segs]
-            q_model = _from_physical(self._recover_all(meas["seg_len"], own), conv)
             law = ("disk" if all(x is not None for x in own)
                    else "continuous" if all(x is None for x in own) else "mixed")
+            if own == [None] * m:
+                q_model = q_cont
+            elif own == list(counts):
+                q_model = q_disk
+            else:
+                q_model = recover(own, "q_model", law)
+            if not np.all(np.isfinite(q_model)):
+                converged = False  # tdcr cannot represent this MuJoCo state: no comparison
+                notes.append(f"not compared (not converged): the robot's own {law} law cannot "
+                             f"represent the MuJoCo chain, so q_model, the tdcr frames and "
+                             f"every error are NaN")
+        if notes:
+            reason = "; ".join([reason] + notes)
         frames = meas["frames"]
-        tdcr_frames = np.asarray(robot.forward(q_model), dtype=np.float64)
+        compared = bool(np.all(np.isfinite(q_model)))
+        q_eval = q_model if compared else np.zeros(2 * m)
+        tdcr_frames = np.asarray(robot.forward(q_eval), dtype=np.float64)
         tip_pos = float(np.linalg.norm(tdcr_frames[-1, :3, 3] - frames[-1, :3, 3]))
         tip_rot = _rotation_angle(tdcr_frames[-1, :3, :3], frames[-1, :3, :3])
         # disks against the continuous arc at the same arc length
@@ -1142,19 +1256,23 @@ class MujocoChain:
             s_all.extend(acc + ds * np.arange(1, counts[i] + 1))
             acc += s.length
         total = robot.total_length
-        arc_pts = np.array([np.asarray(robot.frame_at(q_model, min(float(x), total)))[:3, 3]
+        arc_pts = np.array([np.asarray(robot.frame_at(q_eval, min(float(x), total)))[:3, 3]
                             for x in s_all])
         max_disk = float(np.max(np.linalg.norm(arc_pts - frames[:, :3, 3], axis=1)))
-        chain = np.asarray(self._phys.disk_frames(_to_physical(q_model, conv)), dtype=np.float64)
+        chain = np.asarray(self._phys.disk_frames(_to_physical(q_eval, conv)), dtype=np.float64)
         chain_pos = float(np.max(np.linalg.norm(chain[:, :3, 3] - frames[:, :3, 3], axis=1)))
         chain_rot = max(_rotation_angle(a[:3, :3], b[:3, :3]) for a, b in zip(chain, frames))
+        backbone = np.asarray(robot.backbone(q_eval, points_per_segment), dtype=np.float64)
+        if not compared:
+            tdcr_frames = np.full_like(tdcr_frames, np.nan)
+            backbone = np.full_like(backbone, np.nan)
+            tip_pos = tip_rot = max_disk = chain_pos = chain_rot = math.nan
         circ = []
         start = 0
         for i in range(m):
             pts = frames[start:start + counts[i] + 1, :3, 3]
             circ.append(_circle_residual(pts))
             start += counts[i]
-        backbone = np.asarray(robot.backbone(q_model, points_per_segment), dtype=np.float64)
         return ComparisonReport(
             mode=mode, convention=conv, actuation=self.actuation,
             disks_per_segment=tuple(counts), inputs=_readonly(inputs),
@@ -1255,6 +1373,7 @@ def plot_comparison(report: ComparisonReport, ax: Any = None, *, show_disks: boo
         (artists["tip"],) = ax.plot([tip[0], pts[-1, 0]], [tip[1], pts[-1, 1]],
                                     [tip[2], pts[-1, 2]], "k*", ms=8)
         allp = np.vstack([bb, pts])
+        allp = allp[np.all(np.isfinite(allp), axis=1)]  # (NaN tdcr side: not compared)
         lo, hi = allp.min(axis=0), allp.max(axis=0)
         c, r = 0.5 * (lo + hi), 0.5 * max(float(np.max(hi - lo)), 1e-6)
         ax.set_xlim(c[0] - r, c[0] + r)
