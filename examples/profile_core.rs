@@ -1,5 +1,6 @@
 //! A fixed workload for instruction-count profiling of the core:
-//! `valgrind --tool=callgrind target/release/examples/profile_core [forward|jacobian] [m]`.
+//! `valgrind --tool=callgrind target/release/examples/profile_core [forward|jacobian|dcm] [m] [n]`
+//! (also prints the wall time per call, for A/B runs outside valgrind).
 use tdcr::{Convention, Coordinates, JacobianKind, Point, Robot, Segment};
 
 fn main() {
@@ -12,10 +13,25 @@ fn main() {
     let r = Robot::new(segs, Convention::TorsionFree).unwrap();
     let q: Vec<f64> = (0..2 * m).map(|i| 0.5 + 0.1 * i as f64).collect();
     let mut out = vec![0.0; 16 * (m + 1) + 12 * m];
-    let n = 10_000;
+    let n: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(10_000);
+    let start = std::time::Instant::now();
     let mut acc = 0.0;
     for _ in 0..n {
         match what {
+            "dcm" => tdcr::dcm::dcm_step(
+                &r,
+                &q,
+                Coordinates::KappaPhi,
+                &[0.01, 0.0, 0.0],
+                tdcr::dcm::Task::Position,
+                &[],
+                &[],
+                &[],
+                0.0,
+                tdcr::dcm::Method::Paper,
+                &mut out[..2 * m],
+            )
+            .unwrap(),
             "forward" => r
                 .forward_into(&q, Coordinates::KappaPhi, &mut out[..16 * (m + 1)])
                 .unwrap(),
@@ -31,5 +47,6 @@ fn main() {
         }
         acc += out[3];
     }
-    println!("{what} m={m}: {acc}");
+    let ns = start.elapsed().as_nanos() as f64 / n as f64;
+    println!("{what} m={m}: {ns:.1} ns per call ({acc})");
 }

@@ -46,7 +46,7 @@ use crate::robot::{Pose, Robot};
 use nalgebra::allocator::Allocator;
 use nalgebra::{
     Cholesky, DMatrix, DVector, DVectorViewMut, DefaultAllocator, Dim, Dyn, Matrix2, Matrix3,
-    OMatrix, SMatrix, SVector, Vector2, Vector3, Vector6, SVD, U3, U6,
+    OMatrix, SMatrix, SVector, Vector2, Vector3, SVD, U3, U6,
 };
 use std::cell::RefCell;
 
@@ -349,18 +349,26 @@ impl DcmWorkspace {
         let kin = &self.kin;
         // primary Jacobian (hybrid rows), R × n
         let tip = kin.tip().p;
+        // G = JJᵀ + d²I = Σ_c J_c J_cᵀ + d²I (R × R, on the stack), lower triangle summed
+        // while the columns are written
+        let mut g = SMatrix::<f64, R, R>::from_diagonal_element(d2);
         for (c, mut col) in self.jc.column_iter_mut().enumerate() {
             let pc = kin.hybrid_position_col(c, &tip);
             let x = &kin.cols[c];
-            col.copy_from(&Vector6::new(pc[0], pc[1], pc[2], x[3], x[4], x[5]));
+            let jcol = [pc[0], pc[1], pc[2], x[3], x[4], x[5]];
+            col.copy_from_slice(&jcol);
+            for a in 0..R {
+                for b in 0..=a {
+                    g[(a, b)] += jcol[a] * jcol[b];
+                }
+            }
+        }
+        for a in 0..R {
+            for b in 0..a {
+                g[(b, a)] = g[(a, b)];
+            }
         }
         let jr = self.jc.fixed_rows::<R>(0);
-        // G = JJᵀ + d²I = Σ_c J_c J_cᵀ + d²I (R × R, on the stack)
-        let mut g = SMatrix::<f64, R, R>::from_diagonal_element(d2);
-        for c in 0..n {
-            let col = jr.fixed_columns::<1>(c);
-            g += col * col.transpose();
-        }
         let chol = factor(g).map_err(|_| singular("the tip Jacobian", damping))?;
         // θ0 = J⁺ẋ = Jᵀ G⁻¹ ẋ
         let mut y = SVector::<f64, R>::from_column_slice(xdot);

@@ -403,11 +403,15 @@ impl Robot {
         self.check_q(q)?;
         let n = self.n_config();
         debug_assert_eq!(out.len(), 6 * n);
-        out.fill(0.0);
         let Some((last, sigma)) = self.locate(point)? else {
+            out.fill(0.0);
             return Ok(Pose::identity());
         };
         let cols = 2 * (last + 1);
+        // columns of segments beyond the point are zero; the others are all written below
+        for row in out.chunks_exact_mut(n) {
+            row[cols..].fill(0.0);
+        }
         let (v, w) = out.split_at_mut(3 * n);
         let (v0, v) = v.split_at_mut(n);
         let (v1, v2) = v.split_at_mut(n);

@@ -39,9 +39,63 @@ pub fn guarded<T>(f: impl FnOnce() -> crate::Result<T>) -> PyResult<T> {
     }
 }
 
+/// An array shape, inline up to four axes so that the per-call path does not allocate.
+#[derive(Clone, PartialEq, Eq)]
+pub enum Shape {
+    Inline { dims: [usize; 4], ndim: usize },
+    Heap(Vec<usize>),
+}
+
+impl Shape {
+    pub fn new(dims: &[usize]) -> Self {
+        if dims.len() <= 4 {
+            let mut d = [0; 4];
+            d[..dims.len()].copy_from_slice(dims);
+            Self::Inline {
+                dims: d,
+                ndim: dims.len(),
+            }
+        } else {
+            Self::Heap(dims.to_vec())
+        }
+    }
+
+    pub fn as_slice(&self) -> &[usize] {
+        match self {
+            Self::Inline { dims, ndim } => &dims[..*ndim],
+            Self::Heap(v) => v,
+        }
+    }
+}
+
+impl std::ops::Deref for Shape {
+    type Target = [usize];
+    fn deref(&self) -> &[usize] {
+        self.as_slice()
+    }
+}
+
+impl std::fmt::Debug for Shape {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.as_slice().fmt(f)
+    }
+}
+
+impl<const N: usize> PartialEq<[usize; N]> for Shape {
+    fn eq(&self, other: &[usize; N]) -> bool {
+        self.as_slice() == other
+    }
+}
+
+impl PartialEq<&[usize]> for Shape {
+    fn eq(&self, other: &&[usize]) -> bool {
+        self.as_slice() == *other
+    }
+}
+
 /// A float64 view of an array-like argument, with its shape.
 pub struct Input<'py> {
-    pub shape: Vec<usize>,
+    pub shape: Shape,
     pub data: Cow<'py, [f64]>,
 }
 
@@ -57,7 +111,7 @@ pub fn input<'py>(arg: &'static str, obj: &Bound<'py, PyAny>) -> PyResult<Input<
             if let Ok(s) = unsafe { a.as_slice() } {
                 let s: &'py [f64] = unsafe { std::mem::transmute::<&[f64], &'py [f64]>(s) };
                 return Ok(Input {
-                    shape: a.shape().to_vec(),
+                    shape: Shape::new(a.shape()),
                     data: Cow::Borrowed(s),
                 });
             }
@@ -65,7 +119,7 @@ pub fn input<'py>(arg: &'static str, obj: &Bound<'py, PyAny>) -> PyResult<Input<
         let ro = a.readonly();
         let view = ro.as_array();
         return Ok(Input {
-            shape: view.shape().to_vec(),
+            shape: Shape::new(view.shape()),
             data: Cow::Owned(view.iter().copied().collect()),
         });
     }
@@ -111,7 +165,7 @@ fn slow_input<'py>(arg: &'static str, obj: &Bound<'py, PyAny>) -> PyResult<Input
     let ro = a.readonly();
     let view = ro.as_array();
     Ok(Input {
-        shape: view.shape().to_vec(),
+        shape: Shape::new(view.shape()),
         data: Cow::Owned(view.iter().copied().collect()),
     })
 }

@@ -99,7 +99,9 @@ pub fn dcm_step<'py>(
         None => vec![1.0; s],
         Some(a) => vector("alphas", a, &[s])?,
     };
-    let out = PyArray1::<f64>::zeros(py, n, false);
+    // SAFETY: uninitialised f64s are never read: the core's step writes all n values of q̇
+    // or fails, and then the array is dropped.
+    let out = unsafe { PyArray1::<f64>::new(py, n, false) };
     // SAFETY: `out` is new and not shared with Python yet.
     let slice = unsafe { out.as_slice_mut() }.expect("new array is contiguous");
     guarded(|| {
