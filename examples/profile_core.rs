@@ -1,5 +1,5 @@
 //! A fixed workload for instruction-count profiling of the core:
-//! `valgrind --tool=callgrind target/release/examples/profile_core [forward|jacobian|dcm] [m] [n]`
+//! `valgrind --tool=callgrind target/release/examples/profile_core [forward|jacobian|dcm|batch] [m] [n]`
 //! (also prints the wall time per call, for A/B runs outside valgrind).
 use tdcr::{Convention, Coordinates, JacobianKind, Point, Robot, Segment};
 
@@ -14,6 +14,29 @@ fn main() {
     let q: Vec<f64> = (0..2 * m).map(|i| 0.5 + 0.1 * i as f64).collect();
     let mut out = vec![0.0; 16 * (m + 1) + 12 * m];
     let n: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(10_000);
+    if what == "batch" {
+        // n rows through batch::for_each (rayon; RAYON_NUM_THREADS=1 for one core), 20 rounds
+        let qs: Vec<f64> = (0..n)
+            .flat_map(|k| q.iter().map(move |x| x + 1e-6 * k as f64))
+            .collect();
+        let mut jac = vec![0.0; 12 * m * n];
+        let start = std::time::Instant::now();
+        for _ in 0..20 {
+            tdcr::batch::for_each(&qs, 2 * m, &mut jac, 12 * m, |x, out| {
+                r.jacobian_into(
+                    x,
+                    Coordinates::KappaPhi,
+                    Point::Frame(m),
+                    JacobianKind::Hybrid,
+                    out,
+                )
+            })
+            .unwrap();
+        }
+        let ns = start.elapsed().as_nanos() as f64 / (20 * n) as f64;
+        println!("batch m={m}: {ns:.1} ns per row ({})", jac[3]);
+        return;
+    }
     let start = std::time::Instant::now();
     let mut acc = 0.0;
     for _ in 0..n {

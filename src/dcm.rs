@@ -421,7 +421,11 @@ impl DcmWorkspace {
                         self.v.fixed_rows_mut::<2>(0).axpy(a, &u, 1.0);
                     }
                 }
-                // out = θ0 + v − J⁺(J v)
+                // out = θ0 + v − J⁺(J v); θ0 alone when no point contributes (v = 0)
+                if alphas.iter().all(|&a| a == 0.0) {
+                    out.copy_from(&self.th0);
+                    return Ok(());
+                }
                 let mut z: SVector<f64, R> = jr * &self.v;
                 chol.solve_mut(&mut z);
                 out.copy_from(&self.th0);
