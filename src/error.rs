@@ -44,6 +44,28 @@ pub enum Error {
 
 pub type Result<T> = std::result::Result<T, Error>;
 
+impl Error {
+    /// The same error attributed to `arg`: for a check written for one argument (e.g.
+    /// `Robot::check_q`, which names `q`) run on another one (an IK seed or a plan's `q0`).
+    /// Every variant is renamed, so no refusal of the value escapes under the wrong name.
+    pub fn for_arg(self, arg: &'static str) -> Self {
+        match self {
+            Self::Shape { expected, got, .. } => Self::Shape { arg, expected, got },
+            Self::NonFinite { index, value, .. } => Self::NonFinite { arg, index, value },
+            Self::Domain { reason, .. } => Self::Domain { arg, reason },
+            Self::Infeasible {
+                segment, reason, ..
+            } => Self::Infeasible {
+                arg,
+                segment,
+                reason,
+            },
+            Self::Choice { got, expected, .. } => Self::Choice { arg, got, expected },
+            Self::Singular { reason, .. } => Self::Singular { arg, reason },
+        }
+    }
+}
+
 /// Checks that every value of `x` is finite.
 pub fn check_finite(arg: &'static str, x: &[f64]) -> Result<()> {
     match x.iter().position(|v| !v.is_finite()) {

@@ -524,7 +524,7 @@ impl Robot {
             jd: DVector::zeros(k),
         };
         if let Some(q0) = q0 {
-            self.check_q(q0).map_err(|e| rename(e, "q0"))?;
+            self.check_q(q0).map_err(|e| e.for_arg("q0"))?;
             match (self.convention(), opts.coordinates) {
                 (Convention::Paper, _) => {
                     // paper (κ, φ_rel) → torsion-free (κ, ψ) with ψ cumulative
@@ -647,14 +647,6 @@ impl Robot {
         let sol = self.inverse_kinematics(&t, q0, opts)?;
         sol.write(out);
         Ok(())
-    }
-}
-
-fn rename(e: Error, arg: &'static str) -> Error {
-    match e {
-        Error::Shape { expected, got, .. } => Error::Shape { arg, expected, got },
-        Error::NonFinite { index, value, .. } => Error::NonFinite { arg, index, value },
-        other => other,
     }
 }
 
@@ -981,6 +973,18 @@ mod tests {
         assert!(matches!(e, Err(Error::Domain { arg: "tol", .. })));
         let e = r.inverse_kinematics(&Target::Position(Vector3::zeros()), Some(&[0.0; 3]), &opts);
         assert!(matches!(e, Err(Error::Shape { arg: "q0", .. })));
+        // B21: the range check of the configuration names q0 too, in either coordinates
+        for coordinates in [Coordinates::KappaPhi, Coordinates::Curvature] {
+            let e = r.inverse_kinematics(
+                &Target::Position(Vector3::new(0.1, 0.0, 0.3)),
+                Some(&[1e150; 4]),
+                &IkOptions {
+                    coordinates,
+                    ..opts.clone()
+                },
+            );
+            assert!(matches!(e, Err(Error::Domain { arg: "q0", .. })), "{e:?}");
+        }
     }
 
     #[test]

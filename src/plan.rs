@@ -337,19 +337,8 @@ pub fn plan_dcm(
 ) -> Result<Plan> {
     let opt = *options;
     let coords = opt.coords;
-    robot.check_q(q0).map_err(|e| match e {
-        Error::Shape { expected, got, .. } => Error::Shape {
-            arg: "q0",
-            expected,
-            got,
-        },
-        Error::NonFinite { index, value, .. } => Error::NonFinite {
-            arg: "q0",
-            index,
-            value,
-        },
-        other => other,
-    })?;
+    // every refusal of q0 by the configuration checks names q0 (B12, B21)
+    robot.check_q(q0).map_err(|e| e.for_arg("q0"))?;
     positive_finite("dt", dt, false)?;
     positive_finite("gain", opt.gain, true)?;
     positive_finite("damping", opt.damping, true)?;
@@ -388,7 +377,7 @@ pub fn plan_dcm(
     let s = points.len();
     let mut ws = DcmWorkspace::new(robot);
     ws.reserve_points(robot, s);
-    ws.load(robot, q0, coords)?;
+    ws.load(robot, q0, coords).map_err(|e| e.for_arg("q0"))?;
     let r0 = ws.tip_pose().r;
     let reference = parse_path(tip_path, opt.hold_orientation.then_some(r0))?;
     let t_len = reference.p.len();
@@ -805,6 +794,11 @@ mod tests {
                 &o4
             )),
             "hold_orientation"
+        );
+        // B21 in the planner: the range check of the configuration names q0
+        assert_eq!(
+            arg(run(&[1e150; 6], p, 0.01, &[], &[], Alphas::Auto, &o)),
+            "q0"
         );
     }
 

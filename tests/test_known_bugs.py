@@ -317,9 +317,15 @@ def test_b20_vanishing_lengths_give_nan_jacobians(method):
 
 
 # --- B21: IK names q for q0 ------------------------------------------------------------------------------------
-@bug("B21: inverse_kinematics refuses an out-of-range q0 (|q|·max(ℓ, 1) > 1e15, from the B2 fix) with a "
-     "ValueError naming 'q' instead of 'q0'")
-def test_b21_ik_names_q_instead_of_q0():
+@pytest.mark.parametrize("coordinates", ["curvature", "kappa_phi"])
+def test_b21_ik_names_q_instead_of_q0(coordinates):
+    """B21 (fixed): an out-of-range q0 (|q|·max(ℓ, 1) > 1e15, from the B2 fix) is refused naming
+    q0, by inverse_kinematics and by plan_dcm."""
     with pytest.raises(ValueError) as info:
-        tdcr.ik.inverse_kinematics(ROBOT, [0.1, 0.0, 0.4], [1e150, 1e150] * 3, coordinates="curvature")
+        tdcr.ik.inverse_kinematics(ROBOT, [0.1, 0.0, 0.4], [1e150, 1e150] * 3, coordinates=coordinates)
     assert_names(info.value, "q0")
+    if HAS_DCM:
+        with pytest.raises(ValueError) as info:
+            tdcr.plan_dcm(ROBOT, [1e150, 1e150] * 3, np.tile([0.1, 0.0, 0.4], (3, 1)), dt=0.01,
+                          coordinates=coordinates)
+        assert_names(info.value, "q0")
