@@ -25,8 +25,9 @@
 //! further starts are drawn uniformly in the limits from a generator seeded by `seed` alone,
 //! so a result depends only on (robot, target, q0, options), never on thread scheduling or on
 //! the other targets of a batch. The best start (least weighted residual) is returned; an
-//! unreachable target is not an error: it comes back with `converged = false`. The total
-//! work is bounded by (1 + restarts)·max_iterations steps.
+//! unreachable target is not an error: it comes back with `converged = false` (only a target
+//! farther than [`MAX_TIP_DISTANCE`] = 1e150 m from the base is refused: its residual would
+//! overflow). The total work is bounded by (1 + restarts)·max_iterations steps.
 
 use crate::error::{check_finite, Error, Result};
 use crate::model::{Convention, Coordinates, Reference};
@@ -61,12 +62,60 @@ pub enum Target {
 /// Largest deviation of RᵀR from I accepted in a target rotation.
 pub const RIGID_TOLERANCE: f64 = 1e-6;
 
+/// Largest distance (m) from the base of a requested tip position: an IK target, or a sample
+/// of a planner's tip path. A farther position is refused (`Domain` naming the argument): the
+/// tip is never farther from the base than the robot's length, and beyond ~1e154 m the squared
+/// residual overflows (its distance beyond ~1.8e308 m is not even representable, B7, B15). At
+/// 1e150 m the squares stay below 1e300, with room left for gains and weights.
+pub const MAX_TIP_DISTANCE: f64 = 1e150;
+
+/// Refuses a requested tip position farther than [`MAX_TIP_DISTANCE`] from the base (or not
+/// finite). `what` says which one it is in the message ("the position", "sample 3").
+pub(crate) fn check_tip_distance(arg: &'static str, what: &str, p: &Vector3<f64>) -> Result<()> {
+    // hypot: the distance of a finite point never overflows before the comparison
+    let d = p[0].hypot(p[1]).hypot(p[2]);
+    if d <= MAX_TIP_DISTANCE {
+        return Ok(());
+    }
+    let dist = if d.is_finite() {
+        format!("{d:e} m")
+    } else {
+        "beyond the float range".into()
+    };
+    Err(Error::Domain {
+        arg,
+        reason: format!(
+            "{what} is {dist} from the base, farther than {MAX_TIP_DISTANCE:e} m (the tip is \
+             never farther than the robot's length, and the residual of so far a position \
+             overflows)"
+        ),
+    })
+}
+
 impl Target {
     /// From 3 values (a position) or 16 (a row-major 4 × 4 homogeneous transform), checked:
-    /// finite, and for a transform a rotation block with |RᵀR − I| ≤ 1e-6 and det R > 0, and
-    /// a last row [0, 0, 0, 1] (to 1e-9). Errors name `target`.
+    /// finite, within [`MAX_TIP_DISTANCE`] of the base, and for a transform a rotation block
+    /// with |RᵀR − I| ≤ 1e-6 and det R > 0, and a last row [0, 0, 0, 1] (to 1e-9). Errors name
+    /// `target`.
     pub fn from_slice(data: &[f64]) -> Result<Self> {
         check_finite("target", data)?;
+        let t = Self::parse(data)?;
+        t.check()?;
+        Ok(t)
+    }
+
+    /// Refuses a position farther than [`MAX_TIP_DISTANCE`] from the base (or not finite);
+    /// errors name `target`.
+    pub fn check(&self) -> Result<()> {
+        let p = self.position();
+        check_finite("target", p.as_slice())?;
+        if let Self::Pose(t) = self {
+            check_finite("target", t.r.as_slice())?;
+        }
+        check_tip_distance("target", "the target position", &p)
+    }
+
+    fn parse(data: &[f64]) -> Result<Self> {
         match data.len() {
             3 => Ok(Self::Position(Vector3::new(data[0], data[1], data[2]))),
             16 => {
@@ -493,6 +542,7 @@ impl Robot {
         opts: &IkOptions,
     ) -> Result<IkSolution> {
         opts.validate()?;
+        target.check()?;
         if opts.task == Task::Pose && matches!(target, Target::Position(_)) {
             return Err(Error::Shape {
                 arg: "target",
@@ -812,12 +862,30 @@ mod tests {
             let back = tip(&r, &sol.q, Coordinates::KappaPhi);
             assert!(((back.p - p).norm() - sol.position_error).abs() < 1e-12);
         }
-        // absurd but finite: no overflow, no hang
-        let far = Vector3::new(1e300, -1e300, 0.0);
+        // far but within MAX_TIP_DISTANCE: no overflow, no hang, the true distance
+        let far = Vector3::new(5e149, -5e149, 7e149);
         let sol = r
             .inverse_kinematics(&Target::Position(far), None, &opts)
             .unwrap();
         assert!(!sol.converged && sol.position_error.is_finite());
+        let back = tip(&r, &sol.q, Coordinates::KappaPhi);
+        let d = (far - back.p).norm();
+        assert!((sol.position_error - d).abs() <= 1e-15 * d);
+        // farther: refused, naming the target (B7: the distance of [1.7e308; 3] overflows)
+        for far in [
+            Vector3::new(1e300, -1e300, 0.0),
+            Vector3::repeat(1.7e308),
+            Vector3::new(0.0, 0.0, 1.000001e150),
+        ] {
+            let e = r.inverse_kinematics(&Target::Position(far), None, &opts);
+            assert!(
+                matches!(e, Err(Error::Domain { arg: "target", .. })),
+                "{e:?}"
+            );
+            let mut out = vec![0.0; IkSolution::stride(&r)];
+            let e = r.inverse_kinematics_into(far.as_slice(), None, &opts, &mut out);
+            assert!(matches!(e, Err(Error::Domain { arg: "target", .. })));
+        }
         // just beyond full reach straight up: the best is the straight arm
         let sol = r
             .inverse_kinematics(&Target::Position(Vector3::new(0.0, 0.0, 0.61)), None, &opts)

@@ -126,10 +126,22 @@ def test_b6_out_of_range_integers_raise_overflow_error(case):
 
 
 # --- B7: IK position error overflows ----------------------------------------------------------------------
-@bug("B7: a finite target whose distance from the robot exceeds the float range gives position_error = inf")
-def test_b7_ik_position_error_overflows():
-    res = tdcr.ik.inverse_kinematics(ROBOT, [1.7e308, 1.7e308, 1.7e308], max_iterations=5, restarts=0)
-    assert math.isfinite(res.position_error)
+@pytest.mark.parametrize("target", [[1.7e308] * 3, [1e300, -1e300, 0.0], [0.0, 0.0, 1.000001e150], [5e149, -5e149, 7e149]])
+def test_b7_ik_position_error_overflows(target):
+    """B7 (fixed): a target farther than 1e150 m from the base is refused naming target (the
+    distance of [1.7e308] * 3 is not even representable); within it, the error is the finite
+    true distance."""
+    with np.errstate(over="ignore"):
+        far = float(np.hypot.reduce(np.asarray(target))) > 1e150
+    if far:
+        with pytest.raises(ValueError) as info:
+            tdcr.ik.inverse_kinematics(ROBOT, target, max_iterations=5, restarts=0)
+        assert_names(info.value, "target")
+    else:
+        res = tdcr.ik.inverse_kinematics(ROBOT, target, max_iterations=5, restarts=0)
+        assert math.isfinite(res.position_error) and not res.converged
+        tip = ROBOT.forward(res.q)[-1, :3, 3]
+        assert res.position_error == pytest.approx(np.linalg.norm(np.asarray(target) - tip), rel=1e-15)
 
 
 # --- B8: manipulability hangs --------------------------------------------------------------------------

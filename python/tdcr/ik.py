@@ -7,7 +7,8 @@ curvature-vector coordinates x = [κx1, κy1, …] (D1), which are analytic at t
 physical κR < 1 of every tendon routed through the segment (S4, S10). When a start stalls,
 up to ``restarts`` further starts are drawn from a generator seeded by ``seed`` only, so
 results are reproducible and a batch equals a loop bit for bit. Unreachable targets never
-raise: they return ``converged=False`` with the least residual found.
+raise: they return ``converged=False`` with the least residual found (only a target farther
+than 1e150 m from the base is refused, as its residual overflows).
 
 Units are SI: m, 1/m, rad.
 """
@@ -129,13 +130,15 @@ def inverse_kinematics(
             "curvature" ([κx1, κy1, …], 1/m).
 
     Returns:
-        An :class:`IkResult`. Unreachable targets do not raise: ``converged`` is False and
-        ``q`` is the best configuration found.
+        An :class:`IkResult`. Unreachable targets within 1e150 m of the base do not raise:
+        ``converged`` is False and ``q`` is the best configuration found.
 
     Raises:
-        ValueError: a target that is not finite, has the wrong shape or is not a rigid
-            transform (the message names ``target``); a bad ``q0``, ``task``, ``tol``,
-            ``max_iterations``, ``restarts`` or ``coordinates``.
+        ValueError: a target that is not finite, has the wrong shape, is not a rigid
+            transform or lies farther than 1e150 m from the base (the tip never gets
+            farther than the robot's length, and so far a residual overflows; the message
+            names ``target``); a bad ``q0``, ``task``, ``tol``, ``max_iterations``,
+            ``restarts`` or ``coordinates``.
     """
     d = _core._ik_solve(
         robot,
