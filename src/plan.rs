@@ -35,6 +35,7 @@
 
 use crate::dcm::{rotation_log, DcmWorkspace, Method, Task};
 use crate::error::{check_finite, Error, Result};
+use crate::ik::check_tip_distance;
 use crate::model::{Coordinates, Reference};
 use crate::obstacles::{Closest, LocalArc, Obstacle};
 use crate::robot::{Pose, Robot};
@@ -172,6 +173,14 @@ fn parse_path(path: TipPath, hold: Option<Matrix3<f64>>) -> Result<Reference_> {
         });
     }
     check_finite("tip_path", flat)?;
+    // B15: a sample beyond MAX_TIP_DISTANCE makes |x_d − p| and the feed-forward overflow
+    for (i, c) in flat.chunks_exact(stride).enumerate() {
+        let p = match path {
+            TipPath::Positions(_) => Vector3::new(c[0], c[1], c[2]),
+            TipPath::Poses(_) => Vector3::new(c[3], c[7], c[11]),
+        };
+        check_tip_distance("tip_path", &format!("sample {i}"), &p)?;
+    }
     match path {
         TipPath::Positions(x) => Ok(Reference_ {
             p: x.chunks_exact(3)
@@ -381,6 +390,23 @@ pub fn plan_dcm(
     let r0 = ws.tip_pose().r;
     let reference = parse_path(tip_path, opt.hold_orientation.then_some(r0))?;
     let t_len = reference.p.len();
+    // |Δp| ≤ 2·MAX_TIP_DISTANCE and angles ≤ π: only a tiny dt overflows the feed-forward
+    for i in 0..t_len - 1 {
+        let v = (reference.p[i + 1] - reference.p[i]) / dt;
+        let w = reference.r.as_ref().map_or(0.0, |r| {
+            rotation_log(&(r[i + 1] * r[i].transpose())).norm() / dt
+        });
+        if !(v.iter().all(|x| x.is_finite()) && w.is_finite()) {
+            return Err(Error::Domain {
+                arg: "tip_path",
+                reason: format!(
+                    "the velocity from sample {i} to {} overflows at dt = {dt:e} s; resample \
+                     the path or use a larger dt",
+                    i + 1
+                ),
+            });
+        }
+    }
     match alphas {
         Alphas::Auto => {}
         Alphas::Fixed(a) => {
@@ -800,6 +826,78 @@ mod tests {
             arg(run(&[1e150; 6], p, 0.01, &[], &[], Alphas::Auto, &o)),
             "q0"
         );
+        // B15: samples beyond MAX_TIP_DISTANCE, and a feed-forward velocity that overflows
+        for far in [1.000001e150, 1e154, 1e300, 1.7976931348623157e308] {
+            let mut bad = path.clone();
+            bad[4] = far;
+            let e = run(
+                &q0,
+                TipPath::Positions(&bad),
+                0.01,
+                &[],
+                &[],
+                Alphas::Auto,
+                &o,
+            );
+            assert_eq!(arg(e), "tip_path");
+            let mut poses = id.clone();
+            poses[16 * 3 + 7] = -far;
+            let e = run(
+                &q0,
+                TipPath::Poses(&poses),
+                0.01,
+                &[],
+                &[],
+                Alphas::Auto,
+                &o,
+            );
+            assert_eq!(arg(e), "tip_path");
+        }
+        let mut jump = path.clone();
+        jump[3] = 1e10;
+        assert_eq!(
+            arg(run(
+                &q0,
+                TipPath::Positions(&jump),
+                1e-300,
+                &[],
+                &[],
+                Alphas::Auto,
+                &o
+            )),
+            "tip_path"
+        );
+    }
+
+    #[test]
+    fn far_paths_give_finite_errors() {
+        // B15: a path far out of reach (but within MAX_TIP_DISTANCE) is tracked as well as
+        // it can be, and every per-step error is the finite distance
+        let r = robot(2);
+        let q0 = [3.0, 0.5, 2.0, 0.0];
+        for far in [1e3, 1e100, 5e149] {
+            let path = vec![far; 9];
+            for gain in [0.0, 5.0] {
+                let plan = plan_dcm(
+                    &r,
+                    &q0,
+                    TipPath::Positions(&path),
+                    0.01,
+                    &[],
+                    &[],
+                    Alphas::Auto,
+                    &PlanOptions {
+                        gain,
+                        ..Default::default()
+                    },
+                )
+                .unwrap();
+                assert!(plan.q.iter().all(|v| v.is_finite()));
+                for e in &plan.tip_position_error {
+                    assert!(e.is_finite() && (e / (far * 3f64.sqrt()) - 1.0).abs() < 1e-2);
+                }
+            }
+        }
     }
 
     #[test]

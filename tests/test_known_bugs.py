@@ -252,19 +252,27 @@ def test_b14_manipulability_nan_for_finite_jacobian():
 
 # --- B15: plan_dcm with a far tip path --------------------------------------------------------------------
 @pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
-@bug("B15: a finite tip path far away (1e154 m) gives a Plan with tip_position_error = inf (|e| overflows); "
-     "at 1e300 m the planner raises a ValueError blaming damping instead of naming tip_path")
-@pytest.mark.parametrize("case", ["error_overflows", "blames_damping"])
+@pytest.mark.parametrize("case", ["error_overflows", "blames_damping", "far_within_bound", "tiny_dt"])
 def test_b15_plan_dcm_far_tip_path(case):
+    """B15 (fixed): a tip path sample farther than 1e150 m from the base is refused naming
+    tip_path (at 1e154 m the error |x_d − p| overflowed to inf, at 1e300 m the diverging
+    integration blamed damping); closer far paths give finite errors; a velocity Δp/dt that
+    overflows names tip_path too."""
     robot = tdcr.Robot.uniform(2, 0.2, 0.015)
     q0 = [3.0, 0.5, 2.0, 0.0]
-    if case == "error_overflows":
-        plan = tdcr.plan_dcm(robot, q0, np.full((3, 3), 1e154), dt=0.01, gain=0.0)
+    if case == "far_within_bound":
+        plan = tdcr.plan_dcm(robot, q0, np.full((3, 3), 5e149), dt=0.01, gain=0.0)
         assert np.all(np.isfinite(plan.tip_position_error)), plan.tip_position_error
-    else:
-        with pytest.raises(ValueError) as info:
-            tdcr.plan_dcm(robot, q0, np.full((3, 3), 1e300), dt=0.01)
-        assert_names(info.value, "tip_path")
+        return
+    path, kw = {
+        "error_overflows": (np.full((3, 3), 1e154), {"gain": 0.0}),
+        "blames_damping": (np.full((3, 3), 1e300), {}),
+        "tiny_dt": (np.array([[0.0, 0.0, 0.3], [1e10, 0.0, 0.3]]), {"dt": 1e-300}),
+    }[case]
+    kw.setdefault("dt", 0.01)
+    with pytest.raises(ValueError) as info:
+        tdcr.plan_dcm(robot, q0, path, **kw)
+    assert_names(info.value, "tip_path")
 
 
 # --- Residuals of partly fixed bugs (found by the fuzz tests against the first fixes) ---------------------
