@@ -124,9 +124,17 @@ impl ManipulabilityKind {
     }
 }
 
-/// Yoshikawa's measure w = √det(J Jᵀ) (0 when J has more rows than columns) and the condition
-/// number σ_max/σ_min over the min(rows, cols) singular values (∞ if rank-deficient), from a
-/// row-major `rows` × `cols` matrix.
+/// Yoshikawa's measure w = √det(J Jᵀ) = Π σ_i (0 when J has more rows than columns) and the
+/// condition number σ_max/σ_min over the min(rows, cols) singular values, from a row-major
+/// `rows` × `cols` matrix.
+///
+/// J is rank-deficient when a singular value is 0 or *numerically* 0: σ ≤ max(rows, cols)·ε·σ_max
+/// (numpy's `matrix_rank` rule). Such a σ carries no significant digit (a backward-stable SVD
+/// is exact only to ε·σ_max), so then w = 0 and the condition is +∞. This also keeps a
+/// Jacobian with a column of ~1e150 (the paper frame near κ = 0 in curvature coordinates)
+/// from giving w = σ_max·(noise)·… = ∞·0 = NaN (B14). Otherwise w is the product, +∞ only
+/// if w itself exceeds the float range (a partial product overflows only if σ_max > 1e154,
+/// and then every σ > max(rows, cols)·ε·σ_max exceeds 1). NaN (both) for a non-finite J.
 pub fn manipulability_of(j: &[f64], rows: usize, cols: usize) -> (f64, f64) {
     // nalgebra's SVD does not terminate on non-finite input: never hand it one
     if j.iter().any(|v| !v.is_finite()) {
@@ -136,17 +144,16 @@ pub fn manipulability_of(j: &[f64], rows: usize, cols: usize) -> (f64, f64) {
     let sv = jm.singular_values();
     let smax = sv.iter().cloned().fold(0.0, f64::max);
     let smin = sv.iter().cloned().fold(f64::INFINITY, f64::min);
+    let negligible = rows.max(cols) as f64 * f64::EPSILON * smax;
+    if smax == 0.0 || smin <= negligible {
+        return (0.0, f64::INFINITY);
+    }
     let w = if rows > cols {
         0.0
     } else {
         sv.iter().product::<f64>()
     };
-    let cond = if smin > 0.0 {
-        smax / smin
-    } else {
-        f64::INFINITY
-    };
-    (w, cond)
+    (w, smax / smin)
 }
 
 impl Robot {
@@ -179,8 +186,16 @@ impl Robot {
         if wy.is_nan() || cond.is_nan() {
             return Err(Error::Domain {
                 arg: "q",
-                reason: "the Jacobian at this configuration is not finite, or its singular \
-                         values overflow; no manipulability measure exists"
+                reason: "the Jacobian at this configuration is not finite; no manipulability \
+                         measure exists"
+                    .into(),
+            });
+        }
+        if wy.is_infinite() {
+            return Err(Error::Domain {
+                arg: "q",
+                reason: "the Yoshikawa measure Π σ of the Jacobian at this configuration \
+                         exceeds the float range"
                     .into(),
             });
         }
@@ -356,5 +371,39 @@ mod tests {
             .unwrap();
         assert!(w > 0.0 && c.is_finite());
         assert!(ManipulabilityKind::parse("body").is_err());
+    }
+
+    #[test]
+    fn manipulability_of_badly_scaled_and_huge_jacobians() {
+        // B14: the paper frame near κ = 0 in curvature coordinates has a hybrid column of
+        // ~1/κ = 1e140; the other singular values are lost in its rounding (rank-deficient)
+        let segs = (0..3)
+            .map(|_| Segment::new(1e-6, 1e-9, None, None, None, None).unwrap())
+            .collect();
+        let r = Robot::new(segs, Convention::Paper).unwrap();
+        for kappa in [1.01e-150, 1e-140, 1e-120, 1e-100] {
+            for a in [5e8, 1.0] {
+                let q = [a, 1.0, a, 0.0, kappa, 0.0];
+                for kind in [ManipulabilityKind::Position, ManipulabilityKind::Hybrid] {
+                    for c in [Coordinates::KappaPhi, Coordinates::Curvature] {
+                        let (w, cond) = r.manipulability(&q, c, kind).unwrap();
+                        assert!(w.is_finite() && w >= 0.0, "{q:?} {kind:?}: {w}");
+                        assert!(cond >= 1.0 && !cond.is_nan(), "{q:?} {kind:?}: {cond}");
+                    }
+                }
+            }
+        }
+        // exact values: diagonal and numerically rank-deficient matrices
+        let d = [3.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 0.5];
+        let (w, c) = manipulability_of(&d, 3, 3);
+        assert!((w - 3.0).abs() < 1e-15 && (c - 6.0).abs() < 1e-14);
+        let d = [1e140, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 1e-6];
+        assert_eq!(manipulability_of(&d, 3, 3), (0.0, f64::INFINITY));
+        // a measure beyond the float range: +∞ here (a named refusal from Robot)
+        let (w, c) = manipulability_of(&[1e200, 0.0, 0.0, 2e200], 2, 2);
+        assert!(w == f64::INFINITY && (c - 2.0).abs() < 1e-15);
+        let (w, _) = manipulability_of(&[1e150, 0.0, 0.0, 1e150], 2, 2);
+        assert!((w / 1e300 - 1.0).abs() < 1e-15, "{w}");
+        assert!(manipulability_of(&[f64::NAN, 0.0], 1, 2).0.is_nan());
     }
 }

@@ -241,13 +241,27 @@ def test_b13_to_mjcf_names_the_option(option):
 
 
 # --- B14: manipulability NaN for a finite Jacobian --------------------------------------------------------
-@bug("B14: manipulability returns yoshikawa = NaN for a finite Jacobian with ~1e189 entries (paper robot, "
-     "κ ≈ 1e-189 in curvature coordinates); the SVD overflows internally")
-def test_b14_manipulability_nan_for_finite_jacobian():
+@pytest.mark.parametrize("kappa", [1.476773006643816e-189, 1.01e-150, 1e-140, 1e-120])
+@pytest.mark.parametrize("kind", ["position", "hybrid"])
+def test_b14_manipulability_nan_for_finite_jacobian(kappa, kind):
+    """B14 (fixed): the paper robot at κ ≈ 1e-140 in curvature coordinates has a finite
+    Jacobian with ~1/κ entries; its small singular values are lost in their rounding, so it is
+    numerically rank-deficient: yoshikawa = 0, condition = +inf (was NaN, or a ValueError
+    claiming the Jacobian is not finite). Below κ = 1e-150 the Jacobian itself is refused
+    (E17.2), naming q."""
     r = tdcr.Robot.uniform(3, 1e-6, 1e-9, convention="paper")
-    q = np.array([499999999.99999994, 1.0, 499999999.99999994, 0.0, 1.476773006643816e-189, 0.0])
+    q = np.array([499999999.99999994, 1.0, 499999999.99999994, 0.0, kappa, 0.0])
+    if kappa < 1e-150:
+        with pytest.raises(ValueError) as info:
+            tdcr.manipulability(r, q, kind)
+        assert_names(info.value, "q")
+        return
     assert np.all(np.isfinite(r.jacobian(tdcr.to_curvature(q), coordinates="curvature")))
-    finite_or_value_error(tdcr.manipulability, r, q)
+    out = tdcr.manipulability(r, q, kind)
+    assert math.isfinite(out.yoshikawa) and out.yoshikawa >= 0
+    assert out.condition >= 1 or math.isinf(out.condition)
+    if kind == "hybrid":
+        assert out.yoshikawa == 0.0 and out.condition == math.inf
 
 
 # --- B15: plan_dcm with a far tip path --------------------------------------------------------------------

@@ -66,6 +66,10 @@ class ManipulabilityResult:
         yoshikawa: √det(J Jᵀ); 0 when J has more rows than columns (e.g. the 6 × 4 hybrid
             Jacobian of a 2-segment robot) or is rank-deficient.
         condition: σ_max/σ_min over the min(rows, cols) singular values; ∞ if rank-deficient.
+
+    Rank-deficient includes numerically: a singular value σ ≤ max(rows, cols)·ε·σ_max has no
+    significant digit, so it counts as 0 (numpy's ``matrix_rank`` rule); the condition
+    number is therefore finite only below 1/(max(rows, cols)·ε).
     """
 
     yoshikawa: Union[float, npt.NDArray[np.float64]]
@@ -127,6 +131,10 @@ def manipulability(
 
     Returns:
         A :class:`ManipulabilityResult` (floats, or (N,) arrays for a batch).
+
+    Raises:
+        ValueError: naming ``q`` for a bad q, a non-finite Jacobian, or a Yoshikawa measure
+            beyond the float range; naming ``kind`` or ``coordinates`` for an unknown option.
     """
     out = _core._manipulability(robot, q, kind, coordinates=coordinates)
     if out.ndim == 1:
