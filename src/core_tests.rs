@@ -287,6 +287,54 @@ fn bad_input_is_an_error_not_a_panic() {
         matches!(e, Err(crate::Error::Infeasible { segment: 1, .. })),
         "{e:?}"
     );
+    // B20: (nearly) vanishing lengths pass a loose tolerance; their configuration is finite
+    // (it is homogeneous of degree 0 in the lengths), the derivatives overflow and are refused
+    // (base reference: segment 2's tendons are shorter than their path through segment 1,
+    // but the derivative of segment 1, solved first, overflows first)
+    for reference in [Reference::Segment, Reference::Base] {
+        let tiny = [1e-310; 6];
+        let e = r.configuration_into(&tiny, reference, Coordinates::Curvature, 10.0, &mut q);
+        assert_eq!(e.is_ok(), reference == Reference::Segment, "{e:?}");
+        assert!(q.iter().all(|v| v.is_finite()));
+        let mut ja = vec![0.0; 24];
+        let e = r.actuation_jacobian_into(&tiny, reference, Coordinates::Curvature, 10.0, &mut ja);
+        assert!(
+            matches!(
+                e,
+                Err(crate::Error::Infeasible {
+                    arg: "lengths",
+                    segment: 1,
+                    ..
+                })
+            ),
+            "{e:?}"
+        );
+        let mut jt = vec![0.0; 36];
+        let e = r.tendon_jacobian_into(
+            &tiny,
+            Point::Frame(2),
+            JacobianKind::Hybrid,
+            reference,
+            10.0,
+            &mut jt,
+        );
+        assert!(matches!(
+            e,
+            Err(crate::Error::Infeasible { arg: "lengths", .. })
+        ));
+    }
+    // small but representable derivatives are returned, finite
+    let mut ja = vec![0.0; 24];
+    let small = [1e-200; 6];
+    r.actuation_jacobian_into(
+        &small,
+        Reference::Segment,
+        Coordinates::Curvature,
+        10.0,
+        &mut ja,
+    )
+    .unwrap();
+    assert!(ja.iter().all(|v| v.is_finite()) && ja.iter().any(|v| v.abs() > 1e190));
     assert!(Segment::new(0.1, 0.01, Some(vec![0.0, 1.0]), None, None, None).is_err());
     assert!(Segment::new(
         0.1,

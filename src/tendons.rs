@@ -96,6 +96,38 @@ fn check_physical(arc: &Arc, radius: f64, owner: usize, k: usize) -> Result<()> 
     Ok(())
 }
 
+/// The derivative of the configuration with respect to the lengths exceeds the float range:
+/// lengths far from any inextensible configuration, admitted by a loose tolerance (B20).
+fn derivative_overflow(segment: usize, detail: String) -> Error {
+    Error::Infeasible {
+        arg: "lengths",
+        segment: segment + 1,
+        reason: format!(
+            "the derivative with respect to the lengths overflows ({detail}): the lengths are \
+             far from those of the inextensible robot, accepted only by the loose tolerance"
+        ),
+    }
+}
+
+/// Refuses a non-finite entry (row, col) of a row-major derivative with `cols` columns,
+/// reported for segment `segment_of(row, col)`.
+fn check_derivative(
+    out: &[f64],
+    cols: usize,
+    segment_of: impl Fn(usize, usize) -> usize,
+) -> Result<()> {
+    match out.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(idx) => {
+            let (r, c) = (idx / cols, idx % cols);
+            Err(derivative_overflow(
+                segment_of(r, c),
+                format!("entry ({r}, {c}) is {}", out[idx]),
+            ))
+        }
+    }
+}
+
 impl Robot {
     /// Visits every passage of a tendon through a segment: `f(row, k, arc, length, gradient)`
     /// with the tendon's flat index `row`, the segment `k` it passes, that segment's arc, the
@@ -334,6 +366,14 @@ impl Robot {
                 out[j] = g * dx + x * common;
                 out[n + j] = g * dy + y * common;
             }
+            // ∂κ/∂L ~ 1/(R·a): lengths whose mean a nearly vanishes (which only a loose
+            // tolerance lets through) have no representable derivative (B20)
+            if out.iter().any(|v| !v.is_finite()) {
+                return Err(derivative_overflow(
+                    i,
+                    format!("the mean tendon length is {a:.3e} m for ℓ = {l} m"),
+                ));
+            }
         }
         Ok((kx, ky))
     }
@@ -393,7 +433,12 @@ impl Robot {
                 out[r * nt + c] = prod[(r, c)];
             }
         }
-        Ok(())
+        // a finite ∂q/∂L times the twist Jacobian may still overflow: column c is tendon c
+        check_derivative(out, nt, |_, c| {
+            (0..self.n_segments())
+                .find(|&i| self.tendon_range(i).contains(&c))
+                .unwrap_or(0)
+        })
     }
 
     fn configuration_impl(
@@ -524,6 +569,8 @@ impl Robot {
                     out[(2 * i + 1) * nt + col] = r1;
                 }
             }
+            // finite per segment, the chain rule through the proximal segments may overflow
+            check_derivative(out, nt, |r, _| r / 2)?;
         }
         Ok(())
     }

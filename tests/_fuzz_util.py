@@ -202,7 +202,7 @@ def known_conversion_overflow(q: Any) -> Optional[str]:
 
 #: the known bugs still open (docs/reliability.md); a fixed one is removed from this set, and
 #: any later occurrence of it then fails the fuzz tests as a regression.
-OPEN_BUGS = {"B10", "B11", "B13", "B20"}  # B10, B11: residuals
+OPEN_BUGS = {"B10", "B11", "B13"}  # B10, B11: residuals
 
 
 def hit(bug: str) -> bool:

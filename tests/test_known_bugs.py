@@ -341,13 +341,19 @@ def test_b9_residual_overflow_names_the_culprit():
 
 
 # --- B20: actuation_jacobian of vanishing lengths ------------------------------------------------------------
-@bug("B20: with a large tolerance, lengths that (nearly) vanish are accepted, and actuation_jacobian / "
-     "tendon_jacobian return NaN (1/Σl overflows) while configuration returns the straight robot")
-@pytest.mark.parametrize("method", ["actuation_jacobian", "tendon_jacobian"])
+@pytest.mark.parametrize("method", ["actuation_jacobian", "tendon_jacobian", "configuration"])
 def test_b20_vanishing_lengths_give_nan_jacobians(method):
+    """B20 (fixed): lengths that (nearly) vanish pass a large tolerance; their configuration is
+    finite (degree-0 homogeneous in the lengths: the straight robot), while the Jacobians, of
+    order 1/Σl, overflow and are refused as infeasible, naming lengths."""
     robot = tdcr.Robot.uniform(1, 0.2, 0.015)
     kw = {"coordinates": "curvature"} if method == "actuation_jacobian" else {}
     finite_or_value_error(getattr(robot, method), [1e-310] * 3, tolerance=10.0, arg="lengths", **kw)
+    if method != "configuration":
+        with pytest.raises(ValueError) as info:
+            getattr(robot, method)([1e-310] * 3, tolerance=10.0, **kw)
+        assert_names(info.value, "lengths")
+        assert "infeasible" in str(info.value)
 
 
 # --- B21: IK names q for q0 ------------------------------------------------------------------------------------
