@@ -1,7 +1,8 @@
 """Minimal reproducers of the bugs found by the reliability suite (docs/reliability.md,
-"Known bugs"). Each test states the contract and is marked ``xfail(strict=True)``: when a bug
-is fixed the test XPASSes, which fails the run; then remove the marker here and the matching
-predicate in tests/_fuzz_util.py (``known_*``), which lets the fuzz tests tolerate the bug.
+"Known bugs"). Each test states the contract. All of B1–B21 are fixed, so every test here is a
+plain regression test. A newly found bug gets a reproducer marked ``@bug(...)`` (strict xfail)
+and its id in ``OPEN_BUGS`` (tests/_fuzz_util.py), which lets the fuzz tests tolerate it; when it
+is fixed the test XPASSes, which fails the run: then remove both.
 
 Crashes and hangs run in a subprocess with a timeout, so they cannot take the suite down.
 """
@@ -126,10 +127,22 @@ def test_b6_out_of_range_integers_raise_overflow_error(case):
 
 
 # --- B7: IK position error overflows ----------------------------------------------------------------------
-@bug("B7: a finite target whose distance from the robot exceeds the float range gives position_error = inf")
-def test_b7_ik_position_error_overflows():
-    res = tdcr.ik.inverse_kinematics(ROBOT, [1.7e308, 1.7e308, 1.7e308], max_iterations=5, restarts=0)
-    assert math.isfinite(res.position_error)
+@pytest.mark.parametrize("target", [[1.7e308] * 3, [1e300, -1e300, 0.0], [0.0, 0.0, 1.000001e150], [5e149, -5e149, 7e149]])
+def test_b7_ik_position_error_overflows(target):
+    """B7 (fixed): a target farther than 1e150 m from the base is refused naming target (the
+    distance of [1.7e308] * 3 is not even representable); within it, the error is the finite
+    true distance."""
+    with np.errstate(over="ignore"):
+        far = float(np.hypot.reduce(np.asarray(target))) > 1e150
+    if far:
+        with pytest.raises(ValueError) as info:
+            tdcr.ik.inverse_kinematics(ROBOT, target, max_iterations=5, restarts=0)
+        assert_names(info.value, "target")
+    else:
+        res = tdcr.ik.inverse_kinematics(ROBOT, target, max_iterations=5, restarts=0)
+        assert math.isfinite(res.position_error) and not res.converged
+        tip = ROBOT.forward(res.q)[-1, :3, 3]
+        assert res.position_error == pytest.approx(np.linalg.norm(np.asarray(target) - tip), rel=1e-15)
 
 
 # --- B8: manipulability hangs --------------------------------------------------------------------------
@@ -244,30 +257,52 @@ def test_b13_to_mjcf_numpy_scalars(option):
 
 
 # --- B14: manipulability NaN for a finite Jacobian --------------------------------------------------------
-@bug("B14: manipulability returns yoshikawa = NaN for a finite Jacobian with ~1e189 entries (paper robot, "
-     "κ ≈ 1e-189 in curvature coordinates); the SVD overflows internally")
-def test_b14_manipulability_nan_for_finite_jacobian():
+@pytest.mark.parametrize("kappa", [1.476773006643816e-189, 1.01e-150, 1e-140, 1e-120])
+@pytest.mark.parametrize("kind", ["position", "hybrid"])
+def test_b14_manipulability_nan_for_finite_jacobian(kappa, kind):
+    """B14 (fixed): the paper robot at κ ≈ 1e-140 in curvature coordinates has a finite
+    Jacobian with ~1/κ entries; its small singular values are lost in their rounding, so it is
+    numerically rank-deficient: yoshikawa = 0, condition = +inf (was NaN, or a ValueError
+    claiming the Jacobian is not finite). Below κ = 1e-150 the Jacobian itself is refused
+    (E17.2), naming q."""
     r = tdcr.Robot.uniform(3, 1e-6, 1e-9, convention="paper")
-    q = np.array([499999999.99999994, 1.0, 499999999.99999994, 0.0, 1.476773006643816e-189, 0.0])
+    q = np.array([499999999.99999994, 1.0, 499999999.99999994, 0.0, kappa, 0.0])
+    if kappa < 1e-150:
+        with pytest.raises(ValueError) as info:
+            tdcr.manipulability(r, q, kind)
+        assert_names(info.value, "q")
+        return
     assert np.all(np.isfinite(r.jacobian(tdcr.to_curvature(q), coordinates="curvature")))
-    finite_or_value_error(tdcr.manipulability, r, q)
+    out = tdcr.manipulability(r, q, kind)
+    assert math.isfinite(out.yoshikawa) and out.yoshikawa >= 0
+    assert out.condition >= 1 or math.isinf(out.condition)
+    if kind == "hybrid":
+        assert out.yoshikawa == 0.0 and out.condition == math.inf
 
 
 # --- B15: plan_dcm with a far tip path --------------------------------------------------------------------
 @pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
-@bug("B15: a finite tip path far away (1e154 m) gives a Plan with tip_position_error = inf (|e| overflows); "
-     "at 1e300 m the planner raises a ValueError blaming damping instead of naming tip_path")
-@pytest.mark.parametrize("case", ["error_overflows", "blames_damping"])
+@pytest.mark.parametrize("case", ["error_overflows", "blames_damping", "far_within_bound", "tiny_dt"])
 def test_b15_plan_dcm_far_tip_path(case):
+    """B15 (fixed): a tip path sample farther than 1e150 m from the base is refused naming
+    tip_path (at 1e154 m the error |x_d − p| overflowed to inf, at 1e300 m the diverging
+    integration blamed damping); closer far paths give finite errors; a velocity Δp/dt that
+    overflows names tip_path too."""
     robot = tdcr.Robot.uniform(2, 0.2, 0.015)
     q0 = [3.0, 0.5, 2.0, 0.0]
-    if case == "error_overflows":
-        plan = tdcr.plan_dcm(robot, q0, np.full((3, 3), 1e154), dt=0.01, gain=0.0)
+    if case == "far_within_bound":
+        plan = tdcr.plan_dcm(robot, q0, np.full((3, 3), 5e149), dt=0.01, gain=0.0)
         assert np.all(np.isfinite(plan.tip_position_error)), plan.tip_position_error
-    else:
-        with pytest.raises(ValueError) as info:
-            tdcr.plan_dcm(robot, q0, np.full((3, 3), 1e300), dt=0.01)
-        assert_names(info.value, "tip_path")
+        return
+    path, kw = {
+        "error_overflows": (np.full((3, 3), 1e154), {"gain": 0.0}),
+        "blames_damping": (np.full((3, 3), 1e300), {}),
+        "tiny_dt": (np.array([[0.0, 0.0, 0.3], [1e10, 0.0, 0.3]]), {"dt": 1e-300}),
+    }[case]
+    kw.setdefault("dt", 0.01)
+    with pytest.raises(ValueError) as info:
+        tdcr.plan_dcm(robot, q0, path, **kw)
+    assert_names(info.value, "tip_path")
 
 
 # --- Residuals of partly fixed bugs (found by the fuzz tests against the first fixes) ---------------------
@@ -352,19 +387,31 @@ def test_b9_residual_overflow_names_the_culprit():
 
 
 # --- B20: actuation_jacobian of vanishing lengths ------------------------------------------------------------
-@bug("B20: with a large tolerance, lengths that (nearly) vanish are accepted, and actuation_jacobian / "
-     "tendon_jacobian return NaN (1/Σl overflows) while configuration returns the straight robot")
-@pytest.mark.parametrize("method", ["actuation_jacobian", "tendon_jacobian"])
+@pytest.mark.parametrize("method", ["actuation_jacobian", "tendon_jacobian", "configuration"])
 def test_b20_vanishing_lengths_give_nan_jacobians(method):
+    """B20 (fixed): lengths that (nearly) vanish pass a large tolerance; their configuration is
+    finite (degree-0 homogeneous in the lengths: the straight robot), while the Jacobians, of
+    order 1/Σl, overflow and are refused as infeasible, naming lengths."""
     robot = tdcr.Robot.uniform(1, 0.2, 0.015)
     kw = {"coordinates": "curvature"} if method == "actuation_jacobian" else {}
     finite_or_value_error(getattr(robot, method), [1e-310] * 3, tolerance=10.0, arg="lengths", **kw)
+    if method != "configuration":
+        with pytest.raises(ValueError) as info:
+            getattr(robot, method)([1e-310] * 3, tolerance=10.0, **kw)
+        assert_names(info.value, "lengths")
+        assert "infeasible" in str(info.value)
 
 
 # --- B21: IK names q for q0 ------------------------------------------------------------------------------------
-@bug("B21: inverse_kinematics refuses an out-of-range q0 (|q|·max(ℓ, 1) > 1e15, from the B2 fix) with a "
-     "ValueError naming 'q' instead of 'q0'")
-def test_b21_ik_names_q_instead_of_q0():
+@pytest.mark.parametrize("coordinates", ["curvature", "kappa_phi"])
+def test_b21_ik_names_q_instead_of_q0(coordinates):
+    """B21 (fixed): an out-of-range q0 (|q|·max(ℓ, 1) > 1e15, from the B2 fix) is refused naming
+    q0, by inverse_kinematics and by plan_dcm."""
     with pytest.raises(ValueError) as info:
-        tdcr.ik.inverse_kinematics(ROBOT, [0.1, 0.0, 0.4], [1e150, 1e150] * 3, coordinates="curvature")
+        tdcr.ik.inverse_kinematics(ROBOT, [0.1, 0.0, 0.4], [1e150, 1e150] * 3, coordinates=coordinates)
     assert_names(info.value, "q0")
+    if HAS_DCM:
+        with pytest.raises(ValueError) as info:
+            tdcr.plan_dcm(ROBOT, [1e150, 1e150] * 3, np.tile([0.1, 0.0, 0.4], (3, 1)), dt=0.01,
+                          coordinates=coordinates)
+        assert_names(info.value, "q0")
