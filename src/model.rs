@@ -3,7 +3,7 @@
 //! Units are SI throughout: metres, 1/m, radians.
 
 use crate::error::{Error, Result};
-use crate::special::t_minus_sin_over_t3;
+use crate::special::t_minus_sin_over_t3_with_sinc;
 use nalgebra::{Matrix3, Vector3, Vector6};
 use std::f64::consts::PI;
 
@@ -414,7 +414,7 @@ impl Arc {
     pub fn twist_curvature(&self) -> (Vector6<f64>, Vector6<f64>) {
         let l = self.len;
         let (ax, ay) = (l * self.kx, l * self.ky);
-        let (cc, f) = (self.cosc2, t_minus_sin_over_t3(self.t));
+        let (cc, f) = (self.cosc2, t_minus_sin_over_t3_with_sinc(self.t, self.sinc));
         let jx = Vector6::new(
             -l * l * cc,
             0.0,
@@ -448,7 +448,7 @@ impl Arc {
         let l = self.len;
         let (c, s) = (self.c, self.s);
         let a = -l * l * self.cosc2;
-        let b = l * l * self.t * t_minus_sin_over_t3(self.t);
+        let b = l * l * self.t * t_minus_sin_over_t3_with_sinc(self.t, self.sinc);
         let jk = Vector6::new(c * a, s * a, b, -l * s, l * c, 0.0);
         let ez = Vector6::new(0.0, 0.0, 0.0, 0.0, 0.0, 1.0);
         Ok(match (conv, coords) {

@@ -3,7 +3,7 @@
 
 use crate::error::{check_finite, check_len, Error, Result};
 use crate::model::{Arc, Convention, Coordinates, JacobianKind, Segment};
-use crate::special::t_minus_sin_over_t3;
+use crate::special::t_minus_sin_over_t3_with_sinc;
 use nalgebra::{Matrix3, Vector3, Vector6};
 
 /// A rigid transform as rotation and translation.
@@ -329,7 +329,7 @@ impl Robot {
                     let l = len;
                     let (a, b) = (
                         -l * l * arc.cosc2,
-                        l * l * arc.t * t_minus_sin_over_t3(arc.t),
+                        l * l * arc.t * t_minus_sin_over_t3_with_sinc(arc.t, arc.sinc),
                     );
                     column(2 * i, &spatial(e1 * a + z * b, e2 * l));
                     let col = match conv {

@@ -22,23 +22,46 @@ const SERIES_CUTOFF: f64 = 1.0;
 #[inline]
 pub fn t_minus_sin_over_t3(t: f64) -> f64 {
     if t.abs() < SERIES_CUTOFF {
-        // Σ_k (−1)^k t^{2k} / (2k+3)!, k = 0..9
-        const C: [f64; 10] = [
-            1.0 / 6.0,
-            -1.0 / 120.0,
-            1.0 / 5040.0,
-            -1.0 / 362_880.0,
-            1.0 / 39_916_800.0,
-            -1.0 / 6_227_020_800.0,
-            1.0 / 1_307_674_368_000.0,
-            -1.0 / 355_687_428_096_000.0,
-            1.0 / 121_645_100_408_832_000.0,
-            -1.0 / 51_090_942_171_709_440_000.0,
-        ];
-        horner(&C, t * t)
+        t_minus_sin_over_t3_series(t * t)
     } else {
         (t - t.sin()) / (t * t * t)
     }
+}
+
+/// (t − sin t)/t³ from sinc t, computed by the caller anyway: the series below the cut-off,
+/// (1 − sinc t)/t² beyond it (sinc ≤ 0.85 there, so no cancellation). No trig call.
+#[inline]
+pub fn t_minus_sin_over_t3_with_sinc(t: f64, sinc: f64) -> f64 {
+    if t.abs() < SERIES_CUTOFF {
+        t_minus_sin_over_t3_series(t * t)
+    } else {
+        (1.0 - sinc) / (t * t)
+    }
+}
+
+/// Σ_k (−1)^k x^k / (2k+3)!, k = 0..9, at x = t² < 1, in Estrin's form (a short dependency
+/// chain instead of Horner's ten serial steps).
+#[inline]
+fn t_minus_sin_over_t3_series(x: f64) -> f64 {
+    const C: [f64; 10] = [
+        1.0 / 6.0,
+        -1.0 / 120.0,
+        1.0 / 5040.0,
+        -1.0 / 362_880.0,
+        1.0 / 39_916_800.0,
+        -1.0 / 6_227_020_800.0,
+        1.0 / 1_307_674_368_000.0,
+        -1.0 / 355_687_428_096_000.0,
+        1.0 / 121_645_100_408_832_000.0,
+        -1.0 / 51_090_942_171_709_440_000.0,
+    ];
+    let (x2, x4) = (x * x, x * x * (x * x));
+    let p01 = C[0] + C[1] * x;
+    let p23 = C[2] + C[3] * x;
+    let p45 = C[4] + C[5] * x;
+    let p67 = C[6] + C[7] * x;
+    let p89 = C[8] + C[9] * x;
+    (p01 + x2 * p23) + x4 * ((p45 + x2 * p67) + x4 * p89)
 }
 
 /// (x cos x − sin x)/x³ = sinc′(x)/x, used by the derivative of the disk (chord) law.
@@ -116,6 +139,30 @@ mod tests {
         for &w in &[0.499_999f64, 0.5, 0.500_001] {
             let direct = (w / (1.0 + w * w) - w.atan()) / (w * w * w);
             assert!((atanc_prime_over_w(w) - direct).abs() < 1e-14);
+        }
+    }
+
+    /// The sinc-based form and the Estrin series agree with the direct and Horner forms.
+    #[test]
+    fn t_minus_sin_forms_agree() {
+        for &t in &[
+            0.0f64, 1e-5, 0.3, 0.7, 0.999_999, 1.0, 1.3, 3.0, 6.2, 40.0, -0.5, -2.0,
+        ] {
+            let sinc = sinc(t);
+            let a = t_minus_sin_over_t3(t);
+            let b = t_minus_sin_over_t3_with_sinc(t, sinc);
+            assert!(
+                (a - b).abs() <= 4.0 * f64::EPSILON * a.abs(),
+                "t = {t}: {a} vs {b}"
+            );
+            if t.abs() >= 0.3 {
+                // the direct form loses about 6ε/t² relative here
+                let direct = (t - t.sin()) / (t * t * t);
+                assert!((a - direct).abs() < 1e-13 * a.abs(), "t = {t}");
+            } else {
+                let two_terms = 1.0 / 6.0 - t * t / 120.0;
+                assert!((a - two_terms).abs() < 1e-5 * t.powi(4) + 1e-17, "t = {t}");
+            }
         }
     }
 
