@@ -94,6 +94,7 @@ PEER_TITLES = {
     "pin_pcc1": "Pinocchio PCC (1 link)",
     "mujoco": "MuJoCo rigid",
     "jax": "JAX jit",
+    "tdcr_out": "tdcr out=",
 }
 # criterion function names of the per-call ops
 NATIVE = {
@@ -463,6 +464,9 @@ def batch_worker(cfg: dict) -> int:
         robot = tdcr.Robot.uniform(m, length=SEGMENT_LENGTH, tendon_radius=TENDON_RADIUS, radius=OUTER_RADIUS)
         qs = batch_configs(m, n)
         cases.append(Case(op, "tdcr", m, "f(Q)", {"f": robot.jacobian, "Q": qs}, clock, n))
+        # the same call writing into a kept array: no fresh pages (a page fault each) per call
+        out = np.empty((n, 6, 2 * m))
+        cases.append(Case(op, "tdcr_out", m, "f(Q, out=O)", {"f": robot.jacobian, "Q": qs, "O": out}, clock, n))
         if "numpy" in peers_wanted:
             p = numpy_pcc.NumpyPCC.from_robot(robot)
             cases.append(Case(op, "numpy", m, "f(Q)", {"f": p.jacobian, "Q": qs}, clock, n))
@@ -504,10 +508,11 @@ def run_batch_subprocess(args, cpus, peers_wanted, op: str, clock: str, env_extr
     ratios = {}
     for key, series in data["raw"].items():
         o, peer, m = key.split("|")
-        base = data["raw"].get(f"{o}|tdcr|{m}")
-        if peer != "tdcr" and base:
-            xs = "wall" if clock == "wall" else "cpu"
-            ratios[key] = median([a / b for a, b in zip(series[xs], base[xs]) if b > 0])
+        xs = "wall" if clock == "wall" else "cpu"
+        for ref, suffix in (("tdcr", ""), ("tdcr_out", "/out")):
+            base = data["raw"].get(f"{o}|{ref}|{m}")
+            if not peer.startswith("tdcr") and base:
+                ratios[key + suffix] = median([a / b for a, b in zip(series[xs], base[xs]) if b > 0])
     return {"affinity": data["affinity"], "blas": data["blas"], "env": env_extra, "summary": data["cases"],
             "ratios": ratios}
 
@@ -596,6 +601,9 @@ def evaluate_targets(res: dict) -> list:
     for peer, lim, label in (("numpy", 10, "numpy batched"), ("jax", 4, "JAX vmap")):
         r = batch.get("ratios", {}).get(f"batch|{peer}|6")
         at_least(f"batched jacobian (N={res['settings']['batch_n']}, 1 core) vs {label}: ≥ {lim}×", r, lim)
+        r = batch.get("ratios", {}).get(f"batch|{peer}|6/out")
+        if r is not None:
+            at_least(f"batched jacobian into out= (1 core) vs {label}: ≥ {lim}×", r, lim)
     if bt is not None and bt["median_ns"] > 0:
         at_least("batched jacobian, 1 core: ≥ 2.5 M/s", bt["n_items"] / bt["median_ns"] * 1e3, 2.5, "M/s")
     else:
@@ -671,9 +679,11 @@ def write_markdown(res: dict, path: Path) -> None:
                   f"N = {st['batch_n']}. One core: a subprocess pinned to CPU {b.get('cpu')} with "
                   "RAYON_NUM_THREADS=1 and single-threaded BLAS/XLA, process CPU time, "
                   f"{st['batch_rounds']} rounds. ns per Jacobian (ratio peer/tdcr, same round); "
-                  "throughput in million Jacobians per second. JAX gets its input already on its device and "
+                  "throughput in million Jacobians per second. `tdcr out=` writes into one kept array (no fresh "
+                  "output pages, each a page fault, per call); peers' ratios are given against both. "
+                  "JAX gets its input already on its device and "
                   "returns a device array (no conversions timed). Last column: tdcr with all threads (wall time).", ""]
-        cols = [p for p in ("tdcr", "numpy", "jax") if any(k.startswith(f"batch|{p}|") for k in bs)]
+        cols = [p for p in ("tdcr", "tdcr_out", "numpy", "jax") if any(k.startswith(f"batch|{p}|") for k in bs)]
         lines += ["| m | " + " | ".join(f"{PEER_TITLES[p].replace(' jit', ' jit(vmap)')}, 1 core" for p in cols)
                   + " | tdcr M/s, 1 core | tdcr, all threads |",
                   "|---:|" + "---:|" * (len(cols) + 2)]
@@ -686,7 +696,11 @@ def write_markdown(res: dict, path: Path) -> None:
                     continue
                 per = c["median_ns"] / c["n_items"]
                 r = b.get("ratios", {}).get(f"batch|{p}|{m}")
-                cells.append(f"{per:.0f}" + (f" ({fmt_ratio(r)})" if p != "tdcr" and r is not None else ""))
+                ro = b.get("ratios", {}).get(f"batch|{p}|{m}/out")
+                txt = f"{per:.0f}"
+                if not p.startswith("tdcr") and r is not None:
+                    txt += f" ({fmt_ratio(r)}" + (f"; {fmt_ratio(ro)} vs out=" if ro is not None else "") + ")"
+                cells.append(txt)
             t = bs.get(f"batch|tdcr|{m}")
             cells.append(f"{t['n_items'] / t['median_ns'] * 1e3:.2f}" if t else "—")
             a = res.get("batch_all", {}).get("summary", {}).get(f"batch_all|tdcr|{m}")

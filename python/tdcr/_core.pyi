@@ -104,8 +104,12 @@ class Robot:
     @property
     def total_length(self) -> float:
         """Sum of the segment lengths (m)."""
-    def forward(self, q: ArrayLike, *, coordinates: Coordinates = "kappa_phi") -> Array:
-        """Frames Σ0 … Σm, shape (m+1, 4, 4) (or (N, m+1, 4, 4)); translations in m (eq 16)."""
+    def forward(
+        self, q: ArrayLike, *, coordinates: Coordinates = "kappa_phi", out: Optional[Array] = None
+    ) -> Array:
+        """Frames Σ0 … Σm, shape (m+1, 4, 4) (or (N, m+1, 4, 4)); translations in m (eq 16).
+        ``out``: a writeable C-contiguous float64 array of that shape, written and returned
+        (no allocation; its contents are unspecified after an error)."""
     def backbone(
         self, q: ArrayLike, points_per_segment: Optional[int] = None, *, coordinates: Coordinates = "kappa_phi"
     ) -> Array:
@@ -128,9 +132,11 @@ class Robot:
         s: Optional[float] = None,
         kind: Kind = "hybrid",
         coordinates: Coordinates = "kappa_phi",
+        out: Optional[Array] = None,
     ) -> Array:
-        """(6, 2m) Jacobian, rows [v; ω] (m/s, rad/s per unit rate of q), of frame ``point``
-        (default the tip) or of the frame at arc length ``s``."""
+        """(6, 2m) Jacobian (or (N, 6, 2m)), rows [v; ω] (m/s, rad/s per unit rate of q), of
+        frame ``point`` (default the tip) or of the frame at arc length ``s``. ``out``: as for
+        :meth:`forward`."""
     def tendon_lengths(
         self, q: ArrayLike, reference: Reference = "segment", *, coordinates: Coordinates = "kappa_phi"
     ) -> Array:

@@ -245,6 +245,14 @@ fn shape_str(shape: &[usize]) -> String {
     }
 }
 
+thread_local! {
+    /// The batch input copy of [`map_items`], kept between calls on this thread.
+    static BATCH_INPUT: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// Largest batch input copy kept between calls (values; 16 MB).
+const KEEP_MAX: usize = 1 << 21;
+
 /// Applies `f` to one item of length `item_len` (shape `(item_len,)`) or to each row of an
 /// `(N, item_len)` batch, writing `item_out` values per item into a new array of shape
 /// `item_shape` or `(N, *item_shape)`. The batch path releases the GIL and runs on rayon.
@@ -263,6 +271,60 @@ pub fn map_items<'py, F>(
 where
     F: Fn(&[f64], &mut [f64]) -> crate::Result<()> + Sync,
 {
+    map_items_into(py, arg, what, obj, item_len, item_shape, None, f)
+}
+
+/// The `out=` argument: a writeable, C-contiguous float64 array of exactly `shape`.
+fn out_array<'py>(
+    obj: &Bound<'py, PyAny>,
+    shape: &[usize],
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let a = obj.cast::<PyArrayDyn<f64>>().map_err(|_| {
+        let got = match obj.cast::<PyUntypedArray>() {
+            Ok(u) => format!(
+                "an array of dtype {}",
+                u.dtype().str().map(|s| s.to_string()).unwrap_or_default()
+            ),
+            Err(_) => obj
+                .get_type()
+                .name()
+                .map(|n| n.to_string())
+                .unwrap_or_default(),
+        };
+        PyTypeError::new_err(format!(
+            "out: expected a float64 numpy array of shape {}, got {got}",
+            shape_str(shape)
+        ))
+    })?;
+    if a.shape() != shape {
+        return Err(PyValueError::new_err(format!(
+            "out: expected shape {}, got {}",
+            shape_str(shape),
+            shape_str(a.shape())
+        )));
+    }
+    if !a.is_c_contiguous() {
+        return Err(PyValueError::new_err("out: expected a C-contiguous array"));
+    }
+    Ok(a.clone())
+}
+
+/// [`map_items`] writing into `out` when given (returned as the result), else into a new
+/// array. The input is copied first whenever it could overlap `out`, so `out` may alias it.
+#[allow(clippy::too_many_arguments)]
+pub fn map_items_into<'py, F>(
+    py: Python<'py>,
+    arg: &'static str,
+    what: &str,
+    obj: &Bound<'py, PyAny>,
+    item_len: usize,
+    item_shape: &[usize],
+    out: Option<&Bound<'py, PyAny>>,
+    f: F,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
+where
+    F: Fn(&[f64], &mut [f64]) -> crate::Result<()> + Sync,
+{
     let x = input(arg, obj)?;
     let item_out: usize = checked_size(item_shape)?;
     let batch = match x.shape.as_slice() {
@@ -275,31 +337,67 @@ where
             )))
         }
     };
+    // (N, *item_shape) or item_shape, on the stack
+    let mut dims = [0usize; 8];
+    let nd = usize::from(batch.is_some()) + item_shape.len();
+    if nd > dims.len() {
+        return Err(PyValueError::new_err(format!(
+            "the result would have {nd} dimensions"
+        )));
+    }
+    let lead = usize::from(batch.is_some());
+    if let Some(n) = batch {
+        dims[0] = n;
+    }
+    dims[lead..nd].copy_from_slice(item_shape);
+    let shape = &dims[..nd];
+    checked_size(shape)?;
+    let (out, mut guard) = match out.filter(|o| !o.is_none()) {
+        Some(o) => {
+            let a = out_array(o, shape)?;
+            // rust-numpy's borrow check: refuses a read-only array
+            let g = a.try_readwrite().map_err(|_| {
+                PyValueError::new_err("out: expected a writeable array (not read-only)")
+            })?;
+            (a, Some(g))
+        }
+        None => (new_array(py, shape)?, None),
+    };
+    let not_contiguous = |_| PyValueError::new_err("out: expected a C-contiguous array");
+    let slice: &mut [f64] = match guard.as_mut() {
+        Some(g) => g.as_slice_mut().map_err(not_contiguous)?,
+        // SAFETY: `out` is new and not shared with Python yet.
+        None => unsafe { out.as_slice_mut() }.map_err(not_contiguous)?,
+    };
     match batch {
         None => {
-            // SAFETY: uninitialised f64s are never read: `f` writes all of them (contract
-            // above), or the array is dropped on error.
-            let out = new_array(py, item_shape)?;
-            // SAFETY: `out` is new and not shared with Python yet.
-            let slice = unsafe { out.as_slice_mut() }.expect("new array is contiguous");
-            guarded(|| f(&x.data, slice))?;
+            let overlaps = {
+                let (a, b) = (x.data.as_ptr_range(), slice.as_ptr_range());
+                a.start < b.end && b.start < a.end
+            };
+            let owned;
+            let data: &[f64] = if overlaps {
+                owned = x.data.to_vec();
+                &owned
+            } else {
+                &x.data
+            };
+            guarded(|| f(data, slice))?;
             Ok(out)
         }
-        Some(n) => {
-            let mut shape = Vec::with_capacity(item_shape.len() + 1);
-            shape.push(n);
-            shape.extend_from_slice(item_shape);
-            // `batch::for_each` calls `f` on every row or fails.
-            checked_size(&shape)?;
-            let out = new_array(py, &shape)?;
-            if n == 0 {
-                return Ok(out);
+        Some(0) => Ok(out),
+        Some(_) => {
+            // Own the input while the GIL is released, so no Python thread can change it. The
+            // copy goes to this thread's kept buffer: fresh pages would cost a page fault each.
+            let mut data = BATCH_INPUT.with(|b| std::mem::take(&mut *b.borrow_mut()));
+            data.clear();
+            data.extend_from_slice(&x.data);
+            let res =
+                py.detach(|| guarded(|| batch::for_each(&data, item_len, slice, item_out, &f)));
+            if data.capacity() <= KEEP_MAX {
+                BATCH_INPUT.with(|b| *b.borrow_mut() = data);
             }
-            // Own the input while the GIL is released, so no Python thread can change it.
-            let data: Vec<f64> = x.data.into_owned();
-            // SAFETY: `out` is new and not shared with Python yet.
-            let slice = unsafe { out.as_slice_mut() }.expect("new array is contiguous");
-            py.detach(|| guarded(|| batch::for_each(&data, item_len, slice, item_out, &f)))?;
+            res?;
             Ok(out)
         }
     }

@@ -1,6 +1,6 @@
 //! `Segment` and `Robot` classes.
 
-use super::convert::{core_err, guarded, input, int_arg, map_items, opt_int_arg};
+use super::convert::{core_err, guarded, input, int_arg, map_items, map_items_into, opt_int_arg};
 use crate::{Convention, Coordinates, JacobianKind, Point, Reference, Robot, Segment};
 use numpy::{PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -292,22 +292,27 @@ impl PyRobot {
 
     /// Frames Σ0 … Σm (eq 16) as an (m+1, 4, 4) array of homogeneous transforms (m);
     /// index k is the frame at the end of segment k, Σ0 the base (identity).
-    #[pyo3(signature = (q, *, coordinates="kappa_phi"))]
+    ///
+    /// out: optional writeable C-contiguous float64 array of the result's shape, written and
+    /// returned (no allocation, for batches in a loop; unspecified contents after an error).
+    #[pyo3(signature = (q, *, coordinates="kappa_phi", out=None))]
     fn forward<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         coordinates: &str,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let c = coords(coordinates)?;
         let m = self.inner.n_segments();
-        map_items(
+        map_items_into(
             py,
             "q",
             "2m configuration values",
             q,
             2 * m,
             &[m + 1, 4, 4],
+            out,
             |x, out| self.inner.forward_into(x, c, out),
         )
     }
@@ -413,7 +418,11 @@ impl PyRobot {
     /// kind: "hybrid" (default): [ṗ; ω] both in base-frame components (m/s, rad/s);
     /// "spatial": (Ṫ T⁻¹)∨, the paper's eq (37) with (49), (54) corrected (ERRATA E9, E14);
     /// "body": (T⁻¹ Ṫ)∨ in the moving frame. Analytic and exact at κ = 0.
-    #[pyo3(signature = (q, point=None, *, s=None, kind="hybrid", coordinates="kappa_phi"))]
+    ///
+    /// out: optional writeable C-contiguous float64 array of the result's shape, written and
+    /// returned (as for `forward`).
+    #[pyo3(signature = (q, point=None, *, s=None, kind="hybrid", coordinates="kappa_phi", out=None))]
+    #[allow(clippy::too_many_arguments)]
     fn jacobian<'py>(
         &self,
         py: Python<'py>,
@@ -422,19 +431,21 @@ impl PyRobot {
         s: Option<f64>,
         kind: &str,
         coordinates: &str,
+        out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let c = coords(coordinates)?;
         let kind = JacobianKind::parse(kind).map_err(core_err)?;
         let m = self.inner.n_segments();
         let p = point_of(opt_int_arg("point", point, 0)?, s, m)?;
         self.inner.locate(p).map_err(core_err)?;
-        map_items(
+        map_items_into(
             py,
             "q",
             "2m configuration values",
             q,
             2 * m,
             &[6, 2 * m],
+            out,
             |x, out| self.inner.jacobian_into(x, c, p, kind, out),
         )
     }
