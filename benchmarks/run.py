@@ -65,6 +65,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Optional
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -97,6 +98,8 @@ PEER_TITLES = {
     "tdcr_out": "tdcr out=",
 }
 # criterion function names of the per-call ops
+#: core calls per timed Python call of ``_core._native_loop``
+NATIVE_LOOP = 200
 NATIVE = {
     "forward": "forward",
     "jacobian": "jacobian_hybrid",
@@ -355,6 +358,11 @@ def per_call_cases(m: int, built: dict, mods: dict) -> list:
     ]
     if hasattr(tdcr, "dcm_step"):
         cases.append(Case("dcm", "tdcr", m, "f(r, q, v)", {"f": tdcr.dcm_step, "r": robot, "q": q, "v": v}))
+    native_loop = getattr(getattr(tdcr, "_core", None), "_native_loop", None)
+    if native_loop is not None:  # the core in a Rust loop of K calls, same rounds (binding overhead)
+        for op in (*NATIVE, "dcm"):
+            cases.append(Case(op, "native", m, "f(r, o, q, K)",
+                              {"f": native_loop, "r": robot, "o": op, "q": q, "K": NATIVE_LOOP}, n_items=NATIVE_LOOP))
     if "numpy" in built:
         p = built["numpy"]
         cases += [
@@ -609,16 +617,27 @@ def evaluate_targets(res: dict) -> list:
     else:
         rows.append(("batched jacobian, 1 core: ≥ 2.5 M/s", "n/a", "n/a"))
     for op in ("jacobian", "forward", "jacobian_spatial", "tendon_lengths"):
-        nat = native["ns"].get(op, {}).get("24")
+        nat = native_ns(res, op, 24)
         py = med(op, "tdcr", 24)
         label = f"binding overhead {op}, m=24 (Python − native): ≤ 0.25 µs"
         if nat is None or py is None:
-            rows.append((label, "n/a (no criterion estimates)" if nat is None else "n/a", "n/a"))
+            rows.append((label, "n/a (no native times)" if nat is None else "n/a", "n/a"))
         else:
             over = py - nat
-            rows.append((label, f"{over / 1000:.3f} µs ({py / 1000:.3f} − {nat / 1000:.3f})",
-                         "met" if over <= 250 else "MISSED"))
+            # criterion (the fallback) runs before this script, as another process: a negative
+            # difference is noise between the two runs, not a measurement of the binding
+            verdict = "inconsistent (native > Python: rerun)" if over < 0 else (
+                "met" if over <= 250 else "MISSED")
+            rows.append((label, f"{over / 1000:.3f} µs ({py / 1000:.3f} − {nat / 1000:.3f})", verdict))
     return rows
+
+
+def native_ns(res: dict, op: str, m) -> Optional[float]:
+    """Native ns per call: from this run's interleaved ``_native_loop`` cases, else criterion's."""
+    c = res["summary"].get(f"{op}|native|{m}")
+    if c is not None:
+        return c["median_ns"] / c["n_items"]
+    return res["native"]["ns"].get(op, {}).get(str(m))
 
 
 def write_markdown(res: dict, path: Path) -> None:
@@ -711,7 +730,29 @@ def write_markdown(res: dict, path: Path) -> None:
         lines += ["## Batched", "", f"Not measured: {b['error']}", ""]
     nat = res["native"]
     lines += ["## Binding overhead (Python call − native)", ""]
-    if not nat["found"]:
+    same_run = any(k.split("|")[1] == "native" for k in s)
+    if same_run:
+        lines += [f"Native: the core called {NATIVE_LOOP} times in a Rust loop (`tdcr._core._native_loop`, "
+                  "one kept output buffer, GIL held), timed as a case of the same interleaved rounds as the "
+                  "Python calls, so both see the same machine noise. In parentheses: criterion's median "
+                  f"from a separate run ({nat.get('measured', 'not measured')}), for reference.", "",
+                  "| m | " + " | ".join(f"{op}: Python / native / overhead µs" for op in (*NATIVE, "dcm")) + " |",
+                  "|---:|" + "---:|" * (len(NATIVE) + 1)]
+        for m in ms:
+            cells = []
+            for op in (*NATIVE, "dcm"):
+                c = s.get(f"{op}|tdcr|{m}")
+                n_ns = native_ns(res, op, m)
+                crit = nat["ns"].get(op, {}).get(str(m))
+                if c is None or n_ns is None:
+                    cells.append("n/a")
+                else:
+                    cells.append(f"{fmt_time(c['median_ns'])} / {fmt_time(n_ns)}"
+                                 + (f" ({fmt_time(crit)})" if crit is not None else "")
+                                 + f" / {(c['median_ns'] - n_ns) / 1000:.3f}")
+            lines.append(f"| {m} | " + " | ".join(cells) + " |")
+        lines += [""]
+    elif not nat["found"]:
         lines += [f"n/a: no criterion estimates in `{nat['dir']}` (run `cargo bench --bench kinematics`, "
                   "or this script with `--cargo-bench`).", ""]
     else:

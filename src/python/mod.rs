@@ -15,6 +15,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<robot::PyRobot>()?;
     m.add_function(wrap_pyfunction!(robot::to_curvature, m)?)?;
     m.add_function(wrap_pyfunction!(robot::to_kappa_phi, m)?)?;
+    m.add_function(wrap_pyfunction!(robot::_native_loop, m)?)?;
     ik::register(m)?;
     m.add_function(wrap_pyfunction!(dcm::dcm_step, m)?)?;
     m.add_function(wrap_pyfunction!(dcm::_plan_dcm, m)?)?;
