@@ -16,8 +16,23 @@ fn main() {
     let n: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(10_000);
     if what == "batch" {
         // n rows through batch::for_each (rayon; RAYON_NUM_THREADS=1 for one core), 20 rounds
-        let qs: Vec<f64> = (0..n)
-            .flat_map(|k| q.iter().map(move |x| x + 1e-6 * k as f64))
+        // pseudo-random rows as in benchmarks/run.py: κ in [0, 5) 1/m, φ in [−π, π) (an LCG)
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut uniform = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let qs: Vec<f64> = (0..n * 2 * m)
+            .map(|i| {
+                let u = uniform();
+                if i % 2 == 0 {
+                    5.0 * u
+                } else {
+                    std::f64::consts::PI * (2.0 * u - 1.0)
+                }
+            })
             .collect();
         let mut jac = vec![0.0; 12 * m * n];
         let start = std::time::Instant::now();

@@ -17,11 +17,7 @@ where
 {
     // Below this many items the thread hand-off costs more than it saves.
     const SERIAL_BELOW: usize = 64;
-    let n = if in_stride == 0 {
-        0
-    } else {
-        input.len() / in_stride
-    };
+    let n = input.len().checked_div(in_stride).unwrap_or(0);
     if n < SERIAL_BELOW {
         for (x, y) in input
             .chunks_exact(in_stride)

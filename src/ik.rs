@@ -1064,7 +1064,7 @@ mod tests {
             0.5,
             2.0,
             3.0,
-            3.14,
+            3.1,
             std::f64::consts::PI - 1e-9,
             std::f64::consts::PI,
         ] {

@@ -448,7 +448,7 @@ impl Robot {
         coords: Coordinates,
         tolerance: f64,
         q_out: &mut [f64],
-        mut jac: Option<&mut [f64]>,
+        jac: Option<&mut [f64]>,
     ) -> Result<()> {
         self.check_lengths(lengths)?;
         if !(tolerance.is_finite() && tolerance > 0.0) {
@@ -540,7 +540,7 @@ impl Robot {
                 }
             }
         }
-        if let (Some(out), Some(dq)) = (jac.as_deref_mut(), dq) {
+        if let (Some(out), Some(dq)) = (jac, dq) {
             for i in 0..m {
                 let (kx, ky) = (qc[2 * i], qc[2 * i + 1]);
                 let k2 = kx * kx + ky * ky;

@@ -181,6 +181,10 @@ def to_curvature(q: ArrayLike) -> Array:
 def to_kappa_phi(q: ArrayLike) -> Array:
     """[κx1, κy1, …] → [κ1, φ1, …] with κ ≥ 0 and φ = 0 at κ = 0."""
 
+def _native_loop(robot: Robot, op: str, q: ArrayLike, n: int) -> float:
+    """Benchmark support, not API: runs ``op`` ("forward", "jacobian", "jacobian_spatial",
+    "tendon_lengths", "dcm") n times in the core at q; returns a checksum."""
+
 # Private IK / workspace entry points (public API: tdcr.ik, tdcr.workspace, tdcr.manipulability).
 
 def _ik_solve(

@@ -119,6 +119,8 @@ def plan_dcm(
         q0: the start configuration (2m,) in ``coordinates``; bent, or use ``damping > 0``
             (a straight arm is singular, ERRATA S6).
         tip_path: (T, 3) tip positions (m) or (T, 4, 4) tip poses, sampled every ``dt`` (s).
+            Samples farther than 1e150 m from the base, or steps whose velocity Δp/dt
+            overflows, are refused with a ValueError naming ``tip_path``.
         dt: sample time (s), > 0. The loop integrates each sample interval by RK4.
         obstacles: :class:`tdcr.Sphere`, :class:`tdcr.Capsule`, :class:`tdcr.Box`.
         points: frame indices k (1 … m−1) of the characteristic points (§IV step 2).

@@ -147,7 +147,7 @@ fn slow_input<'py>(arg: &'static str, obj: &Bound<'py, PyAny>) -> PyResult<Input
         _ => {
             return Err(type_err(format!(
                 "an array of dtype {}",
-                untyped.dtype().str()?.to_string()
+                untyped.dtype().str()?
             )))
         }
     }
@@ -227,8 +227,8 @@ pub fn new_array<'py>(py: Python<'py>, shape: &[usize]) -> PyResult<Bound<'py, P
     }
     let np = py.import("numpy")?;
     let a = np.call_method1("empty", (shape.to_vec(),))?;
-    Ok(a.cast_into::<PyArrayDyn<f64>>()
-        .map_err(|_| PyRuntimeError::new_err("numpy.empty did not return a float64 array"))?)
+    a.cast_into::<PyArrayDyn<f64>>()
+        .map_err(|_| PyRuntimeError::new_err("numpy.empty did not return a float64 array"))
 }
 
 fn shape_str(shape: &[usize]) -> String {

@@ -145,7 +145,7 @@ fn array2<'py>(
     rows: usize,
     cols: usize,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    Ok(PyArray1::from_vec(py, data).reshape(vec![rows, cols])?)
+    PyArray1::from_vec(py, data).reshape(vec![rows, cols])
 }
 
 fn plan_dict<'py>(py: Python<'py>, plan: Plan, m: usize) -> PyResult<Bound<'py, PyDict>> {
