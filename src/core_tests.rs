@@ -413,3 +413,32 @@ fn stroke_saturation() {
         }
     }
 }
+
+/// sincos_phi (φ/4 and two double-angle steps) against libm's sincos over [−π, π], the
+/// boundary and beyond (the direct path): a few ulp, odd/even symmetry exact, exact at 0.
+#[test]
+fn sincos_phi_matches_libm() {
+    use crate::model::sincos_phi;
+    let mut worst: f64 = 0.0;
+    let n = 200_000;
+    for k in 0..=n {
+        let phi = std::f64::consts::PI * (2.0 * k as f64 / n as f64 - 1.0);
+        let (s, c) = sincos_phi(phi);
+        let (s0, c0) = libm::sincos(phi);
+        worst = worst.max((s - s0).abs()).max((c - c0).abs());
+        // measured: 3.0 ε from libm, |s² + c² − 1| ≤ 6.6 ε (libm's own: about 2 ε)
+        assert!(
+            (s * s + c * c - 1.0).abs() <= 8.0 * f64::EPSILON,
+            "φ = {phi}"
+        );
+        let (sn, cn) = sincos_phi(-phi);
+        assert_eq!((sn, cn), (-s, c), "φ = {phi}");
+    }
+    assert!(worst <= 4.0 * f64::EPSILON, "max |error| = {worst:e}");
+    assert_eq!(sincos_phi(0.0), (0.0, 1.0));
+    for &phi in &[std::f64::consts::PI, 3.2, -7.0, 1e6, 1e15] {
+        let (s, c) = sincos_phi(phi);
+        let (s0, c0) = libm::sincos(phi);
+        assert!((s - s0).abs() <= 4.0 * f64::EPSILON && (c - c0).abs() <= 4.0 * f64::EPSILON);
+    }
+}

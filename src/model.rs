@@ -341,7 +341,7 @@ impl Arc {
     pub fn from_pair(a: f64, b: f64, coords: Coordinates, len: f64) -> Self {
         match coords {
             Coordinates::KappaPhi => {
-                let (s, c) = libm::sincos(b);
+                let (s, c) = sincos_phi(b);
                 Self::new(a, c, s, len)
             }
             Coordinates::Curvature => {
@@ -487,6 +487,23 @@ impl Arc {
                 (jk * c - ez * (s * inv), jk * s + ez * (c * inv))
             }
         })
+    }
+}
+
+/// (sin φ, cos φ). For |φ| ≤ π from libm's sincos of φ/4, which always takes its direct
+/// path (|φ/4| ≤ π/4: no range reduction, no quadrant switch, whose branches a batch of random
+/// φ mispredicts), and two double-angle steps: sin 2a = 2 sin a cos a, cos 2a =
+/// (cos a − sin a)(cos a + sin a). The steps cost a few ulp (at most 3 ε from libm's sincos,
+/// |sin² + cos² − 1| ≤ 6.6 ε, measured over 2·10⁵ angles in `core_tests`);
+/// larger |φ| go to libm's sincos directly.
+#[inline]
+pub(crate) fn sincos_phi(phi: f64) -> (f64, f64) {
+    if phi.abs() <= PI {
+        let (s, c) = libm::sincos(0.25 * phi);
+        let (s, c) = (2.0 * s * c, (c - s) * (c + s));
+        (2.0 * s * c, (c - s) * (c + s))
+    } else {
+        libm::sincos(phi)
     }
 }
 

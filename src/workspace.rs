@@ -276,7 +276,7 @@ pub(crate) fn to_curvature(q: &[f64], coords: Coordinates, out: &mut [f64]) {
         Coordinates::Curvature => out.copy_from_slice(q),
         Coordinates::KappaPhi => {
             for (o, p) in out.chunks_exact_mut(2).zip(q.chunks_exact(2)) {
-                let (s, c) = p[1].sin_cos();
+                let (s, c) = crate::model::sincos_phi(p[1]);
                 o[0] = p[0] * c;
                 o[1] = p[0] * s;
             }
