@@ -131,7 +131,8 @@ proptest! {
         let ft = rt.frames(&psi, Coordinates::KappaPhi).unwrap();
         for k in 1..=4 {
             let roll = psi[2 * k - 1];
-            let rz = crate::model::rz(roll.cos(), roll.sin());
+            let (c, s) = (roll.cos(), roll.sin());
+            let rz = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
             prop_assert!((fp[k].p - ft[k].p).norm() < 1e-13);
             prop_assert!((fp[k].r - ft[k].r * rz).abs().max() < 1e-12);
         }

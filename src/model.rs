@@ -385,16 +385,6 @@ impl Arc {
         )
     }
 
-    /// Rotation in the given convention (paper: eq 14, = R_tf·Rz(φ)).
-    #[inline]
-    pub fn rotation(&self, conv: Convention) -> Matrix3<f64> {
-        let r = self.rotation_tf();
-        match conv {
-            Convention::TorsionFree => r,
-            Convention::Paper => r * rz(self.c, self.s),
-        }
-    }
-
     /// Position of the arc's end, eq (15) in robust form (ERRATA E3):
     /// ℓ·[C·ax, C·ay, sinc t] with C = (1 − cos t)/t².
     #[inline]
@@ -434,59 +424,34 @@ impl Arc {
         (jx, jy)
     }
 
-    /// The two local spatial twist columns in the requested convention and coordinates.
-    pub fn twist(
-        &self,
-        conv: Convention,
-        coords: Coordinates,
-    ) -> Result<(Vector6<f64>, Vector6<f64>)> {
-        if coords == Coordinates::Curvature && conv == Convention::TorsionFree {
+    /// The two local spatial twist columns (∂T/∂κx·T⁻¹)∨, (∂T/∂κy·T⁻¹)∨ in curvature
+    /// coordinates, in the arc's base frame, rows [v; ω]. The (κ, φ) columns are rotated into
+    /// the base frame directly in `Robot::visit_chain`.
+    pub fn twist_curvature_coords(&self, conv: Convention) -> Result<(Vector6<f64>, Vector6<f64>)> {
+        if conv == Convention::TorsionFree {
             return Ok(self.twist_curvature());
         }
-        // ∂/∂κ = c ∂/∂κx + s ∂/∂κy (valid for signed κ), simplified: (49)'s first column,
-        // [c·a, s·a, b, −ℓs, ℓc, 0] with a = (cos t − 1)/κ² = −ℓ²C, b = (κℓ − sin t)/κ².
+        // 1/κ overflows below ~1e-308; a bend this small is κ = 0 for the frame
+        if self.kappa < 1e-150 {
+            return Err(Error::Domain {
+                arg: "q",
+                reason: "the paper-convention frame is not differentiable in curvature \
+                         coordinates at κ = 0 (ERRATA E17.2); use convention='torsion_free' \
+                         or coordinates='kappa_phi'"
+                    .into(),
+            });
+        }
+        // ∂/∂κx = c ∂/∂κ − (s/κ) ∂/∂φ, ∂/∂κy = s ∂/∂κ + (c/κ) ∂/∂φ with (49)'s κ column
+        // [c·a, s·a, b, −ℓs, ℓc, 0] (a = −ℓ²C, b = ℓ²·t·(t − sin t)/t³) and the paper frame's
+        // φ column e3, a pure rotation about z
         let l = self.len;
         let (c, s) = (self.c, self.s);
         let a = -l * l * self.cosc2;
         let b = l * l * self.t * t_minus_sin_over_t3_with_sinc(self.t, self.sinc);
         let jk = Vector6::new(c * a, s * a, b, -l * s, l * c, 0.0);
         let ez = Vector6::new(0.0, 0.0, 0.0, 0.0, 0.0, 1.0);
-        Ok(match (conv, coords) {
-            (Convention::TorsionFree, Coordinates::Curvature) => unreachable!("returned above"),
-            // ∂/∂φ = −κy ∂/∂κx + κx ∂/∂κy, simplified: [−p × z_tip; e3 − z_tip] in
-            // ax = ℓκx, ay = ℓκy: [ℓC·ay, −ℓC·ax, 0, −ax·sinc t, −ay·sinc t, C·t²].
-            (Convention::TorsionFree, Coordinates::KappaPhi) => {
-                let (ax, ay) = (l * self.kx, l * self.ky);
-                let lc = l * self.cosc2;
-                (
-                    jk,
-                    Vector6::new(
-                        lc * ay,
-                        -lc * ax,
-                        0.0,
-                        -ax * self.sinc,
-                        -ay * self.sinc,
-                        self.cosc2 * self.t * self.t,
-                    ),
-                )
-            }
-            // (49): the φ column of the paper frame is a pure rotation about z.
-            (Convention::Paper, Coordinates::KappaPhi) => (jk, ez),
-            (Convention::Paper, Coordinates::Curvature) => {
-                // 1/κ overflows below ~1e-308; a bend this small is κ = 0 for the frame
-                if self.kappa < 1e-150 {
-                    return Err(Error::Domain {
-                        arg: "q",
-                        reason: "the paper-convention frame is not differentiable in curvature \
-                                 coordinates at κ = 0 (ERRATA E17.2); use convention='torsion_free' \
-                                 or coordinates='kappa_phi'"
-                            .into(),
-                    });
-                }
-                let inv = 1.0 / self.kappa;
-                (jk * c - ez * (s * inv), jk * s + ez * (c * inv))
-            }
-        })
+        let inv = 1.0 / self.kappa;
+        Ok((jk * c - ez * (s * inv), jk * s + ez * (c * inv)))
     }
 }
 
@@ -516,10 +481,4 @@ pub fn phi_of(kx: f64, ky: f64) -> f64 {
     } else {
         phi
     }
-}
-
-/// Rz(φ) from cos φ and sin φ, eq (11).
-#[inline]
-pub(crate) fn rz(c: f64, s: f64) -> Matrix3<f64> {
-    Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }

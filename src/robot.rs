@@ -27,15 +27,6 @@ impl Pose {
             p: self.p + self.r * other.p,
         }
     }
-    /// Ad_T ξ for a twist [v; ω] (eq 40).
-    #[inline]
-    pub fn adjoint(&self, xi: &Vector6<f64>) -> Vector6<f64> {
-        let v = Vector3::new(xi[0], xi[1], xi[2]);
-        let w = Vector3::new(xi[3], xi[4], xi[5]);
-        let rw = self.r * w;
-        let rv = self.r * v + self.p.cross(&rw);
-        Vector6::new(rv[0], rv[1], rv[2], rw[0], rw[1], rw[2])
-    }
     /// Row-major 4 × 4 homogeneous matrix.
     #[inline]
     pub fn write_matrix(&self, out: &mut [f64]) {
@@ -165,14 +156,6 @@ impl Robot {
         Arc::from_pair(q[2 * i], q[2 * i + 1], coords, len)
     }
 
-    #[inline]
-    fn local(arc: &Arc, conv: Convention) -> Pose {
-        Pose {
-            r: arc.rotation(conv),
-            p: arc.position(),
-        }
-    }
-
     /// Frames Σ0 … Σm (eq 16): `out` holds (m+1) row-major 4 × 4 matrices.
     pub fn forward_into(&self, q: &[f64], coords: Coordinates, out: &mut [f64]) -> Result<()> {
         self.check_q(q)?;
@@ -267,19 +250,17 @@ impl Robot {
             });
         }
         out[0..3].fill(0.0);
-        let mut base = Pose::identity();
+        // segment bases from the one chain walk; points inside a segment from its arc (eq 15)
+        let frames = self.frames(q, coords)?;
         let mut k = 1;
         for (i, seg) in self.segments.iter().enumerate() {
+            let base = &frames[i];
             for j in 1..=per_segment {
                 let sigma = seg.length * (j as f64) / (per_segment as f64);
                 let p = base.r * self.arc(q, coords, i, sigma).position() + base.p;
                 out[3 * k..3 * k + 3].copy_from_slice(p.as_slice());
                 k += 1;
             }
-            base = base.compose(&Self::local(
-                &self.arc(q, coords, i, seg.length),
-                self.convention,
-            ));
         }
         Ok(())
     }
@@ -322,8 +303,12 @@ impl Robot {
                     Vector6::new(v[0], v[1], v[2], rw[0], rw[1], rw[2])
                 };
                 if coords == Coordinates::KappaPhi {
-                    // (49) rotated into the base frame (see Arc::twist for the local columns):
-                    // R_{i−1}·Rz(φ) = [e1, e2, z] spans the bending plane (eq 11).
+                    // (49) rotated into the base frame. In the arc's base frame the κ column is
+                    // [c·a, s·a, b, −ℓs, ℓc, 0] with a = (cos t − 1)/κ² = −ℓ²C and
+                    // b = (κℓ − sin t)/κ² = ℓ²·t·(t − sin t)/t³; the φ column is
+                    // [ℓC·ay, −ℓC·ax, 0, −ax·sinc t, −ay·sinc t, C·t²] (torsion-free,
+                    // ax = ℓκx, ay = ℓκy) or e3 (paper). With R_{i−1}·Rz(φ) = [e1, e2, z]
+                    // (eq 11), the bending plane in base coordinates, R·v and R·ω below.
                     let e1 = r0 * arc.c + r1 * arc.s;
                     let e2 = r1 * arc.c - r0 * arc.s;
                     let l = len;
@@ -341,7 +326,7 @@ impl Robot {
                     };
                     column(2 * i + 1, &col);
                 } else {
-                    let (a, b) = arc.twist(conv, coords)?;
+                    let (a, b) = arc.twist_curvature_coords(conv)?;
                     let rot = |x: f64, y: f64, w: f64| r0 * x + r1 * y + z * w;
                     column(
                         2 * i,
