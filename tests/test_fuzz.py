@@ -470,7 +470,20 @@ OPTIONS = {
     "points_per_segment": (lambda r, q, v: r.backbone(q, v), st.integers(-3, 60)),
     "disks_per_segment": (lambda r, q, v: r.disk_frames(q, v), st.integers(-3, 60)),
     "tolerance": (lambda r, q, v: r.configuration(r.tendon_lengths(q), tolerance=v), st.floats(allow_nan=True)),
+    # out=: "fresh" is a new array of the right shape (the result must equal the allocating call)
+    "out": (lambda r, q, v: _with_out(r.forward, q, v, (r.n_segments + 1, 4, 4)), st.sampled_from(["fresh"])),
+    "out_jacobian": (lambda r, q, v: _with_out(r.jacobian, q, v, (6, 2 * r.n_segments)), st.sampled_from(["fresh"])),
 }
+
+
+def _with_out(f, q, v, shape):
+    if isinstance(v, str) and v == "fresh":
+        out = np.full(shape, np.nan)
+        res = f(q, out=out)
+        assert res is out
+        np.testing.assert_array_equal(out, f(q))
+        return out
+    return f(q, out=v)
 
 
 @fuzz(900)
@@ -485,7 +498,7 @@ def test_options(data):
     v = data.draw(st.one_of(valid, junk_scalars()), label="value")
     q = data.draw(physical_q(robot), label="q")
     out, err = attempt(f, robot, q, v)
-    argname = "s" if opt == "s_jacobian" else opt
+    argname = {"s_jacobian": "s", "out_jacobian": "out"}.get(opt, opt)
     if err is not None:
         # q is physical (|κ|R < 1) but a disk robot may still refuse it (δ ≥ π, ERRATA S5)
         also = {"s": ("point",), "point": ("s",), "tolerance": ("lengths",)}.get(argname, ())
