@@ -490,6 +490,16 @@ impl DcmWorkspace {
                     }
                     Err(gs) => {
                         self.gs = gs.data.into();
+                        // nalgebra's SVD loops forever on NaN (reliability B8): never hand it
+                        // one, although finite q and velocities give a finite A here
+                        if !at.iter().all(|x| x.is_finite()) {
+                            return Err(Error::Domain {
+                                arg: "q",
+                                reason: "the characteristic points' Jacobian is not finite \
+                                         at this configuration"
+                                    .into(),
+                            });
+                        }
                         // Aᵀ = U Σ Vᵀ, so A⁺b = U Σ⁺ Vᵀ b (damped: σ/(σ² + d²))
                         let svd = SVD::new(at.clone_owned(), true, true);
                         let (u, v_t) = (svd.u.as_ref().unwrap(), svd.v_t.as_ref().unwrap());
