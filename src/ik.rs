@@ -70,8 +70,13 @@ pub const RIGID_TOLERANCE: f64 = 1e-6;
 pub const MAX_TIP_DISTANCE: f64 = 1e150;
 
 /// Refuses a requested tip position farther than [`MAX_TIP_DISTANCE`] from the base (or not
-/// finite). `what` says which one it is in the message ("the position", "sample 3").
-pub(crate) fn check_tip_distance(arg: &'static str, what: &str, p: &Vector3<f64>) -> Result<()> {
+/// finite). `what` says which one it is in the message ("the position", "sample 3"); it is
+/// only called to build the error, so a loop over a path formats nothing when all is well.
+pub(crate) fn check_tip_distance(
+    arg: &'static str,
+    what: impl FnOnce() -> String,
+    p: &Vector3<f64>,
+) -> Result<()> {
     // hypot: the distance of a finite point never overflows before the comparison
     let d = p[0].hypot(p[1]).hypot(p[2]);
     if d <= MAX_TIP_DISTANCE {
@@ -85,9 +90,10 @@ pub(crate) fn check_tip_distance(arg: &'static str, what: &str, p: &Vector3<f64>
     Err(Error::Domain {
         arg,
         reason: format!(
-            "{what} is {dist} from the base, farther than {MAX_TIP_DISTANCE:e} m (the tip is \
+            "{} is {dist} from the base, farther than {MAX_TIP_DISTANCE:e} m (the tip is \
              never farther than the robot's length, and the residual of so far a position \
-             overflows)"
+             overflows)",
+            what()
         ),
     })
 }
@@ -112,7 +118,7 @@ impl Target {
         if let Self::Pose(t) = self {
             check_finite("target", t.r.as_slice())?;
         }
-        check_tip_distance("target", "the target position", &p)
+        check_tip_distance("target", || "the target position".into(), &p)
     }
 
     fn parse(data: &[f64]) -> Result<Self> {

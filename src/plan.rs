@@ -173,21 +173,13 @@ fn parse_path(path: TipPath, hold: Option<Matrix3<f64>>) -> Result<Reference_> {
         });
     }
     check_finite("tip_path", flat)?;
-    // B15: a sample beyond MAX_TIP_DISTANCE makes |x_d − p| and the feed-forward overflow
-    for (i, c) in flat.chunks_exact(stride).enumerate() {
-        let p = match path {
-            TipPath::Positions(_) => Vector3::new(c[0], c[1], c[2]),
-            TipPath::Poses(_) => Vector3::new(c[3], c[7], c[11]),
-        };
-        check_tip_distance("tip_path", &format!("sample {i}"), &p)?;
-    }
-    match path {
-        TipPath::Positions(x) => Ok(Reference_ {
+    let reference = match path {
+        TipPath::Positions(x) => Reference_ {
             p: x.chunks_exact(3)
                 .map(|c| Vector3::new(c[0], c[1], c[2]))
                 .collect(),
             r: hold.map(|r| vec![r; t]),
-        }),
+        },
         TipPath::Poses(x) => {
             if hold.is_some() {
                 return Err(Error::Domain {
@@ -215,9 +207,14 @@ fn parse_path(path: TipPath, hold: Option<Matrix3<f64>>) -> Result<Reference_> {
                 p.push(Vector3::new(c[3], c[7], c[11]));
                 r.push(rot);
             }
-            Ok(Reference_ { p, r: Some(r) })
+            Reference_ { p, r: Some(r) }
         }
+    };
+    // B15: a sample beyond MAX_TIP_DISTANCE makes |x_d − p| and the feed-forward overflow
+    for (i, p) in reference.p.iter().enumerate() {
+        check_tip_distance("tip_path", || format!("sample {i}"), p)?;
     }
+    Ok(reference)
 }
 
 fn positive_finite(arg: &'static str, x: f64, allow_zero: bool) -> Result<()> {

@@ -58,7 +58,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from ._validate import real_scalar
+from ._validate import integer, real_scalar
 
 __all__ = [
     "to_mjcf",
@@ -142,26 +142,19 @@ def disk_counts(robot: Any, disks_per_segment: Union[int, Sequence[int], None] =
     """
     m = robot.n_segments
     if disks_per_segment is None:
-        counts = [s.disks if s.disks is not None else 10 for s in robot.segments]
-    elif isinstance(disks_per_segment, Integral) and not isinstance(disks_per_segment, bool):
-        counts = [int(disks_per_segment)] * m
-    else:
-        try:
-            counts = list(disks_per_segment)  # type: ignore[arg-type]
-        except TypeError:
-            raise TypeError(
-                "disks_per_segment: expected a positive int, a sequence of m ints or None, got "
-                f"{type(disks_per_segment).__name__}"
-            ) from None
-        if len(counts) != m:
-            raise ValueError(f"disks_per_segment: expected {m} values, got {len(counts)}")
-        for c in counts:
-            if not isinstance(c, Integral) or isinstance(c, bool):
-                raise TypeError(f"disks_per_segment: expected ints, got {c!r}")
-        counts = [int(c) for c in counts]
-    for c in counts:
-        if c < 1:
-            raise ValueError(f"disks_per_segment: must be positive integers, got {counts}")
+        return [s.disks if s.disks is not None else 10 for s in robot.segments]
+    if isinstance(disks_per_segment, (Integral, np.integer)) and not isinstance(disks_per_segment, (bool, np.bool_)):
+        return [integer("disks_per_segment", disks_per_segment, ge=1)] * m
+    try:
+        counts = list(disks_per_segment)  # type: ignore[arg-type]
+    except TypeError:
+        raise TypeError(
+            "disks_per_segment: expected a positive int, a sequence of m ints or None, got "
+            f"{type(disks_per_segment).__name__}"
+        ) from None
+    if len(counts) != m:
+        raise ValueError(f"disks_per_segment: expected {m} values, got {len(counts)}")
+    counts = [integer(f"disks_per_segment[{i}]", c, ge=1) for i, c in enumerate(counts)]
     return counts
 
 
