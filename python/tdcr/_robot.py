@@ -22,7 +22,7 @@ class Robot(_core.Robot):
         ``disks_per_segment=None`` uses each segment's ``disks`` (10 where unset). See
         :func:`tdcr.mjcf.to_mjcf` for the arguments. Does not need mujoco installed.
         """
-        from .mjcf import to_mjcf
+        from .mujoco.mjcf import to_mjcf
 
         return to_mjcf(self, disks_per_segment=disks_per_segment, **kwargs)
 

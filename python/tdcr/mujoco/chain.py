@@ -1,0 +1,398 @@
+"""A MuJoCo disk chain of a tdcr robot: :class:`MujocoChain` and :func:`compare`."""
+from __future__ import annotations
+
+import math
+import time
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from .._validate import boolean, integer, real_array, real_scalar
+from ._util import _circle_residual, _from_physical, _readonly, _rotation_angle, _to_physical, import_mujoco
+from .equilibrium import EquilibriumResult, _replace, _static_residual, solve_equilibrium
+from .mjcf import DEFAULT_BENDING_STIFFNESS, _per_segment, disk_counts, to_mjcf
+from .report import ComparisonReport
+
+__all__ = ["MujocoChain", "compare"]
+
+
+class MujocoChain:
+    """A compiled MuJoCo disk-chain model of a robot, for repeated comparisons.
+
+    Building it writes the MJCF (:func:`tdcr.mjcf.to_mjcf`) and compiles it once; each
+    :meth:`compare` or :meth:`solve` then reuses the model and warm-starts from the last
+    equilibrium when that is closer than the constant-curvature prediction.
+
+    Args:
+        robot: a :class:`tdcr.Robot` (either convention).
+        disks_per_segment: int or one per segment; ``None``: each segment's ``disks`` or 10.
+        bending_stiffness: EI per segment (N·m²).
+        actuation: ``"tension"`` or ``"length"`` (see :func:`tdcr.mjcf.to_mjcf`).
+        gravity: add gravity along −z.
+        **mjcf_options: further keyword arguments of :func:`tdcr.mjcf.to_mjcf`.
+
+    Attributes:
+        robot, actuation, disks_per_segment, bending_stiffness, xml, model, data.
+    """
+
+    def __init__(self, robot: Any, disks_per_segment: Union[int, Sequence[int], None] = None,
+                 bending_stiffness: Union[float, Sequence[float]] = DEFAULT_BENDING_STIFFNESS,
+                 actuation: str = "tension", gravity: bool = False, **mjcf_options: Any) -> None:
+        mj = import_mujoco()
+        import tdcr  # noqa: PLC0415 (avoid an import cycle at module load)
+
+        self._mj = mj
+        self.robot = robot
+        self.actuation = actuation
+        self.gravity = bool(gravity)
+        counts = disk_counts(robot, disks_per_segment)
+        self.disks_per_segment: Tuple[int, ...] = tuple(counts)
+        m = robot.n_segments
+        self.bending_stiffness: Tuple[float, ...] = tuple(
+            _per_segment("bending_stiffness", bending_stiffness, m, allow_zero=True))
+        self.xml = to_mjcf(robot, disks_per_segment=list(counts),
+                           bending_stiffness=list(self.bending_stiffness),
+                           actuation=actuation, gravity=gravity, **mjcf_options)
+        self.model = mj.MjModel.from_xml_string(self.xml)
+        self.data = mj.MjData(self.model)
+        segs = list(robot.segments)
+        self._phys = tdcr.Robot(
+            [tdcr.Segment(s.length, s.tendon_radius, tendon_angles=list(s.tendon_angles),
+                          disks=counts[i], radius=s.radius, max_curvature=s.max_curvature)
+             for i, s in enumerate(segs)],
+            convention="torsion_free",
+        )
+        self._segs = segs
+        self._recovery: Dict[Tuple[Optional[int], ...], Any] = {}
+        self._starts = np.concatenate([[0], np.cumsum([s.n_tendons for s in segs])]).astype(int)
+        # site ids of every tendon's holes, per segment it traverses, with the base disk of
+        # that segment first: holes[(i, j)][k] = [site ids from disk (k,0)…(k,n_k)]
+        sid = lambda name: mj.mj_name2id(self.model, mj.mjtObj.mjOBJ_SITE, name)  # noqa: E731
+        from .mjcf import site_name  # noqa: PLC0415
+
+        self._holes: Dict[Tuple[int, int], List[np.ndarray]] = {}
+        for i in range(m):
+            for j in range(segs[i].n_tendons):
+                per = []
+                prev = sid(site_name(i + 1, j + 1, 0, 0))
+                for k in range(i + 1):
+                    ids = [prev] + [sid(site_name(i + 1, j + 1, k + 1, x))
+                                    for x in range(1, counts[k] + 1)]
+                    per.append(np.asarray(ids, dtype=np.int64))
+                    prev = ids[-1]
+                self._holes[(i, j)] = per
+        self._disk_bodies = np.arange(1, 1 + 1 + sum(counts))  # body 0 is the world
+        self._last_qpos: Optional[np.ndarray] = None
+
+    # -- configuration ↔ qpos -----------------------------------------------------------------
+    def qpos_from_q(self, q: Sequence[float]) -> np.ndarray:
+        """MuJoCo qpos (unit quaternions) of the chain bent as q (robot's convention)."""
+        qp = _to_physical(np.asarray(q, dtype=np.float64), self.robot.convention)
+        out = []
+        for i, s in enumerate(self._segs):
+            n = self.disks_per_segment[i]
+            ds = s.length / n
+            kappa, psi = qp[2 * i], qp[2 * i + 1]
+            half = 0.5 * kappa * ds
+            quat = [math.cos(half), -math.sin(half) * math.sin(psi),
+                    math.sin(half) * math.cos(psi), 0.0]
+            out.extend(quat * n)
+        return np.asarray(out, dtype=np.float64)
+
+    def _predict_tensions(self, tensions: np.ndarray) -> np.ndarray:
+        """κ = M/EI per segment (physical): the moment of every tendon through the segment."""
+        m = self.robot.n_segments
+        qp = np.zeros(2 * m)
+        for k in range(m):
+            mx = my = 0.0
+            for i in range(k, m):
+                s = self._segs[i]
+                for j, beta in enumerate(s.tendon_angles):
+                    t = tensions[self._starts[i] + j]
+                    mx += t * s.tendon_radius * math.cos(beta)
+                    my += t * s.tendon_radius * math.sin(beta)
+            ei = self.bending_stiffness[k]
+            if ei > 0:
+                qp[2 * k] = math.hypot(mx, my) / ei
+                qp[2 * k + 1] = math.atan2(my, mx) if qp[2 * k] > 0 else 0.0
+        return qp
+
+    # -- measurement ----------------------------------------------------------------------------
+    def _measure(self) -> Dict[str, Any]:
+        d = self.data
+        xpos = np.asarray(d.xpos)[self._disk_bodies]
+        xmat = np.asarray(d.xmat)[self._disk_bodies].reshape(-1, 3, 3)
+        frames = np.zeros((len(xpos), 4, 4))
+        frames[:, :3, :3] = xmat
+        frames[:, :3, 3] = xpos
+        frames[:, 3, 3] = 1.0
+        sites = np.asarray(d.site_xpos)
+        seg_len = np.zeros(self.model.ntendon)
+        for (i, j), per in self._holes.items():
+            p = sites[per[i]]
+            seg_len[self._starts[i] + j] = float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
+        return {"frames": frames, "ten_length": np.array(d.ten_length), "seg_len": seg_len}
+
+    def _recover_all(self, seg_len: np.ndarray, law: Sequence[Optional[int]]) -> np.ndarray:
+        """Torsion-free (κ, φ) from each tendon's length inside its own segment, by the core's
+        inverse map with segment i's tendon law ``law[i]`` (None: continuous arcs, eq 26 with
+        atan2 and 31, which returns κ′ = 2 tan(δ/2)/ds for disk chords; n: the disk chord
+        law of ERRATA E7). The tolerance is loose on purpose: chords are shorter than arcs,
+        and reporting that mismatch is the point of the comparison."""
+        import tdcr  # noqa: PLC0415 (avoid an import cycle at module load)
+
+        key = tuple(law)
+        robot = self._recovery.get(key)
+        if robot is None:
+            robot = tdcr.Robot(
+                [tdcr.Segment(s.length, s.tendon_radius, tendon_angles=list(s.tendon_angles),
+                              disks=key[i]) for i, s in enumerate(self._segs)],
+                convention="torsion_free",
+            )
+            self._recovery[key] = robot
+        return robot.configuration(seg_len, "segment", tolerance=0.5)
+
+    # -- public -------------------------------------------------------------------------------
+    def solve(self, *, tensions: Optional[Sequence[float]] = None,
+              lengths: Optional[Sequence[float]] = None, warm_start: bool = True,
+              length_tolerance: float = 1e-4,
+              **solver_options: Any) -> Tuple[EquilibriumResult, np.ndarray]:
+        """Sets the controls and solves the static equilibrium.
+
+        Give exactly one of ``tensions`` (N, pull ≥ 0, ``actuation="tension"``) or ``lengths``
+        (m, base-referenced targets, ``actuation="length"``), each (n_tendons,) in
+        ``robot.tendon_lengths`` order. Returns (result, q_predicted in the robot's convention).
+        ``solver_options`` go to :func:`solve_equilibrium`. With ``lengths``, a result is
+        converged only if every tendon ends within ``length_tolerance`` (m) of its target: a
+        servo settles ``|force|/kp`` long, and an infeasible target leaves a tendon slack or
+        overstretched.
+        """
+        mj, model, data = self._mj, self.model, self.data
+        nt = model.ntendon
+        if (tensions is None) == (lengths is None):
+            raise ValueError("tensions, lengths: give exactly one of tensions= or lengths=")
+        warm_start = boolean("warm_start", warm_start)
+        length_tolerance = real_scalar("length_tolerance", length_tolerance, unit="m", gt=0.0)
+        if tensions is not None:
+            if self.actuation != "tension":
+                raise ValueError("tensions= needs a chain built with actuation='tension'")
+            u = real_array("tensions", tensions, "N").reshape(-1)
+            if u.shape != (nt,):
+                raise ValueError(f"tensions: expected shape ({nt},), got {np.shape(tensions)}")
+            lo, hi = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
+            if not np.all(np.isfinite(u)) or np.any(u < 0.0) or np.any(u > hi):
+                raise ValueError(
+                    f"tensions: expected finite pulls in [0, {hi.max():g}] N (tendons only pull; "
+                    f"raise max_tension to go higher), got {u.tolist()}")
+            qp_pred = self._predict_tensions(u)
+            note = ""
+        else:
+            if self.actuation != "length":
+                raise ValueError("lengths= needs a chain built with actuation='length'")
+            u = real_array("lengths", lengths, "m").reshape(-1)
+            if u.shape != (nt,):
+                raise ValueError(f"lengths: expected shape ({nt},), got {np.shape(lengths)}")
+            if not np.all(np.isfinite(u)) or np.any(u <= 0.0):
+                raise ValueError(f"lengths: expected finite positive lengths (m), got {u.tolist()}")
+            note = ""
+            try:
+                qp_pred = np.asarray(self._phys.configuration(u, reference="base"), dtype=np.float64)
+            except (ValueError, RuntimeError) as exc:  # tdcr: infeasible target
+                qp_pred = np.zeros(2 * self.robot.n_segments)
+                note = f"tdcr found the length target infeasible ({exc}); started straight"
+        data.ctrl[:] = u
+        q_start = self.qpos_from_q(_from_physical(qp_pred, self.robot.convention))
+        t0 = time.perf_counter()
+        if warm_start and self._last_qpos is not None:
+            # start from whichever of the prediction and the last equilibrium is closer
+            if _static_residual(mj, model, data, self._last_qpos) < _static_residual(
+                    mj, model, data, q_start):
+                q_start = self._last_qpos
+        t_pick = time.perf_counter() - t0
+        result = solve_equilibrium(model, data, q_start, **solver_options)
+        result = _replace(result, solve_time=result.solve_time + t_pick)
+        if lengths is not None and result.converged:
+            err = np.abs(np.asarray(data.ten_length) - u)
+            tol = length_tolerance
+            if float(err.max()) > tol:
+                worst = int(np.argmax(err))
+                slack = float(data.actuator_force[worst]) >= 0.0
+                why = ("slack (pull-only servo at zero force)" if slack
+                       else f"pulled with {-float(data.actuator_force[worst]):.3g} N")
+                extra = f"; {note}" if note else ""
+                result = _replace(result, converged=False, reason=(
+                    f"length target not reached: tendon {worst} is {err[worst]:.3e} m off its "
+                    f"target (> {tol:g} m), {why}: infeasible length target{extra}"))
+            elif note:
+                result = _replace(result, reason=f"{result.reason}; {note}")
+        elif note:
+            result = _replace(result, reason=f"{result.reason}; {note}")
+        if result.converged:
+            self._last_qpos = np.array(result.qpos)
+        return result, _from_physical(qp_pred, self.robot.convention)
+
+    def compare(self, *, tensions: Optional[Sequence[float]] = None,
+                lengths: Optional[Sequence[float]] = None, q: Optional[Sequence[float]] = None,
+                warm_start: bool = True, points_per_segment: int = 40,
+                **solver_options: Any) -> ComparisonReport:
+        """Runs MuJoCo for one input and compares it with tdcr. Give exactly one of
+        ``tensions``, ``lengths`` (see :meth:`solve`) or ``q`` (robot's convention; the MuJoCo
+        joints are set from it, no equilibrium is solved). Returns a :class:`ComparisonReport`.
+        """
+        given = [x is not None for x in (tensions, lengths, q)]
+        if sum(given) != 1:
+            raise ValueError("tensions, lengths, q: give exactly one of tensions=, lengths= or q=")
+        points_per_segment = integer("points_per_segment", points_per_segment, ge=1)
+        mj, model, data = self._mj, self.model, self.data
+        robot = self.robot
+        conv = robot.convention
+        m = robot.n_segments
+        nt = model.ntendon
+        eq: Optional[EquilibriumResult] = None
+        if q is not None:
+            qin = real_array("q", q).reshape(-1)
+            if qin.shape != (2 * m,):
+                raise ValueError(f"q: expected shape ({2 * m},), got {np.shape(q)}")
+            if not np.all(np.isfinite(qin)):
+                raise ValueError("q: must be finite")
+            data.qpos[:] = self.qpos_from_q(qin)
+            data.qvel[:] = 0.0
+            data.ctrl[:] = 0.0
+            mj.mj_forward(model, data)
+            mode, inputs, converged = "q", qin, True
+            reason = "MuJoCo joints set from q (kinematic comparison, no equilibrium solved)"
+            solve_time = 0.0
+            q_pred = qin
+            tens = np.full(nt, np.nan)
+        else:
+            eq, q_pred = self.solve(tensions=tensions, lengths=lengths, warm_start=warm_start,
+                                    **solver_options)
+            mode = "tensions" if tensions is not None else "lengths"
+            inputs = np.asarray(tensions if tensions is not None else lengths, dtype=np.float64)
+            converged, reason, solve_time = eq.converged, eq.reason, eq.solve_time
+            data.qpos[:] = eq.qpos
+            data.qvel[:] = 0.0
+            mj.mj_forward(model, data)
+            tens = np.zeros(nt)
+            f = np.asarray(data.actuator_force)
+            for a in range(model.nu):
+                t = int(model.actuator_trnid[a, 0])
+                tens[t] += -float(model.actuator_gear[a, 0]) * f[a]
+        meas = self._measure()
+        counts = self.disks_per_segment
+        notes: List[str] = []
+
+        def recover(law: Sequence[Optional[int]], field: str, law_name: str) -> np.ndarray:
+            # the MuJoCo chain can curl past what a constant-curvature segment can represent
+            # (κR ≥ 1, e.g. a very soft chain or an infeasible length target): that is a
+            # finding of the comparison, reported in the reason, never an exception (and the
+            # core's message names its own argument, "lengths", which the user did not give)
+            try:
+                return _from_physical(self._recover_all(meas["seg_len"], law), conv)
+            except ValueError as exc:
+                msg = str(exc)
+                msg = msg[len("lengths: "):] if msg.startswith("lengths: ") else msg
+                notes.append(f"{field} is NaN: the MuJoCo chain's tendon lengths map to no "
+                             f"configuration under the {law_name} law ({msg})")
+                return np.full(2 * m, np.nan)
+
+        q_cont = recover([None] * m, "q_continuous", "continuous")
+        q_disk = recover(list(counts), "q_disk", "disk")
+        if mode == "q":
+            q_model, law = np.asarray(inputs), "input"
+        else:
+            own = [s.disks for s in self._segs]
+            law = ("disk" if all(x is not None for x in own)
+                   else "continuous" if all(x is None for x in own) else "mixed")
+            if own == [None] * m:
+                q_model = q_cont
+            elif own == list(counts):
+                q_model = q_disk
+            else:
+                q_model = recover(own, "q_model", law)
+            if not np.all(np.isfinite(q_model)):
+                converged = False  # tdcr cannot represent this MuJoCo state: no comparison
+                notes.append(f"not compared (not converged): the robot's own {law} law cannot "
+                             f"represent the MuJoCo chain, so q_model, the tdcr frames and "
+                             f"every error are NaN")
+        if notes:
+            reason = "; ".join([reason] + notes)
+        frames = meas["frames"]
+        compared = bool(np.all(np.isfinite(q_model)))
+        q_eval = q_model if compared else np.zeros(2 * m)
+        tdcr_frames = np.asarray(robot.forward(q_eval), dtype=np.float64)
+        tip_pos = float(np.linalg.norm(tdcr_frames[-1, :3, 3] - frames[-1, :3, 3]))
+        tip_rot = _rotation_angle(tdcr_frames[-1, :3, :3], frames[-1, :3, :3])
+        # disks against the continuous arc at the same arc length
+        s_all = [0.0]
+        acc = 0.0
+        for i, s in enumerate(self._segs):
+            ds = s.length / counts[i]
+            s_all.extend(acc + ds * np.arange(1, counts[i] + 1))
+            acc += s.length
+        total = robot.total_length
+        arc_pts = np.array([np.asarray(robot.frame_at(q_eval, min(float(x), total)))[:3, 3]
+                            for x in s_all])
+        max_disk = float(np.max(np.linalg.norm(arc_pts - frames[:, :3, 3], axis=1)))
+        chain = np.asarray(self._phys.disk_frames(_to_physical(q_eval, conv)), dtype=np.float64)
+        chain_pos = float(np.max(np.linalg.norm(chain[:, :3, 3] - frames[:, :3, 3], axis=1)))
+        chain_rot = max(_rotation_angle(a[:3, :3], b[:3, :3]) for a, b in zip(chain, frames))
+        backbone = np.asarray(robot.backbone(q_eval, points_per_segment), dtype=np.float64)
+        if not compared:
+            tdcr_frames = np.full_like(tdcr_frames, np.nan)
+            backbone = np.full_like(backbone, np.nan)
+            tip_pos = tip_rot = max_disk = chain_pos = chain_rot = math.nan
+        circ = []
+        start = 0
+        for i in range(m):
+            pts = frames[start:start + counts[i] + 1, :3, 3]
+            circ.append(_circle_residual(pts))
+            start += counts[i]
+        return ComparisonReport(
+            mode=mode, convention=conv, actuation=self.actuation,
+            disks_per_segment=tuple(counts), inputs=_readonly(inputs),
+            converged=bool(converged), reason=reason, solve_time=float(solve_time),
+            equilibrium=eq, disk_frames=_readonly(frames),
+            tendon_lengths=_readonly(meas["ten_length"]),
+            segment_tendon_lengths=_readonly(meas["seg_len"]), tensions=_readonly(tens),
+            q_predicted=_readonly(q_pred), q_continuous=_readonly(q_cont),
+            q_disk=_readonly(q_disk), q_model=_readonly(q_model), model_law=law,
+            tip_position_error=tip_pos, tip_rotation_error=tip_rot,
+            max_disk_position_error=max_disk, chain_position_error=chain_pos,
+            chain_rotation_error=float(chain_rot), circle_fit_residual=_readonly(circ),
+            tdcr_frames=_readonly(tdcr_frames), tdcr_backbone=_readonly(backbone),
+        )
+
+
+
+def compare(
+    robot: Any,
+    *,
+    tensions: Optional[Sequence[float]] = None,
+    lengths: Optional[Sequence[float]] = None,
+    q: Optional[Sequence[float]] = None,
+    disks_per_segment: Union[int, Sequence[int], None] = None,
+    bending_stiffness: Union[float, Sequence[float]] = DEFAULT_BENDING_STIFFNESS,
+    gravity: bool = False,
+    mjcf_options: Optional[Dict[str, Any]] = None,
+    **solver_options: Any,
+) -> ComparisonReport:
+    """Compares tdcr with a MuJoCo disk chain of ``robot`` for one input.
+
+    Give exactly one of:
+
+    * ``tensions`` (n_tendons,) N: tendon pulls; MuJoCo (motor actuators) is solved for its
+      static equilibrium, started from the constant-curvature prediction κ = M/EI.
+    * ``lengths`` (n_tendons,) m: base-referenced target lengths of pull-only position servos
+      (see :func:`tdcr.mjcf.to_mjcf`); started from tdcr's disk-law configuration of them. A
+      target the chain cannot reach within 1e-4 m is reported as not converged.
+    * ``q`` (2m,) in the robot's convention: the MuJoCo joints are set from q (no solve).
+
+    Builds and compiles the model on every call; use :class:`MujocoChain` to reuse it.
+    ``mjcf_options`` go to :func:`tdcr.mjcf.to_mjcf`, ``solver_options`` to
+    :func:`solve_equilibrium`. Returns a frozen :class:`ComparisonReport`.
+    """
+    actuation = "length" if lengths is not None else "tension"
+    chain = MujocoChain(robot, disks_per_segment, bending_stiffness, actuation, gravity,
+                        **(mjcf_options or {}))
+    return chain.compare(tensions=tensions, lengths=lengths, q=q, **solver_options)
