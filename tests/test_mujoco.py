@@ -154,7 +154,7 @@ def test_disk_frames_match_mujoco_kinematically(m):
         assert rep.disk_frames.shape == ref.shape
         assert np.max(np.linalg.norm(rep.disk_frames[:, :3, 3] - ref[:, :3, 3], axis=1)) <= POS_TOL
         assert np.max(np.abs(rep.disk_frames[:, :3, :3] - ref[:, :3, :3])) <= 1e-12
-        assert rep.chain_position_error <= POS_TOL and rep.chain_rotation_error <= 1e-12
+        assert rep.refit_chain_position_error <= POS_TOL and rep.refit_chain_rotation_error <= 1e-12
         # MuJoCo's spatial tendons obey tdcr's disk chord law (E7)
         assert np.allclose(rep.tendon_lengths, robot.tendon_lengths(q, reference="base"),
                            rtol=0, atol=1e-13)
@@ -180,11 +180,11 @@ def test_length_equilibrium_matches_disk_frames(m):
         target = robot.tendon_lengths(q, reference="base")
         rep = chain.compare(lengths=target)
         assert rep.converged, rep.reason
-        assert rep.mode == "lengths" and rep.model_law == "disk"
+        assert rep.mode == "lengths" and rep.refit_law == "disk"
         # the equilibrium is an exact disk chain, and tdcr's FK reproduces it
         ref = robot.disk_frames(rep.q_disk)
         assert np.max(np.linalg.norm(rep.disk_frames[:, :3, 3] - ref[:, :3, 3], axis=1)) <= POS_TOL
-        assert rep.chain_position_error <= POS_TOL
+        assert rep.refit_chain_position_error <= POS_TOL
         # tdcr's own length → configuration map agrees with the report's recovery
         q_tdcr = robot.configuration(rep.tendon_lengths, reference="base")
         assert np.allclose(q_tdcr[0::2], rep.q_disk[0::2], atol=1e-8)
@@ -255,20 +255,20 @@ def test_continuous_error_falls_as_inverse_square_of_disks():
     q = [4.0, 0.3, 3.0, -1.2]
     ns = [4, 8, 16, 32, 64]
     reps = [compare(robot, q=q, disks_per_segment=n) for n in ns]
-    tip = [r.tip_position_error for r in reps]
-    arc = [r.max_disk_position_error for r in reps]
+    tip = [r.refit_tip_position_error for r in reps]
+    arc = [r.refit_max_disk_position_error for r in reps]
     assert slope(ns, tip) == pytest.approx(-2.0, abs=0.05)
     assert slope(ns, arc) == pytest.approx(-2.0, abs=0.05)
-    assert all(r.tip_rotation_error < 1e-12 for r in reps)  # end disks have CC orientation
-    assert all(r.chain_position_error < POS_TOL for r in reps)
+    assert all(r.refit_tip_rotation_error < 1e-12 for r in reps)  # end disks have CC orientation
+    assert all(r.refit_chain_position_error < POS_TOL for r in reps)
 
 
 def test_continuous_law_error_falls_as_inverse_square_under_tension():
     robot = tdcr.Robot.uniform(2, 0.2, 0.01)  # no disks: tdcr uses the continuous law
     ns = [4, 8, 16, 32, 64]
     reps = [compare(robot, tensions=[2, 0, 0, 0, 1, 0], disks_per_segment=n) for n in ns]
-    assert all(r.converged and r.model_law == "continuous" for r in reps)
-    assert slope(ns, [r.tip_position_error for r in reps]) == pytest.approx(-2.0, abs=0.2)
+    assert all(r.converged and r.refit_law == "continuous" for r in reps)
+    assert slope(ns, [r.refit_tip_position_error for r in reps]) == pytest.approx(-2.0, abs=0.2)
     kappa_gap = [abs(r.q_continuous[0] - r.q_disk[0]) for r in reps]
     assert slope(ns, kappa_gap) == pytest.approx(-2.0, abs=0.25)
 
@@ -285,14 +285,14 @@ def test_paper_convention_rolls_the_tip_by_phi():
     for _ in range(10):
         q = [float(rng.uniform(0.5, 8)), float(rng.uniform(-math.pi, math.pi))]
         rp, rt = compare(paper, q=q), compare(tf, q=q)
-        assert rp.tip_rotation_error == pytest.approx(abs(q[1]), abs=1e-9)
-        assert rt.tip_rotation_error <= 1e-12
-        assert rp.tip_position_error == pytest.approx(rt.tip_position_error, abs=1e-15)
+        assert rp.refit_tip_rotation_error == pytest.approx(abs(q[1]), abs=1e-9)
+        assert rt.refit_tip_rotation_error <= 1e-12
+        assert rp.refit_tip_position_error == pytest.approx(rt.refit_tip_position_error, abs=1e-15)
         assert np.allclose(rp.disk_frames, rt.disk_frames, atol=1e-15)
     # under tension the recovered paper q rolls the tip by φ as well
     rep = compare(paper, tensions=[0, 2, 0])
     assert rep.converged
-    assert rep.tip_rotation_error == pytest.approx(abs(rep.q_disk[1]), abs=1e-9)
+    assert rep.refit_tip_rotation_error == pytest.approx(abs(rep.q_disk[1]), abs=1e-9)
 
 
 def test_paper_convention_chain_uses_cumulative_phi():
@@ -300,8 +300,8 @@ def test_paper_convention_chain_uses_cumulative_phi():
     q = np.array([3.0, 2.0, 2.0, 1.0, 1.0, 1.5])
     rep = compare(paper, q=q)
     psi = float((q[1::2].sum() + math.pi) % (2 * math.pi) - math.pi)
-    assert rep.tip_rotation_error == pytest.approx(abs(psi), abs=1e-9)
-    assert rep.chain_position_error <= POS_TOL
+    assert rep.refit_tip_rotation_error == pytest.approx(abs(psi), abs=1e-9)
+    assert rep.refit_chain_position_error <= POS_TOL
     assert np.allclose(rep.q_disk, q, atol=1e-9)
 
 

@@ -353,7 +353,7 @@ def test_b18_compare_raises_from_the_recovery(case):
     assert "q_continuous is NaN" in rep.reason and "κ·R" in rep.reason, rep.reason
     assert np.all(np.isnan(rep.q_continuous))
     # the disk law (the robot's own, disks=10) still represents the chain: it is compared
-    assert rep.model_law == "disk" and np.all(np.isfinite(rep.q_model)) and math.isfinite(rep.tip_position_error)
+    assert rep.refit_law == "disk" and np.all(np.isfinite(rep.q_refit)) and math.isfinite(rep.refit_tip_position_error)
 
 
 def test_b18_own_law_failure_is_not_compared():
@@ -361,10 +361,10 @@ def test_b18_own_law_failure_is_not_compared():
     the MuJoCo chain the report says so, is not converged, and its tdcr side is NaN."""
     rep = compare(tdcr.Robot.uniform(1, 0.2, 0.01), tensions=[1, 0, 0], bending_stiffness=1e-12,
                   disks_per_segment=10)
-    assert not rep.converged and rep.model_law == "continuous"
+    assert not rep.converged and rep.refit_law == "continuous"
     assert "not compared" in rep.reason and "lengths:" not in rep.reason, rep.reason
-    assert np.all(np.isnan(rep.q_model)) and np.all(np.isnan(rep.tdcr_frames))
-    assert math.isnan(rep.tip_position_error) and math.isnan(rep.chain_position_error)
+    assert np.all(np.isnan(rep.q_refit)) and np.all(np.isnan(rep.refit_frames))
+    assert math.isnan(rep.refit_tip_position_error) and math.isnan(rep.refit_chain_position_error)
     assert np.all(np.isfinite(rep.disk_frames)) and np.all(np.isfinite(rep.q_disk))
 
 

@@ -1,6 +1,7 @@
 """A MuJoCo disk chain of a tdcr robot: :class:`MujocoChain` and :func:`compare`."""
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
@@ -8,10 +9,10 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from .._validate import boolean, integer, real_array, real_scalar
-from ._util import _circle_residual, _from_physical, _readonly, _rotation_angle, _to_physical, import_mujoco
+from ._util import _from_physical, _to_physical, import_mujoco
 from .equilibrium import EquilibriumResult, _replace, _static_residual, solve_equilibrium
 from .mjcf import DEFAULT_BENDING_STIFFNESS, _per_segment, disk_counts, to_mjcf
-from .report import ComparisonReport
+from .report import ComparisonReport, _assemble, _Measured, _predict
 
 __all__ = ["MujocoChain", "compare"]
 
@@ -82,6 +83,11 @@ class MujocoChain:
                     prev = ids[-1]
                 self._holes[(i, j)] = per
         self._disk_bodies = np.arange(1, 1 + 1 + sum(counts))  # body 0 is the world
+        s_all, acc = [0.0], 0.0
+        for i, s in enumerate(segs):
+            s_all.extend(acc + s.length / counts[i] * np.arange(1, counts[i] + 1))
+            acc += s.length
+        self._disk_s = np.asarray(s_all)
         self._last_qpos: Optional[np.ndarray] = None
 
     # -- configuration ↔ qpos -----------------------------------------------------------------
@@ -99,27 +105,9 @@ class MujocoChain:
             out.extend(quat * n)
         return np.asarray(out, dtype=np.float64)
 
-    def _predict_tensions(self, tensions: np.ndarray) -> np.ndarray:
-        """κ = M/EI per segment (physical): the moment of every tendon through the segment."""
-        m = self.robot.n_segments
-        qp = np.zeros(2 * m)
-        for k in range(m):
-            mx = my = 0.0
-            for i in range(k, m):
-                s = self._segs[i]
-                for j, beta in enumerate(s.tendon_angles):
-                    t = tensions[self._starts[i] + j]
-                    mx += t * s.tendon_radius * math.cos(beta)
-                    my += t * s.tendon_radius * math.sin(beta)
-            ei = self.bending_stiffness[k]
-            if ei > 0:
-                qp[2 * k] = math.hypot(mx, my) / ei
-                qp[2 * k + 1] = math.atan2(my, mx) if qp[2 * k] > 0 else 0.0
-        return qp
-
     # -- measurement ----------------------------------------------------------------------------
-    def _measure(self) -> Dict[str, Any]:
-        d = self.data
+    def _measure(self) -> _Measured:
+        d, model = self.data, self.model
         xpos = np.asarray(d.xpos)[self._disk_bodies]
         xmat = np.asarray(d.xmat)[self._disk_bodies].reshape(-1, 3, 3)
         frames = np.zeros((len(xpos), 4, 4))
@@ -127,11 +115,16 @@ class MujocoChain:
         frames[:, :3, 3] = xpos
         frames[:, 3, 3] = 1.0
         sites = np.asarray(d.site_xpos)
-        seg_len = np.zeros(self.model.ntendon)
+        seg_len = np.zeros(model.ntendon)
         for (i, j), per in self._holes.items():
             p = sites[per[i]]
             seg_len[self._starts[i] + j] = float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
-        return {"frames": frames, "ten_length": np.array(d.ten_length), "seg_len": seg_len}
+        tens = np.zeros(model.ntendon)
+        f = np.asarray(d.actuator_force)
+        for a in range(model.nu):
+            tens[int(model.actuator_trnid[a, 0])] += -float(model.actuator_gear[a, 0]) * f[a]
+        return _Measured(frames=frames, ten_length=np.array(d.ten_length), seg_len=seg_len,
+                         tensions=tens, disk_s=self._disk_s)
 
     def _recover_all(self, seg_len: np.ndarray, law: Sequence[Optional[int]]) -> np.ndarray:
         """Torsion-free (κ, φ) from each tendon's length inside its own segment, by the core's
@@ -179,12 +172,12 @@ class MujocoChain:
             u = real_array("tensions", tensions, "N").reshape(-1)
             if u.shape != (nt,):
                 raise ValueError(f"tensions: expected shape ({nt},), got {np.shape(tensions)}")
-            lo, hi = model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]
+            hi = model.actuator_ctrlrange[:, 1]
             if not np.all(np.isfinite(u)) or np.any(u < 0.0) or np.any(u > hi):
                 raise ValueError(
                     f"tensions: expected finite pulls in [0, {hi.max():g}] N (tendons only pull; "
                     f"raise max_tension to go higher), got {u.tolist()}")
-            qp_pred = self._predict_tensions(u)
+            qp_pred = _to_physical(_predict(self.robot, u, {"bending_stiffness": self.bending_stiffness}), self.robot.convention)
             note = ""
         else:
             if self.actuation != "length":
@@ -245,7 +238,6 @@ class MujocoChain:
         points_per_segment = integer("points_per_segment", points_per_segment, ge=1)
         mj, model, data = self._mj, self.model, self.data
         robot = self.robot
-        conv = robot.convention
         m = robot.n_segments
         nt = model.ntendon
         eq: Optional[EquilibriumResult] = None
@@ -263,7 +255,6 @@ class MujocoChain:
             reason = "MuJoCo joints set from q (kinematic comparison, no equilibrium solved)"
             solve_time = 0.0
             q_pred = qin
-            tens = np.full(nt, np.nan)
         else:
             eq, q_pred = self.solve(tensions=tensions, lengths=lengths, warm_start=warm_start,
                                     **solver_options)
@@ -273,96 +264,20 @@ class MujocoChain:
             data.qpos[:] = eq.qpos
             data.qvel[:] = 0.0
             mj.mj_forward(model, data)
-            tens = np.zeros(nt)
-            f = np.asarray(data.actuator_force)
-            for a in range(model.nu):
-                t = int(model.actuator_trnid[a, 0])
-                tens[t] += -float(model.actuator_gear[a, 0]) * f[a]
         meas = self._measure()
-        counts = self.disks_per_segment
-        notes: List[str] = []
-
-        def recover(law: Sequence[Optional[int]], field: str, law_name: str) -> np.ndarray:
-            # the MuJoCo chain can curl past what a constant-curvature segment can represent
-            # (κR ≥ 1, e.g. a very soft chain or an infeasible length target): that is a
-            # finding of the comparison, reported in the reason, never an exception (and the
-            # core's message names its own argument, "lengths", which the user did not give)
-            try:
-                return _from_physical(self._recover_all(meas["seg_len"], law), conv)
-            except ValueError as exc:
-                msg = str(exc)
-                msg = msg[len("lengths: "):] if msg.startswith("lengths: ") else msg
-                notes.append(f"{field} is NaN: the MuJoCo chain's tendon lengths map to no "
-                             f"configuration under the {law_name} law ({msg})")
-                return np.full(2 * m, np.nan)
-
-        q_cont = recover([None] * m, "q_continuous", "continuous")
-        q_disk = recover(list(counts), "q_disk", "disk")
         if mode == "q":
-            q_model, law = np.asarray(inputs), "input"
+            meas = dataclasses.replace(meas, tensions=np.full(nt, np.nan))
+            prediction = "the input q"
+        elif mode == "tensions":
+            prediction = "κ = M/EI"
         else:
-            own = [s.disks for s in self._segs]
-            law = ("disk" if all(x is not None for x in own)
-                   else "continuous" if all(x is None for x in own) else "mixed")
-            if own == [None] * m:
-                q_model = q_cont
-            elif own == list(counts):
-                q_model = q_disk
-            else:
-                q_model = recover(own, "q_model", law)
-            if not np.all(np.isfinite(q_model)):
-                converged = False  # tdcr cannot represent this MuJoCo state: no comparison
-                notes.append(f"not compared (not converged): the robot's own {law} law cannot "
-                             f"represent the MuJoCo chain, so q_model, the tdcr frames and "
-                             f"every error are NaN")
-        if notes:
-            reason = "; ".join([reason] + notes)
-        frames = meas["frames"]
-        compared = bool(np.all(np.isfinite(q_model)))
-        q_eval = q_model if compared else np.zeros(2 * m)
-        tdcr_frames = np.asarray(robot.forward(q_eval), dtype=np.float64)
-        tip_pos = float(np.linalg.norm(tdcr_frames[-1, :3, 3] - frames[-1, :3, 3]))
-        tip_rot = _rotation_angle(tdcr_frames[-1, :3, :3], frames[-1, :3, :3])
-        # disks against the continuous arc at the same arc length
-        s_all = [0.0]
-        acc = 0.0
-        for i, s in enumerate(self._segs):
-            ds = s.length / counts[i]
-            s_all.extend(acc + ds * np.arange(1, counts[i] + 1))
-            acc += s.length
-        total = robot.total_length
-        arc_pts = np.array([np.asarray(robot.frame_at(q_eval, min(float(x), total)))[:3, 3]
-                            for x in s_all])
-        max_disk = float(np.max(np.linalg.norm(arc_pts - frames[:, :3, 3], axis=1)))
-        chain = np.asarray(self._phys.disk_frames(_to_physical(q_eval, conv)), dtype=np.float64)
-        chain_pos = float(np.max(np.linalg.norm(chain[:, :3, 3] - frames[:, :3, 3], axis=1)))
-        chain_rot = max(_rotation_angle(a[:3, :3], b[:3, :3]) for a, b in zip(chain, frames))
-        backbone = np.asarray(robot.backbone(q_eval, points_per_segment), dtype=np.float64)
-        if not compared:
-            tdcr_frames = np.full_like(tdcr_frames, np.nan)
-            backbone = np.full_like(backbone, np.nan)
-            tip_pos = tip_rot = max_disk = chain_pos = chain_rot = math.nan
-        circ = []
-        start = 0
-        for i in range(m):
-            pts = frames[start:start + counts[i] + 1, :3, 3]
-            circ.append(_circle_residual(pts))
-            start += counts[i]
-        return ComparisonReport(
-            mode=mode, convention=conv, actuation=self.actuation,
-            disks_per_segment=tuple(counts), inputs=_readonly(inputs),
-            converged=bool(converged), reason=reason, solve_time=float(solve_time),
-            equilibrium=eq, disk_frames=_readonly(frames),
-            tendon_lengths=_readonly(meas["ten_length"]),
-            segment_tendon_lengths=_readonly(meas["seg_len"]), tensions=_readonly(tens),
-            q_predicted=_readonly(q_pred), q_continuous=_readonly(q_cont),
-            q_disk=_readonly(q_disk), q_model=_readonly(q_model), model_law=law,
-            tip_position_error=tip_pos, tip_rotation_error=tip_rot,
-            max_disk_position_error=max_disk, chain_position_error=chain_pos,
-            chain_rotation_error=float(chain_rot), circle_fit_residual=_readonly(circ),
-            tdcr_frames=_readonly(tdcr_frames), tdcr_backbone=_readonly(backbone),
-        )
-
+            prediction = "disk law of the length targets"
+        return _assemble(
+            robot=robot, phys=self._phys, counts=self.disks_per_segment, meas=meas,
+            recover=lambda law: self._recover_all(meas.seg_len, law), mode=mode,
+            actuation=self.actuation, inputs=np.asarray(inputs, dtype=np.float64),
+            converged=converged, reason=reason, solve_time=solve_time, equilibrium=eq,
+            q_predicted=q_pred, prediction=prediction, points_per_segment=points_per_segment)
 
 
 def compare(

@@ -1,66 +1,115 @@
-"""The comparison report: :class:`ComparisonReport` and :func:`plot_comparison`."""
+"""The comparison report: :class:`ComparisonReport`, how it is assembled, and
+:func:`plot_comparison`.
+
+Every report names two kinds of error, so that a reader cannot take one for the other:
+
+* ``predicted_*``: tdcr's prediction from the inputs (the tensions or the length targets), against
+  MuJoCo. For tensions the prediction is made by :func:`_predict`, today κ = M/EI (tendon
+  moments, no gravity);
+* ``refit_*``: the constant-curvature shape fitted to MuJoCo's own tendon lengths, against MuJoCo:
+  the kinematic consistency of the two models, small even where the prediction is far off (e.g.
+  under gravity).
+
+Units are SI: m, rad, N.
+"""
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
-from typing import Any, Dict, Optional, Tuple
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
+from ._util import _circle_residual, _from_physical, _readonly, _rotation_angle, _to_physical
 from .equilibrium import EquilibriumResult
+
+__all__ = ["ComparisonReport", "plot_comparison"]
+
+#: Names of the first release, kept as deprecated aliases for one release: old → new.
+_DEPRECATED = {
+    "tip_position_error": "refit_tip_position_error",
+    "tip_rotation_error": "refit_tip_rotation_error",
+    "max_disk_position_error": "refit_max_disk_position_error",
+    "chain_position_error": "refit_chain_position_error",
+    "chain_rotation_error": "refit_chain_rotation_error",
+    "tdcr_frames": "refit_frames",
+    "tdcr_backbone": "refit_backbone",
+    "q_model": "q_refit",
+    "model_law": "refit_law",
+}
 
 
 @dataclass(frozen=True)
 class ComparisonReport:
-    """One tdcr-vs-MuJoCo comparison (from :func:`compare` or :meth:`MujocoChain.compare`).
+    """One tdcr-vs-MuJoCo comparison (from :func:`tdcr.mujoco.compare`,
+    :meth:`MujocoChain.compare` or :meth:`MujocoModelMap.compare`).
 
     All arrays are read-only copies; configurations use the robot's convention and the layout
-    q = [κ1, φ1, κ2, φ2, …] (1/m, rad). Lengths in m, tensions in N, angles in rad.
+    q = [κ1, φ1, κ2, φ2, …] (1/m, rad). Lengths in m, tensions in N, angles in rad. Frames are
+    expressed in the robot's base frame (the base disk, or the base site plane of an imported
+    model).
 
     Attributes:
-        mode: ``"tensions"``, ``"lengths"`` or ``"q"`` (MuJoCo joints driven from q, no solve).
+        mode: ``"tensions"``, ``"lengths"``, ``"q"`` (MuJoCo joints driven from q, no solve) or
+            ``"state"`` (a MuJoCo state given as it is, :meth:`MujocoModelMap.compare`).
         convention: the robot's frame convention.
-        actuation: the MJCF actuation, ``"tension"`` or ``"length"``.
-        disks_per_segment: disks per segment of the MuJoCo chain.
-        inputs: the tensions (N), base-referenced target lengths (m) or q given.
-        converged: the MuJoCo equilibrium was found and tdcr's own law (``model_law``)
-            represents it (always True in mode ``"q"``).
+        actuation: ``"tension"`` (motors) or ``"length"`` (position servos).
+        disks_per_segment: disks (site planes) per segment of the MuJoCo chain.
+        inputs: the tensions (N), base-referenced target lengths (m) or q given; in mode
+            ``"state"`` the tensions read from the MuJoCo actuators.
+        converged: the MuJoCo equilibrium was found and tdcr's own law (``refit_law``)
+            represents it (always True in modes ``"q"`` and ``"state"`` when it represents it).
         reason: why it converged or not, and any recovery that failed (see below).
-        solve_time: wall time of the equilibrium solve (s), 0 in mode ``"q"``.
-        equilibrium: the :class:`EquilibriumResult`, or None in mode ``"q"``.
+        solve_time: wall time of the equilibrium solve (s), 0 without a solve.
+        equilibrium: the :class:`EquilibriumResult`, or None without a solve.
         disk_frames: MuJoCo disk frames (1 + Σn, 4, 4): base disk, then each disk.
         tendon_lengths: MuJoCo tendon lengths (n_tendons,), base-referenced (``ten_length``).
         segment_tendon_lengths: each tendon's length inside its own segment (n_tendons,), from
             the MuJoCo hole sites.
-        tensions: tendon pulls at the solution (n_tendons,), N; NaN in mode ``"q"``.
-        q_predicted: the constant-curvature prediction the solver started from (tensions:
-            κ = M/EI; lengths: tdcr's disk-law configuration of the targets; q: q).
+        tensions: tendon pulls at the state (n_tendons,), N; NaN in mode ``"q"``.
+        prediction: how ``q_predicted`` was made, in words.
+        q_predicted: tdcr's prediction from the inputs (tensions: :func:`_predict`, κ = M/EI;
+            lengths: tdcr's disk-law configuration of the targets; q: q itself).
+        predicted_tip_position_error: ‖p_tip(forward(q_predicted)) − p(MuJoCo end disk)‖ (m):
+            how far tdcr's prediction is from MuJoCo. Shown first by the plot and the notebook.
+        predicted_tip_rotation_error: angle between the two tip rotations (rad).
+        predicted_max_disk_position_error: largest distance between a MuJoCo disk and the
+            predicted backbone at the same arc length (m).
+        predicted_frames, predicted_backbone: ``forward(q_predicted)`` (m + 1, 4, 4) and
+            ``backbone(q_predicted)`` points (K, 3).
         q_continuous: (κ, φ) recovered from the MuJoCo tendon lengths by the continuous law
             (26), (31): for disk chords it returns 2·tan(δ/2)/ds instead of κ (ERRATA E7).
         q_disk: (κ, φ) recovered by the chord-corrected (disk) law, δ = 2·atan(κ′ds/2): the
             exact configuration of an equilibrium without gravity.
-        q_model: the q at which tdcr's FK is evaluated: q itself in mode ``"q"``, else tdcr's
-            own length law for this robot per segment (``model_law``).
-        model_law: ``"input"``, ``"disk"`` (every segment has ``disks``), ``"continuous"`` (no
+        q_refit: the constant-curvature refit: q itself in mode ``"q"``, else tdcr's own length
+            law for this robot per segment (``refit_law``) applied to MuJoCo's tendon lengths.
+        refit_law: ``"input"``, ``"disk"`` (every segment has ``disks``), ``"continuous"`` (no
             segment has) or ``"mixed"``.
-        tip_position_error: ‖p_tip(tdcr forward(q_model)) − p(MuJoCo end disk)‖ (m).
-        tip_rotation_error: angle between the two tip rotations (rad).
-        max_disk_position_error: largest distance between a MuJoCo disk and the tdcr
-            constant-curvature backbone point at the same arc length (m).
-        chain_position_error, chain_rotation_error: largest position (m) and rotation (rad)
-            error of tdcr's discrete-chain FK (``disk_frames`` of the torsion-free robot with
-            these disks, at q_model) against the MuJoCo disks.
+        refit_tip_position_error: ‖p_tip(forward(q_refit)) − p(MuJoCo end disk)‖ (m): the
+            kinematic consistency, not a prediction.
+        refit_tip_rotation_error: angle between the two tip rotations (rad).
+        refit_max_disk_position_error: largest distance between a MuJoCo disk and the refit
+            constant-curvature backbone at the same arc length (m).
+        refit_chain_position_error, refit_chain_rotation_error: largest position (m) and
+            rotation (rad) error of tdcr's discrete-chain FK (``disk_frames`` of the
+            torsion-free robot with these disks, at q_refit) against the MuJoCo disks.
         circle_fit_residual: per segment, the largest distance of its MuJoCo disk centres
             (with its base disk) from their best-fit circle (m).
-        tdcr_frames: tdcr ``forward(q_model)`` (m + 1, 4, 4).
-        tdcr_backbone: tdcr ``backbone(q_model)`` points (K, 3).
+        refit_frames: ``forward(q_refit)`` (m + 1, 4, 4).
+        refit_backbone: ``backbone(q_refit)`` points (K, 3).
+
+    Deprecated names (one release; they warn with DeprecationWarning): ``tip_position_error``,
+    ``tip_rotation_error``, ``max_disk_position_error``, ``chain_position_error``,
+    ``chain_rotation_error``, ``tdcr_frames``, ``tdcr_backbone``, ``q_model``, ``model_law``
+    are the ``refit_*`` fields (and ``q_refit``, ``refit_law``) above.
 
     Recovery failures. The MuJoCo chain can curl beyond what a constant-curvature segment
     represents (κR ≥ 1 for a tendon, e.g. a very soft chain or an infeasible length target).
     The recovered configuration of such a law is then NaN and the reason says so; if it is
-    the law of ``q_model`` (modes ``"tensions"`` and ``"lengths"``), ``q_model``,
-    ``tdcr_frames``, ``tdcr_backbone`` and the five errors are NaN too and ``converged`` is
-    False. The report is still returned: no exception is raised for a MuJoCo state.
+    the law of ``q_refit``, ``q_refit``, ``refit_frames``, ``refit_backbone`` and the refit
+    errors are NaN too and ``converged`` is False. The report is still returned: no exception
+    is raised for a MuJoCo state.
     """
 
     mode: str
@@ -76,33 +125,244 @@ class ComparisonReport:
     tendon_lengths: np.ndarray
     segment_tendon_lengths: np.ndarray
     tensions: np.ndarray
+    prediction: str
     q_predicted: np.ndarray
+    predicted_tip_position_error: float
+    predicted_tip_rotation_error: float
+    predicted_max_disk_position_error: float
+    predicted_frames: np.ndarray
+    predicted_backbone: np.ndarray
     q_continuous: np.ndarray
     q_disk: np.ndarray
-    q_model: np.ndarray
-    model_law: str
-    tip_position_error: float
-    tip_rotation_error: float
-    max_disk_position_error: float
-    chain_position_error: float
-    chain_rotation_error: float
+    q_refit: np.ndarray
+    refit_law: str
+    refit_tip_position_error: float
+    refit_tip_rotation_error: float
+    refit_max_disk_position_error: float
+    refit_chain_position_error: float
+    refit_chain_rotation_error: float
     circle_fit_residual: np.ndarray
-    tdcr_frames: np.ndarray
-    tdcr_backbone: np.ndarray
+    refit_frames: np.ndarray
+    refit_backbone: np.ndarray
+
+    def __getattr__(self, name: str) -> Any:
+        # only called when normal lookup fails: the deprecated names of the first release
+        new = _DEPRECATED.get(name)
+        if new is None:
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        warnings.warn(f"ComparisonReport.{name} is deprecated and will be removed in the next "
+                      f"release: use {new} (the constant-curvature refit to MuJoCo's tendon "
+                      f"lengths; predicted_* is tdcr's prediction)", DeprecationWarning,
+                      stacklevel=2)
+        return object.__getattribute__(self, new)
 
 
+# --------------------------------------------------------------------------------------------
+# Prediction
+# --------------------------------------------------------------------------------------------
 
-def plot_comparison(report: ComparisonReport, ax: Any = None, *, show_disks: bool = True) -> Dict[str, Any]:
-    """Overlays tdcr's constant-curvature backbone and the MuJoCo disk chain of ``report``.
 
-    Draws on ``ax`` (a 3-D axes; a 2-D axes gets the x–z projection), or on a new
+def _predict(robot: Any, tensions: np.ndarray, options: Mapping[str, Any]) -> np.ndarray:
+    """tdcr's prediction of the configuration (robot's convention) from tendon tensions (N).
+
+    The one place where the prediction is made, so that it can be swapped for another model
+    (e.g. a statics solver in the core). Today: κ = M/EI per segment, with M the moment about the
+    backbone of every tendon through the segment (its own and the distal ones), EI
+    ``options["bending_stiffness"][i]`` (N·m²); gravity and torsion are not modelled. A segment of
+    EI = 0 is predicted straight.
+    """
+    ei = options["bending_stiffness"]
+    segs = list(robot.segments)
+    m = len(segs)
+    starts = np.concatenate([[0], np.cumsum([s.n_tendons for s in segs])]).astype(int)
+    qp = np.zeros(2 * m)
+    for k in range(m):
+        mx = my = 0.0
+        for i in range(k, m):
+            s = segs[i]
+            for j, beta in enumerate(s.tendon_angles):
+                t = float(tensions[starts[i] + j])
+                mx += t * s.tendon_radius * math.cos(beta)
+                my += t * s.tendon_radius * math.sin(beta)
+        if ei[k] > 0:
+            qp[2 * k] = math.hypot(mx, my) / ei[k]
+            qp[2 * k + 1] = math.atan2(my, mx) if qp[2 * k] > 0 else 0.0
+    return _from_physical(qp, robot.convention)
+
+
+# --------------------------------------------------------------------------------------------
+# Assembly
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Measured:
+    """What is read from a MuJoCo state: the disk frames in the base frame (1 + Σn, 4, 4), the
+    base-referenced tendon lengths and each tendon's length inside its own segment (tdcr order),
+    the tendon pulls (N), and the arc length of each disk from the base (1 + Σn,)."""
+
+    frames: np.ndarray
+    ten_length: np.ndarray
+    seg_len: np.ndarray
+    tensions: np.ndarray
+    disk_s: np.ndarray
+
+
+def _errors(robot: Any, phys: Any, q: np.ndarray, meas: _Measured,
+            points_per_segment: int) -> Dict[str, Any]:
+    """Frames, backbone and errors of tdcr at q (robot's convention) against the MuJoCo disks;
+    NaN everywhere if q is not finite (tdcr cannot represent the state)."""
+    m = robot.n_segments
+    ok = bool(np.all(np.isfinite(q)))
+    qe = q if ok else np.zeros(2 * m)
+    frames = np.asarray(robot.forward(qe), dtype=np.float64)
+    mj_frames = meas.frames
+    total = robot.total_length
+    arc = np.array([np.asarray(robot.frame_at(qe, min(float(x), total)))[:3, 3]
+                    for x in meas.disk_s])
+    chain = np.asarray(phys.disk_frames(_to_physical(qe, robot.convention)), dtype=np.float64)
+    out = {
+        "frames": frames,
+        "backbone": np.asarray(robot.backbone(qe, points_per_segment), dtype=np.float64),
+        "tip_pos": float(np.linalg.norm(frames[-1, :3, 3] - mj_frames[-1, :3, 3])),
+        "tip_rot": _rotation_angle(frames[-1, :3, :3], mj_frames[-1, :3, :3]),
+        "max_disk": float(np.max(np.linalg.norm(arc - mj_frames[:, :3, 3], axis=1))),
+        "chain_pos": float(np.max(np.linalg.norm(chain[:, :3, 3] - mj_frames[:, :3, 3], axis=1))),
+        "chain_rot": float(max(_rotation_angle(a[:3, :3], b[:3, :3])
+                               for a, b in zip(chain, mj_frames))),
+    }
+    if not ok:
+        for key in out:
+            out[key] = np.full_like(out[key], np.nan) if isinstance(out[key], np.ndarray) else math.nan
+    return out
+
+
+def _assemble(*, robot: Any, phys: Any, counts: Sequence[int], meas: _Measured,
+              recover: Callable[[Sequence[Optional[int]]], np.ndarray], mode: str,
+              actuation: str, inputs: np.ndarray, converged: bool, reason: str,
+              solve_time: float, equilibrium: Optional[EquilibriumResult],
+              q_predicted: np.ndarray, prediction: str,
+              points_per_segment: int) -> ComparisonReport:
+    """Builds the :class:`ComparisonReport` of one MuJoCo state.
+
+    ``robot`` is the tdcr robot compared (its convention, its own tendon laws); ``phys`` the
+    torsion-free robot with the chain's disks (for ``disk_frames``); ``recover(law)`` returns the
+    torsion-free configuration recovered from ``meas.seg_len`` with segment i's tendon law
+    ``law[i]`` (None: continuous arcs; n: the disk law), raising ValueError when the lengths map to
+    no configuration."""
+    conv = robot.convention
+    m = robot.n_segments
+    notes: List[str] = []
+
+    def refit(law: Sequence[Optional[int]], field: str, law_name: str) -> np.ndarray:
+        # the MuJoCo chain can curl past what a constant-curvature segment can represent
+        # (κR ≥ 1, e.g. a very soft chain or an infeasible length target): that is a
+        # finding of the comparison, reported in the reason, never an exception (and the
+        # core's message names its own argument, "lengths", which the user did not give)
+        try:
+            return _from_physical(recover(law), conv)
+        except ValueError as exc:
+            msg = str(exc)
+            msg = msg[len("lengths: "):] if msg.startswith("lengths: ") else msg
+            notes.append(f"{field} is NaN: the MuJoCo chain's tendon lengths map to no "
+                         f"configuration under the {law_name} law ({msg})")
+            return np.full(2 * m, np.nan)
+
+    q_cont = refit([None] * m, "q_continuous", "continuous")
+    q_disk = refit(list(counts), "q_disk", "disk")
+    if mode == "q":
+        q_fit, law = np.asarray(inputs, dtype=np.float64), "input"
+    else:
+        own = [s.disks for s in robot.segments]
+        law = ("disk" if all(x is not None for x in own)
+               else "continuous" if all(x is None for x in own) else "mixed")
+        if own == [None] * m:
+            q_fit = q_cont
+        elif own == list(counts):
+            q_fit = q_disk
+        else:
+            q_fit = refit(own, "q_refit", law)
+        if not np.all(np.isfinite(q_fit)):
+            converged = False  # tdcr cannot represent this MuJoCo state: no comparison
+            notes.append(f"not compared (not converged): the robot's own {law} law cannot "
+                         f"represent the MuJoCo chain, so q_refit, the refit frames and "
+                         f"every refit error are NaN")
+    if notes:
+        reason = "; ".join([reason] + notes)
+    fit = _errors(robot, phys, q_fit, meas, points_per_segment)
+    pred = _errors(robot, phys, np.asarray(q_predicted, dtype=np.float64), meas,
+                   points_per_segment)
+    circ = []
+    start = 0
+    for i in range(m):
+        circ.append(_circle_residual(meas.frames[start:start + counts[i] + 1, :3, 3]))
+        start += counts[i]
+    return ComparisonReport(
+        mode=mode, convention=conv, actuation=actuation,
+        disks_per_segment=tuple(int(c) for c in counts), inputs=_readonly(inputs),
+        converged=bool(converged), reason=reason, solve_time=float(solve_time),
+        equilibrium=equilibrium, disk_frames=_readonly(meas.frames),
+        tendon_lengths=_readonly(meas.ten_length),
+        segment_tendon_lengths=_readonly(meas.seg_len), tensions=_readonly(meas.tensions),
+        prediction=prediction, q_predicted=_readonly(q_predicted),
+        predicted_tip_position_error=pred["tip_pos"], predicted_tip_rotation_error=pred["tip_rot"],
+        predicted_max_disk_position_error=pred["max_disk"],
+        predicted_frames=_readonly(pred["frames"]), predicted_backbone=_readonly(pred["backbone"]),
+        q_continuous=_readonly(q_cont), q_disk=_readonly(q_disk), q_refit=_readonly(q_fit),
+        refit_law=law, refit_tip_position_error=fit["tip_pos"],
+        refit_tip_rotation_error=fit["tip_rot"], refit_max_disk_position_error=fit["max_disk"],
+        refit_chain_position_error=fit["chain_pos"], refit_chain_rotation_error=fit["chain_rot"],
+        circle_fit_residual=_readonly(circ), refit_frames=_readonly(fit["frames"]),
+        refit_backbone=_readonly(fit["backbone"]),
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# Plot
+# --------------------------------------------------------------------------------------------
+
+
+def _projection(points: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """Two orthonormal directions spanning the plane of largest extent of the points (the two
+    leading principal axes), oriented so that each has a non-negative largest component."""
+    p = points[np.all(np.isfinite(points), axis=1)]
+    if len(p) < 2:
+        return np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
+    _, sv, vt = np.linalg.svd(p - p.mean(axis=0), full_matrices=True)
+    axes = []
+    for v in vt[:2]:
+        axes.append(v if v[np.argmax(np.abs(v))] >= 0 else -v)
+    if sv[0] <= 1e-12 * max(float(np.max(np.abs(p))), 1e-300):  # a single point: x–z
+        return np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
+    return axes[0], axes[1]
+
+
+def _axis_label(v: np.ndarray) -> str:
+    names = "xyz"
+    k = int(np.argmax(np.abs(v)))
+    if abs(abs(v[k]) - 1.0) < 1e-9:
+        return f"{names[k]} (m)"
+    return "along ({:.2f}, {:.2f}, {:.2f}) (m)".format(*v)
+
+
+def plot_comparison(report: ComparisonReport, ax: Any = None, *, show_disks: bool = True,
+                    show_refit: bool = True) -> Dict[str, Any]:
+    """Draws tdcr's prediction, the constant-curvature refit and the MuJoCo disk chain.
+
+    The prediction (``report.predicted_backbone``, solid) comes first; the refit to MuJoCo's
+    tendon lengths (``report.refit_backbone``, dotted) shows the kinematic consistency. The three
+    tips have distinct markers, named in the legend. On a 3-D axes the view is 3-D; on a 2-D axes
+    the points are projected on their plane of largest extent (the two principal axes of all the
+    points drawn), whose directions label the axes. Draws on ``ax``, or on a new
     ``matplotlib.figure.Figure`` (no pyplot, so it is safe headless) when ``ax`` is None. Never
     calls ``plt.show()``.
 
     Returns:
-        A dict of the artists: ``"tdcr"`` (backbone line), ``"mujoco"`` (disk-centre polyline),
-        ``"disks"`` (disk-centre markers, if ``show_disks``), ``"tip"`` (the two tips), and
-        ``"ax"``.
+        A dict of the artists: ``"predicted"`` (backbone line), ``"refit"`` (if ``show_refit``),
+        ``"mujoco"`` (disk-centre polyline), ``"disks"`` (if ``show_disks``), ``"tip_predicted"``,
+        ``"tip_refit"`` (if ``show_refit``), ``"tip_mujoco"``; ``"tdcr"`` is ``"predicted"`` and
+        ``"tip"`` the MuJoCo tip, as before; ``"projection"`` (the two in-plane directions, 2-D
+        only) and ``"ax"``.
     """
     if ax is None:
         from matplotlib.figure import Figure  # noqa: PLC0415
@@ -110,43 +370,63 @@ def plot_comparison(report: ComparisonReport, ax: Any = None, *, show_disks: boo
         fig = Figure(figsize=(5, 5))
         ax = fig.add_subplot(projection="3d")
     three_d = hasattr(ax, "zaxis")
-    bb = np.asarray(report.tdcr_backbone)
+    pred = np.asarray(report.predicted_backbone)
+    fit = np.asarray(report.refit_backbone)
     pts = np.asarray(report.disk_frames)[:, :3, 3]
-    tip = np.asarray(report.tdcr_frames)[-1, :3, 3]
-    artists: Dict[str, Any] = {}
+    tips = {"predicted": np.asarray(report.predicted_frames)[-1, :3, 3],
+            "refit": np.asarray(report.refit_frames)[-1, :3, 3], "mujoco": pts[-1]}
     status = "" if report.converged else " (not converged)"
+    drawn = [pred, pts] + ([fit] if show_refit else [])
+    allp = np.vstack(drawn)
+    allp = allp[np.all(np.isfinite(allp), axis=1)]  # (NaN tdcr side: not compared)
+    artists: Dict[str, Any] = {}
     if three_d:
-        (artists["tdcr"],) = ax.plot(bb[:, 0], bb[:, 1], bb[:, 2], "-", lw=2, color="C0",
-                                     label="tdcr (constant curvature)")
-        (artists["mujoco"],) = ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], "--", lw=1, color="C3",
-                                       label=f"MuJoCo disk chain{status}")
-        if show_disks:
-            (artists["disks"],) = ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], "o", ms=3, color="C3")
-        (artists["tip"],) = ax.plot([tip[0], pts[-1, 0]], [tip[1], pts[-1, 1]],
-                                    [tip[2], pts[-1, 2]], "k*", ms=8)
-        allp = np.vstack([bb, pts])
-        allp = allp[np.all(np.isfinite(allp), axis=1)]  # (NaN tdcr side: not compared)
-        lo, hi = allp.min(axis=0), allp.max(axis=0)
-        c, r = 0.5 * (lo + hi), 0.5 * max(float(np.max(hi - lo)), 1e-6)
-        ax.set_xlim(c[0] - r, c[0] + r)
-        ax.set_ylim(c[1] - r, c[1] + r)
-        ax.set_zlim(c[2] - r, c[2] + r)
+        def proj(p: np.ndarray) -> Tuple[np.ndarray, ...]:
+            p = np.atleast_2d(p)
+            return p[:, 0], p[:, 1], p[:, 2]
+    else:
+        e1, e2 = _projection(allp if len(allp) else pts)
+        artists["projection"] = (e1, e2)
+
+        def proj(p: np.ndarray) -> Tuple[np.ndarray, ...]:
+            p = np.atleast_2d(p)
+            return p @ e1, p @ e2
+    ep = 1e3 * report.predicted_tip_position_error
+    ef = 1e3 * report.refit_tip_position_error
+    (artists["predicted"],) = ax.plot(*proj(pred), "-", lw=2, color="C0",
+                                      label=f"tdcr prediction ({report.prediction})")
+    if show_refit:
+        (artists["refit"],) = ax.plot(*proj(fit), ":", lw=2, color="C2",
+                                      label="constant-curvature refit to MuJoCo's tendon lengths")
+    (artists["mujoco"],) = ax.plot(*proj(pts), "--", lw=1, color="C3",
+                                   label=f"MuJoCo disk chain{status}")
+    if show_disks:
+        (artists["disks"],) = ax.plot(*proj(pts), "o", ms=3, color="C3")
+    (artists["tip_predicted"],) = ax.plot(*proj(tips["predicted"]), "*", ms=12, color="C0",
+                                          mec="k", label=f"predicted tip ({ep:.3g} mm off)")
+    if show_refit:
+        (artists["tip_refit"],) = ax.plot(*proj(tips["refit"]), "D", ms=7, color="C2", mec="k",
+                                          label=f"refit tip ({ef:.3g} mm off)")
+    (artists["tip_mujoco"],) = ax.plot(*proj(tips["mujoco"]), "X", ms=9, color="C3", mec="k",
+                                       label="MuJoCo tip")
+    artists["tdcr"], artists["tip"] = artists["predicted"], artists["tip_mujoco"]
+    if three_d:
+        if len(allp):
+            lo, hi = allp.min(axis=0), allp.max(axis=0)
+            c, r = 0.5 * (lo + hi), 0.5 * max(float(np.max(hi - lo)), 1e-6)
+            ax.set_xlim(c[0] - r, c[0] + r)
+            ax.set_ylim(c[1] - r, c[1] + r)
+            ax.set_zlim(c[2] - r, c[2] + r)
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
         ax.set_zlabel("z (m)")
     else:
-        (artists["tdcr"],) = ax.plot(bb[:, 0], bb[:, 2], "-", lw=2, color="C0",
-                                     label="tdcr (constant curvature)")
-        (artists["mujoco"],) = ax.plot(pts[:, 0], pts[:, 2], "--", lw=1, color="C3",
-                                       label=f"MuJoCo disk chain{status}")
-        if show_disks:
-            (artists["disks"],) = ax.plot(pts[:, 0], pts[:, 2], "o", ms=3, color="C3")
-        (artists["tip"],) = ax.plot([tip[0], pts[-1, 0]], [tip[2], pts[-1, 2]], "k*", ms=8)
         ax.set_aspect("equal", adjustable="datalim")
-        ax.set_xlabel("x (m)")
-        ax.set_ylabel("z (m)")
-    ax.set_title(f"tip error {1e3 * report.tip_position_error:.3g} mm, "
-                 f"{math.degrees(report.tip_rotation_error):.3g}°")
-    ax.legend(loc="best", fontsize="small")
+        ax.set_xlabel(_axis_label(e1))
+        ax.set_ylabel(_axis_label(e2))
+    ax.set_title(f"predicted tip error {ep:.3g} mm, "
+                 f"{math.degrees(report.predicted_tip_rotation_error):.3g}° "
+                 f"(refit {ef:.3g} mm)", fontsize="medium")
+    ax.legend(loc="best", fontsize="x-small")
     artists["ax"] = ax
     return artists
