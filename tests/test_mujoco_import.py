@@ -388,3 +388,25 @@ def test_old_report_names_are_deprecated_aliases(old, new, _report):
 @pytest.fixture(scope="module")
 def _report():
     return compare(tdcr.Robot.uniform(1, 0.2, 0.01, disks=6), tensions=[1.0, 0.0, 0.0])
+
+
+# --- bridge options --------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("kp", [1e6, 1e8, 1e10])
+def test_high_servo_gain_converges_and_reaches_the_target(kp):
+    """The acceptance tolerance grows with the servo gain (round-off floor kp·ε·L): a gain of
+    1e10 reaches its length targets to 1e-5 mm and is reported converged."""
+    robot = tdcr.Robot.uniform(2, 0.2, 0.01, disks=10)
+    target = robot.tendon_lengths([3.0, 1.0, 5.0, 2.5], reference="base")
+    rep = compare(robot, lengths=target, mjcf_options={"kp": kp})
+    assert rep.converged, rep.reason
+    eq = rep.equilibrium
+    assert eq.residual <= eq.tolerance
+    # servos settle |force|/kp long: the error falls as 1/kp
+    assert np.max(np.abs(rep.tendon_lengths - target)) < 1e-2 / kp + 1e-12
+    if kp == 1e10:
+        assert np.max(np.abs(rep.tendon_lengths - target)) < 1e-8  # 1e-5 mm
+    # the floor never loosens a motor-only solve
+    motor = compare(robot, tensions=[1.0, 0, 0, 0.5, 0, 0])
+    assert motor.equilibrium.tolerance < 1e-10

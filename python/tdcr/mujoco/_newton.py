@@ -222,7 +222,26 @@ class _Solver:
                          np.max(np.abs(d.qfrc_bias), initial=0.0)))
 
     def tolerance(self) -> float:
-        return self.atol + self.rtol * self.scale()
+        """Acceptance threshold on ‖f‖∞ (N·m): atol + rtol·scale, plus the round-off floor of the
+        servo forces (:meth:`servo_floor`), which grows with the servo gain."""
+        return self.atol + self.rtol * self.scale() + self.servo_floor()
+
+    def servo_floor(self) -> float:
+        """Round-off floor (N·m) of the joint forces of length servos, force = kp·(ctrl − L).
+
+        MuJoCo's tendon length L is a sum of chords, exact to a few ulp of L; a gain kp turns that
+        into a force noise of about kp·ε·L, which no Newton step can reduce. A gain of 1e10 (for
+        1e-8 m accuracy) gives ≈4e-10 N·m on a 0.4 m chain, far above rtol·scale, so without this
+        term a reached equilibrium would be reported as not converged. The bound taken is
+        8·ε·|kp·gear|·L per tendon, mapped to the joints by |ten_J|."""
+        if not len(self.sv_act) or not self.nten:
+            return 0.0
+        length = np.abs(np.asarray(self.d.actuator_length)[self.sv_act])
+        noise = np.zeros(self.nten)
+        np.add.at(noise, self.sv_ten,
+                  8.0 * np.finfo(float).eps * np.abs(self.sv_b1 * self.sv_gear) * length)
+        floor = float(np.max(np.abs(self.tendon_jacobian()).T @ noise, initial=0.0))
+        return floor if math.isfinite(floor) else 0.0
 
     def _mujoco_weights(self) -> np.ndarray:
         w = np.zeros(self.nten)
