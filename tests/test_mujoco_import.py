@@ -403,10 +403,65 @@ def test_high_servo_gain_converges_and_reaches_the_target(kp):
     assert rep.converged, rep.reason
     eq = rep.equilibrium
     assert eq.residual <= eq.tolerance
-    # servos settle |force|/kp long: the error falls as 1/kp
-    assert np.max(np.abs(rep.tendon_lengths - target)) < 1e-2 / kp + 1e-12
+    # servos settle about |force|/kp off their targets (a few N here): the error falls as 1/kp
+    assert np.max(np.abs(rep.tendon_lengths - target)) < 20.0 / kp
     if kp == 1e10:
         assert np.max(np.abs(rep.tendon_lengths - target)) < 1e-8  # 1e-5 mm
     # the floor never loosens a motor-only solve
     motor = compare(robot, tensions=[1.0, 0, 0, 0.5, 0, 0])
     assert motor.equilibrium.tolerance < 1e-10
+
+
+def test_torsion_stiffness_gives_hinge_triples_with_the_same_kinematics():
+    robot = tdcr.Robot.uniform(2, 0.2, 0.01, disks=6)
+    chain = tdcr.mujoco.MujocoChain(robot, torsion_stiffness=0.004)
+    model = chain.model
+    assert model.njnt == 3 * 12 and np.all(model.jnt_type == mujoco.mjtJoint.mjJNT_HINGE)
+    ks = np.asarray(model.jnt_stiffness).reshape(-1, 3)
+    np.testing.assert_allclose(ks[:, :2], 0.01 / (0.2 / 6))
+    np.testing.assert_allclose(ks[:, 2], 0.004 / (0.2 / 6))
+    q = np.array([4.0, 0.3, 6.0, -2.0])
+    rep = chain.compare(q=q)
+    np.testing.assert_allclose(rep.disk_frames, robot.disk_frames(q), atol=1e-12)
+    # statics: the same equilibrium as the ball chain when no torsion is loaded (one tendon)
+    t = [1.0, 0, 0, 0, 0, 0]
+    a = chain.compare(tensions=t)
+    b = compare(robot, tensions=t)
+    assert a.converged and b.converged, (a.reason, b.reason)
+    np.testing.assert_allclose(a.disk_frames, b.disk_frames, atol=1e-9)
+    mp = from_model(model)
+    np.testing.assert_allclose(mp.bending_stiffness, 0.01, rtol=1e-12)
+    np.testing.assert_allclose(mp.torsion_stiffness, 0.004, rtol=1e-12)
+
+
+def test_gravity_vector_and_per_disk_masses():
+    robot = tdcr.Robot.uniform(1, 0.2, 0.01, disks=4)
+    masses = [1e-3, 2e-3, 3e-3, 4e-3]
+    model = mujoco.MjModel.from_xml_string(robot.to_mjcf(gravity=[9.81, 0.0, 0.0], disk_mass=masses))
+    np.testing.assert_allclose(model.opt.gravity, [9.81, 0, 0])
+    np.testing.assert_allclose(model.body_mass[2:], masses)
+    assert "gravity=\"0 0 -9.81\"" in robot.to_mjcf(gravity=True)
+    # sideways gravity bends the chain towards +x
+    rep = compare(robot, tensions=[0.0, 0.0, 0.0], gravity=[9.81, 0.0, 0.0],
+                  mjcf_options={"disk_mass": masses})
+    assert rep.converged, rep.reason
+    assert rep.disk_frames[-1, 0, 3] > 1e-4
+    # the prediction ignores gravity: straight, and its error is reported as such
+    assert rep.predicted_tip_position_error == pytest.approx(
+        np.linalg.norm(rep.disk_frames[-1, :3, 3] - [0, 0, 0.2]), rel=1e-12)
+    for bad, err in ((2, TypeError), (1, TypeError), ("yes", TypeError), ([0, 0], ValueError),
+                     ([0, 0, np.nan], ValueError)):
+        with pytest.raises(err, match="gravity"):
+            robot.to_mjcf(gravity=bad)
+    with pytest.raises(ValueError, match="disk_mass: expected a real, 1 values .* or 4"):
+        robot.to_mjcf(disk_mass=[1e-3, 1e-3])
+
+
+@pytest.mark.parametrize("n", [10**5, 10**21, 2**70])
+def test_huge_disk_counts_are_refused_up_front(n):
+    robot = tdcr.Robot.uniform(1, 0.2, 0.01)
+    with pytest.raises(ValueError, match=r"disks_per_segment: .* bodies, more than tdcr.mjcf.MAX_BODIES = 100,000"):
+        robot.to_mjcf(disks_per_segment=n)
+    with pytest.raises(ValueError, match="disks_per_segment"):
+        tdcr.mujoco.MujocoChain(robot, disks_per_segment=n)
+    robot.to_mjcf(disks_per_segment=1000)  # well within the bound

@@ -99,9 +99,19 @@ class _Solver:
         # ball joints → 3 colours; any other joint type breaks the colouring
         jtype = np.asarray(m.jnt_type)
         all_ball = bool(np.all(jtype == int(mj.mjtJoint.mjJNT_BALL))) and m.njnt > 0
-        self.dofadr = np.asarray(m.jnt_dofadr, dtype=np.int64)
-        all_ball = all_ball and bool(np.array_equal(self.dofadr, 3 * np.arange(m.njnt)))
+        dofadr = np.asarray(m.jnt_dofadr, dtype=np.int64)
+        all_ball = all_ball and bool(np.array_equal(dofadr, 3 * np.arange(m.njnt)))
         all_ball = all_ball and m.nv == 3 * m.njnt
+        # or hinge triples (bending x, y and torsion z per disk): three consecutive dofs per body
+        body = np.asarray(m.jnt_bodyid, dtype=np.int64)
+        hinge3 = (m.njnt > 0 and m.njnt % 3 == 0 and m.nv == m.njnt
+                  and bool(np.all(jtype == int(mj.mjtJoint.mjJNT_HINGE)))
+                  and bool(np.array_equal(dofadr, np.arange(m.njnt)))
+                  and bool(np.all(body[0::3] == body[1::3])) and bool(np.all(body[0::3] == body[2::3]))
+                  and len(set(body[0::3].tolist())) == m.njnt // 3)
+        all_ball = all_ball or hinge3  # from here: "three dofs per disk, one group per body"
+        # first dof of each 3-dof group (one per disk)
+        self.dofadr = 3 * np.arange(m.nv // 3, dtype=np.int64)
         gravity_on = bool(np.any(np.asarray(m.opt.gravity) != 0.0)) and not (
             int(m.opt.disableflags) & int(mj.mjtDisableBit.mjDSBL_GRAVITY)
         )
@@ -109,7 +119,7 @@ class _Solver:
             jacobian = "coloured" if (all_ball and not gravity_on) else "dense"
         if jacobian == "coloured" and not all_ball:
             raise ValueError("jacobian: 'coloured' needs a model whose joints are all ball joints "
-                             "with consecutive dofs")
+                             "with consecutive dofs, or hinge triples, one per body")
         if jacobian not in ("coloured", "dense"):
             raise ValueError(f"jacobian: expected 'auto', 'coloured' or 'dense', got {jacobian!r}")
         self.jacobian = jacobian
@@ -317,7 +327,7 @@ class _Solver:
         coup = self.coupling(all_active)
         nv = self.nv
         if self.jacobian == "coloured":
-            nj = m.njnt
+            nj = len(self.dofadr)
             blocks = np.empty((nj, 3, 3))
             for c in range(3):
                 self.check_time("the finite-difference Jacobian")

@@ -11,7 +11,7 @@ import numpy as np
 from .._validate import boolean, integer, real_array, real_scalar
 from ._util import _from_physical, _to_physical, import_mujoco
 from .equilibrium import EquilibriumResult, _replace, _static_residual, solve_equilibrium
-from .mjcf import DEFAULT_BENDING_STIFFNESS, _per_segment, disk_counts, to_mjcf
+from .mjcf import DEFAULT_BENDING_STIFFNESS, _gravity, _per_segment, disk_counts, to_mjcf
 from .report import ComparisonReport, _assemble, _Measured, _predict
 
 __all__ = ["MujocoChain", "compare"]
@@ -29,7 +29,7 @@ class MujocoChain:
         disks_per_segment: int or one per segment; ``None``: each segment's ``disks`` or 10.
         bending_stiffness: EI per segment (N·m²).
         actuation: ``"tension"`` or ``"length"`` (see :func:`tdcr.mjcf.to_mjcf`).
-        gravity: add gravity along −z.
+        gravity: ``True`` adds gravity along −z; a 3-vector (m/s²) sets it.
         **mjcf_options: further keyword arguments of :func:`tdcr.mjcf.to_mjcf`.
 
     Attributes:
@@ -38,14 +38,15 @@ class MujocoChain:
 
     def __init__(self, robot: Any, disks_per_segment: Union[int, Sequence[int], None] = None,
                  bending_stiffness: Union[float, Sequence[float]] = DEFAULT_BENDING_STIFFNESS,
-                 actuation: str = "tension", gravity: bool = False, **mjcf_options: Any) -> None:
+                 actuation: str = "tension", gravity: Union[bool, Sequence[float]] = False,
+                 **mjcf_options: Any) -> None:
         mj = import_mujoco()
         import tdcr  # noqa: PLC0415 (avoid an import cycle at module load)
 
         self._mj = mj
         self.robot = robot
         self.actuation = actuation
-        self.gravity = bool(gravity)
+        self.gravity = tuple(_gravity(gravity))
         counts = disk_counts(robot, disks_per_segment)
         self.disks_per_segment: Tuple[int, ...] = tuple(counts)
         m = robot.n_segments
@@ -56,6 +57,8 @@ class MujocoChain:
                            actuation=actuation, gravity=gravity, **mjcf_options)
         self.model = mj.MjModel.from_xml_string(self.xml)
         self.data = mj.MjData(self.model)
+        # ball joints (4 qpos per disk) or hinge triples x, y, z (torsion_stiffness=…)
+        self._hinges = bool(self.model.njnt) and int(self.model.jnt_type[0]) == int(mj.mjtJoint.mjJNT_HINGE)
         segs = list(robot.segments)
         self._phys = tdcr.Robot(
             [tdcr.Segment(s.length, s.tendon_radius, tendon_angles=list(s.tendon_angles),
@@ -92,7 +95,8 @@ class MujocoChain:
 
     # -- configuration ↔ qpos -----------------------------------------------------------------
     def qpos_from_q(self, q: Sequence[float]) -> np.ndarray:
-        """MuJoCo qpos (unit quaternions) of the chain bent as q (robot's convention)."""
+        """MuJoCo qpos of the chain bent as q (robot's convention): a unit quaternion per ball
+        joint, or the angles (a, b, c) of the hinge triple with Rx(a)·Ry(b)·Rz(c) the bend."""
         qp = _to_physical(np.asarray(q, dtype=np.float64), self.robot.convention)
         out = []
         for i, s in enumerate(self._segs):
@@ -102,7 +106,10 @@ class MujocoChain:
             half = 0.5 * kappa * ds
             quat = [math.cos(half), -math.sin(half) * math.sin(psi),
                     math.sin(half) * math.cos(psi), 0.0]
-            out.extend(quat * n)
+            if self._hinges:
+                out.extend(_xyz_angles(quat) * n)
+            else:
+                out.extend(quat * n)
         return np.asarray(out, dtype=np.float64)
 
     # -- measurement ----------------------------------------------------------------------------
@@ -280,6 +287,17 @@ class MujocoChain:
             q_predicted=q_pred, prediction=prediction, points_per_segment=points_per_segment)
 
 
+def _xyz_angles(quat: Sequence[float]) -> List[float]:
+    """Angles (a, b, c) with Rx(a)·Ry(b)·Rz(c) the rotation of the unit quaternion [w, x, y, z]."""
+    w, x, y, z = quat
+    r02 = 2.0 * (x * z + w * y)
+    r12 = 2.0 * (y * z - w * x)
+    r22 = 1.0 - 2.0 * (x * x + y * y)
+    r01 = 2.0 * (x * y - w * z)
+    r00 = 1.0 - 2.0 * (y * y + z * z)
+    return [math.atan2(-r12, r22), math.asin(max(-1.0, min(1.0, r02))), math.atan2(-r01, r00)]
+
+
 def compare(
     robot: Any,
     *,
@@ -288,7 +306,7 @@ def compare(
     q: Optional[Sequence[float]] = None,
     disks_per_segment: Union[int, Sequence[int], None] = None,
     bending_stiffness: Union[float, Sequence[float]] = DEFAULT_BENDING_STIFFNESS,
-    gravity: bool = False,
+    gravity: Union[bool, Sequence[float]] = False,
     mjcf_options: Optional[Dict[str, Any]] = None,
     **solver_options: Any,
 ) -> ComparisonReport:

@@ -13,7 +13,9 @@ Model (ERRATA E7, the chain of :meth:`tdcr.Robot.disk_frames`)
 * Every moving disk has a ``ball`` joint halfway between it and its parent (at ``z = -ds/2`` in
   its own frame): half-link ``ds/2``, rotation, half-link ``ds/2``. Its stiffness is
   ``EI/ds`` N·m/rad, isotropic (bending and torsion alike), so that a moment M bends the chain
-  by δ = M·ds/EI per joint, i.e. κ = M/EI. With the bend δ = κ·ds about (−sin φ, cos φ, 0), the
+  by δ = M·ds/EI per joint, i.e. κ = M/EI. With ``torsion_stiffness=GJ`` the ball joint is
+  replaced by three hinges at the same point, about x and y (``EI/ds``) then z (``GJ/ds``),
+  named ``joint_{i}_{k}_x``, ``_y``, ``_z``. With the bend δ = κ·ds about (−sin φ, cos φ, 0), the
   chain is exactly ``robot.disk_frames(q)`` (torsion-free, physical disk frames).
 * Tendon ``j`` (1-based, in ``tendon_angles`` order) of segment ``i`` has a hole, a site at
   ``(R_i cos β_ij, R_i sin β_ij, 0)``, on the base disk and on every disk of segments 1…i. Its
@@ -26,7 +28,10 @@ Model (ERRATA E7, the chain of :meth:`tdcr.Robot.disk_frames`)
   ``kp·(ctrl − length)`` limited to ``[-max_tension, 0]`` (pull-only: a slack tendon pushes
   nothing). A servo settles ``|force|/kp`` longer than its target.
 * Contacts are disabled (``<flag contact="disable"/>`` and ``contype = conaffinity = 0``);
-  gravity is ``0 0 -9.81`` when ``gravity=True``, else zero. The base disk faces +z.
+  gravity is ``0 0 -9.81`` when ``gravity=True``, a given 3-vector (m/s², base frame), else zero.
+  The base disk faces +z.
+* Size: a model of more than :data:`MAX_BODIES` bodies is refused (``disks_per_segment``) before
+  any text is written.
 
 Names (stable; use the helpers below rather than formatting them yourself)
 --------------------------------------------------------------------------
@@ -69,10 +74,16 @@ __all__ = [
     "tendon_name",
     "actuator_name",
     "DEFAULT_BENDING_STIFFNESS",
+    "MAX_BODIES",
 ]
 
 #: Default flexural rigidity EI of the backbone (N·m²): about a 1.5 mm nitinol rod.
 DEFAULT_BENDING_STIFFNESS = 0.01
+
+#: Largest model :func:`to_mjcf` writes: 10⁵ bodies (disks), about 100 MB of MJCF text, far more
+#: than MuJoCo compiles in reasonable time. A larger ``disks_per_segment`` is refused up front
+#: instead of growing memory until the process is killed.
+MAX_BODIES = 100_000
 
 _ACTUATIONS = ("tension", "length")
 _INTEGRATORS = ("Euler", "RK4", "implicit", "implicitfast", "discrete")
@@ -158,14 +169,57 @@ def disk_counts(robot: Any, disks_per_segment: Union[int, Sequence[int], None] =
     return counts
 
 
+def _check_size(counts: Sequence[int]) -> None:
+    total = sum(int(c) for c in counts)
+    if total + 1 > MAX_BODIES:
+        raise ValueError(
+            f"disks_per_segment: {list(counts) if len(counts) <= 8 else '…'} gives a model of "
+            f"{total + 1:.4g} bodies, more than tdcr.mjcf.MAX_BODIES = {MAX_BODIES:,} (the "
+            f"MJCF text alone would take about {1e-9 * 1000 * total:.3g} GB)")
+
+
+def _gravity(value: Any) -> List[float]:
+    """``gravity`` as a 3-vector (m/s²): a bool (−9.81 along z or none) or 3 finite reals."""
+    if isinstance(value, (bool, np.bool_)):
+        return [0.0, 0.0, -9.81] if value else [0.0, 0.0, 0.0]
+    if isinstance(value, (str, bytes, Integral)) or not hasattr(value, "__len__"):
+        raise TypeError(f"gravity: expected a bool or a 3-vector of reals (m/s²), got "
+                        f"{type(value).__name__} {value!r}")
+    items = list(value)
+    if len(items) != 3:
+        raise ValueError(f"gravity: expected a 3-vector (m/s²), got {len(items)} values")
+    return [real_scalar(f"gravity[{i}]", v, unit="m/s²") for i, v in enumerate(items)]
+
+
+def _per_disk(name: str, value: Any, counts: Sequence[int]) -> List[List[float]]:
+    """A positive real per disk, from a scalar, one per segment (m) or one per disk (Σn)."""
+    m, total = len(counts), sum(counts)
+    if (hasattr(value, "__len__") and not isinstance(value, (str, bytes))
+            and not (isinstance(value, np.ndarray) and value.ndim == 0)):
+        items = list(value)
+        if len(items) == total and total != m:
+            vals = [real_scalar(f"{name}[{k}]", v, gt=0.0) for k, v in enumerate(items)]
+            out, k = [], 0
+            for c in counts:
+                out.append(vals[k:k + c])
+                k += c
+            return out
+        if len(items) != m:
+            raise ValueError(f"{name}: expected a real, {m} values (one per segment) or {total} "
+                             f"(one per moving disk), got {len(items)}")
+    per = _per_segment(name, value, m, allow_zero=False)
+    return [[per[i]] * c for i, c in enumerate(counts)]
+
+
 def to_mjcf(
     robot: Any,
     disks_per_segment: Union[int, Sequence[int], None] = None,
     bending_stiffness: Union[float, Sequence[float]] = DEFAULT_BENDING_STIFFNESS,
     actuation: str = "tension",
-    gravity: bool = False,
+    gravity: Union[bool, Sequence[float]] = False,
     *,
     model_name: str = "tdcr",
+    torsion_stiffness: Union[float, Sequence[float], None] = None,
     disk_mass: Union[float, Sequence[float]] = 1e-3,
     disk_radius: Union[float, Sequence[float], None] = None,
     disk_thickness: float = 2e-3,
@@ -190,11 +244,17 @@ def to_mjcf(
             load; :mod:`tdcr.mujoco` reports it as not converged).
         actuation: ``"tension"`` (motor, ``ctrl`` = pull in N) or ``"length"`` (pull-only
             position servo, ``ctrl`` = target base-referenced tendon length in m).
-        gravity: add gravity −9.81 m/s² along the base z axis. Off by default, where the
-            static equilibrium is exactly piecewise constant curvature.
+        gravity: ``True`` adds gravity −9.81 m/s² along the base z axis; a 3-vector (m/s², base
+            frame) sets it, e.g. ``[9.81, 0, 0]`` for a robot mounted sideways. Off by default,
+            where the static equilibrium is exactly piecewise constant curvature. Anything else
+            (an int, a string, 2 values) raises TypeError or ValueError.
+        torsion_stiffness: torsional rigidity GJ per segment (N·m², scalar or one per segment,
+            > 0), separate from ``bending_stiffness``: each disk then gets three hinges (x, y
+            bending, z torsion) instead of an isotropic ball joint. ``None``: ball joints, GJ = EI.
         model_name: the ``<mujoco model=…>`` name.
-        disk_mass: mass of each moving disk (kg; scalar or per segment). Statics do not depend
-            on it unless ``gravity``.
+        disk_mass: mass of each moving disk (kg): a scalar, one per segment, or one per moving
+            disk (Σ disks_per_segment values, segment 1 first). Statics do not depend on it
+            unless ``gravity``.
         disk_radius: disk radius (m) for inertia and display; ``None``: the segment's
             ``radius`` or 1.25× the largest hole radius through it.
         disk_thickness: disk thickness (m), for inertia and display only.
@@ -219,14 +279,15 @@ def to_mjcf(
         raise ValueError(f"actuation: expected one of {_ACTUATIONS}, got {actuation!r}")
     if integrator not in _INTEGRATORS:
         raise ValueError(f"integrator: expected one of {_INTEGRATORS}, got {integrator!r}")
-    if not isinstance(gravity, (bool, np.bool_, int)):
-        raise TypeError(f"gravity: expected a bool, got {type(gravity).__name__}")
-    gravity = bool(gravity)
+    gvec = _gravity(gravity)
     m = robot.n_segments
     segs = list(robot.segments)
     counts = disk_counts(robot, disks_per_segment)
+    _check_size(counts)
     ei = _per_segment("bending_stiffness", bending_stiffness, m, allow_zero=True)
-    mass = _per_segment("disk_mass", disk_mass, m, allow_zero=False)
+    gj = (None if torsion_stiffness is None
+          else _per_segment("torsion_stiffness", torsion_stiffness, m, allow_zero=False))
+    masses = _per_disk("disk_mass", disk_mass, counts)
     disk_thickness = real_scalar("disk_thickness", disk_thickness, unit="m", gt=0.0)
     kp = real_scalar("kp", kp, unit="N/m", gt=0.0)
     max_tension = real_scalar("max_tension", max_tension, unit="N", gt=0.0)
@@ -249,29 +310,30 @@ def to_mjcf(
                 f"radius {max_hole[k]} m of a tendon through it"
             )
     t = float(disk_thickness)
-    inertia = []  # (Ixx, Izz) of a solid cylinder disk
-    for k in range(m):
+    def inertia(k: int, mass: float) -> tuple:  # (Ixx, Izz) of a solid cylinder disk
         r = radii[k]
-        inertia.append((mass[k] * (3.0 * r * r + t * t) / 12.0, 0.5 * mass[k] * r * r))
+        return mass * (3.0 * r * r + t * t) / 12.0, 0.5 * mass * r * r
+
     if damping is None:
+        # about critical for one joint: 2·sqrt(k·I), I the disk's bending inertia about it
         damp = []
         for k in range(m):
             ds = segs[k].length / counts[k]
-            stiff = ei[k] / ds
-            i_joint = inertia[k][0] + mass[k] * (0.5 * ds) ** 2
-            damp.append(2.0 * math.sqrt(stiff * i_joint))
+            damp.append([2.0 * math.sqrt(ei[k] / ds * (inertia(k, mu)[0] + mu * (0.5 * ds) ** 2))
+                         for mu in masses[k]])
     else:
-        damp = _per_segment("damping", damping, m, allow_zero=True)
+        damp = [[x] * counts[k] for k, x in enumerate(_per_segment("damping", damping, m,
+                                                                 allow_zero=True))]
 
     out: List[str] = []
     w = out.append
     w(f"<mujoco model={quoteattr(str(model_name))}>")
     w(
-        "  <!-- Generated by tdcr.mjcf.to_mjcf: a disk chain with ball joints (stiffness EI/ds) "
+        "  <!-- Generated by tdcr.mjcf.to_mjcf: a disk chain with ball joints or hinge triples (stiffness EI/ds) "
         "and spatial tendons; names documented in tdcr.mjcf. Units SI. -->"
     )
     w('  <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>')
-    g = "0 0 -9.81" if gravity else "0 0 0"
+    g = _vec(*gvec) if any(gvec) else "0 0 0"
     w(f'  <option timestep="{_num(timestep)}" integrator="{integrator}" gravity="{g}">')
     w('    <flag contact="disable"/>')
     w("  </option>")
@@ -312,17 +374,22 @@ def to_mjcf(
         n = counts[i]
         ds = seg.length / n
         k_joint = ei[i] / ds
-        ixx, izz = inertia[i]
         for k in range(1, n + 1):
             ind = indent + "  " * depth
+            mu = masses[i][k - 1]
+            ixx, izz = inertia(i, mu)
             w(f'{ind}<body name="{disk_name(i + 1, k)}" pos="{_vec(0, 0, ds)}">')
+            common = f'pos="{_vec(0, 0, -0.5 * ds)}" damping="{_num(damp[i][k - 1])}" armature="{_num(armature)}"'
+            if gj is None:
+                w(f'{ind}  <joint name="{joint_name(i + 1, k)}" type="ball" {common} '
+                  f'stiffness="{_vec(k_joint, 0, 0)}"/>')
+            else:
+                for axis, vec, stiff in (("x", "1 0 0", k_joint), ("y", "0 1 0", k_joint),
+                                         ("z", "0 0 1", gj[i] / ds)):
+                    w(f'{ind}  <joint name="{joint_name(i + 1, k)}_{axis}" type="hinge" '
+                      f'axis="{vec}" {common} stiffness="{_num(stiff)}"/>')
             w(
-                f'{ind}  <joint name="{joint_name(i + 1, k)}" type="ball" pos="{_vec(0, 0, -0.5 * ds)}" '
-                f'stiffness="{_vec(k_joint, 0, 0)}" damping="{_num(damp[i])}" '
-                f'armature="{_num(armature)}"/>'
-            )
-            w(
-                f'{ind}  <inertial pos="0 0 0" mass="{_num(mass[i])}" '
+                f'{ind}  <inertial pos="0 0 0" mass="{_num(mu)}" '
                 f'diaginertia="{_vec(ixx, ixx, izz)}"/>'
             )
             w(
