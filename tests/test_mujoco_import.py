@@ -465,3 +465,40 @@ def test_huge_disk_counts_are_refused_up_front(n):
     with pytest.raises(ValueError, match="disks_per_segment"):
         tdcr.mujoco.MujocoChain(robot, disks_per_segment=n)
     robot.to_mjcf(disks_per_segment=1000)  # well within the bound
+
+
+# --- plot -----------------------------------------------------------------------------------
+
+
+def test_plot_comparison_names_prediction_refit_and_tips():
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+    from tdcr.mujoco import plot_comparison
+
+    robot = tdcr.Robot.uniform(2, 0.2, 0.01, disks=10)
+    # bent in the y–z plane: an x–z view would show a line
+    rep = compare(robot, tensions=[0, 0, 0, 0, 0, 0], gravity=[0.0, -9.81, 0.0],
+                  mjcf_options={"disk_mass": 5e-3})
+    assert rep.converged, rep.reason
+    for three_d in (True, False):
+        fig = plt.figure()
+        ax = fig.add_subplot(projection="3d") if three_d else fig.add_subplot()
+        art = plot_comparison(rep, ax)
+        tips = [art[k] for k in ("tip_predicted", "tip_refit", "tip_mujoco")]
+        assert len({t.get_marker() for t in tips}) == 3
+        assert len({t.get_color() for t in tips}) == 3
+        labels = [t.get_text() for t in ax.get_legend().get_texts()]
+        assert labels[0].startswith("tdcr prediction")  # the prediction comes first
+        assert any("refit" in x for x in labels) and any(x == "MuJoCo tip" for x in labels)
+        assert "predicted tip error" in ax.get_title()
+        if not three_d:
+            e1, e2 = art["projection"]
+            # the plane of largest extent contains y and z, not x
+            assert abs(e1[0]) < 1e-6 and abs(e2[0]) < 1e-6
+            x, y = art["mujoco"].get_data()
+            pts = rep.disk_frames[:, :3, 3]
+            np.testing.assert_allclose(x, pts @ e1)
+            np.testing.assert_allclose(y, pts @ e2)
+        plt.close(fig)

@@ -323,18 +323,31 @@ def _assemble(*, robot: Any, phys: Any, counts: Sequence[int], meas: _Measured,
 
 
 def _projection(points: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
-    """Two orthonormal directions spanning the plane of largest extent of the points (the two
-    leading principal axes), oriented so that each has a non-negative largest component."""
+    """Two orthonormal directions (horizontal, vertical) spanning the plane of largest extent of
+    the points (their two leading principal axes). The vertical one is the in-plane direction
+    closest to the base z axis, so that the robot stands up as in the 3-D view."""
     p = points[np.all(np.isfinite(points), axis=1)]
+    xz = np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
     if len(p) < 2:
-        return np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
+        return xz
     _, sv, vt = np.linalg.svd(p - p.mean(axis=0), full_matrices=True)
-    axes = []
-    for v in vt[:2]:
-        axes.append(v if v[np.argmax(np.abs(v))] >= 0 else -v)
     if sv[0] <= 1e-12 * max(float(np.max(np.abs(p))), 1e-300):  # a single point: x–z
-        return np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
-    return axes[0], axes[1]
+        return xz
+    if sv[1] <= 1e-9 * sv[0]:  # a straight line: the plane through it and x (or y)
+        u = vt[0]
+        side = np.array([1.0, 0.0, 0.0]) if abs(u[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+        side = side - (side @ u) * u
+        vt = np.array([side / np.linalg.norm(side), u, np.cross(side, u)])
+    normal = np.cross(vt[0], vt[1])
+    z = np.array([0.0, 0.0, 1.0])
+    up = z - (z @ normal) * normal
+    if np.linalg.norm(up) < 1e-9:  # the plane is x–y: keep its principal axes
+        e1, e2 = vt[0], vt[1]
+    else:
+        e2 = up / np.linalg.norm(up)
+        e1 = np.cross(e2, normal)
+    e1 = e1 if e1[np.argmax(np.abs(e1))] >= 0 else -e1
+    return e1, e2
 
 
 def _axis_label(v: np.ndarray) -> str:
@@ -427,6 +440,6 @@ def plot_comparison(report: ComparisonReport, ax: Any = None, *, show_disks: boo
     ax.set_title(f"predicted tip error {ep:.3g} mm, "
                  f"{math.degrees(report.predicted_tip_rotation_error):.3g}° "
                  f"(refit {ef:.3g} mm)", fontsize="medium")
-    ax.legend(loc="best", fontsize="x-small")
+    ax.legend(loc="upper left" if three_d else "best", fontsize="x-small", framealpha=0.8)
     artists["ax"] = ax
     return artists
