@@ -502,3 +502,21 @@ def test_plot_comparison_names_prediction_refit_and_tips():
             np.testing.assert_allclose(x, pts @ e1)
             np.testing.assert_allclose(y, pts @ e2)
         plt.close(fig)
+
+
+def test_joints_off_the_midpoint_are_noted():
+    # segments of different link lengths: the joint between them is not halfway
+    mp = from_model(mujoco.MjModel.from_xml_string(build("2seg-uneven").xml))
+    assert any("segment 2: joints up to 0.0025 m off the midpoint" in n for n in mp.notes), mp.notes
+    mp = from_model(mujoco.MjModel.from_xml_string(build("2seg-3t-4t").xml))
+    assert not any("midpoint" in n for n in mp.notes) and mp.uniform_spacing
+
+
+def test_a_robot_on_the_world_body_with_other_bodies_in_the_scene():
+    fx = build("1seg-3t")
+    # the base sites on the world body itself, and a free ball elsewhere in the scene
+    xml = fx.xml.replace('<body name="link_0" pos="0.1 -0.2 0.3" euler="0.0 0.0 0.0">',
+                         '<body name="ball" pos="1 1 1"><freejoint/><geom size="0.01"/></body>'
+                         '<body name="link_0" pos="0.1 -0.2 0.3" euler="0.0 0.0 0.0">')
+    mp = from_model(mujoco.MjModel.from_xml_string(xml))
+    assert abs(mp.robot.segments[0].length - fx.lengths[0]) < 1e-12

@@ -127,7 +127,8 @@ def solve_equilibrium(
     * ``method="auto"``: Newton, then the simulation if Newton fails to converge.
 
     A result is ``converged`` only if ``‖f‖∞ ≤ atol + rtol·scale`` (scale: the largest
-    actuator, passive or bias force), the equilibrium is stable (the symmetrised stiffness
+    actuator, passive or bias force; plus, with length servos, their round-off floor
+    8·ε·kp·L mapped to the joints, so that a gain of 1e10 can converge), the equilibrium is stable (the symmetrised stiffness
     −∂f/∂q is positive definite) and MuJoCo raised no warning. MuJoCo silently resets mjData to
     ``qpos0`` with ``qvel = 0`` when a simulation becomes unstable; that state looks at rest and
     is detected and rejected (the solve clears the ``data.warning`` counters when it starts, so

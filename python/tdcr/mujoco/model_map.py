@@ -396,6 +396,8 @@ def from_model(model: Any, *, base_body: Any = None, tendons: Optional[Sequence[
     path.reverse()
     on_path = set(path)
     for b in path[:-1]:
+        if b == 0:  # a robot on the world body: the rest of the scene is not a branch
+            continue
         kids = [c for c in range(1, model.nbody) if int(model.body_parentid[c]) == b
                 and c not in on_path]
         for c in kids:
@@ -479,6 +481,16 @@ def from_model(model: Any, *, base_body: Any = None, tendons: Optional[Sequence[
         offsets[k] = np.linalg.inv(tb) @ world
     notes: List[str] = []
     bend, tors, joints = _stiffness(mj, model, path, chain, plane_s, ends, offsets, notes, bname)
+    # the disk law (ERRATA E7) has each chord's joint halfway between its two planes
+    anchor = np.asarray(data.xanchor)
+    prev = 0
+    for i, e in enumerate(ends):
+        off = [abs(float((r0.T @ (anchor[j] - o0))[2]) - 0.5 * (plane_s[k] + plane_s[k + 1]))
+               for k in range(prev, e) for j in joints[k][0]]
+        if off and max(off) > tol:
+            notes.append(f"segment {i + 1}: joints up to {max(off):.3g} m off the midpoint between "
+                         f"their site planes, where tdcr's disk law puts them")
+        prev = e
     acts, kinds, signs = [], [], []
     index = {t: k for k, t in enumerate(order)}
     for t in order:
