@@ -109,7 +109,9 @@ class _Solver:
                   and bool(np.array_equal(dofadr, np.arange(m.njnt)))
                   and bool(np.all(body[0::3] == body[1::3])) and bool(np.all(body[0::3] == body[2::3]))
                   and len(set(body[0::3].tolist())) == m.njnt // 3)
-        all_ball = all_ball or hinge3  # from here: "three dofs per disk, one group per body"
+        # "auto" colours only ball chains; hinge triples only on request (jacobian="coloured"),
+        # by a caller that knows each tendon chord spans one body's joints (tdcr's own chain)
+        grouped = all_ball or hinge3
         # first dof of each 3-dof group (one per disk)
         self.dofadr = 3 * np.arange(m.nv // 3, dtype=np.int64)
         gravity_on = bool(np.any(np.asarray(m.opt.gravity) != 0.0)) and not (
@@ -117,7 +119,7 @@ class _Solver:
         )
         if jacobian == "auto":
             jacobian = "coloured" if (all_ball and not gravity_on) else "dense"
-        if jacobian == "coloured" and not all_ball:
+        if jacobian == "coloured" and not grouped:
             raise ValueError("jacobian: 'coloured' needs a model whose joints are all ball joints "
                              "with consecutive dofs, or hinge triples, one per body")
         if jacobian not in ("coloured", "dense"):

@@ -209,6 +209,10 @@ class MujocoChain:
                     mj, model, data, q_start):
                 q_start = self._last_qpos
         t_pick = time.perf_counter() - t0
+        if self._hinges and not any(self.gravity):
+            # tdcr's hinge-triple chain: each chord spans one disk's joints, so the coloured
+            # Jacobian is exact, as for ball joints
+            solver_options = {"jacobian": "coloured", **solver_options}
         result = solve_equilibrium(model, data, q_start, **solver_options)
         result = _replace(result, solve_time=result.solve_time + t_pick)
         if lengths is not None and result.converged:

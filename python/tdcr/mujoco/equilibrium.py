@@ -153,7 +153,9 @@ def solve_equilibrium(
         max_steps: step limit of the simulation, an int ≥ 1.
         tune_simulation: let the simulation use its own stable, damped parameters (a bool).
         eps: finite-difference step (rad), > 0.
-        jacobian: ``"auto"``, ``"coloured"`` or ``"dense"``.
+        jacobian: ``"auto"`` (coloured for ball chains without gravity, else dense),
+            ``"coloured"`` (ball joints, or hinge triples one per body, where each tendon chord
+            spans one body's joints) or ``"dense"``.
 
     Returns:
         An :class:`EquilibriumResult`; ``data`` is left evaluated (``mj_forward``) at its
