@@ -58,7 +58,8 @@ class MujocoChain:
         self.model = mj.MjModel.from_xml_string(self.xml)
         self.data = mj.MjData(self.model)
         # ball joints (4 qpos per disk) or hinge triples x, y, z (torsion_stiffness=…)
-        self._hinges = bool(self.model.njnt) and int(self.model.jnt_type[0]) == int(mj.mjtJoint.mjJNT_HINGE)
+        hinge = int(mj.mjtJoint.mjJNT_HINGE)
+        self._hinges = bool(self.model.njnt) and int(self.model.jnt_type[0]) == hinge
         segs = list(robot.segments)
         self._phys = tdcr.Robot(
             [tdcr.Segment(s.length, s.tendon_radius, tendon_angles=list(s.tendon_angles),
@@ -184,7 +185,8 @@ class MujocoChain:
                 raise ValueError(
                     f"tensions: expected finite pulls in [0, {hi.max():g}] N (tendons only pull; "
                     f"raise max_tension to go higher), got {u.tolist()}")
-            qp_pred = _to_physical(_predict(self.robot, u, {"bending_stiffness": self.bending_stiffness}), self.robot.convention)
+            options = {"bending_stiffness": self.bending_stiffness}
+            qp_pred = _to_physical(_predict(self.robot, u, options), self.robot.convention)
             note = ""
         else:
             if self.actuation != "length":

@@ -220,7 +220,8 @@ class MujocoModelMap:
         mj = import_mujoco()
         q = np.asarray(q, dtype=np.float64).reshape(-1)
         qpos = np.array(self.model.qpos0, dtype=np.float64)
-        seg_of = np.searchsorted(np.asarray(self.segment_end_disks), np.arange(1, len(self.disk_bodies)))
+        seg_of = np.searchsorted(np.asarray(self.segment_end_disks),
+                                 np.arange(1, len(self.disk_bodies)))
         s = np.asarray(self.disk_positions)
         for k, (jids, kind, axes) in enumerate(self._joints):
             i = int(seg_of[k])
@@ -320,7 +321,8 @@ def from_model(model: Any, *, base_body: Any = None, tendons: Optional[Sequence[
         if isinstance(value, str):
             i = mj.mj_name2id(model, kind, value)
             if i < 0:
-                raise ValueError(f"{what}: the model has no {what.split('[')[0].rstrip('s')} named {value!r}")
+                noun = what.split("[")[0].rstrip("s")
+                raise ValueError(f"{what}: the model has no {noun} named {value!r}")
             return int(i)
         i = integer(what, value, ge=0)
         if i >= count:
@@ -461,7 +463,8 @@ def from_model(model: Any, *, base_body: Any = None, tendons: Optional[Sequence[
         angles = [float(math.atan2(holes[t][1], holes[t][0]) % (2.0 * math.pi)) for t in group]
         gaps = np.diff(plane_s[prev:e + 1])
         if gaps.max() - gaps.min() > tol:
-            uneven.append(f"segment {i + 1}: site planes {gaps.min():.6g}…{gaps.max():.6g} m apart")
+            uneven.append(f"segment {i + 1}: site planes {gaps.min():.6g}…{gaps.max():.6g} m "
+                          f"apart")
         try:
             segments.append(tdcr.Segment(float(plane_s[e] - plane_s[prev]), float(radii.mean()),
                                          tendon_angles=angles, disks=e - prev))

@@ -233,7 +233,8 @@ def _errors(robot: Any, phys: Any, q: np.ndarray, meas: _Measured,
     }
     if not ok:
         for key in out:
-            out[key] = np.full_like(out[key], np.nan) if isinstance(out[key], np.ndarray) else math.nan
+            v = out[key]
+            out[key] = np.full_like(v, np.nan) if isinstance(v, np.ndarray) else math.nan
     return out
 
 
