@@ -359,13 +359,36 @@ def test_plot_metrics_orientation_held():
     assert len(art.lines["clearance"]) == 1 and len(art.lines["alphas"]) == len(plan.points)
 
 
-def test_plot_metrics_without_obstacles(fig4_plan):
+def test_plot_metrics_without_obstacles_draws_no_empty_panel(fig4_plan):
     art = plot.plot_metrics(fig4_plan)
-    assert np.all(np.isinf(fig4_plan.clearance))
-    assert art.lines["clearance"] == ()
-    assert any("no obstacles" in t.get_text() for t in art.axes[1].texts)
-    with pytest.raises(ValueError, match="3 axes"):
-        plot.plot_metrics(fig4_plan, axes=[plt.figure().add_subplot()])
+    assert np.all(np.isinf(fig4_plan.clearance)) and len(fig4_plan.points) == 0
+    assert art.panels == plot.metrics_panels(fig4_plan) == ("tip_error",)
+    assert len(art.axes) == 1 and len(art.figure.axes) == 1
+    assert art.lines["clearance"] == () and art.lines["alphas"] == ()
+    assert "no obstacles" in art.axes[0].get_title()
+    assert "no characteristic points" in art.axes[0].get_title()
+    assert art.axes[0].get_xlabel() == "t [s]"
+    with pytest.raises(ValueError, match="expected 1 axes"):
+        plot.plot_metrics(fig4_plan, axes=[plt.figure().add_subplot() for _ in range(3)])
+
+
+def test_plot_metrics_into_a_subfigure(fig5_plan):
+    fig = plt.figure()
+    left, right = fig.subfigures(1, 2)
+    art = plot.plot_metrics(fig5_plan, figure=right)
+    assert art.panels == ("tip_error", "clearance", "alphas")
+    assert all(a.get_figure(root=False) is right for a in art.axes)
+    with pytest.raises(ValueError, match="figure"):
+        plot.plot_metrics(fig5_plan, axes=art.axes, figure=left)
+
+
+def test_set_axes_equal_keeps_tick_labels_few(robot):
+    art = plot.plot_robot(robot, Q3)
+    art.figure.canvas.draw()
+    for axis in (art.ax.xaxis, art.ax.yaxis, art.ax.zaxis):
+        lo, hi = axis.get_view_interval()
+        ticks = [t for t in axis.get_majorticklocs() if lo - 1e-12 <= t <= hi + 1e-12]
+        assert 3 <= len(ticks) <= 6
 
 
 def test_animate_plan_gif(fig5_plan, tmp_path):
@@ -398,7 +421,7 @@ def test_animate_plan_default_is_fast(fig5_plan, tmp_path):
 def test_animate_plan_errors(fig5_plan, tmp_path, monkeypatch):
     with pytest.raises(ValueError, match="gif"):
         plot.animate_plan(fig5_plan, tmp_path / "x.avi")
-    monkeypatch.setattr(plot.shutil, "which", lambda name: None)
+    monkeypatch.setattr(plot.animation.shutil, "which", lambda name: None)
     with pytest.raises(RuntimeError, match="ffmpeg"):
         plot.animate_plan(fig5_plan, tmp_path / "x.mp4")
 

@@ -151,13 +151,11 @@ def run_demo(scenario: str = "fig5", out: "str | Path" = "tdcr-demo", *,
     files: List[str] = []
     with bar_cls(total=1, desc="rendering figure", unit="fig") as bar:
         fig = plt.figure(figsize=(12.0, 6.5), layout="constrained")
-        grid = fig.add_gridspec(3, 2, width_ratios=(1.25, 1.0))
-        ax3d = fig.add_subplot(grid[:, 0], projection="3d")
+        left, right = fig.subfigures(1, 2, width_ratios=(1.25, 1.0))
+        ax3d = left.add_subplot(projection="3d")
         plot.plot_plan(plan, ax=ax3d)
         ax3d.set_title(f"{sc.name}: DCM plan, {len(plan.t)} steps of {sc.dt:g} s")
-        axes = [fig.add_subplot(grid[0, 1])]
-        axes += [fig.add_subplot(grid[k, 1], sharex=axes[0]) for k in (1, 2)]
-        plot.plot_metrics(plan, axes=axes)
+        plot.plot_metrics(plan, figure=right)  # only the panels the plan has data for
         png = out / f"{scenario}.png"
         fig.savefig(png, dpi=110)
         plt.close(fig)
