@@ -1,7 +1,7 @@
 """A straightforward, fast numpy implementation of the PCC model: the numpy peer of the benchmarks.
 
 Same model as :mod:`tdcr` (piecewise constant curvature, SI units, q = [κ1, φ1, κ2, φ2, …],
-twists [v; ω]), written independently of the Rust core and of ``tdcr.reference``. Where the
+twists [v; ω]), written independently of the Rust core and of ``tests/oracles/reference.py``. Where the
 reference is written for clarity (explicit 4 × 4 derivatives, Python loops), this one is written
 the way a numpy user would write it for speed:
 

@@ -39,13 +39,37 @@ __all__ = [
     "workspace",
 ]
 
-__version__ = "0.1.0"
+
+
+def _version() -> str:
+    """The version, written once in Cargo.toml (maturin copies it into the wheel's metadata).
+
+    A source tree (``PYTHONPATH=python``, or an editable install) reads Cargo.toml next to
+    ``python/``; an installed wheel reads its metadata.
+    """
+    import re
+    from pathlib import Path
+
+    cargo = Path(__file__).resolve().parents[2] / "Cargo.toml"
+    if cargo.is_file():
+        m = re.search(r'^\[package\][^\[]*?^version\s*=\s*"([^"]+)"', cargo.read_text(), re.M | re.S)
+        if m:
+            return m.group(1)
+    from importlib import metadata
+
+    try:
+        return metadata.version("tdcr")
+    except metadata.PackageNotFoundError:  # pragma: no cover - neither a source tree nor installed
+        return "0+unknown"
+
+
+__version__ = _version()
 
 
 def __getattr__(name: str):
     # Submodules with heavy optional dependencies load on first use, so ``import tdcr``
     # needs neither matplotlib nor mujoco.
-    if name in ("plot", "cli", "mujoco", "mjcf", "workspace_plot", "reference"):
+    if name in ("plot", "cli", "mujoco", "mjcf", "workspace_plot"):
         import importlib
 
         return importlib.import_module(f".{name}", __name__)

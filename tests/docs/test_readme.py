@@ -2,7 +2,7 @@
 import doctest
 import pathlib
 
-README = pathlib.Path(__file__).resolve().parents[1] / "README.md"
+README = pathlib.Path(__file__).resolve().parents[2] / "README.md"
 
 
 def test_readme_examples():

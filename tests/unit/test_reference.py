@@ -1,4 +1,4 @@
-"""Self-consistency of the pure-numpy reference (tdcr.reference) against independent checks:
+"""Self-consistency of the pure-numpy reference (tests/oracles/reference.py) against independent checks:
 a generic matrix exponential, the paper's closed forms (14), (15), integration of the backbone
 ODE, central finite differences and the geometry of the disk chain."""
 from __future__ import annotations
@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from tdcr import reference as ref
+from oracles import reference as ref
 
 from _kin_util import (
     CONVENTIONS,

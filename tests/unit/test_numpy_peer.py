@@ -19,7 +19,7 @@ import tdcr
 
 from _kin_util import LENGTHS, RADII, random_configurations
 
-BENCH = Path(__file__).resolve().parent.parent / "benchmarks"
+BENCH = Path(__file__).resolve().parents[2] / "benchmarks"
 sys.path.insert(0, str(BENCH))
 import numpy_pcc  # noqa: E402
 import peers  # noqa: E402

@@ -3,8 +3,9 @@
 This module is written independently of the Rust core. It is deliberately plain: small
 functions, explicit 4 × 4 homogeneous matrices, Python loops over segments. It serves as
 
-* a second method in the test suite (the core must agree with it to ~1e-12), and
-* the numpy peer in benchmarks.
+* a second method in the test suite (the core must agree with it to ~1e-12), a test oracle
+  that is not part of the package (``from oracles import reference`` in tests/; the
+  benchmarks' numpy peer is ``benchmarks/numpy_pcc.py``).
 
 It is *not* fast and it validates its inputs only lightly (``ValueError`` for wrong shapes and
 unknown options). Use :class:`tdcr.Robot` in applications.

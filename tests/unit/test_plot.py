@@ -23,13 +23,6 @@ from PIL import Image  # noqa: E402
 Q3 = np.array([6.0, 0.4, 8.0, 2.2, 5.0, -1.3])
 
 
-def scenarios():
-    """tdcr.scenarios (the paper's Figs 4-6), imported when a test needs a plan."""
-    from tdcr import scenarios as module
-
-    return module
-
-
 @pytest.fixture(autouse=True)
 def _no_show_and_close(monkeypatch):
     def fail(*args, **kwargs):
@@ -43,16 +36,6 @@ def _no_show_and_close(monkeypatch):
 @pytest.fixture(scope="module")
 def robot():
     return tdcr.Robot.uniform(3, 0.2, 0.015, radius=0.02, disks=6)
-
-
-@pytest.fixture(scope="module")
-def fig5_plan():
-    return scenarios().fig5().run()
-
-
-@pytest.fixture(scope="module")
-def fig4_plan():
-    return scenarios().fig4().run()
 
 
 def plan_q(plan):
@@ -349,8 +332,8 @@ def test_plot_metrics(fig5_plan):
     art.figure.canvas.draw()
 
 
-def test_plot_metrics_orientation_held():
-    plan = scenarios().fig6().run()  # orientation held: its error is plotted (deg)
+def test_plot_metrics_orientation_held(fig6_plan):
+    plan = fig6_plan  # orientation held: its error is plotted (deg)
     art = plot.plot_metrics(plan)
     assert np.all(np.isfinite(plan.tip_orientation_error))
     (line,) = art.lines["tip_orientation_error"]

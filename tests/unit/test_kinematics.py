@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import tdcr
-from tdcr import reference as ref
+from oracles import reference as ref
 
 from _kin_util import (
     CONVENTIONS,

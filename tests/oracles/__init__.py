@@ -1,0 +1,1 @@
+"""Independent re-derivations the tests compare the package against (not part of tdcr)."""
