@@ -1,11 +1,15 @@
-"""Shared helpers of the reliability tests (test_fuzz, test_edge_cases, test_threads,
-test_memory, test_mujoco_faults); not a test module.
+"""Shared helpers of the contract and reliability tests (test_validation, test_out, test_fuzz,
+test_regressions, test_edge_cases, test_threads, test_memory, test_mujoco_faults): the one
+helper set for "errors name the argument", "inputs are never mutated" and "layouts agree";
+not a test module.
 
 * ``attempt`` runs a call and classifies it: a result, or ValueError/TypeError. Anything else
   (pyo3 ``PanicException``, ``RuntimeError("internal error …")``, ``OverflowError``,
   ``MemoryError``, ``AttributeError`` …) fails the test immediately.
-* ``names``/``assert_names``: the message (with PEP 678 notes, where pyo3 writes "while
-  processing 'x'") names the argument.
+* ``names``/``assert_names``/``raises_naming``: the message (with PEP 678 notes, where pyo3
+  writes "while processing 'x'") names the argument.
+* ``snapshot``/``unchanged``: an input is the same after the call; ``layouts``: the same values
+  as every other array-like that must give the same result.
 * ``known_*`` / ``hit``: the known-bug regions of ``docs/reliability.md`` ("Known bugs"). A
   property test asks ``known_*`` only *after* a property failed, to decide whether the failure
   is one of the documented bugs (counted in ``KNOWN_HITS`` and reported) or a new one (the
@@ -16,13 +20,14 @@ test_memory, test_mujoco_faults); not a test module.
 from __future__ import annotations
 
 import collections
+import contextlib
 import math
 import re
-from typing import Any, Callable, Optional, Tuple
+from typing import Any, Callable, Iterator, Optional, Tuple
 
 import numpy as np
+import pytest
 
-import tdcr
 
 ALLOWED = (ValueError, TypeError)
 
@@ -31,8 +36,6 @@ CASES: collections.Counter = collections.Counter()
 CALLS: collections.Counter = collections.Counter()
 #: failures recognised as a documented known bug, by bug id.
 KNOWN_HITS: collections.Counter = collections.Counter()
-
-HAS_DCM = hasattr(tdcr, "plan_dcm") and hasattr(tdcr, "dcm_step")
 
 
 class Unexpected(AssertionError):
@@ -76,6 +79,17 @@ def names(exc: BaseException, *args: str) -> bool:
 
 def assert_names(exc: BaseException, *args: str) -> None:
     assert names(exc, *args), f"{type(exc).__name__} names none of {args}: {message(exc)}"
+
+
+@contextlib.contextmanager
+def raises_naming(arg: str, *extra: str, exc: Any = ALLOWED) -> Iterator[Any]:
+    """``pytest.raises(exc)`` whose exception also names ``arg`` as the argument at fault
+    (:func:`names`) and whose message (with PEP 678 notes) contains each of ``extra``."""
+    with pytest.raises(exc) as info:
+        yield info
+    assert_names(info.value, arg)
+    for e in extra:
+        assert e in message(info.value), f"{e!r} not in: {message(info.value)}"
 
 
 def all_finite(*arrays: Any) -> bool:

@@ -101,4 +101,3 @@ def fig6_plan():
     from tdcr import scenarios
 
     return scenarios.fig6().run()
-

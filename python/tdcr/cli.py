@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence
 
-__all__ = ["main", "run_demo", "build_parser"]
+__all__ = ["build_parser", "main", "run_demo"]
 
 SCENARIOS = ("fig4", "fig5", "fig6")
 
@@ -82,7 +82,7 @@ class _NoBar:
     def close(self) -> None:
         pass
 
-    def __enter__(self) -> "_NoBar":
+    def __enter__(self) -> _NoBar:
         return self
 
     def __exit__(self, *exc: Any) -> None:
@@ -99,7 +99,7 @@ def _tqdm(progress: bool) -> Any:
     return tqdm
 
 
-def run_demo(scenario: str = "fig5", out: "str | Path" = "tdcr-demo", *,
+def run_demo(scenario: str = "fig5", out: str | Path = "tdcr-demo", *,
              animation: bool = True, fps: float = 15.0, max_frames: int = 60,
              progress: bool = True, stream: Any = None) -> Dict[str, Any]:
     """Run a planning scenario, print its metrics and write the figure, GIF and JSON.
@@ -151,7 +151,7 @@ def run_demo(scenario: str = "fig5", out: "str | Path" = "tdcr-demo", *,
     files: List[str] = []
     with bar_cls(total=1, desc="rendering figure", unit="fig") as bar:
         fig = plt.figure(figsize=(12.0, 6.5), layout="constrained")
-        left, right = fig.subfigures(1, 2, width_ratios=(1.25, 1.0))
+        left, right = fig.subfigures(1, 2, squeeze=False, width_ratios=(1.25, 1.0))[0]
         ax3d = left.add_subplot(projection="3d")
         plot.plot_plan(plan, ax=ax3d)
         ax3d.set_title(f"{sc.name}: DCM plan, {len(plan.t)} steps of {sc.dt:g} s")
@@ -174,7 +174,7 @@ def run_demo(scenario: str = "fig5", out: "str | Path" = "tdcr-demo", *,
         "units": "SI (m, rad, s); null = not finite",
         "parameters": {
             "dt_s": sc.dt,
-            "n_steps": int(len(t)),
+            "n_steps": len(t),
             "duration_s": float(t[-1] - t[0]) if len(t) else 0.0,
             "n_segments": int(plan.robot.n_segments),
             "segment_lengths_m": [s.length for s in plan.robot.segments],

@@ -35,7 +35,6 @@ import tdcr
 from _fuzz_util import (
     CALLS,
     CASES,
-    HAS_DCM,
     KNOWN_HITS,
     all_finite,
     assert_names,
@@ -811,10 +810,8 @@ def _kappa(robot, q, coords):
 # ---------------------------------------------------------------------------------------------
 # DCM step and planner (needs tdcr.plan_dcm / tdcr.dcm_step)
 # ---------------------------------------------------------------------------------------------
-needs_dcm = pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
 
 
-@needs_dcm
 @fuzz(700)
 @given(data=st.data())
 def test_dcm_step(data):
@@ -908,7 +905,6 @@ def valid_plan_option(name, v, kw) -> bool:
     return False
 
 
-@needs_dcm
 @fuzz(300)
 @given(data=st.data())
 def test_plan_dcm(data):

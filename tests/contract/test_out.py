@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import tdcr
+from _fuzz_util import raises_naming
 
 ROBOT = tdcr.Robot.uniform(4, 0.2, 0.015)
 RNG = np.random.default_rng(7)
@@ -86,14 +87,14 @@ def bad_outs():
 def test_bad_out_is_refused_naming_out(bad, exc, word):
     q = configs()
     before = np.array(bad, copy=True) if isinstance(bad, np.ndarray) else None
-    with pytest.raises(exc, match=rf"^out: .*{word}"):
+    with raises_naming("out", word, exc=exc):
         ROBOT.jacobian(q, out=bad)
     if before is not None and bad.flags.writeable:
         np.testing.assert_array_equal(np.asarray(bad), before)  # refused before any write
 
 
 def test_q_errors_still_name_q_with_out():
-    with pytest.raises(ValueError, match="^q: "):
+    with raises_naming("q", exc=ValueError):
         ROBOT.jacobian(np.full(8, np.nan), out=np.empty((6, 8)))
-    with pytest.raises(ValueError, match="^q: "):
+    with raises_naming("q", exc=ValueError):
         ROBOT.forward(np.zeros(7), out=np.empty((5, 4, 4)))

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 import tdcr
-from _fuzz_util import HAS_DCM, assert_names
+from _fuzz_util import assert_names
 
 ROBOT = tdcr.Robot.uniform(3, 0.2, 0.015)
 PAPER = tdcr.Robot.uniform(2, 0.2, 0.015, convention="paper")
@@ -47,7 +47,7 @@ def run_isolated(code: str, timeout: float = 30.0) -> subprocess.CompletedProces
 
 # --- B1: subnormal bend angle t = κℓ -------------------------------------------------------------
 @pytest.mark.parametrize("call", ["forward", "jacobian", "backbone", "curvature", "frame_at_interior"])
-def test_b1_subnormal_bend_angle_gives_nan(call):
+def test_subnormal_bend_angle_gives_a_finite_result(call):
     r = tdcr.Robot.uniform(1, 1.0, 0.01)
     if call == "frame_at_interior":  # κℓ = 3e-12 is fine, but κ·s = 4e-324 at s = 2.2e-313 m
         finite_or_value_error(tdcr.Robot.uniform(1, 0.2, 0.015).frame_at, [1.6666666666666667e-11, 0.0], 2.2250738585e-313)
@@ -59,7 +59,7 @@ def test_b1_subnormal_bend_angle_gives_nan(call):
 
 # --- B2: overflow of t = κℓ ----------------------------------------------------------------------
 @pytest.mark.parametrize("coordinates", ["kappa_phi", "curvature"])
-def test_b2_overflowing_bend_angle_gives_nan(coordinates):
+def test_overflowing_bend_angle_gives_a_finite_result_or_names_q(coordinates):
     if coordinates == "kappa_phi":
         finite_or_value_error(tdcr.Robot.uniform(1, 2.0, 0.05).forward, [1e308, 0.3])
     else:
@@ -67,14 +67,14 @@ def test_b2_overflowing_bend_angle_gives_nan(coordinates):
 
 
 # --- B3: paper frame differentiated in curvature coordinates near κ = 0 --------------------------------
-def test_b3_paper_curvature_jacobian_at_subnormal_kappa():
+def test_paper_curvature_jacobian_is_finite_at_subnormal_kappa():
     finite_or_value_error(PAPER.jacobian, [1e-310, 0.0, 4.5, 0.0], coordinates="curvature")
 
 
 # --- B4: huge counts panic -------------------------------------------------------------------------
 @pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
 @pytest.mark.parametrize("call", ["backbone", "backbone_overflow", "disk_frames", "segment_disks"])
-def test_b4_huge_counts_panic(call):
+def test_huge_counts_are_refused_not_panicking(call):
     with pytest.raises((ValueError, MemoryError)):
         if call == "backbone":
             ROBOT.backbone(Q, 2**40)
@@ -86,7 +86,7 @@ def test_b4_huge_counts_panic(call):
             tdcr.Robot.uniform(1, 0.2, 0.01, disks=2**40).disk_frames([1.0, 0.0])
 
 
-def test_b4_huge_workspace_aborts_the_process():
+def test_huge_workspace_is_refused_without_aborting_the_process():
     p = run_isolated("""
         import tdcr
         try:
@@ -97,20 +97,20 @@ def test_b4_huge_workspace_aborts_the_process():
     assert p.returncode == 0 and "refused" in p.stdout, (p.returncode, p.stderr[-500:])
 
 
-def test_b4_workspace_capacity_overflow_panics():
+def test_workspace_capacity_overflow_is_refused():
     with pytest.raises((ValueError, MemoryError)):
         tdcr.workspace(tdcr.Robot.uniform(2, 0.2, 0.01), 2**62)
 
 
 # --- B5: to_kappa_phi overflow -----------------------------------------------------------------------
-def test_b5_to_kappa_phi_overflows():
+def test_to_kappa_phi_is_finite_near_the_float_maximum():
     finite_or_value_error(tdcr.to_kappa_phi, [1.7e308, 1.7e308])
 
 
 # --- B6: OverflowError for out-of-range integers --------------------------------------------------------
 @pytest.mark.parametrize("case", ["ik_seed_negative", "ik_seed_huge", "ik_max_iterations", "ik_restarts",
                                   "workspace_samples", "workspace_seed"])
-def test_b6_out_of_range_integers_raise_overflow_error(case):
+def test_out_of_range_integers_are_value_errors_naming_the_argument(case):
     ik = tdcr.ik.inverse_kinematics
     target = [0.1, 0.0, 0.4]
     call, arg = {
@@ -128,7 +128,7 @@ def test_b6_out_of_range_integers_raise_overflow_error(case):
 
 # --- B7: IK position error overflows ----------------------------------------------------------------------
 @pytest.mark.parametrize("target", [[1.7e308] * 3, [1e300, -1e300, 0.0], [0.0, 0.0, 1.000001e150], [5e149, -5e149, 7e149]])
-def test_b7_ik_position_error_overflows(target):
+def test_ik_refuses_a_target_beyond_1e150_m(target):
     """B7 (fixed): a target farther than 1e150 m from the base is refused naming target (the
     distance of [1.7e308] * 3 is not even representable); within it, the error is the finite
     true distance."""
@@ -147,7 +147,7 @@ def test_b7_ik_position_error_overflows(target):
 
 # --- B8: manipulability hangs --------------------------------------------------------------------------
 @pytest.mark.parametrize("case", ["paper_subnormal_kappa", "overflowing_bend"])
-def test_b8_manipulability_hangs(case):
+def test_manipulability_returns_at_extreme_bends(case):
     call = {
         "paper_subnormal_kappa": "tdcr.manipulability(tdcr.Robot.uniform(2, 0.2, 0.015, convention='paper'), [5e-324, 0, 4.5, 0])",
         "overflowing_bend": "tdcr.manipulability(tdcr.Robot.uniform(1, 10.0, 0.05), [1e308, 0.0])",
@@ -166,9 +166,8 @@ def test_b8_manipulability_hangs(case):
 
 
 # --- B9: DCM step overflow ----------------------------------------------------------------------------
-@pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
 @pytest.mark.parametrize("case", ["tip_velocity", "alpha"])
-def test_b9_dcm_step_overflow(case):
+def test_dcm_step_overflow_names_the_argument(case):
     if case == "tip_velocity":
         finite_or_value_error(tdcr.dcm_step, ROBOT, Q, [1.7e308] * 3, arg="tip_velocity")
     else:
@@ -177,11 +176,10 @@ def test_b9_dcm_step_overflow(case):
 
 
 # --- B10: plan_dcm's Python wrapper ------------------------------------------------------------------------
-@pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
 @pytest.mark.parametrize("case", ["complex_q0_curvature", "complex_q0_list", "complex_q0_array", "object_q0",
                                   "string_path", "string_dt", "fractional_point", "points_none",
                                   "obstacles_int", "robot_none"])
-def test_b10_plan_dcm_wrapper_validation(case):
+def test_plan_dcm_validates_its_arguments(case):
     q = Q
     path = np.tile(ROBOT.forward(q)[-1, :3, 3], (3, 1))
     args = {"robot": ROBOT, "q0": q, "tip_path": path, "dt": 0.01}
@@ -208,7 +206,7 @@ def test_b10_plan_dcm_wrapper_validation(case):
 
 # --- B11: obstacle constructors -------------------------------------------------------------------------
 @pytest.mark.parametrize("case", ["complex_array", "complex_list", "strings", "complex_rotation"])
-def test_b11_obstacle_arguments(case):
+def test_obstacle_arguments_are_real_vectors(case):
     make, name = {
         "complex_array": (lambda: tdcr.Sphere(np.array([0.1j, 0, 0]), 0.1), "center"),
         "complex_list": (lambda: tdcr.Sphere([1j, 0, 0], 0.1), "center"),
@@ -223,8 +221,7 @@ def test_b11_obstacle_arguments(case):
 
 
 # --- B12: plan_dcm names q for q0 ---------------------------------------------------------------------------
-@pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
-def test_b12_plan_dcm_names_q_instead_of_q0():
+def test_plan_dcm_names_q0_for_a_bad_start():
     robot = tdcr.Robot.uniform(1, 0.2, 0.015, disks=1)
     with pytest.raises(ValueError) as info:
         tdcr.plan_dcm(robot, [math.pi / 0.2 * 1.05, 0.0], np.tile([0.1, 0.0, 0.1], (3, 1)), dt=0.01)
@@ -236,7 +233,7 @@ def test_b12_plan_dcm_names_q_instead_of_q0():
                                     "disk_radius", "bending_stiffness", "damping"])
 @pytest.mark.parametrize("value", ["x", "0.1", None, True, 1j, np.array([1.0]), [1.0, "x"], math.nan, -math.inf,
                                    2**2000])
-def test_b13_to_mjcf_names_the_option(option, value):
+def test_to_mjcf_names_a_bad_option(option, value):
     """B13 (fixed): every numeric to_mjcf option goes through the shared real-scalar check (per item
     for the per-segment options): TypeError or ValueError naming the option."""
     if value is None and option in ("disk_radius", "damping"):
@@ -247,7 +244,7 @@ def test_b13_to_mjcf_names_the_option(option, value):
 
 
 @pytest.mark.parametrize("option", ["timestep", "kp", "max_tension", "armature", "disk_thickness", "disk_mass"])
-def test_b13_to_mjcf_numpy_scalars(option):
+def test_to_mjcf_accepts_numpy_scalars(option):
     """numpy scalars and 0-d arrays are accepted and give the same XML as the float."""
     r = tdcr.Robot.uniform(2, 0.2, 0.01)
     v = 0.5 if option != "timestep" else 2.0**-10  # exact in float32
@@ -259,7 +256,7 @@ def test_b13_to_mjcf_numpy_scalars(option):
 # --- B14: manipulability NaN for a finite Jacobian --------------------------------------------------------
 @pytest.mark.parametrize("kappa", [1.476773006643816e-189, 1.01e-150, 1e-140, 1e-120])
 @pytest.mark.parametrize("kind", ["position", "hybrid"])
-def test_b14_manipulability_nan_for_finite_jacobian(kappa, kind):
+def test_manipulability_is_finite_for_a_finite_jacobian(kappa, kind):
     """B14 (fixed): the paper robot at κ ≈ 1e-140 in curvature coordinates has a finite
     Jacobian with ~1/κ entries; its small singular values are lost in their rounding, so it is
     numerically rank-deficient: yoshikawa = 0, condition = +inf (was NaN, or a ValueError
@@ -281,9 +278,8 @@ def test_b14_manipulability_nan_for_finite_jacobian(kappa, kind):
 
 
 # --- B15: plan_dcm with a far tip path --------------------------------------------------------------------
-@pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
 @pytest.mark.parametrize("case", ["error_overflows", "blames_damping", "far_within_bound", "tiny_dt"])
-def test_b15_plan_dcm_far_tip_path(case):
+def test_plan_dcm_refuses_a_tip_path_beyond_1e150_m(case):
     """B15 (fixed): a tip path sample farther than 1e150 m from the base is refused naming
     tip_path (at 1e154 m the error |x_d − p| overflowed to inf, at 1e300 m the diverging
     integration blamed damping); closer far paths give finite errors; a velocity Δp/dt that
@@ -306,18 +302,17 @@ def test_b15_plan_dcm_far_tip_path(case):
 
 
 # --- Residuals of partly fixed bugs (found by the fuzz tests against the first fixes) ---------------------
-def test_b6_residual_workspace_seed_none():
+def test_workspace_seed_none_is_named():
     """B6 (residual, fixed): workspace(robot, samples, seed=None) names seed."""
     with pytest.raises((ValueError, TypeError)) as info:
         tdcr.workspace(ROBOT, 1, None)
     assert_names(info.value, "seed")
 
 
-@pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
 @pytest.mark.parametrize("option", ["dt", "gain", "damping", "margin", "influence", "repulsion_speed", "alpha_max"])
 @pytest.mark.parametrize("value", [None, "x", "0.1", 1j, [1.0], np.array([1.0]), True, np.bool_(False),
                                    math.nan, math.inf, -math.inf, 2**2000])
-def test_b10_residual_plan_dcm_float_options(option, value):
+def test_plan_dcm_scalar_options_are_real_numbers(option, value):
     """B10 (residual, fixed): plan_dcm's scalar options go through one real-scalar check: a
     TypeError naming the option for non-numbers (bools, strings, complex, sequences and arrays),
     a ValueError naming it for NaN, ±inf and ints beyond the float range."""
@@ -329,9 +324,8 @@ def test_b10_residual_plan_dcm_float_options(option, value):
     assert_names(info.value, option)
 
 
-@pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
 @pytest.mark.parametrize("value", [np.float64(0.02), np.int64(1), np.array(0.05), 3])
-def test_b10_residual_plan_dcm_numpy_scalars_accepted(value):
+def test_plan_dcm_accepts_numpy_scalars(value):
     """numpy scalars and 0-d arrays are real numbers: accepted, with the float's result."""
     path = np.tile(ROBOT.forward(Q)[-1, :3, 3], (3, 1))
     a = tdcr.plan_dcm(ROBOT, Q, path, dt=0.01, gain=value)
@@ -339,8 +333,7 @@ def test_b10_residual_plan_dcm_numpy_scalars_accepted(value):
     assert np.array_equal(a.q, b.q)
 
 
-@pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
-def test_b10_residual_influence_must_exceed_margin():
+def test_plan_dcm_influence_must_exceed_margin():
     path = np.tile(ROBOT.forward(Q)[-1, :3, 3], (3, 1))
     with pytest.raises(ValueError) as info:
         tdcr.plan_dcm(ROBOT, Q, path, dt=0.01, margin=0.5)
@@ -348,9 +341,8 @@ def test_b10_residual_influence_must_exceed_margin():
     assert_names(info.value, "influence")
 
 
-@pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
 @pytest.mark.parametrize("value", ["no", "False", 2, 0, None, np.array([True])])
-def test_b10_residual_hold_orientation_must_be_bool(value):
+def test_plan_dcm_hold_orientation_must_be_bool(value):
     """B10 (residual, fixed): hold_orientation is a bool, not a truth test ("no" held the
     orientation)."""
     path = np.tile(ROBOT.forward(Q)[-1, :3, 3], (3, 1))
@@ -359,15 +351,14 @@ def test_b10_residual_hold_orientation_must_be_bool(value):
     assert_names(info.value, "hold_orientation")
 
 
-@pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
-def test_b10_residual_hold_orientation_numpy_bool():
+def test_plan_dcm_hold_orientation_accepts_numpy_bool():
     path = np.tile(ROBOT.forward(Q)[-1, :3, 3], (3, 1))
     plan = tdcr.plan_dcm(ROBOT, Q, path, dt=0.01, hold_orientation=np.bool_(True))
     assert plan.hold_orientation is True and np.all(np.isfinite(plan.tip_orientation_error))
 
 
 @pytest.mark.parametrize("case", ["sphere_center", "box_rotation"])
-def test_b11_residual_ragged_vectors(case):
+def test_obstacle_ragged_vectors_are_named(case):
     """B11 (residual, fixed): a ragged list for an obstacle vector is a ValueError naming it."""
     make, name = {
         "sphere_center": (lambda: tdcr.Sphere([[1, 1, 1], [1, 1, 1, 1]], 0.1), "center"),
@@ -378,8 +369,7 @@ def test_b11_residual_ragged_vectors(case):
     assert_names(info.value, name)
 
 
-@pytest.mark.skipif(not HAS_DCM, reason="the DCM planner is not merged yet")
-def test_b9_residual_overflow_names_the_culprit():
+def test_dcm_step_overflow_names_tip_velocity():
     """B9 (residual, fixed): an overflowing step caused by tip_velocity names tip_velocity."""
     with pytest.raises(ValueError) as info:
         tdcr.dcm_step(ROBOT, Q, [0.0, 1.7976931348623157e308, 0.0])
@@ -388,7 +378,7 @@ def test_b9_residual_overflow_names_the_culprit():
 
 # --- B20: actuation_jacobian of vanishing lengths ------------------------------------------------------------
 @pytest.mark.parametrize("method", ["actuation_jacobian", "tendon_jacobian", "configuration"])
-def test_b20_vanishing_lengths_give_nan_jacobians(method):
+def test_vanishing_lengths_give_finite_jacobians_or_are_refused(method):
     """B20 (fixed): lengths that (nearly) vanish pass a large tolerance; their configuration is
     finite (degree-0 homogeneous in the lengths: the straight robot), while the Jacobians, of
     order 1/Σl, overflow and are refused as infeasible, naming lengths."""
@@ -404,14 +394,13 @@ def test_b20_vanishing_lengths_give_nan_jacobians(method):
 
 # --- B21: IK names q for q0 ------------------------------------------------------------------------------------
 @pytest.mark.parametrize("coordinates", ["curvature", "kappa_phi"])
-def test_b21_ik_names_q_instead_of_q0(coordinates):
+def test_ik_and_plan_dcm_name_q0_for_an_out_of_range_start(coordinates):
     """B21 (fixed): an out-of-range q0 (|q|·max(ℓ, 1) > 1e15, from the B2 fix) is refused naming
     q0, by inverse_kinematics and by plan_dcm."""
     with pytest.raises(ValueError) as info:
         tdcr.ik.inverse_kinematics(ROBOT, [0.1, 0.0, 0.4], [1e150, 1e150] * 3, coordinates=coordinates)
     assert_names(info.value, "q0")
-    if HAS_DCM:
-        with pytest.raises(ValueError) as info:
-            tdcr.plan_dcm(ROBOT, [1e150, 1e150] * 3, np.tile([0.1, 0.0, 0.4], (3, 1)), dt=0.01,
-                          coordinates=coordinates)
-        assert_names(info.value, "q0")
+    with pytest.raises(ValueError) as info:
+        tdcr.plan_dcm(ROBOT, [1e150, 1e150] * 3, np.tile([0.1, 0.0, 0.4], (3, 1)), dt=0.01,
+                      coordinates=coordinates)
+    assert_names(info.value, "q0")

@@ -4,12 +4,12 @@ array-like layout gives the same result as a C-contiguous float64 array."""
 from __future__ import annotations
 
 import math
-import re
 
 import numpy as np
 import pytest
 
 import tdcr
+from _fuzz_util import layouts, raises_naming
 
 M = 3
 N_CONFIG = 2 * M
@@ -20,32 +20,6 @@ Q = np.array([5.0, 0.3, 2.0, -1.0, 8.0, 2.5])
 LENGTHS = ROBOT.tendon_lengths(Q)
 BASE_LENGTHS = ROBOT.tendon_lengths(Q, "base")
 N_T = ROBOT.n_tendons
-
-
-def raises_naming(arg, *extra, exc=(ValueError, TypeError)):
-    """pytest.raises that also checks the message names `arg` and contains each of `extra`.
-
-    The message includes PEP 678 notes: pyo3 names a failed argument conversion that way
-    ("while processing 'length'"), which tracebacks print under the message."""
-
-    class _Check:
-        def __enter__(self):
-            self._cm = pytest.raises(exc)
-            self._info = self._cm.__enter__()
-            return self._info
-
-        def __exit__(self, *a):
-            out = self._cm.__exit__(*a)
-            if not out:  # no exception, or one of another type: pytest reports it
-                return out
-            err = self._info.value
-            msg = "\n".join([str(err), *getattr(err, "__notes__", [])])
-            assert re.search(rf"(?<![A-Za-z_]){re.escape(arg)}(?![A-Za-z_])", msg), f"{arg!r} not named in: {msg}"
-            for e in extra:
-                assert e in msg, f"{e!r} not in: {msg}"
-            return out
-
-    return _Check()
 
 
 # ---------------------------------------------------------------------------------------------
@@ -386,29 +360,6 @@ def test_inputs_not_mutated(call):
     assert np.array_equal(x, before)
 
 
-def _layouts(x: np.ndarray) -> dict:
-    """The same values as list, tuple, Fortran order, non-contiguous views, a read-only array,
-    and float32/int arrays when those hold the values exactly."""
-    out = {"list": x.tolist(), "tuple": tuple(map(tuple, x)) if x.ndim == 2 else tuple(x.tolist())}
-    big = np.zeros(x.shape[:-1] + (2 * x.shape[-1],))
-    big[..., ::2] = x
-    out["strided"] = big[..., ::2]
-    out["fortran"] = np.asfortranarray(x)
-    if x.ndim == 2:
-        rev = np.ascontiguousarray(x[::-1])
-        out["reversed_rows"] = rev[::-1]
-        out["transposed_view"] = np.ascontiguousarray(x.T).T
-    ro = x.copy()
-    ro.setflags(write=False)
-    out["readonly"] = ro
-    if np.array_equal(x.astype(np.float32).astype(np.float64), x):
-        out["float32_exact"] = x.astype(np.float32)
-    if np.array_equal(np.round(x), x):
-        out["int64"] = x.astype(np.int64)
-        out["int32"] = x.astype(np.int32)
-    return out
-
-
 Q_INT = np.array([5, 0, 2, -1, 8, 3], dtype=float)  # integral values: int arrays allowed
 Q_BATCH = np.array([[5.0, 0.3, 2.0, -1.0, 8.0, 2.5], [1.0, 2.0, 3.0, 1.0, 0.0, 0.0], [7, 1, 0, 2, 3, 3]], dtype=float)
 
@@ -418,7 +369,7 @@ Q_BATCH = np.array([[5.0, 0.3, 2.0, -1.0, 8.0, 2.5], [1.0, 2.0, 3.0, 1.0, 0.0, 0
 def test_layouts_give_same_q_results(method, q):
     f = Q_METHODS[method]
     want = f(np.ascontiguousarray(q, dtype=np.float64))
-    for name, x in _layouts(q).items():
+    for name, x in layouts(q).items():
         got = f(x)
         assert got.dtype == np.float64
         assert np.array_equal(got, want), name
@@ -430,14 +381,14 @@ def test_layouts_give_same_length_results(method, batch):
     f = L_METHODS[method]
     l = np.vstack([LENGTHS, ROBOT.tendon_lengths(0.3 * Q)]) if batch else LENGTHS
     want = f(np.ascontiguousarray(l))
-    for name, x in _layouts(l).items():
+    for name, x in layouts(l).items():
         assert np.array_equal(f(x), want), name
 
 
 def test_layouts_for_conversions():
     for fn in (tdcr.to_curvature, tdcr.to_kappa_phi):
         want = fn(Q_BATCH)
-        for name, x in _layouts(Q_BATCH).items():
+        for name, x in layouts(Q_BATCH).items():
             assert np.array_equal(fn(x), want), name
 
 

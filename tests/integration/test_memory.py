@@ -16,7 +16,6 @@ import numpy as np
 import pytest
 
 import tdcr
-from _fuzz_util import HAS_DCM
 
 BOUND = 5 * 2**20  # bytes
 ROBOT = tdcr.Robot([tdcr.Segment(0.2, 0.015), tdcr.Segment(0.15, 0.012, disks=6), tdcr.Segment(0.25, 0.01)])
@@ -86,9 +85,8 @@ def test_other_paths():
             pass
 
     loops["error_path"] = (100_000, error)
-    if HAS_DCM:
-        loops["dcm_step"] = (100_000, lambda: tdcr.dcm_step(ROBOT, Q, V, points=[1], point_velocities=[[0, 0.01, 0]],
-                                                            damping=1e-3))
+    loops["dcm_step"] = (100_000, lambda: tdcr.dcm_step(ROBOT, Q, V, points=[1], point_velocities=[[0, 0.01, 0]],
+                                                        damping=1e-3))
     for name, (n, f) in loops.items():
         def loop(k, f=f):
             for _ in range(k):
@@ -98,7 +96,6 @@ def test_other_paths():
         report(name, n, grown, elapsed)
 
 
-@pytest.mark.skipif(not HAS_DCM, reason="needs tdcr.plan_dcm")
 def test_thousand_plans():
     sc = tdcr.scenarios.fig5()  # an obstacle, a characteristic point, orientation held
 

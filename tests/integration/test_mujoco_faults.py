@@ -115,7 +115,7 @@ def test_nan_control_is_not_converged():
 
 
 @pytest.mark.parametrize("value", [math.inf, -math.inf, -5.0, 1000.5, 1e300])
-def test_b19_out_of_range_controls_are_reported(value):
+def test_out_of_range_controls_are_reported(value):
     """B19 (fixed): ±inf and out-of-ctrlrange controls were clamped by MuJoCo silently (ctrl = -inf
     'converged' at 0 N); now they are not solved: not converged, method 'none', the reason names
     the control and what MuJoCo would have done with it."""
@@ -128,7 +128,7 @@ def test_b19_out_of_range_controls_are_reported(value):
     assert np.array_equal(chain.data.ctrl, [value, 0.0, 0.0])  # the input is left as it was
 
 
-def test_b19_controls_at_the_ends_of_ctrlrange_are_solved():
+def test_controls_at_the_ends_of_ctrlrange_are_solved():
     chain = MujocoChain(one_segment())
     chain.data.ctrl[:] = [0.0, 0.0, 0.0]
     assert solve_equilibrium(chain.model, chain.data).converged
@@ -137,7 +137,7 @@ def test_b19_controls_at_the_ends_of_ctrlrange_are_solved():
     assert res.method != "none" and "ctrl" not in res.reason
 
 
-def test_b19_unlimited_servo_targets_are_not_range_checked():
+def test_unlimited_servo_targets_are_not_range_checked():
     """Length servos are not ctrllimited: any finite target (up to mjMAXVAL) is solved."""
     robot = one_segment()
     chain = MujocoChain(robot, actuation="length")
@@ -146,7 +146,7 @@ def test_b19_unlimited_servo_targets_are_not_range_checked():
     assert res.method != "none" and res.converged, res.reason
 
 
-def test_b19_clamping_disabled_skips_the_range_check():
+def test_clamping_disabled_skips_the_range_check():
     chain = MujocoChain(one_segment())
     chain.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CLAMPCTRL)
     chain.data.ctrl[:] = [-0.5, 0.0, 0.0]  # a push MuJoCo applies as given
@@ -231,7 +231,7 @@ def test_a_one_nanosecond_limit_returns_at_once():
 
 
 @pytest.mark.parametrize("method", ["simulate", "newton", "auto"])
-def test_b16_time_limit_on_a_large_chain(method):
+def test_time_limit_holds_on_a_large_chain(method):
     """B16 (fixed): the limit was checked only between 50-step chunks of the damped simulation
     and between whole finite-difference Jacobians (a 0.05 s limit returned after ~1-3 s on this
     chain); now before every Jacobian column and every step batch sized to the step cost."""
@@ -299,7 +299,7 @@ def test_converged_length_results_reach_their_targets(m):
 # Bugs of the bridge found by this suite (B17, B18; fixed, now regression tests)
 # ---------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("option", [{"max_iter": -1}, {"max_iter": 0}, {"max_steps": -5}, {"max_steps": 0}])
-def test_b17_iteration_limits_are_validated(option):
+def test_iteration_limits_are_validated(option):
     """B17 (fixed): max_iter and max_steps must be ≥ 1 (max_iter=-1 made 'auto' skip Newton and
     simulate until the 5 s limit)."""
     chain = MujocoChain(one_segment())
@@ -313,7 +313,7 @@ def test_b17_iteration_limits_are_validated(option):
 
 @pytest.mark.parametrize("option", ["max_iter", "max_steps"])
 @pytest.mark.parametrize("value", [True, 10.0, "10", None, 1j, np.array([10])])
-def test_b17_iteration_limits_must_be_integers(option, value):
+def test_iteration_limits_must_be_integers(option, value):
     chain = MujocoChain(one_segment())
     with pytest.raises(TypeError) as info:
         solve_equilibrium(chain.model, chain.data, **{option: value})
@@ -338,7 +338,7 @@ def test_numpy_integer_limits_are_accepted():
 
 
 @pytest.mark.parametrize("case", ["soft_chain_under_tension", "tiny_length_target"])
-def test_b18_compare_raises_from_the_recovery(case):
+def test_compare_reports_a_failed_recovery_instead_of_raising(case):
     """B18 (fixed): compare() raised ValueError('lengths: infeasible … κR ≥ 1') from its
     continuous-law recovery when the MuJoCo chain curls past κR = 1 (naming 'lengths' even
     for a tension input); now a report, not converged, whose reason names the failed law."""
@@ -356,7 +356,7 @@ def test_b18_compare_raises_from_the_recovery(case):
     assert rep.model_law == "disk" and np.all(np.isfinite(rep.q_model)) and math.isfinite(rep.tip_position_error)
 
 
-def test_b18_own_law_failure_is_not_compared():
+def test_own_law_failure_is_not_compared():
     """A robot without disks is modelled by the continuous law: when that law cannot represent
     the MuJoCo chain the report says so, is not converged, and its tdcr side is NaN."""
     rep = compare(tdcr.Robot.uniform(1, 0.2, 0.01), tensions=[1, 0, 0], bending_stiffness=1e-12,
@@ -370,7 +370,7 @@ def test_b18_own_law_failure_is_not_compared():
 
 @pytest.mark.parametrize("lengths", [[math.nan, 0.2, 0.2], [0.0, 0.2, 0.2], [-0.1, 0.2, 0.2], [0.2, 0.2],
                                      [math.inf, 0.2, 0.2]])
-def test_b18_bad_length_input_is_still_refused_up_front(lengths):
+def test_bad_length_input_is_refused_up_front(lengths):
     with pytest.raises(ValueError) as info:
         compare(one_segment(), lengths=lengths)
     assert_names(info.value, "lengths")

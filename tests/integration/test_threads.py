@@ -21,7 +21,6 @@ import numpy as np
 import pytest
 
 import tdcr
-from _fuzz_util import HAS_DCM
 
 N_THREADS = 8
 TOTAL_CALLS = 100_000  # per function, across all threads
@@ -53,10 +52,9 @@ def calls():
                                if i % 4 else ROBOT.jacobian(Q[i % len(Q)], s=arcs[i % 3], kind=kinds[i % 3],
                                                             coordinates="curvature")),
     }
-    if HAS_DCM:
-        out["dcm_step"] = lambda i: (tdcr.dcm_step(ROBOT, Q[i % len(Q)], V, damping=1e-3) if i % 2 else
-                                     tdcr.dcm_step(ROBOT, Q[i % len(Q)], V, points=[1], point_velocities=[[0, 0.01, 0]],
-                                                   damping=1e-3, method="task_priority"))
+    out["dcm_step"] = lambda i: (tdcr.dcm_step(ROBOT, Q[i % len(Q)], V, damping=1e-3) if i % 2 else
+                                 tdcr.dcm_step(ROBOT, Q[i % len(Q)], V, points=[1], point_velocities=[[0, 0.01, 0]],
+                                               damping=1e-3, method="task_priority"))
     return out
 
 
@@ -173,7 +171,6 @@ def test_batch_input_is_copied_before_the_gil_is_released():
     assert not errors, errors[:3]
 
 
-@pytest.mark.skipif(not HAS_DCM, reason="needs tdcr.plan_dcm")
 def test_plans_in_threads_equal_sequential():
     """The planner releases the GIL: plans made concurrently equal the sequential plan."""
     sc = tdcr.scenarios.fig5()

@@ -59,17 +59,17 @@ import numpy as np
 
 __all__ = [
     "DEFAULT_TENDON_ANGLES",
-    "se3_exp",
-    "segment_transform",
+    "closed_form_configuration",
+    "configuration",
+    "disk_frames",
     "forward",
     "frame_at",
-    "jacobian",
-    "tendon_lengths",
-    "tendon_length_jacobian",
-    "configuration",
-    "closed_form_configuration",
     "integrate_backbone",
-    "disk_frames",
+    "jacobian",
+    "se3_exp",
+    "segment_transform",
+    "tendon_length_jacobian",
+    "tendon_lengths",
     "to_curvature",
     "to_kappa_phi",
 ]
@@ -642,7 +642,7 @@ def tendon_lengths(
     q: ArrayLike,
     reference: str = "segment",
     coordinates: str = "kappa_phi",
-    disks: Union[None, int, Sequence[Optional[int]]] = None,
+    disks: Union[int, Sequence[Optional[int]], None] = None,
 ) -> np.ndarray:
     """Tendon lengths (m), segment 1's tendons first, each segment's in ``tendon_angles`` order.
 
@@ -679,7 +679,7 @@ def tendon_length_jacobian(
     q: ArrayLike,
     reference: str = "segment",
     coordinates: str = "kappa_phi",
-    disks: Union[None, int, Sequence[Optional[int]]] = None,
+    disks: Union[int, Sequence[Optional[int]], None] = None,
 ) -> np.ndarray:
     """∂(tendon lengths)/∂q, shape (n_tendons, 2m) (ERRATA E19). Arguments as in
     :func:`tendon_lengths`. Computed from the gradient in (κx, κy) and the chain rule
@@ -734,7 +734,7 @@ def configuration(
     reference: str = "segment",
     coordinates: str = "kappa_phi",
     tendon_angles=None,
-    disks: Union[None, int, Sequence[Optional[int]]] = None,
+    disks: Union[int, Sequence[Optional[int]], None] = None,
     tolerance: float = 1e-6,
 ) -> np.ndarray:
     """Configuration (2m,) from tendon lengths (m), the inverse of :func:`tendon_lengths`.

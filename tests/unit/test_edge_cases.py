@@ -23,7 +23,6 @@ import numpy as np
 import pytest
 
 import tdcr
-from _fuzz_util import HAS_DCM
 
 EPS = np.finfo(float).eps
 ETA = 1e-5
@@ -404,7 +403,6 @@ def test_ik_from_and_to_singular_configurations(kind):
             assert res.converged, (name, res)  # the straight start is the answer
 
 
-@pytest.mark.skipif(not HAS_DCM, reason="needs tdcr.dcm_step (the DCM planner)")
 @pytest.mark.parametrize("kind", ROBOT_KINDS)
 def test_dcm_step_at_singular_configurations(kind):
     """With damping > 0 the DCM step is finite at the straight arm, κ = ±1e-300 and t = 2π;

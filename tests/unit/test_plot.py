@@ -1,5 +1,6 @@
 """tdcr.plot renders headless (Agg) and draws what it should: the artists by part, their
 coordinates against the kinematics, and axis limits that contain the robot."""
+
 from __future__ import annotations
 
 import subprocess
@@ -73,6 +74,7 @@ def n_polys(coll):
 
 
 # ----------------------------------------------------------------------------- plot_robot
+
 
 def test_import_tdcr_does_not_import_matplotlib():
     code = "import sys, tdcr; assert 'matplotlib' not in sys.modules, 'matplotlib imported'"
@@ -154,12 +156,11 @@ def test_frames_are_forward_kinematics(robot):
 
 
 def test_line_backbone_and_parts_off(robot):
-    art = plot.plot_robot(robot, Q3, tube=False, disks=False, tendons=False, frames=False,
-                          points_per_segment=8)
+    art = plot.plot_robot(robot, Q3, tube=False, disks=False, tendons=False, frames=False, points_per_segment=8)
     assert all(isinstance(b, Line3D) for b in art.backbone)
     assert art.disks == () and art.tendons == () and art.frames == ()
     assert len(art.ax.collections) == 0 and len(art.ax.lines) == robot.n_segments
-    drawn = np.concatenate([line_xyz(b)[(1 if i else 0):] for i, b in enumerate(art.backbone)])
+    drawn = np.concatenate([line_xyz(b)[(1 if i else 0) :] for i, b in enumerate(art.backbone)])
     np.testing.assert_allclose(drawn, robot.backbone(Q3, 8), atol=1e-12)
 
 
@@ -208,8 +209,7 @@ def test_update_moves_artists(robot):
 
 
 def test_draws_pixels_in_segment_colours(robot):
-    art = plot.plot_robot(robot, Q3, disks=False, tendons=False, frames=False,
-                          colors=["#ff0000", "#0000ff", "#00c000"])
+    art = plot.plot_robot(robot, Q3, disks=False, tendons=False, frames=False, colors=["#ff0000", "#0000ff", "#00c000"])
     fig = art.figure
     fig.canvas.draw()
     img = np.asarray(fig.canvas.buffer_rgba())[..., :3].astype(int)
@@ -232,9 +232,11 @@ def test_existing_axes_and_bad_axes(robot):
 
 # ----------------------------------------------------------------------------- obstacles
 
-OBSTACLES = (tdcr.Sphere([0.3, 0.1, 0.2], 0.05),
-             tdcr.Capsule([-0.2, 0.0, 0.1], [-0.2, 0.1, 0.4], 0.03),
-             tdcr.Box([0.1, -0.3, 0.5], [0.04, 0.02, 0.06], rotation=[[0, -1, 0], [1, 0, 0], [0, 0, 1]]))
+OBSTACLES = (
+    tdcr.Sphere([0.3, 0.1, 0.2], 0.05),
+    tdcr.Capsule([-0.2, 0.0, 0.1], [-0.2, 0.1, 0.4], 0.03),
+    tdcr.Box([0.1, -0.3, 0.5], [0.04, 0.02, 0.06], rotation=[[0, -1, 0], [1, 0, 0], [0, 0, 1]]),
+)
 
 
 def test_plot_obstacles():
@@ -244,8 +246,12 @@ def test_plot_obstacles():
     assert n_polys(art.surfaces[0]) == 20 * 10
     assert set(map(id, art.ax.collections)) == set(map(id, art.surfaces))
     sphere, capsule, box = OBSTACLES
-    corners = [sphere.center - sphere.radius, sphere.center + sphere.radius,
-               capsule.a - capsule.radius, capsule.b + capsule.radius]
+    corners = [
+        sphere.center - sphere.radius,
+        sphere.center + sphere.radius,
+        capsule.a - capsule.radius,
+        capsule.b + capsule.radius,
+    ]
     R = np.asarray(box.rotation)
     for sx in (-1, 1):
         for sy in (-1, 1):
@@ -272,6 +278,7 @@ def test_robot_with_obstacles(robot):
 
 
 # ----------------------------------------------------------------------------- plans
+
 
 def test_plot_plan(fig5_plan):
     plan = fig5_plan
@@ -312,11 +319,11 @@ def test_plot_metrics(fig5_plan):
     plan = fig5_plan
     art = plot.plot_metrics(plan)
     assert len(art.axes) == 3
-    np.testing.assert_allclose(art.lines["tip_position_error"][0].get_ydata(),
-                               1e3 * plan.tip_position_error)
+    np.testing.assert_allclose(art.lines["tip_position_error"][0].get_ydata(), 1e3 * plan.tip_position_error)
     if np.any(np.isfinite(plan.tip_orientation_error)):
-        np.testing.assert_allclose(art.lines["tip_orientation_error"][0].get_ydata(),
-                                   np.degrees(plan.tip_orientation_error))
+        np.testing.assert_allclose(
+            art.lines["tip_orientation_error"][0].get_ydata(), np.degrees(plan.tip_orientation_error)
+        )
     else:  # NaN: a position task, orientation free
         assert art.lines["tip_orientation_error"] == () and art.orientation_axis is None
     np.testing.assert_allclose(art.lines["clearance"][0].get_ydata(), 1e3 * plan.clearance)
@@ -410,6 +417,7 @@ def test_animate_plan_errors(fig5_plan, tmp_path, monkeypatch):
 
 
 # ----------------------------------------------------------------------------- interactive
+
 
 def test_interactive_needs_ipywidgets(robot, monkeypatch):
     monkeypatch.setitem(sys.modules, "ipywidgets", None)  # import fails

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Tuple, Union
 
-import numpy as np
 import matplotlib.pyplot as plt
+import numpy as np
 from mpl_toolkits.mplot3d.art3d import Line3D
 
 from .geometry import _grow_bounds, _plan_q, _plan_tip, set_axes_equal
@@ -18,6 +18,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
 __all__ = ["AnimationResult", "animate_plan"]
+
 
 @dataclass(frozen=True)
 class AnimationResult:
@@ -35,7 +36,7 @@ class AnimationResult:
     @property
     def n_frames(self) -> int:
         """Number of frames written."""
-        return int(len(self.indices))
+        return len(self.indices)
 
 
 def _frame_indices(n_steps: int, max_frames: int) -> np.ndarray:
@@ -43,11 +44,22 @@ def _frame_indices(n_steps: int, max_frames: int) -> np.ndarray:
     return np.unique(np.round(np.linspace(0, n_steps - 1, n)).astype(int))
 
 
-def animate_plan(plan: Any, path: Union[str, Path], *, fps: float = 15.0, max_frames: int = 60,
-                 dpi: int = 80, figsize: Tuple[float, float] = (5.0, 5.0), tube: bool = True,
-                 disks: bool = False, tendons: bool = False, frames: bool = False,
-                 progress: bool = False, close: bool = True, **robot_kwargs: Any
-                 ) -> AnimationResult:
+def animate_plan(
+    plan: Any,
+    path: Union[str, Path],
+    *,
+    fps: float = 15.0,
+    max_frames: int = 60,
+    dpi: int = 80,
+    figsize: Tuple[float, float] = (5.0, 5.0),
+    tube: bool = True,
+    disks: bool = False,
+    tendons: bool = False,
+    frames: bool = False,
+    progress: bool = False,
+    close: bool = True,
+    **robot_kwargs: Any,
+) -> AnimationResult:
     """Write an animation of a plan: a GIF (pillow) or, for a ``.mp4`` path, an MP4 (ffmpeg).
 
     The plan's steps are subsampled evenly to at most ``max_frames`` frames (first and last
@@ -79,8 +91,7 @@ def animate_plan(plan: Any, path: Union[str, Path], *, fps: float = 15.0, max_fr
     if suffix not in (".gif", ".mp4"):
         raise ValueError(f"path: expected a .gif or .mp4 file, got {path.name!r}")
     if suffix == ".mp4" and shutil.which("ffmpeg") is None:
-        raise RuntimeError("animate_plan: writing MP4 needs ffmpeg on PATH; "
-                           "install ffmpeg or write a .gif instead")
+        raise RuntimeError("animate_plan: writing MP4 needs ffmpeg on PATH; install ffmpeg or write a .gif instead")
     if not fps > 0:
         raise ValueError(f"fps: must be positive, got {fps!r}")
 
@@ -100,8 +111,17 @@ def animate_plan(plan: Any, path: Union[str, Path], *, fps: float = 15.0, max_fr
         _grow_bounds(ax, target)
     robot_kwargs.setdefault("points_per_segment", 10)
     robot_kwargs.setdefault("n_around", 12)
-    art = plot_robot(plan.robot, q_all[idx[0]], ax, tube=tube, disks=disks, tendons=tendons,
-                     frames=frames, equal=False, **robot_kwargs)
+    art = plot_robot(
+        plan.robot,
+        q_all[idx[0]],
+        ax,
+        tube=tube,
+        disks=disks,
+        tendons=tendons,
+        frames=frames,
+        equal=False,
+        **robot_kwargs,
+    )
     for k in idx[1:]:
         _grow_bounds(ax, art.points(q_all[k]))
     _grow_bounds(ax, tip)
@@ -113,7 +133,7 @@ def animate_plan(plan: Any, path: Union[str, Path], *, fps: float = 15.0, max_fr
 
     def draw(k: int) -> None:
         art.update(q_all[k])
-        trail.set_data_3d(tip[:k + 1, 0], tip[:k + 1, 1], tip[:k + 1, 2])
+        trail.set_data_3d(tip[: k + 1, 0], tip[: k + 1, 1], tip[: k + 1, 2])
         title.set_text(f"t = {t[k]:.2f} s")
 
     bar = None
@@ -130,17 +150,19 @@ def animate_plan(plan: Any, path: Union[str, Path], *, fps: float = 15.0, max_fr
             for k in idx:  # one draw per frame (Animation.save draws twice)
                 draw(int(k))
                 fig.canvas.draw()
-                buf = np.asarray(fig.canvas.buffer_rgba())
-                images.append(Image.fromarray(buf[..., :3].copy()).quantize(
-                    colors=255, method=Image.Quantize.FASTOCTREE))
+                buf = np.asarray(fig.canvas.buffer_rgba())  # type: ignore[attr-defined]  # Agg canvas
+                images.append(
+                    Image.fromarray(buf[..., :3].copy()).quantize(colors=255, method=Image.Quantize.FASTOCTREE)
+                )
                 if bar is not None:
                     bar.update(1)
-            images[0].save(path, save_all=True, append_images=images[1:],
-                           duration=max(int(round(1000.0 / fps)), 1), loop=0)
+            images[0].save(
+                path, save_all=True, append_images=images[1:], duration=max(round(1000.0 / fps), 1), loop=0
+            )
         else:
             from matplotlib.animation import FFMpegWriter
 
-            writer = FFMpegWriter(fps=fps)
+            writer = FFMpegWriter(fps=fps)  # type: ignore[arg-type]  # ffmpeg takes fractional rates
             with writer.saving(fig, str(path), dpi):
                 for k in idx:
                     draw(int(k))
@@ -152,5 +174,4 @@ def animate_plan(plan: Any, path: Union[str, Path], *, fps: float = 15.0, max_fr
             bar.close()
         if close:
             plt.close(fig)
-    return AnimationResult(path=path, indices=idx, fps=float(fps), figure=fig, robot=art,
-                           tip_trail=trail)
+    return AnimationResult(path=path, indices=idx, fps=float(fps), figure=fig, robot=art, tip_trail=trail)

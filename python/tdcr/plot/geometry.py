@@ -29,7 +29,7 @@ from .._robot import Robot
 from ..obstacles import Box, Capsule, Sphere
 
 if TYPE_CHECKING:  # pragma: no cover
-    from matplotlib.axes import Axes
+    from mpl_toolkits.mplot3d import Axes3D
 
 __all__ = ["set_axes_equal"]
 
@@ -44,7 +44,8 @@ _DEFAULT_DISKS = 5
 # Axes helpers
 # --------------------------------------------------------------------------------------------
 
-def _new_axes3d(ax: Optional[Axes], figsize: Tuple[float, float] = (6.0, 6.0)) -> Axes:
+
+def _new_axes3d(ax: Optional[Axes3D], figsize: Tuple[float, float] = (6.0, 6.0)) -> Axes3D:
     if ax is None:
         fig = plt.figure(figsize=figsize)
         ax = fig.add_subplot(projection="3d")
@@ -53,7 +54,7 @@ def _new_axes3d(ax: Optional[Axes], figsize: Tuple[float, float] = (6.0, 6.0)) -
     return ax
 
 
-def _grow_bounds(ax: Axes, points: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+def _grow_bounds(ax: Axes3D, points: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     """Union of what tdcr drew on ``ax`` so far and ``points`` (N, 3), stored on the axes."""
     pts = np.asarray(points, dtype=float).reshape(-1, 3)
     pts = pts[np.all(np.isfinite(pts), axis=1)]
@@ -66,12 +67,13 @@ def _grow_bounds(ax: Axes, points: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
         lo, hi = old
     else:  # nothing drawn yet: a 0.2 m cube about the origin, not remembered
         return np.full(3, -0.1), np.full(3, 0.1)
-    ax._tdcr_bounds = (lo, hi)  # type: ignore[attr-defined]
+    ax._tdcr_bounds = (lo, hi)
     return lo, hi
 
 
-def set_axes_equal(ax: Axes, lo: Optional[Sequence[float]] = None,
-                   hi: Optional[Sequence[float]] = None, *, pad: float = 0.05) -> Axes:
+def set_axes_equal(
+    ax: Axes3D, lo: Optional[Sequence[float]] = None, hi: Optional[Sequence[float]] = None, *, pad: float = 0.05
+) -> Axes3D:
     """Give 3-D axes a cube of limits around ``lo``…``hi`` (m) and an equal box aspect.
 
     Without ``lo``/``hi`` the box is everything tdcr has drawn on ``ax``. ``pad`` is a
@@ -80,10 +82,11 @@ def set_axes_equal(ax: Axes, lo: Optional[Sequence[float]] = None,
     Returns ``ax``.
     """
     if lo is None or hi is None:
-        lo, hi = _grow_bounds(ax, np.empty((0, 3)))
-    lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-    center = 0.5 * (lo + hi)
-    half = 0.5 * float(np.max(hi - lo))
+        low, high = _grow_bounds(ax, np.empty((0, 3)))
+    else:
+        low, high = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+    center = 0.5 * (low + high)
+    half = 0.5 * float(np.max(high - low))
     half = max(half, 1e-3) * (1.0 + 2.0 * pad)
     ax.set_xlim(center[0] - half, center[0] + half)
     ax.set_ylim(center[1] - half, center[1] + half)
@@ -98,6 +101,7 @@ def set_axes_equal(ax: Axes, lo: Optional[Sequence[float]] = None,
 
 
 def _segment_colors(n: int, colors: Optional[Sequence[ColorLike]] = None) -> List[np.ndarray]:
+    palette: List[Any]
     if colors is None:
         if n <= 10:
             palette = [plt.get_cmap("tab10")(i) for i in range(n)]
@@ -137,6 +141,7 @@ def _unit(v: np.ndarray) -> np.ndarray:
 # Robot geometry
 # --------------------------------------------------------------------------------------------
 
+
 def _physical(robot: Robot, q: np.ndarray) -> Tuple[Robot, np.ndarray]:
     """The torsion-free twin of ``robot`` and its configuration: the physical disk frames."""
     if robot.convention == "torsion_free":
@@ -150,8 +155,7 @@ def _physical(robot: Robot, q: np.ndarray) -> Tuple[Robot, np.ndarray]:
 def _check_q(robot: Robot, q: Any) -> np.ndarray:
     arr = np.asarray(q, dtype=float)
     if arr.shape != (robot.n_config,):
-        raise ValueError(f"q: expected shape ({robot.n_config},) [κ1, φ1, …] in 1/m and rad, "
-                         f"got {arr.shape}")
+        raise ValueError(f"q: expected shape ({robot.n_config},) [κ1, φ1, …] in 1/m and rad, got {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise ValueError("q: must be finite")
     return arr
@@ -160,9 +164,16 @@ def _check_q(robot: Robot, q: Any) -> np.ndarray:
 class _RobotGeometry:
     """Sample points of a robot drawing, recomputed for each configuration."""
 
-    def __init__(self, robot: Robot, *, points_per_segment: int, n_around: int,
-                 disks_per_segment: Optional[int], frame_length: Optional[float],
-                 disk_model: str = "arc") -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        points_per_segment: int,
+        n_around: int,
+        disks_per_segment: Optional[int],
+        frame_length: Optional[float],
+        disk_model: str = "arc",
+    ) -> None:
         if disk_model not in ("arc", "chain"):
             raise ValueError(f"disk_model: expected 'arc' or 'chain', got {disk_model!r}")
         self.robot = robot
@@ -171,10 +182,8 @@ class _RobotGeometry:
         self.starts = np.concatenate([[0.0], np.cumsum(self.lengths)[:-1]])
         self.total = float(np.sum(self.lengths))
         self.radii = [s.radius for s in segs]
-        self.disk_radii = [s.radius if s.radius is not None else 1.3 * s.tendon_radius
-                           for s in segs]
-        self.n_disks = [int(s.disks) if s.disks else int(disks_per_segment or _DEFAULT_DISKS)
-                        for s in segs]
+        self.disk_radii = [s.radius if s.radius is not None else 1.3 * s.tendon_radius for s in segs]
+        self.n_disks = [int(s.disks) if s.disks else int(disks_per_segment or _DEFAULT_DISKS) for s in segs]
         self.chords = [bool(s.disks) for s in segs]
         self.chain = disk_model == "chain"
         if self.chain:
@@ -183,10 +192,10 @@ class _RobotGeometry:
                 self.n_disks = [n] * len(segs)
             self.chords = [True] * len(segs)
         pps = max(int(points_per_segment), 2)
-        self.tube_s = [s0 + ell * np.linspace(0.0, 1.0, pps + 1)
-                       for s0, ell in zip(self.starts, self.lengths)]
-        self.disk_s = [s0 + ell * np.arange(1, n + 1) / n
-                       for s0, ell, n in zip(self.starts, self.lengths, self.n_disks)]
+        self.tube_s = [s0 + ell * np.linspace(0.0, 1.0, pps + 1) for s0, ell in zip(self.starts, self.lengths)]
+        self.disk_s = [
+            s0 + ell * np.arange(1, n + 1) / n for s0, ell, n in zip(self.starts, self.lengths, self.n_disks)
+        ]
         theta = np.linspace(0.0, 2.0 * np.pi, max(int(n_around), 3) + 1)
         self.ring = np.stack([np.cos(theta), np.sin(theta)], axis=1)  # (n_around+1, 2)
         self.disk_ring = np.stack([np.cos(theta[:-1]), np.sin(theta[:-1])], axis=1)
@@ -194,14 +203,13 @@ class _RobotGeometry:
         self.tendons: List[Tuple[int, np.ndarray]] = []
         for i, s in enumerate(segs):
             for beta in s.tendon_angles:
-                self.tendons.append((i, s.tendon_radius * np.array([math.cos(beta),
-                                                                    math.sin(beta)])))
+                self.tendons.append((i, s.tendon_radius * np.array([math.cos(beta), math.sin(beta)])))
         # Arc lengths a tendon passes within segment k (chords between disks, or the arc).
-        self.route_s = [np.concatenate([[s0], ds]) if chord else ts
-                        for s0, ds, chord, ts in zip(self.starts, self.disk_s, self.chords,
-                                                     self.tube_s)]
-        self.frame_length = float(frame_length) if frame_length is not None else \
-            0.3 * float(np.min(self.lengths))
+        self.route_s = [
+            np.concatenate([[s0], ds]) if chord else ts
+            for s0, ds, chord, ts in zip(self.starts, self.disk_s, self.chords, self.tube_s)
+        ]
+        self.frame_length = float(frame_length) if frame_length is not None else 0.3 * float(np.min(self.lengths))
 
     def frames(self, robot: Robot, q: np.ndarray, s: np.ndarray) -> np.ndarray:
         s = np.clip(s, 0.0, robot.total_length)
@@ -212,26 +220,28 @@ class _RobotGeometry:
         tube_f = [self.frames(phys, qp, s) for s in self.tube_s]
         if self.chain:  # the discrete disk chain of ERRATA E7 (the MuJoCo model)
             declared = [s.disks for s in phys.segments]
-            chain = phys.disk_frames(qp) if declared == self.n_disks else \
-                phys.disk_frames(qp, self.n_disks[0])
+            chain = phys.disk_frames(qp) if declared == self.n_disks else phys.disk_frames(qp, self.n_disks[0])
             ends = np.cumsum([0] + self.n_disks)
             base = chain[:1]
-            disk_f = [chain[1 + a:1 + b] for a, b in zip(ends[:-1], ends[1:])]
-            route_f = [np.concatenate([chain[a:a + 1], f]) for a, f in zip(ends[:-1], disk_f)]
+            disk_f = [chain[1 + a : 1 + b] for a, b in zip(ends[:-1], ends[1:])]
+            route_f = [np.concatenate([chain[a : a + 1], f]) for a, f in zip(ends[:-1], disk_f)]
         else:
-            route_f = [tf if not chord else self.frames(phys, qp, s)
-                       for tf, chord, s in zip(tube_f, self.chords, self.route_s)]
+            route_f = [
+                tf if not chord else self.frames(phys, qp, s) for tf, chord, s in zip(tube_f, self.chords, self.route_s)
+            ]
             base = phys.frame_at(qp, 0.0)[None]
             disk_f = [self.frames(phys, qp, s) for s in self.disk_s]
         out: Dict[str, Any] = {"centerline": [f[:, :3, 3] for f in tube_f]}
-        tubes, normals = [], []
+        tubes: List[Optional[np.ndarray]] = []
+        normals: List[Optional[np.ndarray]] = []
         for f, r in zip(tube_f, self.radii):
             if r is None:
                 tubes.append(None)
                 normals.append(None)
                 continue
-            radial = (self.ring[None, :, 0, None] * f[:, None, :3, 0]
-                      + self.ring[None, :, 1, None] * f[:, None, :3, 1])  # (n_s, n_ar, 3)
+            radial = (
+                self.ring[None, :, 0, None] * f[:, None, :3, 0] + self.ring[None, :, 1, None] * f[:, None, :3, 1]
+            )  # (n_s, n_ar, 3)
             grid = f[:, None, :3, 3] + r * radial
             tubes.append(_grid_quads(grid))
             normals.append(_unit(_grid_quads(radial).mean(axis=1)))
@@ -239,8 +249,10 @@ class _RobotGeometry:
         disks = []
         all_disk_f = [np.concatenate([base, disk_f[0]])] + disk_f[1:]
         for f, r in zip(all_disk_f, self.disk_radii):
-            ring = (self.disk_ring[None, :, 0, None] * f[:, None, :3, 0]
-                    + self.disk_ring[None, :, 1, None] * f[:, None, :3, 1])
+            ring = (
+                self.disk_ring[None, :, 0, None] * f[:, None, :3, 0]
+                + self.disk_ring[None, :, 1, None] * f[:, None, :3, 1]
+            )
             disks.append(f[:, None, :3, 3] + r * ring)  # (n_disks, n_ring, 3)
         out["disks"] = disks
         tendons = []
@@ -253,8 +265,9 @@ class _RobotGeometry:
         out["tendons"] = tendons
         sig = self.robot.forward(q)
         o = sig[:, :3, 3]
-        axes = np.stack([np.stack([o, o + self.frame_length * sig[:, :3, a]], axis=1)
-                         for a in range(3)], axis=1)  # (m+1, 3, 2, 3)
+        axes = np.stack(
+            [np.stack([o, o + self.frame_length * sig[:, :3, a]], axis=1) for a in range(3)], axis=1
+        )  # (m+1, 3, 2, 3)
         out["frames"] = axes
         return out
 
@@ -267,10 +280,10 @@ def _geometry_points(geo: Dict[str, Any]) -> np.ndarray:
     return np.concatenate(pts)
 
 
-
 # --------------------------------------------------------------------------------------------
 # Obstacles
 # --------------------------------------------------------------------------------------------
+
 
 def _obstacle_mesh(obs: Obstacle, resolution: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Quads (N, 4, 3), outward unit normals (N, 3) and bounding points of an obstacle."""
@@ -278,8 +291,14 @@ def _obstacle_mesh(obs: Obstacle, resolution: int) -> Tuple[np.ndarray, np.ndarr
     if isinstance(obs, Sphere):
         u = np.linspace(0.0, 2.0 * np.pi, n + 1)
         v = np.linspace(-0.5 * np.pi, 0.5 * np.pi, n // 2 + 1)
-        d = np.stack([np.cos(v)[:, None] * np.cos(u)[None], np.cos(v)[:, None] * np.sin(u)[None],
-                      np.sin(v)[:, None] * np.ones_like(u)[None]], axis=-1)
+        d = np.stack(
+            [
+                np.cos(v)[:, None] * np.cos(u)[None],
+                np.cos(v)[:, None] * np.sin(u)[None],
+                np.sin(v)[:, None] * np.ones_like(u)[None],
+            ],
+            axis=-1,
+        )
         quads = _grid_quads(obs.center + obs.radius * d)
         normals = _unit(quads.mean(axis=1) - obs.center)
         bounds = np.array([obs.center - obs.radius, obs.center + obs.radius])
@@ -294,11 +313,12 @@ def _obstacle_mesh(obs: Obstacle, resolution: int) -> Tuple[np.ndarray, np.ndarr
         e2 = np.cross(e3, e1)
         u = np.linspace(0.0, 2.0 * np.pi, n + 1)
         half = n // 4 + 1
-        lat = np.concatenate([np.linspace(-0.5 * np.pi, 0.0, half),
-                              np.linspace(0.0, 0.5 * np.pi, half)])
+        lat = np.concatenate([np.linspace(-0.5 * np.pi, 0.0, half), np.linspace(0.0, 0.5 * np.pi, half)])
         centers = np.concatenate([np.repeat(a[None], half, 0), np.repeat(b[None], half, 0)])
-        d = (np.cos(lat)[:, None, None] * (np.cos(u)[None, :, None] * e1 + np.sin(u)[None, :, None] * e2)
-             + np.sin(lat)[:, None, None] * e3)
+        d = (
+            np.cos(lat)[:, None, None] * (np.cos(u)[None, :, None] * e1 + np.sin(u)[None, :, None] * e2)
+            + np.sin(lat)[:, None, None] * e3
+        )
         quads = _grid_quads(centers[:, None] + r * d)
         normals = _unit(_grid_quads(d).mean(axis=1))
         bounds = np.array([np.minimum(a, b) - r, np.maximum(a, b) + r])
@@ -307,7 +327,8 @@ def _obstacle_mesh(obs: Obstacle, resolution: int) -> Tuple[np.ndarray, np.ndarr
         R = np.asarray(obs.rotation)
         h = np.asarray(obs.half_extents)
         c = np.asarray(obs.center)
-        quads, normals = [], []
+        faces: List[np.ndarray] = []
+        outward: List[np.ndarray] = []
         for ax_i in range(3):
             j, k = [x for x in range(3) if x != ax_i]
             for sign in (-1.0, 1.0):
@@ -316,11 +337,12 @@ def _obstacle_mesh(obs: Obstacle, resolution: int) -> Tuple[np.ndarray, np.ndarr
                     p = np.zeros(3)
                     p[ax_i], p[j], p[k] = sign * h[ax_i], sj * h[j], sk * h[k]
                     local.append(p)
-                quads.append(c + np.array(local) @ R.T)
-                normals.append(sign * R[:, ax_i])
-        quads_a = np.array(quads)
-        return quads_a, np.array(normals), quads_a.reshape(-1, 3)
+                faces.append(c + np.array(local) @ R.T)
+                outward.append(sign * R[:, ax_i])
+        quads_a = np.array(faces)
+        return quads_a, np.array(outward), quads_a.reshape(-1, 3)
     raise TypeError(f"obstacle: expected tdcr.Sphere, Capsule or Box, got {type(obs).__name__}")
+
 
 def _plan_q(plan: Any) -> np.ndarray:
     """The plan's configurations (T, 2m) as [κ1, φ1, …], whatever coordinates it stores."""
@@ -335,4 +357,3 @@ def _plan_q(plan: Any) -> np.ndarray:
 def _plan_tip(plan: Any) -> np.ndarray:
     frames = np.asarray(plan.robot.forward(_plan_q(plan)))
     return frames[:, -1, :3, 3]
-

@@ -10,8 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Dict, List, Optional, Sequence, Tuple, Union
 
-import numpy as np
 import matplotlib.pyplot as plt
+import numpy as np
 from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the 3-D projection)
 from mpl_toolkits.mplot3d.art3d import Line3D, Poly3DCollection
 
@@ -36,6 +36,7 @@ from .geometry import (
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
+    from mpl_toolkits.mplot3d import Axes3D
     from matplotlib.figure import Figure, SubFigure
     from matplotlib.lines import Line2D
 
@@ -55,17 +56,18 @@ __all__ = [
 # Result types
 # --------------------------------------------------------------------------------------------
 
+
 @dataclass(frozen=True)
 class ObstacleArtists:
     """What :func:`plot_obstacles` drew: one ``Poly3DCollection`` per obstacle."""
 
-    ax: Axes
+    ax: Axes3D
     surfaces: Tuple[Poly3DCollection, ...]
     obstacles: Tuple[Obstacle, ...]
 
     @property
-    def figure(self) -> Figure:
-        """The figure of ``ax``."""
+    def figure(self) -> Union[Figure, SubFigure]:
+        """The figure (or subfigure) of ``ax``."""
         return self.ax.figure
 
     @property
@@ -85,7 +87,7 @@ class RobotArtists:
     z blue) per frame Σ0 … Σm. Parts that were switched off are empty tuples.
     """
 
-    ax: Axes
+    ax: Axes3D
     robot: Robot
     q: np.ndarray
     backbone: Tuple[Any, ...]
@@ -97,16 +99,21 @@ class RobotArtists:
     _style: Dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     @property
-    def figure(self) -> Figure:
-        """The figure of ``ax``."""
+    def figure(self) -> Union[Figure, SubFigure]:
+        """The figure (or subfigure) of ``ax``."""
         return self.ax.figure
 
     @property
     def artists(self) -> Tuple[Any, ...]:
         """Every matplotlib artist drawn (robot parts, then obstacles)."""
         obs = self.obstacles.artists if self.obstacles is not None else ()
-        return tuple(self.backbone) + tuple(self.disks) + tuple(self.tendons) + \
-            tuple(line for triad in self.frames for line in triad) + tuple(obs)
+        return (
+            tuple(self.backbone)
+            + tuple(self.disks)
+            + tuple(self.tendons)
+            + tuple(line for triad in self.frames for line in triad)
+            + tuple(obs)
+        )
 
     def points(self, q: Optional[np.ndarray] = None) -> np.ndarray:
         """Every drawn robot vertex (N, 3) in m at ``q`` (default: the drawn q)."""
@@ -146,7 +153,7 @@ class PlanArtists:
     """What :func:`plot_plan` drew: robot snapshots, tip path, target, characteristic
     points' paths and obstacles. ``indices``/``times`` (s) are the snapshot steps."""
 
-    ax: Axes
+    ax: Axes3D
     snapshots: Tuple[RobotArtists, ...]
     tip_path: Line3D
     target: Optional[Line3D]
@@ -156,8 +163,8 @@ class PlanArtists:
     times: np.ndarray
 
     @property
-    def figure(self) -> Figure:
-        """The figure of ``ax``."""
+    def figure(self) -> Union[Figure, SubFigure]:
+        """The figure (or subfigure) of ``ax``."""
         return self.ax.figure
 
     @property
@@ -189,10 +196,16 @@ class MetricsArtists:
     lines: Dict[str, Tuple[Line2D, ...]]
 
 
-
-def plot_obstacles(obstacles: Union[Obstacle, Sequence[Obstacle]], ax: Optional[Axes] = None,
-                   *, color: ColorLike = "0.6", alpha: float = 0.45, resolution: int = 24,
-                   edgecolor: ColorLike = "none", equal: bool = True) -> ObstacleArtists:
+def plot_obstacles(
+    obstacles: Union[Obstacle, Sequence[Obstacle]],
+    ax: Optional[Axes3D] = None,
+    *,
+    color: ColorLike = "0.6",
+    alpha: float = 0.45,
+    resolution: int = 24,
+    edgecolor: ColorLike = "none",
+    equal: bool = True,
+) -> ObstacleArtists:
     """Draw obstacles as shaded surfaces on 3-D axes (a new figure when ``ax`` is None).
 
     Args:
@@ -216,8 +229,7 @@ def plot_obstacles(obstacles: Union[Obstacle, Sequence[Obstacle]], ax: Optional[
     surfaces = []
     for obs, rgba in zip(obstacles, cols):
         quads, normals, bounds = _obstacle_mesh(obs, resolution)
-        coll = Poly3DCollection(quads, facecolors=_shade(normals, rgba, alpha),
-                                edgecolors=edgecolor, linewidths=0.2)
+        coll = Poly3DCollection(quads, facecolors=_shade(normals, rgba, alpha), edgecolors=edgecolor, linewidths=0.2)
         coll.set_label(type(obs).__name__.lower())
         ax.add_collection3d(coll)
         surfaces.append(coll)
@@ -231,16 +243,29 @@ def plot_obstacles(obstacles: Union[Obstacle, Sequence[Obstacle]], ax: Optional[
 # Robot
 # --------------------------------------------------------------------------------------------
 
-def plot_robot(robot: Robot, q: Any, ax: Optional[Axes] = None, *, tube: bool = True,
-               disks: bool = True, tendons: bool = True, frames: bool = True,
-               obstacles: Union[Obstacle, Sequence[Obstacle]] = (),
-               colors: Optional[Sequence[ColorLike]] = None,
-               alpha: float = 1.0, tube_alpha: Optional[float] = None,
-               points_per_segment: int = 16, n_around: int = 16,
-               disks_per_segment: Optional[int] = None, disk_model: str = "arc",
-               frame_length: Optional[float] = None,
-               linewidth: float = 3.0, equal: bool = True, label: Optional[str] = None
-               ) -> RobotArtists:
+
+def plot_robot(
+    robot: Robot,
+    q: Any,
+    ax: Optional[Axes3D] = None,
+    *,
+    tube: bool = True,
+    disks: bool = True,
+    tendons: bool = True,
+    frames: bool = True,
+    obstacles: Union[Obstacle, Sequence[Obstacle]] = (),
+    colors: Optional[Sequence[ColorLike]] = None,
+    alpha: float = 1.0,
+    tube_alpha: Optional[float] = None,
+    points_per_segment: int = 16,
+    n_around: int = 16,
+    disks_per_segment: Optional[int] = None,
+    disk_model: str = "arc",
+    frame_length: Optional[float] = None,
+    linewidth: float = 3.0,
+    equal: bool = True,
+    label: Optional[str] = None,
+) -> RobotArtists:
     """Draw a robot at configuration ``q`` on 3-D axes (a new figure when ``ax`` is None).
 
     Args:
@@ -280,9 +305,14 @@ def plot_robot(robot: Robot, q: Any, ax: Optional[Axes] = None, *, tube: bool = 
     if isinstance(obstacles, (Sphere, Capsule, Box)):
         obstacles = (obstacles,)
     obs_art = plot_obstacles(obstacles, ax, equal=False) if len(obstacles) else None
-    geo_obj = _RobotGeometry(robot, points_per_segment=points_per_segment, n_around=n_around,
-                             disks_per_segment=disks_per_segment, frame_length=frame_length,
-                             disk_model=disk_model)
+    geo_obj = _RobotGeometry(
+        robot,
+        points_per_segment=points_per_segment,
+        n_around=n_around,
+        disks_per_segment=disks_per_segment,
+        frame_length=frame_length,
+        disk_model=disk_model,
+    )
     geo = geo_obj.compute(q)
     m = robot.n_segments
     cols = _segment_colors(m, colors)
@@ -292,17 +322,21 @@ def plot_robot(robot: Robot, q: Any, ax: Optional[Axes] = None, *, tube: bool = 
     for i in range(m):
         lab = label if i == 0 else None
         if tube and geo["tube"][i] is not None:
-            coll = Poly3DCollection(geo["tube"][i],
-                                    facecolors=_shade(geo["tube_normals"][i], cols[i], tube_alpha),
-                                    edgecolors="none", linewidths=0.0)
+            coll = Poly3DCollection(
+                geo["tube"][i],
+                facecolors=_shade(geo["tube_normals"][i], cols[i], tube_alpha),
+                edgecolors="none",
+                linewidths=0.0,
+            )
             if lab:
                 coll.set_label(lab)
             ax.add_collection3d(coll)
             backbone.append(coll)
         else:
             c = geo["centerline"][i]
-            (line,) = ax.plot(c[:, 0], c[:, 1], c[:, 2], color=cols[i], lw=linewidth,
-                              alpha=alpha, solid_capstyle="round", label=lab)
+            (line,) = ax.plot(
+                c[:, 0], c[:, 1], c[:, 2], color=cols[i], lw=linewidth, alpha=alpha, solid_capstyle="round", label=lab
+            )
             backbone.append(line)
     disk_art: List[Poly3DCollection] = []
     if disks:
@@ -316,8 +350,7 @@ def plot_robot(robot: Robot, q: Any, ax: Optional[Axes] = None, *, tube: bool = 
             fcs = np.repeat(face[None], len(geo["disks"][i]), 0)
             if i == 0:
                 fcs[0] = (0.5, 0.5, 0.5, 0.9 * alpha)  # base disk
-            coll = Poly3DCollection(geo["disks"][i], facecolors=fcs, edgecolors=edge,
-                                    linewidths=0.5)
+            coll = Poly3DCollection(geo["disks"][i], facecolors=fcs, edgecolors=edge, linewidths=0.5)
             ax.add_collection3d(coll)
             disk_art.append(coll)
     tendon_art: List[Line3D] = []
@@ -333,22 +366,30 @@ def plot_robot(robot: Robot, q: Any, ax: Optional[Axes] = None, *, tube: bool = 
             triad = []
             for a in range(3):
                 seg = geo["frames"][k, a]
-                (line,) = ax.plot(seg[:, 0], seg[:, 1], seg[:, 2], color=_AXIS_COLORS[a],
-                                  lw=1.5, alpha=alpha)
+                (line,) = ax.plot(seg[:, 0], seg[:, 1], seg[:, 2], color=_AXIS_COLORS[a], lw=1.5, alpha=alpha)
                 triad.append(line)
             frame_art.append((triad[0], triad[1], triad[2]))
     _grow_bounds(ax, _geometry_points(geo))
     if equal:
         set_axes_equal(ax)
-    return RobotArtists(ax=ax, robot=robot, q=q, backbone=tuple(backbone),
-                        disks=tuple(disk_art), tendons=tuple(tendon_art),
-                        frames=tuple(frame_art), obstacles=obs_art, _geometry=geo_obj,
-                        _style={"colors": cols, "tube_alpha": tube_alpha})
+    return RobotArtists(
+        ax=ax,
+        robot=robot,
+        q=q,
+        backbone=tuple(backbone),
+        disks=tuple(disk_art),
+        tendons=tuple(tendon_art),
+        frames=tuple(frame_art),
+        obstacles=obs_art,
+        _geometry=geo_obj,
+        _style={"colors": cols, "tube_alpha": tube_alpha},
+    )
 
 
 # --------------------------------------------------------------------------------------------
 # Plans
 # --------------------------------------------------------------------------------------------
+
 
 def _plan_indices(plan: Any, times: Optional[Sequence[float]], n_snapshots: int) -> np.ndarray:
     t = np.asarray(plan.t, dtype=float)
@@ -357,16 +398,26 @@ def _plan_indices(plan: Any, times: Optional[Sequence[float]], n_snapshots: int)
     if times is None:
         n = max(1, min(int(n_snapshots), len(t)))
         return np.unique(np.round(np.linspace(0, len(t) - 1, n)).astype(int))
-    times = np.atleast_1d(np.asarray(times, dtype=float))
-    if np.any(times < t[0] - 1e-9) or np.any(times > t[-1] + 1e-9):
+    wanted = np.atleast_1d(np.asarray(times, dtype=float))
+    if np.any(wanted < t[0] - 1e-9) or np.any(wanted > t[-1] + 1e-9):
         raise ValueError(f"times: must lie in the plan's [{t[0]:g}, {t[-1]:g}] s")
-    return np.array([int(np.argmin(np.abs(t - x))) for x in times])
+    return np.array([int(np.argmin(np.abs(t - x))) for x in wanted])
 
 
-def plot_plan(plan: Any, times: Optional[Sequence[float]] = None, ax: Optional[Axes] = None,
-              *, n_snapshots: int = 5, tube: bool = True, disks: bool = False,
-              tendons: bool = False, frames: bool = False, show_points: bool = True,
-              min_alpha: float = 0.25, **robot_kwargs: Any) -> PlanArtists:
+def plot_plan(
+    plan: Any,
+    times: Optional[Sequence[float]] = None,
+    ax: Optional[Axes3D] = None,
+    *,
+    n_snapshots: int = 5,
+    tube: bool = True,
+    disks: bool = False,
+    tendons: bool = False,
+    frames: bool = False,
+    show_points: bool = True,
+    min_alpha: float = 0.25,
+    **robot_kwargs: Any,
+) -> PlanArtists:
     """Draw snapshots of a plan's arm, its tip path, the target path and the obstacles.
 
     Args:
@@ -390,33 +441,52 @@ def plot_plan(plan: Any, times: Optional[Sequence[float]] = None, ax: Optional[A
     alphas = np.linspace(min_alpha, 1.0, len(idx)) if len(idx) > 1 else np.ones(1)
     snaps = []
     for a, k in zip(alphas, idx):
-        snaps.append(plot_robot(plan.robot, q_all[k], ax, tube=tube, disks=disks,
-                                tendons=tendons, frames=frames, alpha=float(a), equal=False,
-                                **robot_kwargs))
+        snaps.append(
+            plot_robot(
+                plan.robot,
+                q_all[k],
+                ax,
+                tube=tube,
+                disks=disks,
+                tendons=tendons,
+                frames=frames,
+                alpha=float(a),
+                equal=False,
+                **robot_kwargs,
+            )
+        )
     tip = _plan_tip(plan)
     (tip_line,) = ax.plot(tip[:, 0], tip[:, 1], tip[:, 2], color="k", lw=1.6, label="tip path")
     target_line = None
     target = getattr(plan, "target", None)
     if target is not None:
         target = np.asarray(target, dtype=float)
-        (target_line,) = ax.plot(target[:, 0], target[:, 1], target[:, 2], color="tab:orange",
-                                 lw=1.6, ls="--", label="target")
+        (target_line,) = ax.plot(
+            target[:, 0], target[:, 1], target[:, 2], color="tab:orange", lw=1.6, ls="--", label="target"
+        )
         _grow_bounds(ax, target)
     point_lines = []
     if show_points and len(getattr(plan, "points", ())):
         fr = np.asarray(plan.robot.forward(q_all))
         for k in plan.points:
             p = fr[:, int(k), :3, 3]
-            (ln,) = ax.plot(p[:, 0], p[:, 1], p[:, 2], color="tab:purple", lw=1.0, ls=":",
-                            label=f"P (Σ{int(k)})")
+            (ln,) = ax.plot(p[:, 0], p[:, 1], p[:, 2], color="tab:purple", lw=1.0, ls=":", label=f"P (Σ{int(k)})")
             point_lines.append(ln)
             _grow_bounds(ax, p)
     _grow_bounds(ax, tip)
     set_axes_equal(ax)
     ax.legend(loc="upper left", fontsize="small")
     t = np.asarray(plan.t, dtype=float)
-    return PlanArtists(ax=ax, snapshots=tuple(snaps), tip_path=tip_line, target=target_line,
-                       points=tuple(point_lines), obstacles=obs_art, indices=idx, times=t[idx])
+    return PlanArtists(
+        ax=ax,
+        snapshots=tuple(snaps),
+        tip_path=tip_line,
+        target=target_line,
+        points=tuple(point_lines),
+        obstacles=obs_art,
+        indices=idx,
+        times=t[idx],
+    )
 
 
 def metrics_panels(plan: Any) -> Tuple[str, ...]:
@@ -434,8 +504,9 @@ def metrics_panels(plan: Any) -> Tuple[str, ...]:
     return tuple(panels)
 
 
-def plot_metrics(plan: Any, axes: Optional[Sequence[Axes]] = None, *,
-                 figure: Optional[Union[Figure, SubFigure]] = None) -> MetricsArtists:
+def plot_metrics(
+    plan: Any, axes: Optional[Sequence[Axes]] = None, *, figure: Optional[Union[Figure, SubFigure]] = None
+) -> MetricsArtists:
     """Plot a plan's tip error, clearance and DCM scale factors α against time.
 
     Panels (:func:`metrics_panels` says which the plan has): "tip_error", the tip position
@@ -468,8 +539,9 @@ def plot_metrics(plan: Any, axes: Optional[Sequence[Axes]] = None, *,
         raise ValueError("figure: give either axes or figure, not both")
     axes = list(axes)
     if len(axes) != len(panels):
-        raise ValueError(f"axes: expected {len(panels)} axes, one per panel {panels} "
-                         f"(see tdcr.plot.metrics_panels), got {len(axes)}")
+        raise ValueError(
+            f"axes: expected {len(panels)} axes, one per panel {panels} (see tdcr.plot.metrics_panels), got {len(axes)}"
+        )
     fig = axes[0].figure
     ax_of = dict(zip(panels, axes))
     t = np.asarray(plan.t, dtype=float)
@@ -483,8 +555,7 @@ def plot_metrics(plan: Any, axes: Optional[Sequence[Axes]] = None, *,
     twin = None
     if np.any(np.isfinite(eo)):  # NaN throughout: a position task, orientation free
         twin = ax.twinx()
-        lines["tip_orientation_error"] = tuple(twin.plot(t, eo, color="tab:orange", ls="--",
-                                                         label="orientation"))
+        lines["tip_orientation_error"] = tuple(twin.plot(t, eo, color="tab:orange", ls="--", label="orientation"))
         twin.set_ylabel("orientation error [deg]", color="tab:orange")
     else:
         lines["tip_orientation_error"] = ()
@@ -505,7 +576,8 @@ def plot_metrics(plan: Any, axes: Optional[Sequence[Axes]] = None, *,
         pts = tuple(getattr(plan, "points", ()))
         lines["alphas"] = tuple(
             ax.plot(t, al[:, k], label=f"α{k + 1}" + (f" (Σ{pts[k]})" if k < len(pts) else ""))[0]
-            for k in range(al.shape[1]))
+            for k in range(al.shape[1])
+        )
         ax.legend(fontsize="small")
         ax.set_ylabel("α [-]")
     else:
@@ -515,5 +587,4 @@ def plot_metrics(plan: Any, axes: Optional[Sequence[Axes]] = None, *,
     axes[-1].set_xlabel("t [s]")
     for a in axes:
         a.grid(True, alpha=0.3)
-    return MetricsArtists(figure=fig, axes=tuple(axes), panels=panels, orientation_axis=twin,
-                          lines=lines)
+    return MetricsArtists(figure=fig, axes=tuple(axes), panels=panels, orientation_axis=twin, lines=lines)

@@ -8,8 +8,8 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, Any, List, Optional, Tuple
 
-import numpy as np
 import matplotlib.pyplot as plt
+import numpy as np
 
 from .._robot import Robot
 from .geometry import _check_q, set_axes_equal
@@ -24,6 +24,7 @@ __all__ = ["InteractiveView", "interactive"]
 # Jupyter
 # --------------------------------------------------------------------------------------------
 
+
 def _kappa_limit(seg: Any) -> float:
     lim = min(math.pi / seg.length, 0.95 / seg.tendon_radius)
     if seg.max_curvature is not None:
@@ -35,9 +36,18 @@ class InteractiveView:
     """A live robot drawing with sliders, from :func:`interactive`. Displaying it in Jupyter
     shows ``widget``; moving a slider redraws ``artists`` at the new configuration."""
 
-    def __init__(self, robot: Robot, mode: str, widget: Any, sliders: Tuple[Any, ...],
-                 artists: RobotArtists, status: Any, image: Any, q: np.ndarray,
-                 dpi: float = 80.0) -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        mode: str,
+        widget: Any,
+        sliders: Tuple[Any, ...],
+        artists: RobotArtists,
+        status: Any,
+        image: Any,
+        q: np.ndarray,
+        dpi: float = 80.0,
+    ) -> None:
         self._robot = robot
         self._mode = mode
         self._widget = widget
@@ -55,7 +65,7 @@ class InteractiveView:
 
     @property
     def mode(self) -> str:
-        """"config" (sliders per κ, φ) or "tendons" (sliders per tendon length)."""
+        """ "config" (sliders per κ, φ) or "tendons" (sliders per tendon length)."""
         return self._mode
 
     @property
@@ -76,7 +86,7 @@ class InteractiveView:
     @property
     def figure(self) -> Figure:
         """The matplotlib figure."""
-        return self._artists.figure
+        return self._artists.ax.figure  # a Figure: interactive() made it
 
     @property
     def q(self) -> np.ndarray:
@@ -119,11 +129,12 @@ class InteractiveView:
                 self._status.value = "lengths admissible"
             except ValueError:
                 try:
-                    self._q = np.asarray(self._robot.configuration(values, tolerance=1.0),
-                                         dtype=float)
-                    self._status.value = ("lengths not admissible (an inextensible segment "
-                                          "keeps the mean tendon length, ERRATA S8): showing "
-                                          "the least-squares fit")
+                    self._q = np.asarray(self._robot.configuration(values, tolerance=1.0), dtype=float)
+                    self._status.value = (
+                        "lengths not admissible (an inextensible segment "
+                        "keeps the mean tendon length, ERRATA S8): showing "
+                        "the least-squares fit"
+                    )
                 except ValueError as exc:
                     self._status.value = f"no configuration: {exc}"
                     return
@@ -131,9 +142,16 @@ class InteractiveView:
         self._refresh()
 
 
-def interactive(robot: Robot, mode: str = "config", *, q0: Optional[Any] = None,
-                continuous_update: bool = True, figsize: Tuple[float, float] = (6.0, 6.0),
-                dpi: float = 80.0, **plot_kwargs: Any) -> InteractiveView:
+def interactive(
+    robot: Robot,
+    mode: str = "config",
+    *,
+    q0: Optional[Any] = None,
+    continuous_update: bool = True,
+    figsize: Tuple[float, float] = (6.0, 6.0),
+    dpi: float = 80.0,
+    **plot_kwargs: Any,
+) -> InteractiveView:
     """A robot drawing with sliders, redrawn live, for Jupyter notebooks.
 
     mode="config": one slider per κ_i (1/m, ±min(π/ℓ, 0.95/R, max_curvature)) and per φ_i
@@ -161,8 +179,7 @@ def interactive(robot: Robot, mode: str = "config", *, q0: Optional[Any] = None,
     try:
         import ipywidgets as widgets
     except ImportError as exc:
-        raise ImportError("tdcr.plot.interactive needs ipywidgets: "
-                          "pip install 'tdcr[interactive]'") from exc
+        raise ImportError("tdcr.plot.interactive needs ipywidgets: pip install 'tdcr[interactive]'") from exc
     if mode not in ("config", "tendons"):
         raise ValueError(f"mode: expected 'config' or 'tendons', got {mode!r}")
     q = np.zeros(robot.n_config) if q0 is None else _check_q(robot, q0)
@@ -184,26 +201,51 @@ def interactive(robot: Robot, mode: str = "config", *, q0: Optional[Any] = None,
     if mode == "config":
         for i, seg in enumerate(robot.segments):
             lim = _kappa_limit(seg)
-            sliders.append(widgets.FloatSlider(
-                value=float(np.clip(q[2 * i], -lim, lim)), min=-lim, max=lim, step=lim / 200,
-                description=f"κ{i + 1} [1/m]", continuous_update=continuous_update,
-                readout_format=".2f", style=style, layout=layout))
-            sliders.append(widgets.FloatSlider(
-                value=float(np.clip(q[2 * i + 1], -math.pi, math.pi)), min=-math.pi,
-                max=math.pi, step=math.pi / 180, description=f"φ{i + 1} [rad]",
-                continuous_update=continuous_update, readout_format=".2f", style=style,
-                layout=layout))
+            sliders.append(
+                widgets.FloatSlider(
+                    value=float(np.clip(q[2 * i], -lim, lim)),
+                    min=-lim,
+                    max=lim,
+                    step=lim / 200,
+                    description=f"κ{i + 1} [1/m]",
+                    continuous_update=continuous_update,
+                    readout_format=".2f",
+                    style=style,
+                    layout=layout,
+                )
+            )
+            sliders.append(
+                widgets.FloatSlider(
+                    value=float(np.clip(q[2 * i + 1], -math.pi, math.pi)),
+                    min=-math.pi,
+                    max=math.pi,
+                    step=math.pi / 180,
+                    description=f"φ{i + 1} [rad]",
+                    continuous_update=continuous_update,
+                    readout_format=".2f",
+                    style=style,
+                    layout=layout,
+                )
+            )
     else:
         lengths = np.asarray(robot.tendon_lengths(q), dtype=float)
         j = 0
         for i, seg in enumerate(robot.segments):
             span = seg.tendon_radius * _kappa_limit(seg) * seg.length
             for b in range(seg.n_tendons):
-                sliders.append(widgets.FloatSlider(
-                    value=float(lengths[j]), min=seg.length - span, max=seg.length + span,
-                    step=span / 400, description=f"l{i + 1}.{b + 1} [m]",
-                    continuous_update=continuous_update, readout_format=".4f", style=style,
-                    layout=layout))
+                sliders.append(
+                    widgets.FloatSlider(
+                        value=float(lengths[j]),
+                        min=seg.length - span,
+                        max=seg.length + span,
+                        step=span / 400,
+                        description=f"l{i + 1}.{b + 1} [m]",
+                        continuous_update=continuous_update,
+                        readout_format=".4f",
+                        style=style,
+                        layout=layout,
+                    )
+                )
                 j += 1
     status = widgets.Label(value="")
     image = widgets.Image(format="png")

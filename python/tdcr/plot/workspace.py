@@ -4,6 +4,7 @@ Headless-safe: without an ``ax`` a new ``matplotlib.figure.Figure`` is created d
 pyplot, no GUI backend), and nothing ever calls ``plt.show()``. Every function returns the
 artist it drew, whose ``.axes`` and ``.figure`` give the rest. Units: m.
 """
+
 from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any, Literal, Optional, Union
@@ -13,6 +14,7 @@ import numpy.typing as npt
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
+    from mpl_toolkits.mplot3d import Axes3D
     from matplotlib.collections import PathCollection
 
     from .._workspace import WorkspaceResult
@@ -23,7 +25,7 @@ ColorBy = Optional[Literal["manipulability", "condition", "x", "y", "z"]]
 _AXES = {"x": 0, "y": 1, "z": 2}
 
 
-def _values(result: "WorkspaceResult", color_by: Union[ColorBy, npt.ArrayLike]) -> Any:
+def _values(result: WorkspaceResult, color_by: Union[ColorBy, npt.ArrayLike]) -> Any:
     if color_by is None:
         return None
     if isinstance(color_by, str):
@@ -36,8 +38,7 @@ def _values(result: "WorkspaceResult", color_by: Union[ColorBy, npt.ArrayLike]) 
         if color_by in _AXES:
             return np.asarray(result.points)[:, _AXES[color_by]]
         raise ValueError(
-            "color_by: expected 'manipulability', 'condition', 'x', 'y', 'z', None or an "
-            f"(N,) array, got {color_by!r}"
+            f"color_by: expected 'manipulability', 'condition', 'x', 'y', 'z', None or an (N,) array, got {color_by!r}"
         )
     v = np.asarray(color_by, dtype=float)
     if v.shape != (len(result),):
@@ -45,7 +46,7 @@ def _values(result: "WorkspaceResult", color_by: Union[ColorBy, npt.ArrayLike]) 
     return v
 
 
-def _new_axes(projection: Optional[str]) -> "Axes":
+def _new_axes(projection: Optional[str]) -> Any:
     from matplotlib.figure import Figure
 
     fig = Figure()
@@ -53,13 +54,13 @@ def _new_axes(projection: Optional[str]) -> "Axes":
 
 
 def plot_workspace(
-    result: "WorkspaceResult",
-    ax: Optional["Axes"] = None,
+    result: WorkspaceResult,
+    ax: Optional[Axes3D] = None,
     color_by: Union[ColorBy, npt.ArrayLike] = "manipulability",
     *,
     s: float = 1.0,
     **scatter_kwargs: Any,
-) -> "PathCollection":
+) -> PathCollection:
     """3-D point cloud of the sampled tip positions (m).
 
     Args:
@@ -95,16 +96,16 @@ def plot_workspace(
 
 
 def plot_workspace_slice(
-    result: "WorkspaceResult",
+    result: WorkspaceResult,
     axis: Literal["x", "y", "z"] = "y",
     value: float = 0.0,
     thickness: Optional[float] = None,
-    ax: Optional["Axes"] = None,
+    ax: Optional[Axes] = None,
     color_by: Union[ColorBy, npt.ArrayLike] = "manipulability",
     *,
     s: float = 2.0,
     **scatter_kwargs: Any,
-) -> "PathCollection":
+) -> PathCollection:
     """2-D scatter of the samples in the slab |p[axis] − value| ≤ thickness/2 (m).
 
     The points are projected onto the other two axes (for axis="y": x horizontal, z
