@@ -4,6 +4,8 @@ site_description: Kinematics and DCM motion planning of tendon-driven continuum 
 docs_dir: docs
 site_dir: site
 strict: true
+hooks:
+  - scripts/mkdocs_hooks.py
 
 theme:
   name: material
@@ -24,8 +26,10 @@ nav:
       - Sweeps and Dask: sweeps.md
       - Errata: errata.md
       - Reliability: reliability.md
+      - Benchmarks: benchmarks.md
   - API:
       - tdcr: api/tdcr.md
+      - tdcr.ik: api/ik.md
       - tdcr.plot: api/plot.md
       - tdcr.mujoco and tdcr.mjcf: api/mujoco.md
       - tdcr.scenarios: api/scenarios.md
@@ -62,3 +66,6 @@ plugins:
             members_order: source
             filters: ["!^_"]
             merge_init_into_class: true
+            inherited_members: true
+            docstring_options:
+              warn_missing_types: false  # types are in the signatures

@@ -42,9 +42,16 @@ class SphinxRoles(griffe.Extension):
                 self._walk(member, seen)
 
     def _exists(self, path: str) -> bool:
+        """Whether ``path`` names an object, following re-exports and inherited members."""
+        first, *rest = path.split(".")
         try:
-            self._collection.get_member(path)
-        except (KeyError, ValueError, AttributeError):
+            obj: Any = self._collection[first]
+            for part in rest:
+                if obj.is_alias:
+                    obj = obj.final_target
+                members = obj.all_members if obj.is_class else obj.members
+                obj = members[part]
+        except (KeyError, ValueError, AttributeError, griffe.AliasResolutionError, griffe.CyclicAliasError):
             return False
         return True
 

@@ -108,7 +108,8 @@ def run_demo(scenario: str = "fig5", out: str | Path = "tdcr-demo", *,
         scenario: "fig4", "fig5" or "fig6" (:mod:`tdcr.scenarios`).
         out: output directory, created when missing.
         animation: write ``<scenario>.gif``.
-        fps, max_frames: frame rate (1/s) and most frames of the GIF.
+        fps: frame rate of the GIF (1/s).
+        max_frames: the most frames of the GIF.
         progress: tqdm progress bars for planning and rendering (on stderr).
         stream: where the table goes (default stdout).
 

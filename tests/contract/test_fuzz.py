@@ -11,7 +11,7 @@ subnormal, tiny and huge magnitudes.
 
 The few failures that are documented known bugs (``_fuzz_util.known_*``, listed in
 docs/reliability.md) are counted instead of failing; each also has a strict-xfail reproducer
-in tests/test_known_bugs.py.
+in tests/contract/test_regressions.py.
 
 Runs deterministically (``derandomize``) in about 30 s. ``TDCR_FUZZ_SCALE=10`` multiplies every
 example budget; ``TDCR_FUZZ_RANDOM=1`` draws fresh random examples instead. The number of

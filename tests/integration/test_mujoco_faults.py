@@ -1,6 +1,6 @@
-"""MuJoCo bridge faults, with mujoco really installed (complements tests/test_mujoco.py).
+"""MuJoCo bridge faults, with mujoco really installed (complements tests/integration/test_mujoco.py).
 
-tests/test_mujoco.py already covers: buckling tensions under Newton (``unstable``), MuJoCo's
+tests/integration/test_mujoco.py already covers: buckling tensions under Newton (``unstable``), MuJoCo's
 silent reset to qpos0 (``mjWARN_BADQACC``), length targets ±5 mm off (``infeasible``), zero
 stiffness under tension (method ``none``), and the iteration (``max_iter=1``) and step
 (``max_steps=10``) limits. Added here:

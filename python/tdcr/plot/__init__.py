@@ -16,7 +16,8 @@ returns the matplotlib objects it made, in a small frozen result. Lengths in m, 
   (needs ``pip install 'tdcr[interactive]'``).
 - :func:`plot_workspace`, :func:`plot_workspace_slice`: a sampled workspace
   (:func:`tdcr.workspace`).
-- :func:`plot_comparison`: tdcr against MuJoCo (:mod:`tdcr.mujoco`, loaded on first use).
+- ``plot_comparison``: :func:`tdcr.mujoco.plot_comparison`, tdcr against MuJoCo (loaded on first
+  use).
 
 The modules: :mod:`tdcr.plot.geometry` (sample points, axes helpers), :mod:`tdcr.plot.static`,
 :mod:`tdcr.plot.animation`, :mod:`tdcr.plot.widgets` and :mod:`tdcr.plot.workspace`.

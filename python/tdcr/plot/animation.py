@@ -71,8 +71,12 @@ def animate_plan(
         path: output file, ``.gif`` or ``.mp4``; parent directories are created.
         fps: frames per second of the file.
         max_frames: the most frames to render.
-        dpi, figsize: resolution (dots per inch) and size (inches) of the frames.
-        tube, disks, tendons, frames: parts of the arm, as in :func:`plot_robot`.
+        dpi: resolution of the frames (dots per inch).
+        figsize: size of the frames (inches).
+        tube: draw the backbone tube, as in :func:`plot_robot`.
+        disks: draw the spacer disks.
+        tendons: draw the tendons.
+        frames: draw the frame triads.
         progress: show a tqdm progress bar while rendering (needs tqdm).
         close: close the figure after writing (it stays inspectable).
         robot_kwargs: further :func:`plot_robot` arguments.
@@ -156,9 +160,7 @@ def animate_plan(
                 )
                 if bar is not None:
                     bar.update(1)
-            images[0].save(
-                path, save_all=True, append_images=images[1:], duration=max(round(1000.0 / fps), 1), loop=0
-            )
+            images[0].save(path, save_all=True, append_images=images[1:], duration=max(round(1000.0 / fps), 1), loop=0)
         else:
             from matplotlib.animation import FFMpegWriter
 

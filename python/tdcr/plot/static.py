@@ -425,7 +425,10 @@ def plot_plan(
         times: snapshot times in s (nearest steps are drawn); default ``n_snapshots`` steps
             evenly spaced from the first to the last.
         ax: 3-D axes to draw on (a new figure when None).
-        tube, disks, tendons, frames: parts of each snapshot, as in :func:`plot_robot`.
+        tube: draw each snapshot's backbone tube, as in :func:`plot_robot`.
+        disks: draw each snapshot's spacer disks.
+        tendons: draw each snapshot's tendons.
+        frames: draw each snapshot's frame triads.
         show_points: also draw the paths of the characteristic points ``plan.points``.
         min_alpha: opacity of the first snapshot; later ones fade in to 1.
         robot_kwargs: further :func:`plot_robot` arguments (``colors``, …).
