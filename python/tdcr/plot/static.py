@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any, Dict, List, Optional, Sequence, Tuple, Un
 
 import matplotlib.pyplot as plt
 import numpy as np
-from mpl_toolkits.mplot3d import Axes3D  # noqa: F401  (registers the 3-D projection)
+from mpl_toolkits.mplot3d import Axes3D  # also registers the 3-D projection
 from mpl_toolkits.mplot3d.art3d import Line3D, Poly3DCollection
 
 from .._robot import Robot
@@ -36,7 +36,6 @@ from .geometry import (
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
-    from mpl_toolkits.mplot3d import Axes3D
     from matplotlib.figure import Figure, SubFigure
     from matplotlib.lines import Line2D
 

@@ -14,8 +14,8 @@ import numpy.typing as npt
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
-    from mpl_toolkits.mplot3d import Axes3D
     from matplotlib.collections import PathCollection
+    from mpl_toolkits.mplot3d import Axes3D
 
     from .._workspace import WorkspaceResult
 
