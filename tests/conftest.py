@@ -8,7 +8,7 @@ Layout (a pyramid, fastest first):
   are never mutated, batch == loop, every array layout gives the same result, ``out=``.
 * ``integration/``: tdcr with other systems or whole programs: MuJoCo, Dask, threads and
   memory over long runs, the notebooks, the demo, the examples and the benchmark scripts.
-* ``docs/``: the README's examples.
+* ``docs/``: the README's examples, and the executed notebooks in docs/notebooks/ being current.
 
 Helpers shared by the folders (``_kin_util``, ``_fuzz_util``, ``_contract``, ``oracles``) live in
 ``tests/``, which is put on ``sys.path`` here, so ``from _kin_util import ...`` works from every

@@ -91,3 +91,12 @@ def test_modules_stay_under_700_lines(path):
         assert n > 720, f"{path.name} is {n} lines now: remove it from OVERSIZED"
         pytest.xfail(f"{path.name} ({n} lines) is being split")
     assert n <= 720, f"{path.relative_to(PACKAGE)}: {n} lines"
+
+
+def test_plot_without_matplotlib_says_how_to_install_it():
+    code = (
+        "import sys; sys.modules['matplotlib'] = None\n"
+        "try:\n    import tdcr.plot\nexcept ImportError as e:\n    print(e)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert "pip install 'tdcr[plot]'" in out.stdout

@@ -27,6 +27,11 @@ from __future__ import annotations
 
 from typing import Any
 
+try:
+    import matplotlib  # noqa: F401  (the submodules need it; say how to get it)
+except ImportError as exc:
+    raise ImportError("tdcr.plot needs matplotlib (and pillow for GIFs): pip install 'tdcr[plot]'") from exc
+
 from .animation import AnimationResult, animate_plan
 from .geometry import set_axes_equal
 from .static import (

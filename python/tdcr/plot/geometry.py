@@ -16,14 +16,10 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, Any, Dict, List, Optional, Sequence, Tuple, Union
 
+import matplotlib.pyplot as plt
 import numpy as np
-
-try:
-    import matplotlib.pyplot as plt
-    from matplotlib import colors as mcolors
-    from matplotlib.ticker import MaxNLocator
-except ImportError as exc:  # pragma: no cover - exercised only without matplotlib
-    raise ImportError("tdcr.plot needs matplotlib (and pillow for GIFs): pip install 'tdcr[plot]'") from exc
+from matplotlib import colors as mcolors
+from matplotlib.ticker import MaxNLocator
 
 from .._robot import Robot
 from ..obstacles import Box, Capsule, Sphere
