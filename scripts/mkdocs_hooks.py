@@ -14,10 +14,7 @@ import re
 from pathlib import Path
 from typing import Any
 
-DOCSTRING_WARNINGS_TOLERATED = (
-    "python/tdcr/mujoco.py",  # being split into python/tdcr/mujoco/ (issue 17)
-    "python/tdcr/_sweep.py",  # "Raises:" entry without an exception name
-)
+DOCSTRING_WARNINGS_TOLERATED: tuple[str, ...] = ()
 
 README_LINKS = {
     "docs/": "",

@@ -46,8 +46,8 @@ def sweep(
         The results in the order of ``params``, whatever order the tasks finish in.
 
     Raises:
-        The first exception raised by ``func`` (remaining tasks are cancelled where the
-        executor allows it).
+        Exception: the first exception raised by ``func`` (remaining tasks are cancelled
+            where the executor allows it).
     """
     if not isinstance(chunksize, int) or isinstance(chunksize, bool) or chunksize < 1:
         raise ValueError(f"chunksize: must be a positive integer, got {chunksize!r}")

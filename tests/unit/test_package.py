@@ -81,7 +81,7 @@ def test_the_test_oracle_is_not_shipped():
 
 
 # Modules still over the bound, each being split elsewhere; remove an entry when it lands.
-OVERSIZED = {"mujoco.py"}
+OVERSIZED: set = set()
 
 
 @pytest.mark.parametrize("path", sorted(PACKAGE.rglob("*.py")), ids=lambda p: str(p.relative_to(PACKAGE)))
