@@ -1,5 +1,7 @@
-//! The one error type of the core. The Python binding maps every variant to a Python exception
-//! (`ValueError` for all of them); each names the argument at fault.
+//! The one error type of the core. Every variant names the argument at fault. The Python
+//! binding maps each variant to a subclass of `tdcr.TdcrError` (itself a `ValueError`):
+//! `Shape` to `ShapeError`, `Infeasible` to `InfeasibleError`, `Singular` to `SingularError`
+//! and the others to `TdcrError`.
 
 use thiserror::Error;
 
@@ -78,6 +80,18 @@ pub fn check_finite(arg: &'static str, x: &[f64]) -> Result<()> {
     }
 }
 
+/// A shape as Python writes a tuple: `(3,)`, `(2, 3)`, `()`. The one format of every shape in
+/// an error message, so that messages read the same whoever produced them.
+pub fn shape_str(dims: &[usize]) -> String {
+    match dims {
+        [n] => format!("({n},)"),
+        _ => {
+            let parts: Vec<String> = dims.iter().map(|d| d.to_string()).collect();
+            format!("({})", parts.join(", "))
+        }
+    }
+}
+
 /// Checks the length of a flat input.
 pub fn check_len(arg: &'static str, x: &[f64], n: usize) -> Result<()> {
     if x.len() == n {
@@ -85,8 +99,21 @@ pub fn check_len(arg: &'static str, x: &[f64], n: usize) -> Result<()> {
     } else {
         Err(Error::Shape {
             arg,
-            expected: format!("({n},)"),
-            got: format!("({},)", x.len()),
+            expected: shape_str(&[n]),
+            got: shape_str(&[x.len()]),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::shape_str;
+
+    #[test]
+    fn shapes_read_as_python_tuples() {
+        assert_eq!(shape_str(&[]), "()");
+        assert_eq!(shape_str(&[3]), "(3,)");
+        assert_eq!(shape_str(&[2, 3]), "(2, 3)");
+        assert_eq!(shape_str(&[0, 4, 4]), "(0, 4, 4)");
     }
 }

@@ -1,16 +1,56 @@
-//! Array conversion and error mapping.
+//! Array and scalar conversion, and the one mapping of core errors to Python exceptions.
 
 use crate::batch;
+use crate::error::shape_str;
 use numpy::{
     PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods,
 };
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyBool, PyFloat, PyInt, PyType};
 use std::borrow::Cow;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-/// The binding newtype of the core error: every variant becomes a `ValueError` whose message
-/// names the argument.
+pyo3::create_exception!(
+    tdcr,
+    TdcrError,
+    PyValueError,
+    "An input tdcr refuses: the message starts with the argument at fault. A ValueError, so \
+     `except ValueError` catches it too."
+);
+pyo3::create_exception!(
+    tdcr,
+    ShapeError,
+    TdcrError,
+    "An array argument of the wrong shape; the message names it and the expected shape."
+);
+pyo3::create_exception!(
+    tdcr,
+    InfeasibleError,
+    TdcrError,
+    "Tendon lengths that no configuration of the inextensible robot produces."
+);
+pyo3::create_exception!(
+    tdcr,
+    SingularError,
+    TdcrError,
+    "A linear system that is singular at this configuration (e.g. a straight arm with \
+     damping=0): use damping > 0 or move off the singularity."
+);
+
+/// Registers the exception classes on the extension module.
+pub fn register_exceptions(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("TdcrError", py.get_type::<TdcrError>())?;
+    m.add("ShapeError", py.get_type::<ShapeError>())?;
+    m.add("InfeasibleError", py.get_type::<InfeasibleError>())?;
+    m.add("SingularError", py.get_type::<SingularError>())?;
+    Ok(())
+}
+
+/// The binding newtype of the core error. This is the one place where core errors become
+/// Python exceptions: each variant gets its class of the `TdcrError` tree.
 pub struct CoreError(pub crate::Error);
 
 impl From<crate::Error> for CoreError {
@@ -21,12 +61,33 @@ impl From<crate::Error> for CoreError {
 
 impl From<CoreError> for PyErr {
     fn from(e: CoreError) -> PyErr {
-        PyValueError::new_err(e.0.to_string())
+        use crate::Error as E;
+        let msg = e.0.to_string();
+        match e.0 {
+            E::Shape { .. } => ShapeError::new_err(msg),
+            E::Infeasible { .. } => InfeasibleError::new_err(msg),
+            E::Singular { .. } => SingularError::new_err(msg),
+            E::NonFinite { .. } | E::Domain { .. } | E::Choice { .. } => TdcrError::new_err(msg),
+        }
     }
 }
 
 pub fn core_err(e: crate::Error) -> PyErr {
     CoreError(e).into()
+}
+
+/// A `ShapeError` "{arg}: expected shape {expected}, got {got}", the core's format.
+pub fn shape_error(arg: &'static str, expected: impl Into<String>, got: &[usize]) -> PyErr {
+    core_err(crate::Error::Shape {
+        arg,
+        expected: expected.into(),
+        got: shape_str(got),
+    })
+}
+
+/// A `TdcrError` for a value the binding itself refuses.
+pub fn value_error(msg: impl Into<String>) -> PyErr {
+    TdcrError::new_err(msg.into())
 }
 
 /// Runs core code so that a Rust panic (a bug) surfaces as RuntimeError, never as a panic.
@@ -75,9 +136,16 @@ impl std::ops::Deref for Shape {
     }
 }
 
+/// Both print the Python tuple `(3,)`, the one shape format of the messages.
+impl std::fmt::Display for Shape {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&shape_str(self))
+    }
+}
+
 impl std::fmt::Debug for Shape {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        self.as_slice().fmt(f)
+        std::fmt::Display::fmt(self, f)
     }
 }
 
@@ -100,8 +168,10 @@ pub struct Input<'py> {
 }
 
 /// Converts `obj` to float64 without copying when it already is a C-contiguous float64 array.
-/// Lists, tuples, integer and float32 arrays and non-contiguous arrays are converted; complex,
-/// bool, string and object arrays that do not hold real numbers raise TypeError naming `arg`.
+/// Lists, tuples, integer and float32 arrays and non-contiguous arrays are converted. The rule
+/// is that of the Python layer's `_validate.real_array`: complex, bool, string and object
+/// arrays that do not hold real numbers raise TypeError naming `arg`; ragged nesting and
+/// numbers beyond the float range raise a `TdcrError` (a ValueError) naming it.
 pub fn input<'py>(arg: &'static str, obj: &Bound<'py, PyAny>) -> PyResult<Input<'py>> {
     if let Ok(a) = obj.cast::<PyArrayDyn<f64>>() {
         if a.is_c_contiguous() {
@@ -136,7 +206,14 @@ fn slow_input<'py>(arg: &'static str, obj: &Bound<'py, PyAny>) -> PyResult<Input
     };
     let arr = match np.call_method1("asarray", (obj,)) {
         Ok(a) => a,
-        Err(_) => return Err(type_err(obj.get_type().name()?.to_string())),
+        // numpy's "inhomogeneous shape" / "setting an array element with a sequence"
+        Err(e) if e.is_instance_of::<PyValueError>(py) => {
+            return Err(value_error(format!(
+                "{arg}: expected a regular (non-ragged) array of real numbers (SI units): {}",
+                e.value(py)
+            )))
+        }
+        Err(_) => return Err(type_err(type_name(obj))),
     };
     let untyped = arr
         .cast::<PyUntypedArray>()
@@ -153,6 +230,11 @@ fn slow_input<'py>(arg: &'static str, obj: &Bound<'py, PyAny>) -> PyResult<Input
     }
     let converted = match arr.call_method1("astype", (np.getattr("float64")?,)) {
         Ok(c) => c,
+        Err(e) if e.is_instance_of::<pyo3::exceptions::PyOverflowError>(py) => {
+            return Err(value_error(format!(
+                "{arg}: a value is beyond the float range"
+            )))
+        }
         Err(_) => {
             return Err(type_err(
                 "an object array that does not hold real numbers".into(),
@@ -170,25 +252,112 @@ fn slow_input<'py>(arg: &'static str, obj: &Bound<'py, PyAny>) -> PyResult<Input
     })
 }
 
-/// An integer argument (count or index) ≥ `min`; bools and negative values are refused with
-/// an exception naming `arg` (never an OverflowError).
+/// `type(obj).__name__` and a short repr, for messages: `str 'a'`.
+fn type_name(obj: &Bound<'_, PyAny>) -> String {
+    let name = obj
+        .get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_default();
+    let repr = obj.repr().map(|r| r.to_string()).unwrap_or_default();
+    if repr.chars().count() <= 60 {
+        format!("{name} {repr}")
+    } else {
+        let short: String = repr.chars().take(57).collect();
+        format!("{name} {short}...")
+    }
+}
+
+/// A real-number argument (SI units) as f64, by the rule of the Python layer's
+/// `_validate.real_scalar`: Python ints and floats, numpy integer and floating scalars, 0-d
+/// arrays of those and any `numbers.Real`. Bools (Python and numpy), complex numbers,
+/// strings, None and arrays of one or more dimensions are a TypeError naming `arg`; an int
+/// beyond the float range is a `TdcrError`. Values (finite, positive …) are the core's to
+/// check.
+#[inline]
+pub fn real(arg: &'static str, obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    // the per-call path: a float (numpy.float64 is a subclass)
+    match obj.cast::<PyFloat>() {
+        Ok(f) => Ok(f.value()),
+        Err(_) => real_slow(arg, obj),
+    }
+}
+
+fn real_slow(arg: &'static str, obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    let py = obj.py();
+    let refuse =
+        |what: String| PyTypeError::new_err(format!("{arg}: expected a real number, got {what}"));
+    let beyond = || {
+        value_error(format!(
+            "{arg}: {} is beyond the float range",
+            type_name(obj)
+        ))
+    };
+    // bool is a subclass of int: refused before ints are taken
+    if obj.is_instance_of::<PyBool>() {
+        return Err(refuse(type_name(obj)));
+    }
+    if obj.is_instance_of::<PyInt>() {
+        return obj.extract::<f64>().map_err(|_| beyond());
+    }
+    if let Ok(a) = obj.cast::<PyUntypedArray>() {
+        if a.ndim() != 0 {
+            return Err(refuse(format!(
+                "an array of shape {}",
+                shape_str(a.shape())
+            )));
+        }
+        return match a.dtype().kind() {
+            b'f' | b'i' | b'u' => real(arg, &a.call_method0("item")?),
+            _ => Err(refuse(format!("a 0-d array of dtype {}", a.dtype().str()?))),
+        };
+    }
+    // numpy integer and floating scalars are registered as numbers.Real; numpy.bool is not
+    static REAL: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+    if obj.is_instance(REAL.import(py, "numbers", "Real")?)? {
+        let v = obj.call_method0("__float__").map_err(|_| beyond())?;
+        return v.extract::<f64>().map_err(|_| beyond());
+    }
+    Err(refuse(type_name(obj)))
+}
+
+/// An optional real argument (None or absent: `None`), see [`real`].
+#[inline]
+pub fn opt_real(arg: &'static str, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<f64>> {
+    match obj {
+        Some(o) if !o.is_none() => real(arg, o).map(Some),
+        _ => Ok(None),
+    }
+}
+
+/// An integer argument (count or index) ≥ `min`. Bools (Python and numpy) and floats, even
+/// integral ones, are a TypeError naming `arg`; values below `min` a `TdcrError` (never an
+/// OverflowError).
 pub fn int_arg(arg: &'static str, obj: &Bound<'_, PyAny>, min: i64) -> PyResult<usize> {
-    if obj.is_instance_of::<pyo3::types::PyBool>() {
+    // numpy.bool has no __index__, so only Python's bool (an int subclass) needs this check
+    if obj.is_instance_of::<PyBool>() {
         return Err(PyTypeError::new_err(format!(
-            "{arg}: expected an integer, got bool"
+            "{arg}: expected an integer, got {}",
+            type_name(obj)
         )));
     }
-    let v: i64 = obj.extract().map_err(|_| {
-        PyTypeError::new_err(format!(
-            "{arg}: expected an integer, got {}",
-            obj.get_type()
-                .name()
-                .map(|n| n.to_string())
-                .unwrap_or_default()
-        ))
-    })?;
+    let v: i64 = match obj.extract() {
+        Ok(v) => v,
+        Err(e) if e.is_instance_of::<pyo3::exceptions::PyOverflowError>(obj.py()) => {
+            return Err(value_error(format!(
+                "{arg}: {} is out of range (a 64-bit integer >= {min})",
+                type_name(obj)
+            )))
+        }
+        Err(_) => {
+            return Err(PyTypeError::new_err(format!(
+                "{arg}: expected an integer, got {}",
+                type_name(obj)
+            )))
+        }
+    };
     if v < min {
-        return Err(PyValueError::new_err(format!(
+        return Err(value_error(format!(
             "{arg}: must be an integer >= {min}, got {v}"
         )));
     }
@@ -214,7 +383,12 @@ pub fn checked_size(shape: &[usize]) -> PyResult<usize> {
         .iter()
         .try_fold(1usize, |acc, &d| acc.checked_mul(d))
         .filter(|&n| n < (1usize << 56))
-        .ok_or_else(|| PyValueError::new_err(format!("the result of shape {shape:?} is too large")))
+        .ok_or_else(|| {
+            value_error(format!(
+                "the result of shape {} is too large",
+                shape_str(shape)
+            ))
+        })
 }
 
 /// An uninitialised float64 array (callers write every element). Large ones are allocated by
@@ -229,20 +403,6 @@ pub fn new_array<'py>(py: Python<'py>, shape: &[usize]) -> PyResult<Bound<'py, P
     let a = np.call_method1("empty", (shape.to_vec(),))?;
     a.cast_into::<PyArrayDyn<f64>>()
         .map_err(|_| PyRuntimeError::new_err("numpy.empty did not return a float64 array"))
-}
-
-fn shape_str(shape: &[usize]) -> String {
-    match shape.len() {
-        1 => format!("({},)", shape[0]),
-        _ => format!(
-            "({})",
-            shape
-                .iter()
-                .map(|d| d.to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-    }
 }
 
 thread_local! {
@@ -297,14 +457,10 @@ fn out_array<'py>(
         ))
     })?;
     if a.shape() != shape {
-        return Err(PyValueError::new_err(format!(
-            "out: expected shape {}, got {}",
-            shape_str(shape),
-            shape_str(a.shape())
-        )));
+        return Err(shape_error("out", shape_str(shape), a.shape()));
     }
     if !a.is_c_contiguous() {
-        return Err(PyValueError::new_err("out: expected a C-contiguous array"));
+        return Err(value_error("out: expected a C-contiguous array"));
     }
     Ok(a.clone())
 }
@@ -331,17 +487,18 @@ where
         [n] if *n == item_len => None,
         [n, k] if *k == item_len => Some(*n),
         s => {
-            return Err(PyValueError::new_err(format!(
-                "{arg}: expected shape ({item_len},) or (N, {item_len}) ({what}), got {}",
-                shape_str(s)
-            )))
+            return Err(shape_error(
+                arg,
+                format!("({item_len},) or (N, {item_len}) ({what})"),
+                s,
+            ))
         }
     };
     // (N, *item_shape) or item_shape, on the stack
     let mut dims = [0usize; 8];
     let nd = usize::from(batch.is_some()) + item_shape.len();
     if nd > dims.len() {
-        return Err(PyValueError::new_err(format!(
+        return Err(value_error(format!(
             "the result would have {nd} dimensions"
         )));
     }
@@ -356,14 +513,14 @@ where
         Some(o) => {
             let a = out_array(o, shape)?;
             // rust-numpy's borrow check: refuses a read-only array
-            let g = a.try_readwrite().map_err(|_| {
-                PyValueError::new_err("out: expected a writeable array (not read-only)")
-            })?;
+            let g = a
+                .try_readwrite()
+                .map_err(|_| value_error("out: expected a writeable array (not read-only)"))?;
             (a, Some(g))
         }
         None => (new_array(py, shape)?, None),
     };
-    let not_contiguous = |_| PyValueError::new_err("out: expected a C-contiguous array");
+    let not_contiguous = |_| value_error("out: expected a C-contiguous array");
     let slice: &mut [f64] = match guard.as_mut() {
         Some(g) => g.as_slice_mut().map_err(not_contiguous)?,
         // SAFETY: `out` is new and not shared with Python yet.

@@ -1,9 +1,12 @@
-//! The pyo3 + rust-numpy binding layer. It only converts arrays, releases the GIL for batches
-//! and maps [`crate::Error`] to Python exceptions; all kinematics live in the core.
+//! The pyo3 + rust-numpy binding layer. It only converts arguments (`convert` for arrays and
+//! numbers, `options` for option strings), releases the GIL for batches and maps
+//! [`crate::Error`] to the `tdcr.TdcrError` tree (`convert`); all kinematics live in the core.
 
+mod bench;
 mod convert;
 mod dcm;
 mod ik;
+mod options;
 mod robot;
 
 use pyo3::prelude::*;
@@ -15,11 +18,12 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<robot::PyRobot>()?;
     m.add_function(wrap_pyfunction!(robot::to_curvature, m)?)?;
     m.add_function(wrap_pyfunction!(robot::to_kappa_phi, m)?)?;
-    m.add_function(wrap_pyfunction!(robot::_native_loop, m)?)?;
+    m.add_function(wrap_pyfunction!(bench::_native_loop, m)?)?;
     ik::register(m)?;
     m.add_function(wrap_pyfunction!(dcm::dcm_step, m)?)?;
     m.add_function(wrap_pyfunction!(dcm::_plan_dcm, m)?)?;
     m.add_function(wrap_pyfunction!(dcm::_scenario, m)?)?;
     m.add("DEFAULT_TOLERANCE", crate::DEFAULT_TOLERANCE)?;
+    convert::register_exceptions(m)?;
     Ok(())
 }

@@ -1,9 +1,13 @@
 //! `Segment` and `Robot` classes.
 
-use super::convert::{core_err, guarded, input, int_arg, map_items, map_items_into, opt_int_arg};
+use super::convert::{
+    core_err, guarded, input, int_arg, map_items_into, opt_int_arg, opt_real, real, shape_error,
+    value_error,
+};
+use super::options::{Tolerance, Wrap};
 use crate::{Convention, Coordinates, JacobianKind, Point, Reference, Robot, Segment};
 use numpy::{PyArrayDyn, PyArrayMethods};
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyTuple, PyType};
 
@@ -32,28 +36,30 @@ impl PySegment {
     #[new]
     #[pyo3(signature = (length, tendon_radius, tendon_angles=None, disks=None, radius=None, max_curvature=None, stroke=None))]
     fn new(
-        length: f64,
-        tendon_radius: f64,
+        length: &Bound<'_, PyAny>,
+        tendon_radius: &Bound<'_, PyAny>,
         tendon_angles: Option<&Bound<'_, PyAny>>,
         disks: Option<&Bound<'_, PyAny>>,
-        radius: Option<f64>,
-        max_curvature: Option<f64>,
-        stroke: Option<(f64, f64)>,
+        radius: Option<&Bound<'_, PyAny>>,
+        max_curvature: Option<&Bound<'_, PyAny>>,
+        stroke: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let length = real("length", length)?;
+        let tendon_radius = real("tendon_radius", tendon_radius)?;
         let disks = opt_int_arg("disks", disks, 1)?;
-        let angles = match tendon_angles {
+        let angles = match tendon_angles.filter(|a| !a.is_none()) {
             None => None,
             Some(a) => {
                 let x = input("tendon_angles", a)?;
                 if x.shape.len() != 1 {
-                    return Err(PyValueError::new_err(format!(
-                        "tendon_angles: expected shape (n,) with n >= 3, got {} dimensions",
-                        x.shape.len()
-                    )));
+                    return Err(shape_error("tendon_angles", "(n,) with n >= 3", &x.shape));
                 }
                 Some(x.data.into_owned())
             }
         };
+        let radius = opt_real("radius", radius)?;
+        let max_curvature = opt_real("max_curvature", max_curvature)?;
+        let stroke = stroke_arg(stroke)?;
         let mut inner = Segment::new(length, tendon_radius, angles, disks, radius, max_curvature)
             .map_err(core_err)?;
         if let Some((lo, hi)) = stroke {
@@ -136,6 +142,39 @@ impl PySegment {
     }
 }
 
+/// `stroke`: None or a pair (lo, hi) of real numbers (a tuple, list or array).
+fn stroke_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<(f64, f64)>> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok(None);
+    };
+    let not_pair = || {
+        PyTypeError::new_err(format!(
+            "stroke: expected a pair (lo, hi) of real numbers in m, got {}",
+            obj.get_type()
+                .name()
+                .map(|n| n.to_string())
+                .unwrap_or_default()
+        ))
+    };
+    if obj.is_instance_of::<pyo3::types::PyString>() {
+        return Err(not_pair());
+    }
+    let items = obj
+        .try_iter()
+        .map_err(|_| not_pair())?
+        .take(3)
+        .map(|v| real("stroke", &v?))
+        .collect::<PyResult<Vec<f64>>>()?;
+    match items[..] {
+        [lo, hi] => Ok(Some((lo, hi))),
+        _ => Err(shape_error(
+            "stroke",
+            "(2,): a pair (lo, hi)",
+            &[items.len()],
+        )),
+    }
+}
+
 fn opt<T: std::fmt::Display>(x: Option<T>) -> String {
     x.map_or_else(|| "None".to_string(), |v| v.to_string())
 }
@@ -157,27 +196,72 @@ pub struct PyRobot {
     pub inner: Robot,
 }
 
-fn coords(s: &str) -> PyResult<Coordinates> {
-    Coordinates::parse(s).map_err(core_err)
+/// The frame `point` or the arc length `s` (m) a Jacobian is taken at; default the tip.
+fn point_of(
+    robot: &Robot,
+    point: Option<&Bound<'_, PyAny>>,
+    s: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Point> {
+    let p = match (opt_int_arg("point", point, 0)?, opt_real("s", s)?) {
+        (Some(_), Some(_)) => {
+            return Err(value_error(
+                "point, s: give a frame index or an arc length, not both",
+            ))
+        }
+        (Some(k), None) => Point::Frame(k),
+        (None, Some(s)) => Point::ArcLength(s),
+        (None, None) => Point::Frame(robot.n_segments()),
+    };
+    robot.locate(p).map_err(core_err)?;
+    Ok(p)
 }
 
-fn point_of(point: Option<usize>, s: Option<f64>, m: usize) -> PyResult<Point> {
-    match (point, s) {
-        (Some(_), Some(_)) => Err(PyValueError::new_err(
-            "point, s: give a frame index or an arc length, not both",
-        )),
-        (Some(k), None) => Ok(Point::Frame(k)),
-        (None, Some(s)) => Ok(Point::ArcLength(s)),
-        (None, None) => Ok(Point::Frame(m)),
+/// The per-call plumbing shared by the methods: q or tendon lengths in, one array out.
+impl PyRobot {
+    /// Applies `f` to q (2m,) or to each row of an (N, 2m) batch, into `out` or a new array
+    /// of shape `item_shape` (or (N, *item_shape)); see `convert::map_items_into`.
+    fn map_q<'py>(
+        &self,
+        q: &Bound<'py, PyAny>,
+        item_shape: &[usize],
+        out: Option<&Bound<'py, PyAny>>,
+        f: impl Fn(&[f64], &mut [f64]) -> crate::Result<()> + Sync,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = self.inner.n_config();
+        let what = "2m configuration values";
+        map_items_into(q.py(), "q", what, q, n, item_shape, out, f)
+    }
+
+    /// [`Self::map_q`] for tendon `lengths` (n_tendons,) or (N, n_tendons).
+    fn map_lengths<'py>(
+        &self,
+        lengths: &Bound<'py, PyAny>,
+        item_shape: &[usize],
+        f: impl Fn(&[f64], &mut [f64]) -> crate::Result<()> + Sync,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = self.inner.n_tendons();
+        let what = "one length per tendon";
+        map_items_into(
+            lengths.py(),
+            "lengths",
+            what,
+            lengths,
+            n,
+            item_shape,
+            None,
+            f,
+        )
     }
 }
 
 #[pymethods]
 impl PyRobot {
     #[new]
-    #[pyo3(signature = (segments, convention="torsion_free"))]
-    fn new(segments: &Bound<'_, PyAny>, convention: &str) -> PyResult<Self> {
-        let conv = Convention::parse(convention).map_err(core_err)?;
+    #[pyo3(
+        signature = (segments, convention=Wrap(Convention::TorsionFree)),
+        text_signature = "(segments, convention=\"torsion_free\")"
+    )]
+    fn new(segments: &Bound<'_, PyAny>, convention: Wrap<Convention>) -> PyResult<Self> {
         let mut segs = Vec::new();
         for (i, item) in segments
             .try_iter()
@@ -196,26 +280,29 @@ impl PyRobot {
             })?;
             segs.push(seg.get().inner.clone());
         }
-        Robot::new(segs, conv)
+        Robot::new(segs, convention.0)
             .map(|inner| Self { inner })
             .map_err(core_err)
     }
 
     /// A robot of `n_segments` identical segments (keyword arguments as for Segment).
     #[classmethod]
-    #[pyo3(signature = (n_segments, length, tendon_radius, *, convention="torsion_free", tendon_angles=None, disks=None, radius=None, max_curvature=None, stroke=None))]
+    #[pyo3(
+        signature = (n_segments, length, tendon_radius, *, convention=Wrap(Convention::TorsionFree), tendon_angles=None, disks=None, radius=None, max_curvature=None, stroke=None),
+        text_signature = "($cls, n_segments, length, tendon_radius, *, convention=\"torsion_free\", tendon_angles=None, disks=None, radius=None, max_curvature=None, stroke=None)"
+    )]
     #[allow(clippy::too_many_arguments)]
     fn uniform<'py>(
         cls: &Bound<'py, PyType>,
         n_segments: &Bound<'py, PyAny>,
-        length: f64,
-        tendon_radius: f64,
-        convention: &str,
+        length: &Bound<'py, PyAny>,
+        tendon_radius: &Bound<'py, PyAny>,
+        convention: Wrap<Convention>,
         tendon_angles: Option<&Bound<'py, PyAny>>,
         disks: Option<&Bound<'py, PyAny>>,
-        radius: Option<f64>,
-        max_curvature: Option<f64>,
-        stroke: Option<(f64, f64)>,
+        radius: Option<&Bound<'py, PyAny>>,
+        max_curvature: Option<&Bound<'py, PyAny>>,
+        stroke: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let n_segments = int_arg("n_segments", n_segments, 1)?;
         let seg = PySegment::new(
@@ -231,7 +318,7 @@ impl PyRobot {
         let segs = (0..n_segments)
             .map(|_| Py::new(py, seg.clone()))
             .collect::<PyResult<Vec<_>>>()?;
-        cls.call1((segs, convention))
+        cls.call1((segs, convention.0.name()))
     }
 
     /// The segments, base first.
@@ -295,121 +382,89 @@ impl PyRobot {
     ///
     /// out: optional writeable C-contiguous float64 array of the result's shape, written and
     /// returned (no allocation, for batches in a loop; unspecified contents after an error).
-    #[pyo3(signature = (q, *, coordinates="kappa_phi", out=None))]
+    #[pyo3(
+        signature = (q, *, coordinates=Wrap(Coordinates::KappaPhi), out=None),
+        text_signature = "($self, q, *, coordinates=\"kappa_phi\", out=None)"
+    )]
     fn forward<'py>(
         &self,
-        py: Python<'py>,
         q: &Bound<'py, PyAny>,
-        coordinates: &str,
+        coordinates: Wrap<Coordinates>,
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let c = coords(coordinates)?;
-        let m = self.inner.n_segments();
-        map_items_into(
-            py,
-            "q",
-            "2m configuration values",
-            q,
-            2 * m,
-            &[m + 1, 4, 4],
-            out,
-            |x, out| self.inner.forward_into(x, c, out),
-        )
+        let (r, c) = (&self.inner, coordinates.0);
+        self.map_q(q, &[r.n_segments() + 1, 4, 4], out, |x, o| {
+            r.forward_into(x, c, o)
+        })
     }
 
     /// Backbone points (m·points_per_segment + 1, 3) in m: the base, then evenly spaced
     /// points of each segment ending at its tip.
-    #[pyo3(signature = (q, points_per_segment=None, *, coordinates="kappa_phi"))]
+    #[pyo3(
+        signature = (q, points_per_segment=None, *, coordinates=Wrap(Coordinates::KappaPhi)),
+        text_signature = "($self, q, points_per_segment=None, *, coordinates=\"kappa_phi\")"
+    )]
     fn backbone<'py>(
         &self,
-        py: Python<'py>,
         q: &Bound<'py, PyAny>,
         points_per_segment: Option<&Bound<'py, PyAny>>,
-        coordinates: &str,
+        coordinates: Wrap<Coordinates>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let c = coords(coordinates)?;
-        let points_per_segment =
-            opt_int_arg("points_per_segment", points_per_segment, 1)?.unwrap_or(20);
-        let m = self.inner.n_segments();
-        let k = m
-            .checked_mul(points_per_segment)
+        let (r, c) = (&self.inner, coordinates.0);
+        let pps = opt_int_arg("points_per_segment", points_per_segment, 1)?.unwrap_or(20);
+        let k = r
+            .n_segments()
+            .checked_mul(pps)
             .and_then(|v| v.checked_add(1))
-            .ok_or_else(|| PyValueError::new_err("points_per_segment: too large"))?;
-        map_items(
-            py,
-            "q",
-            "2m configuration values",
-            q,
-            2 * m,
-            &[k, 3],
-            |x, out| self.inner.backbone_into(x, c, points_per_segment, out),
-        )
+            .ok_or_else(|| value_error("points_per_segment: too large"))?;
+        self.map_q(q, &[k, 3], None, |x, o| r.backbone_into(x, c, pps, o))
     }
 
     /// The (4, 4) frame at arc length `s` (m) from the base, 0 ≤ s ≤ total_length.
-    #[pyo3(signature = (q, s, *, coordinates="kappa_phi"))]
+    #[pyo3(
+        signature = (q, s, *, coordinates=Wrap(Coordinates::KappaPhi)),
+        text_signature = "($self, q, s, *, coordinates=\"kappa_phi\")"
+    )]
     fn frame_at<'py>(
         &self,
-        py: Python<'py>,
         q: &Bound<'py, PyAny>,
-        s: f64,
-        coordinates: &str,
+        s: &Bound<'py, PyAny>,
+        coordinates: Wrap<Coordinates>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let c = coords(coordinates)?;
-        let m = self.inner.n_segments();
-        map_items(
-            py,
-            "q",
-            "2m configuration values",
-            q,
-            2 * m,
-            &[4, 4],
-            |x, out| {
-                self.inner
-                    .frame_at(x, c, Point::ArcLength(s))
-                    .map(|t| t.write_matrix(out))
-            },
-        )
+        let (r, c) = (&self.inner, coordinates.0);
+        let p = Point::ArcLength(real("s", s)?);
+        self.map_q(q, &[4, 4], None, |x, o| {
+            r.frame_at(x, c, p).map(|t| t.write_matrix(o))
+        })
     }
 
     /// Frames of the discrete disk chain (1 + Σ n_i, 4, 4): the base disk, then every disk.
     /// Between two disks: a straight half-link ds/2, a bend δ = κ·ds, a half-link ds/2
     /// (ERRATA E7; the MuJoCo model). Uses each segment's `disks` unless
     /// `disks_per_segment` is given. Torsion-free robots only.
-    #[pyo3(signature = (q, disks_per_segment=None, *, coordinates="kappa_phi"))]
+    #[pyo3(
+        signature = (q, disks_per_segment=None, *, coordinates=Wrap(Coordinates::KappaPhi)),
+        text_signature = "($self, q, disks_per_segment=None, *, coordinates=\"kappa_phi\")"
+    )]
     fn disk_frames<'py>(
         &self,
-        py: Python<'py>,
         q: &Bound<'py, PyAny>,
         disks_per_segment: Option<&Bound<'py, PyAny>>,
-        coordinates: &str,
+        coordinates: Wrap<Coordinates>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let c = coords(coordinates)?;
-        let disks_per_segment = opt_int_arg("disks_per_segment", disks_per_segment, 1)?;
-        let counts = self
-            .inner
-            .disk_counts(disks_per_segment)
-            .map_err(core_err)?;
+        let (r, c) = (&self.inner, coordinates.0);
+        let dps = opt_int_arg("disks_per_segment", disks_per_segment, 1)?;
+        let counts = r.disk_counts(dps).map_err(core_err)?;
         let total = counts
             .iter()
             .try_fold(1usize, |a, &c| a.checked_add(c))
-            .ok_or_else(|| PyValueError::new_err("disks_per_segment: too many disks"))?;
-        let m = self.inner.n_segments();
-        map_items(
-            py,
-            "q",
-            "2m configuration values",
-            q,
-            2 * m,
-            &[total, 4, 4],
-            |x, out| {
-                let frames = self.inner.disk_frames(x, c, disks_per_segment)?;
-                for (i, f) in frames.iter().enumerate() {
-                    f.write_matrix(&mut out[16 * i..16 * i + 16]);
-                }
-                Ok(())
-            },
-        )
+            .ok_or_else(|| value_error("disks_per_segment: too many disks"))?;
+        self.map_q(q, &[total, 4, 4], None, |x, o| {
+            for (f, o) in r.disk_frames(x, c, dps)?.iter().zip(o.chunks_exact_mut(16)) {
+                f.write_matrix(o);
+            }
+            Ok(())
+        })
     }
 
     /// The (6, 2m) Jacobian of frame `point` (default: the tip) or of the frame at arc
@@ -421,177 +476,134 @@ impl PyRobot {
     ///
     /// out: optional writeable C-contiguous float64 array of the result's shape, written and
     /// returned (as for `forward`).
-    #[pyo3(signature = (q, point=None, *, s=None, kind="hybrid", coordinates="kappa_phi", out=None))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(
+        signature = (q, point=None, *, s=None, kind=Wrap(JacobianKind::Hybrid), coordinates=Wrap(Coordinates::KappaPhi), out=None),
+        text_signature = "($self, q, point=None, *, s=None, kind=\"hybrid\", coordinates=\"kappa_phi\", out=None)"
+    )]
     fn jacobian<'py>(
         &self,
-        py: Python<'py>,
         q: &Bound<'py, PyAny>,
         point: Option<&Bound<'py, PyAny>>,
-        s: Option<f64>,
-        kind: &str,
-        coordinates: &str,
+        s: Option<&Bound<'py, PyAny>>,
+        kind: Wrap<JacobianKind>,
+        coordinates: Wrap<Coordinates>,
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let c = coords(coordinates)?;
-        let kind = JacobianKind::parse(kind).map_err(core_err)?;
-        let m = self.inner.n_segments();
-        let p = point_of(opt_int_arg("point", point, 0)?, s, m)?;
-        self.inner.locate(p).map_err(core_err)?;
-        map_items_into(
-            py,
-            "q",
-            "2m configuration values",
-            q,
-            2 * m,
-            &[6, 2 * m],
-            out,
-            |x, out| self.inner.jacobian_into(x, c, p, kind, out),
-        )
+        let (r, c, k) = (&self.inner, coordinates.0, kind.0);
+        let p = point_of(r, point, s)?;
+        self.map_q(q, &[6, r.n_config()], out, |x, o| {
+            r.jacobian_into(x, c, p, k, o)
+        })
     }
 
     /// Tendon lengths (n_tendons,) in m, eq (19) (arcs) or the disk chord law (E7).
     ///
-    /// reference: "segment": each tendon's length inside its own segment (the paper's
-    /// q_{i−1}); "base": from the base disk to its termination disk through every proximal
-    /// segment, as a motor or a MuJoCo tendon sees it.
-    #[pyo3(signature = (q, reference="segment", *, coordinates="kappa_phi"))]
+    /// reference: "base" (default): from the base disk to its termination disk through every
+    /// proximal segment, as a motor or a MuJoCo tendon sees it; "segment": each tendon's
+    /// length inside its own segment (the paper's q_{i−1}).
+    #[pyo3(
+        signature = (q, reference=Wrap(Reference::Base), *, coordinates=Wrap(Coordinates::KappaPhi)),
+        text_signature = "($self, q, reference=\"base\", *, coordinates=\"kappa_phi\")"
+    )]
     fn tendon_lengths<'py>(
         &self,
-        py: Python<'py>,
         q: &Bound<'py, PyAny>,
-        reference: &str,
-        coordinates: &str,
+        reference: Wrap<Reference>,
+        coordinates: Wrap<Coordinates>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let c = coords(coordinates)?;
-        let r = Reference::parse(reference).map_err(core_err)?;
-        let m = self.inner.n_segments();
-        let n = self.inner.n_tendons();
-        map_items(
-            py,
-            "q",
-            "2m configuration values",
-            q,
-            2 * m,
-            &[n],
-            |x, out| self.inner.tendon_lengths_into(x, c, r, out),
-        )
+        let (r, c, rf) = (&self.inner, coordinates.0, reference.0);
+        self.map_q(q, &[r.n_tendons()], None, |x, o| {
+            r.tendon_lengths_into(x, c, rf, o)
+        })
     }
 
-    /// ∂(tendon lengths)/∂q, (n_tendons, 2m) in m per unit of q (ERRATA E19).
-    #[pyo3(signature = (q, reference="segment", *, coordinates="kappa_phi"))]
+    /// ∂(tendon lengths)/∂q, (n_tendons, 2m) in m per unit of q (ERRATA E19); `reference` as
+    /// for `tendon_lengths`.
+    #[pyo3(
+        signature = (q, reference=Wrap(Reference::Base), *, coordinates=Wrap(Coordinates::KappaPhi)),
+        text_signature = "($self, q, reference=\"base\", *, coordinates=\"kappa_phi\")"
+    )]
     fn tendon_length_jacobian<'py>(
         &self,
-        py: Python<'py>,
         q: &Bound<'py, PyAny>,
-        reference: &str,
-        coordinates: &str,
+        reference: Wrap<Reference>,
+        coordinates: Wrap<Coordinates>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let c = coords(coordinates)?;
-        let r = Reference::parse(reference).map_err(core_err)?;
-        let m = self.inner.n_segments();
-        let n = self.inner.n_tendons();
-        map_items(
-            py,
-            "q",
-            "2m configuration values",
-            q,
-            2 * m,
-            &[n, 2 * m],
-            |x, out| self.inner.tendon_length_jacobian_into(x, c, r, out),
-        )
+        let (r, c, rf) = (&self.inner, coordinates.0, reference.0);
+        self.map_q(q, &[r.n_tendons(), r.n_config()], None, |x, o| {
+            r.tendon_length_jacobian_into(x, c, rf, o)
+        })
     }
 
     /// The configuration (2m,) that produces tendon `lengths` (m): eq (26) with atan2 and
     /// eq (31), generalised to n tendons by a least-squares fit; exact at κ = 0 (φ = 0 there).
+    /// `reference` as for `tendon_lengths` (default "base").
     ///
-    /// Raises ValueError when the lengths are non-positive or not finite, or when no
-    /// configuration of the inextensible robot produces them: the fitted backbone length
-    /// differs from ℓ by more than tolerance·ℓ, a tendon is off the fit by more than
-    /// tolerance·ℓ, or κ·R ≥ 1.
-    #[pyo3(signature = (lengths, reference="segment", *, coordinates="kappa_phi", tolerance=crate::DEFAULT_TOLERANCE))]
+    /// Raises InfeasibleError (a ValueError) when no configuration of the inextensible robot
+    /// produces the lengths: the fitted backbone length differs from ℓ by more than
+    /// tolerance·ℓ, a tendon is off the fit by more than tolerance·ℓ, or κ·R ≥ 1; TdcrError (a
+    /// ValueError) when they are non-positive or not finite.
+    #[pyo3(
+        signature = (lengths, reference=Wrap(Reference::Base), *, coordinates=Wrap(Coordinates::KappaPhi), tolerance=Tolerance(crate::DEFAULT_TOLERANCE)),
+        text_signature = "($self, lengths, reference=\"base\", *, coordinates=\"kappa_phi\", tolerance=1e-06)"
+    )]
     fn configuration<'py>(
         &self,
-        py: Python<'py>,
         lengths: &Bound<'py, PyAny>,
-        reference: &str,
-        coordinates: &str,
-        tolerance: f64,
+        reference: Wrap<Reference>,
+        coordinates: Wrap<Coordinates>,
+        tolerance: Tolerance,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let c = coords(coordinates)?;
-        let r = Reference::parse(reference).map_err(core_err)?;
-        let m = self.inner.n_segments();
-        let n = self.inner.n_tendons();
-        map_items(
-            py,
-            "lengths",
-            "one length per tendon",
-            lengths,
-            n,
-            &[2 * m],
-            |x, out| self.inner.configuration_into(x, r, c, tolerance, out),
-        )
+        let (r, c, rf) = (&self.inner, coordinates.0, reference.0);
+        let tol = tolerance.0;
+        self.map_lengths(lengths, &[r.n_config()], |x, o| {
+            r.configuration_into(x, rf, c, tol, o)
+        })
     }
 
     /// ∂q/∂(tendon lengths), (2m, n_tendons): eq (50)–(51) corrected per ERRATA E13 and
     /// generalised (the exact gradient of `configuration`). In kappa_phi coordinates it is
     /// unbounded at κ = 0 (ValueError); use coordinates="curvature" there.
-    #[pyo3(signature = (lengths, reference="segment", *, coordinates="kappa_phi", tolerance=crate::DEFAULT_TOLERANCE))]
+    #[pyo3(
+        signature = (lengths, reference=Wrap(Reference::Base), *, coordinates=Wrap(Coordinates::KappaPhi), tolerance=Tolerance(crate::DEFAULT_TOLERANCE)),
+        text_signature = "($self, lengths, reference=\"base\", *, coordinates=\"kappa_phi\", tolerance=1e-06)"
+    )]
     fn actuation_jacobian<'py>(
         &self,
-        py: Python<'py>,
         lengths: &Bound<'py, PyAny>,
-        reference: &str,
-        coordinates: &str,
-        tolerance: f64,
+        reference: Wrap<Reference>,
+        coordinates: Wrap<Coordinates>,
+        tolerance: Tolerance,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let c = coords(coordinates)?;
-        let r = Reference::parse(reference).map_err(core_err)?;
-        let m = self.inner.n_segments();
-        let n = self.inner.n_tendons();
-        map_items(
-            py,
-            "lengths",
-            "one length per tendon",
-            lengths,
-            n,
-            &[2 * m, n],
-            |x, out| self.inner.actuation_jacobian_into(x, r, c, tolerance, out),
-        )
+        let (r, c, rf) = (&self.inner, coordinates.0, reference.0);
+        let tol = tolerance.0;
+        self.map_lengths(lengths, &[r.n_config(), r.n_tendons()], |x, o| {
+            r.actuation_jacobian_into(x, rf, c, tol, o)
+        })
     }
 
     /// The complete Jacobian (6, n_tendons) from tendon velocities (m/s) to the twist of a
     /// point, eq (53), (55) corrected per ERRATA E14: jacobian(q) @ actuation_jacobian.
-    #[pyo3(signature = (lengths, point=None, *, s=None, kind="hybrid", reference="segment", tolerance=crate::DEFAULT_TOLERANCE))]
+    #[pyo3(
+        signature = (lengths, point=None, *, s=None, kind=Wrap(JacobianKind::Hybrid), reference=Wrap(Reference::Base), tolerance=Tolerance(crate::DEFAULT_TOLERANCE)),
+        text_signature = "($self, lengths, point=None, *, s=None, kind=\"hybrid\", reference=\"base\", tolerance=1e-06)"
+    )]
     #[allow(clippy::too_many_arguments)]
     fn tendon_jacobian<'py>(
         &self,
-        py: Python<'py>,
         lengths: &Bound<'py, PyAny>,
         point: Option<&Bound<'py, PyAny>>,
-        s: Option<f64>,
-        kind: &str,
-        reference: &str,
-        tolerance: f64,
+        s: Option<&Bound<'py, PyAny>>,
+        kind: Wrap<JacobianKind>,
+        reference: Wrap<Reference>,
+        tolerance: Tolerance,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let kind = JacobianKind::parse(kind).map_err(core_err)?;
-        let r = Reference::parse(reference).map_err(core_err)?;
-        let m = self.inner.n_segments();
-        let n = self.inner.n_tendons();
-        let p = point_of(opt_int_arg("point", point, 0)?, s, m)?;
-        self.inner.locate(p).map_err(core_err)?;
-        map_items(
-            py,
-            "lengths",
-            "one length per tendon",
-            lengths,
-            n,
-            &[6, n],
-            |x, out| {
-                self.inner
-                    .tendon_jacobian_into(x, p, kind, r, tolerance, out)
-            },
-        )
+        let (r, k, rf) = (&self.inner, kind.0, reference.0);
+        let p = point_of(r, point, s)?;
+        let tol = tolerance.0;
+        self.map_lengths(lengths, &[6, r.n_tendons()], |x, o| {
+            r.tendon_jacobian_into(x, p, k, rf, tol, o)
+        })
     }
 }
 
@@ -633,10 +645,11 @@ fn convert_pairs<'py>(
     let x = input("q", q)?;
     let last = x.shape.last().copied().unwrap_or(0);
     if x.shape.is_empty() || x.shape.len() > 2 || last % 2 != 0 || last == 0 {
-        return Err(PyValueError::new_err(format!(
-            "q: expected shape (2m,) or (N, 2m) with pairs per segment, got {:?}",
-            x.shape
-        )));
+        return Err(shape_error(
+            "q",
+            "(2m,) or (N, 2m) with pairs per segment",
+            &x.shape,
+        ));
     }
     guarded(|| crate::error::check_finite("q", &x.data))?;
     let out = PyArrayDyn::<f64>::zeros(py, x.shape.as_slice(), false);
@@ -645,7 +658,7 @@ fn convert_pairs<'py>(
     for (o, i) in slice.chunks_exact_mut(2).zip(x.data.chunks_exact(2)) {
         let (a, b) = f(i[0], i[1]);
         if !(a.is_finite() && b.is_finite()) {
-            return Err(PyValueError::new_err(format!(
+            return Err(value_error(format!(
                 "q: the pair ({}, {}) converts to a non-finite value (it overflows the float range)",
                 i[0], i[1]
             )));
@@ -654,84 +667,4 @@ fn convert_pairs<'py>(
         o[1] = b;
     }
     Ok(out)
-}
-
-/// Benchmark support, not API: runs `op` ("forward", "jacobian", "jacobian_spatial",
-/// "tendon_lengths" (base reference) or "dcm" (tip_velocity [0.01, 0, 0] m/s)) `n` times in
-/// the core at q, into one kept buffer, holding the GIL; returns a checksum. With it
-/// benchmarks/run.py times the native call in the same interleaved run as the Python call,
-/// so the binding overhead (their difference) sees the same machine noise.
-#[pyfunction]
-pub fn _native_loop(
-    robot: &Bound<'_, PyRobot>,
-    op: &str,
-    q: &Bound<'_, PyAny>,
-    n: &Bound<'_, PyAny>,
-) -> PyResult<f64> {
-    let r: &Robot = &robot.get().inner;
-    let n = int_arg("n", n, 0)?;
-    let x = input("q", q)?;
-    let q: &[f64] = &x.data;
-    r.check_q(q).map_err(core_err)?;
-    let m = r.n_segments();
-    let mut out = vec![0.0; (16 * (m + 1)).max(12 * m).max(r.n_tendons())];
-    let kc = Coordinates::KappaPhi;
-    let tip = Point::Frame(m);
-    const OPS: [&str; 5] = [
-        "forward",
-        "jacobian",
-        "jacobian_spatial",
-        "tendon_lengths",
-        "dcm",
-    ];
-    let which = OPS.iter().position(|&o| o == op).ok_or_else(|| {
-        core_err(crate::Error::Choice {
-            arg: "op",
-            got: op.into(),
-            expected: "'forward', 'jacobian', 'jacobian_spatial', 'tendon_lengths', 'dcm'",
-        })
-    })?;
-    // one monomorphic loop per op, so that the dispatch is not timed
-    fn run(
-        n: usize,
-        out: &mut [f64],
-        mut f: impl FnMut(&mut [f64]) -> crate::Result<()>,
-    ) -> crate::Result<f64> {
-        let mut sum = 0.0;
-        for _ in 0..n {
-            f(out)?;
-            sum += std::hint::black_box(out[1]);
-        }
-        Ok(sum)
-    }
-    let nt = r.n_tendons();
-    guarded(|| match which {
-        0 => run(n, &mut out[..16 * (m + 1)], |o| {
-            r.forward_into(std::hint::black_box(q), kc, o)
-        }),
-        1 => run(n, &mut out[..12 * m], |o| {
-            r.jacobian_into(std::hint::black_box(q), kc, tip, JacobianKind::Hybrid, o)
-        }),
-        2 => run(n, &mut out[..12 * m], |o| {
-            r.jacobian_into(std::hint::black_box(q), kc, tip, JacobianKind::Spatial, o)
-        }),
-        3 => run(n, &mut out[..nt], |o| {
-            r.tendon_lengths_into(std::hint::black_box(q), kc, Reference::Base, o)
-        }),
-        _ => run(n, &mut out[..2 * m], |o| {
-            crate::dcm::dcm_step(
-                r,
-                std::hint::black_box(q),
-                kc,
-                &[0.01, 0.0, 0.0],
-                crate::dcm::Task::Position,
-                &[],
-                &[],
-                &[],
-                0.0,
-                crate::dcm::Method::Paper,
-                o,
-            )
-        }),
-    })
 }
