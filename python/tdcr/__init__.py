@@ -9,7 +9,16 @@ adds the Python layer (obstacles, plotting, MuJoCo bridge).
 from __future__ import annotations
 
 from . import _core
-from ._core import DEFAULT_TOLERANCE, Segment, to_curvature, to_kappa_phi
+from ._core import (
+    DEFAULT_TOLERANCE,
+    InfeasibleError,
+    Segment,
+    ShapeError,
+    SingularError,
+    TdcrError,
+    to_curvature,
+    to_kappa_phi,
+)
 from ._robot import Robot
 from ._sweep import sweep
 from ._workspace import ManipulabilityResult, WorkspaceResult, manipulability, workspace
@@ -23,11 +32,15 @@ __all__ = [
     "Box",
     "Capsule",
     "IkResult",
+    "InfeasibleError",
     "ManipulabilityResult",
     "Plan",
     "Robot",
     "Segment",
+    "ShapeError",
+    "SingularError",
     "Sphere",
+    "TdcrError",
     "WorkspaceResult",
     "dcm_step",
     "manipulability",

@@ -15,6 +15,21 @@ _R = TypeVar("_R", bound="Robot")
 DEFAULT_TOLERANCE: float
 """Default relative tolerance (of the segment length) of ``configuration``: 1e-6."""
 
+class TdcrError(ValueError):
+    """An input tdcr refuses; the message starts with the argument at fault ("q: ...").
+    A ValueError, so ``except ValueError`` catches it too. Wrongly typed arguments are a
+    TypeError instead."""
+
+class ShapeError(TdcrError):
+    """An array argument of the wrong shape; the message names it and the expected shape."""
+
+class InfeasibleError(TdcrError):
+    """Tendon lengths that no configuration of the inextensible robot produces."""
+
+class SingularError(TdcrError):
+    """A linear system that is singular at this configuration (e.g. a straight arm with
+    ``damping=0``): use ``damping > 0`` or move off the singularity."""
+
 class Segment:
     """One constant-curvature segment of a tendon-driven continuum robot (SI units).
 
@@ -138,26 +153,29 @@ class Robot:
         frame ``point`` (default the tip) or of the frame at arc length ``s``. ``out``: as for
         :meth:`forward`."""
     def tendon_lengths(
-        self, q: ArrayLike, reference: Reference = "segment", *, coordinates: Coordinates = "kappa_phi"
+        self, q: ArrayLike, reference: Reference = "base", *, coordinates: Coordinates = "kappa_phi"
     ) -> Array:
-        """Tendon lengths (n_tendons,) in m, inside their own segment or from the base."""
+        """Tendon lengths (n_tendons,) in m: from the base disk through every proximal segment
+        (``reference="base"``, what a motor or MuJoCo sees) or inside their own segment
+        (``"segment"``)."""
     def tendon_length_jacobian(
-        self, q: ArrayLike, reference: Reference = "segment", *, coordinates: Coordinates = "kappa_phi"
+        self, q: ArrayLike, reference: Reference = "base", *, coordinates: Coordinates = "kappa_phi"
     ) -> Array:
         """∂(tendon lengths)/∂q, (n_tendons, 2m) (ERRATA E19)."""
     def configuration(
         self,
         lengths: ArrayLike,
-        reference: Reference = "segment",
+        reference: Reference = "base",
         *,
         coordinates: Coordinates = "kappa_phi",
         tolerance: float = ...,
     ) -> Array:
-        """The configuration (2m,) producing tendon ``lengths`` (m); ValueError if infeasible."""
+        """The configuration (2m,) producing tendon ``lengths`` (m); InfeasibleError (a
+        ValueError) when no configuration of the inextensible robot produces them."""
     def actuation_jacobian(
         self,
         lengths: ArrayLike,
-        reference: Reference = "segment",
+        reference: Reference = "base",
         *,
         coordinates: Coordinates = "kappa_phi",
         tolerance: float = ...,
@@ -170,7 +188,7 @@ class Robot:
         *,
         s: Optional[float] = None,
         kind: Kind = "hybrid",
-        reference: Reference = "segment",
+        reference: Reference = "base",
         tolerance: float = ...,
     ) -> Array:
         """(6, n_tendons) map from tendon velocities (m/s) to the twist of a point (eq 53, 55)."""

@@ -5,8 +5,10 @@
 * :func:`integer`: one integer (counts and limits such as ``max_iter``).
 * :func:`boolean`: a flag that must really be a bool.
 
-Every refusal is a ``TypeError`` (wrong kind of value) or ``ValueError`` (right kind, bad
-value) whose message starts with ``"name: "``.
+Every refusal is a ``TypeError`` (wrong kind of value) or a :class:`tdcr.TdcrError` (right
+kind, bad value; a ``ValueError``, as the compiled core raises) whose message starts with
+``"name: "``. The compiled core converts its arguments by the same rules
+(``src/python/convert.rs``).
 """
 from __future__ import annotations
 
@@ -16,22 +18,24 @@ from typing import Any, Optional
 
 import numpy as np
 
+from ._core import TdcrError
+
 
 def real_array(name: str, value: Any, unit: str = "SI units") -> np.ndarray:
     """``value`` as a new float64 array; TypeError naming ``name`` for complex, bool, string
-    or object arrays that do not hold real numbers, ValueError naming it for ragged nesting
-    (numpy's "inhomogeneous shape") and for numbers beyond the float range."""
+    or object arrays that do not hold real numbers, TdcrError (a ValueError) naming it for
+    ragged nesting (numpy's "inhomogeneous shape") and for numbers beyond the float range."""
     try:
         arr = np.asarray(value)
     except ValueError as exc:  # ragged nesting: "setting an array element with a sequence"
-        raise ValueError(f"{name}: expected a regular (non-ragged) array of real numbers ({unit}): {exc}") from None
+        raise TdcrError(f"{name}: expected a regular (non-ragged) array of real numbers ({unit}): {exc}") from None
     except TypeError as exc:  # pragma: no cover - numpy wraps most objects in an object array
         raise TypeError(f"{name}: expected real numbers ({unit}): {exc}") from None
     if arr.dtype.kind == "O":
         try:
             arr = arr.astype(np.float64)
         except OverflowError:
-            raise ValueError(f"{name}: a value is beyond the float range") from None
+            raise TdcrError(f"{name}: a value is beyond the float range") from None
         except (TypeError, ValueError):
             raise TypeError(f"{name}: expected real numbers ({unit}), got an object array") from None
     if arr.dtype.kind not in "fiu":
@@ -64,7 +68,7 @@ def real_scalar(name: str, value: Any, *, unit: str = "", finite: bool = True,
     Accepts Python ints and floats, any ``numbers.Real``, numpy integer and floating scalars
     and 0-d numpy arrays of those. Refuses with a ``TypeError`` naming ``name``: bools
     (Python and numpy), complex numbers, strings, bytes, None, sequences and arrays of one or
-    more dimensions. Refuses with a ``ValueError`` naming it: NaN and ±inf (unless
+    more dimensions. Refuses with a ``TdcrError`` (a ``ValueError``) naming it: NaN and ±inf (unless
     ``finite=False``; NaN always fails a bound), integers beyond the float range, and values
     outside the bounds ``ge`` (≥), ``gt`` (>) and ``le`` (≤). ``unit`` is quoted in the
     messages, e.g. ``"m"``.
@@ -80,20 +84,20 @@ def real_scalar(name: str, value: Any, *, unit: str = "", finite: bool = True,
     try:
         v = float(x)
     except OverflowError:
-        raise ValueError(f"{name}: {_show(value)} is beyond the float range") from None
+        raise TdcrError(f"{name}: {_show(value)} is beyond the float range") from None
     if finite and not math.isfinite(v):
-        raise ValueError(f"{name}: must be finite, got {v!r}")
+        raise TdcrError(f"{name}: must be finite, got {v!r}")
     bad = _bound(v, ge, gt, le)
     if bad is not None:
         fin = "finite and " if finite else ""
-        raise ValueError(f"{name}: must be {fin}{bad}, got {v!r}")
+        raise TdcrError(f"{name}: must be {fin}{bad}, got {v!r}")
     return v
 
 
 def integer(name: str, value: Any, *, ge: Optional[int] = None, le: Optional[int] = None) -> int:
     """``value`` as a Python int, checked: Python and numpy integers (and 0-d integer arrays);
     ``TypeError`` naming ``name`` for bools, floats (even integral ones), strings and anything
-    else; ``ValueError`` naming it outside ``ge`` ≤ value ≤ ``le``."""
+    else; ``TdcrError`` (a ``ValueError``) naming it outside ``ge`` ≤ value ≤ ``le``."""
     x = value
     if isinstance(x, np.ndarray) and x.ndim == 0:
         x = x[()]
@@ -101,9 +105,9 @@ def integer(name: str, value: Any, *, ge: Optional[int] = None, le: Optional[int
         raise TypeError(f"{name}: expected an integer, got {type(value).__name__} {_show(value)}")
     v = int(x)
     if ge is not None and v < ge:
-        raise ValueError(f"{name}: must be ≥ {ge}, got {v}")
+        raise TdcrError(f"{name}: must be ≥ {ge}, got {v}")
     if le is not None and v > le:
-        raise ValueError(f"{name}: must be ≤ {le}, got {v}")
+        raise TdcrError(f"{name}: must be ≤ {le}, got {v}")
     return v
 
 
