@@ -197,6 +197,7 @@ pub struct PyRobot {
 }
 
 /// The frame `point` or the arc length `s` (m) a Jacobian is taken at; default the tip.
+#[inline]
 fn point_of(
     robot: &Robot,
     point: Option<&Bound<'_, PyAny>>,
@@ -220,6 +221,7 @@ fn point_of(
 impl PyRobot {
     /// Applies `f` to q (2m,) or to each row of an (N, 2m) batch, into `out` or a new array
     /// of shape `item_shape` (or (N, *item_shape)); see `convert::map_items_into`.
+    #[inline]
     fn map_q<'py>(
         &self,
         q: &Bound<'py, PyAny>,
@@ -233,6 +235,7 @@ impl PyRobot {
     }
 
     /// [`Self::map_q`] for tendon `lengths` (n_tendons,) or (N, n_tendons).
+    #[inline]
     fn map_lengths<'py>(
         &self,
         lengths: &Bound<'py, PyAny>,
