@@ -377,24 +377,40 @@ pub fn opt_int_arg(
     }
 }
 
-/// The number of elements of an output shape; ValueError when it overflows.
+/// The number of elements of an output shape; a `TdcrError` when it overflows.
+#[inline]
 pub fn checked_size(shape: &[usize]) -> PyResult<usize> {
-    shape
-        .iter()
-        .try_fold(1usize, |acc, &d| acc.checked_mul(d))
-        .filter(|&n| n < (1usize << 56))
-        .ok_or_else(|| {
-            value_error(format!(
-                "the result of shape {} is too large",
-                shape_str(shape)
-            ))
-        })
+    let mut n: usize = 1;
+    for &d in shape {
+        n = match n.checked_mul(d) {
+            Some(v) => v,
+            None => return Err(too_large(shape)),
+        };
+    }
+    if n >= 1 << 56 {
+        return Err(too_large(shape));
+    }
+    Ok(n)
 }
 
-/// An uninitialised float64 array (callers write every element). Large ones are allocated by
-/// numpy itself, so that a failed allocation is a MemoryError, never a panic.
-pub fn new_array<'py>(py: Python<'py>, shape: &[usize]) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    if checked_size(shape)? <= 1 << 20 {
+#[cold]
+fn too_large(shape: &[usize]) -> PyErr {
+    value_error(format!(
+        "the result of shape {} is too large",
+        shape_str(shape)
+    ))
+}
+
+/// An uninitialised float64 array of `size` = [`checked_size`]`(shape)` elements (callers
+/// write every one). Large ones are allocated by numpy itself, so that a failed allocation is
+/// a MemoryError, never a panic.
+#[inline]
+fn new_array_of<'py>(
+    py: Python<'py>,
+    shape: &[usize],
+    size: usize,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    if size <= 1 << 20 {
         // SAFETY: uninitialised f64s are never read: the caller writes all of them, or the
         // array is dropped on error.
         return Ok(unsafe { PyArrayDyn::<f64>::new(py, shape, false) });
@@ -508,7 +524,7 @@ where
     }
     dims[lead..nd].copy_from_slice(item_shape);
     let shape = &dims[..nd];
-    checked_size(shape)?;
+    let size = checked_size(shape)?;
     let (out, mut guard) = match out.filter(|o| !o.is_none()) {
         Some(o) => {
             let a = out_array(o, shape)?;
@@ -518,7 +534,7 @@ where
                 .map_err(|_| value_error("out: expected a writeable array (not read-only)"))?;
             (a, Some(g))
         }
-        None => (new_array(py, shape)?, None),
+        None => (new_array_of(py, shape, size)?, None),
     };
     let not_contiguous = |_| value_error("out: expected a C-contiguous array");
     let slice: &mut [f64] = match guard.as_mut() {

@@ -197,7 +197,7 @@ pub struct PyRobot {
 }
 
 /// The frame `point` or the arc length `s` (m) a Jacobian is taken at; default the tip.
-#[inline]
+#[inline(always)]
 fn point_of(
     robot: &Robot,
     point: Option<&Bound<'_, PyAny>>,
