@@ -68,10 +68,10 @@ def real_scalar(name: str, value: Any, *, unit: str = "", finite: bool = True,
     Accepts Python ints and floats, any ``numbers.Real``, numpy integer and floating scalars
     and 0-d numpy arrays of those. Refuses with a ``TypeError`` naming ``name``: bools
     (Python and numpy), complex numbers, strings, bytes, None, sequences and arrays of one or
-    more dimensions. Refuses with a ``TdcrError`` (a ``ValueError``) naming it: NaN and ±inf (unless
-    ``finite=False``; NaN always fails a bound), integers beyond the float range, and values
-    outside the bounds ``ge`` (≥), ``gt`` (>) and ``le`` (≤). ``unit`` is quoted in the
-    messages, e.g. ``"m"``.
+    more dimensions. Refuses with a ``TdcrError`` (a ``ValueError``) naming it: NaN and ±inf
+    (unless ``finite=False``; NaN always fails a bound), integers beyond the float range, and
+    values outside the bounds ``ge`` (≥), ``gt`` (>) and ``le`` (≤). ``unit`` is quoted in the
+    messages, e.g. ``"m"``. The compiled core takes its real arguments by the same rule.
     """
     what = f"a real number ({unit})" if unit else "a real number"
     x = value
