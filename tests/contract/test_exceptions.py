@@ -56,7 +56,7 @@ CASES = [pytest.param(v, *c, id=f"{v}-{i}") for v, cs in VARIANTS.items() for i,
 def test_every_variant_of_the_core_error_enum_is_covered():
     """The table above names every variant of ``enum Error`` in src/error.rs, so a new variant
     cannot reach Python untested."""
-    src = (pathlib.Path(__file__).resolve().parents[1] / "src" / "error.rs").read_text()
+    src = (pathlib.Path(__file__).resolve().parents[2] / "src" / "error.rs").read_text()
     body = re.search(r"pub enum Error \{(.*?)\n\}", src, re.S).group(1)
     variants = set(re.findall(r"^    (\w+) \{", body, re.M))
     assert variants and variants == set(VARIANTS), variants ^ set(VARIANTS)
