@@ -15,19 +15,24 @@
 //! pose task, |log(R*Rᵀ)| ≤ tol (rad).
 //!
 //! **Limits.** Every iterate stays in the disks |κ_k| ≤ K_k of
-//! [`Robot::curvature_limits`](crate::Robot::curvature_limits) (max_curvature and the tendons'
-//! κR < 1, S4). A step leaving a disk is projected radially onto it; a segment on its limit
+//! [`Robot::curvature_limits`](crate::robot::Robot::curvature_limits): max_curvature, the
+//! bend limit max_bend/ℓ_k (|κℓ| ≤ π by default, so no solution loops) and the tendons'
+//! κR < 1 (S4). A step leaving a disk is projected radially onto it; a segment on its limit
 //! whose descent direction points outward is held on the circle (its radial Jacobian
 //! column is removed, so it can still turn its bending plane).
 //!
 //! **Multi-start.** A start ends when it converges, when it stalls (the damping blows up or
 //! the cost stops decreasing) or after `max_iterations` trial steps. Then up to `restarts`
-//! further starts are drawn uniformly in the limits from a generator seeded by `seed` alone,
+//! further starts are drawn uniformly in the limits, capped at the bend |κℓ| ≤ π (at the
+//! first of four scales 1, ½, ¼, ⅛) whatever the curvature limit, so that a robot whose only
+//! limit is a loose κR < 1 still gets moderate starts, from a generator seeded by `seed` alone,
 //! so a result depends only on (robot, target, q0, options), never on thread scheduling or on
 //! the other targets of a batch. The best start (least weighted residual) is returned; an
 //! unreachable target is not an error: it comes back with `converged = false` (only a target
 //! farther than [`MAX_TIP_DISTANCE`] = 1e150 m from the base is refused: its residual would
-//! overflow). The total work is bounded by (1 + restarts)·max_iterations steps.
+//! overflow). The total work is bounded by (1 + restarts)·max_iterations steps, itself at most
+//! [`MAX_TOTAL_STEPS`]. The solution's `message` says why it ended, and flags a target
+//! farther than twice the robot's length (a target in mm instead of m).
 
 use crate::error::{check_finite, Error, Result};
 use crate::model::{Convention, Coordinates, Reference};
@@ -65,7 +70,7 @@ pub const RIGID_TOLERANCE: f64 = 1e-6;
 /// Largest distance (m) from the base of a requested tip position: an IK target, or a sample
 /// of a planner's tip path. A farther position is refused (`Domain` naming the argument): the
 /// tip is never farther from the base than the robot's length, and beyond ~1e154 m the squared
-/// residual overflows (its distance beyond ~1.8e308 m is not even representable, B7, B15). At
+/// residual overflows (its distance beyond ~1.8e308 m is not even representable). At
 /// 1e150 m the squares stay below 1e300, with room left for gains and weights.
 pub const MAX_TIP_DISTANCE: f64 = 1e150;
 
@@ -199,6 +204,10 @@ impl Default for IkOptions {
     }
 }
 
+/// Largest total work (1 + restarts)·max_iterations of one solve, in trial steps (10⁹, some
+/// minutes): larger counts are refused by [`IkOptions::validate`], naming the argument.
+pub const MAX_TOTAL_STEPS: usize = 1_000_000_000;
+
 impl IkOptions {
     pub fn validate(&self) -> Result<()> {
         if !(self.tol.is_finite() && self.tol > 0.0) {
@@ -211,6 +220,25 @@ impl IkOptions {
             return Err(Error::Domain {
                 arg: "max_iterations",
                 reason: "must be at least 1".into(),
+            });
+        }
+        let total = self
+            .restarts
+            .checked_add(1)
+            .and_then(|s| s.checked_mul(self.max_iterations));
+        if total.is_none_or(|t| t > MAX_TOTAL_STEPS) {
+            let arg = if self.max_iterations > MAX_TOTAL_STEPS {
+                "max_iterations"
+            } else {
+                "restarts"
+            };
+            return Err(Error::Domain {
+                arg,
+                reason: format!(
+                    "(1 + restarts)·max_iterations = (1 + {})·{} trial steps exceed the bound \
+                     of {MAX_TOTAL_STEPS} steps per solve",
+                    self.restarts, self.max_iterations
+                ),
             });
         }
         Ok(())
@@ -231,25 +259,12 @@ pub struct IkSolution {
     pub position_error: f64,
     /// |log(R* R(q)ᵀ)| (rad); NaN when the target is a bare position.
     pub orientation_error: f64,
-}
-
-impl IkSolution {
-    /// Values per solution in the flat layout of [`Robot::inverse_kinematics_into`].
-    pub fn stride(robot: &Robot) -> usize {
-        robot.n_config() + robot.n_tendons() + 4
-    }
-
-    /// Writes [q, tendon_lengths, converged (0/1), iterations, position_error,
-    /// orientation_error].
-    pub fn write(&self, out: &mut [f64]) {
-        let (n, nt) = (self.q.len(), self.tendon_lengths.len());
-        out[..n].copy_from_slice(&self.q);
-        out[n..n + nt].copy_from_slice(&self.tendon_lengths);
-        out[n + nt] = if self.converged { 1.0 } else { 0.0 };
-        out[n + nt + 1] = self.iterations as f64;
-        out[n + nt + 2] = self.position_error;
-        out[n + nt + 3] = self.orientation_error;
-    }
+    /// The per-segment bound |κ_k| ≤ K_k (1/m) every iterate respected:
+    /// [`Robot::curvature_limits`] (max_curvature, max_bend/ℓ and the tendons' κR < 1).
+    pub curvature_limits: Vec<f64>,
+    /// Why the solve ended: converged, or the best residual and what limits it (a target
+    /// beyond reach, perhaps in the wrong units; segments held on their limits).
+    pub message: String,
 }
 
 /// Rotation vector of R (the inverse of Rodrigues' formula), accurate for every angle in
@@ -308,7 +323,7 @@ fn cholesky_solve(g: DMatrix<f64>, b: &mut DVector<f64>) -> (bool, DMatrix<f64>)
 }
 
 /// Buffers of one solve, allocated once and reused by every start and iteration.
-struct Work {
+struct SolverBuffers {
     x: Vec<f64>,
     trial: Vec<f64>,
     best: Vec<f64>,
@@ -325,13 +340,40 @@ struct Work {
     jd: DVector<f64>,
 }
 
-/// Residual, weighted cost and errors at one point.
+impl SolverBuffers {
+    fn new(n: usize, k: usize) -> Self {
+        Self {
+            x: vec![0.0; n],
+            trial: vec![0.0; n],
+            best: vec![0.0; n],
+            step: DVector::zeros(n),
+            jac: vec![0.0; 6 * n],
+            jr: DMatrix::zeros(n, 6),
+            gram: DMatrix::zeros(k, k),
+            chol: DMatrix::zeros(k, k),
+            y: DVector::zeros(k),
+            jd: DVector::zeros(k),
+        }
+    }
+}
+
+/// The task residual at one configuration: its components, weighted cost ½|e|² and errors.
 #[derive(Clone, Copy)]
-struct Eval {
+struct Residual {
     e: [f64; 6],
     cost: f64,
     perr: f64,
     oerr: f64,
+}
+
+/// Why one damped least-squares start ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum StartEnd {
+    Converged,
+    /// No descent left, the damping blew up, or the cost stagnated.
+    Stalled,
+    /// The step budget ran out.
+    Budget,
 }
 
 struct Problem<'a> {
@@ -339,6 +381,9 @@ struct Problem<'a> {
     target: Target,
     task: Task,
     limits: Vec<f64>,
+    /// Limits of the random restarts: |κℓ| ≤ π at the first scale whatever the curvature
+    /// limit, so that a robot with loose limits (only κR < 1) still gets moderate starts.
+    draw_limits: Vec<f64>,
     /// Whether tendon stroke ranges are enforced (declared, torsion-free robot).
     stroke: bool,
     /// Weight of the orientation rows (m/rad).
@@ -351,7 +396,7 @@ impl Problem<'_> {
         self.task.rows()
     }
 
-    fn evaluate(&self, tip: &Pose) -> Eval {
+    fn evaluate(&self, tip: &Pose) -> Residual {
         let dp = self.target.position() - tip.p;
         let mut e = [dp[0], dp[1], dp[2], 0.0, 0.0, 0.0];
         // hypot: no overflow for absurd but finite targets
@@ -368,7 +413,7 @@ impl Problem<'_> {
         }
         let k = self.rows();
         let cost = 0.5 * e[..k].iter().map(|v| v * v).sum::<f64>();
-        Eval {
+        Residual {
             e,
             cost,
             perr,
@@ -376,7 +421,7 @@ impl Problem<'_> {
         }
     }
 
-    fn converged(&self, ev: &Eval) -> bool {
+    fn converged(&self, ev: &Residual) -> bool {
         ev.perr <= self.tol && (self.task == Task::Position || ev.oerr <= self.tol)
     }
 
@@ -403,79 +448,93 @@ impl Problem<'_> {
         }
     }
 
-    /// One start of damped least squares from `w.x`. Returns (best eval, steps used); the
-    /// best point is left in `w.x`.
-    fn run(&self, w: &mut Work, budget: usize) -> (Eval, usize) {
+    /// Fills `w.jr` with the transposed task Jacobian at `w.x` (orientation rows weighted),
+    /// holding on its limit circle every segment whose descent direction points outward: its
+    /// radial column is removed, so it can still turn its bending plane.
+    fn task_jacobian(&self, w: &mut SolverBuffers, cur: &Residual) {
+        let (n, k) = (self.robot.n_config(), self.rows());
+        for r in 0..k {
+            let wr = if r >= 3 { self.w_rot } else { 1.0 };
+            for c in 0..n {
+                w.jr[(c, r)] = wr * w.jac[r * n + c];
+            }
+        }
+        for (seg, &lim) in self.limits.iter().enumerate() {
+            let (kx, ky) = (w.x[2 * seg], w.x[2 * seg + 1]);
+            let rad = kx.hypot(ky);
+            if rad < lim * (1.0 - 1e-12) || rad == 0.0 {
+                continue;
+            }
+            let (ux, uy) = (kx / rad, ky / rad);
+            let g: f64 = (0..k)
+                .map(|r| cur.e[r] * (w.jr[(2 * seg, r)] * ux + w.jr[(2 * seg + 1, r)] * uy))
+                .sum();
+            if g > 0.0 {
+                for r in 0..k {
+                    let (a, b) = (w.jr[(2 * seg, r)], w.jr[(2 * seg + 1, r)]);
+                    let cr = a * ux + b * uy;
+                    w.jr[(2 * seg, r)] = a - cr * ux;
+                    w.jr[(2 * seg + 1, r)] = b - cr * uy;
+                }
+            }
+        }
+    }
+
+    /// Solves (JJᵀ + λI) y = e into `w.y`, raising λ tenfold while JJᵀ + λI is not
+    /// numerically positive definite; each failed factorisation counts as a step. Returns
+    /// false when the budget ran out first.
+    fn damped_solve(
+        &self,
+        w: &mut SolverBuffers,
+        cur: &Residual,
+        lambda: &mut f64,
+        steps: &mut usize,
+        budget: usize,
+    ) -> bool {
+        let k = self.rows();
+        let jt = w.jr.columns(0, k);
+        w.gram.gemm_tr(1.0, &jt, &jt, 0.0);
+        let scale = (0..k).map(|a| w.gram[(a, a)]).fold(0.0, f64::max);
+        if *lambda < 0.0 {
+            // λ in units of JJᵀ (m²): start at 1e-3 of its largest diagonal entry
+            *lambda = 1e-3 * scale.max(f64::MIN_POSITIVE);
+        }
+        while *steps < budget {
+            let mut g = std::mem::replace(&mut w.chol, DMatrix::zeros(0, 0));
+            g.copy_from(&w.gram);
+            for a in 0..k {
+                g[(a, a)] += *lambda;
+            }
+            w.y.copy_from_slice(&cur.e[..k]);
+            let (ok, buf) = cholesky_solve(g, &mut w.y);
+            w.chol = buf;
+            if ok {
+                return true;
+            }
+            *lambda = lambda.max(1e-12 * scale.max(1e-300)) * 10.0;
+            *steps += 1;
+        }
+        false
+    }
+
+    /// One start of damped least squares from `w.x` (Nielsen's gain-ratio rule for λ).
+    /// Returns (best residual, steps used, why it ended); the best point is left in `w.x`.
+    fn run(&self, w: &mut SolverBuffers, budget: usize) -> (Residual, usize, StartEnd) {
         let robot = self.robot;
-        let n = robot.n_config();
         let k = self.rows();
         self.project(&mut w.x);
         let tip = tip_pose_and_jacobian(robot, &w.x, Some(&mut w.jac));
         let mut cur = self.evaluate(&tip);
         if self.converged(&cur) {
-            return (cur, 0);
+            return (cur, 0, StartEnd::Converged);
         }
-        // λ in units of JJᵀ (m²): start at 1e-3 of its largest diagonal entry
-        let mut lambda = -1.0;
-        let mut nu = 2.0;
-        let mut steps = 0;
-        let mut rejections = 0;
+        let (mut lambda, mut nu) = (-1.0, 2.0);
+        let (mut steps, mut rejections) = (0, 0);
         // cost a few accepted steps ago, to detect stagnation
-        let mut window_cost = cur.cost;
-        let mut window_len = 0;
+        let (mut window_cost, mut window_len) = (cur.cost, 0);
         while steps < budget {
-            // Jacobian rows used by the task, orientation rows weighted.
-            for r in 0..k {
-                let wr = if r >= 3 { self.w_rot } else { 1.0 };
-                for c in 0..n {
-                    w.jr[(c, r)] = wr * w.jac[r * n + c];
-                }
-            }
-            // Hold segments on their limit circle when descent points outward.
-            for (seg, &lim) in self.limits.iter().enumerate() {
-                let (kx, ky) = (w.x[2 * seg], w.x[2 * seg + 1]);
-                let rad = kx.hypot(ky);
-                if rad >= lim * (1.0 - 1e-12) && rad > 0.0 {
-                    let (ux, uy) = (kx / rad, ky / rad);
-                    let g: f64 = (0..k)
-                        .map(|r| cur.e[r] * (w.jr[(2 * seg, r)] * ux + w.jr[(2 * seg + 1, r)] * uy))
-                        .sum();
-                    if g > 0.0 {
-                        for r in 0..k {
-                            let (a, b) = (w.jr[(2 * seg, r)], w.jr[(2 * seg + 1, r)]);
-                            let cr = a * ux + b * uy;
-                            w.jr[(2 * seg, r)] = a - cr * ux;
-                            w.jr[(2 * seg + 1, r)] = b - cr * uy;
-                        }
-                    }
-                }
-            }
-            // Gram matrix JJᵀ (k × k) = (Jᵀ)ᵀ Jᵀ
-            let jt = w.jr.columns(0, k);
-            w.gram.gemm_tr(1.0, &jt, &jt, 0.0);
-            if lambda < 0.0 {
-                let dmax = (0..k).map(|a| w.gram[(a, a)]).fold(0.0, f64::max);
-                lambda = 1e-3 * dmax.max(f64::MIN_POSITIVE);
-            }
-            let scale = (0..k).map(|a| w.gram[(a, a)]).fold(0.0, f64::max);
-            let mut solved = false;
-            while !solved && steps < budget {
-                let mut g = std::mem::replace(&mut w.chol, DMatrix::zeros(0, 0));
-                g.copy_from(&w.gram);
-                for a in 0..k {
-                    g[(a, a)] += lambda;
-                }
-                w.y.copy_from_slice(&cur.e[..k]);
-                let (ok, buf) = cholesky_solve(g, &mut w.y);
-                w.chol = buf;
-                if !ok {
-                    lambda = lambda.max(1e-12 * scale.max(1e-300)) * 10.0;
-                    steps += 1;
-                    continue;
-                }
-                solved = true;
-            }
-            if !solved {
+            self.task_jacobian(w, &cur);
+            if !self.damped_solve(w, &cur, &mut lambda, &mut steps, budget) {
                 break;
             }
             steps += 1;
@@ -486,25 +545,23 @@ impl Problem<'_> {
             let pred: f64 = (0..k)
                 .map(|r| cur.e[r] * w.jd[r] - 0.5 * w.jd[r] * w.jd[r])
                 .sum();
-            let step_norm = w.step.norm();
             let x_norm = w.x.iter().map(|v| v * v).sum::<f64>().sqrt();
-            if pred.is_nan() || pred <= 0.0 || step_norm <= 1e-15 * (x_norm + 1.0) {
+            if pred.is_nan() || pred <= 0.0 || w.step.norm() <= 1e-15 * (x_norm + 1.0) {
                 // zero gradient (e.g. a target on the axis of a straight arm): a stall
-                break;
+                return (cur, steps, StartEnd::Stalled);
             }
-            for c in 0..n {
-                w.trial[c] = w.x[c] + w.step[c];
+            for (t, (x, d)) in w.trial.iter_mut().zip(w.x.iter().zip(w.step.iter())) {
+                *t = x + d;
             }
             self.project(&mut w.trial);
-            let ttip = tip_pose_and_jacobian(robot, &w.trial, None);
-            let tev = self.evaluate(&ttip);
+            let tev = self.evaluate(&tip_pose_and_jacobian(robot, &w.trial, None));
             let rho = (cur.cost - tev.cost) / pred;
             if tev.cost < cur.cost && rho > 1e-4 {
                 std::mem::swap(&mut w.x, &mut w.trial);
                 tip_pose_and_jacobian(robot, &w.x, Some(&mut w.jac));
                 cur = tev;
                 if self.converged(&cur) {
-                    return (cur, steps);
+                    return (cur, steps, StartEnd::Converged);
                 }
                 let t = 2.0 * rho - 1.0;
                 lambda *= (1.0f64 / 3.0).max(1.0 - t * t * t);
@@ -514,7 +571,7 @@ impl Problem<'_> {
                 if window_len >= STALL_WINDOW {
                     // less than a 10% decrease over STALL_WINDOW accepted steps: stagnation
                     if cur.cost > STALL_RATIO * window_cost {
-                        break;
+                        return (cur, steps, StartEnd::Stalled);
                     }
                     window_cost = cur.cost;
                     window_len = 0;
@@ -524,29 +581,41 @@ impl Problem<'_> {
                 nu *= 2.0;
                 rejections += 1;
                 if rejections > 30 || !lambda.is_finite() {
-                    break;
+                    return (cur, steps, StartEnd::Stalled);
                 }
             }
         }
-        (cur, steps)
+        let end = if steps >= budget {
+            StartEnd::Budget
+        } else {
+            StartEnd::Stalled
+        };
+        (cur, steps, end)
+    }
+
+    /// Seeds `w.x` for a restart with the best of [`CANDIDATES`] random configurations
+    /// (FK only), drawn at scales 1, ½, ¼, ⅛ of the restart limits.
+    fn draw_start(&self, w: &mut SolverBuffers, rng: &mut SplitMix64) {
+        let mut best_cost = f64::INFINITY;
+        for j in 0..CANDIDATES {
+            let scale = 0.5f64.powi((j % 4) as i32);
+            self.robot
+                .random_curvature_config(&self.draw_limits, scale, rng, &mut w.trial);
+            let c = self
+                .evaluate(&tip_pose_and_jacobian(self.robot, &w.trial, None))
+                .cost;
+            if c < best_cost {
+                best_cost = c;
+                w.x.copy_from_slice(&w.trial);
+            }
+        }
     }
 }
 
 impl Robot {
-    /// Solves the inverse kinematics of the tip (see the module docs).
-    ///
-    /// `q0` (in `opts.coordinates`) is the first start; `None` starts from the straight arm.
-    /// Errors only for invalid input (a bad target, q0 or option); an unreachable target
-    /// returns `converged = false` with the least residual found.
-    ///
-    /// In the paper convention only the position task is supported: it is solved on the
-    /// equivalent torsion-free chain and mapped back with φ_i = ψ_i − ψ_{i−1} (ERRATA E17).
-    pub fn inverse_kinematics(
-        &self,
-        target: &Target,
-        q0: Option<&[f64]>,
-        opts: &IkOptions,
-    ) -> Result<IkSolution> {
+    /// Refuses a request the solver cannot run: bad options, a bad target, a position target
+    /// for the pose task, or the pose task in the paper convention.
+    fn check_ik_request(&self, target: &Target, opts: &IkOptions) -> Result<()> {
         opts.validate()?;
         target.check()?;
         if opts.task == Task::Pose && matches!(target, Target::Position(_)) {
@@ -564,106 +633,52 @@ impl Robot {
                     .into(),
             });
         }
-        let n = self.n_config();
-        let m = self.n_segments();
-        let k = opts.task.rows();
-        let mut w = Work {
-            x: vec![0.0; n],
-            trial: vec![0.0; n],
-            best: vec![0.0; n],
-            step: DVector::zeros(n),
-            jac: vec![0.0; 6 * n],
-            jr: DMatrix::zeros(n, 6),
-            gram: DMatrix::zeros(k, k),
-            chol: DMatrix::zeros(k, k),
-            y: DVector::zeros(k),
-            jd: DVector::zeros(k),
-        };
-        if let Some(q0) = q0 {
-            self.check_q(q0).map_err(|e| e.for_arg("q0"))?;
-            match (self.convention(), opts.coordinates) {
-                (Convention::Paper, _) => {
-                    // paper (κ, φ_rel) → torsion-free (κ, ψ) with ψ cumulative
-                    let mut psi = 0.0;
-                    for i in 0..m {
-                        let (a, b) = (q0[2 * i], q0[2 * i + 1]);
-                        let (kappa, phi) = match opts.coordinates {
-                            Coordinates::KappaPhi => (a, b),
-                            Coordinates::Curvature => {
-                                let k = a.hypot(b);
-                                (k, if k > 0.0 { b.atan2(a) } else { 0.0 })
-                            }
-                        };
-                        psi += phi;
-                        w.x[2 * i] = kappa * psi.cos();
-                        w.x[2 * i + 1] = kappa * psi.sin();
-                    }
-                }
-                (_, c) => to_curvature(q0, c, &mut w.x),
-            }
+        Ok(())
+    }
+
+    /// q0 (in `coords`, the robot's convention) → the torsion-free curvature vector `x`.
+    fn ik_start(&self, q0: &[f64], coords: Coordinates, x: &mut [f64]) -> Result<()> {
+        self.check_q(q0).map_err(|e| e.for_arg("q0"))?;
+        if self.convention() == Convention::TorsionFree {
+            to_curvature(q0, coords, x);
+            return Ok(());
         }
-        let problem = Problem {
-            robot: self,
-            target: *target,
-            task: opts.task,
-            limits: self.curvature_limits(),
-            stroke: self.has_stroke_limits() && self.convention() == Convention::TorsionFree,
-            w_rot: ORIENTATION_WEIGHT * self.total_length(),
-            tol: opts.tol,
-        };
-        let mut rng = SplitMix64::new(opts.seed);
-        let mut best: Option<Eval> = None;
-        let mut iterations = 0;
-        for start in 0..=opts.restarts {
-            if start > 0 {
-                // the best of a few random configurations (FK only) seeds the next start
-                let mut best_cost = f64::INFINITY;
-                for j in 0..CANDIDATES {
-                    // at several scales, so that a robot with loose limits (only κR < 1)
-                    // still gets moderate starts
-                    let scale = 0.5f64.powi((j % 4) as i32);
-                    self.random_curvature_config(&problem.limits, scale, &mut rng, &mut w.trial);
-                    let c = problem
-                        .evaluate(&tip_pose_and_jacobian(self, &w.trial, None))
-                        .cost;
-                    if c < best_cost {
-                        best_cost = c;
-                        w.x.copy_from_slice(&w.trial);
-                    }
+        // paper (κ, φ_rel) → torsion-free (κ, ψ) with ψ cumulative
+        let mut psi = 0.0;
+        for i in 0..self.n_segments() {
+            let (a, b) = (q0[2 * i], q0[2 * i + 1]);
+            let (kappa, phi) = match coords {
+                Coordinates::KappaPhi => (a, b),
+                Coordinates::Curvature => {
+                    let k = a.hypot(b);
+                    (k, if k > 0.0 { b.atan2(a) } else { 0.0 })
                 }
-            }
-            let (ev, used) = problem.run(&mut w, opts.max_iterations);
-            iterations += used;
-            if best.is_none_or(|b| ev.cost < b.cost) {
-                best = Some(ev);
-                w.best.copy_from_slice(&w.x);
-            }
-            if problem.converged(&ev) {
-                break;
-            }
+            };
+            psi += phi;
+            x[2 * i] = kappa * psi.cos();
+            x[2 * i + 1] = kappa * psi.sin();
         }
-        let ev = best.expect("at least one start");
-        let x = &w.best;
-        // back to the robot's configuration in the requested coordinates
-        let mut q = vec![0.0; n];
+        Ok(())
+    }
+
+    /// The torsion-free curvature vector `x` → q in the robot's convention and `coords`.
+    fn ik_configuration(&self, x: &[f64], coords: Coordinates) -> Vec<f64> {
+        let mut q = vec![0.0; x.len()];
         let mut prev_psi = 0.0;
-        for i in 0..m {
+        for i in 0..self.n_segments() {
             let (kx, ky) = (x[2 * i], x[2 * i + 1]);
             let kappa = kx.hypot(ky);
             let psi = if kappa > 0.0 { ky.atan2(kx) } else { 0.0 };
             let phi = match self.convention() {
                 Convention::TorsionFree => psi,
-                Convention::Paper => {
-                    if kappa > 0.0 {
-                        let d = psi - prev_psi;
-                        prev_psi = psi;
-                        d.sin().atan2(d.cos())
-                    } else {
-                        0.0
-                    }
+                Convention::Paper if kappa > 0.0 => {
+                    let d = psi - prev_psi;
+                    prev_psi = psi;
+                    d.sin().atan2(d.cos())
                 }
+                Convention::Paper => 0.0,
             };
-            match (self.convention(), opts.coordinates) {
+            match (self.convention(), coords) {
                 (Convention::TorsionFree, Coordinates::Curvature) => {
                     q[2 * i] = kx;
                     q[2 * i + 1] = ky;
@@ -678,31 +693,153 @@ impl Robot {
                 }
             }
         }
+        q
+    }
+
+    /// Why a solve ended, for [`IkSolution::message`]: converged, or the best residual and
+    /// what limits it (a target beyond twice the robot's length, segments on their limits).
+    fn ik_message(
+        &self,
+        problem: &Problem,
+        best: &Residual,
+        x: &[f64],
+        ends: &[StartEnd],
+    ) -> String {
+        if problem.converged(best) {
+            return "converged".into();
+        }
+        let mut msg = format!(
+            "not converged after {} start(s) (position error {:.3e} m",
+            ends.len(),
+            best.perr
+        );
+        if !best.oerr.is_nan() {
+            msg += &format!(", orientation error {:.3e} rad", best.oerr);
+        }
+        msg += ")";
+        let d = problem.target.position().norm();
+        let length = self.total_length();
+        if d > 2.0 * length {
+            msg += &format!(
+                "; the target is {d:.4e} m from the base, more than twice the robot's length \
+                 ({length:.4} m): is it in mm instead of m? tdcr takes SI units (m)"
+            );
+        }
+        let held: Vec<String> = (0..self.n_segments())
+            .filter(|&k| x[2 * k].hypot(x[2 * k + 1]) >= problem.limits[k] * (1.0 - 1e-9))
+            .map(|k| (k + 1).to_string())
+            .collect();
+        if !held.is_empty() {
+            msg += &format!(
+                "; segment(s) {} end on their curvature limit (max_curvature, max_bend/ℓ or \
+                 the tendons' κR < 1)",
+                held.join(", ")
+            );
+        }
+        msg
+    }
+
+    /// Solves the inverse kinematics of the tip (see the module docs).
+    ///
+    /// `q0` (in `opts.coordinates`) is the first start; `None` starts from the straight arm.
+    /// Errors only for invalid input (a bad target, q0 or option); an unreachable target
+    /// returns `converged = false` with the least residual found.
+    ///
+    /// In the paper convention only the position task is supported: it is solved on the
+    /// equivalent torsion-free chain and mapped back with φ_i = ψ_i − ψ_{i−1} (ERRATA E17).
+    pub fn inverse_kinematics(
+        &self,
+        target: &Target,
+        q0: Option<&[f64]>,
+        opts: &IkOptions,
+    ) -> Result<IkSolution> {
+        self.check_ik_request(target, opts)?;
+        let mut w = SolverBuffers::new(self.n_config(), opts.task.rows());
+        if let Some(q0) = q0 {
+            self.ik_start(q0, opts.coordinates, &mut w.x)?;
+        }
+        let limits = self.curvature_limits();
+        let draw_limits = limits
+            .iter()
+            .zip(self.segments())
+            .map(|(&k, s)| k.min(std::f64::consts::PI / s.length))
+            .collect();
+        let problem = Problem {
+            robot: self,
+            target: *target,
+            task: opts.task,
+            limits,
+            draw_limits,
+            stroke: self.has_stroke_limits() && self.convention() == Convention::TorsionFree,
+            w_rot: ORIENTATION_WEIGHT * self.total_length(),
+            tol: opts.tol,
+        };
+        let mut rng = SplitMix64::new(opts.seed);
+        let mut best: Option<Residual> = None;
+        let mut iterations = 0;
+        let mut ends = Vec::new();
+        for start in 0..=opts.restarts {
+            if start > 0 {
+                problem.draw_start(&mut w, &mut rng);
+            }
+            let (ev, used, end) = problem.run(&mut w, opts.max_iterations);
+            iterations += used;
+            ends.push(end);
+            if best.is_none_or(|b| ev.cost < b.cost) {
+                best = Some(ev);
+                w.best.copy_from_slice(&w.x);
+            }
+            if end == StartEnd::Converged {
+                break;
+            }
+        }
+        let ev = best.expect("at least one start");
+        let q = self.ik_configuration(&w.best, opts.coordinates);
         let mut tendon_lengths = vec![0.0; self.n_tendons()];
         self.tendon_lengths_into(&q, opts.coordinates, Reference::Base, &mut tendon_lengths)?;
         Ok(IkSolution {
+            message: self.ik_message(&problem, &ev, &w.best, &ends),
             q,
             tendon_lengths,
             converged: problem.converged(&ev),
             iterations,
             position_error: ev.perr,
             orientation_error: ev.oerr,
+            curvature_limits: problem.limits,
         })
     }
 
-    /// Flat form for batches: `target` is 3 or 16 values, `out` receives
-    /// [`IkSolution::stride`] values (see [`IkSolution::write`]).
-    pub fn inverse_kinematics_into(
+    /// Solves N targets on rayon; item i equals `inverse_kinematics(&targets[i], q0_i, opts)`
+    /// bit for bit, with q0_i = `q0` itself when it holds 2m values and its i-th row when it
+    /// holds N·2m. On an invalid item the call fails with the error of one of them.
+    pub fn inverse_kinematics_batch(
         &self,
-        target: &[f64],
+        targets: &[Target],
         q0: Option<&[f64]>,
         opts: &IkOptions,
-        out: &mut [f64],
-    ) -> Result<()> {
-        let t = Target::from_slice(target)?;
-        let sol = self.inverse_kinematics(&t, q0, opts)?;
-        sol.write(out);
-        Ok(())
+    ) -> Result<Vec<IkSolution>> {
+        use rayon::prelude::*;
+        let nq = self.n_config();
+        let per_item = q0.is_some_and(|q| q.len() == targets.len() * nq && q.len() != nq);
+        let q0_of = |i: usize| {
+            q0.map(|q| {
+                if per_item {
+                    &q[i * nq..(i + 1) * nq]
+                } else {
+                    q
+                }
+            })
+        };
+        // below this many targets the thread hand-off costs more than it saves
+        if targets.len() < 8 {
+            return (0..targets.len())
+                .map(|i| self.inverse_kinematics(&targets[i], q0_of(i), opts))
+                .collect();
+        }
+        (0..targets.len())
+            .into_par_iter()
+            .map(|i| self.inverse_kinematics(&targets[i], q0_of(i), opts))
+            .collect()
     }
 }
 
@@ -788,8 +925,24 @@ mod tests {
         ];
         let r = Robot::new(segs, Convention::TorsionFree).unwrap();
         let lim = r.curvature_limits();
-        assert!((lim[0] - (1.0 - crate::workspace::PHYSICAL_MARGIN) / 0.03).abs() < 1e-9);
+        // segment 1: the bend limit π/ℓ binds before the distal tendons' 1/R
+        assert!((lim[0] - std::f64::consts::PI / 0.2).abs() < 1e-12);
+        assert!(std::f64::consts::PI / 0.2 < (1.0 - crate::workspace::PHYSICAL_MARGIN) / 0.03);
         assert_eq!(lim[1], 4.0);
+        let loose = Robot::new(
+            vec![
+                Segment::new(0.2, 0.015, None, None, None, None)
+                    .unwrap()
+                    .with_max_bend(2.0 * std::f64::consts::PI)
+                    .unwrap(),
+                Segment::new(0.2, 0.06, None, None, None, Some(4.0)).unwrap(),
+            ],
+            Convention::TorsionFree,
+        )
+        .unwrap();
+        // with a full-turn bend limit, the distal tendons' κR < 1 binds
+        let l = loose.curvature_limits();
+        assert!((l[0] - (1.0 - crate::workspace::PHYSICAL_MARGIN) / 0.06).abs() < 1e-9);
         let mut rng = SplitMix64::new(7);
         for task in [Task::Position, Task::Pose] {
             let opts = IkOptions {
@@ -831,7 +984,11 @@ mod tests {
             }
         }
         // a disk robot: its physical limit keeps every chord length positive
-        let segs = vec![Segment::new(0.2, 0.015, None, Some(4), None, None).unwrap()];
+        // (short, with a full-turn bend limit, so that the physical limit binds)
+        let segs = vec![Segment::new(0.1, 0.015, None, Some(4), None, None)
+            .unwrap()
+            .with_max_bend(2.0 * std::f64::consts::PI)
+            .unwrap()];
         let r = Robot::new(segs, Convention::TorsionFree).unwrap();
         let k = r.curvature_limits()[0];
         let mut lengths = vec![0.0; 3];
@@ -877,7 +1034,7 @@ mod tests {
         let back = tip(&r, &sol.q, Coordinates::KappaPhi);
         let d = (far - back.p).norm();
         assert!((sol.position_error - d).abs() <= 1e-15 * d);
-        // farther: refused, naming the target (B7: the distance of [1.7e308; 3] overflows)
+        // farther: refused, naming the target (the distance of [1.7e308; 3] overflows)
         for far in [
             Vector3::new(1e300, -1e300, 0.0),
             Vector3::repeat(1.7e308),
@@ -888,8 +1045,7 @@ mod tests {
                 matches!(e, Err(Error::Domain { arg: "target", .. })),
                 "{e:?}"
             );
-            let mut out = vec![0.0; IkSolution::stride(&r)];
-            let e = r.inverse_kinematics_into(far.as_slice(), None, &opts, &mut out);
+            let e = Target::from_slice(far.as_slice());
             assert!(matches!(e, Err(Error::Domain { arg: "target", .. })));
         }
         // just beyond full reach straight up: the best is the straight arm
@@ -1008,24 +1164,23 @@ mod tests {
     fn bad_targets_and_options() {
         let r = robot(2, None);
         let opts = IkOptions::default();
-        let mut out = vec![0.0; IkSolution::stride(&r)];
-        let e = r.inverse_kinematics_into(&[0.0, f64::NAN, 0.3], None, &opts, &mut out);
+        let e = Target::from_slice(&[0.0, f64::NAN, 0.3]);
         assert!(matches!(e, Err(Error::NonFinite { arg: "target", .. })));
-        let e = r.inverse_kinematics_into(&[0.0, 0.3], None, &opts, &mut out);
+        let e = Target::from_slice(&[0.0, 0.3]);
         assert!(matches!(e, Err(Error::Shape { arg: "target", .. })));
         let mut t = [0.0; 16];
         for i in 0..4 {
             t[5 * i] = 1.0;
         }
         t[0] = 2.0; // scaled, not rigid
-        let e = r.inverse_kinematics_into(&t, None, &opts, &mut out);
+        let e = Target::from_slice(&t);
         assert!(matches!(e, Err(Error::Domain { arg: "target", .. })));
         t[0] = -1.0; // a reflection
-        let e = r.inverse_kinematics_into(&t, None, &opts, &mut out);
+        let e = Target::from_slice(&t);
         assert!(matches!(e, Err(Error::Domain { arg: "target", .. })));
         t[0] = 1.0;
         t[14] = 0.5; // bad last row
-        let e = r.inverse_kinematics_into(&t, None, &opts, &mut out);
+        let e = Target::from_slice(&t);
         assert!(matches!(e, Err(Error::Domain { arg: "target", .. })));
         let e = r.inverse_kinematics(
             &Target::Position(Vector3::zeros()),
@@ -1047,7 +1202,7 @@ mod tests {
         assert!(matches!(e, Err(Error::Domain { arg: "tol", .. })));
         let e = r.inverse_kinematics(&Target::Position(Vector3::zeros()), Some(&[0.0; 3]), &opts);
         assert!(matches!(e, Err(Error::Shape { arg: "q0", .. })));
-        // B21: the range check of the configuration names q0 too, in either coordinates
+        // the range check of the configuration names q0, not q, in either coordinates
         for coordinates in [Coordinates::KappaPhi, Coordinates::Curvature] {
             let e = r.inverse_kinematics(
                 &Target::Position(Vector3::new(0.1, 0.0, 0.3)),

@@ -156,11 +156,20 @@ pub struct Segment {
     /// Stroke range (lo, hi) of this segment's tendons (m): the allowed change of each one's
     /// base-referenced length from its straight-robot value, lo ≤ 0 ≤ hi. `None`: unlimited.
     pub stroke: Option<(f64, f64)>,
+    /// Largest bend angle |κℓ| (rad) allowed to IK, `workspace` and the planner; default
+    /// [`DEFAULT_MAX_BEND`] = π, so that no segment curls beyond a half turn (a loop).
+    pub max_bend: f64,
     /// (cos β_j, sin β_j), precomputed.
     tendon_dirs: Vec<(f64, f64)>,
     /// Pseudo-inverse of the fit matrix M = [1, −cos β_j, −sin β_j] (3 × n, row-major).
     fit_pinv: Vec<f64>,
 }
+
+/// Default bend-angle limit |κℓ| of a segment (rad): a half turn.
+pub const DEFAULT_MAX_BEND: f64 = PI;
+
+/// Largest |β| accepted as a hole angle (rad): a larger value is almost surely in degrees.
+pub const MAX_HOLE_ANGLE: f64 = 2.0 * PI;
 
 impl Segment {
     /// The paper's eq (18) placement: holes at 3π/2, 5π/6 and π/6 (ERRATA C.3).
@@ -191,13 +200,18 @@ impl Segment {
             });
         }
         let angles = tendon_angles.unwrap_or_else(Self::default_angles);
-        crate::error::check_finite("tendon_angles", &angles)?;
-        if angles.len() < 3 {
-            return Err(Error::Shape {
-                arg: "tendon_angles",
-                expected: "(n,) with n >= 3".into(),
-                got: format!("({},)", angles.len()),
-            });
+        check_angles(&angles)?;
+        if let Some(r) = radius {
+            // the disks must hold the holes (the MJCF export needs radius ≥ hole radius)
+            if r < tendon_radius {
+                return Err(Error::Domain {
+                    arg: "radius",
+                    reason: format!(
+                        "the outer radius {r} m is smaller than the tendon-hole radius \
+                         {tendon_radius} m: the disks would not hold the holes"
+                    ),
+                });
+            }
         }
         let fit_pinv = fit_pseudo_inverse(&angles)?;
         let tendon_dirs = angles.iter().map(|a| (a.cos(), a.sin())).collect();
@@ -210,6 +224,7 @@ impl Segment {
             radius,
             max_curvature,
             stroke: None,
+            max_bend: DEFAULT_MAX_BEND,
             fit_pinv,
         })
     }
@@ -229,6 +244,29 @@ impl Segment {
         Ok(self)
     }
 
+    /// The same segment with a bend-angle limit |κℓ| ≤ `max_bend` (rad), 0 < max_bend ≤ 2π.
+    pub fn with_max_bend(mut self, max_bend: f64) -> Result<Self> {
+        if !(max_bend.is_finite() && max_bend > 0.0 && max_bend <= 2.0 * PI) {
+            return Err(Error::Domain {
+                arg: "max_bend",
+                reason: format!(
+                    "expected a bend angle |κℓ| in rad with 0 < max_bend ≤ 2π, got {max_bend}"
+                ),
+            });
+        }
+        self.max_bend = max_bend;
+        Ok(self)
+    }
+
+    /// The segment's declared curvature limit (1/m): min(max_curvature, max_bend/ℓ). The
+    /// tendons' physical limit κR < 1 comes on top in
+    /// [`Robot::curvature_limits`](crate::robot::Robot::curvature_limits), which also counts
+    /// the distal tendons.
+    pub fn curvature_limit(&self) -> f64 {
+        let bend = self.max_bend / self.length;
+        self.max_curvature.map_or(bend, |k| k.min(bend))
+    }
+
     pub fn n_tendons(&self) -> usize {
         self.tendon_angles.len()
     }
@@ -243,6 +281,45 @@ impl Segment {
         let n = self.n_tendons();
         &self.fit_pinv[r * n..(r + 1) * n]
     }
+}
+
+/// Hole angles: finite, at least three, within ±2π (a larger one is almost surely in
+/// degrees), and no two at the same angle mod 2π (two tendons cannot share a hole).
+fn check_angles(angles: &[f64]) -> Result<()> {
+    crate::error::check_finite("tendon_angles", angles)?;
+    if angles.len() < 3 {
+        return Err(Error::Shape {
+            arg: "tendon_angles",
+            expected: "(n,) with n >= 3".into(),
+            got: format!("({},)", angles.len()),
+        });
+    }
+    if let Some(a) = angles.iter().find(|a| a.abs() > MAX_HOLE_ANGLE) {
+        return Err(Error::Domain {
+            arg: "tendon_angles",
+            reason: format!(
+                "hole angle {a} is outside [−2π, 2π] rad: looks like degrees? use np.deg2rad"
+            ),
+        });
+    }
+    for (i, a) in angles.iter().enumerate() {
+        for (j, b) in angles.iter().enumerate().skip(i + 1) {
+            // distance on the circle, in rad
+            let d = (a - b).rem_euclid(2.0 * PI);
+            if d.min(2.0 * PI - d) < 1e-9 {
+                return Err(Error::Domain {
+                    arg: "tendon_angles",
+                    reason: format!(
+                        "holes {} and {} are at the same angle mod 2π ({a} and {b} rad); each \
+                         tendon needs its own hole",
+                        i + 1,
+                        j + 1
+                    ),
+                });
+            }
+        }
+    }
+    Ok(())
 }
 
 fn positive(arg: &'static str, x: f64) -> Result<()> {

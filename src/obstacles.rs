@@ -476,7 +476,11 @@ mod tests {
 
     fn robot(m: usize, radius: Option<f64>) -> Robot {
         let segs = (0..m)
-            .map(|_| Segment::new(0.2, 0.015, None, None, radius, None).unwrap())
+            // the outer radius must hold the tendon holes
+            .map(|_| {
+                let holes = radius.map_or(0.015, |r| r.min(0.015));
+                Segment::new(0.2, holes, None, None, radius, None).unwrap()
+            })
             .collect();
         Robot::new(segs, Convention::TorsionFree).unwrap()
     }

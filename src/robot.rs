@@ -74,6 +74,28 @@ impl Robot {
                 reason: "need at least one segment".into(),
             });
         }
+        // the tendons of distal segments run through the proximal disks: each disk must hold
+        // every hole that passes it (the MJCF export refuses a smaller disk)
+        for (k, seg) in segments.iter().enumerate() {
+            let Some(r) = seg.radius else { continue };
+            if let Some((i, owner)) = segments
+                .iter()
+                .enumerate()
+                .skip(k + 1)
+                .find(|(_, s)| s.tendon_radius > r)
+            {
+                return Err(Error::Domain {
+                    arg: "segments",
+                    reason: format!(
+                        "segment {} has outer radius {r} m, smaller than the hole radius {} m \
+                         of the tendons of segment {} that run through it",
+                        k + 1,
+                        owner.tendon_radius,
+                        i + 1
+                    ),
+                });
+            }
+        }
         let mut tendon_offsets = Vec::with_capacity(segments.len() + 1);
         let mut arc_starts = Vec::with_capacity(segments.len() + 1);
         let (mut n, mut s) = (0, 0.0);

@@ -11,8 +11,8 @@
 //! physical only for m = 1 (E17.1).
 
 use crate::error::{check_finite, check_len, Error, Result};
-use crate::model::{Arc, Coordinates, Reference, Segment};
-use crate::robot::Robot;
+use crate::model::{Arc, Convention, Coordinates, JacobianKind, Reference, Segment};
+use crate::robot::{Point, Robot};
 use crate::special::{atanc, atanc_prime_over_w, sinc, sinc_prime_over_x};
 use nalgebra::DMatrix;
 use std::f64::consts::PI;
@@ -97,7 +97,7 @@ fn check_physical(arc: &Arc, radius: f64, owner: usize, k: usize) -> Result<()> 
 }
 
 /// The derivative of the configuration with respect to the lengths exceeds the float range:
-/// lengths far from any inextensible configuration, admitted by a loose tolerance (B20).
+/// lengths far from any inextensible configuration, admitted by a loose tolerance.
 fn derivative_overflow(segment: usize, detail: String) -> Error {
     Error::Infeasible {
         arg: "lengths",
@@ -331,10 +331,18 @@ impl Robot {
         let (kx, ky) = (g * x, g * y);
         let tol = tolerance * l;
         if (a - expected_a).abs() > tol {
+            // chords between disks are shorter than the arcs they span (E7): lengths of a disk
+            // chain read by the continuous-arc law imply a backbone shorter than ℓ
+            let chords = if seg.disks.is_none() && a < expected_a {
+                "; if these are chord lengths of a disk chain (e.g. MuJoCo's), build the \
+                 segment with Segment(disks=n) for the chord law, or pass a looser tolerance="
+            } else {
+                ""
+            };
             return Err(infeasible(format!(
                 "the lengths imply a backbone of {:.9} m, but the segment is inextensible at \
-                 ℓ = {l} m (|error| {:.3e} m > tolerance {tol:.1e} m; admissible length changes \
-                 keep the mean, ERRATA S8)",
+                 ℓ = {l} m (|error| {:.3e} m > tolerance {tol:.1e} m; an inextensible segment \
+                 keeps the mean of its tendon lengths){chords}",
                 l * a / expected_a,
                 (a - expected_a).abs()
             )));
@@ -367,7 +375,7 @@ impl Robot {
                 out[n + j] = g * dy + y * common;
             }
             // ∂κ/∂L ~ 1/(R·a): lengths whose mean a nearly vanishes (which only a loose
-            // tolerance lets through) have no representable derivative (B20)
+            // tolerance lets through) have no representable derivative
             if out.iter().any(|v| !v.is_finite()) {
                 return Err(derivative_overflow(
                     i,
@@ -411,15 +419,15 @@ impl Robot {
     pub fn tendon_jacobian_into(
         &self,
         lengths: &[f64],
-        point: crate::Point,
-        kind: crate::JacobianKind,
+        point: Point,
+        kind: JacobianKind,
         reference: Reference,
         tolerance: f64,
         out: &mut [f64],
     ) -> Result<()> {
         let coords = match self.convention() {
-            crate::Convention::TorsionFree => Coordinates::Curvature,
-            crate::Convention::Paper => Coordinates::KappaPhi,
+            Convention::TorsionFree => Coordinates::Curvature,
+            Convention::Paper => Coordinates::KappaPhi,
         };
         let (nq, nt) = (self.n_config(), self.n_tendons());
         let mut q = vec![0.0; nq];
@@ -441,6 +449,10 @@ impl Robot {
         })
     }
 
+    /// The shared body of `configuration_into`, `actuation_jacobian_into` and
+    /// `tendon_jacobian_into`: solves the chain, writes q and, when `jac` is given, ∂q/∂L.
+    /// A refusal of the lengths carries a hint when another reading of them fits (the other
+    /// reference, or displacements instead of lengths).
     fn configuration_impl(
         &self,
         lengths: &[f64],
@@ -450,18 +462,38 @@ impl Robot {
         q_out: &mut [f64],
         jac: Option<&mut [f64]>,
     ) -> Result<()> {
-        self.check_lengths(lengths)?;
+        let hinted = |e: Error| self.with_length_hint(e, lengths, reference, tolerance);
+        self.check_lengths(lengths).map_err(hinted)?;
         if !(tolerance.is_finite() && tolerance > 0.0) {
             return Err(Error::Domain {
                 arg: "tolerance",
                 reason: format!("must be a finite positive number, got {tolerance}"),
             });
         }
-        let segs = self.segments();
-        let (m, nt) = (segs.len(), self.n_tendons());
-        // curvature-coordinate solution, and d(κx, κy)/dL as a dense 2m × nt matrix
-        let mut qc = vec![0.0; 2 * m];
+        let (m, nt) = (self.n_segments(), self.n_tendons());
+        // d(κx, κy)/dL as a dense 2m × nt matrix
         let mut dq = jac.as_ref().map(|_| DMatrix::<f64>::zeros(2 * m, nt));
+        let qc = self
+            .solve_chain(lengths, reference, tolerance, dq.as_mut())
+            .map_err(hinted)?;
+        self.write_configuration(&qc, coords, q_out);
+        if let (Some(out), Some(dq)) = (jac, dq) {
+            self.write_actuation_jacobian(&qc, &dq, coords, out)?;
+        }
+        Ok(())
+    }
+
+    /// Curvature-coordinate solution [κx1, κy1, …] of the whole chain, segment by segment
+    /// from the base; fills `dq` (2m × nt) with d(κx, κy)/dL when given.
+    fn solve_chain(
+        &self,
+        lengths: &[f64],
+        reference: Reference,
+        tolerance: f64,
+        mut dq: Option<&mut DMatrix<f64>>,
+    ) -> Result<Vec<f64>> {
+        let (m, nt) = (self.n_segments(), self.n_tendons());
+        let mut qc = vec![0.0; 2 * m];
         for i in 0..m {
             let range = self.tendon_range(i);
             let n = range.len();
@@ -469,31 +501,7 @@ impl Robot {
             // base reference: remove the passages through the proximal segments (S10)
             let mut d_prox = DMatrix::<f64>::zeros(n, 2 * m);
             if reference == Reference::Base {
-                for k in 0..i {
-                    let seg = &segs[k];
-                    let arc = Arc::from_pair(
-                        qc[2 * k],
-                        qc[2 * k + 1],
-                        Coordinates::Curvature,
-                        seg.length,
-                    );
-                    for (j, &dir) in segs[i].tendon_directions().iter().enumerate() {
-                        let (len, d) = passage(seg, &arc, segs[i].tendon_radius, dir);
-                        own[j] -= len;
-                        d_prox[(j, 2 * k)] = d[0];
-                        d_prox[(j, 2 * k + 1)] = d[1];
-                    }
-                }
-                if let Some(j) = own.iter().position(|&l| l <= 0.0) {
-                    return Err(Error::Infeasible {
-                        arg: "lengths",
-                        segment: i + 1,
-                        reason: format!(
-                            "tendon {} is shorter than its path through the proximal segments",
-                            j + 1
-                        ),
-                    });
-                }
+                self.remove_proximal(i, &qc, &mut own, &mut d_prox)?;
             }
             let mut local = vec![0.0; 2 * n];
             let want = dq.is_some();
@@ -505,7 +513,7 @@ impl Robot {
             )?;
             qc[2 * i] = kx;
             qc[2 * i + 1] = ky;
-            if let Some(dq) = dq.as_mut() {
+            if let Some(dq) = dq.as_deref_mut() {
                 let ja = DMatrix::from_row_slice(2, n, &local);
                 // d(own)/dL = E_i − D_prox · dq (proximal rows already final)
                 let mut d_own = DMatrix::<f64>::zeros(n, nt);
@@ -519,7 +527,46 @@ impl Robot {
                 dq.rows_mut(2 * i, 2).copy_from(&rows);
             }
         }
-        for i in 0..m {
+        Ok(qc)
+    }
+
+    /// Subtracts from the base-referenced lengths `own` of segment i's tendons their passages
+    /// through the proximal segments (solved already, in `qc`), and writes the gradients of
+    /// those passages with respect to the proximal (κx, κy) into `d_prox` (n × 2m).
+    fn remove_proximal(
+        &self,
+        i: usize,
+        qc: &[f64],
+        own: &mut [f64],
+        d_prox: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        let segs = self.segments();
+        let owner = &segs[i];
+        for (k, seg) in segs.iter().enumerate().take(i) {
+            let arc = Arc::from_pair(qc[2 * k], qc[2 * k + 1], Coordinates::Curvature, seg.length);
+            for (j, &dir) in owner.tendon_directions().iter().enumerate() {
+                let (len, d) = passage(seg, &arc, owner.tendon_radius, dir);
+                own[j] -= len;
+                d_prox[(j, 2 * k)] = d[0];
+                d_prox[(j, 2 * k + 1)] = d[1];
+            }
+        }
+        match own.iter().position(|&l| l <= 0.0) {
+            None => Ok(()),
+            Some(j) => Err(Error::Infeasible {
+                arg: "lengths",
+                segment: i + 1,
+                reason: format!(
+                    "tendon {} is shorter than its path through the proximal segments",
+                    j + 1
+                ),
+            }),
+        }
+    }
+
+    /// Writes the curvature-coordinate solution `qc` to `q_out` in `coords`.
+    fn write_configuration(&self, qc: &[f64], coords: Coordinates, q_out: &mut [f64]) {
+        for (i, seg) in self.segments().iter().enumerate() {
             let (kx, ky) = (qc[2 * i], qc[2 * i + 1]);
             match coords {
                 Coordinates::Curvature => {
@@ -530,7 +577,7 @@ impl Robot {
                     let kappa = kx.hypot(ky);
                     // Below round-off level (κR ≤ 1e-12) the bending direction is noise:
                     // report a straight segment with φ = 0 (ERRATA E4, C.5).
-                    if kappa * segs[i].tendon_radius <= STRAIGHT_BELOW {
+                    if kappa * seg.tendon_radius <= STRAIGHT_BELOW {
                         q_out[2 * i] = 0.0;
                         q_out[2 * i + 1] = 0.0;
                     } else {
@@ -540,38 +587,139 @@ impl Robot {
                 }
             }
         }
-        if let (Some(out), Some(dq)) = (jac, dq) {
-            for i in 0..m {
-                let (kx, ky) = (qc[2 * i], qc[2 * i + 1]);
-                let k2 = kx * kx + ky * ky;
-                if coords == Coordinates::KappaPhi
-                    && k2.sqrt() * segs[i].tendon_radius <= STRAIGHT_BELOW
-                {
-                    return Err(Error::Domain {
-                        arg: "lengths",
-                        reason: format!(
-                            "segment {} is straight, where φ is undefined and ∂φ/∂l is \
-                             unbounded (ERRATA S1); use coordinates='curvature'",
-                            i + 1
-                        ),
-                    });
-                }
-                for col in 0..nt {
-                    let (ax, ay) = (dq[(2 * i, col)], dq[(2 * i + 1, col)]);
-                    let (r0, r1) = match coords {
-                        Coordinates::Curvature => (ax, ay),
-                        Coordinates::KappaPhi => {
-                            let kappa = k2.sqrt();
-                            ((kx * ax + ky * ay) / kappa, (kx * ay - ky * ax) / k2)
-                        }
-                    };
-                    out[2 * i * nt + col] = r0;
-                    out[(2 * i + 1) * nt + col] = r1;
-                }
+    }
+
+    /// Writes ∂q/∂L (2m × nt, row-major) in `coords` from d(κx, κy)/dL.
+    fn write_actuation_jacobian(
+        &self,
+        qc: &[f64],
+        dq: &DMatrix<f64>,
+        coords: Coordinates,
+        out: &mut [f64],
+    ) -> Result<()> {
+        let nt = self.n_tendons();
+        for (i, seg) in self.segments().iter().enumerate() {
+            let (kx, ky) = (qc[2 * i], qc[2 * i + 1]);
+            let k2 = kx * kx + ky * ky;
+            if coords == Coordinates::KappaPhi && k2.sqrt() * seg.tendon_radius <= STRAIGHT_BELOW {
+                return Err(Error::Domain {
+                    arg: "lengths",
+                    reason: format!(
+                        "segment {} is straight, where φ is undefined and ∂φ/∂l is \
+                         unbounded (ERRATA S1); use coordinates='curvature'",
+                        i + 1
+                    ),
+                });
             }
-            // finite per segment, the chain rule through the proximal segments may overflow
-            check_derivative(out, nt, |r, _| r / 2)?;
+            for col in 0..nt {
+                let (ax, ay) = (dq[(2 * i, col)], dq[(2 * i + 1, col)]);
+                let (r0, r1) = match coords {
+                    Coordinates::Curvature => (ax, ay),
+                    Coordinates::KappaPhi => {
+                        let kappa = k2.sqrt();
+                        ((kx * ax + ky * ay) / kappa, (kx * ay - ky * ax) / k2)
+                    }
+                };
+                out[2 * i * nt + col] = r0;
+                out[(2 * i + 1) * nt + col] = r1;
+            }
         }
-        Ok(())
+        // finite per segment, the chain rule through the proximal segments may overflow
+        check_derivative(out, nt, |r, _| r / 2)
+    }
+
+    /// Base-referenced tendon lengths of the straight robot (m): Σ_{k ≤ i} ℓ_k for the
+    /// tendons of segment i (arcs and chords alike).
+    pub fn straight_tendon_lengths(&self) -> Vec<f64> {
+        let mut out = Vec::with_capacity(self.n_tendons());
+        let mut s = 0.0;
+        for seg in self.segments() {
+            s += seg.length;
+            out.extend(std::iter::repeat_n(s, seg.n_tendons()));
+        }
+        out
+    }
+
+    /// A refusal of `lengths` with a hint appended when another reading fits: the other
+    /// reference, or displacements from the straight robot (near zero or negative values).
+    fn with_length_hint(
+        &self,
+        e: Error,
+        lengths: &[f64],
+        reference: Reference,
+        tolerance: f64,
+    ) -> Error {
+        let hint = match &e {
+            Error::Infeasible { .. } | Error::Domain { arg: "lengths", .. } => {
+                self.length_hint(lengths, reference, tolerance)
+            }
+            _ => None,
+        };
+        match (e, hint) {
+            (
+                Error::Infeasible {
+                    arg,
+                    segment,
+                    reason,
+                },
+                Some(h),
+            ) => Error::Infeasible {
+                arg,
+                segment,
+                reason: format!("{reason}. Hint: {h}"),
+            },
+            (Error::Domain { arg, reason }, Some(h)) => Error::Domain {
+                arg,
+                reason: format!("{reason}. Hint: {h}"),
+            },
+            (e, _) => e,
+        }
+    }
+
+    /// Which other reading of refused `lengths` fits, tried by solving it (see
+    /// [`Robot::with_length_hint`]).
+    fn length_hint(&self, lengths: &[f64], reference: Reference, tolerance: f64) -> Option<String> {
+        if !(tolerance.is_finite() && tolerance > 0.0) || lengths.iter().any(|l| !l.is_finite()) {
+            return None;
+        }
+        let fits = |l: &[f64], r: Reference| {
+            l.iter().all(|&v| v > 0.0) && self.solve_chain(l, r, tolerance, None).is_ok()
+        };
+        match reference {
+            Reference::Segment if fits(lengths, Reference::Base) => {
+                return Some(
+                    "these look like base-referenced lengths (from the base disk, as IK, the \
+                     planner and MuJoCo report them): pass reference='base'"
+                        .into(),
+                )
+            }
+            Reference::Base if fits(lengths, Reference::Segment) => {
+                return Some(
+                    "these look like segment-referenced lengths (each tendon inside its own \
+                     segment): pass reference='segment'"
+                        .into(),
+                )
+            }
+            _ => {}
+        }
+        let straight = self.straight_tendon_lengths();
+        let shifted: Vec<f64> = lengths.iter().zip(&straight).map(|(d, s)| d + s).collect();
+        // every tendon far shorter than its own segment: no physical length is
+        let own_lengths = (0..self.n_segments()).flat_map(|i| {
+            std::iter::repeat_n(self.segments()[i].length, self.tendon_range(i).len())
+        });
+        let tiny = lengths
+            .iter()
+            .zip(own_lengths)
+            .all(|(l, own)| l.abs() < 0.5 * own);
+        let negative = lengths.iter().any(|&l| l <= 0.0);
+        if fits(&shifted, Reference::Base) || tiny || negative {
+            return Some(
+                "these look like tendon displacements from the straight robot (near zero or \
+                 negative), not lengths: use Robot.configuration_from_displacements"
+                    .into(),
+            );
+        }
+        None
     }
 }

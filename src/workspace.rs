@@ -1,7 +1,8 @@
 //! Configuration limits, seeded sampling of the reachable workspace, and manipulability.
 //!
-//! **Limits.** Segment k may bend to |κ_k| ≤ K_k, with K_k the smaller of its
-//! `max_curvature` and the physical limit of every tendon that passes through it (its own and,
+//! **Limits.** Segment k may bend to |κ_k| ≤ K_k, with K_k the smallest of its
+//! `max_curvature`, its bend limit `max_bend`/ℓ_k (|κℓ| ≤ π by default: no segment curls
+//! beyond a half turn) and the physical limit of every tendon that passes through it (its own and,
 //! routed through it, every distal one; ERRATA S4, S10): a tendon at hole radius R keeps a
 //! positive length in segment k only while
 //!
@@ -18,15 +19,39 @@
 //! so parallel and serial runs agree bit for bit.
 
 use crate::error::{Error, Result};
-use crate::model::{Convention, Coordinates};
+use crate::model::{Convention, Coordinates, JacobianKind};
 use crate::robot::{Point, Pose, Robot};
-use crate::JacobianKind;
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 use std::f64::consts::PI;
 
 /// Relative margin below the physical curvature limit of the tendons (κR < 1, ERRATA S4).
 pub const PHYSICAL_MARGIN: f64 = 1e-6;
+
+/// Largest number of f64 values a single result may hold (2²⁸ values, 2 GiB): a count argument
+/// (`samples`, a batch size) whose result would be larger is refused up front by
+/// [`check_count`], before anything is allocated.
+pub const MAX_RESULT_VALUES: usize = 1 << 28;
+
+/// Refuses `count` items of `values_per_item` f64 values each when the result would exceed
+/// [`MAX_RESULT_VALUES`] (or overflow usize); the error names `arg` and the size.
+pub fn check_count(arg: &'static str, count: usize, values_per_item: usize) -> Result<()> {
+    match count.checked_mul(values_per_item) {
+        Some(n) if n <= MAX_RESULT_VALUES => Ok(()),
+        total => Err(Error::Domain {
+            arg,
+            reason: format!(
+                "{count} items of {values_per_item} values each ({}) exceed the bound of \
+                 {MAX_RESULT_VALUES} values (2 GiB) per result; split the work into smaller \
+                 calls",
+                total.map_or_else(
+                    || "beyond the address space".to_string(),
+                    |n| format!("{n} values, {:.3e} bytes", n as f64 * 8.0)
+                )
+            ),
+        }),
+    }
+}
 
 /// SplitMix64: a tiny, fast, well-mixed deterministic generator (no dependency).
 #[derive(Debug, Clone)]
@@ -58,7 +83,8 @@ impl SplitMix64 {
 }
 
 impl Robot {
-    /// Per-segment curvature limits K_k (1/m): min(max_curvature, physical tendon limit).
+    /// Per-segment curvature limits K_k (1/m): min(max_curvature, max_bend/ℓ, physical tendon
+    /// limit), see [`Segment::curvature_limit`](crate::model::Segment::curvature_limit).
     pub fn curvature_limits(&self) -> Vec<f64> {
         let segs = self.segments();
         (0..segs.len())
@@ -78,7 +104,7 @@ impl Robot {
                     })
                     .fold(f64::INFINITY, f64::min)
                     * (1.0 - PHYSICAL_MARGIN);
-                seg.max_curvature.map_or(phys, |k| k.min(phys))
+                seg.curvature_limit().min(phys)
             })
             .collect()
     }
@@ -132,7 +158,7 @@ impl ManipulabilityKind {
 /// (numpy's `matrix_rank` rule). Such a σ carries no significant digit (a backward-stable SVD
 /// is exact only to ε·σ_max), so then w = 0 and the condition is +∞. This also keeps a
 /// Jacobian with a column of ~1e150 (the paper frame near κ = 0 in curvature coordinates)
-/// from giving w = σ_max·(noise)·… = ∞·0 = NaN (B14). Otherwise w is the product, +∞ only
+/// from giving w = σ_max·(noise)·… = ∞·0 = NaN. Otherwise w is the product, +∞ only
 /// if w itself exceeds the float range (a partial product overflows only if σ_max > 1e154,
 /// and then every σ > max(rows, cols)·ε·σ_max exceeds 1). NaN (both) for a non-finite J.
 pub fn manipulability_of(j: &[f64], rows: usize, cols: usize) -> (f64, f64) {
@@ -375,7 +401,7 @@ mod tests {
 
     #[test]
     fn manipulability_of_badly_scaled_and_huge_jacobians() {
-        // B14: the paper frame near κ = 0 in curvature coordinates has a hybrid column of
+        // the paper frame near κ = 0 in curvature coordinates has a hybrid column of
         // ~1/κ = 1e140; the other singular values are lost in its rounding (rank-deficient)
         let segs = (0..3)
             .map(|_| Segment::new(1e-6, 1e-9, None, None, None, None).unwrap())

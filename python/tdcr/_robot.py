@@ -3,12 +3,18 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any, Optional
 
+import numpy as np
+import numpy.typing as npt
+
 from . import _core
+from ._validate import real_array
 
 if TYPE_CHECKING:  # pragma: no cover
     from .ik import IkResult
 
 __all__ = ["Robot"]
+
+_DEFAULT_TOLERANCE: float = _core.DEFAULT_TOLERANCE
 
 
 class Robot(_core.Robot):
@@ -60,3 +66,88 @@ class Robot(_core.Robot):
             seed=seed,
             coordinates=coordinates,  # type: ignore[arg-type]
         )
+
+    def straight_tendon_lengths(self) -> npt.NDArray[np.float64]:
+        """Base-referenced tendon lengths of the straight robot (m), shape (n_tendons,).
+
+        For the tendons of segment i this is ℓ_1 + … + ℓ_i, for continuous arcs and disk
+        chains alike: the reference of :meth:`tendon_displacements`.
+        """
+        return np.asarray(self.tendon_lengths(np.zeros(2 * self.n_segments), "base"))
+
+    def tendon_displacements(
+        self, q: npt.ArrayLike, *, coordinates: str = "kappa_phi"
+    ) -> npt.NDArray[np.float64]:
+        """Tendon displacements (m) at ``q``: what a motor controller commands.
+
+        The change of each tendon's base-referenced length (``tendon_lengths(q, "base")``,
+        from the base disk to the tendon's termination disk) from its value on the straight
+        robot (:meth:`straight_tendon_lengths`). Negative = pulled in (shorter), positive =
+        paid out. Segment 1's tendons first, each in ``tendon_angles`` order.
+
+        Args:
+            q: configuration (2m,) or a batch (N, 2m) in ``coordinates`` (default
+                "kappa_phi": [κ1, φ1, …] in 1/m and rad; "curvature": [κx1, κy1, …]).
+            coordinates: of ``q``.
+
+        Returns:
+            (n_tendons,) or (N, n_tendons) displacements in m. A batch runs in parallel as
+            ``tendon_lengths`` does.
+
+        Raises:
+            ValueError: as :meth:`tendon_lengths`, naming ``q``.
+        """
+        lengths = self.tendon_lengths(q, "base", coordinates=coordinates)
+        return np.asarray(lengths) - self.straight_tendon_lengths()
+
+    def configuration_from_displacements(
+        self,
+        displacements: npt.ArrayLike,
+        *,
+        coordinates: str = "kappa_phi",
+        tolerance: float = _DEFAULT_TOLERANCE,
+    ) -> npt.NDArray[np.float64]:
+        """The configuration that produces tendon ``displacements`` (m): the inverse of
+        :meth:`tendon_displacements`.
+
+        Equivalent to ``configuration(straight_tendon_lengths() + displacements, "base")``.
+
+        Args:
+            displacements: (n_tendons,) or a batch (N, n_tendons), in m, relative to the
+                straight robot, negative = pulled in.
+            coordinates: of the returned q ("kappa_phi" or "curvature").
+            tolerance: relative tolerance of the inextensibility check, as for
+                :meth:`configuration`.
+
+        Returns:
+            q, (2m,) or (N, 2m), in ``coordinates``.
+
+        Raises:
+            TypeError: naming ``displacements`` for a non-real input.
+            ValueError: naming ``displacements`` for a wrong shape, a non-finite value, or
+                displacements that no configuration of the inextensible robot produces.
+        """
+        d = real_array("displacements", displacements, unit="m")
+        n = self.n_tendons
+        if d.ndim not in (1, 2) or d.shape[-1] != n:
+            raise ValueError(
+                f"displacements: expected shape ({n},) or (N, {n}), one value per tendon, "
+                f"got {d.shape}"
+            )
+        if not np.all(np.isfinite(d)):
+            raise ValueError("displacements: must be finite (m)")
+        try:
+            return np.asarray(
+                self.configuration(
+                    d + self.straight_tendon_lengths(),
+                    "base",
+                    coordinates=coordinates,
+                    tolerance=tolerance,
+                )
+            )
+        except ValueError as e:
+            msg = str(e)
+            if msg.startswith("lengths:"):
+                msg = msg[len("lengths:"):].lstrip()
+                raise ValueError(f"displacements: {msg}") from None
+            raise

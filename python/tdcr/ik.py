@@ -3,10 +3,12 @@
 The solver (``src/ik.rs``) runs Levenberg–Marquardt / damped least squares,
 Δx = Jᵀ(JJᵀ + λI)⁻¹e (ERRATA E15), on the analytic hybrid Jacobian [ṗ; ω] (E12, E16), in the
 curvature-vector coordinates x = [κx1, κy1, …] (D1), which are analytic at the straight pose
-(S1, S6). Every iterate respects each segment's curvature limit: ``max_curvature`` and the
-physical κR < 1 of every tendon routed through the segment (S4, S10). When a start stalls,
-up to ``restarts`` further starts are drawn from a generator seeded by ``seed`` only, so
-results are reproducible and a batch equals a loop bit for bit. Unreachable targets never
+(S1, S6). Every iterate respects each segment's curvature limit: ``max_curvature``, the bend limit
+``max_bend``/ℓ (|κℓ| ≤ π by default, so no solution loops) and the physical κR < 1 of every
+tendon routed through the segment (S4, S10). When a start stalls, up to ``restarts`` further
+starts are drawn within the limits, capped at the bend |κℓ| ≤ π whatever the curvature
+limit, from a generator seeded by ``seed`` only, so results are reproducible and a batch
+equals a loop bit for bit. Unreachable targets never
 raise: they return ``converged=False`` with the least residual found (only a target farther
 than 1e150 m from the base is refused, as its residual overflows).
 
@@ -15,7 +17,7 @@ Units are SI: m, 1/m, rad.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal, Optional, Union
+from typing import TYPE_CHECKING, Literal, Optional, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -41,8 +43,9 @@ def _frozen(a: object) -> object:
 class IkResult:
     """The outcome of :func:`inverse_kinematics` (immutable, picklable).
 
-    For a single target the fields are a (2m,) array, an (n_tendons,) array, a bool, an int
-    and two floats; for a batch of N targets each field has a leading axis N.
+    For a single target the fields are a (2m,) array, an (n_tendons,) array, a bool, an int,
+    two floats, an (m,) array and a str; for a batch of N targets each field has a leading
+    axis N (``message`` is then a tuple of N strings).
 
     Attributes:
         q: configuration in the requested ``coordinates`` (default ``"kappa_phi"``:
@@ -57,6 +60,12 @@ class IkResult:
         position_error: |p* − p(q)| (m).
         orientation_error: |log(R* R(q)ᵀ)| (rad), the rotation angle between the target and
             achieved tip frames; NaN when the target is a bare position.
+        curvature_limits: the per-segment bound |κ_k| ≤ K_k (1/m) that every iterate
+            respected: the smallest of ``max_curvature``, ``max_bend / length`` (default
+            bend π) and the physical κR < 1 of every tendon through the segment.
+        message: why the solve ended: ``"converged"``, or the best residual and what limits
+            it: a target farther than twice the robot's length (with a hint that it may be in
+            mm instead of m), segments that end on their curvature limit.
     """
 
     q: npt.NDArray[np.float64]
@@ -65,10 +74,14 @@ class IkResult:
     iterations: Union[int, npt.NDArray[np.int64]]
     position_error: Union[float, npt.NDArray[np.float64]]
     orientation_error: Union[float, npt.NDArray[np.float64]]
+    curvature_limits: npt.NDArray[np.float64]
+    message: Union[str, Tuple[str, ...]]
 
     def __post_init__(self) -> None:
+        if isinstance(self.message, list):
+            object.__setattr__(self, "message", tuple(self.message))
         for name in ("q", "tendon_lengths", "converged", "iterations", "position_error",
-                     "orientation_error"):
+                     "orientation_error", "curvature_limits"):
             _frozen(getattr(self, name))
 
     def __len__(self) -> int:
@@ -87,6 +100,8 @@ class IkResult:
             iterations=int(self.iterations[i]),  # type: ignore[index]
             position_error=float(self.position_error[i]),  # type: ignore[index]
             orientation_error=float(self.orientation_error[i]),  # type: ignore[index]
+            curvature_limits=np.array(self.curvature_limits[i]),
+            message=str(self.message[i]),
         )
 
     def __setstate__(self, state: dict) -> None:
@@ -124,6 +139,8 @@ def inverse_kinematics(
             (rad).
         max_iterations: damped least-squares trial steps per start.
         restarts: further seeded random starts after a start stalls or runs out of steps.
+            The total ``(1 + restarts) * max_iterations`` is at most 10⁹ trial steps
+            (``tdcr._core`` refuses more, naming the argument).
         seed: seed of the restarts (the result depends on it, never on threads or batch
             layout).
         coordinates: of ``q0`` and of the returned ``q``: "kappa_phi" (default) or
@@ -131,14 +148,18 @@ def inverse_kinematics(
 
     Returns:
         An :class:`IkResult`. Unreachable targets within 1e150 m of the base do not raise:
-        ``converged`` is False and ``q`` is the best configuration found.
+        ``converged`` is False, ``q`` is the best configuration found and ``message`` says
+        why (a target farther than twice the robot's length gets a hint about units: tdcr
+        takes metres). Solutions keep every segment within its bend limit ``max_bend``
+        (default |κℓ| ≤ π), so none loops; ``curvature_limits`` gives the limits applied.
 
     Raises:
         ValueError: a target that is not finite, has the wrong shape, is not a rigid
             transform or lies farther than 1e150 m from the base (the tip never gets
             farther than the robot's length, and so far a residual overflows; the message
             names ``target``); a bad ``q0``, ``task``, ``tol``, ``max_iterations``,
-            ``restarts`` or ``coordinates``.
+            ``restarts`` or ``coordinates``; a batch whose results would exceed 2²⁸ values
+            (2 GiB), naming ``target``.
     """
     d = _core._ik_solve(
         robot,

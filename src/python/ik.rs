@@ -5,9 +5,9 @@
 
 use super::convert::{core_err, guarded, input, int_arg, map_items, opt_int_arg};
 use super::robot::PyRobot;
-use crate::ik::{IkOptions, IkSolution, Task};
-use crate::workspace::ManipulabilityKind;
-use crate::{batch, Coordinates};
+use crate::ik::{IkOptions, IkSolution, Target, Task};
+use crate::model::Coordinates;
+use crate::workspace::{check_count, ManipulabilityKind};
 use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -31,6 +31,129 @@ fn shape_str(s: &[usize]) -> String {
     )
 }
 
+/// The solver options from the keyword arguments; counts refused beyond
+/// [`crate::ik::MAX_TOTAL_STEPS`] by the core.
+fn ik_options(
+    task: &str,
+    tol: f64,
+    max_iterations: Option<&Bound<'_, PyAny>>,
+    restarts: Option<&Bound<'_, PyAny>>,
+    seed: Option<&Bound<'_, PyAny>>,
+    coordinates: &str,
+) -> PyResult<IkOptions> {
+    let opts = IkOptions {
+        task: Task::parse(task).map_err(core_err)?,
+        tol,
+        max_iterations: opt_int_arg("max_iterations", max_iterations, 1)?.unwrap_or(100),
+        restarts: opt_int_arg("restarts", restarts, 0)?.unwrap_or(8),
+        seed: opt_int_arg("seed", seed, 0)?.unwrap_or(0) as u64,
+        coordinates: Coordinates::parse(coordinates).map_err(core_err)?,
+    };
+    opts.validate().map_err(core_err)?;
+    Ok(opts)
+}
+
+/// The targets, (3,) / (4, 4) or a batch (N, 3) / (N, 4, 4): the batch size (None for a
+/// single target) and each one parsed and checked by the core.
+fn ik_targets(target: &Bound<'_, PyAny>) -> PyResult<(Option<usize>, Vec<Target>)> {
+    let t = input("target", target)?;
+    let (batch_n, tlen) = match t.shape.as_slice() {
+        [3] => (None, 3),
+        [4, 4] => (None, 16),
+        [n, 3] => (Some(*n), 3),
+        [n, 4, 4] => (Some(*n), 16),
+        s => {
+            return Err(PyValueError::new_err(format!(
+                "target: expected shape (3,) or (4, 4), with an optional leading batch axis, \
+                 got {}",
+                shape_str(s)
+            )))
+        }
+    };
+    let targets = t
+        .data
+        .chunks_exact(tlen)
+        .map(Target::from_slice)
+        .collect::<crate::Result<Vec<_>>>()
+        .map_err(core_err)?;
+    Ok((batch_n, targets))
+}
+
+/// q0 as (2m,) or, for a batch of N, (N, 2m); None for the straight start.
+fn ik_q0(
+    q0: Option<&Bound<'_, PyAny>>,
+    batch_n: Option<usize>,
+    nq: usize,
+) -> PyResult<Option<Vec<f64>>> {
+    let Some(obj) = q0.filter(|o| !o.is_none()) else {
+        return Ok(None);
+    };
+    let x = input("q0", obj)?;
+    match (x.shape.as_slice(), batch_n) {
+        ([k], _) if *k == nq => {}
+        ([n, k], Some(b)) if *k == nq && *n == b => {}
+        (s, _) => {
+            return Err(PyValueError::new_err(format!(
+                "q0: expected shape ({nq},){}, got {}",
+                batch_n.map_or(String::new(), |b| format!(" or ({b}, {nq})")),
+                shape_str(s)
+            )))
+        }
+    }
+    Ok(Some(x.data.into_owned()))
+}
+
+/// The IkResult fields as a dict: each a single value, or an array with a leading N; `widths`
+/// are those of q, the tendon lengths and the curvature limits (2m, n_tendons, m).
+fn solutions_dict<'py>(
+    py: Python<'py>,
+    sols: &[IkSolution],
+    batch_n: Option<usize>,
+    widths: [usize; 3],
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let cat = |f: fn(&IkSolution) -> &[f64]| -> Vec<f64> {
+        sols.iter().flat_map(|s| f(s).iter().copied()).collect()
+    };
+    let (q, lengths, limits) = (
+        cat(|s| &s.q),
+        cat(|s| &s.tendon_lengths),
+        cat(|s| &s.curvature_limits),
+    );
+    match batch_n {
+        None => {
+            let s = &sols[0];
+            d.set_item("q", PyArray1::from_vec(py, q))?;
+            d.set_item("tendon_lengths", PyArray1::from_vec(py, lengths))?;
+            d.set_item("converged", s.converged)?;
+            d.set_item("iterations", s.iterations)?;
+            d.set_item("position_error", s.position_error)?;
+            d.set_item("orientation_error", s.orientation_error)?;
+            d.set_item("curvature_limits", PyArray1::from_vec(py, limits))?;
+            d.set_item("message", &s.message)?;
+        }
+        Some(n) => {
+            let per = |v: Vec<f64>, w: usize| -> PyResult<Bound<'py, PyAny>> {
+                Ok(PyArray1::from_vec(py, v).reshape([n, w])?.into_any())
+            };
+            d.set_item("q", per(q, widths[0])?)?;
+            d.set_item("tendon_lengths", per(lengths, widths[1])?)?;
+            let conv: Vec<bool> = sols.iter().map(|s| s.converged).collect();
+            let iters: Vec<i64> = sols.iter().map(|s| s.iterations as i64).collect();
+            let perr: Vec<f64> = sols.iter().map(|s| s.position_error).collect();
+            let oerr: Vec<f64> = sols.iter().map(|s| s.orientation_error).collect();
+            d.set_item("converged", PyArray1::from_vec(py, conv))?;
+            d.set_item("iterations", PyArray1::from_vec(py, iters))?;
+            d.set_item("position_error", PyArray1::from_vec(py, perr))?;
+            d.set_item("orientation_error", PyArray1::from_vec(py, oerr))?;
+            d.set_item("curvature_limits", per(limits, widths[2])?)?;
+            let msgs: Vec<&str> = sols.iter().map(|s| s.message.as_str()).collect();
+            d.set_item("message", msgs)?;
+        }
+    }
+    Ok(d)
+}
+
 /// Solves IK for one target, (3,) or (4, 4), or a batch (N, 3) / (N, 4, 4). Returns a dict
 /// of the IkResult fields (arrays with a leading N for a batch). Batches release the GIL and
 /// run on rayon; each item is the same single solve, so results equal a loop bit for bit.
@@ -50,130 +173,22 @@ fn ik_solve<'py>(
     coordinates: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let r = &robot.get().inner;
-    // bounded so that (1 + restarts) · max_iterations cannot overflow
-    let max_iterations = opt_int_arg("max_iterations", max_iterations, 1)?
-        .unwrap_or(100)
-        .min(1 << 31);
-    let restarts = opt_int_arg("restarts", restarts, 0)?
-        .unwrap_or(8)
-        .min(1 << 31);
-    let seed = opt_int_arg("seed", seed, 0)?.unwrap_or(0) as u64;
-    let opts = IkOptions {
-        task: Task::parse(task).map_err(core_err)?,
-        tol,
-        max_iterations,
-        restarts,
-        seed,
-        coordinates: Coordinates::parse(coordinates).map_err(core_err)?,
-    };
-    opts.validate().map_err(core_err)?;
-    let t = input("target", target)?;
-    let (batch_n, tlen) = match t.shape.as_slice() {
-        [3] => (None, 3),
-        [4, 4] => (None, 16),
-        [n, 3] => (Some(*n), 3),
-        [n, 4, 4] => (Some(*n), 16),
-        s => {
-            return Err(PyValueError::new_err(format!(
-                "target: expected shape (3,) or (4, 4), with an optional leading batch axis, \
-                 got {}",
-                shape_str(s)
-            )))
+    let opts = ik_options(task, tol, max_iterations, restarts, seed, coordinates)?;
+    let (batch_n, targets) = ik_targets(target)?;
+    // values per result: q, tendon lengths, limits and four scalars
+    let per_item = r.n_config() + r.n_tendons() + r.n_segments() + 4;
+    check_count("target", targets.len(), per_item).map_err(core_err)?;
+    let q0 = ik_q0(q0, batch_n, r.n_config())?;
+    let sols = match batch_n {
+        None => vec![guarded(|| {
+            r.inverse_kinematics(&targets[0], q0.as_deref(), &opts)
+        })?],
+        Some(_) => {
+            py.detach(|| guarded(|| r.inverse_kinematics_batch(&targets, q0.as_deref(), &opts)))?
         }
     };
-    let nq = r.n_config();
-    let q0_data: Option<(Vec<f64>, bool)> = match q0 {
-        None => None,
-        Some(obj) if obj.is_none() => None,
-        Some(obj) => {
-            let x = input("q0", obj)?;
-            let per_item = match (x.shape.as_slice(), batch_n) {
-                ([k], _) if *k == nq => false,
-                ([n, k], Some(b)) if *k == nq && *n == b => true,
-                (s, _) => {
-                    return Err(PyValueError::new_err(format!(
-                        "q0: expected shape ({nq},){}, got {}",
-                        batch_n.map_or(String::new(), |b| format!(" or ({b}, {nq})")),
-                        shape_str(s)
-                    )))
-                }
-            };
-            Some((x.data.into_owned(), per_item))
-        }
-    };
-    let stride = IkSolution::stride(r);
-    let n = batch_n.unwrap_or(1);
-    let data: Vec<f64> = t.data.into_owned();
-    let mut out = vec![0.0; n * stride];
-    let solve_one = |i: usize, tgt: &[f64], o: &mut [f64]| -> crate::Result<()> {
-        let q0 = q0_data.as_ref().map(|(d, per_item)| {
-            if *per_item {
-                &d[i * nq..(i + 1) * nq]
-            } else {
-                &d[..]
-            }
-        });
-        r.inverse_kinematics_into(tgt, q0, &opts, o)
-    };
-    if batch_n.is_none() {
-        guarded(|| solve_one(0, &data, &mut out))?;
-    } else if n > 0 {
-        // index each row so that q0 rows can follow their target
-        let idx_rows: Vec<f64> = data
-            .chunks_exact(tlen)
-            .enumerate()
-            .flat_map(|(i, c)| std::iter::once(i as f64).chain(c.iter().copied()))
-            .collect();
-        py.detach(|| {
-            guarded(|| {
-                batch::for_each(&idx_rows, tlen + 1, &mut out, stride, |row, o| {
-                    solve_one(row[0] as usize, &row[1..], o)
-                })
-            })
-        })?;
-    }
-    // split the flat rows into the result fields
-    let nt = r.n_tendons();
-    let col = |a: usize, w: usize| -> Vec<f64> {
-        out.chunks_exact(stride)
-            .flat_map(|row| row[a..a + w].iter().copied())
-            .collect()
-    };
-    let d = PyDict::new(py);
-    let q = col(0, nq);
-    let lengths = col(nq, nt);
-    let conv: Vec<bool> = out
-        .chunks_exact(stride)
-        .map(|r| r[nq + nt] != 0.0)
-        .collect();
-    let iters: Vec<i64> = out
-        .chunks_exact(stride)
-        .map(|r| r[nq + nt + 1] as i64)
-        .collect();
-    let perr = col(nq + nt + 2, 1);
-    let oerr = col(nq + nt + 3, 1);
-    match batch_n {
-        None => {
-            d.set_item("q", PyArray1::from_vec(py, q))?;
-            d.set_item("tendon_lengths", PyArray1::from_vec(py, lengths))?;
-            d.set_item("converged", conv[0])?;
-            d.set_item("iterations", iters[0])?;
-            d.set_item("position_error", perr[0])?;
-            d.set_item("orientation_error", oerr[0])?;
-        }
-        Some(n) => {
-            d.set_item("q", PyArray1::from_vec(py, q).reshape([n, nq])?)?;
-            d.set_item(
-                "tendon_lengths",
-                PyArray1::from_vec(py, lengths).reshape([n, nt])?,
-            )?;
-            d.set_item("converged", PyArray1::from_vec(py, conv))?;
-            d.set_item("iterations", PyArray1::from_vec(py, iters))?;
-            d.set_item("position_error", PyArray1::from_vec(py, perr))?;
-            d.set_item("orientation_error", PyArray1::from_vec(py, oerr))?;
-        }
-    }
-    Ok(d)
+    let widths = [r.n_config(), r.n_tendons(), r.n_segments()];
+    solutions_dict(py, &sols, batch_n, widths)
 }
 
 /// Samples the reachable workspace: `samples` configurations uniform in the curvature limits
@@ -192,16 +207,9 @@ fn workspace_sample<'py>(
     let seed = opt_int_arg("seed", seed, 0)?.unwrap_or(0) as u64;
     let r = &robot.get().inner;
     let stride = r.workspace_stride();
-    let len = n.checked_mul(stride).ok_or_else(|| {
-        PyValueError::new_err(format!("samples: {n} samples do not fit in memory"))
-    })?;
-    let mut out: Vec<f64> = Vec::new();
-    out.try_reserve_exact(len).map_err(|_| {
-        pyo3::exceptions::PyMemoryError::new_err(format!(
-            "samples: cannot allocate {n} workspace samples ({len} floats)"
-        ))
-    })?;
-    out.resize(len, 0.0);
+    // refused up front beyond the documented bound, never an unbounded allocation
+    check_count("samples", n, stride).map_err(core_err)?;
+    let mut out = vec![0.0; n * stride];
     py.detach(|| guarded(|| r.sample_workspace_into(n, seed, &mut out)))?;
     let nq = r.n_config();
     let col = |a: usize, w: usize| -> Vec<f64> {

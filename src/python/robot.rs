@@ -17,10 +17,12 @@ use pyo3::types::{PyTuple, PyType};
 ///     disks: number of spacer disks (gaps of ℓ/n). When set, tendon lengths follow the
 ///         straight-chord law between disks (ERRATA E7) instead of continuous arcs.
 ///     radius: outer radius in m, used for collision checks by the planner.
-///     max_curvature: the largest |κ| in 1/m the planner may command.
+///     max_curvature: the largest |κ| in 1/m that IK, workspace and the planner may command.
 ///     stroke: (lo, hi) in m, lo ≤ 0 ≤ hi: the allowed change of each of this segment's
 ///         tendons' base-referenced length from its straight-robot value; the planner
 ///         saturates the curvature to respect it.
+///     max_bend: the largest bend angle |κℓ| in rad (0 < max_bend ≤ 2π, default π: no
+///         segment curls beyond a half turn) that IK, workspace and the planner may command.
 #[pyclass(frozen, module = "tdcr._core", name = "Segment", eq)]
 #[derive(Clone, PartialEq)]
 pub struct PySegment {
@@ -30,7 +32,8 @@ pub struct PySegment {
 #[pymethods]
 impl PySegment {
     #[new]
-    #[pyo3(signature = (length, tendon_radius, tendon_angles=None, disks=None, radius=None, max_curvature=None, stroke=None))]
+    #[pyo3(signature = (length, tendon_radius, tendon_angles=None, disks=None, radius=None, max_curvature=None, stroke=None, max_bend=crate::model::DEFAULT_MAX_BEND))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         length: f64,
         tendon_radius: f64,
@@ -39,6 +42,7 @@ impl PySegment {
         radius: Option<f64>,
         max_curvature: Option<f64>,
         stroke: Option<(f64, f64)>,
+        max_bend: f64,
     ) -> PyResult<Self> {
         let disks = opt_int_arg("disks", disks, 1)?;
         let angles = match tendon_angles {
@@ -59,6 +63,7 @@ impl PySegment {
         if let Some((lo, hi)) = stroke {
             inner = inner.with_stroke(lo, hi).map_err(core_err)?;
         }
+        inner = inner.with_max_bend(max_bend).map_err(core_err)?;
         Ok(Self { inner })
     }
 
@@ -97,6 +102,16 @@ impl PySegment {
     fn stroke(&self) -> Option<(f64, f64)> {
         self.inner.stroke
     }
+    /// Largest bend angle |κℓ| (rad) allowed to IK, workspace and the planner (default π).
+    #[getter]
+    fn max_bend(&self) -> f64 {
+        self.inner.max_bend
+    }
+    /// The segment's curvature limit (1/m): min(max_curvature, max_bend/length). The tendons'
+    /// physical κR < 1 comes on top (``IkResult.curvature_limits`` lists the limits applied).
+    fn curvature_limit(&self) -> f64 {
+        self.inner.curvature_limit()
+    }
     /// Number of tendons that end in this segment.
     #[getter]
     fn n_tendons(&self) -> usize {
@@ -106,14 +121,15 @@ impl PySegment {
     fn __repr__(&self) -> String {
         let s = &self.inner;
         format!(
-            "Segment(length={}, tendon_radius={}, tendon_angles={:?}, disks={}, radius={}, max_curvature={}, stroke={})",
+            "Segment(length={}, tendon_radius={}, tendon_angles={:?}, disks={}, radius={}, max_curvature={}, stroke={}, max_bend={})",
             s.length,
             s.tendon_radius,
             s.tendon_angles,
             opt(s.disks),
             opt(s.radius),
             opt(s.max_curvature),
-            s.stroke.map_or_else(|| "None".to_string(), |(a, b)| format!("({a}, {b})"))
+            s.stroke.map_or_else(|| "None".to_string(), |(a, b)| format!("({a}, {b})")),
+            s.max_bend
         )
     }
 
@@ -130,6 +146,7 @@ impl PySegment {
             s.radius,
             s.max_curvature,
             s.stroke,
+            s.max_bend,
         )
             .into_pyobject(py)?;
         Ok((slf.get_type(), args))
@@ -203,7 +220,7 @@ impl PyRobot {
 
     /// A robot of `n_segments` identical segments (keyword arguments as for Segment).
     #[classmethod]
-    #[pyo3(signature = (n_segments, length, tendon_radius, *, convention="torsion_free", tendon_angles=None, disks=None, radius=None, max_curvature=None, stroke=None))]
+    #[pyo3(signature = (n_segments, length, tendon_radius, *, convention="torsion_free", tendon_angles=None, disks=None, radius=None, max_curvature=None, stroke=None, max_bend=crate::model::DEFAULT_MAX_BEND))]
     #[allow(clippy::too_many_arguments)]
     fn uniform<'py>(
         cls: &Bound<'py, PyType>,
@@ -216,6 +233,7 @@ impl PyRobot {
         radius: Option<f64>,
         max_curvature: Option<f64>,
         stroke: Option<(f64, f64)>,
+        max_bend: f64,
     ) -> PyResult<Bound<'py, PyAny>> {
         let n_segments = int_arg("n_segments", n_segments, 1)?;
         let seg = PySegment::new(
@@ -226,6 +244,7 @@ impl PyRobot {
             radius,
             max_curvature,
             stroke,
+            max_bend,
         )?;
         let py = cls.py();
         let segs = (0..n_segments)
@@ -455,7 +474,7 @@ impl PyRobot {
     /// reference: "segment": each tendon's length inside its own segment (the paper's
     /// q_{i−1}); "base": from the base disk to its termination disk through every proximal
     /// segment, as a motor or a MuJoCo tendon sees it.
-    #[pyo3(signature = (q, reference="segment", *, coordinates="kappa_phi"))]
+    #[pyo3(signature = (q, reference="base", *, coordinates="kappa_phi"))]
     fn tendon_lengths<'py>(
         &self,
         py: Python<'py>,
@@ -479,7 +498,7 @@ impl PyRobot {
     }
 
     /// ∂(tendon lengths)/∂q, (n_tendons, 2m) in m per unit of q (ERRATA E19).
-    #[pyo3(signature = (q, reference="segment", *, coordinates="kappa_phi"))]
+    #[pyo3(signature = (q, reference="base", *, coordinates="kappa_phi"))]
     fn tendon_length_jacobian<'py>(
         &self,
         py: Python<'py>,
@@ -509,7 +528,7 @@ impl PyRobot {
     /// configuration of the inextensible robot produces them: the fitted backbone length
     /// differs from ℓ by more than tolerance·ℓ, a tendon is off the fit by more than
     /// tolerance·ℓ, or κ·R ≥ 1.
-    #[pyo3(signature = (lengths, reference="segment", *, coordinates="kappa_phi", tolerance=crate::DEFAULT_TOLERANCE))]
+    #[pyo3(signature = (lengths, reference="base", *, coordinates="kappa_phi", tolerance=crate::DEFAULT_TOLERANCE))]
     fn configuration<'py>(
         &self,
         py: Python<'py>,
@@ -536,7 +555,7 @@ impl PyRobot {
     /// ∂q/∂(tendon lengths), (2m, n_tendons): eq (50)–(51) corrected per ERRATA E13 and
     /// generalised (the exact gradient of `configuration`). In kappa_phi coordinates it is
     /// unbounded at κ = 0 (ValueError); use coordinates="curvature" there.
-    #[pyo3(signature = (lengths, reference="segment", *, coordinates="kappa_phi", tolerance=crate::DEFAULT_TOLERANCE))]
+    #[pyo3(signature = (lengths, reference="base", *, coordinates="kappa_phi", tolerance=crate::DEFAULT_TOLERANCE))]
     fn actuation_jacobian<'py>(
         &self,
         py: Python<'py>,
@@ -562,7 +581,7 @@ impl PyRobot {
 
     /// The complete Jacobian (6, n_tendons) from tendon velocities (m/s) to the twist of a
     /// point, eq (53), (55) corrected per ERRATA E14: jacobian(q) @ actuation_jacobian.
-    #[pyo3(signature = (lengths, point=None, *, s=None, kind="hybrid", reference="segment", tolerance=crate::DEFAULT_TOLERANCE))]
+    #[pyo3(signature = (lengths, point=None, *, s=None, kind="hybrid", reference="base", tolerance=crate::DEFAULT_TOLERANCE))]
     #[allow(clippy::too_many_arguments)]
     fn tendon_jacobian<'py>(
         &self,
