@@ -380,7 +380,7 @@ def test_tendon_jacobian_at_l2_equals_l3_and_straight(reference):
 def test_actuation_jacobian_kappa_phi_refuses_straight_with_named_error():
     robot = robot_of("standard")
     with pytest.raises(ValueError, match="lengths"):
-        robot.actuation_jacobian(robot.tendon_lengths(np.zeros(6)))
+        robot.actuation_jacobian(robot.tendon_lengths(np.zeros(6)), "segment")
 
 
 # ---------------------------------------------------------------------------------------------

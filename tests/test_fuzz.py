@@ -469,7 +469,7 @@ OPTIONS = {
     "s_jacobian": (lambda r, q, v: r.jacobian(q, s=v), st.floats(-1.0, 40.0)),
     "points_per_segment": (lambda r, q, v: r.backbone(q, v), st.integers(-3, 60)),
     "disks_per_segment": (lambda r, q, v: r.disk_frames(q, v), st.integers(-3, 60)),
-    "tolerance": (lambda r, q, v: r.configuration(r.tendon_lengths(q), tolerance=v), st.floats(allow_nan=True)),
+    "tolerance": (lambda r, q, v: r.configuration(r.tendon_lengths(q, "segment"), "segment", tolerance=v), st.floats(allow_nan=True)),
     # out=: "fresh" is a new array of the right shape (the result must equal the allocating call)
     "out": (lambda r, q, v: _with_out(r.forward, q, v, (r.n_segments + 1, 4, 4)), st.sampled_from(["fresh"])),
     "out_jacobian": (lambda r, q, v: _with_out(r.jacobian, q, v, (6, 2 * r.n_segments)), st.sampled_from(["fresh"])),

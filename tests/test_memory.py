@@ -67,12 +67,12 @@ def test_other_paths():
     qb = np.tile(Q, (1000, 1))
     bad = Q.copy()
     bad[2] = np.nan
-    lengths = ROBOT.tendon_lengths(Q)
+    lengths = ROBOT.tendon_lengths(Q, "segment")
     target = ROBOT.forward(Q)[-1, :3, 3]
     as_list = Q.tolist()
     loops = {
-        "tendon_lengths+configuration": (100_000, lambda: ROBOT.configuration(ROBOT.tendon_lengths(Q))),
-        "tendon_jacobian": (100_000, lambda: ROBOT.tendon_jacobian(lengths)),
+        "tendon_lengths+configuration": (100_000, lambda: ROBOT.configuration(ROBOT.tendon_lengths(Q, "segment"), "segment")),
+        "tendon_jacobian": (100_000, lambda: ROBOT.tendon_jacobian(lengths, reference="segment")),
         "list_input": (100_000, lambda: ROBOT.forward(as_list)),
         "manipulability": (100_000, lambda: tdcr.manipulability(ROBOT, Q)),
         "batch_forward": (1_000, lambda: ROBOT.forward(qb)),

@@ -158,7 +158,7 @@ def test_disk_frames_match_mujoco_kinematically(m):
         # MuJoCo's spatial tendons obey tdcr's disk chord law (E7)
         assert np.allclose(rep.tendon_lengths, robot.tendon_lengths(q, reference="base"),
                            rtol=0, atol=1e-13)
-        assert np.allclose(rep.segment_tendon_lengths, robot.tendon_lengths(q), rtol=0, atol=1e-13)
+        assert np.allclose(rep.segment_tendon_lengths, robot.tendon_lengths(q, "segment"), rtol=0, atol=1e-13)
         # the chord-corrected law recovers q; the continuous law returns 2·tan(δ/2)/ds
         assert np.allclose(rep.q_disk[0::2], q[0::2], rtol=1e-9, atol=1e-9)
         for i, seg in enumerate(robot.segments):

@@ -438,7 +438,7 @@ def test_interactive_tendons(robot):
     assert view.mode == "tendons" and len(view.sliders) == robot.n_tendons
     np.testing.assert_allclose(view.q, Q3, atol=1e-9)
     q2 = np.array([3.0, 1.0, 2.0, -2.0, 4.0, 0.5])
-    for s, length in zip(view.sliders, robot.tendon_lengths(q2)):
+    for s, length in zip(view.sliders, robot.tendon_lengths(q2, "segment")):
         s.value = float(length)
     np.testing.assert_allclose(view.q, q2, atol=1e-6)
     assert view.status == "lengths admissible"

@@ -125,7 +125,7 @@ def test_signed_curvature_comes_back_positive():
     """S9: (−κ, φ) is the same shape as (κ, φ + π); configuration returns κ ≥ 0."""
     robot = make_robot()
     q = np.array([-10.0, 0.4, 5.0, -2.0, -20.0, 3.0])
-    back = robot.configuration(robot.tendon_lengths(q))
+    back = robot.configuration(robot.tendon_lengths(q, "segment"), "segment")
     flipped = np.array([10.0, 0.4 + math.pi, 5.0, -2.0, 20.0, 3.0 + math.pi])
     assert_same_configuration(back, flipped)
 
@@ -136,7 +136,7 @@ def test_phi_range_at_pi(angles):
     round-off makes κy a tiny negative number (atan2 then rounds to −π)."""
     robot = tdcr.Robot([tdcr.Segment(0.2, 0.015, tendon_angles=ANGLES[angles])])
     for kappa in np.linspace(0.5, 40.0, 200):
-        kappa_back, phi = robot.configuration(robot.tendon_lengths([kappa, math.pi]))
+        kappa_back, phi = robot.configuration(robot.tendon_lengths([kappa, math.pi], "segment"), "segment")
         assert -math.pi < phi <= math.pi, (kappa, phi)
         assert abs(wrap(phi - math.pi)) < 1e-9
 
@@ -146,11 +146,11 @@ def test_l2_equals_l3():
     robot = tdcr.Robot([tdcr.Segment(0.2, 0.015)])
     for a in (1e-4, 3e-3, -2e-3):
         lengths = np.array([0.2 + a, 0.2 - a / 2, 0.2 - a / 2])
-        kappa, phi = robot.configuration(lengths)
+        kappa, phi = robot.configuration(lengths, "segment")
         assert abs(phi - math.copysign(math.pi / 2, a)) < 1e-12
         k_ref, phi_ref = ref.closed_form_configuration(*lengths, 0.015)
         assert abs(kappa - k_ref) < 1e-12 * k_ref
-        assert np.allclose(robot.tendon_lengths([kappa, phi]), lengths, rtol=0, atol=1e-15)
+        assert np.allclose(robot.tendon_lengths([kappa, phi], "segment"), lengths, rtol=0, atol=1e-15)
 
 
 @pytest.mark.parametrize("angles,disks", CASES, ids=CASE_IDS)
@@ -232,19 +232,19 @@ def test_actuation_jacobian_inverts_tendon_length_jacobian(angles, disks, refere
 
 def test_actuation_jacobian_refuses_straight_segment_in_kappa_phi():
     robot = make_robot()
-    lengths = robot.tendon_lengths(np.array([5.0, 1.0, 0.0, 0.0, 3.0, 2.0]))
+    lengths = robot.tendon_lengths(np.array([5.0, 1.0, 0.0, 0.0, 3.0, 2.0]), "segment")
     with pytest.raises(ValueError, match="lengths"):
-        robot.actuation_jacobian(lengths)
-    ja = robot.actuation_jacobian(lengths, coordinates="curvature")
+        robot.actuation_jacobian(lengths, "segment")
+    ja = robot.actuation_jacobian(lengths, "segment", coordinates="curvature")
     assert np.all(np.isfinite(ja))
 
 
 def test_actuation_jacobian_refuses_all_straight_in_kappa_phi():
     """All segments straight (equal lengths): φ is undefined everywhere (S1)."""
     robot = make_robot()
-    lengths = robot.tendon_lengths(np.zeros(6))
+    lengths = robot.tendon_lengths(np.zeros(6), "segment")
     with pytest.raises(ValueError, match="lengths"):
-        robot.actuation_jacobian(lengths)
+        robot.actuation_jacobian(lengths, "segment")
 
 
 def test_actuation_jacobian_rows_match_corrected_e13():
@@ -255,9 +255,9 @@ def test_actuation_jacobian_rows_match_corrected_e13():
     rng = np.random.default_rng(6)
     for _ in range(50):
         q = np.array([rng.uniform(0.5, 40.0), rng.uniform(-math.pi, math.pi)])
-        l1, l2, l3 = lengths = robot.tendon_lengths(q)
+        l1, l2, l3 = lengths = robot.tendon_lengths(q, "segment")
         big_q = 0.5 * ((l1 - l2) ** 2 + (l2 - l3) ** 2 + (l3 - l1) ** 2)
-        ja = robot.actuation_jacobian(lengths)
+        ja = robot.actuation_jacobian(lengths, "segment")
         dphi = math.sqrt(3.0) / (2.0 * big_q) * np.array([l2 - l3, l3 - l1, l1 - l2])
         assert np.allclose(ja[1], dphi, rtol=1e-9, atol=0)
         dkappa = np.array([2 * l1 - l2 - l3, 2 * l2 - l1 - l3, 2 * l3 - l1 - l2]) / (3 * r * ell * math.sqrt(big_q))
@@ -299,8 +299,8 @@ def test_closed_forms_26_31_agree_for_three_tendons():
     robot = make_robot()
     rng = np.random.default_rng(8)
     for q in admissible(rng, 100):
-        lengths = robot.tendon_lengths(q)
-        back = robot.configuration(lengths)
+        lengths = robot.tendon_lengths(q, "segment")
+        back = robot.configuration(lengths, "segment")
         for i in range(3):
             l1, l2, l3 = lengths[3 * i : 3 * i + 3]
             big_q = 0.5 * ((l1 - l2) ** 2 + (l2 - l3) ** 2 + (l3 - l1) ** 2)
@@ -345,7 +345,7 @@ def test_disk_lengths_fed_to_arc_law_give_tangent_curvature():
     ds = ell / n
     for _ in range(50):
         kappa, phi = rng.uniform(0.5, 40.0), rng.uniform(-math.pi, math.pi)
-        lengths = disk_robot.tendon_lengths([kappa, phi])
+        lengths = disk_robot.tendon_lengths([kappa, phi], "segment")
         delta = kappa * ds
         expected = 2.0 * math.tan(delta / 2.0) / ds
         k31, phi26 = ref.closed_form_configuration(*lengths, r)
@@ -353,12 +353,12 @@ def test_disk_lengths_fed_to_arc_law_give_tangent_curvature():
         assert abs(wrap(phi26 - phi)) < 1e-9
         # the arc robot accepts them only with a loose inextensibility tolerance (chords are short)
         with pytest.raises(ValueError, match="lengths"):
-            arc_robot.configuration(lengths)
-        k_arc, phi_arc = arc_robot.configuration(lengths, tolerance=0.5)
+            arc_robot.configuration(lengths, "segment")
+        k_arc, phi_arc = arc_robot.configuration(lengths, "segment", tolerance=0.5)
         assert abs(k_arc - expected) < 1e-10 * expected
         assert abs(wrap(phi_arc - phi)) < 1e-9
         # and the disk robot inverts with δ = 2 atan(κ′ ds/2)
-        k_disk, _ = disk_robot.configuration(lengths)
+        k_disk, _ = disk_robot.configuration(lengths, "segment")
         assert abs(k_disk - 2.0 * math.atan(k31 * ds / 2.0) / ds) < 1e-10 * kappa
 
 
@@ -368,9 +368,9 @@ def test_arc_lengths_mean_is_backbone():
     disk_robot = make_robot(None, DISKS)
     rng = np.random.default_rng(11)
     for q in admissible(rng, 30):
-        lengths = robot.tendon_lengths(q).reshape(3, 3)
+        lengths = robot.tendon_lengths(q, "segment").reshape(3, 3)
         assert np.allclose(lengths.mean(axis=1), LENGTHS, rtol=0, atol=1e-15)
-        chords = disk_robot.tendon_lengths(q).reshape(3, 3)
+        chords = disk_robot.tendon_lengths(q, "segment").reshape(3, 3)
         expected = [l * math.cos(q[2 * i] * l / DISKS[i] / 2.0) for i, l in enumerate(LENGTHS)]
         assert np.allclose(chords.mean(axis=1), expected, rtol=0, atol=1e-15)
 
@@ -419,3 +419,113 @@ def test_batches_equal_loops(n, reference, name):
     single = np.array([f(row, reference) for row in x])
     assert batch.shape == single.shape and batch.shape[0] == n
     assert np.array_equal(batch, single)
+
+
+# ---------------------------------------------------------------------------------------------
+# One reference for the whole package: base-referenced by default; hints for other readings
+# ---------------------------------------------------------------------------------------------
+def test_default_reference_is_base():
+    """tendon_lengths, configuration and the Jacobians default to reference='base', the
+    lengths IK, the planner and MuJoCo report."""
+    robot = make_robot(ANGLES["uneven3"])
+    q = np.array([4.0, 0.3, 6.0, -1.0, 5.0, 2.5])
+    base = robot.tendon_lengths(q, "base")
+    assert np.array_equal(robot.tendon_lengths(q), base)
+    assert np.array_equal(robot.tendon_length_jacobian(q), robot.tendon_length_jacobian(q, "base"))
+    assert np.array_equal(robot.configuration(base), robot.configuration(base, "base"))
+    assert np.array_equal(robot.actuation_jacobian(base), robot.actuation_jacobian(base, "base"))
+    assert np.array_equal(robot.tendon_jacobian(base), robot.tendon_jacobian(base, reference="base"))
+    ik = robot.inverse_kinematics(robot.forward(q)[-1][:3, 3])
+    assert ik.converged
+    assert np.allclose(robot.configuration(ik.tendon_lengths), ik.q, rtol=0, atol=1e-9)
+
+
+def test_wrong_reference_gets_a_hint():
+    """Lengths refused under one reference but feasible under the other say so."""
+    robot = make_robot(ANGLES["five"])
+    q = np.array([4.0, 0.3, 6.0, -1.0, 5.0, 2.5])
+    base, own = robot.tendon_lengths(q, "base"), robot.tendon_lengths(q, "segment")
+    with pytest.raises(ValueError, match=r"base-referenced lengths.*pass reference='base'"):
+        robot.configuration(base, "segment")
+    with pytest.raises(ValueError, match=r"pass reference='segment'"):
+        robot.configuration(own, "base")
+    with pytest.raises(ValueError, match=r"pass reference='base'"):
+        robot.actuation_jacobian(base, "segment")
+    # lengths that fit neither reading get no reference hint
+    bad = base.copy()
+    bad[4] += 0.01
+    with pytest.raises(ValueError, match="lengths") as e:
+        robot.configuration(bad, "segment")
+    assert "reference=" not in str(e.value)
+
+
+def test_displacements_round_trip_and_sign():
+    """tendon_displacements is base-referenced, zero when straight, negative when pulled in,
+    and configuration_from_displacements inverts it (single and batched)."""
+    for disks in (None, DISKS):
+        robot = make_robot(ANGLES["uneven3"], disks)
+        assert np.array_equal(robot.tendon_displacements(np.zeros(6)), np.zeros(9))
+        assert np.allclose(robot.straight_tendon_lengths(),
+                           np.repeat(np.cumsum(LENGTHS), 3), rtol=0, atol=1e-15)
+        rng = np.random.default_rng(21)
+        qs = np.array(admissible(rng, 20))
+        d = robot.tendon_displacements(qs)
+        assert d.shape == (20, 9)
+        assert np.allclose(d, robot.tendon_lengths(qs, "base") - robot.straight_tendon_lengths(),
+                           rtol=0, atol=0)
+        back = robot.configuration_from_displacements(d)
+        assert np.allclose(tdcr.to_curvature(back), tdcr.to_curvature(qs), rtol=0, atol=1e-8)
+        for i, q in enumerate(qs):
+            assert np.array_equal(robot.tendon_displacements(q), d[i])
+            assert np.array_equal(robot.configuration_from_displacements(d[i]), back[i])
+        qc = robot.configuration_from_displacements(d[0], coordinates="curvature")
+        assert np.allclose(robot.tendon_displacements(qc, coordinates="curvature"), d[0],
+                           rtol=0, atol=1e-15)
+    # bending segment 1 towards hole 1 (φ = β_1) pulls that tendon in
+    robot = make_robot(ANGLES["uneven3"])
+    d = robot.tendon_displacements([5.0, ANGLES["uneven3"][0], 0, 0, 0, 0])
+    assert d[0] < 0 and d[0] == d.min()
+
+
+def test_displacements_errors_name_the_argument():
+    robot = make_robot()
+    with pytest.raises(ValueError, match="displacements.*shape"):
+        robot.configuration_from_displacements(np.zeros(4))
+    with pytest.raises(ValueError, match="displacements.*finite"):
+        robot.configuration_from_displacements([math.nan] + [0.0] * 8)
+    with pytest.raises(TypeError, match="displacements"):
+        robot.configuration_from_displacements(["a"] * 9)
+    bad = np.zeros(9)
+    bad[0] = 0.01
+    with pytest.raises(ValueError, match="^displacements: infeasible"):
+        robot.configuration_from_displacements(bad)
+
+
+def test_displacements_passed_as_lengths_get_a_hint():
+    robot = make_robot()
+    q = np.array([4.0, 0.3, 6.0, -1.0, 5.0, 2.5])
+    d = robot.tendon_displacements(q)
+    for reference in ("base", "segment"):
+        with pytest.raises(ValueError, match="displacements.*configuration_from_displacements"):
+            robot.configuration(d, reference)
+    # all positive but tiny (a slack robot's pay-out): still a hint
+    with pytest.raises(ValueError, match="configuration_from_displacements"):
+        robot.configuration(np.abs(d) + 1e-4)
+
+
+def test_chord_lengths_on_an_arc_robot_suggest_disks():
+    """MuJoCo's (disk-chord) lengths refused by the continuous-arc law point to
+    Segment(disks=n) or tolerance=, not to an errata id."""
+    n, ell, r = 10, 0.2, 0.015
+    disk_robot = tdcr.Robot.uniform(2, ell, r, disks=n)
+    arc_robot = tdcr.Robot.uniform(2, ell, r)
+    q = np.array([6.0, 0.4, 4.0, -2.0])
+    chords = disk_robot.tendon_lengths(q)
+    with pytest.raises(ValueError, match=r"Segment\(disks=n\).*tolerance=") as e:
+        arc_robot.configuration(chords)
+    assert "ERRATA S8" not in str(e.value)
+    assert np.allclose(disk_robot.configuration(chords), q, rtol=0, atol=1e-9)
+    # longer-than-arc lengths (an extensible reading) do not get the chord hint
+    with pytest.raises(ValueError) as e:
+        arc_robot.configuration(arc_robot.tendon_lengths(q) * 1.01)
+    assert "disks=n" not in str(e.value)

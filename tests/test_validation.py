@@ -17,7 +17,7 @@ ROBOT = tdcr.Robot.uniform(M, 0.2, 0.015)
 DISK_ROBOT = tdcr.Robot.uniform(M, 0.2, 0.015, disks=8)
 PAPER = tdcr.Robot.uniform(M, 0.2, 0.015, convention="paper")
 Q = np.array([5.0, 0.3, 2.0, -1.0, 8.0, 2.5])
-LENGTHS = ROBOT.tendon_lengths(Q)
+LENGTHS = ROBOT.tendon_lengths(Q, "segment")
 BASE_LENGTHS = ROBOT.tendon_lengths(Q, "base")
 N_T = ROBOT.n_tendons
 
@@ -57,14 +57,14 @@ Q_METHODS = {
     "frame_at": lambda q: ROBOT.frame_at(q, 0.1),
     "jacobian": lambda q: ROBOT.jacobian(q),
     "jacobian_s": lambda q: ROBOT.jacobian(q, s=0.3),
-    "tendon_lengths": lambda q: ROBOT.tendon_lengths(q),
-    "tendon_length_jacobian": lambda q: ROBOT.tendon_length_jacobian(q),
+    "tendon_lengths": lambda q: ROBOT.tendon_lengths(q, "segment"),
+    "tendon_length_jacobian": lambda q: ROBOT.tendon_length_jacobian(q, "segment"),
     "disk_frames": lambda q: DISK_ROBOT.disk_frames(q),
 }
 L_METHODS = {
-    "configuration": lambda l: ROBOT.configuration(l),
-    "actuation_jacobian": lambda l: ROBOT.actuation_jacobian(l),
-    "tendon_jacobian": lambda l: ROBOT.tendon_jacobian(l),
+    "configuration": lambda l: ROBOT.configuration(l, "segment"),
+    "actuation_jacobian": lambda l: ROBOT.actuation_jacobian(l, "segment"),
+    "tendon_jacobian": lambda l: ROBOT.tendon_jacobian(l, reference="segment"),
 }
 
 
@@ -249,7 +249,7 @@ def test_unknown_options():
     with raises_naming("kind", "hybrid", exc=ValueError):
         ROBOT.jacobian(Q, kind="world")
     with raises_naming("kind", exc=ValueError):
-        ROBOT.tendon_jacobian(LENGTHS, kind="Spatial")
+        ROBOT.tendon_jacobian(LENGTHS, kind="Spatial", reference="segment")
     with raises_naming("coordinates", "curvature", exc=ValueError):
         ROBOT.forward(Q, coordinates="cartesian")
     for f in (ROBOT.backbone, ROBOT.tendon_lengths, ROBOT.tendon_length_jacobian, ROBOT.jacobian):
@@ -258,7 +258,7 @@ def test_unknown_options():
     with raises_naming("coordinates", exc=ValueError):
         ROBOT.frame_at(Q, 0.1, coordinates="xy")
     with raises_naming("coordinates", exc=ValueError):
-        ROBOT.configuration(LENGTHS, coordinates="xy")
+        ROBOT.configuration(LENGTHS, "segment", coordinates="xy")
     for f in (ROBOT.tendon_lengths, ROBOT.tendon_length_jacobian):
         with raises_naming("reference", "base", exc=ValueError):
             f(Q, reference="motor")
@@ -274,7 +274,7 @@ def test_point_out_of_range(point):
     with raises_naming("point", str(M)):
         ROBOT.jacobian(Q, point)
     with raises_naming("point", str(M)):
-        ROBOT.tendon_jacobian(LENGTHS, point)
+        ROBOT.tendon_jacobian(LENGTHS, point, reference="segment")
 
 
 @pytest.mark.parametrize("point", [1.5, "tip"])
@@ -313,7 +313,7 @@ def test_tolerance_range(tolerance):
         with raises_naming("tolerance", exc=ValueError):
             f(LENGTHS, tolerance=tolerance)
     with raises_naming("tolerance", exc=ValueError):
-        ROBOT.tendon_jacobian(LENGTHS, tolerance=tolerance)
+        ROBOT.tendon_jacobian(LENGTHS, tolerance=tolerance, reference="segment")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -348,7 +348,7 @@ def test_overbent_lengths_are_infeasible():
         with raises_naming("lengths", exc=ValueError):
             f(lengths)
     with raises_naming("q", exc=ValueError):
-        robot.tendon_lengths([3.0 / 0.015, math.pi / 2])  # a tendon would have negative length
+        robot.tendon_lengths([3.0 / 0.015, math.pi / 2], "segment")  # a tendon would have negative length
 
 
 def test_paper_curvature_jacobian_at_straight_segment():
@@ -368,7 +368,7 @@ MUTATION_CALLS = {
     "to_kappa_phi": (tdcr.to_kappa_phi, "qb"),
     **{f"{k}-single": (f, "l1") for k, f in L_METHODS.items()},
     **{f"{k}-batch": (f, "lb") for k, f in L_METHODS.items()},
-    "configuration_curvature": (lambda l: ROBOT.configuration(l, coordinates="curvature"), "l1"),
+    "configuration_curvature": (lambda l: ROBOT.configuration(l, "segment", coordinates="curvature"), "l1"),
 }
 
 
@@ -379,7 +379,7 @@ def test_inputs_not_mutated(call):
         "q1": Q.copy(),
         "qb": np.vstack([Q, 0.5 * Q, np.zeros(N_CONFIG)]),
         "l1": LENGTHS.copy(),
-        "lb": np.vstack([LENGTHS, ROBOT.tendon_lengths(0.5 * Q)]),
+        "lb": np.vstack([LENGTHS, ROBOT.tendon_lengths(0.5 * Q, "segment")]),
     }[which]
     before = x.copy()
     f(x)
@@ -428,7 +428,7 @@ def test_layouts_give_same_q_results(method, q):
 @pytest.mark.parametrize("batch", [False, True])
 def test_layouts_give_same_length_results(method, batch):
     f = L_METHODS[method]
-    l = np.vstack([LENGTHS, ROBOT.tendon_lengths(0.3 * Q)]) if batch else LENGTHS
+    l = np.vstack([LENGTHS, ROBOT.tendon_lengths(0.3 * Q, "segment")]) if batch else LENGTHS
     want = f(np.ascontiguousarray(l))
     for name, x in _layouts(l).items():
         assert np.array_equal(f(x), want), name
@@ -448,3 +448,81 @@ def test_scalar_arguments_accept_numpy_and_int():
     assert np.array_equal(ROBOT.frame_at(Q, 0), np.eye(4))
     seg = tdcr.Segment(1, 1)  # ints are real numbers
     assert seg.length == 1.0 and seg.tendon_radius == 1.0
+
+
+# ---------------------------------------------------------------------------------------------
+# Segment traps: degrees for radians, shared holes, disks smaller than their holes
+# ---------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("angles", [[0, 90, 180, 270], [0.0, 2.0, 7.0], [-7.0, 0.0, 1.0]])
+def test_segment_refuses_angles_in_degrees(angles):
+    with raises_naming("tendon_angles", "deg2rad", exc=ValueError):
+        tdcr.Segment(0.1, 0.008, tendon_angles=angles)
+    # the same holes in radians, and angles up to ±2π, are accepted
+    tdcr.Segment(0.1, 0.008, tendon_angles=np.deg2rad([0, 90, 180, 270]))
+    tdcr.Segment(0.1, 0.008, tendon_angles=[-2 * math.pi, 1.0, 2.0])
+
+
+@pytest.mark.parametrize("angles", [[0, 2, 4, 2 * math.pi], [0.0, 1.0, 2.0, 3.0, 1.0],
+                                    [-math.pi, 1.0, 2.0, math.pi]])
+def test_segment_refuses_two_holes_at_one_angle(angles):
+    with raises_naming("tendon_angles", "same angle", exc=ValueError):
+        tdcr.Segment(0.1, 0.008, tendon_angles=angles)
+    tdcr.Segment(0.1, 0.008, tendon_angles=[0, 2, 4, 6])
+
+
+def test_segment_radius_must_hold_the_holes():
+    with raises_naming("radius", "0.008", exc=ValueError):
+        tdcr.Segment(0.1, 0.008, radius=0.004)
+    assert tdcr.Segment(0.1, 0.008, radius=0.008).radius == 0.008
+    # a proximal disk must also hold the holes of the distal tendons that run through it
+    with raises_naming("segments", "segment 2", exc=ValueError):
+        tdcr.Robot([tdcr.Segment(0.1, 0.004, radius=0.005), tdcr.Segment(0.1, 0.006)])
+    r = tdcr.Robot([tdcr.Segment(0.1, 0.004, radius=0.006), tdcr.Segment(0.1, 0.006)])
+    assert "<mujoco" in r.to_mjcf()
+
+
+@pytest.mark.parametrize("value", [0.0, -1.0, 7.0, math.nan, math.inf])
+def test_segment_max_bend_range(value):
+    with raises_naming("max_bend", exc=ValueError):
+        tdcr.Segment(0.2, 0.01, max_bend=value)
+
+
+def test_segment_max_bend_default_and_curvature_limit():
+    s = tdcr.Segment(0.2, 0.01)
+    assert s.max_bend == math.pi
+    assert s.curvature_limit() == pytest.approx(math.pi / 0.2, rel=1e-15)
+    assert tdcr.Segment(0.2, 0.01, max_curvature=3.0).curvature_limit() == 3.0
+    s = tdcr.Segment(0.2, 0.01, max_bend=1.0, max_curvature=30.0)
+    assert s.curvature_limit() == pytest.approx(5.0, rel=1e-15)
+    # kept by pickling and repr, and by Robot.uniform
+    import pickle
+
+    assert pickle.loads(pickle.dumps(s)) == s and "max_bend=1" in repr(s)
+    r = tdcr.Robot.uniform(2, 0.2, 0.01, max_bend=1.0)
+    assert all(seg.max_bend == 1.0 for seg in r.segments)
+
+
+# ---------------------------------------------------------------------------------------------
+# Count arguments: an estimate up front against a documented bound, never a huge allocation
+# ---------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("samples", [10**12, 2**62, 2**70])
+def test_workspace_sample_count_is_bounded(samples):
+    with raises_naming("samples", "exceed", exc=(ValueError, OverflowError)):
+        tdcr.workspace(ROBOT, samples=samples)
+
+
+@pytest.mark.parametrize("arg,value", [("restarts", 10**12), ("restarts", 2**62),
+                                       ("restarts", 2**70), ("max_iterations", 10**10)])
+def test_ik_work_is_bounded(arg, value):
+    with raises_naming(arg, "10", exc=ValueError):
+        ROBOT.inverse_kinematics([0.05, 0.0, 0.5], **{arg: value})
+    # within the bound: accepted (a reachable target converges long before)
+    ROBOT.inverse_kinematics([0.05, 0.0, 0.5], restarts=10**6, max_iterations=100)
+
+
+def test_ik_batch_size_is_bounded():
+    """The result size of a batch is estimated before solving: a broadcast view of 2**27
+    targets (no memory of its own) is refused, naming the target."""
+    big = np.broadcast_to(np.array([0.05, 0.0, 0.5]), (2**40, 3))
+    with raises_naming("target", "exceed", exc=ValueError):
+        ROBOT.inverse_kinematics(big)

@@ -11,6 +11,12 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _core
+from ._validate import integer
+
+#: Largest number of float64 values in one result (2**28, 2 GiB): the core refuses a
+#: ``samples`` count whose result would be larger, naming it (``MAX_RESULT_VALUES`` in
+#: src/workspace.rs).
+_MAX_RESULT_VALUES = 1 << 28
 
 if TYPE_CHECKING:  # pragma: no cover
     from ._core import Robot
@@ -87,7 +93,8 @@ def workspace(robot: "Robot", samples: int = 10_000, seed: int = 0) -> Workspace
     """Samples the reachable tip workspace.
 
     Each segment's curvature vector (κx, κy) is drawn uniformly over its admissible disk
-    |κ| ≤ K (``Robot`` curvature limits: ``max_curvature`` and the tendons' κR < 1), from a
+    |κ| ≤ K (``Robot`` curvature limits: ``max_curvature``, the bend limit ``max_bend``/ℓ,
+    default |κℓ| ≤ π, and the tendons' κR < 1), from a
     counter-based generator: sample i depends only on (seed, i), so the result does not
     depend on the number of threads. Sampling and forward kinematics run in Rust in parallel
     with the GIL released.
@@ -97,7 +104,8 @@ def workspace(robot: "Robot", samples: int = 10_000, seed: int = 0) -> Workspace
 
     Args:
         robot: the robot.
-        samples: number of configurations N ≥ 1.
+        samples: number of configurations N ≥ 1; at most 2**28 values in all
+            (N · (2m + 14) ≤ 2**28, 2 GiB), larger counts are refused up front.
         seed: generator seed.
 
     Returns:
@@ -105,7 +113,14 @@ def workspace(robot: "Robot", samples: int = 10_000, seed: int = 0) -> Workspace
     """
     if seed is None:
         raise TypeError("seed: expected a non-negative integer, got None")
-    d = _core._workspace_sample(robot, samples, seed)
+    n = integer("samples", samples, ge=1)
+    if n > _MAX_RESULT_VALUES:
+        # beyond any result the core accepts (it checks the exact size below this)
+        raise ValueError(
+            f"samples: {n} samples exceed the bound of {_MAX_RESULT_VALUES} values (2 GiB) "
+            "per result; split the work into smaller calls"
+        )
+    d = _core._workspace_sample(robot, n, seed)
     return WorkspaceResult(seed=int(seed), **d)
 
 

@@ -23,11 +23,16 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _core
+from ._validate import integer
 
 if TYPE_CHECKING:  # pragma: no cover
     from ._core import Robot
 
-__all__ = ["IkResult", "inverse_kinematics"]
+__all__ = ["IkResult", "MAX_TOTAL_STEPS", "inverse_kinematics"]
+
+#: Largest total work ``(1 + restarts) * max_iterations`` of one solve, in trial steps (10⁹);
+#: the same bound as the core's ``ik::MAX_TOTAL_STEPS``.
+MAX_TOTAL_STEPS = 1_000_000_000
 
 Task = Literal["position", "pose"]
 Coordinates = Literal["kappa_phi", "curvature"]
@@ -161,6 +166,14 @@ def inverse_kinematics(
             ``restarts`` or ``coordinates``; a batch whose results would exceed 2²⁸ values
             (2 GiB), naming ``target``.
     """
+    max_iterations = integer("max_iterations", max_iterations, ge=1)
+    restarts = integer("restarts", restarts, ge=0)
+    if (1 + restarts) * max_iterations > MAX_TOTAL_STEPS:
+        arg = "max_iterations" if max_iterations > MAX_TOTAL_STEPS else "restarts"
+        raise ValueError(
+            f"{arg}: (1 + restarts)·max_iterations = (1 + {restarts})·{max_iterations} trial "
+            f"steps exceed the bound of {MAX_TOTAL_STEPS} steps per solve"
+        )
     d = _core._ik_solve(
         robot,
         target,

@@ -1035,11 +1035,11 @@ class InteractiveView:
             self._status.value = ""
         else:
             try:
-                self._q = np.asarray(self._robot.configuration(values), dtype=float)
+                self._q = np.asarray(self._robot.configuration(values, "segment"), dtype=float)
                 self._status.value = "lengths admissible"
             except ValueError:
                 try:
-                    self._q = np.asarray(self._robot.configuration(values, tolerance=1.0),
+                    self._q = np.asarray(self._robot.configuration(values, "segment", tolerance=1.0),
                                          dtype=float)
                     self._status.value = ("lengths not admissible (an inextensible segment "
                                           "keeps the mean tendon length, ERRATA S8): showing "
@@ -1114,7 +1114,7 @@ def interactive(robot: Robot, mode: str = "config", *, q0: Optional[Any] = None,
                 continuous_update=continuous_update, readout_format=".2f", style=style,
                 layout=layout))
     else:
-        lengths = np.asarray(robot.tendon_lengths(q), dtype=float)
+        lengths = np.asarray(robot.tendon_lengths(q, "segment"), dtype=float)
         j = 0
         for i, seg in enumerate(robot.segments):
             span = seg.tendon_radius * _kappa_limit(seg) * seg.length

@@ -8,7 +8,7 @@ use super::robot::PyRobot;
 use crate::ik::{IkOptions, IkSolution, Target, Task};
 use crate::model::Coordinates;
 use crate::workspace::{check_count, ManipulabilityKind};
-use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
+use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -174,9 +174,15 @@ fn ik_solve<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let r = &robot.get().inner;
     let opts = ik_options(task, tol, max_iterations, restarts, seed, coordinates)?;
-    let (batch_n, targets) = ik_targets(target)?;
-    // values per result: q, tendon lengths, limits and four scalars
+    // values per result: q, tendon lengths, limits and four scalars; the size of a batch
+    // given as a numpy array is checked from its shape, before its data are copied
     let per_item = r.n_config() + r.n_tendons() + r.n_segments() + 4;
+    if let Ok(a) = target.cast::<PyUntypedArray>() {
+        if let [n, 3] | [n, 4, 4] = a.shape() {
+            check_count("target", *n, per_item).map_err(core_err)?;
+        }
+    }
+    let (batch_n, targets) = ik_targets(target)?;
     check_count("target", targets.len(), per_item).map_err(core_err)?;
     let q0 = ik_q0(q0, batch_n, r.n_config())?;
     let sols = match batch_n {
