@@ -216,3 +216,62 @@ def test_ik_respects_tendon_stroke_ranges():
     res = robot.inverse_kinematics(far, seed=1)
     assert not res.converged
     assert np.all(np.abs(res.tendon_lengths - straight) <= stroke + 1e-12)
+
+
+# ---------------------------------------------------------------------------------------------
+# Bend limits, restarts under loose limits, units, and the result's message
+# ---------------------------------------------------------------------------------------------
+def test_no_solution_loops():
+    """A target at the base used to converge with 360° in every segment: every solution now
+    keeps |κℓ| ≤ max_bend (default π), and IkResult lists the limits applied."""
+    r = tdcr.Robot.uniform(3, 0.2, 0.015)  # no max_curvature: only κR < 1 and the bend
+    for target in ([0.0, 0.0, 0.0], [0.0, 0.0, 0.05], [0.1, 0.0, 0.0]):
+        res = r.inverse_kinematics(target, restarts=16)
+        assert np.allclose(res.curvature_limits, math.pi / 0.2, rtol=1e-15)
+        assert np.all(res.q[0::2] * 0.2 <= math.pi * (1 + 1e-12)), res.q
+        tip = r.forward(res.q)[-1][:3, 3]
+        assert abs(np.linalg.norm(tip - target) - res.position_error) < 1e-12
+    # a tighter bend limit is respected and reported, in kappa_phi and curvature coordinates
+    r = tdcr.Robot.uniform(2, 0.2, 0.015, max_bend=1.0)
+    assert r.segments[0].curvature_limit() == pytest.approx(5.0)
+    for coordinates in ("kappa_phi", "curvature"):
+        res = r.inverse_kinematics([0.0, 0.0, 0.1], coordinates=coordinates)
+        kappa = np.hypot(res.q[0::2], res.q[1::2]) if coordinates == "curvature" else res.q[0::2]
+        assert np.all(kappa <= 5.0 * (1 + 1e-12)) and not res.converged
+        assert np.allclose(res.curvature_limits, 5.0)
+        assert "curvature limit" in res.message
+
+
+def test_restarts_under_loose_curvature_limits_converge():
+    """The outside benchmark's miss: tendon radius 1e-4 m (κR < 1 allows 1e4 1/m). The first
+    solve drifted to κ ≈ 1900 1/m and every restart was drawn in the whole disk; starts are
+    now drawn within the bend |κℓ| ≤ π whatever the limits."""
+    lengths = [0.041381, 0.045324, 0.042612]
+    q_star = np.array([36.98, 1.593, 32.58, 2.149, 15.98, -2.947])
+    for max_bend in (math.pi, 2 * math.pi):
+        r = tdcr.Robot([tdcr.Segment(l, 1e-4, max_bend=max_bend) for l in lengths])
+        target = r.forward(q_star)[-1][:3, 3]
+        res = r.inverse_kinematics(target, task="position")
+        assert res.converged and res.message == "converged", res.message
+        assert np.linalg.norm(r.forward(res.q)[-1][:3, 3] - target) <= 1e-6
+        assert np.all(np.abs(res.q[0::2] * np.array(lengths)) <= max_bend * (1 + 1e-12))
+
+
+def test_target_in_millimetres_gets_a_units_hint():
+    r = robot(3)
+    tip_mm = 1000.0 * r.forward(random_configs(3, 1, 3)[0])[-1][:3, 3]
+    res = r.inverse_kinematics(tip_mm)
+    assert not res.converged
+    assert "twice the robot's length" in res.message and "mm" in res.message
+    # just out of reach (within twice the length): no units hint, but a reason
+    res = r.inverse_kinematics([0.0, 0.0, 0.65])
+    assert not res.converged and "mm" not in res.message
+    assert res.message.startswith("not converged") and "position error" in res.message
+    # batches: one message per target
+    res = r.inverse_kinematics(np.array([tip_mm, [0.05, 0.0, 0.5]]))
+    assert isinstance(res.message, tuple) and len(res.message) == 2
+    assert "mm" in res.message[0] and res.message[1] == "converged"
+    assert res[0].message == res.message[0] and res.curvature_limits.shape == (2, 3)
+    assert np.array_equal(res[1].curvature_limits, res.curvature_limits[1])
+    back = pickle.loads(pickle.dumps(res))
+    assert back.message == res.message and not back.curvature_limits.flags.writeable

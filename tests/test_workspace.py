@@ -1,6 +1,7 @@
 """Workspace sampling, manipulability and the headless plot helpers."""
 from __future__ import annotations
 
+import math
 import pickle
 
 import numpy as np
@@ -86,3 +87,13 @@ def test_paper_convention_workspace_q_is_the_robots_own():
     r = robot(3, convention="paper")
     w = workspace(r, samples=200, seed=2)
     np.testing.assert_allclose(r.forward(w.q)[:, -1, :3, 3], w.points, atol=1e-13)
+
+
+def test_workspace_keeps_the_bend_limit():
+    """Samples stay within |κℓ| ≤ max_bend (default π) when no max_curvature is set."""
+    r = tdcr.Robot.uniform(2, 0.2, 0.001)  # κR < 1 alone would allow κℓ = 200
+    w = workspace(r, samples=2000, seed=1)
+    assert np.all(w.q[:, 0::2] * 0.2 <= math.pi * (1 + 1e-12))
+    assert np.max(w.q[:, 0::2]) * 0.2 > 0.9 * math.pi  # the disk is filled up to the limit
+    r = tdcr.Robot.uniform(2, 0.2, 0.001, max_bend=0.5)
+    assert np.all(workspace(r, samples=500).q[:, 0::2] * 0.2 <= 0.5 * (1 + 1e-12))
