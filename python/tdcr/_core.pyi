@@ -9,7 +9,10 @@ Array = npt.NDArray[np.float64]
 Coordinates = Literal["kappa_phi", "curvature"]
 Convention = Literal["torsion_free", "paper"]
 Kind = Literal["hybrid", "spatial", "body"]
-Reference = Literal["segment", "base"]
+Reference = Literal["base", "segment"]
+"""Which length a tendon length means. "base" (the default everywhere): from the robot's base
+disk to the tendon's termination disk, what a motor, IK, the planner and MuJoCo see;
+"segment": inside the tendon's own segment only (the paper's q_{i−1})."""
 _R = TypeVar("_R", bound="Robot")
 
 DEFAULT_TOLERANCE: float
@@ -19,11 +22,15 @@ class Segment:
     """One constant-curvature segment of a tendon-driven continuum robot (SI units).
 
     ``length`` ℓ (m, inextensible) and ``tendon_radius`` R (m) are positive;
-    ``tendon_angles`` are n ≥ 3 distinct hole angles β_j (rad, from x about z; default the
-    paper's eq (18) placement 3π/2, 5π/6, π/6); ``disks`` spacer disks switch the tendon law
-    to straight chords (ERRATA E7); ``radius`` (m) is the outer radius for collision checks;
-    ``max_curvature`` (1/m) bounds |κ| for the planner; ``stroke`` (lo, hi) in m bounds the
-    change of each of its tendons' base-referenced length from the straight robot.
+    ``tendon_angles`` are n ≥ 3 hole angles β_j in rad within [−2π, 2π] (a larger value
+    is refused as probably degrees: use ``np.deg2rad``), no two at the same angle mod 2π
+    (from x about z; default the paper's eq (18) placement 3π/2, 5π/6, π/6); ``disks``
+    spacer disks switch the tendon law to straight chords (ERRATA E7); ``radius`` (m) is the
+    outer radius for collision checks, at least ``tendon_radius`` (the disks hold the holes);
+    ``max_curvature`` (1/m) bounds |κ| for IK, ``workspace`` and the planner; ``stroke``
+    (lo, hi) in m bounds the change of each of its tendons' base-referenced length from the
+    straight robot; ``max_bend`` (rad, 0 < max_bend ≤ 2π, default π) bounds the bend angle
+    |κℓ| for IK, ``workspace`` and the planner, so that no segment curls beyond a half turn.
     """
 
     def __init__(
@@ -35,6 +42,7 @@ class Segment:
         radius: Optional[float] = None,
         max_curvature: Optional[float] = None,
         stroke: Optional[Tuple[float, float]] = None,
+        max_bend: float = ...,
     ) -> None: ...
     @property
     def length(self) -> float:
@@ -53,7 +61,14 @@ class Segment:
         """Outer radius (m) for collision checks, or None."""
     @property
     def max_curvature(self) -> Optional[float]:
-        """Largest |κ| (1/m) the planner may command, or None."""
+        """Largest |κ| (1/m) IK, workspace and the planner may command, or None."""
+    @property
+    def max_bend(self) -> float:
+        """Largest bend angle |κℓ| (rad) IK, workspace and the planner may command (default π)."""
+    def curvature_limit(self) -> float:
+        """The segment's curvature limit (1/m): min(max_curvature, max_bend / length). The
+        tendons' physical κR < 1 comes on top (``IkResult.curvature_limits`` lists the limits
+        applied)."""
     @property
     def stroke(self) -> Optional[Tuple[float, float]]:
         """Stroke range (lo, hi) in m of this segment's tendons (change of the base-referenced
@@ -84,6 +99,7 @@ class Robot:
         radius: Optional[float] = None,
         max_curvature: Optional[float] = None,
         stroke: Optional[Tuple[float, float]] = None,
+        max_bend: float = ...,
     ) -> _R:
         """A robot of ``n_segments`` identical segments (arguments as for Segment)."""
     @property
@@ -138,26 +154,31 @@ class Robot:
         frame ``point`` (default the tip) or of the frame at arc length ``s``. ``out``: as for
         :meth:`forward`."""
     def tendon_lengths(
-        self, q: ArrayLike, reference: Reference = "segment", *, coordinates: Coordinates = "kappa_phi"
+        self, q: ArrayLike, reference: Reference = "base", *, coordinates: Coordinates = "kappa_phi"
     ) -> Array:
-        """Tendon lengths (n_tendons,) in m, inside their own segment or from the base."""
+        """Tendon lengths (n_tendons,) in m: from the base disk (``reference="base"``, the
+        default) or inside their own segment ("segment")."""
     def tendon_length_jacobian(
-        self, q: ArrayLike, reference: Reference = "segment", *, coordinates: Coordinates = "kappa_phi"
+        self, q: ArrayLike, reference: Reference = "base", *, coordinates: Coordinates = "kappa_phi"
     ) -> Array:
         """∂(tendon lengths)/∂q, (n_tendons, 2m) (ERRATA E19)."""
     def configuration(
         self,
         lengths: ArrayLike,
-        reference: Reference = "segment",
+        reference: Reference = "base",
         *,
         coordinates: Coordinates = "kappa_phi",
         tolerance: float = ...,
     ) -> Array:
-        """The configuration (2m,) producing tendon ``lengths`` (m); ValueError if infeasible."""
+        """The configuration (2m,) producing tendon ``lengths`` (m, base-referenced by
+        default). ValueError naming ``lengths`` if infeasible, with a hint when another
+        reading fits: the other ``reference``, displacements instead of lengths (use
+        ``Robot.configuration_from_displacements``), or disk-chord lengths on a
+        continuous-arc segment (use ``Segment(disks=n)`` or a looser ``tolerance``)."""
     def actuation_jacobian(
         self,
         lengths: ArrayLike,
-        reference: Reference = "segment",
+        reference: Reference = "base",
         *,
         coordinates: Coordinates = "kappa_phi",
         tolerance: float = ...,
@@ -170,7 +191,7 @@ class Robot:
         *,
         s: Optional[float] = None,
         kind: Kind = "hybrid",
-        reference: Reference = "segment",
+        reference: Reference = "base",
         tolerance: float = ...,
     ) -> Array:
         """(6, n_tendons) map from tendon velocities (m/s) to the twist of a point (eq 53, 55)."""
