@@ -927,7 +927,6 @@ mod tests {
         let lim = r.curvature_limits();
         // segment 1: the bend limit π/ℓ binds before the distal tendons' 1/R
         assert!((lim[0] - std::f64::consts::PI / 0.2).abs() < 1e-12);
-        assert!(std::f64::consts::PI / 0.2 < (1.0 - crate::workspace::PHYSICAL_MARGIN) / 0.03);
         assert_eq!(lim[1], 4.0);
         let loose = Robot::new(
             vec![

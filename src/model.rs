@@ -559,3 +559,55 @@ pub fn phi_of(kx: f64, ky: f64) -> f64 {
         phi
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn seg(angles: Vec<f64>) -> Result<Segment> {
+        Segment::new(0.1, 0.008, Some(angles), None, None, None)
+    }
+
+    #[test]
+    fn hole_angles_in_degrees_or_shared_are_refused() {
+        let degrees = seg(vec![0.0, 90.0, 180.0, 270.0]).unwrap_err();
+        assert!(
+            matches!(&degrees, Error::Domain { arg: "tendon_angles", reason }
+            if reason.contains("deg2rad"))
+        );
+        for angles in [vec![0.0, 2.0, 4.0, 2.0 * PI], vec![-PI, 1.0, 2.0, PI]] {
+            let e = seg(angles).unwrap_err();
+            assert!(matches!(&e, Error::Domain { arg: "tendon_angles", reason }
+                if reason.contains("same angle")));
+        }
+        assert!(seg(vec![0.0, 2.0, 4.0, 6.0]).is_ok());
+        assert!(seg(vec![-2.0 * PI, 1.0, 2.0]).is_ok());
+    }
+
+    #[test]
+    fn radius_must_hold_the_holes() {
+        let e = Segment::new(0.1, 0.008, None, None, Some(0.004), None).unwrap_err();
+        assert!(matches!(e, Error::Domain { arg: "radius", .. }));
+        assert!(Segment::new(0.1, 0.008, None, None, Some(0.008), None).is_ok());
+    }
+
+    #[test]
+    fn bend_limit_and_curvature_limit() {
+        let s = Segment::new(0.2, 0.01, None, None, None, None).unwrap();
+        assert_eq!(s.max_bend, PI);
+        assert!((s.curvature_limit() - PI / 0.2).abs() < 1e-12);
+        let s = s.with_max_bend(1.0).unwrap();
+        assert!((s.curvature_limit() - 5.0).abs() < 1e-12);
+        let s = Segment::new(0.2, 0.01, None, None, None, Some(3.0)).unwrap();
+        assert_eq!(s.curvature_limit(), 3.0);
+        for bad in [0.0, -1.0, 7.0, f64::NAN] {
+            assert!(matches!(
+                s.clone().with_max_bend(bad),
+                Err(Error::Domain {
+                    arg: "max_bend",
+                    ..
+                })
+            ));
+        }
+    }
+}

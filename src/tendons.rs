@@ -723,3 +723,81 @@ impl Robot {
         None
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Convention;
+
+    fn robot(disks: Option<usize>) -> Robot {
+        let segs = (0..3)
+            .map(|_| Segment::new(0.2, 0.015, None, disks, None, None).unwrap())
+            .collect();
+        Robot::new(segs, Convention::TorsionFree).unwrap()
+    }
+
+    fn reason(e: Error) -> String {
+        e.to_string()
+    }
+
+    #[test]
+    fn refused_lengths_hint_at_the_reading_that_fits() {
+        let r = robot(None);
+        let q = [4.0, 0.3, 6.0, -1.0, 5.0, 2.5];
+        let (mut base, mut own) = (vec![0.0; 9], vec![0.0; 9]);
+        r.tendon_lengths_into(&q, Coordinates::KappaPhi, Reference::Base, &mut base)
+            .unwrap();
+        r.tendon_lengths_into(&q, Coordinates::KappaPhi, Reference::Segment, &mut own)
+            .unwrap();
+        let mut out = vec![0.0; 6];
+        let c = Coordinates::KappaPhi;
+        let e = r.configuration_into(&base, Reference::Segment, c, 1e-6, &mut out);
+        assert!(reason(e.unwrap_err()).contains("pass reference='base'"));
+        let e = r.configuration_into(&own, Reference::Base, c, 1e-6, &mut out);
+        assert!(reason(e.unwrap_err()).contains("pass reference='segment'"));
+        let disp: Vec<f64> = base
+            .iter()
+            .zip(r.straight_tendon_lengths())
+            .map(|(l, s)| l - s)
+            .collect();
+        for reference in [Reference::Base, Reference::Segment] {
+            let e = r.configuration_into(&disp, reference, c, 1e-6, &mut out);
+            assert!(reason(e.unwrap_err()).contains("configuration_from_displacements"));
+        }
+        // displacements shifted by the straight lengths are the base lengths again
+        let back: Vec<f64> = disp
+            .iter()
+            .zip(r.straight_tendon_lengths())
+            .map(|(d, s)| d + s)
+            .collect();
+        r.configuration_into(&back, Reference::Base, c, 1e-6, &mut out)
+            .unwrap();
+        assert!(out.iter().zip(q).all(|(a, b)| (a - b).abs() < 1e-9));
+    }
+
+    #[test]
+    fn chord_lengths_on_arcs_suggest_disks() {
+        let (arcs, disks) = (robot(None), robot(Some(10)));
+        let q = [6.0, 0.4, 4.0, -2.0, 3.0, 1.0];
+        let mut chords = vec![0.0; 9];
+        disks
+            .tendon_lengths_into(&q, Coordinates::KappaPhi, Reference::Base, &mut chords)
+            .unwrap();
+        let mut out = vec![0.0; 6];
+        let e = arcs
+            .configuration_into(
+                &chords,
+                Reference::Base,
+                Coordinates::KappaPhi,
+                1e-6,
+                &mut out,
+            )
+            .unwrap_err();
+        let msg = reason(e);
+        assert!(
+            msg.contains("Segment(disks=n)") && msg.contains("tolerance="),
+            "{msg}"
+        );
+        assert!(!msg.contains("S8"));
+    }
+}
