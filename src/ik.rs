@@ -739,6 +739,26 @@ impl Robot {
         msg
     }
 
+    /// The problem of one solve: the target, its limits and weights.
+    fn ik_problem(&self, target: &Target, opts: &IkOptions) -> Problem<'_> {
+        let limits = self.curvature_limits();
+        let draw_limits = limits
+            .iter()
+            .zip(self.segments())
+            .map(|(&k, s)| k.min(std::f64::consts::PI / s.length))
+            .collect();
+        Problem {
+            robot: self,
+            target: *target,
+            task: opts.task,
+            limits,
+            draw_limits,
+            stroke: self.has_stroke_limits() && self.convention() == Convention::TorsionFree,
+            w_rot: ORIENTATION_WEIGHT * self.total_length(),
+            tol: opts.tol,
+        }
+    }
+
     /// Solves the inverse kinematics of the tip (see the module docs).
     ///
     /// `q0` (in `opts.coordinates`) is the first start; `None` starts from the straight arm.
@@ -758,22 +778,7 @@ impl Robot {
         if let Some(q0) = q0 {
             self.ik_start(q0, opts.coordinates, &mut w.x)?;
         }
-        let limits = self.curvature_limits();
-        let draw_limits = limits
-            .iter()
-            .zip(self.segments())
-            .map(|(&k, s)| k.min(std::f64::consts::PI / s.length))
-            .collect();
-        let problem = Problem {
-            robot: self,
-            target: *target,
-            task: opts.task,
-            limits,
-            draw_limits,
-            stroke: self.has_stroke_limits() && self.convention() == Convention::TorsionFree,
-            w_rot: ORIENTATION_WEIGHT * self.total_length(),
-            tol: opts.tol,
-        };
+        let problem = self.ik_problem(target, opts);
         let mut rng = SplitMix64::new(opts.seed);
         let mut best: Option<Residual> = None;
         let mut iterations = 0;
@@ -1212,6 +1217,49 @@ mod tests {
                 },
             );
             assert!(matches!(e, Err(Error::Domain { arg: "q0", .. })), "{e:?}");
+        }
+    }
+
+    #[test]
+    fn restarts_are_drawn_within_half_a_turn() {
+        // an outside benchmark's miss: tendon radius 1e-4 m, so κR < 1 allows 1e4 1/m; with
+        // a full-turn bend limit the restarts must still start below |κℓ| = π
+        let lengths = [0.041381, 0.045324, 0.042612];
+        let q_star = [36.98, 1.593, 32.58, 2.149, 15.98, -2.947];
+        for max_bend in [std::f64::consts::PI, 2.0 * std::f64::consts::PI] {
+            let segs = lengths
+                .iter()
+                .map(|&l| {
+                    Segment::new(l, 1e-4, None, None, None, None)
+                        .unwrap()
+                        .with_max_bend(max_bend)
+                        .unwrap()
+                })
+                .collect();
+            let r = Robot::new(segs, Convention::TorsionFree).unwrap();
+            let p = tip(&r, &q_star, Coordinates::KappaPhi).p;
+            let sol = r
+                .inverse_kinematics(&Target::Position(p), None, &IkOptions::default())
+                .unwrap();
+            assert!(sol.converged, "max_bend {max_bend}: {}", sol.message);
+            for (i, l) in lengths.iter().enumerate() {
+                assert!(sol.q[2 * i] * l <= max_bend * (1.0 + 1e-12));
+            }
+            // the restart draws themselves: every candidate within half a turn, and the
+            // first scale fills the disk up to it
+            let problem = r.ik_problem(&Target::Position(p), &IkOptions::default());
+            let mut w = SolverBuffers::new(6, 3);
+            let mut rng = SplitMix64::new(3);
+            let mut widest: f64 = 0.0;
+            for _ in 0..200 {
+                problem.draw_start(&mut w, &mut rng);
+                for k in 0..3 {
+                    let bend = w.x[2 * k].hypot(w.x[2 * k + 1]) * lengths[k];
+                    assert!(bend <= std::f64::consts::PI * (1.0 + 1e-12), "{bend}");
+                    widest = widest.max(bend);
+                }
+            }
+            assert!(widest > 0.8 * std::f64::consts::PI, "{widest}");
         }
     }
 
