@@ -74,7 +74,7 @@ fn ik_targets(target: &Bound<'_, PyAny>) -> PyResult<(Option<usize>, Vec<Target>
         .data
         .chunks_exact(tlen)
         .map(Target::from_slice)
-        .collect::<crate::Result<Vec<_>>>()
+        .collect::<crate::error::Result<Vec<_>>>()
         .map_err(core_err)?;
     Ok((batch_n, targets))
 }
