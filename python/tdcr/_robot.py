@@ -1,7 +1,7 @@
 """The public Robot class: the compiled core's Robot plus Python-side conveniences."""
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Optional
+from typing import TYPE_CHECKING, Any, Literal, Optional
 
 import numpy as np
 import numpy.typing as npt
@@ -15,6 +15,7 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["Robot"]
 
 _DEFAULT_TOLERANCE: float = _core.DEFAULT_TOLERANCE
+_Coordinates = Literal["kappa_phi", "curvature"]
 
 
 class Robot(_core.Robot):
@@ -76,7 +77,7 @@ class Robot(_core.Robot):
         return np.asarray(self.tendon_lengths(np.zeros(2 * self.n_segments), "base"))
 
     def tendon_displacements(
-        self, q: npt.ArrayLike, *, coordinates: str = "kappa_phi"
+        self, q: npt.ArrayLike, *, coordinates: _Coordinates = "kappa_phi"
     ) -> npt.NDArray[np.float64]:
         """Tendon displacements (m) at ``q``: what a motor controller commands.
 
@@ -104,7 +105,7 @@ class Robot(_core.Robot):
         self,
         displacements: npt.ArrayLike,
         *,
-        coordinates: str = "kappa_phi",
+        coordinates: _Coordinates = "kappa_phi",
         tolerance: float = _DEFAULT_TOLERANCE,
     ) -> npt.NDArray[np.float64]:
         """The configuration that produces tendon ``displacements`` (m): the inverse of

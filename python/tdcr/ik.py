@@ -17,7 +17,7 @@ Units are SI: m, 1/m, rad.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal, Optional, Tuple, Union
+from typing import TYPE_CHECKING, Literal, Optional, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -28,7 +28,7 @@ from ._validate import integer
 if TYPE_CHECKING:  # pragma: no cover
     from ._core import Robot
 
-__all__ = ["IkResult", "MAX_TOTAL_STEPS", "inverse_kinematics"]
+__all__ = ["MAX_TOTAL_STEPS", "IkResult", "inverse_kinematics"]
 
 #: Largest total work ``(1 + restarts) * max_iterations`` of one solve, in trial steps (10⁹);
 #: the same bound as the core's ``ik::MAX_TOTAL_STEPS``.
@@ -80,7 +80,7 @@ class IkResult:
     position_error: Union[float, npt.NDArray[np.float64]]
     orientation_error: Union[float, npt.NDArray[np.float64]]
     curvature_limits: npt.NDArray[np.float64]
-    message: Union[str, Tuple[str, ...]]
+    message: str | tuple[str, ...]
 
     def __post_init__(self) -> None:
         if isinstance(self.message, list):
