@@ -12,11 +12,13 @@ use pyo3::types::{PyTuple, PyType};
 /// Args:
 ///     length: backbone arc length ℓ in m (inextensible), > 0.
 ///     tendon_radius: radius R of the tendon holes in m, > 0.
-///     tendon_angles: hole angles β_j in rad, from the x axis about z, n ≥ 3 distinct
-///         values. Default: the paper's eq (18) placement 3π/2, 5π/6, π/6.
+///     tendon_angles: hole angles β_j in rad, from the x axis about z, n ≥ 3 values within
+///         [−2π, 2π] (larger ones look like degrees: use np.deg2rad), no two at the same
+///         angle mod 2π. Default: the paper's eq (18) placement 3π/2, 5π/6, π/6.
 ///     disks: number of spacer disks (gaps of ℓ/n). When set, tendon lengths follow the
 ///         straight-chord law between disks (ERRATA E7) instead of continuous arcs.
-///     radius: outer radius in m, used for collision checks by the planner.
+///     radius: outer radius in m, used for collision checks by the planner; at least the
+///         hole radius of every tendon through the segment (the disks hold the holes).
 ///     max_curvature: the largest |κ| in 1/m that IK, workspace and the planner may command.
 ///     stroke: (lo, hi) in m, lo ≤ 0 ≤ hi: the allowed change of each of this segment's
 ///         tendons' base-referenced length from its straight-robot value; the planner
