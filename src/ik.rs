@@ -1253,8 +1253,8 @@ mod tests {
             let mut widest: f64 = 0.0;
             for _ in 0..200 {
                 problem.draw_start(&mut w, &mut rng);
-                for k in 0..3 {
-                    let bend = w.x[2 * k].hypot(w.x[2 * k + 1]) * lengths[k];
+                for (k, l) in lengths.iter().enumerate() {
+                    let bend = w.x[2 * k].hypot(w.x[2 * k + 1]) * l;
                     assert!(bend <= std::f64::consts::PI * (1.0 + 1e-12), "{bend}");
                     widest = widest.max(bend);
                 }
