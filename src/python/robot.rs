@@ -16,15 +16,19 @@ use pyo3::types::{PyTuple, PyType};
 /// Args:
 ///     length: backbone arc length ℓ in m (inextensible), > 0.
 ///     tendon_radius: radius R of the tendon holes in m, > 0.
-///     tendon_angles: hole angles β_j in rad, from the x axis about z, n ≥ 3 distinct
-///         values. Default: the paper's eq (18) placement 3π/2, 5π/6, π/6.
+///     tendon_angles: hole angles β_j in rad, from the x axis about z, n ≥ 3 values within
+///         [−2π, 2π] (larger ones look like degrees: use np.deg2rad), no two at the same
+///         angle mod 2π. Default: the paper's eq (18) placement 3π/2, 5π/6, π/6.
 ///     disks: number of spacer disks (gaps of ℓ/n). When set, tendon lengths follow the
 ///         straight-chord law between disks (ERRATA E7) instead of continuous arcs.
-///     radius: outer radius in m, used for collision checks by the planner.
-///     max_curvature: the largest |κ| in 1/m the planner may command.
+///     radius: outer radius in m, used for collision checks by the planner; at least the
+///         hole radius of every tendon through the segment (the disks hold the holes).
+///     max_curvature: the largest |κ| in 1/m that IK, workspace and the planner may command.
 ///     stroke: (lo, hi) in m, lo ≤ 0 ≤ hi: the allowed change of each of this segment's
 ///         tendons' base-referenced length from its straight-robot value; the planner
 ///         saturates the curvature to respect it.
+///     max_bend: the largest bend angle |κℓ| in rad (0 < max_bend ≤ 2π, default π: no
+///         segment curls beyond a half turn) that IK, workspace and the planner may command.
 #[pyclass(frozen, module = "tdcr._core", name = "Segment", eq)]
 #[derive(Clone, PartialEq)]
 pub struct PySegment {
@@ -34,7 +38,8 @@ pub struct PySegment {
 #[pymethods]
 impl PySegment {
     #[new]
-    #[pyo3(signature = (length, tendon_radius, tendon_angles=None, disks=None, radius=None, max_curvature=None, stroke=None))]
+    #[pyo3(signature = (length, tendon_radius, tendon_angles=None, disks=None, radius=None, max_curvature=None, stroke=None, max_bend=None))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         length: &Bound<'_, PyAny>,
         tendon_radius: &Bound<'_, PyAny>,
@@ -43,6 +48,7 @@ impl PySegment {
         radius: Option<&Bound<'_, PyAny>>,
         max_curvature: Option<&Bound<'_, PyAny>>,
         stroke: Option<&Bound<'_, PyAny>>,
+        max_bend: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let length = real("length", length)?;
         let tendon_radius = real("tendon_radius", tendon_radius)?;
@@ -65,6 +71,8 @@ impl PySegment {
         if let Some((lo, hi)) = stroke {
             inner = inner.with_stroke(lo, hi).map_err(core_err)?;
         }
+        let max_bend = opt_real("max_bend", max_bend)?.unwrap_or(crate::model::DEFAULT_MAX_BEND);
+        inner = inner.with_max_bend(max_bend).map_err(core_err)?;
         Ok(Self { inner })
     }
 
@@ -103,6 +111,16 @@ impl PySegment {
     fn stroke(&self) -> Option<(f64, f64)> {
         self.inner.stroke
     }
+    /// Largest bend angle |κℓ| (rad) allowed to IK, workspace and the planner (default π).
+    #[getter]
+    fn max_bend(&self) -> f64 {
+        self.inner.max_bend
+    }
+    /// The segment's curvature limit (1/m): min(max_curvature, max_bend/length). The tendons'
+    /// physical κR < 1 comes on top (``IkResult.curvature_limits`` lists the limits applied).
+    fn curvature_limit(&self) -> f64 {
+        self.inner.curvature_limit()
+    }
     /// Number of tendons that end in this segment.
     #[getter]
     fn n_tendons(&self) -> usize {
@@ -112,14 +130,15 @@ impl PySegment {
     fn __repr__(&self) -> String {
         let s = &self.inner;
         format!(
-            "Segment(length={}, tendon_radius={}, tendon_angles={:?}, disks={}, radius={}, max_curvature={}, stroke={})",
+            "Segment(length={}, tendon_radius={}, tendon_angles={:?}, disks={}, radius={}, max_curvature={}, stroke={}, max_bend={})",
             s.length,
             s.tendon_radius,
             s.tendon_angles,
             opt(s.disks),
             opt(s.radius),
             opt(s.max_curvature),
-            s.stroke.map_or_else(|| "None".to_string(), |(a, b)| format!("({a}, {b})"))
+            s.stroke.map_or_else(|| "None".to_string(), |(a, b)| format!("({a}, {b})")),
+            s.max_bend
         )
     }
 
@@ -136,6 +155,7 @@ impl PySegment {
             s.radius,
             s.max_curvature,
             s.stroke,
+            s.max_bend,
         )
             .into_pyobject(py)?;
         Ok((slf.get_type(), args))
@@ -291,8 +311,8 @@ impl PyRobot {
     /// A robot of `n_segments` identical segments (keyword arguments as for Segment).
     #[classmethod]
     #[pyo3(
-        signature = (n_segments, length, tendon_radius, *, convention=Wrap(Convention::TorsionFree), tendon_angles=None, disks=None, radius=None, max_curvature=None, stroke=None),
-        text_signature = "($cls, n_segments, length, tendon_radius, *, convention=\"torsion_free\", tendon_angles=None, disks=None, radius=None, max_curvature=None, stroke=None)"
+        signature = (n_segments, length, tendon_radius, *, convention=Wrap(Convention::TorsionFree), tendon_angles=None, disks=None, radius=None, max_curvature=None, stroke=None, max_bend=None),
+        text_signature = "($cls, n_segments, length, tendon_radius, *, convention=\"torsion_free\", tendon_angles=None, disks=None, radius=None, max_curvature=None, stroke=None, max_bend=None)"
     )]
     #[allow(clippy::too_many_arguments)]
     fn uniform<'py>(
@@ -306,6 +326,7 @@ impl PyRobot {
         radius: Option<&Bound<'py, PyAny>>,
         max_curvature: Option<&Bound<'py, PyAny>>,
         stroke: Option<&Bound<'py, PyAny>>,
+        max_bend: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let n_segments = int_arg("n_segments", n_segments, 1)?;
         let seg = PySegment::new(
@@ -316,6 +337,7 @@ impl PyRobot {
             radius,
             max_curvature,
             stroke,
+            max_bend,
         )?;
         let py = cls.py();
         let segs = (0..n_segments)
@@ -545,7 +567,10 @@ impl PyRobot {
     /// Raises InfeasibleError (a ValueError) when no configuration of the inextensible robot
     /// produces the lengths: the fitted backbone length differs from ℓ by more than
     /// tolerance·ℓ, a tendon is off the fit by more than tolerance·ℓ, or κ·R ≥ 1; TdcrError (a
-    /// ValueError) when they are non-positive or not finite.
+    /// ValueError) when they are non-positive or not finite. The message adds a hint when
+    /// another reading fits: the other `reference`, displacements instead of lengths
+    /// (`Robot.configuration_from_displacements`), or disk-chord lengths on a continuous-arc
+    /// segment (`Segment(disks=n)` or a looser `tolerance`).
     #[pyo3(
         signature = (lengths, reference=Wrap(Reference::Base), *, coordinates=Wrap(Coordinates::KappaPhi), tolerance=Tolerance(crate::DEFAULT_TOLERANCE)),
         text_signature = "($self, lengths, reference=\"base\", *, coordinates=\"kappa_phi\", tolerance=1e-06)"

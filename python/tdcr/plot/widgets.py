@@ -125,11 +125,11 @@ class InteractiveView:
             self._status.value = ""
         else:
             try:
-                self._q = np.asarray(self._robot.configuration(values), dtype=float)
+                self._q = np.asarray(self._robot.configuration(values, "segment"), dtype=float)
                 self._status.value = "lengths admissible"
             except ValueError:
                 try:
-                    self._q = np.asarray(self._robot.configuration(values, tolerance=1.0), dtype=float)
+                    self._q = np.asarray(self._robot.configuration(values, "segment", tolerance=1.0), dtype=float)
                     self._status.value = (
                         "lengths not admissible (an inextensible segment "
                         "keeps the mean tendon length, ERRATA S8): showing "
@@ -228,7 +228,7 @@ def interactive(
                 )
             )
     else:
-        lengths = np.asarray(robot.tendon_lengths(q), dtype=float)
+        lengths = np.asarray(robot.tendon_lengths(q, "segment"), dtype=float)
         j = 0
         for i, seg in enumerate(robot.segments):
             span = seg.tendon_radius * _kappa_limit(seg) * seg.length
