@@ -1,5 +1,6 @@
 //! A fixed workload for instruction-count profiling of the core:
-//! `valgrind --tool=callgrind target/release/examples/profile_core [forward|jacobian|dcm|batch] [m] [n]`
+//! `valgrind --tool=callgrind target/release/examples/profile_core [forward|jacobian|dcm|batch|batch_forward|batch_loop] [m] [n]`
+//! (`batch`, `batch_forward`: the SIMD batch kernels; `batch_loop`: single calls on rayon)
 //! (also prints the wall time per call, for A/B runs outside valgrind).
 use tdcr::{Convention, Coordinates, JacobianKind, Point, Robot, Segment};
 
@@ -14,8 +15,8 @@ fn main() {
     let q: Vec<f64> = (0..2 * m).map(|i| 0.5 + 0.1 * i as f64).collect();
     let mut out = vec![0.0; 16 * (m + 1) + 12 * m];
     let n: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(10_000);
-    if what == "batch" {
-        // n rows through batch::for_each (rayon; RAYON_NUM_THREADS=1 for one core), 20 rounds
+    if what.starts_with("batch") {
+        // n rows through the batch functions (rayon; RAYON_NUM_THREADS=1 for one core), 20 rounds
         // pseudo-random rows as in benchmarks/run.py: κ in [0, 5) 1/m, φ in [−π, π) (an LCG)
         let mut state = 0x2545_f491_4f6c_dd1d_u64;
         let mut uniform = move || {
@@ -34,18 +35,17 @@ fn main() {
                 }
             })
             .collect();
-        let mut jac = vec![0.0; 12 * m * n];
+        let mut jac = vec![0.0; 16 * (m + 1) * n];
+        let (kp, tip, hybrid) = (Coordinates::KappaPhi, Point::Frame(m), JacobianKind::Hybrid);
         let start = std::time::Instant::now();
         for _ in 0..20 {
-            tdcr::batch::for_each(&qs, 2 * m, &mut jac, 12 * m, |x, out| {
-                r.jacobian_into(
-                    x,
-                    Coordinates::KappaPhi,
-                    Point::Frame(m),
-                    JacobianKind::Hybrid,
-                    out,
-                )
-            })
+            match what {
+                "batch_loop" => tdcr::batch::for_each(&qs, 2 * m, &mut jac, 12 * m, |x, out| {
+                    r.jacobian_into(x, kp, tip, hybrid, out)
+                }),
+                "batch_forward" => tdcr::batch::forward(&r, &qs, kp, &mut jac),
+                _ => tdcr::batch::jacobian(&r, &qs, kp, tip, hybrid, &mut jac[..12 * m * n]),
+            }
             .unwrap();
         }
         let ns = start.elapsed().as_nanos() as f64 / (20 * n) as f64;

@@ -1,8 +1,22 @@
-//! Batched evaluation on rayon: N independent inputs, N outputs, each computed by the same
-//! single-call function so results are bit-for-bit those of a loop.
+//! Batched evaluation on rayon: N independent inputs, N outputs, bit-for-bit those of a loop
+//! of single calls.
+//!
+//! [`forward`] and [`jacobian`] in kappa_phi coordinates run the structure-of-arrays kernels
+//! of `crate::simd` (one configuration per SIMD lane, instruction set chosen at run time);
+//! every other batch goes through [`for_each`] with the single-call function.
 
 use crate::error::Result;
+use crate::model::{Coordinates, JacobianKind};
+use crate::robot::{Point, Robot};
+use crate::simd::{self, GroupSpec};
+use pulp::{Simd, WithSimd};
 use rayon::prelude::*;
+
+/// Below this many items the thread hand-off costs more than it saves.
+const SERIAL_BELOW: usize = 64;
+
+/// Items per rayon task of the SIMD kernels (a multiple of every lane count).
+const CHUNK: usize = 64;
 
 /// Runs `f(input_chunk, output_chunk)` over N chunks in parallel; the first error wins.
 pub fn for_each<F>(
@@ -15,8 +29,6 @@ pub fn for_each<F>(
 where
     F: Fn(&[f64], &mut [f64]) -> Result<()> + Sync,
 {
-    // Below this many items the thread hand-off costs more than it saves.
-    const SERIAL_BELOW: usize = 64;
     let n = input.len().checked_div(in_stride).unwrap_or(0);
     if n < SERIAL_BELOW {
         for (x, y) in input
@@ -33,3 +45,165 @@ where
         .with_min_len(16)
         .try_for_each(|(x, y)| f(x, y))
 }
+
+/// Runs `f(items, outputs)` over chunks of [`CHUNK`] items in parallel (serially for few).
+fn for_chunks<F>(input: &[f64], in_stride: usize, output: &mut [f64], out_stride: usize, f: F) -> Result<()>
+where
+    F: Fn(&[f64], &mut [f64]) -> Result<()> + Sync,
+{
+    let n = input.len().checked_div(in_stride).unwrap_or(0);
+    if n < SERIAL_BELOW {
+        return f(input, output);
+    }
+    input
+        .par_chunks(CHUNK * in_stride)
+        .zip(output.par_chunks_mut(CHUNK * out_stride))
+        .try_for_each(|(x, y)| f(x, y))
+}
+
+/// Frames Σ0 … Σm of N configurations (rows of `input`, 2m each) into `out` (16·(m+1) each):
+/// [`Robot::forward_into`] on every row.
+pub fn forward(robot: &Robot, input: &[f64], coords: Coordinates, out: &mut [f64]) -> Result<()> {
+    let (nq, no) = (robot.n_config(), 16 * (robot.n_segments() + 1));
+    if coords != Coordinates::KappaPhi {
+        return for_each(input, nq, out, no, |x, y| robot.forward_into(x, coords, y));
+    }
+    let lens: Vec<f64> = robot.segments().iter().map(|s| s.length).collect();
+    let spec = GroupSpec {
+        lens: &lens,
+        conv: robot.convention(),
+        kind: JacobianKind::Spatial,
+        n_config: nq,
+    };
+    for_chunks(input, nq, out, no, |x, y| {
+        dispatch(Kernel {
+            robot,
+            spec: &spec,
+            input: x,
+            out: y,
+            out_len: no,
+            single: &|x: &[f64], y: &mut [f64]| robot.forward_into(x, coords, y),
+            jacobian: false,
+        })
+    })
+}
+
+/// The 6 × 2m Jacobians of N configurations (rows of `input`) into `out` (12m each):
+/// [`Robot::jacobian_into`] on every row.
+pub fn jacobian(
+    robot: &Robot,
+    input: &[f64],
+    coords: Coordinates,
+    point: Point,
+    kind: JacobianKind,
+    out: &mut [f64],
+) -> Result<()> {
+    let (nq, no) = (robot.n_config(), 6 * robot.n_config());
+    let single = |x: &[f64], y: &mut [f64]| robot.jacobian_into(x, coords, point, kind, y);
+    let located = robot.locate(point)?;
+    let (Coordinates::KappaPhi, Some((last, sigma))) = (coords, located) else {
+        return for_each(input, nq, out, no, single);
+    };
+    let mut lens: Vec<f64> = robot.segments()[..=last].iter().map(|s| s.length).collect();
+    lens[last] = sigma;
+    let spec = GroupSpec {
+        lens: &lens,
+        conv: robot.convention(),
+        kind,
+        n_config: nq,
+    };
+    for_chunks(input, nq, out, no, |x, y| {
+        dispatch(Kernel {
+            robot,
+            spec: &spec,
+            input: x,
+            out: y,
+            out_len: no,
+            single: &single,
+            jacobian: true,
+        })
+    })
+}
+
+/// Runs `op` on the best instruction set of this CPU (pulp's run-time detection); tests can
+/// force the one-lane scalar set on their thread.
+fn dispatch<Op: WithSimd>(op: Op) -> Op::Output {
+    #[cfg(test)]
+    if tests::FORCE_SCALAR.with(|f| f.get()) {
+        return op.with_simd(pulp::Scalar::new());
+    }
+    pulp::Arch::new().dispatch(op)
+}
+
+/// One chunk of a batch on instruction set `S`: groups of `lanes` configurations.
+struct Kernel<'a, F> {
+    robot: &'a Robot,
+    spec: &'a GroupSpec<'a>,
+    input: &'a [f64],
+    out: &'a mut [f64],
+    /// Output values per configuration.
+    out_len: usize,
+    /// The single-call function, for groups the lane kernels do not cover.
+    single: &'a F,
+    jacobian: bool,
+}
+
+impl<F> WithSimd for Kernel<'_, F>
+where
+    F: Fn(&[f64], &mut [f64]) -> Result<()>,
+{
+    type Output = Result<()>;
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, s: S) -> Result<()> {
+        let Kernel {
+            robot,
+            spec,
+            input,
+            out,
+            out_len: no,
+            single,
+            jacobian,
+        } = self;
+        let nq = spec.n_config;
+        let lanes = simd::lanes::<S>();
+        let mut soa = if jacobian {
+            simd::scratch_jacobian(spec)
+        } else {
+            simd::scratch_forward(spec)
+        };
+        for (x, y) in input.chunks(lanes * nq).zip(out.chunks_mut(lanes * no)) {
+            if !lanes_ok(robot, spec, x) {
+                for (xi, yi) in x.chunks_exact(nq).zip(y.chunks_exact_mut(no)) {
+                    single(xi, yi)?;
+                }
+            } else if jacobian {
+                simd::jacobian_group(s, x, x.len() / nq, spec, &mut soa, y);
+            } else {
+                simd::forward_group(s, x, x.len() / nq, spec, &mut soa, y);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Checks each row (an invalid one goes to the single call, whose error is then that of a
+/// loop) and whether every angle is inside the lane sincos's range; false sends the group to
+/// the single call.
+#[inline(always)]
+fn lanes_ok(robot: &Robot, spec: &GroupSpec, x: &[f64]) -> bool {
+    let mut ok = true;
+    for row in x.chunks_exact(spec.n_config) {
+        if robot.check_q(row).is_err() {
+            return false;
+        }
+        for (pair, &len) in row.chunks_exact(2).zip(spec.lens) {
+            let half = (pair[0] * len) * 0.5;
+            ok &= half.abs() < simd::MEDIUM_LIMIT && pair[1].abs() < simd::MEDIUM_LIMIT;
+        }
+    }
+    ok
+}
+
+#[cfg(test)]
+mod tests;

@@ -20,6 +20,7 @@ pub mod obstacles;
 pub mod plan;
 pub mod robot;
 pub mod scenarios;
+mod simd;
 pub mod special;
 pub mod tendons;
 pub mod workspace;

@@ -39,22 +39,25 @@ pub fn t_minus_sin_over_t3_with_sinc(t: f64, sinc: f64) -> f64 {
     }
 }
 
-/// Σ_k (−1)^k x^k / (2k+3)!, k = 0..9, at x = t² < 1, in Estrin's form (a short dependency
-/// chain instead of Horner's ten serial steps).
+/// Σ_k (−1)^k x^k / (2k+3)!, k = 0..9: the coefficients of (t − sin t)/t³ in x = t².
+pub(crate) const T_MINUS_SIN_SERIES: [f64; 10] = [
+    1.0 / 6.0,
+    -1.0 / 120.0,
+    1.0 / 5040.0,
+    -1.0 / 362_880.0,
+    1.0 / 39_916_800.0,
+    -1.0 / 6_227_020_800.0,
+    1.0 / 1_307_674_368_000.0,
+    -1.0 / 355_687_428_096_000.0,
+    1.0 / 121_645_100_408_832_000.0,
+    -1.0 / 51_090_942_171_709_440_000.0,
+];
+
+/// [`T_MINUS_SIN_SERIES`] at x = t² < 1, in Estrin's form (a short dependency chain instead of
+/// Horner's ten serial steps).
 #[inline]
 fn t_minus_sin_over_t3_series(x: f64) -> f64 {
-    const C: [f64; 10] = [
-        1.0 / 6.0,
-        -1.0 / 120.0,
-        1.0 / 5040.0,
-        -1.0 / 362_880.0,
-        1.0 / 39_916_800.0,
-        -1.0 / 6_227_020_800.0,
-        1.0 / 1_307_674_368_000.0,
-        -1.0 / 355_687_428_096_000.0,
-        1.0 / 121_645_100_408_832_000.0,
-        -1.0 / 51_090_942_171_709_440_000.0,
-    ];
+    const C: [f64; 10] = T_MINUS_SIN_SERIES;
     let (x2, x4) = (x * x, x * x * (x * x));
     let p01 = C[0] + C[1] * x;
     let p23 = C[2] + C[3] * x;
