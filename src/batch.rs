@@ -16,7 +16,7 @@ use rayon::prelude::*;
 const SERIAL_BELOW: usize = 64;
 
 /// Items per rayon task of the SIMD kernels (a multiple of every lane count).
-const CHUNK: usize = 64;
+const CHUNK: usize = 256;
 
 /// Runs `f(input_chunk, output_chunk)` over N chunks in parallel; the first error wins.
 pub fn for_each<F>(
@@ -194,7 +194,7 @@ where
 fn lanes_ok(robot: &Robot, spec: &GroupSpec, x: &[f64]) -> bool {
     let mut ok = true;
     for row in x.chunks_exact(spec.n_config) {
-        if robot.check_q(row).is_err() {
+        if !robot.angles_in_range(row) {
             return false;
         }
         for (pair, &len) in row.chunks_exact(2).zip(spec.lens) {

@@ -127,11 +127,7 @@ impl Robot {
         // are spaced by more than 2π/8, and products like (κℓ)² overflow near 1e154. One pass
         // for the hot path, where a failed `<=` also catches NaN; the slow path below names
         // the first offending value.
-        let ok = self.segments.iter().zip(q.chunks_exact(2)).all(|(seg, x)| {
-            let l = seg.length.max(1.0);
-            x[0].abs() * l <= MAX_ANGLE && x[1].abs() * l <= MAX_ANGLE
-        });
-        if ok {
+        if self.angles_in_range(q) {
             return Ok(());
         }
         check_finite("q", q)?;
@@ -149,6 +145,16 @@ impl Robot {
             }
         }
         Ok(())
+    }
+
+    /// The hot path of [`Robot::check_q`] for a q of the right length: every |q|·max(ℓ, 1)
+    /// at most [`MAX_ANGLE`] (a failed `<=` also catches NaN).
+    #[inline]
+    pub(crate) fn angles_in_range(&self, q: &[f64]) -> bool {
+        self.segments.iter().zip(q.chunks_exact(2)).all(|(seg, x)| {
+            let l = seg.length.max(1.0);
+            x[0].abs() * l <= MAX_ANGLE && x[1].abs() * l <= MAX_ANGLE
+        })
     }
 
     #[inline]

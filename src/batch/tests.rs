@@ -3,6 +3,7 @@
 //! on the detected instruction set and on pulp's one-lane scalar set.
 
 use super::*;
+use crate::simd::V;
 use crate::model::{Convention, Segment};
 use std::cell::Cell;
 
@@ -52,10 +53,13 @@ fn edge_phis() -> Vec<f64> {
     ]
 }
 
-/// n rows mixing random (κ, φ) with edge values.
-fn rows(r: &Robot, n: usize, seed: u64) -> Vec<f64> {
+/// n rows mixing random (κ, φ) with edge values; only with `wild` also angles beyond the lane
+/// sincos's range (whose groups take the single-call path).
+fn rows(r: &Robot, n: usize, seed: u64, wild: bool) -> Vec<f64> {
     let mut u = lcg(seed);
-    let (ks, ps) = (edge_kappas(r.segments()[0].length), edge_phis());
+    let tame = |x: &f64| wild || x.abs() < 1e5;
+    let ks: Vec<f64> = edge_kappas(r.segments()[0].length).into_iter().filter(tame).collect();
+    let ps: Vec<f64> = edge_phis().into_iter().filter(tame).collect();
     let mut q = Vec::with_capacity(n * r.n_config());
     for _ in 0..n {
         for _ in 0..r.n_segments() {
@@ -94,8 +98,8 @@ fn check_all(force_scalar: bool) {
         for m in [1, 3, 6] {
             let r = robot(m, conv);
             let (nq, total) = (r.n_config(), r.total_length());
-            for &n in sizes {
-                let q = rows(&r, n, (n + 7 * m) as u64);
+            for (&n, wild) in sizes.iter().flat_map(|n| [(n, false), (n, true)]) {
+                let q = rows(&r, n, (n + 7 * m) as u64, wild);
                 for coords in [Coordinates::KappaPhi, Coordinates::Curvature] {
                     let mut fwd = vec![f64::NAN; n * 16 * (m + 1)];
                     forward(&r, &q, coords, &mut fwd).unwrap();
@@ -143,7 +147,7 @@ fn scalar_isa_batch_is_bit_identical_to_single_calls() {
 fn invalid_row_gives_the_loop_error() {
     let r = robot(3, Convention::TorsionFree);
     for bad in [0, 2, 5, 70] {
-        let mut q = rows(&r, 100, 3);
+        let mut q = rows(&r, 100, 3, false);
         q[bad * 6 + 1] = f64::NAN;
         let mut out = vec![0.0; 100 * 36];
         let e = jacobian(&r, &q, Coordinates::KappaPhi, Point::Frame(3), JacobianKind::Hybrid, &mut out)

@@ -325,8 +325,31 @@ pub fn map_items_into<'py, F>(
 where
     F: Fn(&[f64], &mut [f64]) -> crate::Result<()> + Sync,
 {
-    let x = input(arg, obj)?;
     let item_out: usize = checked_size(item_shape)?;
+    let many = |data: &[f64], slice: &mut [f64]| batch::for_each(data, item_len, slice, item_out, &f);
+    map_items_batched(py, arg, what, obj, item_len, item_shape, out, &f, many)
+}
+
+/// [`map_items_into`] with a batch function of its own: `many(rows, out)` computes a whole
+/// (N, item_len) batch (a core batch kernel), `one` a single item.
+#[allow(clippy::too_many_arguments)]
+pub fn map_items_batched<'py, F, G>(
+    py: Python<'py>,
+    arg: &'static str,
+    what: &str,
+    obj: &Bound<'py, PyAny>,
+    item_len: usize,
+    item_shape: &[usize],
+    out: Option<&Bound<'py, PyAny>>,
+    f: F,
+    many: G,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
+where
+    F: Fn(&[f64], &mut [f64]) -> crate::Result<()>,
+    G: Fn(&[f64], &mut [f64]) -> crate::Result<()> + Sync,
+{
+    let x = input(arg, obj)?;
+    checked_size(item_shape)?;
     let batch = match x.shape.as_slice() {
         [n] if *n == item_len => None,
         [n, k] if *k == item_len => Some(*n),
@@ -392,8 +415,7 @@ where
             let mut data = BATCH_INPUT.with(|b| std::mem::take(&mut *b.borrow_mut()));
             data.clear();
             data.extend_from_slice(&x.data);
-            let res =
-                py.detach(|| guarded(|| batch::for_each(&data, item_len, slice, item_out, &f)));
+            let res = py.detach(|| guarded(|| many(&data, slice)));
             if data.capacity() <= KEEP_MAX {
                 BATCH_INPUT.with(|b| *b.borrow_mut() = data);
             }

@@ -1,6 +1,8 @@
 //! `Segment` and `Robot` classes.
 
-use super::convert::{core_err, guarded, input, int_arg, map_items, map_items_into, opt_int_arg};
+use super::convert::{
+    core_err, guarded, input, int_arg, map_items, map_items_batched, opt_int_arg,
+};
 use crate::{Convention, Coordinates, JacobianKind, Point, Reference, Robot, Segment};
 use numpy::{PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -305,7 +307,8 @@ impl PyRobot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let c = coords(coordinates)?;
         let m = self.inner.n_segments();
-        map_items_into(
+        let robot = &self.inner;
+        map_items_batched(
             py,
             "q",
             "2m configuration values",
@@ -313,7 +316,8 @@ impl PyRobot {
             2 * m,
             &[m + 1, 4, 4],
             out,
-            |x, out| self.inner.forward_into(x, c, out),
+            |x, out| robot.forward_into(x, c, out),
+            |x, out| crate::batch::forward(robot, x, c, out),
         )
     }
 
@@ -438,7 +442,8 @@ impl PyRobot {
         let m = self.inner.n_segments();
         let p = point_of(opt_int_arg("point", point, 0)?, s, m)?;
         self.inner.locate(p).map_err(core_err)?;
-        map_items_into(
+        let robot = &self.inner;
+        map_items_batched(
             py,
             "q",
             "2m configuration values",
@@ -446,7 +451,8 @@ impl PyRobot {
             2 * m,
             &[6, 2 * m],
             out,
-            |x, out| self.inner.jacobian_into(x, c, p, kind, out),
+            |x, out| robot.jacobian_into(x, c, p, kind, out),
+            |x, out| crate::batch::jacobian(robot, x, c, p, kind, out),
         )
     }
 

@@ -124,17 +124,23 @@ pub(crate) fn sincos<S: Simd>(x: V<S>) -> (V<S>, V<S>) {
     let ax = x.abs();
     let zero = V::splat(s, 0.0);
     let small = ax.lt(V::splat(s, bound(0x3fe9_21fb)));
-    let all_small = !any(s, s.not_m64s(small));
-    let (f_n, y0, y1) = if all_small {
-        (zero, x, zero)
-    } else {
-        let (f_n, y0, y1) = rem_pio2(x);
-        (
-            V::select(small, zero, f_n),
-            V::select(small, x, y0),
-            V::select(small, zero, y1),
-        )
-    };
+    let tiny = ax.lt(V::splat(s, f64::from_bits(0x3e46_a09e_0000_0000)));
+    if !any(s, s.not_m64s(small)) {
+        // |x| ≤ π/4 in every lane: the kernels with y = 0, no reduction
+        let (z, v, r) = k_sin_poly(x);
+        let sn = x + v * ((z * r) + S1);
+        let cs = k_cos(x, zero);
+        return (
+            V::select(tiny, x, sn),
+            V::select(tiny, V::splat(s, 1.0), cs),
+        );
+    }
+    let (f_n, y0, y1) = rem_pio2(x);
+    let (f_n, y0, y1) = (
+        V::select(small, zero, f_n),
+        V::select(small, x, y0),
+        V::select(small, zero, y1),
+    );
     let (z, v, r) = k_sin_poly(y0);
     let sin0 = y0 + v * ((z * r) + S1);
     let sin1 = y0 - ((z * (y1 * 0.5 - v * r) - y1) - v * S1);
@@ -146,7 +152,6 @@ pub(crate) fn sincos<S: Simd>(x: V<S>) -> (V<S>, V<S>) {
     let (sn, cs) = (V::select(odd, cs, sn), V::select(odd, -sn, cs));
     let (sn, cs) = (V::select(high, -sn, sn), V::select(high, -cs, cs));
     // |x| < 2⁻²⁷·√2: (x, 1)
-    let tiny = ax.lt(V::splat(s, f64::from_bits(0x3e46_a09e_0000_0000)));
     (
         V::select(tiny, x, sn),
         V::select(tiny, V::splat(s, 1.0), cs),
