@@ -85,6 +85,7 @@ OP_TITLES = {
     "tendon_lengths": 'tendon_lengths(q, reference="base")',
     "dcm": "DCM step: tdcr.dcm_step / peers' J + pinv",
     "batch": "batched jacobian(Q), N configurations: time per Jacobian",
+    "batch_forward": "batched forward(Q), N configurations: time per configuration (all frames)",
 }
 PEERS = ("tdcr", "numpy", "pin_rigid", "pin_pcc10", "pin_pcc1", "mujoco", "jax")
 PEER_TITLES = {
@@ -343,6 +344,42 @@ def build_peers(m: int, mods: dict, wanted, with_jax: bool = True) -> dict:
     return built
 
 
+def plan_methods(tdcr) -> list:
+    """The plan_dcm methods to time: "paper" and "task_priority", and "qp" where accepted."""
+    methods = ["paper", "task_priority"]
+    sc = tdcr.scenarios.fig5()
+    try:
+        tdcr.plan_dcm(sc.robot, sc.q0, sc.tip_path[:2], dt=sc.dt, method="qp")
+        methods.append("qp")
+    except (ValueError, TypeError):
+        pass
+    return methods
+
+
+def plan_cases(tdcr) -> list:
+    """The planner's 1,001-step plan of the Fig. 5 scenario, one case per method (op "plan").
+
+    ``benchmarks/planner.py``, where present, supplies the workload: ``planner.plan_case(method)``
+    returns a zero-argument callable that runs one plan (and ``planner.METHODS`` may list the
+    methods). Otherwise ``tdcr.plan_dcm`` on ``tdcr.scenarios.fig5()`` is timed here."""
+    try:
+        import planner
+    except ImportError:
+        planner = None
+    cases = []
+    if planner is not None and hasattr(planner, "plan_case"):
+        for method in getattr(planner, "METHODS", plan_methods(tdcr)):
+            cases.append(Case("plan", method, 0, "f()", {"f": planner.plan_case(method)}))
+        return cases
+    sc = tdcr.scenarios.fig5()
+    kw = dict(dt=sc.dt, obstacles=sc.obstacles, points=sc.points, alphas=sc.alphas,
+              hold_orientation=sc.hold_orientation, **sc.options)
+    for method in plan_methods(tdcr):
+        f = (lambda kw: lambda: tdcr.plan_dcm(sc.robot, sc.q0, sc.tip_path, **kw))({**kw, "method": method})
+        cases.append(Case("plan", method, len(sc.robot.segments), "f()", {"f": f}))
+    return cases
+
+
 def per_call_cases(m: int, built: dict, mods: dict) -> list:
     import numpy as np
 
@@ -485,6 +522,20 @@ def batch_worker(cfg: dict) -> int:
             if err > 1e-9:
                 print(f"warning: jax vmap differs from tdcr by {err:.3g} at m={m}", file=sys.stderr)
             cases.append(Case(op, "jax", m, "f(Q)", {"f": j.jacobian_batch, "Q": qj}, clock, n))
+        if cfg.get("forward"):
+            # batched forward in the same interleaved rounds
+            fop = op + "_forward"
+            cases.append(Case(fop, "tdcr", m, "f(Q)", {"f": robot.forward, "Q": qs}, clock, n))
+            fout = np.empty((n, m + 1, 4, 4))
+            cases.append(Case(fop, "tdcr_out", m, "f(Q, out=O)", {"f": robot.forward, "Q": qs, "O": fout}, clock, n))
+            if "numpy" in peers_wanted:
+                cases.append(Case(fop, "numpy", m, "f(Q)", {"f": p.forward, "Q": qs}, clock, n))
+            if jaxpeer is not None and m in cfg["jax_ms"]:
+                fb = jax_forward_batch(j, m)
+                err = float(np.max(np.abs(np.asarray(fb(qj)) - robot.forward(qs))))
+                if err > 1e-9:
+                    print(f"warning: jax vmap forward differs from tdcr by {err:.3g} at m={m}", file=sys.stderr)
+                cases.append(Case(fop, "jax", m, "f(Q)", {"f": fb, "Q": qj}, clock, n))
     run_rounds(cases, cfg["rounds"], cfg["block_ns"], cfg["seed"], cfg["label"], cfg.get("quiet", False))
     result = {
         "affinity": sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None,
@@ -496,6 +547,18 @@ def batch_worker(cfg: dict) -> int:
     return 0
 
 
+def jax_forward_batch(j, m: int):
+    """jit(vmap) of the JAX peer's forward kinematics (all frames) of m segments of ℓ = 0.2 m,
+    blocking on its result (as ``JaxPCC.jacobian_batch``)."""
+    import numpy as np
+    import numpy_pcc
+
+    jax, jnp = j.jax, j.jnp
+    ell = np.full(m, SEGMENT_LENGTH)
+    f = jax.jit(jax.vmap(lambda q: numpy_pcc.forward(ell, q, "torsion_free", jnp)))
+    return lambda qs: f(qs).block_until_ready()
+
+
 def run_batch_subprocess(args, cpus, peers_wanted, op: str, clock: str, env_extra: dict, label: str) -> dict:
     """Runs the batched benchmark in a subprocess with the given CPU affinity and environment."""
     with tempfile.TemporaryDirectory() as tmp:
@@ -504,6 +567,7 @@ def run_batch_subprocess(args, cpus, peers_wanted, op: str, clock: str, env_extr
             "ms": args.m, "jax_ms": args.jax_m, "n": args.batch_n, "rounds": args.batch_rounds,
             "block_ns": args.block_ms * 1e6, "seed": args.seed + len(op), "peers": sorted(peers_wanted),
             "out": str(out), "cpus": cpus, "quiet": args.quiet, "op": op, "clock": clock, "label": label,
+            "forward": op == "batch",
         }
         env = dict(os.environ)
         env.update(env_extra)
@@ -598,24 +662,28 @@ def evaluate_targets(res: dict) -> list:
 
     at_most("jacobian (hybrid), m=6: ≤ 0.5 µs", med("jacobian", "tdcr"), 0.5)
     at_least("jacobian vs numpy: ≥ 100×", rat("jacobian", "numpy"), 100)
-    at_least("jacobian vs Pinocchio rigid: ≥ 1.5×", rat("jacobian", "pin_rigid"), 1.5)
+    at_least("jacobian vs Pinocchio rigid: ≥ 2.5×", rat("jacobian", "pin_rigid"), 2.5)
     at_least("jacobian vs Pinocchio PCC (10 links): ≥ 20×", rat("jacobian", "pin_pcc10"), 20)
     at_least("jacobian vs MuJoCo rigid: ≥ 2.5×", rat("jacobian", "mujoco"), 2.5)
     at_most("forward, m=6: ≤ 0.45 µs", med("forward", "tdcr"), 0.45)
     at_most("dcm_step, m=6: ≤ 0.7 µs", med("dcm", "tdcr"), 0.7)
-    at_least("dcm_step vs Pinocchio rigid J + pinv: ≥ 35×", rat("dcm", "pin_rigid"), 35)
+    at_least("dcm_step vs Pinocchio rigid J + pinv: ≥ 60×", rat("dcm", "pin_rigid"), 60)
     bs = batch.get("summary", {})
-    bt = bs.get("batch|tdcr|6")
-    for peer, lim, label in (("numpy", 10, "numpy batched"), ("jax", 4, "JAX vmap")):
-        r = batch.get("ratios", {}).get(f"batch|{peer}|6")
-        at_least(f"batched jacobian (N={res['settings']['batch_n']}, 1 core) vs {label}: ≥ {lim}×", r, lim)
-        r = batch.get("ratios", {}).get(f"batch|{peer}|6/out")
-        if r is not None:
-            at_least(f"batched jacobian into out= (1 core) vs {label}: ≥ {lim}×", r, lim)
-    if bt is not None and bt["median_ns"] > 0:
-        at_least("batched jacobian, 1 core: ≥ 2.5 M/s", bt["n_items"] / bt["median_ns"] * 1e3, 2.5, "M/s")
-    else:
-        rows.append(("batched jacobian, 1 core: ≥ 2.5 M/s", "n/a", "n/a"))
+    n_b = res["settings"]["batch_n"]
+    for op, what in (("batch", "jacobian"), ("batch_forward", "forward")):
+        for peer, lim, label in (("numpy", 40, "numpy batched"), ("jax", 25, "JAX jit(vmap)")):
+            r = batch.get("ratios", {}).get(f"{op}|{peer}|6")
+            at_least(f"batched {what} (N={n_b}, 1 core) vs {label}: ≥ {lim}×", r, lim)
+            r = batch.get("ratios", {}).get(f"{op}|{peer}|6/out")
+            if r is not None:
+                at_least(f"batched {what} into out= (1 core) vs {label}: ≥ {lim}×", r, lim)
+        for ref, suffix in (("tdcr", ""), ("tdcr_out", " into out=")):
+            bt = bs.get(f"{op}|{ref}|6")
+            label = f"batched {what}{suffix}, 1 core: ≥ 10 M/s"
+            if bt is not None and bt["median_ns"] > 0:
+                at_least(label, bt["n_items"] / bt["median_ns"] * 1e3, 10, "M/s")
+            else:
+                rows.append((label, "n/a", "n/a"))
     for op in ("jacobian", "forward", "jacobian_spatial", "tendon_lengths"):
         nat = native_ns(res, op, 24)
         py = med(op, "tdcr", 24)
@@ -638,6 +706,52 @@ def native_ns(res: dict, op: str, m) -> Optional[float]:
     if c is not None:
         return c["median_ns"] / c["n_items"]
     return res["native"]["ns"].get(op, {}).get(str(m))
+
+
+def batch_tables(res: dict, b: dict, ms, st) -> list:
+    """The batched jacobian and forward tables (one subprocess run, interleaved rounds)."""
+    bs, lines = b["summary"], []
+    for op, unit in (("batch", "Jacobian"), ("batch_forward", "configuration")):
+        cols = [p for p in ("tdcr", "tdcr_out", "numpy", "jax") if any(k.startswith(f"{op}|{p}|") for k in bs)]
+        if not cols:
+            continue
+        lines += [f"## {OP_TITLES[op]}", "",
+                  f"N = {st['batch_n']}. One core: a subprocess pinned to CPU {b.get('cpu')} with "
+                  "RAYON_NUM_THREADS=1 and single-threaded BLAS/XLA, process CPU time, "
+                  f"{st['batch_rounds']} rounds shared by the jacobian and forward cases. ns per {unit} "
+                  "(ratio peer/tdcr, same round); throughput in millions per second. `tdcr out=` writes into "
+                  "one kept array (no fresh output pages, each a page fault, per call); peers' ratios are "
+                  "given against both. JAX gets its input already on its device and returns a device array "
+                  "(no conversions timed)." + (" Last column: tdcr with all threads (wall time)." if op == "batch" else ""),
+                  ""]
+        extra = " | tdcr, all threads |" if op == "batch" else " |"
+        lines += ["| m | " + " | ".join(f"{PEER_TITLES[p].replace(' jit', ' jit(vmap)')}, 1 core" for p in cols)
+                  + " | tdcr M/s, 1 core | tdcr out= M/s, 1 core" + extra,
+                  "|---:|" + "---:|" * (len(cols) + 2 + (op == "batch"))]
+        for m in ms:
+            cells = []
+            for p in cols:
+                c = bs.get(f"{op}|{p}|{m}")
+                if c is None:
+                    cells.append("—")
+                    continue
+                per = c["median_ns"] / c["n_items"]
+                r = b.get("ratios", {}).get(f"{op}|{p}|{m}")
+                ro = b.get("ratios", {}).get(f"{op}|{p}|{m}/out")
+                txt = f"{per:.0f}"
+                if not p.startswith("tdcr") and r is not None:
+                    txt += f" ({fmt_ratio(r)}" + (f"; {fmt_ratio(ro)} vs out=" if ro is not None else "") + ")"
+                cells.append(txt)
+            for ref in ("tdcr", "tdcr_out"):
+                t = bs.get(f"{op}|{ref}|{m}")
+                cells.append(f"{t['n_items'] / t['median_ns'] * 1e3:.2f}" if t else "—")
+            if op == "batch":
+                a = res.get("batch_all", {}).get("summary", {}).get(f"batch_all|tdcr|{m}")
+                cells.append(f"{a['median_ns'] / a['n_items']:.0f} ns ({a['n_items'] / a['median_ns'] * 1e3:.2f} M/s)"
+                             if a else "—")
+            lines.append(f"| {m} | " + " | ".join(cells) + " |")
+        lines += [""]
+    return lines
 
 
 def write_markdown(res: dict, path: Path) -> None:
@@ -685,6 +799,15 @@ def write_markdown(res: dict, path: Path) -> None:
                 cells.append(fmt_time(c["median_ns"]) + (f" ({fmt_ratio(r)})" if p != "tdcr" and r is not None else ""))
             lines.append(f"| {m} | " + " | ".join(cells) + " |")
         lines += [""]
+    plans = sorted((k, c) for k, c in s.items() if k.startswith("plan|"))
+    if plans:
+        lines += ["## plan_dcm: the 1,001-step plan of the Fig. 5 scenario", "",
+                  "One plan per call (RK4 over 1,000 sample intervals), in the same interleaved rounds as "
+                  "the per-call cases. Median ms per plan.", "",
+                  "| method | ms per plan | µs per step |", "|---|---:|---:|"]
+        for k, c in plans:
+            lines.append(f"| {k.split('|')[1]} | {c['median_ns'] / 1e6:.2f} | {c['median_ns'] / 1e3 / 1000:.2f} |")
+        lines += [""]
     if res.get("skipped"):
         lines += ["Skipped (the call raised):", ""]
         lines += [f"- `{k}`: {v[:200]}" for k, v in res["skipped"].items()]
@@ -693,39 +816,7 @@ def write_markdown(res: dict, path: Path) -> None:
         lines += [f"Peers not installed or not selected: {', '.join(PEER_TITLES[p] for p in op_missing)}.", ""]
     b = res.get("batch", {})
     if b.get("summary"):
-        bs = b["summary"]
-        lines += [f"## {OP_TITLES['batch']}", "",
-                  f"N = {st['batch_n']}. One core: a subprocess pinned to CPU {b.get('cpu')} with "
-                  "RAYON_NUM_THREADS=1 and single-threaded BLAS/XLA, process CPU time, "
-                  f"{st['batch_rounds']} rounds. ns per Jacobian (ratio peer/tdcr, same round); "
-                  "throughput in million Jacobians per second. `tdcr out=` writes into one kept array (no fresh "
-                  "output pages, each a page fault, per call); peers' ratios are given against both. "
-                  "JAX gets its input already on its device and "
-                  "returns a device array (no conversions timed). Last column: tdcr with all threads (wall time).", ""]
-        cols = [p for p in ("tdcr", "tdcr_out", "numpy", "jax") if any(k.startswith(f"batch|{p}|") for k in bs)]
-        lines += ["| m | " + " | ".join(f"{PEER_TITLES[p].replace(' jit', ' jit(vmap)')}, 1 core" for p in cols)
-                  + " | tdcr M/s, 1 core | tdcr, all threads |",
-                  "|---:|" + "---:|" * (len(cols) + 2)]
-        for m in ms:
-            cells = []
-            for p in cols:
-                c = bs.get(f"batch|{p}|{m}")
-                if c is None:
-                    cells.append("—")
-                    continue
-                per = c["median_ns"] / c["n_items"]
-                r = b.get("ratios", {}).get(f"batch|{p}|{m}")
-                ro = b.get("ratios", {}).get(f"batch|{p}|{m}/out")
-                txt = f"{per:.0f}"
-                if not p.startswith("tdcr") and r is not None:
-                    txt += f" ({fmt_ratio(r)}" + (f"; {fmt_ratio(ro)} vs out=" if ro is not None else "") + ")"
-                cells.append(txt)
-            t = bs.get(f"batch|tdcr|{m}")
-            cells.append(f"{t['n_items'] / t['median_ns'] * 1e3:.2f}" if t else "—")
-            a = res.get("batch_all", {}).get("summary", {}).get(f"batch_all|tdcr|{m}")
-            cells.append(f"{a['median_ns'] / a['n_items']:.0f} ns ({a['n_items'] / a['median_ns'] * 1e3:.2f} M/s)" if a else "—")
-            lines.append(f"| {m} | " + " | ".join(cells) + " |")
-        lines += [""]
+        lines += batch_tables(res, b, ms, st)
     elif b.get("error"):
         lines += ["## Batched", "", f"Not measured: {b['error']}", ""]
     nat = res["native"]
@@ -859,6 +950,7 @@ def parse_args(argv):
     ap.add_argument("--batch-n", type=int, default=None, help="batch size N (default 10000)")
     ap.add_argument("--batch-rounds", type=int, default=None, help="rounds of the batched benchmark (default 25)")
     ap.add_argument("--no-batch", action="store_true", help="skip the batched benchmark")
+    ap.add_argument("--no-plan", action="store_true", help="skip the 1,001-step plan_dcm cases")
     ap.add_argument("--no-pin", action="store_true", help="do not pin the per-call benchmarks to one CPU")
     ap.add_argument("--cargo-bench", action="store_true", help="run `cargo bench --bench kinematics` first (slow)")
     ap.add_argument("--seed", type=int, default=12345)
@@ -913,6 +1005,8 @@ def main(argv=None) -> int:
         built = build_peers(m, mods, wanted, with_jax=m in args.jax_m)
         all_checks[str(m)] = checks(m, built, mods, args.batch_n)
         cases += per_call_cases(m, built, mods)
+    if not args.no_plan:
+        cases += plan_cases(tdcr)
     skipped = {}
     for c in list(cases):  # a case that raises (e.g. dcm_step at a rank-deficient m = 1) is skipped
         try:

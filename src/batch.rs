@@ -47,7 +47,13 @@ where
 }
 
 /// Runs `f(items, outputs)` over chunks of [`CHUNK`] items in parallel (serially for few).
-fn for_chunks<F>(input: &[f64], in_stride: usize, output: &mut [f64], out_stride: usize, f: F) -> Result<()>
+fn for_chunks<F>(
+    input: &[f64],
+    in_stride: usize,
+    output: &mut [f64],
+    out_stride: usize,
+    f: F,
+) -> Result<()>
 where
     F: Fn(&[f64], &mut [f64]) -> Result<()> + Sync,
 {

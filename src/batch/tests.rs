@@ -3,8 +3,8 @@
 //! on the detected instruction set and on pulp's one-lane scalar set.
 
 use super::*;
-use crate::simd::V;
 use crate::model::{Convention, Segment};
+use crate::simd::V;
 use std::cell::Cell;
 
 thread_local! {
@@ -36,7 +36,11 @@ fn edge_kappas(len: f64) -> Vec<f64> {
     let mut k = vec![0.0, -0.0, 1e-300, 1e-20, 1e-9, 3e-8 / len, 1e-3];
     for t in [1.0f64, 2.0 * std::f64::consts::FRAC_PI_2] {
         let c = t / len;
-        k.extend([c, f64::from_bits(c.to_bits() - 1), f64::from_bits(c.to_bits() + 1)]);
+        k.extend([
+            c,
+            f64::from_bits(c.to_bits() - 1),
+            f64::from_bits(c.to_bits() + 1),
+        ]);
     }
     for j in 1..=9 {
         let c = j as f64 * std::f64::consts::PI / len;
@@ -49,7 +53,18 @@ fn edge_kappas(len: f64) -> Vec<f64> {
 fn edge_phis() -> Vec<f64> {
     use std::f64::consts::PI;
     vec![
-        0.0, -0.0, 1e-300, 0.3, PI, -PI, f64::from_bits(PI.to_bits() + 1), 3.5, -7.0, 100.0, 1e7, 1e14,
+        0.0,
+        -0.0,
+        1e-300,
+        0.3,
+        PI,
+        -PI,
+        f64::from_bits(PI.to_bits() + 1),
+        3.5,
+        -7.0,
+        100.0,
+        1e7,
+        1e14,
     ]
 }
 
@@ -58,7 +73,10 @@ fn edge_phis() -> Vec<f64> {
 fn rows(r: &Robot, n: usize, seed: u64, wild: bool) -> Vec<f64> {
     let mut u = lcg(seed);
     let tame = |x: &f64| wild || x.abs() < 1e5;
-    let ks: Vec<f64> = edge_kappas(r.segments()[0].length).into_iter().filter(tame).collect();
+    let ks: Vec<f64> = edge_kappas(r.segments()[0].length)
+        .into_iter()
+        .filter(tame)
+        .collect();
     let ps: Vec<f64> = edge_phis().into_iter().filter(tame).collect();
     let mut q = Vec::with_capacity(n * r.n_config());
     for _ in 0..n {
@@ -83,7 +101,11 @@ fn rows(r: &Robot, n: usize, seed: u64, wild: bool) -> Vec<f64> {
 fn same_bits(a: &[f64], b: &[f64], what: &str) {
     assert_eq!(a.len(), b.len());
     for (i, (x, y)) in a.iter().zip(b).enumerate() {
-        assert_eq!(x.to_bits(), y.to_bits(), "{what}: index {i}: {x:e} vs {y:e}");
+        assert_eq!(
+            x.to_bits(),
+            y.to_bits(),
+            "{what}: index {i}: {x:e} vs {y:e}"
+        );
     }
 }
 
@@ -105,7 +127,8 @@ fn check_all(force_scalar: bool) {
                     forward(&r, &q, coords, &mut fwd).unwrap();
                     let mut one = vec![0.0; 16 * (m + 1)];
                     for k in 0..n {
-                        r.forward_into(&q[k * nq..(k + 1) * nq], coords, &mut one).unwrap();
+                        r.forward_into(&q[k * nq..(k + 1) * nq], coords, &mut one)
+                            .unwrap();
                         same_bits(&fwd[k * one.len()..(k + 1) * one.len()], &one, "forward");
                     }
                 }
@@ -113,7 +136,11 @@ fn check_all(force_scalar: bool) {
                     .map(Point::Frame)
                     .chain([0.0, 0.3 * total, 0.999 * total, total].map(Point::ArcLength));
                 for point in points {
-                    for kind in [JacobianKind::Hybrid, JacobianKind::Spatial, JacobianKind::Body] {
+                    for kind in [
+                        JacobianKind::Hybrid,
+                        JacobianKind::Spatial,
+                        JacobianKind::Body,
+                    ] {
                         let mut jac = vec![f64::NAN; n * 6 * nq];
                         jacobian(&r, &q, Coordinates::KappaPhi, point, kind, &mut jac).unwrap();
                         let mut one = vec![0.0; 6 * nq];
@@ -150,11 +177,24 @@ fn invalid_row_gives_the_loop_error() {
         let mut q = rows(&r, 100, 3, false);
         q[bad * 6 + 1] = f64::NAN;
         let mut out = vec![0.0; 100 * 36];
-        let e = jacobian(&r, &q, Coordinates::KappaPhi, Point::Frame(3), JacobianKind::Hybrid, &mut out)
-            .unwrap_err();
+        let e = jacobian(
+            &r,
+            &q,
+            Coordinates::KappaPhi,
+            Point::Frame(3),
+            JacobianKind::Hybrid,
+            &mut out,
+        )
+        .unwrap_err();
         let mut one = vec![0.0; 36];
         let e1 = r
-            .jacobian_into(&q[bad * 6..bad * 6 + 6], Coordinates::KappaPhi, Point::Frame(3), JacobianKind::Hybrid, &mut one)
+            .jacobian_into(
+                &q[bad * 6..bad * 6 + 6],
+                Coordinates::KappaPhi,
+                Point::Frame(3),
+                JacobianKind::Hybrid,
+                &mut one,
+            )
             .unwrap_err();
         assert_eq!(format!("{e:?}"), format!("{e1:?}"));
         let mut fwd = vec![0.0; 100 * 64];
@@ -183,7 +223,16 @@ fn lane_sincos_matches_libm() {
             out
         }
     }
-    let mut xs = vec![0.0, -0.0, 1e-300, 1e-9, 2e-8, 0.785, 0.7853981633974483, 0.7853981633974484];
+    let mut xs = vec![
+        0.0,
+        -0.0,
+        1e-300,
+        1e-9,
+        2e-8,
+        0.785,
+        0.7853981633974483,
+        0.7853981633974484,
+    ];
     for j in 1..=4000 {
         let c = j as f64 * std::f64::consts::FRAC_PI_2;
         for d in -3i64..=3 {
@@ -204,7 +253,11 @@ fn lane_sincos_matches_libm() {
         };
         for (x, (s, c)) in xs.iter().zip(got) {
             let (s0, c0) = libm::sincos(*x);
-            assert_eq!((s.to_bits(), c.to_bits()), (s0.to_bits(), c0.to_bits()), "x = {x:e}");
+            assert_eq!(
+                (s.to_bits(), c.to_bits()),
+                (s0.to_bits(), c0.to_bits()),
+                "x = {x:e}"
+            );
         }
     }
 }

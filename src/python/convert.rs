@@ -326,7 +326,8 @@ where
     F: Fn(&[f64], &mut [f64]) -> crate::Result<()> + Sync,
 {
     let item_out: usize = checked_size(item_shape)?;
-    let many = |data: &[f64], slice: &mut [f64]| batch::for_each(data, item_len, slice, item_out, &f);
+    let many =
+        |data: &[f64], slice: &mut [f64]| batch::for_each(data, item_len, slice, item_out, &f);
     map_items_batched(py, arg, what, obj, item_len, item_shape, out, &f, many)
 }
 

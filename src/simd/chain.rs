@@ -2,7 +2,7 @@
 //! configuration per lane, and the forward / Jacobian kernels on a group of lanes.
 
 use super::sincos::{sincos, sincos_phi};
-use super::{lanes, V, V3, MAX_LANES};
+use super::{lanes, MAX_LANES, V, V3};
 use crate::model::{Convention, JacobianKind};
 use pulp::Simd;
 
@@ -190,15 +190,22 @@ pub(crate) fn forward_group<S: Simd>(
     soa: &mut [[f64; MAX_LANES]],
     out: &mut [f64],
 ) {
-    walk::<S, false>(s, q, count, spec, |_, _| {}, |f, t| {
-        let frame = &mut soa[16 * f..16 * f + 12];
-        for i in 0..3 {
-            for j in 0..3 {
-                t.r[j].0[i].store(&mut frame[4 * i + j]);
+    walk::<S, false>(
+        s,
+        q,
+        count,
+        spec,
+        |_, _| {},
+        |f, t| {
+            let frame = &mut soa[16 * f..16 * f + 12];
+            for i in 0..3 {
+                for j in 0..3 {
+                    t.r[j].0[i].store(&mut frame[4 * i + j]);
+                }
+                t.p.0[i].store(&mut frame[4 * i + 3]);
             }
-            t.p.0[i].store(&mut frame[4 * i + 3]);
-        }
-    });
+        },
+    );
     transpose_out(soa, out, count);
 }
 

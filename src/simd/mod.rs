@@ -9,10 +9,12 @@
 mod chain;
 mod sincos;
 
-pub(crate) use chain::{forward_group, jacobian_group, scratch_forward, scratch_jacobian, GroupSpec};
-pub(crate) use sincos::MEDIUM_LIMIT;
+pub(crate) use chain::{
+    forward_group, jacobian_group, scratch_forward, scratch_jacobian, GroupSpec,
+};
 #[cfg(test)]
 pub(crate) use sincos::sincos;
+pub(crate) use sincos::MEDIUM_LIMIT;
 
 use pulp::Simd;
 use std::ops::{Add, Div, Mul, Neg, Sub};
@@ -40,7 +42,9 @@ impl<S: Simd> V<S> {
     pub fn load(s: S, x: &[f64; MAX_LANES]) -> Self {
         const { assert!(core::mem::size_of::<S::f64s>() <= 8 * MAX_LANES) };
         // SAFETY: S::f64s is plain f64 lanes (Pod), no larger than `x` (checked above).
-        V(s, unsafe { core::ptr::read_unaligned(x.as_ptr().cast::<S::f64s>()) })
+        V(s, unsafe {
+            core::ptr::read_unaligned(x.as_ptr().cast::<S::f64s>())
+        })
     }
     #[inline(always)]
     pub fn store(self, x: &mut [f64; MAX_LANES]) {

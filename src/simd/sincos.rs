@@ -95,10 +95,16 @@ fn rem_pio2<S: Simd>(x: V<S>) -> (V<S>, V<S>, V<S>) {
     let mut y0 = r - w;
     // 2nd / 3rd rounds where the exponent of y0 fell by more than 16 / 49 below that of x
     let px = ax.and_bits(0x7ff0_0000_0000_0000);
-    let again = s.and_m64s(medium, y0.abs().lt(px * f64::from_bits(0x3ef0_0000_0000_0000)));
+    let again = s.and_m64s(
+        medium,
+        y0.abs().lt(px * f64::from_bits(0x3ef0_0000_0000_0000)),
+    );
     if any(s, again) {
         let (r2, w2, y2) = round(r, f_n, PIO2_2, PIO2_2T);
-        let third = s.and_m64s(again, y2.abs().lt(px * f64::from_bits(0x3ce0_0000_0000_0000)));
+        let third = s.and_m64s(
+            again,
+            y2.abs().lt(px * f64::from_bits(0x3ce0_0000_0000_0000)),
+        );
         let (r2, w2, y2) = if any(s, third) {
             let (r3, w3, y3) = round(r2, f_n, PIO2_3, PIO2_3T);
             (
