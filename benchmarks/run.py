@@ -754,6 +754,72 @@ def batch_tables(res: dict, b: dict, ms, st) -> list:
     return lines
 
 
+def readme_speed(res: dict) -> str:
+    """The README's "Speed" section (its body) from one run's results."""
+    s, ratios, st, mi = res["summary"], res["ratios"], res["settings"], res["machine"]
+    b = res.get("batch", {})
+
+    def cell(op, peer):
+        r = ratios.get(f"{op}|{peer}|6")
+        return fmt_ratio(r) if r is not None else "n/a"
+
+    def us(op):
+        c = s.get(f"{op}|tdcr|6")
+        return f"{c['median_ns'] / 1000:.2f} µs" if c else "n/a"
+
+    lines = [
+        "Medians from `benchmarks/run.py` (interleaved round-robin, thread CPU time, "
+        f"{mi['cpu']} VM with {mi['logical_cpus']} cores, load average {fmt_load(mi.get('loadavg_start'))} at the start; "
+        f"run of {mi['date']}, commit {mi['git']}). Full tables, the method and the correctness checks are in "
+        "[benchmarks/results.md](benchmarks/results.md); what was profiled and tried is in "
+        "[benchmarks/profiling.md](benchmarks/profiling.md). Regenerate with "
+        "`pip install \".[bench]\" && python benchmarks/run.py --update-readme`. Time per call from Python at "
+        "m = 6, and each peer's time over tdcr's in the same rounds:",
+        "",
+        "| call | tdcr | numpy (same PCC model) | Pinocchio rigid chain (not PCC) | Pinocchio PCC (10 links/segment) | MuJoCo rigid chain |",
+        "|---|---|---|---|---|---|",
+    ]
+    for op, title in (("forward", "`forward` (all frames)"), ("jacobian", "`jacobian` (hybrid, tip)"),
+                      ("dcm", "`dcm_step` vs peer J + `np.linalg.pinv`")):
+        lines.append(f"| {title} | {us(op)} | " + " | ".join(cell(op, p) for p in ("numpy", "pin_rigid", "pin_pcc10", "mujoco")) + " |")
+    lines.append("")
+    bs, br = b.get("summary", {}), b.get("ratios", {})
+    for op, what in (("batch", "Batched Jacobians"), ("batch_forward", "Batched forward kinematics")):
+        t, to = bs.get(f"{op}|tdcr|6"), bs.get(f"{op}|tdcr_out|6")
+        if not t:
+            continue
+        mps = lambda c: f"{c['n_items'] / c['median_ns'] * 1e3:.1f} M/s" if c else "n/a"  # noqa: E731
+        rr = lambda peer, suf="": fmt_ratio(br[f"{op}|{peer}|6{suf}"]) if f"{op}|{peer}|6{suf}" in br else "n/a"  # noqa: E731
+        lines += [f"**{what}** (N = {st['batch_n']}, m = 6, one core; SIMD lanes, bit-identical to a loop):",
+                  f"- {mps(t)} ({mps(to)} writing into a kept array with `out=`);",
+                  f"- {rr('numpy')} numpy's vectorised batch ({rr('numpy', '/out')} with `out=`);",
+                  f"- {rr('jax')} JAX `jit(vmap)` ({rr('jax', '/out')} with `out=`).", ""]
+    plans = sorted((k.split("|")[1], c) for k, c in s.items() if k.startswith("plan|"))
+    if plans:
+        lines += ["**Planner.** The 1,001-step plan of the Fig. 5 scenario: "
+                  + ", ".join(f"{m} {c['median_ns'] / 1e6:.1f} ms" for m, c in plans) + ".", ""]
+    over = []
+    for op in NATIVE:
+        nat, py = native_ns(res, op, 24), s.get(f"{op}|tdcr|24")
+        if nat is not None and py is not None:
+            over.append((py["median_ns"] - nat) / 1000)
+    if over:
+        lines += [f"**Binding overhead.** The binding adds {min(over):.2f}–{max(over):.2f} µs to the native call "
+                  "at m = 24, measured in the same rounds. The VM's speed drifts by up to ±30 % over minutes, "
+                  "which moves the absolute times more than the ratios (see `profiling.md`).", ""]
+    lines += ["**Agreement.** The numpy peer agrees with tdcr to 1e-15 and the Pinocchio PCC chain to 2e-16 "
+              "(`tests/test_numpy_peer.py`).", ""]
+    return "\n".join(lines)
+
+
+def update_readme(res: dict, path: Path) -> None:
+    """Replaces the body of README's "## Speed" section (up to the next "## ")."""
+    text = path.read_text()
+    start = text.index("## Speed\n") + len("## Speed\n")
+    end = text.index("\n## ", start)
+    path.write_text(text[:start] + "\n" + readme_speed(res) + text[end:])
+
+
 def write_markdown(res: dict, path: Path) -> None:
     s, ratios, mi, st = res["summary"], res["ratios"], res["machine"], res["settings"]
     ms = st["ms"]
@@ -951,6 +1017,7 @@ def parse_args(argv):
     ap.add_argument("--batch-rounds", type=int, default=None, help="rounds of the batched benchmark (default 25)")
     ap.add_argument("--no-batch", action="store_true", help="skip the batched benchmark")
     ap.add_argument("--no-plan", action="store_true", help="skip the 1,001-step plan_dcm cases")
+    ap.add_argument("--update-readme", action="store_true", help="rewrite README.md's Speed section from this run")
     ap.add_argument("--no-pin", action="store_true", help="do not pin the per-call benchmarks to one CPU")
     ap.add_argument("--cargo-bench", action="store_true", help="run `cargo bench --bench kinematics` first (slow)")
     ap.add_argument("--seed", type=int, default=12345)
@@ -1066,6 +1133,8 @@ def main(argv=None) -> int:
     (out / "results.json").write_text(json.dumps(res, indent=1, default=str))
     write_markdown(res, out / "results.md")
     plotted = plot(res, out / "results.png")
+    if args.update_readme:
+        update_readme(res, ROOT / "README.md")
     if not args.quiet:
         print((out / "results.md").read_text())
     print(f"wrote {out / 'results.md'}" + (f", {out / 'results.png'}" if plotted else " (no matplotlib: no plot)")

@@ -230,8 +230,10 @@ fn lane_sincos_matches_libm() {
         1e-9,
         2e-8,
         0.785,
-        0.7853981633974483,
-        0.7853981633974484,
+        std::f64::consts::FRAC_PI_4,
+        f64::from_bits(std::f64::consts::FRAC_PI_4.to_bits() + 1),
+        f64::from_bits(0x3fe9_21fb_ffff_ffff),
+        f64::from_bits(0x3fe9_21fc_0000_0000),
     ];
     for j in 1..=4000 {
         let c = j as f64 * std::f64::consts::FRAC_PI_2;

@@ -13,27 +13,28 @@ const fn bound(hi: u64) -> f64 {
     f64::from_bits((hi + 1) << 32)
 }
 
+// libm's constants, by bit pattern
 const TO_INT: f64 = 1.5 / f64::EPSILON;
-const INV_PIO2: f64 = 6.366_197_723_675_813_824_33e-1;
-const PIO2_1: f64 = 1.570_796_326_734_125_614_17;
-const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11;
-const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
-const PIO2_2T: f64 = 2.022_266_248_795_950_631_54e-21;
-const PIO2_3: f64 = 2.022_266_248_711_166_455_80e-21;
-const PIO2_3T: f64 = 8.478_427_660_368_899_569_97e-32;
+const INV_PIO2: f64 = f64::from_bits(0x3fe45f30_6dc9c883);
+const PIO2_1: f64 = f64::from_bits(0x3ff921fb_54400000);
+const PIO2_1T: f64 = f64::from_bits(0x3dd0b461_1a626331);
+const PIO2_2: f64 = f64::from_bits(0x3dd0b461_1a600000);
+const PIO2_2T: f64 = f64::from_bits(0x3ba3198a_2e037073);
+const PIO2_3: f64 = f64::from_bits(0x3ba3198a_2e000000);
+const PIO2_3T: f64 = f64::from_bits(0x397b839a_252049c1);
 
-const S1: f64 = -1.666_666_666_666_663_243_48e-1;
-const S2: f64 = 8.333_333_333_322_489_461_24e-3;
-const S3: f64 = -1.984_126_982_985_794_931_34e-4;
-const S4: f64 = 2.755_731_370_707_006_767_89e-6;
-const S5: f64 = -2.505_076_025_340_686_341_95e-8;
-const S6: f64 = 1.589_690_995_211_550_102_21e-10;
-const C1: f64 = 4.166_666_666_666_660_190_37e-2;
-const C2: f64 = -1.388_888_888_887_410_957_49e-3;
-const C3: f64 = 2.480_158_728_947_672_941_78e-5;
-const C4: f64 = -2.755_731_435_139_066_330_35e-7;
-const C5: f64 = 2.087_572_321_298_174_827_90e-9;
-const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+const S1: f64 = f64::from_bits(0xbfc55555_55555549);
+const S2: f64 = f64::from_bits(0x3f811111_1110f8a6);
+const S3: f64 = f64::from_bits(0xbf2a01a0_19c161d5);
+const S4: f64 = f64::from_bits(0x3ec71de3_57b1fe7d);
+const S5: f64 = f64::from_bits(0xbe5ae5e6_8a2b9ceb);
+const S6: f64 = f64::from_bits(0x3de5d93a_5acfd57c);
+const C1: f64 = f64::from_bits(0x3fa55555_5555554c);
+const C2: f64 = f64::from_bits(0xbf56c16c_16c15177);
+const C3: f64 = f64::from_bits(0x3efa01a0_19cb1590);
+const C4: f64 = f64::from_bits(0xbe927e4f_809c52ad);
+const C5: f64 = f64::from_bits(0x3e21ee9e_bdb4b1c4);
+const C6: f64 = f64::from_bits(0xbda8fae9_be8838d4);
 
 /// libm's k_cos(x, y).
 #[inline(always)]
