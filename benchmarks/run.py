@@ -809,7 +809,14 @@ def readme_speed(res: dict) -> str:
                   "which moves the absolute times more than the ratios (see `profiling.md`).", ""]
     lines += ["**Agreement.** The numpy peer agrees with tdcr to 1e-15 and the Pinocchio PCC chain to 2e-16 "
               "(`tests/test_numpy_peer.py`).", ""]
-    return "\n".join(lines)
+    import textwrap
+
+    def wrap(line: str) -> str:
+        if line.startswith(("|", "- ")) or not line:
+            return line
+        return textwrap.fill(line, 96, break_on_hyphens=False, break_long_words=False)
+
+    return "\n".join(wrap(x) for x in lines)
 
 
 def update_readme(res: dict, path: Path) -> None:
