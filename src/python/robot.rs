@@ -1,8 +1,8 @@
 //! `Segment` and `Robot` classes.
 
 use super::convert::{
-    core_err, guarded, input, int_arg, map_items_into, opt_int_arg, opt_real, real, shape_error,
-    value_error,
+    core_err, guarded, input, int_arg, map_items_batched, map_items_into, opt_int_arg, opt_real,
+    real, shape_error, value_error,
 };
 use super::options::{Tolerance, Wrap};
 use crate::{Convention, Coordinates, JacobianKind, Point, Reference, Robot, Segment};
@@ -254,6 +254,22 @@ impl PyRobot {
         map_items_into(q.py(), "q", what, q, n, item_shape, out, f)
     }
 
+    /// [`Self::map_q`] with a core batch kernel: `one` computes a single item, `many` a whole
+    /// (N, 2m) batch (run with the GIL released).
+    #[inline]
+    fn map_q_batched<'py>(
+        &self,
+        q: &Bound<'py, PyAny>,
+        item_shape: &[usize],
+        out: Option<&Bound<'py, PyAny>>,
+        one: impl Fn(&[f64], &mut [f64]) -> crate::Result<()>,
+        many: impl Fn(&[f64], &mut [f64]) -> crate::Result<()> + Sync,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = self.inner.n_config();
+        let what = "2m configuration values";
+        map_items_batched(q.py(), "q", what, q, n, item_shape, out, one, many)
+    }
+
     /// [`Self::map_q`] for tendon `lengths` (n_tendons,) or (N, n_tendons).
     #[inline]
     fn map_lengths<'py>(
@@ -418,9 +434,13 @@ impl PyRobot {
         out: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (r, c) = (&self.inner, coordinates.0);
-        self.map_q(q, &[r.n_segments() + 1, 4, 4], out, |x, o| {
-            r.forward_into(x, c, o)
-        })
+        self.map_q_batched(
+            q,
+            &[r.n_segments() + 1, 4, 4],
+            out,
+            |x, o| r.forward_into(x, c, o),
+            |x, o| crate::batch::forward(r, x, c, o),
+        )
     }
 
     /// Backbone points (m·points_per_segment + 1, 3) in m: the base, then evenly spaced
@@ -516,9 +536,13 @@ impl PyRobot {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (r, c, k) = (&self.inner, coordinates.0, kind.0);
         let p = point_of(r, point, s)?;
-        self.map_q(q, &[6, r.n_config()], out, |x, o| {
-            r.jacobian_into(x, c, p, k, o)
-        })
+        self.map_q_batched(
+            q,
+            &[6, r.n_config()],
+            out,
+            |x, o| r.jacobian_into(x, c, p, k, o),
+            |x, o| crate::batch::jacobian(r, x, c, p, k, o),
+        )
     }
 
     /// Tendon lengths (n_tendons,) in m, eq (19) (arcs) or the disk chord law (E7).
