@@ -1,7 +1,7 @@
 //! Criterion benchmarks of the DCM step and the planner. `cargo bench --bench dcm`.
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
-use tdcr::dcm::{DcmWorkspace, Method, Task};
+use tdcr::dcm::{DcmRequest, DcmWorkspace, Method, Task};
 use tdcr::obstacles::Obstacle;
 use tdcr::plan::{plan_dcm, Alphas, PlanOptions, TipPath};
 use tdcr::scenarios::{fig6, line_path, paper_robot};
@@ -24,17 +24,20 @@ fn bench(c: &mut Criterion) {
     ] {
         c.bench_function(name, |b| {
             b.iter(|| {
+                let request = DcmRequest {
+                    tip_velocity: &[0.01, 0.0, -0.01, 0.0, 0.0, 0.0][..task.rows()],
+                    task,
+                    points: &[5],
+                    point_velocities: &[[0.0, 0.05, 0.0]],
+                    alphas: &[2.0],
+                    damping: 1e-4,
+                    method,
+                };
                 ws.step(
                     &r,
                     black_box(&q),
                     Coordinates::Curvature,
-                    &[0.01, 0.0, -0.01, 0.0, 0.0, 0.0][..task.rows()],
-                    task,
-                    &[5],
-                    &[[0.0, 0.05, 0.0]],
-                    &[2.0],
-                    1e-4,
-                    method,
+                    &request,
                     &mut out,
                 )
                 .unwrap()

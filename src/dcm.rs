@@ -41,6 +41,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::error::{check_finite, check_len, Error, Result};
+use crate::math::{checked_cholesky, SINGULAR_RTOL};
 use crate::model::Coordinates;
 use crate::robot::{Pose, Robot};
 use nalgebra::allocator::Allocator;
@@ -128,16 +129,8 @@ impl Kinematics {
     }
 }
 
-/// Relative tolerance of the singularity test of every Cholesky factorisation: G = AAᵀ + d²I
-/// is refused as numerically singular when a pivot L_jj² ≤ `SINGULAR_RTOL` · max_i G_ii
-/// (about σ_min/σ_max ≤ 3e-7 for A).
-const SINGULAR_RTOL: f64 = 1e-13;
-
-/// Cholesky factorisation of the SPD matrix `g` with the numerical-singularity test of
-/// [`SINGULAR_RTOL`]. nalgebra's `Cholesky::new` only fails on non-positive pivots; here the
-/// unchecked factorisation runs (a negative pivot gives a NaN diagonal, never a panic) and
-/// every diagonal entry of L is then tested, so that a (numerically) rank-deficient G is
-/// refused. On refusal the buffer is handed back, so a workspace keeps it.
+/// Cholesky factorisation with the planner's singularity test ([`SINGULAR_RTOL`]); on
+/// refusal the buffer is handed back, so a workspace keeps it.
 #[inline]
 fn factor<D: Dim>(
     g: OMatrix<f64, D, D>,
@@ -145,15 +138,74 @@ fn factor<D: Dim>(
 where
     DefaultAllocator: Allocator<D, D>,
 {
-    let r = g.nrows();
-    let scale = (0..r).map(|i| g[(i, i)]).fold(0.0, f64::max);
-    let ch = Cholesky::new_unchecked(g);
-    let tol = SINGULAR_RTOL * scale;
-    let l = ch.l_dirty();
-    if scale > 0.0 && scale.is_finite() && (0..r).all(|i| l[(i, i)] * l[(i, i)] > tol) {
-        Ok(ch)
-    } else {
-        Err(ch.unpack_dirty())
+    checked_cholesky(g, SINGULAR_RTOL)
+}
+
+/// One DCM problem at a configuration: the primary (tip) task and the characteristic points'
+/// tasks, and how to solve them. See the module documentation and [`dcm_step`].
+#[derive(Debug, Clone, Copy)]
+pub struct DcmRequest<'a> {
+    /// ẋ: 3 values ([ṗ], m/s) for [`Task::Position`], 6 ([ṗ; ω], m/s and rad/s) for
+    /// [`Task::Pose`], base-frame components, matched with the hybrid Jacobian rows (E16).
+    pub tip_velocity: &'a [f64],
+    pub task: Task,
+    /// Frame indices k ∈ 1..=m−1 of the characteristic points (origins of Σk).
+    pub points: &'a [usize],
+    /// Ṗ_k of every point (m/s).
+    pub point_velocities: &'a [[f64; 3]],
+    /// α_k of every point; 0 removes the point's task.
+    pub alphas: &'a [f64],
+    /// d ≥ 0 of J⁺ = Jᵀ(JJᵀ + d²I)⁻¹, used for every pseudo-inverse of the step.
+    pub damping: f64,
+    pub method: Method,
+}
+
+impl<'a> DcmRequest<'a> {
+    /// The tip task alone (no characteristic points), undamped, paper method.
+    pub fn tip(tip_velocity: &'a [f64], task: Task) -> Self {
+        Self {
+            tip_velocity,
+            task,
+            points: &[],
+            point_velocities: &[],
+            alphas: &[],
+            damping: 0.0,
+            method: Method::Paper,
+        }
+    }
+
+    /// Checks the request against an m-segment robot; every error names its argument.
+    fn check(&self, m: usize) -> Result<()> {
+        let r = self.task.rows();
+        check_len("tip_velocity", self.tip_velocity, r)?;
+        check_finite("tip_velocity", self.tip_velocity)?;
+        if self.point_velocities.len() != self.points.len() {
+            return Err(Error::Shape {
+                arg: "point_velocities",
+                expected: format!("({}, 3)", self.points.len()),
+                got: format!("({}, 3)", self.point_velocities.len()),
+            });
+        }
+        check_len("alphas", self.alphas, self.points.len())?;
+        check_finite("alphas", self.alphas)?;
+        check_finite("point_velocities", self.point_velocities.as_flattened())?;
+        if let Some(&k) = self.points.iter().find(|&&k| k == 0 || k >= m) {
+            return Err(Error::Domain {
+                arg: "points",
+                reason: format!(
+                    "characteristic points are frame indices 1..={} (origins of Σ1 … Σ(m−1)), \
+                     got {k}",
+                    m.saturating_sub(1)
+                ),
+            });
+        }
+        if !(self.damping.is_finite() && self.damping >= 0.0) {
+            return Err(Error::Domain {
+                arg: "damping",
+                reason: format!("must be finite and ≥ 0, got {}", self.damping),
+            });
+        }
+        Ok(())
     }
 }
 
@@ -236,67 +288,22 @@ impl DcmWorkspace {
         &self.kin.frames
     }
 
-    /// One DCM step; see the module documentation and [`dcm_step`].
-    #[allow(clippy::too_many_arguments)]
+    /// One DCM step at q: writes θ̇ (2m values, in `coords`) to `out`; see [`dcm_step`].
     pub fn step(
         &mut self,
         robot: &Robot,
         q: &[f64],
         coords: Coordinates,
-        tip_velocity: &[f64],
-        task: Task,
-        points: &[usize],
-        point_velocities: &[[f64; 3]],
-        alphas: &[f64],
-        damping: f64,
-        method: Method,
+        request: &DcmRequest,
         out: &mut [f64],
     ) -> Result<()> {
         robot.check_q(q)?;
         let m = robot.n_segments();
-        let n = 2 * m;
-        let r = task.rows();
-        check_len("tip_velocity", tip_velocity, r)?;
-        check_finite("tip_velocity", tip_velocity)?;
-        check_len("out", out, n)?;
-        if point_velocities.len() != points.len() {
-            return Err(Error::Shape {
-                arg: "point_velocities",
-                expected: format!("({}, 3)", points.len()),
-                got: format!("({}, 3)", point_velocities.len()),
-            });
-        }
-        check_len("alphas", alphas, points.len())?;
-        check_finite("alphas", alphas)?;
-        check_finite("point_velocities", point_velocities.as_flattened())?;
-        if let Some(&k) = points.iter().find(|&&k| k == 0 || k >= m) {
-            return Err(Error::Domain {
-                arg: "points",
-                reason: format!(
-                    "characteristic points are frame indices 1..={} (origins of Σ1 … Σ(m−1)), \
-                     got {k}",
-                    m.saturating_sub(1)
-                ),
-            });
-        }
-        if !(damping.is_finite() && damping >= 0.0) {
-            return Err(Error::Domain {
-                arg: "damping",
-                reason: format!("must be finite and ≥ 0, got {damping}"),
-            });
-        }
-        self.ensure(robot, points.len());
+        request.check(m)?;
+        check_len("out", out, 2 * m)?;
+        self.ensure(robot, request.points.len());
         self.kin.update(robot, q, coords)?;
-        self.solve(
-            tip_velocity,
-            task,
-            points,
-            point_velocities,
-            alphas,
-            damping,
-            method,
-            out,
-        )?;
+        self.solve(request, out)?;
         // finite but huge velocities (or α·Ṗ) can overflow: never return a silent NaN
         if let Some(j) = out.iter().position(|v| !v.is_finite()) {
             // the primary part J⁺ẋ finite: the secondary task (α_k·Ṗ_k) overflowed
@@ -313,41 +320,30 @@ impl DcmWorkspace {
         Ok(())
     }
 
-    /// The linear algebra of the step, on the kinematics already in `self.kin`.
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn solve(
-        &mut self,
-        xdot: &[f64],
-        task: Task,
-        points: &[usize],
-        pvel: &[[f64; 3]],
-        alphas: &[f64],
-        damping: f64,
-        method: Method,
-        out: &mut [f64],
-    ) -> Result<()> {
-        match task {
-            Task::Position => self.solve_r::<3>(xdot, points, pvel, alphas, damping, method, out),
-            Task::Pose => self.solve_r::<6>(xdot, points, pvel, alphas, damping, method, out),
+    /// The linear algebra of the step, on the kinematics already loaded; the request is not
+    /// checked here.
+    pub(crate) fn solve(&mut self, request: &DcmRequest, out: &mut [f64]) -> Result<()> {
+        match request.task {
+            Task::Position => self.solve_r::<3>(request, out),
+            Task::Pose => self.solve_r::<6>(request, out),
         }
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn solve_r<const R: usize>(
-        &mut self,
-        xdot: &[f64],
-        points: &[usize],
-        pvel: &[[f64; 3]],
-        alphas: &[f64],
-        damping: f64,
-        method: Method,
-        out: &mut [f64],
-    ) -> Result<()> {
-        let m = self.m;
-        let n = 2 * m;
+    fn solve_r<const R: usize>(&mut self, rq: &DcmRequest, out: &mut [f64]) -> Result<()> {
+        let n = 2 * self.m;
+        let chol = self.primary::<R>(rq.tip_velocity, rq.damping)?;
+        let mut out = DVectorViewMut::from_slice(out, n);
+        match rq.method {
+            Method::Paper => self.paper::<R>(&chol, rq, &mut out),
+            Method::TaskPriority => self.task_priority::<R>(&chol, rq, &mut out),
+        }
+    }
+
+    /// The primary task: fills J (hybrid rows, R × n) and θ0 = J⁺ẋ = Jᵀ G⁻¹ ẋ, and returns
+    /// the Cholesky factor of G = JJᵀ + d²I.
+    fn primary<const R: usize>(&mut self, xdot: &[f64], damping: f64) -> Result<Chol<R>> {
         let d2 = damping * damping;
         let kin = &self.kin;
-        // primary Jacobian (hybrid rows), R × n
         let tip = kin.tip().p;
         // G = JJᵀ + d²I = Σ_c J_c J_cᵀ + d²I (R × R, on the stack), lower triangle summed
         // while the columns are written
@@ -368,163 +364,204 @@ impl DcmWorkspace {
                 g[(b, a)] = g[(a, b)];
             }
         }
-        let jr = self.jc.fixed_rows::<R>(0);
         let chol = factor(g).map_err(|_| singular("the tip Jacobian", damping))?;
-        // θ0 = J⁺ẋ = Jᵀ G⁻¹ ẋ
         let mut y = SVector::<f64, R>::from_column_slice(xdot);
         chol.solve_mut(&mut y);
-        self.th0.gemv_tr(1.0, &jr, &y, 0.0);
-        let mut out = DVectorViewMut::from_slice(out, n);
+        self.th0.gemv_tr(1.0, &self.jc.fixed_rows::<R>(0), &y, 0.0);
+        Ok(chol)
+    }
 
-        match method {
-            Method::Paper => {
-                // v = Σ α_k J_k⁺ Ṗ_k, each J_k⁺ (3 × 2k) through the smaller Gram matrix:
-                // Jᵀ(JJᵀ + d²I)⁻¹ = (JᵀJ + d²I)⁻¹Jᵀ, rows (3 × 3) when 2k ≥ 3, columns
-                // (2 × 2, k = 1) otherwise; at d = 0 the latter is (JᵀJ)⁻¹Jᵀ, the
-                // Moore–Penrose inverse of a tall J_1 of full column rank.
-                self.v.fill(0.0);
-                for (idx, &k) in points.iter().enumerate() {
-                    let a = alphas[idx];
-                    if a == 0.0 {
-                        continue;
-                    }
-                    let nk = 2 * k;
-                    let pk = kin.frames[k].p;
-                    for c in 0..nk {
-                        let pc = kin.hybrid_position_col(c, &pk);
-                        self.jk.set_column(c, &Vector3::from(pc));
-                    }
-                    let what = "the Jacobian of a characteristic point (ERRATA S7)";
-                    let p = Vector3::from(pvel[idx]);
-                    if nk >= 3 {
-                        // rows: J_kᵀ(J_k J_kᵀ + d²I)⁻¹ Ṗ_k
-                        let jk = self.jk.columns(0, nk);
-                        let mut g3 = Matrix3::from_diagonal_element(d2);
-                        for c in 0..nk {
-                            let col = jk.fixed_columns::<1>(c);
-                            g3 += col * col.transpose();
-                        }
-                        let c3 = factor(g3).map_err(|_| singular(what, damping))?;
-                        let mut yk = p;
-                        c3.solve_mut(&mut yk);
-                        self.v.rows_mut(0, nk).gemv_tr(a, &jk, &yk, 1.0);
-                    } else {
-                        // k = 1, columns: (J_1ᵀJ_1 + d²I)⁻¹ J_1ᵀ Ṗ_1, J_1 is 3 × 2
-                        let j1 = self.jk.fixed_columns::<2>(0);
-                        let mut g2: Matrix2<f64> = j1.tr_mul(&j1);
-                        for i in 0..2 {
-                            g2[(i, i)] += d2;
-                        }
-                        let c2 = factor(g2).map_err(|_| singular(what, damping))?;
-                        let mut u: Vector2<f64> = j1.tr_mul(&p);
-                        c2.solve_mut(&mut u);
-                        self.v.fixed_rows_mut::<2>(0).axpy(a, &u, 1.0);
-                    }
-                }
-                // out = θ0 + v − J⁺(J v); θ0 alone when no point contributes (v = 0)
-                if alphas.iter().all(|&a| a == 0.0) {
-                    out.copy_from(&self.th0);
-                    return Ok(());
-                }
-                let mut z: SVector<f64, R> = jr * &self.v;
-                chol.solve_mut(&mut z);
-                out.copy_from(&self.th0);
-                out += &self.v;
-                out.gemv_tr(-1.0, &jr, &z, 1.0);
+    /// Eq (56): out = θ0 + (I − J⁺J)·Σ α_k J_k⁺ Ṗ_k.
+    fn paper<const R: usize>(
+        &mut self,
+        chol: &Chol<R>,
+        rq: &DcmRequest,
+        out: &mut DVectorViewMut<f64>,
+    ) -> Result<()> {
+        let d2 = rq.damping * rq.damping;
+        // v = Σ α_k J_k⁺ Ṗ_k, each J_k⁺ (3 × 2k) through the smaller Gram matrix:
+        // Jᵀ(JJᵀ + d²I)⁻¹ = (JᵀJ + d²I)⁻¹Jᵀ, rows (3 × 3) when 2k ≥ 3, columns (2 × 2, k = 1)
+        // otherwise; at d = 0 the latter is (JᵀJ)⁻¹Jᵀ, the Moore–Penrose inverse of a tall J_1
+        // of full column rank.
+        self.v.fill(0.0);
+        for (idx, &k) in rq.points.iter().enumerate() {
+            let a = rq.alphas[idx];
+            if a == 0.0 {
+                continue;
             }
-            Method::TaskPriority => {
-                self.active.clear();
-                self.active
-                    .extend((0..points.len()).filter(|&i| alphas[i] != 0.0));
-                let s = self.active.len();
-                if s == 0 {
-                    out.copy_from(&self.th0);
-                    return Ok(());
+            let nk = 2 * k;
+            let pk = self.kin.frames[k].p;
+            for c in 0..nk {
+                let pc = self.kin.hybrid_position_col(c, &pk);
+                self.jk.set_column(c, &Vector3::from(pc));
+            }
+            let what = "the Jacobian of a characteristic point (ERRATA S7)";
+            let p = Vector3::from(rq.point_velocities[idx]);
+            if nk >= 3 {
+                // rows: J_kᵀ(J_k J_kᵀ + d²I)⁻¹ Ṗ_k
+                let jk = self.jk.columns(0, nk);
+                let mut g3 = Matrix3::from_diagonal_element(d2);
+                for c in 0..nk {
+                    let col = jk.fixed_columns::<1>(c);
+                    g3 += col * col.transpose();
                 }
-                let rs = 3 * s;
-                // stacked J_sᵀ (n × rs), zero-padded
-                let mut at = self.jst.columns_mut(0, rs);
-                at.fill(0.0);
-                for (row, &idx) in self.active.iter().enumerate() {
-                    let pk = kin.frames[points[idx]].p;
-                    for c in 0..2 * points[idx] {
-                        let pc = kin.hybrid_position_col(c, &pk);
-                        for e in 0..3 {
-                            at[(c, 3 * row + e)] = pc[e];
-                        }
-                    }
+                let c3 = factor(g3).map_err(|_| singular(what, rq.damping))?;
+                let mut yk = p;
+                c3.solve_mut(&mut yk);
+                self.v.rows_mut(0, nk).gemv_tr(a, &jk, &yk, 1.0);
+            } else {
+                // k = 1, columns: (J_1ᵀJ_1 + d²I)⁻¹ J_1ᵀ Ṗ_1, J_1 is 3 × 2
+                let j1 = self.jk.fixed_columns::<2>(0);
+                let mut g2: Matrix2<f64> = j1.tr_mul(&j1);
+                for i in 0..2 {
+                    g2[(i, i)] += d2;
                 }
-                // b = ẋ_s − J_s θ0
-                let mut b = DVectorViewMut::from_slice(&mut self.ys[..rs], rs);
-                b.gemv_tr(-1.0, &at, &self.th0, 0.0);
-                for (row, &idx) in self.active.iter().enumerate() {
-                    for e in 0..3 {
-                        b[3 * row + e] += alphas[idx] * pvel[idx][e];
-                    }
-                }
-                // Aᵀ = (J_s N)ᵀ = N J_sᵀ (N = I − Jᵀ G⁻¹ J is symmetric), column by column
-                for mut col in at.column_iter_mut() {
-                    let mut z: SVector<f64, R> = jr * &col;
-                    chol.solve_mut(&mut z);
-                    col.gemv_tr(-1.0, &jr, &z, 1.0);
-                }
-                // w = A⁺b = Aᵀ(AAᵀ + d²I)⁻¹b by Cholesky when AAᵀ + d²I is numerically
-                // regular. A is rank-deficient at d = 0 when a k = 1 point contributes
-                // (rank J_1 ≤ 2) or 3s exceeds the rank left by the tip: then the
-                // rank-revealing SVD of Aᵀ gives the minimum-norm least-squares (damped)
-                // solution, singular values with σ² ≤ SINGULAR_RTOL·σ_max² treated as zero.
-                // That branch allocates (nalgebra's SVD); the regular path does not.
-                let mut buf = std::mem::take(&mut self.gs);
-                buf.clear();
-                buf.resize(rs * rs, 0.0);
-                let mut gs = DMatrix::from_vec(rs, rs, buf);
-                gs.gemm_tr(1.0, &at, &at, 0.0);
-                for i in 0..rs {
-                    gs[(i, i)] += d2;
-                }
-                match factor(gs) {
-                    Ok(cs) => {
-                        cs.solve_mut(&mut b);
-                        self.gs = cs.unpack_dirty().data.into();
-                        self.w.gemv(1.0, &at, &b, 0.0);
-                    }
-                    Err(gs) => {
-                        self.gs = gs.data.into();
-                        // nalgebra's SVD loops forever on NaN (reliability B8): never hand it
-                        // one, although finite q and velocities give a finite A here
-                        if !at.iter().all(|x| x.is_finite()) {
-                            return Err(Error::Domain {
-                                arg: "q",
-                                reason: "the characteristic points' Jacobian is not finite \
-                                         at this configuration"
-                                    .into(),
-                            });
-                        }
-                        // Aᵀ = U Σ Vᵀ, so A⁺b = U Σ⁺ Vᵀ b (damped: σ/(σ² + d²))
-                        let svd = SVD::new(at.clone_owned(), true, true);
-                        let (u, v_t) = (svd.u.as_ref().unwrap(), svd.v_t.as_ref().unwrap());
-                        let sv = &svd.singular_values;
-                        let tol = SINGULAR_RTOL * sv.max().powi(2);
-                        let mut t = v_t * &b;
-                        for (ti, &sg) in t.iter_mut().zip(sv.iter()) {
-                            let sg2 = sg * sg;
-                            *ti *= if sg2 > tol { sg / (sg2 + d2) } else { 0.0 };
-                        }
-                        self.w.gemv(1.0, u, &t, 0.0);
-                    }
-                }
-                // A⁺b lies in the null space of J in exact arithmetic; when A is ill-conditioned
-                // it is large, and one more projection w ← w − J⁺(J w) removes the round-off
-                // that would leak into the primary task.
-                let mut z: SVector<f64, R> = jr * &self.w;
-                chol.solve_mut(&mut z);
-                out.copy_from(&self.th0);
-                out += &self.w;
-                out.gemv_tr(-1.0, &jr, &z, 1.0);
+                let c2 = factor(g2).map_err(|_| singular(what, rq.damping))?;
+                let mut u: Vector2<f64> = j1.tr_mul(&p);
+                c2.solve_mut(&mut u);
+                self.v.fixed_rows_mut::<2>(0).axpy(a, &u, 1.0);
             }
         }
+        // θ0 alone when no point contributes (v = 0)
+        if rq.alphas.iter().all(|&a| a == 0.0) {
+            out.copy_from(&self.th0);
+            return Ok(());
+        }
+        add_projected::<R>(&self.jc, &self.th0, chol, &self.v, out);
         Ok(())
     }
+
+    /// E18: out = θ0 + (J_s N)⁺(ẋ_s − J_s θ0), the active points stacked.
+    fn task_priority<const R: usize>(
+        &mut self,
+        chol: &Chol<R>,
+        rq: &DcmRequest,
+        out: &mut DVectorViewMut<f64>,
+    ) -> Result<()> {
+        self.active.clear();
+        self.active
+            .extend((0..rq.points.len()).filter(|&i| rq.alphas[i] != 0.0));
+        let s = self.active.len();
+        if s == 0 {
+            out.copy_from(&self.th0);
+            return Ok(());
+        }
+        let rs = 3 * s;
+        let jr = self.jc.fixed_rows::<R>(0);
+        // stacked J_sᵀ (n × rs), zero-padded
+        let mut at = self.jst.columns_mut(0, rs);
+        at.fill(0.0);
+        for (row, &idx) in self.active.iter().enumerate() {
+            let pk = self.kin.frames[rq.points[idx]].p;
+            for c in 0..2 * rq.points[idx] {
+                let pc = self.kin.hybrid_position_col(c, &pk);
+                for e in 0..3 {
+                    at[(c, 3 * row + e)] = pc[e];
+                }
+            }
+        }
+        // b = ẋ_s − J_s θ0
+        let mut b = DVectorViewMut::from_slice(&mut self.ys[..rs], rs);
+        b.gemv_tr(-1.0, &at, &self.th0, 0.0);
+        for (row, &idx) in self.active.iter().enumerate() {
+            for e in 0..3 {
+                b[3 * row + e] += rq.alphas[idx] * rq.point_velocities[idx][e];
+            }
+        }
+        // Aᵀ = (J_s N)ᵀ = N J_sᵀ (N = I − Jᵀ G⁻¹ J is symmetric), column by column
+        for mut col in at.column_iter_mut() {
+            let mut z: SVector<f64, R> = jr * &col;
+            chol.solve_mut(&mut z);
+            col.gemv_tr(-1.0, &jr, &z, 1.0);
+        }
+        let at = self.jst.columns(0, rs);
+        let mut gs_buf = std::mem::take(&mut self.gs);
+        let res = stacked_solve(&at, &mut b, rq.damping, &mut gs_buf, &mut self.w);
+        self.gs = gs_buf;
+        res?;
+        // A⁺b lies in the null space of J in exact arithmetic; when A is ill-conditioned it is
+        // large, and one more projection w ← w − J⁺(J w) removes the round-off that would leak
+        // into the primary task.
+        add_projected::<R>(&self.jc, &self.th0, chol, &self.w, out);
+        Ok(())
+    }
+}
+
+/// out = θ0 + v − J⁺(J v): θ0 plus the projection of `v` onto the null space of J (the first
+/// R rows of `jc`).
+fn add_projected<const R: usize>(
+    jc: &OMatrix<f64, U6, Dyn>,
+    th0: &DVector<f64>,
+    chol: &Chol<R>,
+    v: &DVector<f64>,
+    out: &mut DVectorViewMut<f64>,
+) {
+    let jr = jc.fixed_rows::<R>(0);
+    let mut z: SVector<f64, R> = jr * v;
+    chol.solve_mut(&mut z);
+    out.copy_from(th0);
+    *out += v;
+    out.gemv_tr(-1.0, &jr, &z, 1.0);
+}
+
+/// The Cholesky factor of the R × R primary Gram matrix, on the stack.
+type Chol<const R: usize> = Cholesky<f64, nalgebra::Const<R>>;
+
+/// w = A⁺b = Aᵀ(AAᵀ + d²I)⁻¹b given Aᵀ (n × rs), by Cholesky when AAᵀ + d²I is numerically
+/// regular. A is rank-deficient at d = 0 when a k = 1 point contributes (rank J_1 ≤ 2) or 3s
+/// exceeds the rank left by the tip: then the rank-revealing SVD of Aᵀ gives the
+/// minimum-norm least-squares (damped) solution, singular values with
+/// σ² ≤ SINGULAR_RTOL·σ_max² treated as zero. That branch allocates (nalgebra's SVD); the
+/// regular path does not (`buf` keeps the Gram storage). `b` is overwritten.
+fn stacked_solve(
+    at: &nalgebra::DMatrixView<f64>,
+    b: &mut DVectorViewMut<f64>,
+    damping: f64,
+    buf: &mut Vec<f64>,
+    w: &mut DVector<f64>,
+) -> Result<()> {
+    let rs = at.ncols();
+    let d2 = damping * damping;
+    let mut storage = std::mem::take(buf);
+    storage.clear();
+    storage.resize(rs * rs, 0.0);
+    let mut gs = DMatrix::from_vec(rs, rs, storage);
+    gs.gemm_tr(1.0, at, at, 0.0);
+    for i in 0..rs {
+        gs[(i, i)] += d2;
+    }
+    match factor(gs) {
+        Ok(cs) => {
+            cs.solve_mut(b);
+            *buf = cs.unpack_dirty().data.into();
+            w.gemv(1.0, at, &*b, 0.0);
+        }
+        Err(gs) => {
+            *buf = gs.data.into();
+            // nalgebra's SVD loops forever on NaN: never hand it one, although finite q and
+            // velocities give a finite A here
+            if !at.iter().all(|x| x.is_finite()) {
+                return Err(Error::Domain {
+                    arg: "q",
+                    reason: "the characteristic points' Jacobian is not finite at this \
+                             configuration"
+                        .into(),
+                });
+            }
+            // Aᵀ = U Σ Vᵀ, so A⁺b = U Σ⁺ Vᵀ b (damped: σ/(σ² + d²))
+            let svd = SVD::new(at.clone_owned(), true, true);
+            let (u, v_t) = (svd.u.as_ref().unwrap(), svd.v_t.as_ref().unwrap());
+            let sv = &svd.singular_values;
+            let tol = SINGULAR_RTOL * sv.max().powi(2);
+            let mut t = v_t * &*b;
+            for (ti, &sg) in t.iter_mut().zip(sv.iter()) {
+                let sg2 = sg * sg;
+                *ti *= if sg2 > tol { sg / (sg2 + d2) } else { 0.0 };
+            }
+            w.gemv(1.0, u, &t, 0.0);
+        }
+    }
+    Ok(())
 }
 
 fn singular(what: &str, damping: f64) -> Error {
@@ -544,25 +581,18 @@ thread_local! {
 
 /// One DCM step: writes θ̇ (2m values, in the coordinates `coords`) to `out`.
 ///
-/// * `tip_velocity`: ẋ, 3 values ([ṗ]) for [`Task::Position`], 6 ([ṗ; ω]) for [`Task::Pose`],
-///   base-frame components; matched with the hybrid Jacobian rows (E16).
-/// * `points`: frame indices k ∈ 1..=m−1 of the characteristic points (origins of Σk);
-///   `point_velocities[i]` is Ṗ_k and `alphas[i]` its scale factor α_k.
-/// * `damping`: d ≥ 0 of J⁺ = Jᵀ(JJᵀ + d²I)⁻¹, used for every pseudo-inverse of the step.
+/// The request holds ẋ, the characteristic points with their Ṗ_k and α_k, the damping d of
+/// every pseudo-inverse and the method; see [`DcmRequest`]. A single step is exact by default
+/// (d = 0, the Moore–Penrose inverse of eq (56), refused at a singular J); the planner damps
+/// by default instead (`PlanOptions::damping` = 1e-4), because its integration passes near
+/// singular configurations.
 ///
 /// Uses a thread-local [`DcmWorkspace`]; hold one yourself to control its lifetime.
-#[allow(clippy::too_many_arguments)]
 pub fn dcm_step(
     robot: &Robot,
     q: &[f64],
     coords: Coordinates,
-    tip_velocity: &[f64],
-    task: Task,
-    points: &[usize],
-    point_velocities: &[[f64; 3]],
-    alphas: &[f64],
-    damping: f64,
-    method: Method,
+    request: &DcmRequest,
     out: &mut [f64],
 ) -> Result<()> {
     WORKSPACE.with(|cell| {
@@ -571,57 +601,12 @@ pub fn dcm_step(
             Some(ws) if ws.m == robot.n_segments() => ws,
             _ => slot.insert(DcmWorkspace::new(robot)),
         };
-        ws.step(
-            robot,
-            q,
-            coords,
-            tip_velocity,
-            task,
-            points,
-            point_velocities,
-            alphas,
-            damping,
-            method,
-            out,
-        )
+        ws.step(robot, q, coords, request, out)
     })
 }
 
-/// Rotation vector of R (axis·angle, angle in [0, π]): the SO(3) logarithm, robust near 0
-/// and π.
-pub fn rotation_log(r: &Matrix3<f64>) -> Vector3<f64> {
-    let tr = r[(0, 0)] + r[(1, 1)] + r[(2, 2)];
-    let cos = ((tr - 1.0) * 0.5).clamp(-1.0, 1.0);
-    let axis2 = Vector3::new(
-        r[(2, 1)] - r[(1, 2)],
-        r[(0, 2)] - r[(2, 0)],
-        r[(1, 0)] - r[(0, 1)],
-    ); // = 2 sin θ · axis
-    let sin2 = axis2.norm(); // 2 sin θ
-    let angle = (0.5 * sin2).atan2(cos);
-    if angle < 1e-6 {
-        // θ/(2 sin θ) → 1/2 + θ²/12
-        return axis2 * (0.5 + angle * angle / 12.0);
-    }
-    if cos > -0.99 {
-        return axis2 * (angle / sin2);
-    }
-    // near π: axis from the symmetric part, R + Rᵀ = 2 cos θ I + 2(1 − cos θ) a aᵀ
-    let b = (r + r.transpose()) * 0.5 - Matrix3::identity() * cos;
-    let (mut best, mut bi) = (-1.0, 0);
-    for i in 0..3 {
-        if b[(i, i)] > best {
-            best = b[(i, i)];
-            bi = i;
-        }
-    }
-    // column bi of b is (1 − cos θ)·a·a_bi
-    let mut a = Vector3::new(b[(0, bi)], b[(1, bi)], b[(2, bi)]).normalize();
-    if a.dot(&axis2) < 0.0 {
-        a = -a;
-    }
-    a * angle
-}
+/// The SO(3) logarithm (kept under its historical name; see [`crate::math::so3_log`]).
+pub use crate::math::so3_log as rotation_log;
 
 #[cfg(test)]
 mod tests {
@@ -711,8 +696,7 @@ mod tests {
                 for method in [Method::Paper, Method::TaskPriority] {
                     let rows = task.rows();
                     let mut out = vec![0.0; 2 * m];
-                    let res = dcm_step(&r, &q, coords, &v[..rows], task, &points, &pv, &alphas,
-                                       0.0, method, &mut out);
+                    let res = dcm_step(&r, &q, coords, &DcmRequest { tip_velocity: &v[..rows], task, points: &points, point_velocities: &pv, alphas: &alphas, damping: 0.0, method }, &mut out);
                     if let Err(Error::Singular { .. }) = res { continue; }
                     res.unwrap();
                     let j = hybrid(&r, &q, coords, m);
@@ -738,13 +722,15 @@ mod tests {
                     &r,
                     &q,
                     Coordinates::KappaPhi,
-                    &zero[..task.rows()],
-                    task,
-                    &[3],
-                    &[[0.1, 0.2, -0.3]],
-                    &[2.0],
-                    0.0,
-                    Method::Paper,
+                    &DcmRequest {
+                        tip_velocity: &zero[..task.rows()],
+                        task,
+                        points: &[3],
+                        point_velocities: &[[0.1, 0.2, -0.3]],
+                        alphas: &[2.0],
+                        damping: 0.0,
+                        method: Method::Paper,
+                    },
                     &mut out,
                 )
                 .unwrap();
@@ -776,13 +762,15 @@ mod tests {
             &r,
             &q,
             coords,
-            &xd,
-            Task::Position,
-            &points,
-            &pv,
-            &alphas,
-            0.0,
-            Method::TaskPriority,
+            &DcmRequest {
+                tip_velocity: &xd,
+                task: Task::Position,
+                points: &points,
+                point_velocities: &pv,
+                alphas: &alphas,
+                damping: 0.0,
+                method: Method::TaskPriority,
+            },
             &mut out,
         )
         .unwrap();
@@ -797,13 +785,15 @@ mod tests {
             &r,
             &q,
             coords,
-            &xd,
-            Task::Position,
-            &points[..1],
-            &pv[..1],
-            &alphas[..1],
-            0.0,
-            Method::Paper,
+            &DcmRequest {
+                tip_velocity: &xd,
+                task: Task::Position,
+                points: &points[..1],
+                point_velocities: &pv[..1],
+                alphas: &alphas[..1],
+                damping: 0.0,
+                method: Method::Paper,
+            },
             &mut paper,
         )
         .unwrap();
@@ -844,13 +834,15 @@ mod tests {
                         &r,
                         &q,
                         coords,
-                        xd,
-                        task,
-                        &[1],
-                        &pv,
-                        &[alpha],
-                        0.0,
-                        Method::Paper,
+                        &DcmRequest {
+                            tip_velocity: xd,
+                            task,
+                            points: &[1],
+                            point_velocities: &pv,
+                            alphas: &[alpha],
+                            damping: 0.0,
+                            method: Method::Paper,
+                        },
                         &mut out,
                     )
                     .unwrap();
@@ -916,13 +908,15 @@ mod tests {
                                 &r,
                                 &q,
                                 coords,
-                                &xd,
-                                task,
-                                points,
-                                pv,
-                                &alphas,
-                                0.0,
-                                Method::TaskPriority,
+                                &DcmRequest {
+                                    tip_velocity: &xd,
+                                    task,
+                                    points,
+                                    point_velocities: pv,
+                                    alphas: &alphas,
+                                    damping: 0.0,
+                                    method: Method::TaskPriority,
+                                },
                                 &mut out,
                             )
                             .unwrap();
@@ -962,13 +956,15 @@ mod tests {
                 &r,
                 &q,
                 Coordinates::Curvature,
-                &[0.0, 0.0, 0.01],
-                Task::Position,
-                &[1],
-                &[[0.0, 0.01, 0.0]],
-                &[1.0],
-                0.0,
-                method,
+                &DcmRequest {
+                    tip_velocity: &[0.0, 0.0, 0.01],
+                    task: Task::Position,
+                    points: &[1],
+                    point_velocities: &[[0.0, 0.01, 0.0]],
+                    alphas: &[1.0],
+                    damping: 0.0,
+                    method,
+                },
                 &mut out,
             );
             assert!(
@@ -989,13 +985,15 @@ mod tests {
             &r,
             &q,
             Coordinates::Curvature,
-            &[0.0, 0.0, 0.01],
-            Task::Position,
-            &[],
-            &[],
-            &[],
-            0.0,
-            Method::Paper,
+            &DcmRequest {
+                tip_velocity: &[0.0, 0.0, 0.01],
+                task: Task::Position,
+                points: &[],
+                point_velocities: &[],
+                alphas: &[],
+                damping: 0.0,
+                method: Method::Paper,
+            },
             &mut out,
         );
         assert!(matches!(e, Err(Error::Singular { arg: "damping", .. })));
@@ -1003,13 +1001,15 @@ mod tests {
             &r,
             &q,
             Coordinates::Curvature,
-            &[0.01, 0.0, 0.0],
-            Task::Position,
-            &[1],
-            &[[0.0, 0.01, 0.0]],
-            &[1.0],
-            1e-3,
-            Method::TaskPriority,
+            &DcmRequest {
+                tip_velocity: &[0.01, 0.0, 0.0],
+                task: Task::Position,
+                points: &[1],
+                point_velocities: &[[0.0, 0.01, 0.0]],
+                alphas: &[1.0],
+                damping: 1e-3,
+                method: Method::TaskPriority,
+            },
             &mut out,
         )
         .unwrap();
@@ -1040,13 +1040,15 @@ mod tests {
                 &r,
                 q,
                 c,
-                v,
-                Task::Position,
-                pts,
-                pv,
-                al,
-                d,
-                Method::Paper,
+                &DcmRequest {
+                    tip_velocity: v,
+                    task: Task::Position,
+                    points: pts,
+                    point_velocities: pv,
+                    alphas: al,
+                    damping: d,
+                    method: Method::Paper,
+                },
                 out,
             )
             .unwrap_err()

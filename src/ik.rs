@@ -30,10 +30,12 @@
 //! overflow). The total work is bounded by (1 + restarts)·max_iterations steps.
 
 use crate::error::{check_finite, Error, Result};
+use crate::math::cholesky_solve;
+pub use crate::math::so3_log;
 use crate::model::{Convention, Coordinates, Reference};
 use crate::robot::{Pose, Robot};
 use crate::workspace::{tip_pose_and_jacobian, to_curvature, SplitMix64};
-use nalgebra::{Cholesky, DMatrix, DVector, Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 /// Random configurations drawn (and ranked by residual, FK only) for each restart.
 pub const CANDIDATES: usize = 32;
@@ -252,61 +254,6 @@ impl IkSolution {
     }
 }
 
-/// Rotation vector of R (the inverse of Rodrigues' formula), accurate for every angle in
-/// [0, π], including near π where the skew part vanishes.
-pub fn so3_log(r: &Matrix3<f64>) -> Vector3<f64> {
-    let cos = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
-    let w = Vector3::new(
-        r[(2, 1)] - r[(1, 2)],
-        r[(0, 2)] - r[(2, 0)],
-        r[(1, 0)] - r[(0, 1)],
-    );
-    let sin = 0.5 * w.norm();
-    let theta = sin.atan2(cos);
-    if cos > -0.9 {
-        // θ/(2 sin θ), by its series for small θ
-        let f = if theta < 1e-4 {
-            0.5 * (1.0 + theta * theta / 6.0)
-        } else {
-            0.5 * theta / sin
-        };
-        w * f
-    } else {
-        // (R + Rᵀ)/2 − cos θ·I = (1 − cos θ)·a aᵀ: take its largest column.
-        let m = (r + r.transpose()) * 0.5 - Matrix3::identity() * cos;
-        let k = (0..3)
-            .max_by(|&i, &j| m[(i, i)].total_cmp(&m[(j, j)]))
-            .unwrap_or(0);
-        let mut a = m.column(k).into_owned();
-        let an = a.norm();
-        if an == 0.0 {
-            return Vector3::zeros();
-        }
-        a /= an;
-        if a.dot(&w) < 0.0 {
-            a = -a;
-        }
-        a * theta
-    }
-}
-
-/// Solves the SPD system G y = b in place by nalgebra's Cholesky factorisation, which reuses
-/// the storage of `g`; that storage is handed back (holding the factor), so the caller keeps
-/// its buffer whether or not the solve succeeds. Returns false, leaving `b` untouched, if G is
-/// not numerically positive definite (a pivot ≤ 0 or not finite): the factorisation runs
-/// unchecked (a negative pivot gives a NaN diagonal, never a panic) and every diagonal entry
-/// of L is tested.
-fn cholesky_solve(g: DMatrix<f64>, b: &mut DVector<f64>) -> (bool, DMatrix<f64>) {
-    let k = g.nrows();
-    let ch = Cholesky::new_unchecked(g);
-    let l = ch.l_dirty();
-    let ok = (0..k).all(|i| l[(i, i)] > 0.0 && l[(i, i)].is_finite());
-    if ok {
-        ch.solve_mut(b);
-    }
-    (ok, ch.unpack_dirty())
-}
-
 /// Buffers of one solve, allocated once and reused by every start and iteration.
 struct Work {
     x: Vec<f64>,
@@ -466,7 +413,7 @@ impl Problem<'_> {
                     g[(a, a)] += lambda;
                 }
                 w.y.copy_from_slice(&cur.e[..k]);
-                let (ok, buf) = cholesky_solve(g, &mut w.y);
+                let (ok, buf) = cholesky_solve(g, &mut w.y, 0.0);
                 w.chol = buf;
                 if !ok {
                     lambda = lambda.max(1e-12 * scale.max(1e-300)) * 10.0;

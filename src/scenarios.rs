@@ -8,10 +8,10 @@
 //!   closed-loop gain 5, RK4 (E20);
 //! * q0 is bent (S6): a straight arm is singular.
 
-use crate::dcm::Method;
 use crate::error::Result;
 use crate::model::{Convention, Coordinates, Segment};
 use crate::obstacles::Obstacle;
+use crate::plan::PlanMethod as Method;
 use crate::plan::{plan_dcm, Alphas, Plan, PlanOptions, TipPath};
 use crate::robot::Robot;
 use nalgebra::Vector3;

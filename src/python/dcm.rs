@@ -2,9 +2,9 @@
 
 use super::convert::{core_err, guarded, input, int_arg};
 use super::robot::PyRobot;
-use crate::dcm::{Method, Task};
+use crate::dcm::{DcmRequest, Method, Task};
 use crate::obstacles::Obstacle;
-use crate::plan::{plan_dcm, Alphas, Plan, PlanOptions, TipPath};
+use crate::plan::{plan_dcm, Alphas, Plan, PlanMethod, PlanOptions, TipPath};
 use crate::{Coordinates, Robot};
 use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -105,9 +105,16 @@ pub fn dcm_step<'py>(
     // SAFETY: `out` is new and not shared with Python yet.
     let slice = unsafe { out.as_slice_mut() }.expect("new array is contiguous");
     guarded(|| {
-        crate::dcm::dcm_step(
-            r, &qx.data, coords, &xd.data, task, &pts, &pv, &al, damping, method, slice,
-        )
+        let request = DcmRequest {
+            tip_velocity: &xd.data,
+            task,
+            points: &pts,
+            point_velocities: &pv,
+            alphas: &al,
+            damping,
+            method,
+        };
+        crate::dcm::dcm_step(r, &qx.data, coords, &request, slice)
     })?;
     Ok(out)
 }
@@ -207,7 +214,7 @@ pub fn _plan_dcm<'py>(
         influence,
         repulsion_speed,
         alpha_max,
-        method: Method::parse(method).map_err(core_err)?,
+        method: PlanMethod::parse(method).map_err(core_err)?,
     };
     let q0 = input("q0", q0)?.data.into_owned();
     let path = input("tip_path", tip_path)?;
@@ -332,13 +339,7 @@ pub fn _scenario<'py>(py: Python<'py>, name: &str, seed: u64) -> PyResult<Bound<
     opts.set_item("influence", o.influence)?;
     opts.set_item("repulsion_speed", o.repulsion_speed)?;
     opts.set_item("alpha_max", o.alpha_max)?;
-    opts.set_item(
-        "method",
-        match o.method {
-            Method::Paper => "paper",
-            Method::TaskPriority => "task_priority",
-        },
-    )?;
+    opts.set_item("method", o.method.name())?;
     d.set_item("options", opts)?;
     Ok(d)
 }

@@ -719,19 +719,8 @@ pub fn _native_loop(
             r.tendon_lengths_into(std::hint::black_box(q), kc, Reference::Base, o)
         }),
         _ => run(n, &mut out[..2 * m], |o| {
-            crate::dcm::dcm_step(
-                r,
-                std::hint::black_box(q),
-                kc,
-                &[0.01, 0.0, 0.0],
-                crate::dcm::Task::Position,
-                &[],
-                &[],
-                &[],
-                0.0,
-                crate::dcm::Method::Paper,
-                o,
-            )
+            let tip = crate::dcm::DcmRequest::tip(&[0.01, 0.0, 0.0], crate::dcm::Task::Position);
+            crate::dcm::dcm_step(r, std::hint::black_box(q), kc, &tip, o)
         }),
     })
 }

@@ -1,0 +1,275 @@
+//! Unit tests of the planner.
+use super::*;
+use crate::model::{Convention, Coordinates, Segment};
+
+fn robot(m: usize) -> Robot {
+    let segs = (0..m)
+        .map(|_| Segment::new(0.2, 0.015, None, None, Some(0.02), None).unwrap())
+        .collect();
+    Robot::new(segs, Convention::TorsionFree).unwrap()
+}
+
+fn line(robot: &Robot, q0: &[f64], dir: [f64; 3], t: usize) -> Vec<f64> {
+    let p0 = robot.frames(q0, Coordinates::Curvature).unwrap()[robot.n_segments()].p;
+    (0..t)
+        .flat_map(|i| {
+            let u = i as f64 / (t - 1) as f64;
+            let s = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
+            [p0[0] + s * dir[0], p0[1] + s * dir[1], p0[2] + s * dir[2]]
+        })
+        .collect()
+}
+
+#[test]
+fn validation_errors() {
+    let r = robot(3);
+    let q0 = [2.0, 0.5, 1.0, -1.0, 1.5, 0.2];
+    let path = line(&r, &q0, [0.0, 0.0, 0.05], 11);
+    let o = PlanOptions::default();
+    let arg = |e: Error| match e {
+        Error::Shape { arg, .. } | Error::Domain { arg, .. } | Error::NonFinite { arg, .. } => arg,
+        other => panic!("{other:?}"),
+    };
+    let p = TipPath::Positions(&path);
+    let run =
+        |q0: &[f64],
+         p: TipPath,
+         dt: f64,
+         obs: &[Obstacle],
+         pts: &[usize],
+         a: Alphas,
+         o: &PlanOptions| { plan_dcm(&r, q0, p, dt, obs, pts, a, o).unwrap_err() };
+    assert_eq!(
+        arg(run(&q0[..4], p, 0.01, &[], &[], Alphas::Auto, &o)),
+        "q0"
+    );
+    assert_eq!(arg(run(&q0, p, 0.0, &[], &[], Alphas::Auto, &o)), "dt");
+    assert_eq!(arg(run(&q0, p, -1.0, &[], &[], Alphas::Auto, &o)), "dt");
+    assert_eq!(
+        arg(run(
+            &q0,
+            TipPath::Positions(&path[..31]),
+            0.01,
+            &[],
+            &[],
+            Alphas::Auto,
+            &o
+        )),
+        "tip_path"
+    );
+    let mut bad = path.clone();
+    bad[7] = f64::NAN;
+    assert_eq!(
+        arg(run(
+            &q0,
+            TipPath::Positions(&bad),
+            0.01,
+            &[],
+            &[],
+            Alphas::Auto,
+            &o
+        )),
+        "tip_path"
+    );
+    assert_eq!(
+        arg(run(&q0, p, 0.01, &[], &[3], Alphas::Auto, &o)),
+        "points"
+    );
+    assert_eq!(
+        arg(run(&q0, p, 0.01, &[], &[1, 1], Alphas::Auto, &o)),
+        "points"
+    );
+    assert_eq!(
+        arg(run(&q0, p, 0.01, &[], &[1], Alphas::Fixed(&[1.0, 2.0]), &o)),
+        "alphas"
+    );
+    assert_eq!(
+        arg(run(
+            &q0,
+            p,
+            0.01,
+            &[],
+            &[1],
+            Alphas::Schedule(&[1.0; 10]),
+            &o
+        )),
+        "alphas"
+    );
+    let o2 = PlanOptions {
+        influence: 0.005,
+        ..o
+    };
+    assert_eq!(
+        arg(run(&q0, p, 0.01, &[], &[], Alphas::Auto, &o2)),
+        "influence"
+    );
+    let o3 = PlanOptions { damping: -1.0, ..o };
+    assert_eq!(
+        arg(run(&q0, p, 0.01, &[], &[], Alphas::Auto, &o3)),
+        "damping"
+    );
+    let poses = vec![0.0; 16 * 11];
+    let o4 = PlanOptions {
+        hold_orientation: true,
+        ..o
+    };
+    assert_eq!(
+        arg(run(
+            &q0,
+            TipPath::Poses(&poses),
+            0.01,
+            &[],
+            &[],
+            Alphas::Auto,
+            &o
+        )),
+        "tip_path"
+    );
+    let mut id = vec![0.0; 16 * 11];
+    for c in id.chunks_exact_mut(16) {
+        c[0] = 1.0;
+        c[5] = 1.0;
+        c[10] = 1.0;
+        c[15] = 1.0;
+    }
+    assert_eq!(
+        arg(run(
+            &q0,
+            TipPath::Poses(&id),
+            0.01,
+            &[],
+            &[],
+            Alphas::Auto,
+            &o4
+        )),
+        "hold_orientation"
+    );
+    // B21 in the planner: the range check of the configuration names q0
+    assert_eq!(
+        arg(run(&[1e150; 6], p, 0.01, &[], &[], Alphas::Auto, &o)),
+        "q0"
+    );
+    // B15: samples beyond MAX_TIP_DISTANCE, and a feed-forward velocity that overflows
+    for far in [1.000001e150, 1e154, 1e300, 1.7976931348623157e308] {
+        let mut bad = path.clone();
+        bad[4] = far;
+        let e = run(
+            &q0,
+            TipPath::Positions(&bad),
+            0.01,
+            &[],
+            &[],
+            Alphas::Auto,
+            &o,
+        );
+        assert_eq!(arg(e), "tip_path");
+        let mut poses = id.clone();
+        poses[16 * 3 + 7] = -far;
+        let e = run(
+            &q0,
+            TipPath::Poses(&poses),
+            0.01,
+            &[],
+            &[],
+            Alphas::Auto,
+            &o,
+        );
+        assert_eq!(arg(e), "tip_path");
+    }
+    let mut jump = path.clone();
+    jump[3] = 1e10;
+    assert_eq!(
+        arg(run(
+            &q0,
+            TipPath::Positions(&jump),
+            1e-300,
+            &[],
+            &[],
+            Alphas::Auto,
+            &o
+        )),
+        "tip_path"
+    );
+}
+
+#[test]
+fn far_paths_give_finite_errors() {
+    // B15: a path far out of reach (but within MAX_TIP_DISTANCE) is tracked as well as
+    // it can be, and every per-step error is the finite distance
+    let r = robot(2);
+    let q0 = [3.0, 0.5, 2.0, 0.0];
+    for far in [1e3, 1e100, 5e149] {
+        let path = vec![far; 9];
+        for gain in [0.0, 5.0] {
+            let plan = plan_dcm(
+                &r,
+                &q0,
+                TipPath::Positions(&path),
+                0.01,
+                &[],
+                &[],
+                Alphas::Auto,
+                &PlanOptions {
+                    gain,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            assert!(plan.q.iter().all(|v| v.is_finite()));
+            for e in &plan.tip_position_error {
+                assert!(e.is_finite() && (e / (far * 3f64.sqrt()) - 1.0).abs() < 1e-2);
+            }
+        }
+    }
+}
+
+#[test]
+fn tracks_a_line_and_saturates_curvature() {
+    let q0 = [2.0, 0.5, 1.0, -1.0, 1.5, 0.2];
+    let free = robot(3);
+    let path = line(&free, &q0, [-0.03, 0.02, -0.02], 201);
+    let plan = plan_dcm(
+        &free,
+        &q0,
+        TipPath::Positions(&path),
+        0.01,
+        &[],
+        &[],
+        Alphas::Auto,
+        &PlanOptions::default(),
+    )
+    .unwrap();
+    assert!(
+        plan.max_tip_position_error() < 1e-5,
+        "{}",
+        plan.max_tip_position_error()
+    );
+    assert!(plan.max_tip_orientation_error().is_nan());
+    assert_eq!(plan.clip_count, 0);
+    assert_eq!(plan.q.len(), 201 * 6);
+    assert_eq!(plan.tendon_lengths.len(), 201 * 9);
+    assert!(plan.clearance.iter().all(|c| c.is_infinite()));
+    // the same with |κ| ≤ 3 1/m declared: saturation holds the limit and is recorded
+    let segs = (0..3)
+        .map(|_| Segment::new(0.2, 0.015, None, None, Some(0.02), Some(3.0)).unwrap())
+        .collect();
+    let r = Robot::new(segs, Convention::TorsionFree).unwrap();
+    let plan = plan_dcm(
+        &r,
+        &q0,
+        TipPath::Positions(&path),
+        0.01,
+        &[],
+        &[],
+        Alphas::Auto,
+        &PlanOptions::default(),
+    )
+    .unwrap();
+    assert!(plan.clip_count > 0);
+    assert_eq!(plan.clip_count, plan.clipped.iter().filter(|&&c| c).count());
+    for row in plan.q.chunks_exact(6) {
+        for seg in 0..3 {
+            assert!(row[2 * seg].hypot(row[2 * seg + 1]) <= 3.0 + 1e-12);
+        }
+    }
+}

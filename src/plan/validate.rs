@@ -1,0 +1,135 @@
+//! The planner's options and the checks of its arguments; every error names its argument.
+
+use super::{Alphas, PlanMethod};
+use crate::error::{check_finite, Error, Result};
+use crate::model::Coordinates;
+
+/// Tuning of [`super::plan_dcm`]. `Default` is the E20 working set (gain 5) with the settings
+/// the scenarios use.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanOptions {
+    /// Coordinates of q0 and of the returned q (curvature: singularity-free, default).
+    pub coords: Coordinates,
+    /// Hold the tip orientation of q0 (pose task). Not allowed with a pose path.
+    pub hold_orientation: bool,
+    /// Closed-loop gain K (1/s).
+    pub gain: f64,
+    /// Damping d of every pseudo-inverse (E15); > 0 is needed near S6/S7. The planner damps by
+    /// default (1e-4) because its integration passes near singular configurations; a single
+    /// [`crate::dcm::dcm_step`] is exact by default (d = 0).
+    pub damping: f64,
+    /// Clearance (m) at which the repulsion has unit weight.
+    pub margin: f64,
+    /// Clearance (m) beyond which an obstacle does not act; must exceed `margin`.
+    pub influence: f64,
+    /// Repulsive speed v_rep (m/s) at unit weight.
+    pub repulsion_speed: f64,
+    /// Largest α of `Alphas::Auto`.
+    pub alpha_max: f64,
+    /// Planning method.
+    pub method: PlanMethod,
+}
+
+impl Default for PlanOptions {
+    fn default() -> Self {
+        Self {
+            coords: Coordinates::Curvature,
+            hold_orientation: false,
+            gain: 5.0,
+            damping: 1e-4,
+            margin: 0.01,
+            influence: 0.08,
+            repulsion_speed: 0.1,
+            alpha_max: 5.0,
+            method: PlanMethod::Paper,
+        }
+    }
+}
+
+impl PlanOptions {
+    /// Checks every option and the sampling interval `dt`.
+    pub fn validate(&self, dt: f64) -> Result<()> {
+        positive_finite("dt", dt, false)?;
+        positive_finite("gain", self.gain, true)?;
+        positive_finite("damping", self.damping, true)?;
+        positive_finite("margin", self.margin, true)?;
+        positive_finite("repulsion_speed", self.repulsion_speed, true)?;
+        positive_finite("alpha_max", self.alpha_max, true)?;
+        if !(self.influence.is_finite() && self.influence > self.margin) {
+            return Err(Error::Domain {
+                arg: "influence",
+                reason: format!(
+                    "must be finite and > margin = {}, got {}",
+                    self.margin, self.influence
+                ),
+            });
+        }
+        Ok(())
+    }
+}
+
+pub(crate) fn positive_finite(arg: &'static str, x: f64, allow_zero: bool) -> Result<()> {
+    let ok = x.is_finite() && (x > 0.0 || (allow_zero && x == 0.0));
+    if ok {
+        Ok(())
+    } else {
+        Err(Error::Domain {
+            arg,
+            reason: format!(
+                "must be finite and {} 0, got {x}",
+                if allow_zero { "≥" } else { ">" }
+            ),
+        })
+    }
+}
+
+/// Characteristic points are distinct frame indices 1..=m−1.
+pub(crate) fn check_points(points: &[usize], m: usize) -> Result<()> {
+    for (idx, &k) in points.iter().enumerate() {
+        if k == 0 || k >= m {
+            return Err(Error::Domain {
+                arg: "points",
+                reason: format!(
+                    "characteristic points are frame indices 1..={} (origins of Σ1 … Σ(m−1)), \
+                     got {k}",
+                    m.saturating_sub(1)
+                ),
+            });
+        }
+        if points[..idx].contains(&k) {
+            return Err(Error::Domain {
+                arg: "points",
+                reason: format!("frame {k} is listed twice"),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Fixed α: one per point; a schedule: T × s.
+pub(crate) fn check_alphas(alphas: Alphas, s: usize, t_len: usize) -> Result<()> {
+    match alphas {
+        Alphas::Auto => {}
+        Alphas::Fixed(a) => {
+            if a.len() != s {
+                return Err(Error::Shape {
+                    arg: "alphas",
+                    expected: format!("({s},)"),
+                    got: format!("({},)", a.len()),
+                });
+            }
+            check_finite("alphas", a)?;
+        }
+        Alphas::Schedule(a) => {
+            if a.len() != s * t_len {
+                return Err(Error::Shape {
+                    arg: "alphas",
+                    expected: format!("({t_len}, {s})"),
+                    got: format!("{} values", a.len()),
+                });
+            }
+            check_finite("alphas", a)?;
+        }
+    }
+    Ok(())
+}
