@@ -291,8 +291,12 @@ def test_b15_plan_dcm_far_tip_path(case):
     robot = tdcr.Robot.uniform(2, 0.2, 0.015)
     q0 = [3.0, 0.5, 2.0, 0.0]
     if case == "far_within_bound":
-        plan = tdcr.plan_dcm(robot, q0, np.full((3, 3), 5e149), dt=0.01, gain=0.0)
+        # the path must start at the tip of q0, then leaves for far away
+        path = np.full((3, 3), 5e149)
+        path[0] = robot.forward(q0)[-1][:3, 3]
+        plan = tdcr.plan_dcm(robot, q0, path, dt=0.01, gain=0.0)
         assert np.all(np.isfinite(plan.tip_position_error)), plan.tip_position_error
+        assert not plan.success and plan.reason.startswith("tracking lost")
         return
     path, kw = {
         "error_overflows": (np.full((3, 3), 1e154), {"gain": 0.0}),

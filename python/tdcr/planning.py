@@ -2,6 +2,11 @@
 
 The planning loop runs in the Rust core with the GIL released; this module converts the
 obstacles and wraps the result in a frozen :class:`Plan`. Units are SI: m, s, rad.
+
+Every plan is judged (in the core) sample by sample: ``Plan.success`` is True only if the
+tip stays within ``tracking_tolerance`` of the path (and ``orientation_tolerance`` of the held
+orientation), the whole backbone keeps a positive clearance, and no curvature or stroke limit
+is reached; otherwise ``Plan.reason`` says what failed first, where and when.
 """
 from __future__ import annotations
 
@@ -15,9 +20,59 @@ from . import _core
 from ._validate import boolean, integer, real_array, real_scalar
 from .obstacles import Box, Capsule, Obstacle, Sphere
 
-__all__ = ["Plan", "plan_dcm", "dcm_step"]
+__all__ = ["Plan", "plan_dcm", "dcm_step", "TRACKING_TOLERANCE", "ORIENTATION_TOLERANCE",
+           "MAX_CURVATURE_RATE", "DAMPING"]
 
-dcm_step = _core.dcm_step
+#: Default ``tracking_tolerance`` of :func:`plan_dcm` (m).
+TRACKING_TOLERANCE = 1e-3
+#: Default ``orientation_tolerance`` of :func:`plan_dcm` (rad): 0.5°.
+ORIENTATION_TOLERANCE = float(np.deg2rad(0.5))
+#: Default ``max_curvature_rate`` of :func:`plan_dcm` (1/(m·s)).
+MAX_CURVATURE_RATE = 100.0
+#: Default ``damping`` of :func:`plan_dcm`; :func:`dcm_step` defaults to 0 (see there).
+DAMPING = 1e-4
+
+
+def dcm_step(
+    robot: Any,
+    q: Any,
+    tip_velocity: Any,
+    *,
+    points: Optional[Sequence[int]] = None,
+    point_velocities: Any = None,
+    alphas: Any = None,
+    task: str = "position",
+    damping: float = 0.0,
+    method: str = "paper",
+    coordinates: str = "kappa_phi",
+) -> np.ndarray:
+    """One step of the dynamic coordination method (eq 56 corrected per ERRATA E15, E16, E18).
+
+    Returns q̇ (2m,) in the units of ``coordinates`` per second.
+
+    Args:
+        robot: a :class:`tdcr.Robot`.
+        q: the configuration (2m,) in ``coordinates``.
+        tip_velocity: ṗ (3,) in m/s for ``task="position"``, or [ṗ; ω] (6,) in m/s and rad/s
+            for ``task="pose"``, base-frame components, matched with the hybrid Jacobian rows.
+        points: frame indices k (1 … m−1) of the characteristic points.
+        point_velocities: (s, 3) their planned velocities Ṗ_k (m/s).
+        alphas: (s,) their scale factors (default 1); 0 removes a point's task.
+        task: ``"position"`` or ``"pose"``.
+        damping: d ≥ 0 of every pseudo-inverse Jᵀ(JJᵀ + d²I)⁻¹ (ERRATA E15). The planner
+            damps by default (``DAMPING`` = 1e-4) because its integration passes near
+            singular configurations; :func:`dcm_step` defaults to the exact 0 for one step. The default 0 is
+            the exact Moore–Penrose inverse of eq (56), which a single step can afford: a
+            rank-deficient J (a straight arm, ERRATA S6) raises ValueError naming ``damping``.
+            :func:`plan_dcm` defaults to ``DAMPING`` = 1e-4 instead, because its integration
+            passes near singular configurations, where an undamped step would blow up.
+        method: ``"paper"``: θ̇ = J⁺ẋ + (I − J⁺J) Σ α_k J_k⁺Ṗ_k; ``"task_priority"``:
+            θ̇ = J⁺ẋ + (J_s N)⁺(ẋ_s − J_s J⁺ẋ), the points stacked (ERRATA E18).
+        coordinates: ``"kappa_phi"`` or ``"curvature"``, of ``q`` and of the result.
+    """
+    return _core.dcm_step(robot, q, tip_velocity, points=points, point_velocities=point_velocities,
+                          alphas=alphas, task=task, damping=damping, method=method,
+                          coordinates=coordinates)
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -41,13 +96,24 @@ class Plan:
     """A planned motion. Every per-step array has T rows, sampled at ``t`` (s); arrays are
     read-only.
 
+    The verdict: ``success`` is True only if at every sample the tip is within
+    ``tracking_tolerance`` (m) of the path and, when the orientation is a task, within
+    ``orientation_tolerance`` (rad) of it, the whole backbone's clearance is positive (exact,
+    on the arcs), and no curvature or stroke limit was reached (a saturated sample is not a
+    success). ``reason`` says what failed first, where and when (e.g. ``"collision with
+    obstacles[1] (Capsule) at t = 1.230 s, s = 0.310 m (segment 3), depth 4.20 mm"`` or
+    ``"tracking lost at t = 2.100 s: 3.400 mm > 1 mm"``), or summarises a success.
+
     Fields: ``q`` (T, 2m) in ``coordinates``; ``tendon_lengths`` (T, n_tendons), base-referenced
     (m); ``tip_position_error`` (T,) m; ``tip_orientation_error`` (T,) rad (NaN where the
     orientation is free); ``clearance`` (T,) m, the minimum over obstacles and the whole
     backbone minus each segment's outer radius (+inf without obstacles); ``alphas`` (T, s) the
-    scale factors used; ``collided`` whether any clearance was negative; ``clipped`` (T, m)
-    where a curvature limit saturated, ``clip_count`` how often; ``target`` (T, 3) the tip
-    path; ``run_time`` the planner's wall time (s).
+    scale factors used in the step starting at each sample (the last row: what the last sample
+    would use); ``collided`` whether any clearance was negative; ``clipped`` (T, m) where a
+    curvature or stroke limit saturated in the step reaching the sample, ``clip_count`` how
+    often; ``substeps`` (T,) the integration substeps of the interval starting at each sample;
+    ``rate_limited`` (T,) where q̇ was scaled down to ``max_curvature_rate``; ``target`` (T, 3)
+    the tip path; ``method`` the planning method; ``run_time`` the planner's wall time (s).
     """
 
     t: np.ndarray
@@ -60,6 +126,13 @@ class Plan:
     collided: bool
     clipped: np.ndarray
     clip_count: int
+    substeps: np.ndarray
+    rate_limited: np.ndarray
+    success: bool
+    reason: str
+    tracking_tolerance: float
+    orientation_tolerance: float
+    method: str
     target: np.ndarray
     robot: Any
     obstacles: Tuple[Obstacle, ...]
@@ -104,13 +177,16 @@ def plan_dcm(
     alphas: Union[str, Any] = "auto",
     hold_orientation: bool = False,
     gain: float = 5.0,
-    damping: float = 1e-4,
+    damping: float = DAMPING,
     margin: float = 0.01,
     influence: float = 0.08,
     repulsion_speed: float = 0.1,
     alpha_max: float = 5.0,
     method: str = "paper",
     coordinates: str = "kappa_phi",
+    tracking_tolerance: float = TRACKING_TOLERANCE,
+    orientation_tolerance: float = ORIENTATION_TOLERANCE,
+    max_curvature_rate: float = MAX_CURVATURE_RATE,
 ) -> Plan:
     """Plans a closed-loop DCM motion of ``robot`` from ``q0`` along ``tip_path``.
 
@@ -119,9 +195,16 @@ def plan_dcm(
         q0: the start configuration (2m,) in ``coordinates``; bent, or use ``damping > 0``
             (a straight arm is singular, ERRATA S6).
         tip_path: (T, 3) tip positions (m) or (T, 4, 4) tip poses, sampled every ``dt`` (s).
-            Samples farther than 1e150 m from the base, or steps whose velocity Δp/dt
-            overflows, are refused with a ValueError naming ``tip_path``.
-        dt: sample time (s), > 0. The loop integrates each sample interval by RK4.
+            It must start at the tip of q0: a first sample farther than
+            ``tracking_tolerance`` (or a first pose turned by more than
+            ``orientation_tolerance``) is refused with a ValueError naming ``tip_path`` and
+            the distance. Samples farther than 1e150 m from the base, or steps whose velocity
+            Δp/dt overflows, are refused too.
+        dt: the sampling interval of ``tip_path`` (s), > 0; the plan is recorded at these
+            samples. It is not the integration step: each interval is integrated by RK4 in as
+            many substeps as the motion needs (bend change ≤ 0.02 rad per substep, obstacle
+            distances changing by ≤ a quarter of the clearance), so a finer ``dt`` only
+            samples the same motion more densely.
         obstacles: :class:`tdcr.Sphere`, :class:`tdcr.Capsule`, :class:`tdcr.Box`.
         points: frame indices k (1 … m−1) of the characteristic points (§IV step 2).
         alphas: ``"auto"`` (α_k grows with obstacle proximity, up to ``alpha_max``), an (s,)
@@ -129,13 +212,23 @@ def plan_dcm(
         hold_orientation: keep the tip orientation of q0 (a pose task), as in Figs 5–6. A
             bool (numpy bools too); anything else is a TypeError, not a truth test.
         gain: closed-loop gain K (1/s) on the tip error: ẋ = ẋ_d + K·e.
-        damping: d ≥ 0 of every pseudo-inverse Jᵀ(JJᵀ + d²I)⁻¹ (ERRATA E15).
+        damping: d ≥ 0 of every pseudo-inverse Jᵀ(JJᵀ + d²I)⁻¹ (ERRATA E15). The planner
+            damps by default (``DAMPING`` = 1e-4) because its integration passes near
+            singular configurations; :func:`dcm_step` defaults to the exact 0 for one step.
         margin: clearance (m) at which the repulsion has unit weight.
         influence: clearance (m) beyond which an obstacle does not act (> margin).
         repulsion_speed: the characteristic points' repulsive speed (m/s) at unit weight.
         alpha_max: largest α of ``alphas="auto"``.
         method: ``"paper"`` (eq 56) or ``"task_priority"`` (ERRATA E18).
         coordinates: of ``q0`` and of the returned ``Plan.q``.
+        tracking_tolerance: largest tip position error (m, > 0; default 1 mm) of a successful
+            plan, at every sample.
+        orientation_tolerance: largest tip orientation error (rad, > 0; default 0.5° =
+            0.00873 rad) of a successful plan, when the orientation is a task.
+        max_curvature_rate: largest curvature rate |κ̇| of any segment (1/(m·s), > 0;
+            default 100, ``inf`` for none). A step asking for more is slowed down (direction
+            kept) and flagged in ``Plan.rate_limited``; tracking then suffers and the verdict
+            says so.
 
     The scalar options are real numbers (Python or numpy ints and floats, or 0-d arrays of
     them; not bools, strings, complex numbers or sequences), finite, and ≥ 0 (``dt`` > 0);
@@ -166,6 +259,12 @@ def plan_dcm(
                          f"and margin = {margin!r} m")
     repulsion_speed = real_scalar("repulsion_speed", repulsion_speed, unit="m/s", ge=0.0)
     alpha_max = real_scalar("alpha_max", alpha_max, ge=0.0)
+    tracking_tolerance = real_scalar("tracking_tolerance", tracking_tolerance, unit="m", gt=0.0)
+    orientation_tolerance = real_scalar("orientation_tolerance", orientation_tolerance, unit="rad", gt=0.0)
+    max_curvature_rate = real_scalar("max_curvature_rate", max_curvature_rate, unit="1/(m·s)",
+                                     finite=False, gt=0.0)
+    if not isinstance(method, str):
+        raise TypeError(f"method: expected a str ('paper' or 'task_priority'), got {type(method).__name__}")
     try:
         obstacles = tuple(obstacles)
     except TypeError:
@@ -198,6 +297,9 @@ def plan_dcm(
         alpha_max=alpha_max,
         method=method,
         coordinates="curvature",
+        tracking_tolerance=tracking_tolerance,
+        orientation_tolerance=orientation_tolerance,
+        max_curvature_rate=max_curvature_rate,
     )
     run_time = time.perf_counter() - start
     q = d["q"] if coordinates == "curvature" else _core.to_kappa_phi(d["q"])
@@ -214,6 +316,13 @@ def plan_dcm(
         collided=bool(d["collided"]),
         clipped=_readonly(d["clipped"]),
         clip_count=int(d["clip_count"]),
+        substeps=_readonly(d["substeps"]),
+        rate_limited=_readonly(d["rate_limited"]),
+        success=bool(d["success"]),
+        reason=str(d["reason"]),
+        tracking_tolerance=tracking_tolerance,
+        orientation_tolerance=orientation_tolerance,
+        method=method,
         target=_readonly(np.array(target, copy=True)),
         robot=robot,
         obstacles=obstacles,

@@ -49,8 +49,12 @@ impl ClearanceTable {
         self.entries[seg * self.n_obs + o].as_ref()
     }
 
+    /// The minimum clearance of the last update (+inf without obstacles).
+    pub fn min(&self) -> f64 {
+        self.nearest.map_or(f64::INFINITY, |n| n.1.clearance)
+    }
+
     /// The overall minimum of the last update: obstacle index and closest approach.
-    #[allow(dead_code)] // read by the verdict (next commit)
     pub fn nearest(&self) -> Option<&(usize, Closest)> {
         self.nearest.as_ref()
     }

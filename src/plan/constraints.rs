@@ -105,3 +105,33 @@ pub(crate) enum Saturation {
     /// A tendon left its stroke range.
     Stroke,
 }
+
+/// |κ̇| of segment `seg` (1/(m·s)): the rate of the curvature vector, |(κ̇x, κ̇y)|, which is
+/// √(κ̇² + κ²φ̇²) in (κ, φ) coordinates.
+#[inline]
+pub(crate) fn segment_rate(q: &[f64], qdot: &[f64], coords: Coordinates, seg: usize) -> f64 {
+    match coords {
+        Coordinates::Curvature => qdot[2 * seg].hypot(qdot[2 * seg + 1]),
+        Coordinates::KappaPhi => qdot[2 * seg].hypot(q[2 * seg] * qdot[2 * seg + 1]),
+    }
+}
+
+/// Largest |κ̇| over the segments.
+pub(crate) fn max_rate(q: &[f64], qdot: &[f64], coords: Coordinates) -> f64 {
+    (0..q.len() / 2)
+        .map(|seg| segment_rate(q, qdot, coords, seg))
+        .fold(0.0, f64::max)
+}
+
+/// Scales q̇ down (direction kept) so that no segment's |κ̇| exceeds `max_rate`; returns
+/// whether it did.
+pub(crate) fn limit_rate(q: &[f64], qdot: &mut [f64], coords: Coordinates, limit: f64) -> bool {
+    let r = max_rate(q, qdot, coords);
+    if r > limit {
+        let f = limit / r;
+        qdot.iter_mut().for_each(|v| *v *= f);
+        true
+    } else {
+        false
+    }
+}

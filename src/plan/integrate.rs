@@ -1,17 +1,40 @@
 //! The time loop: integration of q̇ = method(q, t) by classical RK4, sample interval by
-//! sample interval, with the limits enforced after every step and the plan recorded at the
-//! path's samples.
+//! sample interval, each in as many substeps as the motion needs; the limits are enforced
+//! after every substep and the plan is recorded (and judged) at the path's samples.
+//!
+//! `dt` is the sampling interval of the tip path, not the integration step. Before each
+//! substep, q̇ at its start (the first RK4 stage) fixes its length h ≤ the time left in the
+//! interval: the bend angle κℓ of no segment may change by more than [`BEND_STEP`] per
+//! substep, and no obstacle distance by more than [`DISTANCE_FRACTION`] · c, clamped to
+//! [[`DISTANCE_FLOOR`], [`DISTANCE_STEP`]], c the current minimum clearance, by the bound v̄
+//! on the speed of every backbone point (see [`backbone_speed_bound`]). At most
+//! [`MAX_SUBSTEPS`] substeps are taken per interval. Every stage's q̇ is scaled down to
+//! `PlanOptions::max_curvature_rate` where it asks for more.
 
 use super::clearance::ClearanceTable;
-use super::constraints::Limits;
+use super::constraints::{limit_rate, segment_rate, Limits};
 use super::method::{Stage, StepMethod, StepStart};
 use super::path::{Interval, TipReference};
 use super::record::{Plan, Recorder};
 use super::validate::PlanOptions;
 use crate::dcm::DcmWorkspace;
 use crate::error::{Error, Result};
+use crate::model::Coordinates;
 use crate::obstacles::Obstacle;
 use crate::robot::Robot;
+
+/// Largest change of a segment's bend angle κℓ per substep (rad).
+pub const BEND_STEP: f64 = 0.02;
+/// Largest change of an obstacle distance per substep, as a fraction of the clearance.
+pub const DISTANCE_FRACTION: f64 = 0.25;
+/// ... but never less than this (m), so a substep is not shrunk to nothing at contact ...
+pub const DISTANCE_FLOOR: f64 = 1e-4;
+/// ... and never more than this (m): the DCM's repulsion is held over a substep, and its
+/// weight follows the clearance, so a coarser step lets the avoidance lag (the scene of
+/// `tests/test_plan_verdict.py` loses the tip at dt = 0.02 s with 1 mm).
+pub const DISTANCE_STEP: f64 = 5e-4;
+/// Most substeps per sample interval (a bound on the cost; the verdict judges the result).
+pub const MAX_SUBSTEPS: usize = 256;
 
 /// Everything fixed over a plan.
 pub(crate) struct Problem<'a> {
@@ -28,116 +51,220 @@ struct Rk4 {
     qs: Vec<f64>,
 }
 
-impl Rk4 {
-    fn new(n: usize) -> Self {
-        Self {
-            k: std::array::from_fn(|_| vec![0.0; n]),
-            qs: vec![0.0; n],
-        }
-    }
-}
-
-/// Runs the plan from q0 (whose kinematics `ws` holds) and returns it unjudged.
+/// Runs the plan from q0 (whose kinematics `ws` holds) and returns it judged.
 pub(crate) fn run<M: StepMethod>(
     pb: &Problem,
     q0: &[f64],
     method: &mut M,
     ws: &mut DcmWorkspace,
 ) -> Result<Plan> {
-    let robot = pb.robot;
-    let opt = pb.options;
+    let (robot, opt) = (pb.robot, pb.options);
     let t_len = pb.reference.len();
-    let mut rec = Recorder::new(
-        robot,
-        opt.coords,
-        pb.reference,
-        pb.obstacles,
-        opt.influence,
-        method.alphas().len(),
-    );
+    let n_points = method.alphas().len();
+    let mut rec = Recorder::new(robot, opt.coords, pb.reference, pb.obstacles, opt, n_points);
     let mut table = ClearanceTable::new(robot.n_segments(), pb.obstacles.len());
+    let wanted = method.wanted_segments().to_vec();
     let mut q = q0.to_vec();
-    let mut rk = Rk4::new(q.len());
-    rec.sample(0, &q, ws, &mut table, method.wanted_segments())?;
+    let n = q.len();
+    let mut rk = Rk4 {
+        k: std::array::from_fn(|_| vec![0.0; n]),
+        qs: vec![0.0; n],
+    };
+    rec.sample(0, &q, ws, &mut table, &wanted)?;
     for i in 0..t_len - 1 {
         let interval = pb.reference.interval(i);
-        let h = pb.reference.dt;
-        let t0 = i as f64 * h;
-        method.begin_step(&StepStart {
-            robot,
-            coords: opt.coords,
-            q: &q,
-            t: t0,
-            interval: i,
-            frames: ws.frames(),
-            obstacles: pb.obstacles,
-            clearance: &table,
-        })?;
-        rec.alphas(i, method.alphas());
-        substep(pb, &interval, 0.0, h, t0, &mut q, method, ws, &mut rk)?;
-        if let Some(j) = q.iter().position(|x| !x.is_finite()) {
-            return Err(Error::Singular {
-                arg: "damping",
-                reason: format!(
-                    "the integration diverged at step {i} (q[{j}] = {}); increase damping",
-                    q[j]
-                ),
-            });
+        let dt = pb.reference.dt;
+        let t0 = i as f64 * dt;
+        let (mut tau, mut count, mut limited) = (0.0, 0, false);
+        loop {
+            if count > 0 {
+                table.update(
+                    robot,
+                    &q,
+                    opt.coords,
+                    ws.frames(),
+                    pb.obstacles,
+                    opt.influence,
+                    &wanted,
+                );
+            }
+            method.begin_step(&start(pb, &q, t0 + tau, i, ws, &table))?;
+            if count == 0 {
+                rec.alphas(i, method.alphas());
+            }
+            let last = count + 1 >= MAX_SUBSTEPS;
+            let step = Substep {
+                interval: &interval,
+                tau,
+                left: dt - tau,
+                t0,
+                clearance: table.min(),
+                last,
+            };
+            let (h, lim) = substep(pb, &step, &mut q, method, ws, &mut rk)?;
+            limited |= lim;
+            if let Some(j) = q.iter().position(|x| !x.is_finite()) {
+                return Err(Error::Singular {
+                    arg: "damping",
+                    reason: format!(
+                        "the integration diverged at step {i} (q[{j}] = {}); increase damping",
+                        q[j]
+                    ),
+                });
+            }
+            pb.limits.saturate(robot, &mut q, opt.coords, |seg, what| {
+                rec.clip(i + 1, seg, what)
+            })?;
+            if let Some(msg) = method.shortfall() {
+                rec.shortfall(msg);
+            }
+            ws.load(robot, &q, opt.coords)?;
+            count += 1;
+            if h >= dt - tau {
+                break;
+            }
+            tau += h;
         }
-        pb.limits
-            .saturate(robot, &mut q, opt.coords, |seg, _| rec.clip(i + 1, seg))?;
-        ws.load(robot, &q, opt.coords)?;
-        rec.sample(i + 1, &q, ws, &mut table, method.wanted_segments())?;
+        rec.plan.substeps[i] = count;
+        rec.plan.rate_limited[i + 1] = limited;
+        rec.sample(i + 1, &q, ws, &mut table, &wanted)?;
     }
-    // the last sample starts no step: repeat the final α
-    let s = rec.plan.n_points;
-    if t_len >= 2 && s > 0 {
-        let (a, b) = rec.plan.alphas.split_at_mut((t_len - 1) * s);
-        b.copy_from_slice(&a[(t_len - 2) * s..]);
-    }
-    Ok(rec.plan)
+    // the α the last sample would start a step with
+    method.begin_step(&start(
+        pb,
+        &q,
+        (t_len - 1) as f64 * pb.reference.dt,
+        t_len - 1,
+        ws,
+        &table,
+    ))?;
+    rec.alphas(t_len - 1, method.alphas());
+    Ok(rec.finish())
 }
 
-/// One RK4 step of length h from τ0 into the interval (time t0 + τ0); the workspace holds
-/// the kinematics of q on entry and of the last stage on exit. q may come out non-finite.
-#[allow(clippy::too_many_arguments)]
+fn start<'a>(
+    pb: &'a Problem,
+    q: &'a [f64],
+    t: f64,
+    interval: usize,
+    ws: &'a DcmWorkspace,
+    table: &'a ClearanceTable,
+) -> StepStart<'a> {
+    StepStart {
+        robot: pb.robot,
+        coords: pb.options.coords,
+        q,
+        t,
+        interval,
+        frames: ws.frames(),
+        obstacles: pb.obstacles,
+        clearance: table,
+    }
+}
+
+/// Where a substep starts: τ into the interval (time t0 + τ), `left` the time to its end.
+struct Substep<'a> {
+    interval: &'a Interval,
+    tau: f64,
+    left: f64,
+    t0: f64,
+    /// Minimum clearance at the start (m; +inf without obstacles).
+    clearance: f64,
+    /// Take the rest of the interval whatever the bounds.
+    last: bool,
+}
+
+/// The substep length for q̇ = `k1` at q: the bounds of the module documentation.
+fn step_length(pb: &Problem, q: &[f64], k1: &[f64], st: &Substep) -> f64 {
+    if st.last {
+        return st.left;
+    }
+    let (robot, coords) = (pb.robot, pb.options.coords);
+    let mut h = st.left;
+    for (seg, s) in robot.segments().iter().enumerate() {
+        let r = segment_rate(q, k1, coords, seg);
+        if r * s.length * h > BEND_STEP {
+            h = BEND_STEP / (r * s.length);
+        }
+    }
+    if st.clearance.is_finite() {
+        let v = backbone_speed_bound(robot, q, k1, coords);
+        let dmax = (DISTANCE_FRACTION * st.clearance).clamp(DISTANCE_FLOOR, DISTANCE_STEP);
+        if v * h > dmax {
+            h = dmax / v;
+        }
+    }
+    // never leave a sliver of the interval for a following substep
+    if h > 0.9 * st.left {
+        st.left
+    } else {
+        h.max(st.left / MAX_SUBSTEPS as f64)
+    }
+}
+
+/// A bound on the speed (m/s) of every backbone point: moving segment j's curvature vector
+/// at |κ̇_j| moves its own points by ≤ |κ̇_j| σ²/2 and turns its end frame at ≤ |κ̇_j| ℓ_j,
+/// so a point at arc length r beyond the segment moves by ≤ |κ̇_j| (ℓ_j²/2 + ℓ_j r).
+pub(crate) fn backbone_speed_bound(
+    robot: &Robot,
+    q: &[f64],
+    qdot: &[f64],
+    coords: Coordinates,
+) -> f64 {
+    let total = robot.total_length();
+    robot
+        .segments()
+        .iter()
+        .enumerate()
+        .map(|(j, s)| {
+            let after = total - robot.arc_start(j) - s.length;
+            segment_rate(q, qdot, coords, j) * s.length * (0.5 * s.length + after.max(0.0))
+        })
+        .sum()
+}
+
+/// One RK4 substep; returns its length and whether any stage was rate-limited. The
+/// workspace holds the kinematics of q on entry and of the last stage on exit. q may come
+/// out non-finite.
 fn substep<M: StepMethod>(
     pb: &Problem,
-    interval: &Interval,
-    tau0: f64,
-    h: f64,
-    t0: f64,
+    st: &Substep,
     q: &mut [f64],
     method: &mut M,
     ws: &mut DcmWorkspace,
     rk: &mut Rk4,
-) -> Result<()> {
-    let robot = pb.robot;
-    let opt = pb.options;
+) -> Result<(f64, bool)> {
+    let (robot, opt) = (pb.robot, pb.options);
     let task = pb.reference.task();
+    let mut limited = false;
     let mut stage = |tau: f64, qx: Option<&[f64]>, out: &mut [f64]| -> Result<()> {
         if let Some(qx) = qx {
             ws.load(robot, qx, opt.coords)?;
         }
-        let xd = interval.tip_velocity(tau, &ws.tip_pose(), opt.gain);
+        let xd = st.interval.tip_velocity(tau, &ws.tip_pose(), opt.gain);
+        let qc = qx.unwrap_or(q);
         method.velocity(
             Stage {
                 robot,
                 coords: opt.coords,
-                q: qx.unwrap_or(q),
-                t: t0 + tau,
+                q: qc,
+                t: st.t0 + tau,
                 task,
                 tip_velocity: &xd[..task.rows()],
                 obstacles: pb.obstacles,
                 ws,
             },
             out,
-        )
+        )?;
+        limited |= limit_rate(qc, out, opt.coords, opt.max_curvature_rate);
+        Ok(())
     };
     let n = q.len();
     let [k1, k2, k3, k4] = &mut rk.k;
     let qs = &mut rk.qs;
+    let tau0 = st.tau;
     stage(tau0, None, k1)?;
+    let h = step_length(pb, q, k1, st);
     for c in 0..n {
         qs[c] = q[c] + 0.5 * h * k1[c];
     }
@@ -153,5 +280,5 @@ fn substep<M: StepMethod>(
     for c in 0..n {
         q[c] += h / 6.0 * (k1[c] + 2.0 * k2[c] + 2.0 * k3[c] + k4[c]);
     }
-    Ok(())
+    Ok((h, limited))
 }

@@ -76,7 +76,6 @@ pub(crate) trait StepMethod {
     /// A shortfall of the last step that makes the plan fail even if every sample is within
     /// tolerance (e.g. a relaxed hard constraint), described for the plan's `reason`; None
     /// when the method did what it was asked.
-    #[allow(dead_code)] // read by the verdict (next commit)
     fn shortfall(&self) -> Option<String> {
         None
     }

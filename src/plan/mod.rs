@@ -118,6 +118,7 @@ pub fn plan_dcm(
     validate::check_alphas(alphas, points.len(), reference.len())?;
     let limits = Limits::new(robot);
     limits.check_start(robot, q0, opt.coords)?;
+    check_start_on_path(&reference, &ws, &opt)?;
     let problem = Problem {
         robot,
         reference: &reference,
@@ -131,6 +132,38 @@ pub fn plan_dcm(
     };
     let mut method = dcm::DcmMethod::new(dcm_method, m, points, alphas, &opt);
     integrate::run(&problem, q0, &mut method, &mut ws)
+}
+
+/// The path must start at the tip of q0 (within the tracking tolerances).
+fn check_start_on_path(
+    reference: &TipReference,
+    ws: &DcmWorkspace,
+    opt: &PlanOptions,
+) -> Result<()> {
+    let (e, a) = reference.errors(0, &ws.tip_pose());
+    if !record::within(e, opt.tracking_tolerance) {
+        return Err(Error::Domain {
+            arg: "tip_path",
+            reason: format!(
+                "the first sample is {} from the tip of q0, more than \
+                 tracking_tolerance = {} mm; start the path at the tip of q0",
+                record::length(e),
+                opt.tracking_tolerance * 1e3
+            ),
+        });
+    }
+    if !a.is_nan() && !record::within(a, opt.orientation_tolerance) {
+        return Err(Error::Domain {
+            arg: "tip_path",
+            reason: format!(
+                "the first pose is {:.3}° from the tip orientation of q0, more than \
+                 orientation_tolerance = {}°; start the path at the tip pose of q0",
+                a.to_degrees(),
+                opt.orientation_tolerance.to_degrees()
+            ),
+        });
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -1,6 +1,14 @@
-//! The recorded plan: every per-sample quantity, written at the path's samples.
+//! The recorded plan, written at the path's samples, and its verdict.
+//!
+//! A plan succeeds only if, at every sample, (1) the whole backbone's clearance is > 0 (exact,
+//! on the arcs), (2) no curvature or stroke limit was saturated in the step reaching it,
+//! (3) the tip is within `tracking_tolerance` of the path, (4) within `orientation_tolerance`
+//! of the orientation when that is a task, and (5) the method reported no shortfall in the
+//! step reaching it. Otherwise `reason` names the first failing check at the first failing
+//! sample, with where and when.
 
 use super::clearance::ClearanceTable;
+use super::constraints::Saturation;
 use super::path::TipReference;
 use crate::dcm::DcmWorkspace;
 use crate::error::Result;
@@ -30,14 +38,26 @@ pub struct Plan {
     /// Smallest clearance over obstacles and the whole backbone per step (m; +inf without
     /// obstacles).
     pub clearance: Vec<f64>,
-    /// T × s scale factors actually used in the step starting at each sample (0: inactive).
+    /// T × s scale factors used in the step starting at each sample (0: inactive); the last
+    /// row is what the last sample would use.
     pub alphas: Vec<f64>,
     /// Whether any clearance was < 0.
     pub collided: bool,
-    /// T × m: segment saturated at the end of the step reaching each sample.
+    /// T × m: segment saturated in the step reaching each sample.
     pub clipped: Vec<bool>,
-    /// Number of saturations.
+    /// Number of saturations (true entries of `clipped`).
     pub clip_count: usize,
+    /// Integration substeps of the interval starting at each sample (0 for the last).
+    pub substeps: Vec<usize>,
+    /// Whether q̇ was scaled down to `max_curvature_rate` in the step reaching each sample.
+    pub rate_limited: Vec<bool>,
+    /// The tolerances the plan was judged with (m, rad).
+    pub tracking_tolerance: f64,
+    pub orientation_tolerance: f64,
+    /// Whether every sample passed every check (see the module documentation).
+    pub success: bool,
+    /// What failed first, where and when; a summary on success.
+    pub reason: String,
 }
 
 impl Plan {
@@ -56,7 +76,7 @@ impl Plan {
     }
 }
 
-/// Writes the samples of a plan.
+/// Writes the samples of a plan and judges each as it is written.
 pub(crate) struct Recorder<'a> {
     pub plan: Plan,
     robot: &'a Robot,
@@ -64,6 +84,11 @@ pub(crate) struct Recorder<'a> {
     reference: &'a TipReference,
     obstacles: &'a [Obstacle],
     influence: f64,
+    /// First failure (sample, text); the plan's reason.
+    failure: Option<String>,
+    /// Failures of the step under way, judged at the sample it reaches.
+    pending_clip: Option<String>,
+    pending_shortfall: Option<String>,
 }
 
 impl<'a> Recorder<'a> {
@@ -72,7 +97,7 @@ impl<'a> Recorder<'a> {
         coords: Coordinates,
         reference: &'a TipReference,
         obstacles: &'a [Obstacle],
-        influence: f64,
+        options: &super::PlanOptions,
         n_points: usize,
     ) -> Self {
         let t_len = reference.len();
@@ -92,6 +117,12 @@ impl<'a> Recorder<'a> {
             collided: false,
             clipped: vec![false; t_len * m],
             clip_count: 0,
+            substeps: vec![0; t_len],
+            rate_limited: vec![false; t_len],
+            tracking_tolerance: options.tracking_tolerance,
+            orientation_tolerance: options.orientation_tolerance,
+            success: false,
+            reason: String::new(),
         };
         Self {
             plan,
@@ -99,11 +130,15 @@ impl<'a> Recorder<'a> {
             coords,
             reference,
             obstacles,
-            influence,
+            influence: options.influence,
+            failure: None,
+            pending_clip: None,
+            pending_shortfall: None,
         }
     }
 
-    /// Records sample i at q, whose kinematics `ws` holds, and refreshes `table` at q.
+    /// Records sample i at q, whose kinematics `ws` holds, refreshes `table` at q, and judges
+    /// the sample.
     pub fn sample(
         &mut self,
         i: usize,
@@ -136,17 +171,78 @@ impl<'a> Recorder<'a> {
             self.coords,
             Reference::Base,
             &mut plan.tendon_lengths[i * nt..(i + 1) * nt],
-        )
+        )?;
+        self.judge(i, table);
+        Ok(())
     }
 
-    /// Flags segment `seg` as saturated at sample i (counted once per sample).
-    pub fn clip(&mut self, i: usize, seg: usize) {
+    /// The checks of sample i, in the order of the module documentation.
+    fn judge(&mut self, i: usize, table: &ClearanceTable) {
+        let clip = self.pending_clip.take();
+        let shortfall = self.pending_shortfall.take();
+        if self.failure.is_some() {
+            return;
+        }
+        let p = &self.plan;
+        let t = p.t[i];
+        let (e, a) = (p.tip_position_error[i], p.tip_orientation_error[i]);
+        let fail = if let Some((o, c)) = table.nearest().filter(|n| !within(1e-300, n.1.clearance))
+        {
+            Some(format!(
+                "collision with obstacles[{o}] ({}) at t = {t:.3} s, s = {:.3} m (segment {}), \
+                 depth {:.2} mm",
+                kind(&self.obstacles[*o]),
+                c.s,
+                c.segment + 1,
+                -c.clearance * 1e3
+            ))
+        } else if let Some(msg) = clip {
+            Some(format!("{msg} at t = {t:.3} s"))
+        } else if !within(e, p.tracking_tolerance) {
+            Some(format!(
+                "tracking lost at t = {t:.3} s: {} > {} mm",
+                length(e),
+                p.tracking_tolerance * 1e3
+            ))
+        } else if !a.is_nan() && !within(a, p.orientation_tolerance) {
+            Some(format!(
+                "orientation lost at t = {t:.3} s: {:.3}° > {}°",
+                a.to_degrees(),
+                p.orientation_tolerance.to_degrees()
+            ))
+        } else {
+            shortfall.map(|msg| format!("{msg} at t = {t:.3} s"))
+        };
+        self.failure = fail;
+    }
+
+    /// Flags segment `seg` as saturated in the step reaching sample i (counted once per
+    /// sample); the first saturation of the step is a failure of that sample.
+    pub fn clip(&mut self, i: usize, seg: usize, what: Saturation) {
         let m = self.robot.n_segments();
         let flag = &mut self.plan.clipped[i * m + seg];
         if !*flag {
             *flag = true;
             self.plan.clip_count += 1;
         }
+        if self.pending_clip.is_none() {
+            self.pending_clip = Some(match what {
+                Saturation::Curvature { kappa, limit } => format!(
+                    "curvature limit of segment {} reached (|κ| = {kappa:.3} 1/m clipped to \
+                     {limit:.3} 1/m)",
+                    seg + 1
+                ),
+                Saturation::Stroke => format!(
+                    "stroke limit of segment {} reached (its tendons clipped to their range)",
+                    seg + 1
+                ),
+            });
+        }
+    }
+
+    /// A shortfall reported by the method in the step reaching the next sample.
+    pub fn shortfall(&mut self, msg: String) {
+        self.pending_shortfall.get_or_insert(msg);
     }
 
     /// The α row of sample i.
@@ -155,5 +251,73 @@ impl<'a> Recorder<'a> {
         if s > 0 {
             self.plan.alphas[i * s..(i + 1) * s].copy_from_slice(alphas);
         }
+    }
+
+    /// The plan, with its verdict.
+    pub fn finish(mut self) -> Plan {
+        let p = &mut self.plan;
+        match self.failure.take() {
+            Some(mut reason) => {
+                if reason.starts_with("collision") {
+                    let (i, c) =
+                        p.clearance
+                            .iter()
+                            .enumerate()
+                            .fold(
+                                (0, f64::INFINITY),
+                                |b, (i, &c)| if c < b.1 { (i, c) } else { b },
+                            );
+                    reason += &format!(" (deepest {:.2} mm, at t = {:.3} s)", -c * 1e3, p.t[i]);
+                }
+                p.success = false;
+                p.reason = reason;
+            }
+            None => {
+                p.success = true;
+                let ori = if p.tip_orientation_error.iter().all(|a| a.is_nan()) {
+                    String::new()
+                } else {
+                    format!(
+                        " and {}° of the orientation",
+                        p.orientation_tolerance.to_degrees()
+                    )
+                };
+                let clear = if p.min_clearance().is_finite() {
+                    format!(", clearance ≥ {:.2} mm", p.min_clearance() * 1e3)
+                } else {
+                    String::new()
+                };
+                p.reason = format!(
+                    "all {} samples within {} mm of the path{ori}{clear}, no limit reached",
+                    p.n_steps,
+                    p.tracking_tolerance * 1e3
+                );
+            }
+        }
+        self.plan
+    }
+}
+
+/// x ≤ tol, false for NaN (a NaN error or clearance always fails).
+#[inline]
+pub(crate) fn within(x: f64, tol: f64) -> bool {
+    x <= tol
+}
+
+/// A distance (m) for a message: in mm, or in m with an exponent when huge.
+pub(crate) fn length(x: f64) -> String {
+    if x.abs() < 1e3 {
+        format!("{:.3} mm", x * 1e3)
+    } else {
+        format!("{x:.3e} m")
+    }
+}
+
+/// The Python class name of an obstacle.
+fn kind(o: &Obstacle) -> &'static str {
+    match o {
+        Obstacle::Sphere { .. } => "Sphere",
+        Obstacle::Capsule { .. } => "Capsule",
+        Obstacle::Box { .. } => "Box",
     }
 }

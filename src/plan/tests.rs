@@ -194,12 +194,15 @@ fn validation_errors() {
 
 #[test]
 fn far_paths_give_finite_errors() {
-    // B15: a path far out of reach (but within MAX_TIP_DISTANCE) is tracked as well as
-    // it can be, and every per-step error is the finite distance
+    // B15: a path leaving for far out of reach (but within MAX_TIP_DISTANCE) is tracked as
+    // well as it can be, every per-step error is the finite distance, and the plan says it
+    // lost the tip
     let r = robot(2);
     let q0 = [3.0, 0.5, 2.0, 0.0];
+    let tip = r.frames(&q0, Coordinates::Curvature).unwrap()[2].p;
     for far in [1e3, 1e100, 5e149] {
-        let path = vec![far; 9];
+        let mut path = vec![far; 9];
+        path[..3].copy_from_slice(tip.as_slice());
         for gain in [0.0, 5.0] {
             let plan = plan_dcm(
                 &r,
@@ -216,9 +219,31 @@ fn far_paths_give_finite_errors() {
             )
             .unwrap();
             assert!(plan.q.iter().all(|v| v.is_finite()));
-            for e in &plan.tip_position_error {
+            for e in &plan.tip_position_error[1..] {
                 assert!(e.is_finite() && (e / (far * 3f64.sqrt()) - 1.0).abs() < 1e-2);
             }
+            assert!(!plan.success);
+            assert!(
+                plan.reason.starts_with("tracking lost at t = 0.010 s"),
+                "{}",
+                plan.reason
+            );
+            // a path that starts far from the tip is refused, with the distance
+            let e = plan_dcm(
+                &r,
+                &q0,
+                TipPath::Positions(&[far; 9]),
+                0.01,
+                &[],
+                &[],
+                Alphas::Auto,
+                &PlanOptions::default(),
+            )
+            .unwrap_err();
+            assert!(
+                matches!(&e, Error::Domain { arg: "tip_path", reason } if reason.contains("from the tip of q0")),
+                "{e:?}"
+            );
         }
     }
 }
@@ -246,6 +271,7 @@ fn tracks_a_line_and_saturates_curvature() {
     );
     assert!(plan.max_tip_orientation_error().is_nan());
     assert_eq!(plan.clip_count, 0);
+    assert!(plan.success, "{}", plan.reason);
     assert_eq!(plan.q.len(), 201 * 6);
     assert_eq!(plan.tendon_lengths.len(), 201 * 9);
     assert!(plan.clearance.iter().all(|c| c.is_infinite()));
@@ -267,6 +293,19 @@ fn tracks_a_line_and_saturates_curvature() {
     .unwrap();
     assert!(plan.clip_count > 0);
     assert_eq!(plan.clip_count, plan.clipped.iter().filter(|&&c| c).count());
+    // a saturated sample is not a success, and the reason names the first one
+    let first = plan.clipped.iter().position(|&c| c).unwrap();
+    assert!(!plan.success);
+    assert!(
+        plan.reason.starts_with(&format!(
+            "curvature limit of segment {} reached",
+            first % 3 + 1
+        )) && plan
+            .reason
+            .ends_with(&format!("at t = {:.3} s", plan.t[first / 3])),
+        "{}",
+        plan.reason
+    );
     for row in plan.q.chunks_exact(6) {
         for seg in 0..3 {
             assert!(row[2 * seg].hypot(row[2 * seg + 1]) <= 3.0 + 1e-12);

@@ -28,7 +28,26 @@ pub struct PlanOptions {
     pub alpha_max: f64,
     /// Planning method.
     pub method: PlanMethod,
+    /// Largest tip position error (m) of a successful plan, at every sample; also the largest
+    /// distance allowed between the first sample of the path and the tip of q0.
+    pub tracking_tolerance: f64,
+    /// Largest tip orientation error (rad) of a successful plan when the orientation is a
+    /// task (default 0.5° = 0.00873 rad).
+    pub orientation_tolerance: f64,
+    /// Largest curvature rate |κ̇| of any segment (1/(m·s)), |κ̇| = |(κ̇x, κ̇y)|: a q̇ asking
+    /// for more is scaled down (direction kept) and the sample flagged in
+    /// `Plan::rate_limited`. +inf disables the bound.
+    pub max_curvature_rate: f64,
 }
+
+/// Default `PlanOptions::tracking_tolerance` (m).
+pub const TRACKING_TOLERANCE: f64 = 1e-3;
+/// Default `PlanOptions::orientation_tolerance` (rad): 0.5°.
+pub const ORIENTATION_TOLERANCE: f64 = 0.5 * std::f64::consts::PI / 180.0;
+/// Default `PlanOptions::max_curvature_rate` (1/(m·s)): 100 1/(m·s) bends a 0.1 m segment by
+/// 10 rad/s, far above what the paper's figures use (≤ 3.1 1/(m·s)), so it only stops the
+/// bursts of a near-singular or over-repelled step.
+pub const MAX_CURVATURE_RATE: f64 = 100.0;
 
 impl Default for PlanOptions {
     fn default() -> Self {
@@ -42,6 +61,9 @@ impl Default for PlanOptions {
             repulsion_speed: 0.1,
             alpha_max: 5.0,
             method: PlanMethod::Paper,
+            tracking_tolerance: TRACKING_TOLERANCE,
+            orientation_tolerance: ORIENTATION_TOLERANCE,
+            max_curvature_rate: MAX_CURVATURE_RATE,
         }
     }
 }
@@ -55,6 +77,17 @@ impl PlanOptions {
         positive_finite("margin", self.margin, true)?;
         positive_finite("repulsion_speed", self.repulsion_speed, true)?;
         positive_finite("alpha_max", self.alpha_max, true)?;
+        positive_finite("tracking_tolerance", self.tracking_tolerance, false)?;
+        positive_finite("orientation_tolerance", self.orientation_tolerance, false)?;
+        if self.max_curvature_rate.is_nan() || self.max_curvature_rate <= 0.0 {
+            return Err(Error::Domain {
+                arg: "max_curvature_rate",
+                reason: format!(
+                    "must be > 0 (1/(m·s); +inf for no bound), got {}",
+                    self.max_curvature_rate
+                ),
+            });
+        }
         if !(self.influence.is_finite() && self.influence > self.margin) {
             return Err(Error::Domain {
                 arg: "influence",

@@ -178,12 +178,16 @@ fn plan_dict<'py>(py: Python<'py>, plan: Plan, m: usize) -> PyResult<Bound<'py, 
     let clipped = numpy::PyArray1::from_vec(py, plan.clipped).reshape(vec![t, m])?;
     d.set_item("clipped", clipped)?;
     d.set_item("clip_count", plan.clip_count)?;
+    d.set_item("substeps", PyArray1::from_vec(py, plan.substeps))?;
+    d.set_item("rate_limited", PyArray1::from_vec(py, plan.rate_limited))?;
+    d.set_item("success", plan.success)?;
+    d.set_item("reason", plan.reason)?;
     Ok(d)
 }
 
 /// The planner's core (see ``tdcr.plan_dcm``, which wraps it): returns a dict of arrays.
 #[pyfunction]
-#[pyo3(signature = (robot, q0, tip_path, dt, obstacles, points, alphas, *, hold_orientation, gain, damping, margin, influence, repulsion_speed, alpha_max, method, coordinates))]
+#[pyo3(signature = (robot, q0, tip_path, dt, obstacles, points, alphas, *, hold_orientation, gain, damping, margin, influence, repulsion_speed, alpha_max, method, coordinates, tracking_tolerance, orientation_tolerance, max_curvature_rate))]
 #[allow(clippy::too_many_arguments)]
 pub fn _plan_dcm<'py>(
     py: Python<'py>,
@@ -203,9 +207,15 @@ pub fn _plan_dcm<'py>(
     alpha_max: f64,
     method: &str,
     coordinates: &str,
+    tracking_tolerance: f64,
+    orientation_tolerance: f64,
+    max_curvature_rate: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let r: &Robot = &robot.get().inner;
     let options = PlanOptions {
+        tracking_tolerance,
+        orientation_tolerance,
+        max_curvature_rate,
         coords: Coordinates::parse(coordinates).map_err(core_err)?,
         hold_orientation,
         gain,
@@ -340,6 +350,9 @@ pub fn _scenario<'py>(py: Python<'py>, name: &str, seed: u64) -> PyResult<Bound<
     opts.set_item("repulsion_speed", o.repulsion_speed)?;
     opts.set_item("alpha_max", o.alpha_max)?;
     opts.set_item("method", o.method.name())?;
+    opts.set_item("tracking_tolerance", o.tracking_tolerance)?;
+    opts.set_item("orientation_tolerance", o.orientation_tolerance)?;
+    opts.set_item("max_curvature_rate", o.max_curvature_rate)?;
     d.set_item("options", opts)?;
     Ok(d)
 }
