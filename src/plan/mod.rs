@@ -148,7 +148,7 @@ fn check_start_on_path(
                 "the first sample is {} from the tip of q0, more than \
                  tracking_tolerance = {} mm; start the path at the tip of q0",
                 record::length(e),
-                opt.tracking_tolerance * 1e3
+                record::short(opt.tracking_tolerance * 1e3)
             ),
         });
     }
@@ -159,7 +159,7 @@ fn check_start_on_path(
                 "the first pose is {:.3}° from the tip orientation of q0, more than \
                  orientation_tolerance = {}°; start the path at the tip pose of q0",
                 a.to_degrees(),
-                opt.orientation_tolerance.to_degrees()
+                record::short(opt.orientation_tolerance.to_degrees())
             ),
         });
     }

@@ -202,13 +202,13 @@ impl<'a> Recorder<'a> {
             Some(format!(
                 "tracking lost at t = {t:.3} s: {} > {} mm",
                 length(e),
-                p.tracking_tolerance * 1e3
+                short(p.tracking_tolerance * 1e3)
             ))
         } else if !a.is_nan() && !within(a, p.orientation_tolerance) {
             Some(format!(
                 "orientation lost at t = {t:.3} s: {:.3}° > {}°",
                 a.to_degrees(),
-                p.orientation_tolerance.to_degrees()
+                short(p.orientation_tolerance.to_degrees())
             ))
         } else {
             shortfall.map(|msg| format!("{msg} at t = {t:.3} s"))
@@ -290,7 +290,7 @@ impl<'a> Recorder<'a> {
                 p.reason = format!(
                     "all {} samples within {} mm of the path{ori}{clear}, no limit reached",
                     p.n_steps,
-                    p.tracking_tolerance * 1e3
+                    short(p.tracking_tolerance * 1e3)
                 );
             }
         }
@@ -304,12 +304,28 @@ pub(crate) fn within(x: f64, tol: f64) -> bool {
     x <= tol
 }
 
-/// A distance (m) for a message: in mm, or in m with an exponent when huge.
+/// A distance (m) for a message: in mm, with an exponent when tiny or huge.
 pub(crate) fn length(x: f64) -> String {
-    if x.abs() < 1e3 {
-        format!("{:.3} mm", x * 1e3)
-    } else {
+    let mm = x * 1e3;
+    if mm.abs() >= 1e6 {
         format!("{x:.3e} m")
+    } else if mm.abs() >= 1e-3 || mm == 0.0 {
+        format!("{mm:.3} mm")
+    } else {
+        format!("{mm:.3e} mm")
+    }
+}
+
+/// A tolerance for a message: 6 significant digits at most, no trailing zeros.
+pub(crate) fn short(x: f64) -> String {
+    let s = format!("{x:.6e}");
+    let v: f64 = s.parse().unwrap_or(x);
+    if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e6) {
+        let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+        format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.'))
+    } else {
+        let f = format!("{v:.9}");
+        f.trim_end_matches('0').trim_end_matches('.').to_string()
     }
 }
 
