@@ -22,7 +22,7 @@ fn timed(sc: &Scenario, alphas: Option<&[f64]>) -> (Plan, f64) {
 
 fn row(name: &str, p: &Plan, secs: f64) {
     println!(
-        "| {name:<22} | {:>10.3e} | {:>10} | {:>9.2} | {:>8} | {:>6} | {:>8.2} |",
+        "| {name:<22} | {:>10.3e} | {:>10} | {:>9.2} | {:>8} | {:>6} | {:>8.2} | {:>7} |",
         p.max_tip_position_error(),
         if p.max_tip_orientation_error().is_nan() {
             "free".to_string()
@@ -32,41 +32,44 @@ fn row(name: &str, p: &Plan, secs: f64) {
         p.min_clearance() * 1000.0,
         p.collided,
         p.clip_count,
-        secs * 1000.0
+        secs * 1000.0,
+        p.success
     );
 }
 
 #[test]
 fn figures_4_to_6() {
-    println!("| scene                  | max tip err (m) | max ori err (deg) | min clearance (mm) | collided | clips | time (ms) |");
+    println!("| scene                  | max tip err (m) | max ori err (deg) | min clearance (mm) | collided | clips | time (ms) | success |");
     let f4 = fig4();
     let (p, t) = timed(&f4, None);
     row("fig4", &p, t);
     assert!(p.max_tip_position_error() < 1e-4);
-    assert!(!p.collided);
+    assert!(!p.collided && p.success, "{}", p.reason);
 
     let f5 = fig5();
     let (p, t) = timed(&f5, None);
     row("fig5 (alpha auto)", &p, t);
     assert!(p.max_tip_position_error() < 1e-4);
     assert!(p.max_tip_orientation_error().to_degrees() < 0.1);
-    assert!(p.min_clearance() > 0.0 && !p.collided);
+    assert!(p.min_clearance() > 0.0 && !p.collided && p.success);
     let (p, t) = timed(&f5, Some(&[3.0]));
     row("fig5 (alpha = 3)", &p, t);
     assert!(p.min_clearance() > 0.0);
     let (p, t) = timed(&f5, Some(&[0.0]));
     row("fig5 (alpha = 0)", &p, t);
-    assert!(p.collided, "the baseline must collide");
+    assert!(p.collided && !p.success, "the baseline must collide");
+    assert!(p.reason.starts_with("collision with"), "{}", p.reason);
 
     let f6 = fig6();
     let (p, t) = timed(&f6, None);
     row("fig6 (alpha auto)", &p, t);
     assert!(p.max_tip_position_error() < 1e-4);
     assert!(p.max_tip_orientation_error().to_degrees() < 0.1);
-    assert!(p.min_clearance() > 0.0 && !p.collided);
+    assert!(p.min_clearance() > 0.0 && !p.collided && p.success);
     let (p, t) = timed(&f6, Some(&[0.0]));
     row("fig6 (alpha = 0)", &p, t);
-    assert!(p.collided, "the baseline must collide");
+    assert!(p.collided && !p.success, "the baseline must collide");
+    assert!(p.reason.starts_with("collision with"), "{}", p.reason);
 }
 
 #[test]
@@ -78,14 +81,12 @@ fn robustness_random_lines_and_circles() {
         let sc = random_scene(seed);
         let good = match sc.run() {
             Ok(p) => {
-                let e = p.tip_position_error[p.n_steps - 1];
-                let g = e < 1e-3 && !p.collided;
+                // judged by the worst sample, not the last
+                let e = p.max_tip_position_error();
+                let g = e < 1e-3 && p.min_clearance() > 0.0 && p.clip_count == 0;
+                assert_eq!(p.success, g, "{}: {}", sc.name, p.reason);
                 if !g {
-                    fails.push(format!(
-                        "{}: end err {e:.2e}, min clearance {:.4}",
-                        sc.name,
-                        p.min_clearance()
-                    ));
+                    fails.push(format!("{}: {}", sc.name, p.reason));
                 }
                 g
             }
@@ -96,7 +97,9 @@ fn robustness_random_lines_and_circles() {
         };
         ok += good as u64;
     }
-    println!("robustness: {ok}/{n} scenes with end tip error < 1 mm and no collision");
+    println!(
+        "robustness: {ok}/{n} scenes with max tip error < 1 mm, positive clearance and no limit reached"
+    );
     for f in &fails {
         println!("  {f}");
     }

@@ -228,12 +228,16 @@ def test_planner_does_not_drift_open_loop_would():
 
 
 def test_random_scenes_robustness():
-    """On scenes it was not tuned on: ≥ 95 % end with tip error < 1 mm and no collision."""
+    """On scenes it was not tuned on: ≥ 95 % keep the tip within 1 mm at every sample (the
+    worst sample, not the last), never collide and reach no limit; Plan.success says the
+    same (its independent re-check is in test_plan_verdict.py)."""
     ok = 0
     n = 60
     for seed in range(1000, 1000 + n):
         plan = tdcr.scenarios.random(seed).run()
-        ok += plan.tip_position_error[-1] < 1e-3 and not plan.collided
+        good = plan.max_tip_position_error < 1e-3 and plan.min_clearance > 0 and plan.clip_count == 0
+        assert plan.success == good, plan.reason
+        ok += good
     assert ok >= 0.95 * n
 
 
