@@ -216,3 +216,51 @@ def _manipulability(
 ) -> Array:
     """[Yoshikawa measure, condition number] of the tip Jacobian (curvature coordinates),
     shape (2,) or (N, 2)."""
+
+# ---- planner (src/python/dcm.rs); typed wrappers in tdcr.planning and tdcr.scenarios -------
+
+def dcm_step(
+    robot: Robot,
+    q: ArrayLike,
+    tip_velocity: ArrayLike,
+    *,
+    points: Optional[Sequence[int]] = None,
+    point_velocities: Optional[ArrayLike] = None,
+    alphas: Optional[ArrayLike] = None,
+    task: Literal["position", "pose"] = "position",
+    damping: float = 0.0,
+    method: Literal["paper", "task_priority"] = "paper",
+    coordinates: Coordinates = "kappa_phi",
+) -> Array:
+    """One DCM step (eq 56, ERRATA E15, E16, E18): q̇ (2m,) per second. ``damping`` defaults
+    to the exact 0 (the planner's default is 1e-4; see tdcr.planning.dcm_step)."""
+
+def _plan_dcm(
+    robot: Robot,
+    q0: ArrayLike,
+    tip_path: ArrayLike,
+    dt: float,
+    obstacles: Sequence[tuple],
+    points: Sequence[int],
+    alphas: Optional[ArrayLike],
+    *,
+    hold_orientation: bool,
+    gain: float,
+    damping: float,
+    margin: float,
+    influence: float,
+    repulsion_speed: float,
+    alpha_max: float,
+    method: Literal["paper", "task_priority"],
+    coordinates: Coordinates,
+    tracking_tolerance: float,
+    orientation_tolerance: float,
+    max_curvature_rate: float,
+) -> Dict[str, Any]:
+    """The planner's core (wrapped by tdcr.plan_dcm): a dict with t, q, tendon_lengths,
+    tip_position_error, tip_orientation_error, clearance, alphas, collided, clipped,
+    clip_count, substeps, rate_limited, success, reason."""
+
+def _scenario(name: Literal["fig4", "fig5", "fig6", "random"], seed: int = 0) -> Dict[str, Any]:
+    """The geometry of a built-in scenario (wrapped by tdcr.scenarios): name, segments,
+    convention, q0_curvature, tip_path, dt, obstacles, points, alphas, options."""

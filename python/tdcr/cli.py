@@ -2,7 +2,9 @@
 
 The demo runs one of the paper's planning scenarios (Figs 4–6 of Zhang et al., with the
 parameters of ERRATA E20, see :mod:`tdcr.scenarios`) on built-in defaults: no arguments, input
-files or network. It prints the metrics table and writes, in the output directory
+files or network. It plans with ``method="paper"``, the paper's eq (56), because the demo
+reproduces the paper's figures; the metrics say which method ran and the plan's verdict
+(``success``, ``reason``). It prints the metrics table and writes, in the output directory
 (default ``./tdcr-demo``):
 
 - ``<scenario>.png``: snapshots of the arm, tip path and target, next to the tip error,
@@ -147,6 +149,7 @@ def run_demo(scenario: str = "fig5", out: "str | Path" = "tdcr-demo", *,
         metrics["baseline_alpha0_min_clearance_m"] = baseline.min_clearance
         metrics["baseline_alpha0_collided"] = baseline.collided
     print(format_metrics(sc.name, metrics), file=stream)
+    print(f"verdict: {plan.reason}", file=stream)
 
     files: List[str] = []
     with bar_cls(total=1, desc="rendering figure", unit="fig") as bar:

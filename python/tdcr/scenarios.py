@@ -130,7 +130,8 @@ def get(name: str) -> Scenario:
 def metrics(plan: Plan) -> Dict[str, Any]:
     """The paper-reproduction metrics of a plan: max tip position error (m), max orientation
     error (deg, NaN where free), min clearance (m, inf without obstacles), collided, curvature
-    clip count and run time (s)."""
+    clip count, run time (s), number of samples, the planning method and the verdict
+    (``success``; ``plan.reason`` says why)."""
     ori = plan.max_tip_orientation_error
     return {
         "max_tip_position_error_m": plan.max_tip_position_error,
@@ -140,4 +141,6 @@ def metrics(plan: Plan) -> Dict[str, Any]:
         "clip_count": plan.clip_count,
         "run_time_s": plan.run_time,
         "steps": int(plan.t.shape[0]),
+        "method": plan.method,
+        "success": plan.success,
     }
