@@ -32,6 +32,8 @@ pub(crate) struct ClearanceTable {
     bounds: Vec<(f64, usize)>,
     /// The obstacle index and closest approach of the minimum, None without obstacles.
     nearest: Option<(usize, Closest)>,
+    /// The smallest lower bound of the pairs not evaluated exactly (+inf if none).
+    skipped: f64,
 }
 
 impl ClearanceTable {
@@ -41,6 +43,7 @@ impl ClearanceTable {
             entries: vec![None; m * n_obs],
             bounds: Vec::with_capacity(m * n_obs),
             nearest: None,
+            skipped: f64::INFINITY,
         }
     }
 
@@ -49,9 +52,14 @@ impl ClearanceTable {
         self.entries[seg * self.n_obs + o].as_ref()
     }
 
-    /// The minimum clearance of the last update (+inf without obstacles).
-    pub fn min(&self) -> f64 {
-        self.nearest.map_or(f64::INFINITY, |n| n.1.clearance)
+    /// Every closest approach evaluated exactly in the last update.
+    pub fn exact(&self) -> impl Iterator<Item = &Closest> {
+        self.entries.iter().flatten()
+    }
+
+    /// A lower bound of the clearance of every pair not in [`Self::exact`] (+inf if none).
+    pub fn skipped_bound(&self) -> f64 {
+        self.skipped
     }
 
     /// The overall minimum of the last update: obstacle index and closest approach.
@@ -74,6 +82,7 @@ impl ClearanceTable {
         wanted: &[bool],
     ) -> f64 {
         self.nearest = None;
+        self.skipped = f64::INFINITY;
         if self.n_obs == 0 {
             return f64::INFINITY;
         }
@@ -95,6 +104,7 @@ impl ClearanceTable {
         for &(lb, idx) in &self.bounds {
             let (i, o) = (idx / self.n_obs, idx % self.n_obs);
             if lb >= best && !(wanted[i] && lb < influence) {
+                self.skipped = self.skipped.min(lb);
                 continue;
             }
             let seg = &robot.segments()[i];

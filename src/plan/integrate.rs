@@ -98,7 +98,7 @@ pub(crate) fn run<M: StepMethod>(
                 tau,
                 left: dt - tau,
                 t0,
-                clearance: table.min(),
+                clearance: &table,
                 last,
             };
             let (h, lim) = substep(pb, &step, &mut q, method, ws, &mut rk)?;
@@ -168,16 +168,18 @@ struct Substep<'a> {
     tau: f64,
     left: f64,
     t0: f64,
-    /// Minimum clearance at the start (m; +inf without obstacles).
-    clearance: f64,
+    /// Exact closest approaches at the start.
+    clearance: &'a ClearanceTable,
     /// Take the rest of the interval whatever the bounds.
     last: bool,
 }
 
-/// The substep length for q̇ = `k1` at q: the bounds of the module documentation.
-fn step_length(pb: &Problem, q: &[f64], k1: &[f64], st: &Substep) -> f64 {
+/// The substep length for q̇ = `k1` at q: the bounds of the module documentation. The
+/// distance of every exactly evaluated pair changes at most at v̄(s), s the arc length of
+/// its closest point; the other pairs at most at v̄(L).
+fn step_length(pb: &Problem, q: &[f64], k1: &[f64], st: &Substep) -> Result<f64> {
     if st.last {
-        return st.left;
+        return Ok(st.left);
     }
     let (robot, coords) = (pb.robot, pb.options.coords);
     let mut h = st.left;
@@ -187,38 +189,53 @@ fn step_length(pb: &Problem, q: &[f64], k1: &[f64], st: &Substep) -> f64 {
             h = BEND_STEP / (r * s.length);
         }
     }
-    if st.clearance.is_finite() {
-        let v = backbone_speed_bound(robot, q, k1, coords);
-        let dmax = (DISTANCE_FRACTION * st.clearance).clamp(DISTANCE_FLOOR, DISTANCE_STEP);
+    for c in st.clearance.exact() {
+        let v = backbone_speed_bound(robot, q, k1, coords, c.s);
+        let dmax = if c.clearance < pb.options.influence {
+            (DISTANCE_FRACTION * c.clearance).clamp(DISTANCE_FLOOR, DISTANCE_STEP)
+        } else {
+            (DISTANCE_FRACTION * c.clearance).max(DISTANCE_FLOOR)
+        };
+        if v * h > dmax {
+            h = dmax / v;
+        }
+    }
+    let far = st.clearance.skipped_bound();
+    if far.is_finite() {
+        let v = backbone_speed_bound(robot, q, k1, coords, robot.total_length());
+        let dmax = (DISTANCE_FRACTION * far).max(DISTANCE_FLOOR);
         if v * h > dmax {
             h = dmax / v;
         }
     }
     // never leave a sliver of the interval for a following substep
-    if h > 0.9 * st.left {
+    Ok(if h > 0.9 * st.left {
         st.left
     } else {
         h.max(st.left / MAX_SUBSTEPS as f64)
-    }
+    })
 }
 
-/// A bound on the speed (m/s) of every backbone point: moving segment j's curvature vector
-/// at |κ̇_j| moves its own points by ≤ |κ̇_j| σ²/2 and turns its end frame at ≤ |κ̇_j| ℓ_j,
-/// so a point at arc length r beyond the segment moves by ≤ |κ̇_j| (ℓ_j²/2 + ℓ_j r).
+/// A bound v̄(s) on the speed (m/s) of every backbone point up to arc length s: moving
+/// segment j's curvature vector at |κ̇_j| moves its own points by ≤ |κ̇_j| σ²/2 and turns its
+/// end frame at ≤ |κ̇_j| ℓ_j, so a point at arc length r beyond the segment moves by
+/// ≤ |κ̇_j| (ℓ_j²/2 + ℓ_j r); segments starting beyond s do not move it.
 pub(crate) fn backbone_speed_bound(
     robot: &Robot,
     q: &[f64],
     qdot: &[f64],
     coords: Coordinates,
+    s: f64,
 ) -> f64 {
-    let total = robot.total_length();
     robot
         .segments()
         .iter()
         .enumerate()
-        .map(|(j, s)| {
-            let after = total - robot.arc_start(j) - s.length;
-            segment_rate(q, qdot, coords, j) * s.length * (0.5 * s.length + after.max(0.0))
+        .take_while(|(j, _)| robot.arc_start(*j) < s)
+        .map(|(j, seg)| {
+            let own = (s - robot.arc_start(j)).min(seg.length);
+            let after = (s - robot.arc_start(j) - seg.length).max(0.0);
+            segment_rate(q, qdot, coords, j) * own * (0.5 * own + after)
         })
         .sum()
 }
@@ -264,7 +281,7 @@ fn substep<M: StepMethod>(
     let qs = &mut rk.qs;
     let tau0 = st.tau;
     stage(tau0, None, k1)?;
-    let h = step_length(pb, q, k1, st);
+    let h = step_length(pb, q, k1, st)?;
     for c in 0..n {
         qs[c] = q[c] + 0.5 * h * k1[c];
     }
