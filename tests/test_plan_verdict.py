@@ -56,7 +56,8 @@ def curvature_limits(robot):
 
 def recheck(plan, q0_pose=None):
     """The verdict recomputed: True, False, or None where a clearance is too close to 0 to
-    tell by sampling (the sampled minimum overestimates the exact one by < 0.2 mm here)."""
+    tell by sampling (the sampled minimum overestimates the exact one by < 0.2 mm here).
+    Stroke limits are not re-checked: none of the scenes here declares one."""
     robot = plan.robot
     qk = plan.q_kappa_phi()
     frames = robot.forward(qk)
@@ -64,7 +65,8 @@ def recheck(plan, q0_pose=None):
     err = np.linalg.norm(tips - plan.target, axis=1)
     ok = bool(np.all(err <= plan.tracking_tolerance))
     if plan.hold_orientation:
-        r0 = q0_pose[:3, :3]
+        # the held orientation is q0's, and q0 is the first recorded sample
+        r0 = (frames[0, -1] if q0_pose is None else q0_pose)[:3, :3]
         c = (np.einsum("ij,tij->t", r0, frames[:, -1, :3, :3]) - 1.0) / 2.0
         ang = np.arccos(np.clip(c, -1.0, 1.0))
         ok &= bool(np.all(ang <= plan.orientation_tolerance))
