@@ -2,9 +2,9 @@
 
 use super::convert::{core_err, guarded, input, int_arg};
 use super::robot::PyRobot;
-use crate::dcm::{Method, Task};
+use crate::dcm::{DcmRequest, Method, Task};
 use crate::obstacles::Obstacle;
-use crate::plan::{plan_dcm, Alphas, Plan, PlanOptions, TipPath};
+use crate::plan::{plan_dcm, Alphas, Plan, PlanMethod, PlanOptions, TipPath};
 use crate::{Coordinates, Robot};
 use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -105,9 +105,16 @@ pub fn dcm_step<'py>(
     // SAFETY: `out` is new and not shared with Python yet.
     let slice = unsafe { out.as_slice_mut() }.expect("new array is contiguous");
     guarded(|| {
-        crate::dcm::dcm_step(
-            r, &qx.data, coords, &xd.data, task, &pts, &pv, &al, damping, method, slice,
-        )
+        let request = DcmRequest {
+            tip_velocity: &xd.data,
+            task,
+            points: &pts,
+            point_velocities: &pv,
+            alphas: &al,
+            damping,
+            method,
+        };
+        crate::dcm::dcm_step(r, &qx.data, coords, &request, slice)
     })?;
     Ok(out)
 }
@@ -171,12 +178,16 @@ fn plan_dict<'py>(py: Python<'py>, plan: Plan, m: usize) -> PyResult<Bound<'py, 
     let clipped = numpy::PyArray1::from_vec(py, plan.clipped).reshape(vec![t, m])?;
     d.set_item("clipped", clipped)?;
     d.set_item("clip_count", plan.clip_count)?;
+    d.set_item("substeps", PyArray1::from_vec(py, plan.substeps))?;
+    d.set_item("rate_limited", PyArray1::from_vec(py, plan.rate_limited))?;
+    d.set_item("success", plan.success)?;
+    d.set_item("reason", plan.reason)?;
     Ok(d)
 }
 
 /// The planner's core (see ``tdcr.plan_dcm``, which wraps it): returns a dict of arrays.
 #[pyfunction]
-#[pyo3(signature = (robot, q0, tip_path, dt, obstacles, points, alphas, *, hold_orientation, gain, damping, margin, influence, repulsion_speed, alpha_max, method, coordinates))]
+#[pyo3(signature = (robot, q0, tip_path, dt, obstacles, points, alphas, *, hold_orientation, gain, damping, margin, influence, repulsion_speed, alpha_max, method, coordinates, tracking_tolerance, orientation_tolerance, max_curvature_rate))]
 #[allow(clippy::too_many_arguments)]
 pub fn _plan_dcm<'py>(
     py: Python<'py>,
@@ -196,9 +207,15 @@ pub fn _plan_dcm<'py>(
     alpha_max: f64,
     method: &str,
     coordinates: &str,
+    tracking_tolerance: f64,
+    orientation_tolerance: f64,
+    max_curvature_rate: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let r: &Robot = &robot.get().inner;
     let options = PlanOptions {
+        tracking_tolerance,
+        orientation_tolerance,
+        max_curvature_rate,
         coords: Coordinates::parse(coordinates).map_err(core_err)?,
         hold_orientation,
         gain,
@@ -207,7 +224,7 @@ pub fn _plan_dcm<'py>(
         influence,
         repulsion_speed,
         alpha_max,
-        method: Method::parse(method).map_err(core_err)?,
+        method: PlanMethod::parse(method).map_err(core_err)?,
     };
     let q0 = input("q0", q0)?.data.into_owned();
     let path = input("tip_path", tip_path)?;
@@ -332,13 +349,10 @@ pub fn _scenario<'py>(py: Python<'py>, name: &str, seed: u64) -> PyResult<Bound<
     opts.set_item("influence", o.influence)?;
     opts.set_item("repulsion_speed", o.repulsion_speed)?;
     opts.set_item("alpha_max", o.alpha_max)?;
-    opts.set_item(
-        "method",
-        match o.method {
-            Method::Paper => "paper",
-            Method::TaskPriority => "task_priority",
-        },
-    )?;
+    opts.set_item("method", o.method.name())?;
+    opts.set_item("tracking_tolerance", o.tracking_tolerance)?;
+    opts.set_item("orientation_tolerance", o.orientation_tolerance)?;
+    opts.set_item("max_curvature_rate", o.max_curvature_rate)?;
     d.set_item("options", opts)?;
     Ok(d)
 }
