@@ -21,6 +21,7 @@ pub mod plan;
 pub mod robot;
 pub mod scenarios;
 pub mod special;
+pub mod statics;
 pub mod tendons;
 pub mod workspace;
 

@@ -1,0 +1,277 @@
+//! The disk chain of `tdcr.mjcf.to_mjcf` as a mechanical system: its frames, the equilibrium
+//! residual (generalised forces at the ball joints) and that residual's Jacobian.
+//!
+//! Coordinates. Joint j holds the rotation R_j of disk j relative to disk j−1; a step of the
+//! solver composes R_j ← R_j·exp([ω_j]) with ω_j in disk j's own frame, which is MuJoCo's
+//! ball-joint velocity basis. Disk j sits at T_{j−1}·Trans(ds/2)·R_j·Trans(ds/2), its joint
+//! anchor halfway between the disks.
+//!
+//! Residual g_j = ∂E/∂ω_j (N·m, disk j's frame), zero at equilibrium, with the energy
+//! E = Σ ½k_j|θ_j|² + Σ T·L − Σ F_k·p_k (θ_j = log R_j: MuJoCo's ball spring −k·θ is exactly
+//! this energy's force) and the space-fixed tip moment M, which adds −R_jᵀM to every joint.
+
+use nalgebra::{DMatrix, DVector, Matrix3, UnitQuaternion, Vector3};
+
+/// The chain with its loads; built once per solve.
+#[derive(Debug, Clone)]
+pub struct Chain {
+    /// Disk pitch of disk j's segment (m), j = 0 … N−1 for the moving disks 1 … N.
+    pub ds: Vec<f64>,
+    /// Segment (0-based) of each moving disk.
+    pub segment: Vec<usize>,
+    /// Ball-joint stiffness EI/ds (N·m/rad).
+    pub stiffness: Vec<f64>,
+    /// Weight of each moving disk, m·g (N, base frame).
+    pub weight: Vec<Vector3<f64>>,
+    /// Each tendon's hole in its disks' frames, (R cos β, R sin β, 0) (m).
+    pub hole: Vec<Vector3<f64>>,
+    /// Number of joints each tendon spans from the base (its termination disk index).
+    pub span: Vec<usize>,
+    /// Tendon pulls (N).
+    pub tension: Vec<f64>,
+    /// Tip force and moment at the end disk's origin (N, N·m; base frame).
+    pub tip_force: Vector3<f64>,
+    pub tip_moment: Vector3<f64>,
+}
+
+/// Frames and residual of one configuration.
+#[derive(Debug, Clone)]
+pub struct State {
+    pub rot: Vec<UnitQuaternion<f64>>,
+    /// World rotation and origin of disks 0 … N (0: the base disk).
+    pub world: Vec<Matrix3<f64>>,
+    pub origin: Vec<Vector3<f64>>,
+    /// Joint anchors of joints 1 … N (index j − 1).
+    pub anchor: Vec<Vector3<f64>>,
+    /// Residual, 3 per joint, in each disk's frame; the part without the tip moment.
+    pub g: DVector<f64>,
+    pub g_conservative: DVector<f64>,
+    /// Largest single contribution to any residual component (N·m): the tolerance scale.
+    pub scale: f64,
+}
+
+#[inline]
+pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
+}
+
+/// Rotation vector (axis·angle, |θ| ≤ π) of a unit quaternion, as MuJoCo's `mju_subQuat`.
+#[inline]
+pub fn log(q: &UnitQuaternion<f64>) -> Vector3<f64> {
+    let q = if q.w < 0.0 {
+        UnitQuaternion::new_unchecked(-q.into_inner())
+    } else {
+        *q
+    };
+    q.scaled_axis()
+}
+
+impl Chain {
+    pub fn n(&self) -> usize {
+        self.ds.len()
+    }
+
+    /// Tendons that span joint j (0-based), i.e. have a chord from disk j to disk j + 1.
+    #[inline]
+    fn tendons_at(&self, j: usize) -> impl Iterator<Item = usize> + '_ {
+        (0..self.span.len()).filter(move |&t| self.span[t] > j && self.tension[t] != 0.0)
+    }
+
+    /// Chord of tendon hole `h` across joint j (parent frame), and its lever v = ds/2·e_z + h.
+    #[inline]
+    fn chord(&self, r: &Matrix3<f64>, j: usize, h: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+        let half = Vector3::new(0.0, 0.0, 0.5 * self.ds[j]);
+        let v = half + h;
+        (half + r * v - h, v)
+    }
+
+    /// Forward kinematics and the residual at the joint rotations `rot`.
+    pub fn evaluate(&self, rot: Vec<UnitQuaternion<f64>>) -> State {
+        let n = self.n();
+        let mut world = Vec::with_capacity(n + 1);
+        let mut origin = Vec::with_capacity(n + 1);
+        let mut anchor = Vec::with_capacity(n);
+        world.push(Matrix3::identity());
+        origin.push(Vector3::zeros());
+        let rmat: Vec<Matrix3<f64>> = rot.iter().map(|q| q.to_rotation_matrix().into_inner()).collect();
+        for j in 0..n {
+            let half = 0.5 * self.ds[j];
+            let a = origin[j] + world[j].column(2) * half;
+            let w = world[j] * rmat[j];
+            origin.push(a + w.column(2) * half);
+            world.push(w);
+            anchor.push(a);
+        }
+        let mut g = DVector::zeros(3 * n);
+        let mut scale = 0.0f64;
+        // suffix sums of the loads distal to joint j: ΣF and Σ p×F
+        let mut fsum = self.tip_force;
+        let mut msum = origin[n].cross(&self.tip_force);
+        for j in (0..n).rev() {
+            fsum += self.weight[j];
+            msum += origin[j + 1].cross(&self.weight[j]);
+            let spring = log(&rot[j]) * self.stiffness[j];
+            let mut tendon = Vector3::zeros();
+            for t in self.tendons_at(j) {
+                let (c, v) = self.chord(&rmat[j], j, &self.hole[t]);
+                tendon += v.cross(&(rmat[j].transpose() * c.normalize())) * self.tension[t];
+            }
+            // −Σ (p_k − a_j) × F_k in the base frame, then in disk j's frame
+            let load = world[j + 1].transpose() * (anchor[j].cross(&fsum) - msum);
+            scale = scale.max(spring.amax()).max(tendon.amax()).max(load.amax());
+            g.fixed_rows_mut::<3>(3 * j).copy_from(&(spring + tendon + load));
+        }
+        let g_conservative = g.clone();
+        if self.tip_moment != Vector3::zeros() {
+            for j in 0..n {
+                let m = world[j + 1].transpose() * self.tip_moment;
+                scale = scale.max(m.amax());
+                let mut gj = g.fixed_rows_mut::<3>(3 * j);
+                gj -= m;
+            }
+        }
+        State {
+            rot,
+            world,
+            origin,
+            anchor,
+            g,
+            g_conservative,
+            scale,
+        }
+    }
+
+    /// Potential energy of the conservative loads (J): springs, tendons (T·L), weights and
+    /// the tip force. The tip moment has none (a space-fixed moment is not conservative).
+    pub fn energy(&self, s: &State) -> f64 {
+        let n = self.n();
+        let mut e = 0.0;
+        for j in 0..n {
+            e += 0.5 * self.stiffness[j] * log(&s.rot[j]).norm_squared();
+            e -= self.weight[j].dot(&s.origin[j + 1]);
+        }
+        e -= self.tip_force.dot(&s.origin[n]);
+        e + self.tendon_lengths(s).iter().zip(&self.tension).map(|(l, t)| l * t).sum::<f64>()
+    }
+
+    /// Base-referenced length of every tendon: the sum of its chords (m).
+    pub fn tendon_lengths(&self, s: &State) -> Vec<f64> {
+        (0..self.span.len())
+            .map(|t| {
+                (0..self.span[t])
+                    .map(|j| {
+                        let r = s.rot[j].to_rotation_matrix().into_inner();
+                        self.chord(&r, j, &self.hole[t]).0.norm()
+                    })
+                    .sum()
+            })
+            .collect()
+    }
+
+    /// ∂L_t/∂ω_j for every tendon (columns) and joint (rows, 3 each): ∂g/∂T.
+    pub fn tendon_gradients(&self, s: &State) -> DMatrix<f64> {
+        let n = self.n();
+        let mut out = DMatrix::zeros(3 * n, self.span.len());
+        for j in 0..n {
+            let r = s.rot[j].to_rotation_matrix().into_inner();
+            for t in 0..self.span.len() {
+                if self.span[t] > j {
+                    let (c, v) = self.chord(&r, j, &self.hole[t]);
+                    let d = v.cross(&(r.transpose() * c.normalize()));
+                    out.fixed_view_mut::<3, 1>(3 * j, t).copy_from(&d);
+                }
+            }
+        }
+        out
+    }
+
+    /// The joint's own 3 × 3 block from its spring and tendon chords: the second derivative of
+    /// ½k|θ|² + Σ T·L along R_j·exp([ω]).
+    fn local_block(&self, s: &State, j: usize) -> Matrix3<f64> {
+        let theta = log(&s.rot[j]);
+        let a = theta.norm();
+        // β = 1/θ² − (1 + cos θ)/(2θ sin θ), the [θ]² coefficient of J_r⁻¹(θ)
+        let beta = if a < 1e-4 {
+            1.0 / 12.0 + a * a / 720.0
+        } else {
+            1.0 / (a * a) - (1.0 + a.cos()) / (2.0 * a * a.sin())
+        };
+        let th = skew(&theta);
+        let mut h = (Matrix3::identity() + th * th * beta) * self.stiffness[j];
+        let r = s.rot[j].to_rotation_matrix().into_inner();
+        for t in self.tendons_at(j) {
+            let (c, v) = self.chord(&r, j, &self.hole[t]);
+            let len = c.norm();
+            let u = c / len;
+            let da = -r * skew(&v); // ∂c/∂ω
+            let proj = Matrix3::identity() - u * u.transpose();
+            let w = r.transpose() * u;
+            let wv = w * v.transpose();
+            let hess = da.transpose() * proj * da / len + 0.5 * (wv + wv.transpose())
+                - Matrix3::identity() * w.dot(&v);
+            h += hess * self.tension[t];
+        }
+        h
+    }
+
+    /// Jacobian ∂g_i/∂ω_j (3N × 3N) of the residual field at `s`.
+    ///
+    /// The weights and the tip force couple every pair of joints: for i < j the block is
+    /// −R_iᵀ S_j R_j with S_j = Σ_{k ≥ j} ((p_k − a_j) F_kᵀ − ((p_k − a_j)·F_k) I) (base frame),
+    /// symmetric across the diagonal. The diagonal adds the joint's own block, −R_jᵀ sym(S_j) R_j
+    /// and ½[g_j] (the difference between the chart Hessian and the derivative of the residual
+    /// field, zero at equilibrium). The tip moment adds −R_jᵀ[M]R_i for i ≤ j (not symmetric).
+    pub fn jacobian(&self, s: &State) -> DMatrix<f64> {
+        let n = self.n();
+        let mut jac = DMatrix::zeros(3 * n, 3 * n);
+        // suffix sums: ΣF, Σ p Fᵀ, Σ p·F
+        let mut fsum = self.tip_force;
+        let mut psum = s.origin[n] * self.tip_force.transpose();
+        let mut dsum = s.origin[n].dot(&self.tip_force);
+        let mut w_s: Vec<Matrix3<f64>> = vec![Matrix3::zeros(); n]; // S_j R_j
+        let moment = skew(&self.tip_moment);
+        let has_moment = self.tip_moment != Vector3::zeros();
+        for j in (0..n).rev() {
+            let f = &self.weight[j];
+            fsum += f;
+            psum += s.origin[j + 1] * f.transpose();
+            dsum += s.origin[j + 1].dot(f);
+            let a = &s.anchor[j];
+            let sj = psum - a * fsum.transpose() - Matrix3::identity() * (dsum - a.dot(&fsum));
+            let rj = &s.world[j + 1];
+            let mut d = self.local_block(s, j) - rj.transpose() * (0.5 * (sj + sj.transpose())) * rj
+                + skew(&s.g_conservative.fixed_rows::<3>(3 * j).into_owned()) * 0.5;
+            if has_moment {
+                d -= rj.transpose() * moment * rj;
+            }
+            jac.fixed_view_mut::<3, 3>(3 * j, 3 * j).copy_from(&d);
+            w_s[j] = sj * rj;
+        }
+        for i in 0..n {
+            let rit = s.world[i + 1].transpose();
+            for j in i + 1..n {
+                let b = -(rit * w_s[j]);
+                jac.fixed_view_mut::<3, 3>(3 * i, 3 * j).copy_from(&b);
+                let mut bt = b.transpose();
+                if has_moment {
+                    bt -= s.world[j + 1].transpose() * moment * s.world[i + 1];
+                }
+                jac.fixed_view_mut::<3, 3>(3 * j, 3 * i).copy_from(&bt);
+            }
+        }
+        jac
+    }
+
+    /// The joint rotations after the step `dw` (3 per joint, each in its disk's frame).
+    pub fn step(rot: &[UnitQuaternion<f64>], dw: &DVector<f64>, alpha: f64) -> Vec<UnitQuaternion<f64>> {
+        rot.iter()
+            .enumerate()
+            .map(|(j, q)| {
+                let w = dw.fixed_rows::<3>(3 * j).into_owned() * alpha;
+                let mut out = q * UnitQuaternion::from_scaled_axis(w);
+                out.renormalize();
+                out
+            })
+            .collect()
+    }
+}

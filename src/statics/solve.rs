@@ -1,0 +1,188 @@
+//! Newton's method on the joint moments, the stability check and the compliance.
+//!
+//! Linear algebra is dense (nalgebra LU and symmetric eigenvalues). The Jacobian has 3 × 3
+//! blocks: block-diagonal without gravity or tip force, dense with them (every load couples
+//! every pair of joints through the lever arms). A block-tridiagonal solve in absolute disk
+//! rotations (where the loads act on one block each) was considered but not tried; at the
+//! sizes of real robots (≤ 60 joints) the dense factorisation is a small part of a solve.
+
+use super::chain::{Chain, State};
+use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
+
+/// Largest rotation of one joint in one Newton step (rad).
+const MAX_STEP: f64 = 0.5;
+
+pub struct Outcome {
+    pub state: State,
+    pub converged: bool,
+    pub reason: String,
+    pub iterations: usize,
+    pub residual: f64,
+    pub tolerance: f64,
+    pub min_eigenvalue: f64,
+    pub tip_jacobian: Vec<f64>,
+}
+
+fn norm_inf(g: &DVector<f64>) -> f64 {
+    g.iter().fold(0.0f64, |a, x| if x.is_nan() { f64::NAN } else { a.max(x.abs()) })
+}
+
+/// A Newton step −J⁻¹g, or −(J + μI)⁻¹g with μ = `damping` when the Jacobian is singular.
+fn direction(jac: &DMatrix<f64>, g: &DVector<f64>, damping: f64) -> Option<DVector<f64>> {
+    let mut a = jac.clone();
+    if damping > 0.0 {
+        for i in 0..a.nrows() {
+            a[(i, i)] += damping;
+        }
+    }
+    let d = a.lu().solve(&(-g))?;
+    d.iter().all(|x| x.is_finite()).then_some(d)
+}
+
+/// Backtracking line search on ‖g‖² along `dir` (capped at MAX_STEP per joint); the accepted
+/// state, or None when no step length reduces the residual enough (Armijo, c = 1e-4).
+fn line_search(chain: &Chain, s: &State, dir: &DVector<f64>) -> Option<State> {
+    let mut cap: f64 = 1.0;
+    for j in 0..chain.n() {
+        let w = dir.fixed_rows::<3>(3 * j).norm();
+        if w > MAX_STEP {
+            cap = cap.min(MAX_STEP / w);
+        }
+    }
+    let phi0 = s.g.norm_squared();
+    // descent rate of ‖g‖² along the direction, from the model: d/dα ‖g + αJd‖² = 2 g·Jd
+    let mut alpha = cap;
+    for _ in 0..30 {
+        let trial = chain.evaluate(Chain::step(&s.rot, dir, alpha));
+        let phi = trial.g.norm_squared();
+        if phi.is_finite() && phi <= phi0 * (1.0 - 2e-4 * alpha) {
+            return Some(trial);
+        }
+        alpha *= 0.5;
+    }
+    None
+}
+
+/// Newton iterations from `rot0` until ‖g‖∞ ≤ tol_rel·scale, then the stability check and,
+/// at a stable equilibrium, the tip compliance by the implicit function theorem.
+pub fn newton(chain: &Chain, rot0: Vec<UnitQuaternion<f64>>, tol_rel: f64, max_iter: usize) -> Outcome {
+    let mut s = chain.evaluate(rot0);
+    let mut iterations = 0;
+    let tol_of = |s: &State| tol_rel * s.scale.max(f64::MIN_POSITIVE);
+    let mut failure: Option<String> = None;
+    loop {
+        let r = norm_inf(&s.g);
+        if r.is_nan() {
+            failure = Some("the residual became NaN".into());
+            break;
+        }
+        if r <= tol_of(&s) {
+            break;
+        }
+        if iterations >= max_iter {
+            failure = Some(format!(
+                "no equilibrium within max_iterations = {max_iter} (residual {r:.3e} N·m): \
+                 the load may be past a limit or buckling load"
+            ));
+            break;
+        }
+        iterations += 1;
+        let jac = chain.jacobian(&s);
+        let kmax = chain.stiffness.iter().fold(0.0f64, |a, &k| a.max(k));
+        let mut next = None;
+        // plain Newton first, then increasingly damped steps
+        for damping in [0.0, 1e-6, 1e-4, 1e-2, 1.0, 1e2].map(|d| d * kmax) {
+            if let Some(dir) = direction(&jac, &s.g, damping) {
+                if let Some(t) = line_search(chain, &s, &dir) {
+                    next = Some(t);
+                    break;
+                }
+            }
+        }
+        match next {
+            Some(t) => s = t,
+            None => {
+                failure = Some(format!(
+                    "the line search found no step that lowers the residual {r:.3e} N·m \
+                     (a limit point: the load may exceed what the chain can hold)"
+                ));
+                break;
+            }
+        }
+    }
+    finish(chain, s, iterations, failure, tol_of)
+}
+
+fn finish(
+    chain: &Chain,
+    s: State,
+    iterations: usize,
+    failure: Option<String>,
+    tol_of: impl Fn(&State) -> f64,
+) -> Outcome {
+    let residual = norm_inf(&s.g);
+    let tolerance = tol_of(&s);
+    let nt = chain.span.len();
+    let mut out = Outcome {
+        converged: false,
+        reason: String::new(),
+        iterations,
+        residual,
+        tolerance,
+        min_eigenvalue: f64::NAN,
+        tip_jacobian: vec![f64::NAN; 6 * nt],
+        state: s,
+    };
+    if let Some(why) = failure {
+        out.reason = why;
+        return out;
+    }
+    let jac = chain.jacobian(&out.state);
+    let sym = (&jac + jac.transpose()) * 0.5;
+    let kmin = sym.symmetric_eigenvalues().min();
+    out.min_eigenvalue = kmin;
+    if !(kmin > 0.0) {
+        out.reason = format!(
+            "unstable equilibrium: the smallest stiffness eigenvalue is {kmin:.3e} N·m/rad ≤ 0 \
+             (buckling: a neighbouring shape has lower energy)"
+        );
+        return out;
+    }
+    match tip_jacobian(chain, &out.state, &jac) {
+        Some(tj) => {
+            out.tip_jacobian = tj;
+            out.converged = true;
+            out.reason = format!(
+                "converged: residual {residual:.3e} N·m ≤ {tolerance:.3e} after {iterations} \
+                 Newton iterations; stable (smallest stiffness eigenvalue {kmin:.3e} N·m/rad)"
+            );
+        }
+        None => out.reason = "singular stiffness at the equilibrium".into(),
+    }
+    out
+}
+
+/// d(tip position, tip rotation)/dT (6 × n_tendons, row-major): dω = −J⁻¹ ∂g/∂T, then each
+/// joint's rotation U_j·dω_j moves the tip by (U_j dω_j) × (p_tip − a_j) and turns it by U_j dω_j.
+fn tip_jacobian(chain: &Chain, s: &State, jac: &DMatrix<f64>) -> Option<Vec<f64>> {
+    let n = chain.n();
+    let nt = chain.span.len();
+    let rhs = -chain.tendon_gradients(s);
+    let dw = jac.clone().lu().solve(&rhs)?;
+    let tip = s.origin[n];
+    let mut out = vec![0.0; 6 * nt];
+    for t in 0..nt {
+        let mut dp = Vector3::zeros();
+        let mut dr = Vector3::zeros();
+        for j in 0..n {
+            let w = s.world[j + 1] * dw.fixed_view::<3, 1>(3 * j, t);
+            dp += w.cross(&(tip - s.anchor[j]));
+            dr += w;
+        }
+        for r in 0..3 {
+            out[r * nt + t] = dp[r];
+            out[(3 + r) * nt + t] = dr[r];
+        }
+    }
+    out.iter().all(|x| x.is_finite()).then_some(out)
+}
