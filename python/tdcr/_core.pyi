@@ -216,3 +216,23 @@ def _manipulability(
 ) -> Array:
     """[Yoshikawa measure, condition number] of the tip Jacobian (curvature coordinates),
     shape (2,) or (N, 2)."""
+
+# Private statics entry point (public API: tdcr.statics.statics, Robot.statics).
+
+def _statics(
+    robot: Robot,
+    tensions: ArrayLike,
+    disks: Sequence[int],
+    bending_stiffness: Union[float, ArrayLike],
+    disk_mass: Union[float, ArrayLike],
+    gravity: Optional[ArrayLike] = None,
+    tip_force: Optional[ArrayLike] = None,
+    tip_moment: Optional[ArrayLike] = None,
+    q0: Optional[ArrayLike] = None,
+    tolerance: float = 1e-10,
+    max_iterations: int = 50,
+) -> Dict[str, Any]:
+    """Static equilibrium of the disk chain (SI units): a dict with the fields of
+    tdcr.statics.StaticsResult (disk_frames (K, 4, 4), q, fit_residual, tendon_lengths,
+    tip_pose, converged, reason, iterations, residual, tolerance, min_stiffness_eigenvalue,
+    tip_jacobian (6, n_tendons))."""

@@ -1,12 +1,13 @@
 """The public Robot class: the compiled core's Robot plus Python-side conveniences."""
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Optional
+from typing import TYPE_CHECKING, Any, Optional, Sequence, Union
 
 from . import _core
 
 if TYPE_CHECKING:  # pragma: no cover
     from .ik import IkResult
+    from .statics import StaticsResult
 
 __all__ = ["Robot"]
 
@@ -59,4 +60,43 @@ class Robot(_core.Robot):
             restarts=restarts,
             seed=seed,
             coordinates=coordinates,  # type: ignore[arg-type]
+        )
+
+    def statics(
+        self,
+        tensions: Any,
+        *,
+        disks_per_segment: Union[int, Sequence[int], None] = None,
+        bending_stiffness: Union[float, Sequence[float]] = 0.01,
+        disk_mass: Union[float, Sequence[float]] = 1e-3,
+        gravity: Any = None,
+        tip_force: Any = None,
+        tip_moment: Any = None,
+        q0: Any = None,
+        tolerance: float = 1e-10,
+        max_iterations: int = 50,
+    ) -> "StaticsResult":
+        """Static equilibrium of this robot's disk chain (the model of :meth:`to_mjcf`) under
+        tendon pulls ``tensions`` (N), gravity (m/s², a base-frame 3-vector) and a tip force
+        (N) and moment (N·m) at the end disk; see :func:`tdcr.statics.statics`.
+
+        Returns a frozen :class:`tdcr.statics.StaticsResult`: ``disk_frames``, the best-fit
+        ``q`` per segment, ``tendon_lengths`` (m, base-referenced), ``tip_pose``,
+        ``converged``/``reason`` (False for a buckled equilibrium or no convergence),
+        ``min_stiffness_eigenvalue`` and the compliance ``tip_jacobian`` (6, n_tendons).
+        """
+        from .statics import statics
+
+        return statics(
+            self,
+            tensions,
+            disks_per_segment=disks_per_segment,
+            bending_stiffness=bending_stiffness,
+            disk_mass=disk_mass,
+            gravity=gravity,
+            tip_force=tip_force,
+            tip_moment=tip_moment,
+            q0=q0,
+            tolerance=tolerance,
+            max_iterations=max_iterations,
         )

@@ -5,6 +5,7 @@ mod convert;
 mod dcm;
 mod ik;
 mod robot;
+mod statics;
 
 use pyo3::prelude::*;
 
@@ -17,6 +18,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(robot::to_kappa_phi, m)?)?;
     m.add_function(wrap_pyfunction!(robot::_native_loop, m)?)?;
     ik::register(m)?;
+    statics::register(m)?;
     m.add_function(wrap_pyfunction!(dcm::dcm_step, m)?)?;
     m.add_function(wrap_pyfunction!(dcm::_plan_dcm, m)?)?;
     m.add_function(wrap_pyfunction!(dcm::_scenario, m)?)?;

@@ -93,7 +93,10 @@ impl Chain {
         let mut anchor = Vec::with_capacity(n);
         world.push(Matrix3::identity());
         origin.push(Vector3::zeros());
-        let rmat: Vec<Matrix3<f64>> = rot.iter().map(|q| q.to_rotation_matrix().into_inner()).collect();
+        let rmat: Vec<Matrix3<f64>> = rot
+            .iter()
+            .map(|q| q.to_rotation_matrix().into_inner())
+            .collect();
         for j in 0..n {
             let half = 0.5 * self.ds[j];
             let a = origin[j] + world[j].column(2) * half;
@@ -119,7 +122,8 @@ impl Chain {
             // −Σ (p_k − a_j) × F_k in the base frame, then in disk j's frame
             let load = world[j + 1].transpose() * (anchor[j].cross(&fsum) - msum);
             scale = scale.max(spring.amax()).max(tendon.amax()).max(load.amax());
-            g.fixed_rows_mut::<3>(3 * j).copy_from(&(spring + tendon + load));
+            g.fixed_rows_mut::<3>(3 * j)
+                .copy_from(&(spring + tendon + load));
         }
         let g_conservative = g.clone();
         if self.tip_moment != Vector3::zeros() {
@@ -151,7 +155,12 @@ impl Chain {
             e -= self.weight[j].dot(&s.origin[j + 1]);
         }
         e -= self.tip_force.dot(&s.origin[n]);
-        e + self.tendon_lengths(s).iter().zip(&self.tension).map(|(l, t)| l * t).sum::<f64>()
+        e + self
+            .tendon_lengths(s)
+            .iter()
+            .zip(&self.tension)
+            .map(|(l, t)| l * t)
+            .sum::<f64>()
     }
 
     /// Base-referenced length of every tendon: the sum of its chords (m).
@@ -239,7 +248,8 @@ impl Chain {
             let a = &s.anchor[j];
             let sj = psum - a * fsum.transpose() - Matrix3::identity() * (dsum - a.dot(&fsum));
             let rj = &s.world[j + 1];
-            let mut d = self.local_block(s, j) - rj.transpose() * (0.5 * (sj + sj.transpose())) * rj
+            let mut d = self.local_block(s, j)
+                - rj.transpose() * (0.5 * (sj + sj.transpose())) * rj
                 + skew(&s.g_conservative.fixed_rows::<3>(3 * j).into_owned()) * 0.5;
             if has_moment {
                 d -= rj.transpose() * moment * rj;
@@ -263,7 +273,11 @@ impl Chain {
     }
 
     /// The joint rotations after the step `dw` (3 per joint, each in its disk's frame).
-    pub fn step(rot: &[UnitQuaternion<f64>], dw: &DVector<f64>, alpha: f64) -> Vec<UnitQuaternion<f64>> {
+    pub fn step(
+        rot: &[UnitQuaternion<f64>],
+        dw: &DVector<f64>,
+        alpha: f64,
+    ) -> Vec<UnitQuaternion<f64>> {
         rot.iter()
             .enumerate()
             .map(|(j, q)| {

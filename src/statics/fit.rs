@@ -11,9 +11,18 @@ use nalgebra::{Matrix2, Vector2, Vector3};
 fn chain_points(k: &Vector2<f64>, ds: f64, n: usize) -> Vec<Vector3<f64>> {
     let rot = Arc::from_pair(k.x, k.y, Coordinates::Curvature, ds).rotation_tf();
     let half = Vector3::new(0.0, 0.0, 0.5 * ds);
-    let step = Pose { r: Matrix3::identity(), p: half }
-        .compose(&Pose { r: rot, p: Vector3::zeros() })
-        .compose(&Pose { r: Matrix3::identity(), p: half });
+    let step = Pose {
+        r: Matrix3::identity(),
+        p: half,
+    }
+    .compose(&Pose {
+        r: rot,
+        p: Vector3::zeros(),
+    })
+    .compose(&Pose {
+        r: Matrix3::identity(),
+        p: half,
+    });
     let mut t = Pose::identity();
     (0..n)
         .map(|_| {
@@ -49,7 +58,8 @@ pub fn fit_segments(robot: &Robot, disks: &[usize], frames: &[Pose]) -> (Vec<f64
             .iter()
             .map(|f| base.r.transpose() * (f.p - base.p))
             .collect();
-        let rel = nalgebra::UnitQuaternion::from_matrix(&(base.r.transpose() * frames[start + n].r));
+        let rel =
+            nalgebra::UnitQuaternion::from_matrix(&(base.r.transpose() * frames[start + n].r));
         let th = log(&rel);
         // the bend δ = κℓ about (−sin φ, cos φ, 0): κ cos φ = θy/ℓ, κ sin φ = −θx/ℓ
         let mut k = Vector2::new(th.y, -th.x) / seg.length;
@@ -65,7 +75,10 @@ pub fn fit_segments(robot: &Robot, disks: &[usize], frames: &[Pose]) -> (Vec<f64
                     kp[c] += h;
                     km[c] -= h;
                     let (ep, em) = (misfit(&kp, ds, &pts), misfit(&km, ds, &pts));
-                    ep.iter().zip(&em).map(|(a, b)| (a - b) / (2.0 * h)).collect()
+                    ep.iter()
+                        .zip(&em)
+                        .map(|(a, b)| (a - b) / (2.0 * h))
+                        .collect()
                 })
                 .collect();
             for p in 0..n {
@@ -76,7 +89,9 @@ pub fn fit_segments(robot: &Robot, disks: &[usize], frames: &[Pose]) -> (Vec<f64
                     }
                 }
             }
-            let Some(dk) = jtj.lu().solve(&(-jte)) else { break };
+            let Some(dk) = jtj.lu().solve(&(-jte)) else {
+                break;
+            };
             k += dk;
             if dk.norm() <= 1e-15 * (1.0 + k.norm()) {
                 break;

@@ -49,7 +49,11 @@ impl StaticsOptions {
     pub fn for_robot(robot: &Robot) -> Self {
         let m = robot.n_segments();
         Self {
-            disks: robot.segments().iter().map(|s| s.disks.unwrap_or(10)).collect(),
+            disks: robot
+                .segments()
+                .iter()
+                .map(|s| s.disks.unwrap_or(10))
+                .collect(),
             bending_stiffness: vec![0.01; m],
             disk_mass: vec![1e-3; m],
             gravity: [0.0; 3],
@@ -151,7 +155,10 @@ impl Robot {
         ] {
             check_len(arg, v, m)?;
             check_finite(arg, v)?;
-            if let Some(i) = v.iter().position(|&x| if positive { x <= 0.0 } else { x < 0.0 }) {
+            if let Some(i) = v
+                .iter()
+                .position(|&x| if positive { x <= 0.0 } else { x < 0.0 })
+            {
                 let bound = if positive { "> 0" } else { "≥ 0" };
                 return Err(Error::Domain {
                     arg,
@@ -206,7 +213,9 @@ impl Robot {
             }
             for &beta in &seg.tendon_angles {
                 let r = seg.tendon_radius;
-                chain.hole.push(Vector3::new(r * beta.cos(), r * beta.sin(), 0.0));
+                chain
+                    .hole
+                    .push(Vector3::new(r * beta.cos(), r * beta.sin(), 0.0));
                 chain.span.push(chain.ds.len());
             }
         }
@@ -250,7 +259,9 @@ impl Robot {
         let mut rot = Vec::new();
         for (i, seg) in self.segments().iter().enumerate() {
             let n = opts.disks[i];
-            let r = self.arc(&qp, Coordinates::KappaPhi, i, seg.length / n as f64).rotation_tf();
+            let r = self
+                .arc(&qp, Coordinates::KappaPhi, i, seg.length / n as f64)
+                .rotation_tf();
             let qr = UnitQuaternion::from_matrix(&r);
             rot.extend(std::iter::repeat_n(qr, n));
         }

@@ -24,7 +24,10 @@ pub struct Outcome {
 }
 
 fn norm_inf(g: &DVector<f64>) -> f64 {
-    g.iter().fold(0.0f64, |a, x| if x.is_nan() { f64::NAN } else { a.max(x.abs()) })
+    g.iter().fold(
+        0.0f64,
+        |a, x| if x.is_nan() { f64::NAN } else { a.max(x.abs()) },
+    )
 }
 
 /// A Newton step −J⁻¹g, or −(J + μI)⁻¹g with μ = `damping` when the Jacobian is singular.
@@ -65,7 +68,12 @@ fn line_search(chain: &Chain, s: &State, dir: &DVector<f64>) -> Option<State> {
 
 /// Newton iterations from `rot0` until ‖g‖∞ ≤ tol_rel·scale, then the stability check and,
 /// at a stable equilibrium, the tip compliance by the implicit function theorem.
-pub fn newton(chain: &Chain, rot0: Vec<UnitQuaternion<f64>>, tol_rel: f64, max_iter: usize) -> Outcome {
+pub fn newton(
+    chain: &Chain,
+    rot0: Vec<UnitQuaternion<f64>>,
+    tol_rel: f64,
+    max_iter: usize,
+) -> Outcome {
     let mut s = chain.evaluate(rot0);
     let mut iterations = 0;
     let tol_of = |s: &State| tol_rel * s.scale.max(f64::MIN_POSITIVE);

@@ -11,8 +11,15 @@ fn robot_with(m: usize, disks: Option<usize>) -> Robot {
         .map(|i| {
             let a = 0.3 * i as f64;
             let angles = vec![a, a + 2.0, a + 4.1];
-            Segment::new(0.1 + 0.02 * i as f64, 0.01 - 0.001 * i as f64, Some(angles), disks, None, None)
-                .unwrap()
+            Segment::new(
+                0.1 + 0.02 * i as f64,
+                0.01 - 0.001 * i as f64,
+                Some(angles),
+                disks,
+                None,
+                None,
+            )
+            .unwrap()
         })
         .collect();
     Robot::new(segs, Convention::TorsionFree).unwrap()
@@ -41,7 +48,11 @@ fn generic_rot(n: usize) -> Vec<UnitQuaternion<f64>> {
     (0..n)
         .map(|j| {
             let a = j as f64;
-            UnitQuaternion::from_scaled_axis(Vector3::new(0.2 * (a + 1.0).sin(), 0.15 * a.cos(), 0.1 - 0.03 * a))
+            UnitQuaternion::from_scaled_axis(Vector3::new(
+                0.2 * (a + 1.0).sin(),
+                0.15 * a.cos(),
+                0.1 - 0.03 * a,
+            ))
         })
         .collect()
 }
@@ -61,7 +72,11 @@ fn residual_is_the_energy_gradient() {
         let em = chain.energy(&chain.evaluate(Chain::step(&rot, &e, -h)));
         worst = worst.max(((ep - em) / (2.0 * h) - s.g[i]).abs());
     }
-    assert!(worst < 1e-8 * s.scale, "gradient error {worst:e} (scale {:e})", s.scale);
+    assert!(
+        worst < 1e-8 * s.scale,
+        "gradient error {worst:e} (scale {:e})",
+        s.scale
+    );
 }
 
 #[test]
@@ -84,7 +99,10 @@ fn jacobian_matches_finite_differences() {
             worst = worst.max((col - jac.column(i)).amax());
             big = big.max(jac.column(i).amax());
         }
-        assert!(worst < 1e-7 * big, "moment {moment}: Jacobian error {worst:e} of {big:e}");
+        assert!(
+            worst < 1e-7 * big,
+            "moment {moment}: Jacobian error {worst:e} of {big:e}"
+        );
     }
 }
 
@@ -103,7 +121,11 @@ fn tendon_gradients_match_finite_differences() {
         let lm = chain.tendon_lengths(&chain.evaluate(Chain::step(&rot, &e, -h)));
         for k in 0..lp.len() {
             let fd = (lp[k] - lm[k]) / (2.0 * h);
-            assert!((fd - d[(i, k)]).abs() < 1e-9, "dL{k}/dω{i}: {fd} vs {}", d[(i, k)]);
+            assert!(
+                (fd - d[(i, k)]).abs() < 1e-9,
+                "dL{k}/dω{i}: {fd} vs {}",
+                d[(i, k)]
+            );
         }
     }
 }
@@ -113,19 +135,32 @@ fn unloaded_equilibrium_is_the_discrete_constant_curvature_chain() {
     for m in 1..=3 {
         let r = robot_with(m, Some(7));
         let o = StaticsOptions::for_robot(&r);
-        let t: Vec<f64> = (0..r.n_tendons()).map(|i| [0.0, 1.5, 0.4][i % 3] + 0.1 * i as f64).collect();
+        let t: Vec<f64> = (0..r.n_tendons())
+            .map(|i| [0.0, 1.5, 0.4][i % 3] + 0.1 * i as f64)
+            .collect();
         let res = r.statics(&t, &o).unwrap();
         assert!(res.converged, "{}", res.reason);
-        let chain = r.disk_frames(&res.q, Coordinates::KappaPhi, Some(7)).unwrap();
+        let chain = r
+            .disk_frames(&res.q, Coordinates::KappaPhi, Some(7))
+            .unwrap();
         for (a, b) in chain.iter().zip(&res.disk_frames) {
             assert!((a.p - b.p).amax() < 1e-12, "{} vs {}", a.p, b.p);
             assert!((a.r - b.r).amax() < 1e-12);
         }
-        assert!(res.fit_residual.iter().all(|&x| x < 1e-12), "{:?}", res.fit_residual);
+        assert!(
+            res.fit_residual.iter().all(|&x| x < 1e-12),
+            "{:?}",
+            res.fit_residual
+        );
         // the tendon lengths obey the disk law of the fitted q
         let mut l = vec![0.0; r.n_tendons()];
-        r.tendon_lengths_into(&res.q, Coordinates::KappaPhi, crate::model::Reference::Base, &mut l)
-            .unwrap();
+        r.tendon_lengths_into(
+            &res.q,
+            Coordinates::KappaPhi,
+            crate::model::Reference::Base,
+            &mut l,
+        )
+        .unwrap();
         for (a, b) in l.iter().zip(&res.tendon_lengths) {
             assert!((a - b).abs() < 1e-12, "{a} vs {b}");
         }

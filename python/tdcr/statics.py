@@ -1,0 +1,158 @@
+"""Statics of the disk chain under tendon pulls, gravity and a tip wrench (Rust core).
+
+:func:`statics` solves the static equilibrium of exactly the model that
+:func:`tdcr.mjcf.to_mjcf` writes for MuJoCo, with the same defaults and meaning of every option:
+
+* per segment ``n`` disks at pitch ``ds = ℓ/n``, the base disk fixed at the origin;
+* a ball joint halfway between neighbouring disks, isotropic stiffness ``EI/ds`` (bending and
+  torsion alike, GJ = EI), so that the chain without load is the discrete constant-curvature
+  chain of :meth:`tdcr.Robot.disk_frames` (ERRATA E7);
+* every tendon a chain of straight chords between its holes ``(R cos β, R sin β, 0)`` on the
+  base disk and every disk up to the end disk of its segment, with potential energy ``T·L``:
+  it pushes on every hole where it changes direction and pulls its termination disk, as a
+  MuJoCo spatial tendon through sites does;
+* each moving disk's weight ``disk_mass · gravity`` at its origin;
+* ``tip_force`` and ``tip_moment`` (base-frame components) at the end disk's origin, as
+  MuJoCo's ``xfrc_applied`` of that body.
+
+The solver is Newton's method on the joint moments with an analytic Jacobian and a line
+search, from the constant-curvature prediction κ = M/EI (or ``q0``). It stops when the largest
+residual moment is below ``tolerance`` times the largest single moment on a joint. A result is
+``converged`` only if it met that tolerance *and* the equilibrium is stable (the symmetrised
+stiffness is positive definite); a buckled (unstable) equilibrium or a load that Newton cannot
+follow within ``max_iterations`` returns ``converged=False`` with the reason.
+
+Units are SI: m, N, N·m, kg, m/s², rad.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from numbers import Integral
+from typing import TYPE_CHECKING, Any, List, Optional, Sequence, Union
+
+import numpy as np
+import numpy.typing as npt
+
+from . import _core
+from ._validate import integer, real_scalar
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ._core import Robot
+
+__all__ = ["StaticsResult", "statics"]
+
+Vector3 = Union[Sequence[float], npt.NDArray[np.float64], None]
+
+
+@dataclass(frozen=True, eq=False)
+class StaticsResult:
+    """The outcome of :func:`statics` (immutable; arrays are read-only).
+
+    Attributes:
+        disk_frames: (1 + Σn, 4, 4) frames of the base disk and of every disk, base frame
+            (m). Physical frames: under load they may twist (the ball joints take torsion).
+        q: (2m,) per segment the (κ, φ) (1/m, rad; robot's convention) whose discrete
+            constant-curvature chain best fits the segment's disks (least squares on the disk
+            origins, in the frame of the segment's base disk).
+        fit_residual: (m,) the largest distance of a segment's disk from that fitted chain (m);
+            0 without gravity and tip load.
+        tendon_lengths: (n_tendons,) base-referenced tendon lengths (m): the sum of each
+            tendon's chords from the base disk to its termination disk (MuJoCo's
+            ``ten_length``).
+        tip_pose: (4, 4) frame of the end disk (``disk_frames[-1]``).
+        converged: the residual met the tolerance and the equilibrium is stable.
+        reason: why it converged or not, in words.
+        iterations: Newton iterations.
+        residual: ‖g‖∞, the largest residual joint moment (N·m).
+        tolerance: the threshold ``residual`` had to meet (N·m).
+        min_stiffness_eigenvalue: smallest eigenvalue of the symmetrised stiffness ∂g/∂ω
+            (N·m/rad) in the ball joints' coordinates (as MuJoCo's dofs); ≤ 0: unstable
+            (buckling). NaN if the solve did not get that far.
+        tip_jacobian: (6, n_tendons) d(tip position, tip rotation)/d(tensions) at the
+            equilibrium, by the implicit function theorem (m/N and rad/N). Rows 0–2 are the
+            tip origin, rows 3–5 the tip rotation as a base-frame rotation vector
+            (δR_tip = [δθ]× R_tip). NaN unless converged.
+    """
+
+    disk_frames: npt.NDArray[np.float64]
+    q: npt.NDArray[np.float64]
+    fit_residual: npt.NDArray[np.float64]
+    tendon_lengths: npt.NDArray[np.float64]
+    tip_pose: npt.NDArray[np.float64]
+    converged: bool
+    reason: str
+    iterations: int
+    residual: float
+    tolerance: float
+    min_stiffness_eigenvalue: float
+    tip_jacobian: npt.NDArray[np.float64]
+
+    def __post_init__(self) -> None:
+        for name in ("disk_frames", "q", "fit_residual", "tendon_lengths", "tip_pose",
+                     "tip_jacobian"):
+            getattr(self, name).setflags(write=False)
+
+
+def _disk_counts(robot: "Robot", disks_per_segment: Union[int, Sequence[int], None]) -> List[int]:
+    """Disks per segment as :func:`tdcr.mjcf.to_mjcf` counts them: an int for all segments,
+    one per segment, or ``None`` (each segment's ``disks``, 10 where unset)."""
+    m = robot.n_segments
+    if disks_per_segment is None:
+        return [s.disks if s.disks is not None else 10 for s in robot.segments]
+    if isinstance(disks_per_segment, (Integral, np.integer)) and not isinstance(
+            disks_per_segment, (bool, np.bool_)):
+        return [integer("disks_per_segment", disks_per_segment, ge=1)] * m
+    try:
+        counts = list(disks_per_segment)  # type: ignore[arg-type]
+    except TypeError:
+        raise TypeError(
+            "disks_per_segment: expected a positive int, a sequence of m ints or None, got "
+            f"{type(disks_per_segment).__name__}") from None
+    if len(counts) != m:
+        raise ValueError(f"disks_per_segment: expected {m} values, got {len(counts)}")
+    return [integer(f"disks_per_segment[{i}]", c, ge=1) for i, c in enumerate(counts)]
+
+
+def statics(
+    robot: "Robot",
+    tensions: Any,
+    *,
+    disks_per_segment: Union[int, Sequence[int], None] = None,
+    bending_stiffness: Union[float, Sequence[float]] = 0.01,
+    disk_mass: Union[float, Sequence[float]] = 1e-3,
+    gravity: Vector3 = None,
+    tip_force: Vector3 = None,
+    tip_moment: Vector3 = None,
+    q0: Any = None,
+    tolerance: float = 1e-10,
+    max_iterations: int = 50,
+) -> StaticsResult:
+    """Static equilibrium of the disk chain of ``robot`` (the model of :func:`tdcr.mjcf.to_mjcf`).
+
+    Args:
+        robot: a :class:`tdcr.Robot` (either convention; ``q`` and ``q0`` use it).
+        tensions: (n_tendons,) tendon pulls (N, finite, ≥ 0), in ``robot.tendon_lengths`` order.
+        disks_per_segment: int or one per segment; ``None``: each segment's ``disks``, else 10.
+        bending_stiffness: EI per segment (N·m², > 0; scalar or one per segment).
+        disk_mass: mass of each moving disk per segment (kg, ≥ 0; scalar or one per segment).
+        gravity: (3,) gravitational acceleration in the base frame (m/s²), any direction;
+            ``None``: none. (``to_mjcf(gravity=True)`` is ``(0, 0, -9.81)``.)
+        tip_force: (3,) force on the end disk at its origin (N, base frame); ``None``: none.
+        tip_moment: (3,) moment on the end disk (N·m, base frame); ``None``: none.
+        q0: (2m,) start configuration (robot's convention, kappa_phi); ``None``: κ = M/EI.
+        tolerance: relative tolerance on the residual joint moments (> 0).
+        max_iterations: Newton iterations allowed (≥ 1).
+
+    Returns:
+        A frozen :class:`StaticsResult`.
+
+    Raises:
+        ValueError or TypeError naming the argument: wrong shapes, NaN/inf, negative tensions,
+        non-positive stiffness, negative masses.
+    """
+    counts = _disk_counts(robot, disks_per_segment)
+    tolerance = real_scalar("tolerance", tolerance, gt=0.0)
+    max_iterations = integer("max_iterations", max_iterations, ge=1)
+    d = _core._statics(robot, tensions, counts, bending_stiffness, disk_mass, gravity,
+                       tip_force, tip_moment, q0, tolerance, max_iterations)
+    return StaticsResult(**d)

@@ -1,0 +1,132 @@
+//! Statics of the disk chain (`_core._statics`). Thin: conversion only; the public API is
+//! `tdcr.statics` and `Robot.statics`.
+
+use super::convert::{guarded, input};
+use super::robot::PyRobot;
+use crate::statics::StaticsOptions;
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// Registers this file's functions on the extension module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(statics, m)?)?;
+    Ok(())
+}
+
+fn shape_err(arg: &str, expected: &str, got: &[usize]) -> PyErr {
+    let dims: Vec<String> = got.iter().map(|d| d.to_string()).collect();
+    let comma = if got.len() == 1 { "," } else { "" };
+    PyValueError::new_err(format!(
+        "{arg}: expected shape {expected}, got ({}{comma})",
+        dims.join(", ")
+    ))
+}
+
+/// A scalar broadcast to every segment, or one value per segment.
+fn per_segment(arg: &'static str, obj: &Bound<'_, PyAny>, m: usize) -> PyResult<Vec<f64>> {
+    let x = input(arg, obj)?;
+    match x.shape.as_slice() {
+        [] => Ok(vec![x.data[0]; m]),
+        [k] if *k == m => Ok(x.data.into_owned()),
+        s => Err(shape_err(arg, &format!("() or ({m},)"), s)),
+    }
+}
+
+/// A 3-vector in base-frame components, or zero for None.
+fn vector3(arg: &'static str, obj: Option<&Bound<'_, PyAny>>) -> PyResult<[f64; 3]> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok([0.0; 3]);
+    };
+    let x = input(arg, obj)?;
+    match x.shape.as_slice() {
+        [3] => Ok([x.data[0], x.data[1], x.data[2]]),
+        s => Err(shape_err(arg, "(3,)", s)),
+    }
+}
+
+/// Static equilibrium of the disk chain (see `tdcr.statics.statics`). Returns a dict of the
+/// StaticsResult fields.
+#[pyfunction]
+#[pyo3(name = "_statics", signature = (robot, tensions, disks, bending_stiffness, disk_mass, gravity=None, tip_force=None, tip_moment=None, q0=None, tolerance=1e-10, max_iterations=50))]
+#[allow(clippy::too_many_arguments)]
+fn statics<'py>(
+    py: Python<'py>,
+    robot: &Bound<'py, PyRobot>,
+    tensions: &Bound<'py, PyAny>,
+    disks: Vec<usize>,
+    bending_stiffness: &Bound<'py, PyAny>,
+    disk_mass: &Bound<'py, PyAny>,
+    gravity: Option<&Bound<'py, PyAny>>,
+    tip_force: Option<&Bound<'py, PyAny>>,
+    tip_moment: Option<&Bound<'py, PyAny>>,
+    q0: Option<&Bound<'py, PyAny>>,
+    tolerance: f64,
+    max_iterations: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let r = &robot.get().inner;
+    let m = r.n_segments();
+    let nt = r.n_tendons();
+    let t = input("tensions", tensions)?;
+    if t.shape.as_slice() != [nt] {
+        return Err(shape_err(
+            "tensions",
+            &format!("({nt},)"),
+            t.shape.as_slice(),
+        ));
+    }
+    let q0 = match q0.filter(|o| !o.is_none()) {
+        None => None,
+        Some(obj) => {
+            let x = input("q0", obj)?;
+            if x.shape.as_slice() != [2 * m] {
+                return Err(shape_err(
+                    "q0",
+                    &format!("({},)", 2 * m),
+                    x.shape.as_slice(),
+                ));
+            }
+            Some(x.data.into_owned())
+        }
+    };
+    let opts = StaticsOptions {
+        disks,
+        bending_stiffness: per_segment("bending_stiffness", bending_stiffness, m)?,
+        disk_mass: per_segment("disk_mass", disk_mass, m)?,
+        gravity: vector3("gravity", gravity)?,
+        tip_force: vector3("tip_force", tip_force)?,
+        tip_moment: vector3("tip_moment", tip_moment)?,
+        q0,
+        tolerance,
+        max_iterations,
+    };
+    let tens = t.data.into_owned();
+    let res = py.detach(|| guarded(|| r.statics(&tens, &opts)))?;
+    let k = res.disk_frames.len();
+    let mut frames = vec![0.0; 16 * k];
+    for (f, out) in res.disk_frames.iter().zip(frames.chunks_exact_mut(16)) {
+        f.write_matrix(out);
+    }
+    let tip = frames[16 * (k - 1)..].to_vec();
+    let d = PyDict::new(py);
+    d.set_item(
+        "disk_frames",
+        PyArray1::from_vec(py, frames).reshape([k, 4, 4])?,
+    )?;
+    d.set_item("q", PyArray1::from_vec(py, res.q))?;
+    d.set_item("fit_residual", PyArray1::from_vec(py, res.fit_residual))?;
+    d.set_item("tendon_lengths", PyArray1::from_vec(py, res.tendon_lengths))?;
+    d.set_item("tip_pose", PyArray1::from_vec(py, tip).reshape([4, 4])?)?;
+    d.set_item("converged", res.converged)?;
+    d.set_item("reason", res.reason)?;
+    d.set_item("iterations", res.iterations)?;
+    d.set_item("residual", res.residual)?;
+    d.set_item("tolerance", res.tolerance)?;
+    d.set_item("min_stiffness_eigenvalue", res.min_stiffness_eigenvalue)?;
+    d.set_item(
+        "tip_jacobian",
+        PyArray1::from_vec(py, res.tip_jacobian).reshape([6, nt])?,
+    )?;
+    Ok(d)
+}
