@@ -259,8 +259,8 @@ impl Chain {
         }
         for i in 0..n {
             let rit = s.world[i + 1].transpose();
-            for j in i + 1..n {
-                let b = -(rit * w_s[j]);
+            for (j, wj) in w_s.iter().enumerate().skip(i + 1) {
+                let b = -(rit * wj);
                 jac.fixed_view_mut::<3, 3>(3 * i, 3 * j).copy_from(&b);
                 let mut bt = b.transpose();
                 if has_moment {

@@ -149,7 +149,8 @@ fn finish(
     let sym = (&jac + jac.transpose()) * 0.5;
     let kmin = sym.symmetric_eigenvalues().min();
     out.min_eigenvalue = kmin;
-    if !(kmin > 0.0) {
+    // NaN (a non-finite stiffness) counts as unstable
+    if kmin.is_nan() || kmin <= 0.0 {
         out.reason = format!(
             "unstable equilibrium: the smallest stiffness eigenvalue is {kmin:.3e} N·m/rad ≤ 0 \
              (buckling: a neighbouring shape has lower energy)"
