@@ -4,7 +4,7 @@
 use super::chain::log;
 use crate::model::{Arc, Coordinates};
 use crate::robot::{Pose, Robot};
-use nalgebra::{Matrix2, Vector2, Vector3};
+use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
 /// Disk origins of one segment's discrete constant-curvature chain (curvature vector k,
 /// pitch ds), in its base disk's frame.
@@ -31,8 +31,6 @@ fn chain_points(k: &Vector2<f64>, ds: f64, n: usize) -> Vec<Vector3<f64>> {
         })
         .collect()
 }
-
-use nalgebra::Matrix3;
 
 fn misfit(k: &Vector2<f64>, ds: f64, pts: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
     chain_points(k, ds, pts.len())
