@@ -233,34 +233,16 @@ impl Chain {
     pub fn jacobian(&self, s: &State) -> DMatrix<f64> {
         let n = self.n();
         let mut jac = DMatrix::zeros(3 * n, 3 * n);
-        // suffix sums: ΣF, Σ p Fᵀ, Σ p·F
-        let mut fsum = self.tip_force;
-        let mut psum = s.origin[n] * self.tip_force.transpose();
-        let mut dsum = s.origin[n].dot(&self.tip_force);
-        let mut w_s: Vec<Matrix3<f64>> = vec![Matrix3::zeros(); n]; // S_j R_j
+        let (diag, s_load) = self.blocks(s);
         let moment = skew(&self.tip_moment);
         let has_moment = self.tip_moment != Vector3::zeros();
-        for j in (0..n).rev() {
-            let f = &self.weight[j];
-            fsum += f;
-            psum += s.origin[j + 1] * f.transpose();
-            dsum += s.origin[j + 1].dot(f);
-            let a = &s.anchor[j];
-            let sj = psum - a * fsum.transpose() - Matrix3::identity() * (dsum - a.dot(&fsum));
-            let rj = &s.world[j + 1];
-            let mut d = self.local_block(s, j)
-                - rj.transpose() * (0.5 * (sj + sj.transpose())) * rj
-                + skew(&s.g_conservative.fixed_rows::<3>(3 * j).into_owned()) * 0.5;
-            if has_moment {
-                d -= rj.transpose() * moment * rj;
-            }
-            jac.fixed_view_mut::<3, 3>(3 * j, 3 * j).copy_from(&d);
-            w_s[j] = sj * rj;
+        for j in 0..n {
+            jac.fixed_view_mut::<3, 3>(3 * j, 3 * j).copy_from(&diag[j]);
         }
         for i in 0..n {
             let rit = s.world[i + 1].transpose();
-            for (j, wj) in w_s.iter().enumerate().skip(i + 1) {
-                let b = -(rit * wj);
+            for j in i + 1..n {
+                let b = -(rit * s_load[j] * s.world[j + 1]);
                 jac.fixed_view_mut::<3, 3>(3 * i, 3 * j).copy_from(&b);
                 let mut bt = b.transpose();
                 if has_moment {
@@ -270,6 +252,33 @@ impl Chain {
             }
         }
         jac
+    }
+
+    /// Each joint's diagonal Jacobian block (its own frame) and the load matrices S_j (base
+    /// frame) that couple it to the joints before it.
+    pub fn blocks(&self, s: &State) -> (Vec<Matrix3<f64>>, Vec<Matrix3<f64>>) {
+        let n = self.n();
+        // suffix sums: ΣF, Σ p Fᵀ, Σ p·F
+        let mut fsum = self.tip_force;
+        let mut psum = s.origin[n] * self.tip_force.transpose();
+        let mut dsum = s.origin[n].dot(&self.tip_force);
+        let mut diag = vec![Matrix3::zeros(); n];
+        let mut s_load = vec![Matrix3::zeros(); n];
+        let moment = skew(&self.tip_moment);
+        for j in (0..n).rev() {
+            let f = &self.weight[j];
+            fsum += f;
+            psum += s.origin[j + 1] * f.transpose();
+            dsum += s.origin[j + 1].dot(f);
+            let a = &s.anchor[j];
+            let sj = psum - a * fsum.transpose() - Matrix3::identity() * (dsum - a.dot(&fsum));
+            let rj = &s.world[j + 1];
+            diag[j] = self.local_block(s, j)
+                - rj.transpose() * (0.5 * (sj + sj.transpose()) + moment) * rj
+                + skew(&s.g_conservative.fixed_rows::<3>(3 * j).into_owned()) * 0.5;
+            s_load[j] = sj;
+        }
+        (diag, s_load)
     }
 
     /// The joint rotations after the step `dw` (3 per joint, each in its disk's frame).

@@ -9,6 +9,7 @@
 //! weight m·g at its origin; the tip force and moment (base-frame components) at the end
 //! disk's origin. Units SI (m, N, N·m, kg, m/s², rad).
 
+mod banded;
 mod chain;
 mod fit;
 mod solve;

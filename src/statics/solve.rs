@@ -1,11 +1,14 @@
 //! Newton's method on the joint moments, the stability check and the compliance.
 //!
-//! Linear algebra is dense (nalgebra LU and symmetric eigenvalues). The Jacobian has 3 × 3
-//! blocks: block-diagonal without gravity or tip force, dense with them (every load couples
-//! every pair of joints through the lever arms). A block-tridiagonal solve in absolute disk
-//! rotations (where the loads act on one block each) was considered but not tried; at the
-//! sizes of real robots (≤ 60 joints) the dense factorisation is a small part of a solve.
+//! The Jacobian J has 3 × 3 blocks: block-diagonal without gravity or tip force, dense with
+//! them (every load couples every pair of joints through the lever arms). Steps, the
+//! stability check and the compliance use its block-tridiagonal congruent form in absolute
+//! disk rotations (`banded.rs`, O(N)); a dense nalgebra LU of J is the fallback when a pivot
+//! block of that form is singular. A dense LU and dense symmetric eigenvalues were the first
+//! implementation: 4–30× slower at 20–60 joints (docs/statics.md), and kept as the reference
+//! the Rust tests compare the banded path with.
 
+use super::banded::{solve_local, Tridiag};
 use super::chain::{Chain, State};
 use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
 
@@ -30,8 +33,23 @@ fn norm_inf(g: &DVector<f64>) -> f64 {
     )
 }
 
-/// A Newton step −J⁻¹g, or −(J + μI)⁻¹g with μ = `damping` when the Jacobian is singular.
-fn direction(jac: &DMatrix<f64>, g: &DVector<f64>, damping: f64) -> Option<DVector<f64>> {
+/// A Newton step −J⁻¹g, or −(J + μI)⁻¹g with μ = `damping`: by the block-tridiagonal form,
+/// else by a dense LU of J.
+fn direction(chain: &Chain, s: &State, tri: &Tridiag, damping: f64) -> Option<DVector<f64>> {
+    if let Some(f) = tri.factor(damping) {
+        let b: Vec<Vector3<f64>> = (0..chain.n())
+            .map(|j| -s.g.fixed_rows::<3>(3 * j))
+            .collect();
+        let x = solve_local(s, &f, &b);
+        let d = DVector::from_iterator(3 * x.len(), x.iter().flat_map(|v| v.iter().copied()));
+        if d.iter().all(|x| x.is_finite()) {
+            return Some(d);
+        }
+    }
+    dense_direction(&chain.jacobian(s), &s.g, damping)
+}
+
+fn dense_direction(jac: &DMatrix<f64>, g: &DVector<f64>, damping: f64) -> Option<DVector<f64>> {
     let mut a = jac.clone();
     if damping > 0.0 {
         for i in 0..a.nrows() {
@@ -95,12 +113,12 @@ pub fn newton(
             break;
         }
         iterations += 1;
-        let jac = chain.jacobian(&s);
+        let tri = chain.tridiagonal(&s);
         let kmax = chain.stiffness.iter().fold(0.0f64, |a, &k| a.max(k));
         let mut next = None;
         // plain Newton first, then increasingly damped steps
         for damping in [0.0, 1e-6, 1e-4, 1e-2, 1.0, 1e2].map(|d| d * kmax) {
-            if let Some(dir) = direction(&jac, &s.g, damping) {
+            if let Some(dir) = direction(chain, &s, &tri, damping) {
                 if let Some(t) = line_search(chain, &s, &dir) {
                     next = Some(t);
                     break;
@@ -145,9 +163,8 @@ fn finish(
         out.reason = why;
         return out;
     }
-    let jac = chain.jacobian(&out.state);
-    let sym = (&jac + jac.transpose()) * 0.5;
-    let kmin = sym.symmetric_eigenvalues().min();
+    let tri = chain.tridiagonal(&out.state);
+    let kmin = min_eigenvalue(chain, &out.state, &tri);
     out.min_eigenvalue = kmin;
     // NaN (a non-finite stiffness) counts as unstable
     if kmin.is_nan() || kmin <= 0.0 {
@@ -157,7 +174,7 @@ fn finish(
         );
         return out;
     }
-    match tip_jacobian(chain, &out.state, &jac) {
+    match tip_jacobian(chain, &out.state, &tri) {
         Some(tj) => {
             out.tip_jacobian = tj;
             out.converged = true;
@@ -173,11 +190,25 @@ fn finish(
 
 /// d(tip position, tip rotation)/dT (6 × n_tendons, row-major): dω = −J⁻¹ ∂g/∂T, then each
 /// joint's rotation U_j·dω_j moves the tip by (U_j dω_j) × (p_tip − a_j) and turns it by U_j dω_j.
-fn tip_jacobian(chain: &Chain, s: &State, jac: &DMatrix<f64>) -> Option<Vec<f64>> {
+fn tip_jacobian(chain: &Chain, s: &State, tri: &Tridiag) -> Option<Vec<f64>> {
     let n = chain.n();
     let nt = chain.span.len();
     let rhs = -chain.tendon_gradients(s);
-    let dw = jac.clone().lu().solve(&rhs)?;
+    let dw = match tri.factor(0.0) {
+        Some(f) => {
+            let mut dw = DMatrix::zeros(3 * n, nt);
+            for t in 0..nt {
+                let b: Vec<Vector3<f64>> = (0..n)
+                    .map(|j| rhs.fixed_view::<3, 1>(3 * j, t).into_owned())
+                    .collect();
+                for (j, x) in solve_local(s, &f, &b).iter().enumerate() {
+                    dw.fixed_view_mut::<3, 1>(3 * j, t).copy_from(x);
+                }
+            }
+            dw
+        }
+        None => chain.jacobian(s).lu().solve(&rhs)?,
+    };
     let tip = s.origin[n];
     let mut out = vec![0.0; 6 * nt];
     for t in 0..nt {
@@ -194,4 +225,44 @@ fn tip_jacobian(chain: &Chain, s: &State, jac: &DMatrix<f64>) -> Option<Vec<f64>
         }
     }
     out.iter().all(|x| x.is_finite()).then_some(out)
+}
+
+/// Smallest eigenvalue of the symmetrised stiffness ½(J + Jᵀ) in the joints' own coordinates,
+/// by bisection on the inertia of ½(J + Jᵀ) − σI (Sylvester: that of the block-tridiagonal
+/// form), to 1e-10 relative. Above: the smallest diagonal entry (a Rayleigh quotient).
+fn min_eigenvalue(chain: &Chain, s: &State, tri: &Tridiag) -> f64 {
+    let sym = tri.symmetric();
+    let (diag, _) = chain.blocks(s);
+    let mut hi = diag
+        .iter()
+        .flat_map(|d| (0..3).map(move |i| d[(i, i)]))
+        .fold(f64::INFINITY, f64::min);
+    if !hi.is_finite() {
+        return f64::NAN;
+    }
+    let kmax = chain.stiffness.iter().fold(0.0f64, |a, &k| a.max(k));
+    let mut width = hi.abs().max(1e-6 * kmax).max(f64::MIN_POSITIVE);
+    let mut lo = hi - width;
+    let mut tries = 0;
+    while sym.negative_count(lo) != Some(0) {
+        tries += 1;
+        if tries > 200 {
+            return f64::NAN;
+        }
+        hi = lo;
+        width *= 2.0;
+        lo = hi - width;
+    }
+    while hi - lo > 1e-10 * lo.abs().max(hi.abs()) {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if sym.negative_count(mid) == Some(0) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
 }

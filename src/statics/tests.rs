@@ -240,3 +240,37 @@ fn smallest_eigenvalue_is_the_dense_one() {
     let e = jac.symmetric_eigen().eigenvalues.min();
     assert!((e - res.min_stiffness_eigenvalue).abs() < 1e-9 * e.abs());
 }
+
+#[test]
+fn banded_solve_equals_dense() {
+    for moment in [false, true] {
+        let (r, o, t) = loaded(3, 4, moment);
+        let chain = r.statics_chain(&t, &o);
+        let s = chain.evaluate(generic_rot(chain.n()));
+        let jac = chain.jacobian(&s);
+        let tri = chain.tridiagonal(&s);
+        for shift in [0.0, 0.3] {
+            let mut a = jac.clone();
+            for i in 0..a.nrows() {
+                a[(i, i)] += shift;
+            }
+            let dense = a.lu().solve(&s.g).unwrap();
+            let b: Vec<Vector3<f64>> = (0..chain.n())
+                .map(|j| s.g.fixed_rows::<3>(3 * j).into_owned())
+                .collect();
+            let x = super::banded::solve_local(&s, &tri.factor(shift).unwrap(), &b);
+            for j in 0..chain.n() {
+                let d = dense.fixed_rows::<3>(3 * j).into_owned();
+                assert!((x[j] - d).amax() < 1e-9 * dense.amax(), "{} vs {}", x[j], d);
+            }
+        }
+        // inertia of J_sym − σI: the number of dense eigenvalues below σ
+        let sym = (&jac + jac.transpose()) * 0.5;
+        let ev = sym.symmetric_eigenvalues();
+        let tsym = tri.symmetric();
+        for sigma in [ev.min() - 0.1, 0.5 * (ev.min() + ev.max()), ev.max() + 0.1] {
+            let want = ev.iter().filter(|&&e| e < sigma).count();
+            assert_eq!(tsym.negative_count(sigma), Some(want), "sigma {sigma}");
+        }
+    }
+}

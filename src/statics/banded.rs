@@ -1,0 +1,203 @@
+//! The Newton system in absolute disk rotations, where it is block-tridiagonal.
+//!
+//! With X_k the base-frame rotation increment of disk k, the joint increments are
+//! Ω_j = X_j − X_{j−1} (Ω = D·X) and ω_j = R_jᵀΩ_j. In these coordinates every load acts on
+//! one disk, so the congruent system Dᵀ·U·J·Uᵀ·D is block-tridiagonal with 3 × 3 blocks: a
+//! Newton step, a damped step and the inertia of the stiffness (Sylvester's law) each cost
+//! O(N) instead of the O(N³) of a dense factorisation of J.
+
+use super::chain::{skew, Chain, State};
+use nalgebra::{Matrix3, Vector3};
+
+/// A block-tridiagonal matrix: `diag[a]`, `upper[a]` = (a, a+1), `lower[a]` = (a+1, a).
+#[derive(Debug, Clone)]
+pub struct Tridiag {
+    pub diag: Vec<Matrix3<f64>>,
+    pub upper: Vec<Matrix3<f64>>,
+    pub lower: Vec<Matrix3<f64>>,
+}
+
+/// Block LU factors of a `Tridiag` (no pivoting across blocks).
+pub struct Factor {
+    /// Inverses of the pivot blocks, and the multipliers L_a = A(a, a−1)·P_{a−1}⁻¹.
+    pivot_inv: Vec<Matrix3<f64>>,
+    mult: Vec<Matrix3<f64>>,
+    upper: Vec<Matrix3<f64>>,
+}
+
+impl Chain {
+    /// Dᵀ·U·J·Uᵀ·D for the Jacobian J at `s` (see the module docs).
+    pub fn tridiagonal(&self, s: &State) -> Tridiag {
+        let n = self.n();
+        let (diag, s_load) = self.blocks(s);
+        let moment = skew(&self.tip_moment);
+        // base-frame joint blocks C(i, j): diagonal, above (−S_j) and below (−S_iᵀ − [M])
+        let c = |i: usize, j: usize| -> Matrix3<f64> {
+            if i >= n || j >= n {
+                Matrix3::zeros()
+            } else if i == j {
+                s.world[i + 1] * diag[i] * s.world[i + 1].transpose()
+            } else if i < j {
+                -s_load[j]
+            } else {
+                -s_load[i].transpose() - moment
+            }
+        };
+        let mut t = Tridiag {
+            diag: Vec::with_capacity(n),
+            upper: Vec::with_capacity(n.saturating_sub(1)),
+            lower: Vec::with_capacity(n.saturating_sub(1)),
+        };
+        for a in 0..n {
+            t.diag
+                .push(c(a, a) - c(a + 1, a) - c(a, a + 1) + c(a + 1, a + 1));
+            if a + 1 < n {
+                t.upper
+                    .push(c(a, a + 1) - c(a + 1, a + 1) - c(a, a + 2) + c(a + 1, a + 2));
+                t.lower
+                    .push(c(a + 1, a) - c(a + 2, a) - c(a + 1, a + 1) + c(a + 2, a + 1));
+            }
+        }
+        t
+    }
+}
+
+impl Tridiag {
+    /// The symmetric part.
+    pub fn symmetric(&self) -> Tridiag {
+        let upper: Vec<Matrix3<f64>> = self
+            .upper
+            .iter()
+            .zip(&self.lower)
+            .map(|(u, l)| 0.5 * (u + l.transpose()))
+            .collect();
+        Tridiag {
+            diag: self
+                .diag
+                .iter()
+                .map(|d| 0.5 * (d + d.transpose()))
+                .collect(),
+            lower: upper.iter().map(|u| u.transpose()).collect(),
+            upper,
+        }
+    }
+
+    /// Block (a, a) and (a, a+1) of `self + shift·DᵀD` (DᵀD: 2I, last I; −I beside).
+    fn shifted(
+        &self,
+        a: usize,
+        shift: f64,
+    ) -> (Matrix3<f64>, Option<Matrix3<f64>>, Option<Matrix3<f64>>) {
+        let n = self.diag.len();
+        let dd = if a + 1 < n { 2.0 } else { 1.0 };
+        let d = self.diag[a] + Matrix3::identity() * (shift * dd);
+        let off = Matrix3::identity() * shift;
+        let up = (a + 1 < n).then(|| self.upper[a] - off);
+        let lo = (a + 1 < n).then(|| self.lower[a] - off);
+        (d, up, lo)
+    }
+
+    /// Block LU of `self + shift·DᵀD`; None if a pivot block is singular.
+    pub fn factor(&self, shift: f64) -> Option<Factor> {
+        let n = self.diag.len();
+        let mut f = Factor {
+            pivot_inv: Vec::with_capacity(n),
+            mult: Vec::with_capacity(n),
+            upper: Vec::with_capacity(n),
+        };
+        let mut prev_lower: Option<Matrix3<f64>> = None;
+        for a in 0..n {
+            let (mut d, up, lo) = self.shifted(a, shift);
+            let mult = match prev_lower {
+                Some(l) => {
+                    let m = l * f.pivot_inv[a - 1];
+                    d -= m * f.upper[a - 1];
+                    m
+                }
+                None => Matrix3::zeros(),
+            };
+            let inv = d.try_inverse()?;
+            if !inv.iter().all(|x| x.is_finite()) {
+                return None;
+            }
+            f.pivot_inv.push(inv);
+            f.mult.push(mult);
+            f.upper.push(up.unwrap_or_else(Matrix3::zeros));
+            prev_lower = lo;
+        }
+        Some(f)
+    }
+
+    /// Number of negative eigenvalues of the symmetric `self − sigma·DᵀD` (its inertia, by
+    /// block LDLᵀ and Haynsworth's additivity); None at a singular pivot.
+    pub fn negative_count(&self, sigma: f64) -> Option<usize> {
+        let n = self.diag.len();
+        let mut count = 0;
+        let mut carry = Matrix3::zeros(); // A(a, a−1)·P⁻¹·A(a−1, a)
+        for a in 0..n {
+            let (d, up, _) = self.shifted(a, -sigma);
+            let p = d - carry;
+            // scalar LDLᵀ of the 3 × 3 pivot: the signs of its pivots are its inertia
+            let d1 = p[(0, 0)];
+            let l10 = p[(1, 0)] / d1;
+            let l20 = p[(2, 0)] / d1;
+            let d2 = p[(1, 1)] - l10 * p[(1, 0)];
+            let l21 = (p[(2, 1)] - l20 * p[(1, 0)]) / d2;
+            let d3 = p[(2, 2)] - l20 * p[(2, 0)] - l21 * l21 * d2;
+            for x in [d1, d2, d3] {
+                if x == 0.0 || !x.is_finite() {
+                    return None;
+                }
+                count += usize::from(x < 0.0);
+            }
+            if let Some(u) = up {
+                let inv = p.try_inverse()?;
+                carry = u.transpose() * inv * u;
+            }
+        }
+        Some(count)
+    }
+}
+
+impl Factor {
+    pub fn solve(&self, rhs: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
+        let n = rhs.len();
+        let mut y: Vec<Vector3<f64>> = Vec::with_capacity(n);
+        for a in 0..n {
+            let v = if a == 0 {
+                rhs[0]
+            } else {
+                rhs[a] - self.mult[a] * y[a - 1]
+            };
+            y.push(v);
+        }
+        let mut x = vec![Vector3::zeros(); n];
+        for a in (0..n).rev() {
+            let v = if a + 1 < n {
+                y[a] - self.upper[a] * x[a + 1]
+            } else {
+                y[a]
+            };
+            x[a] = self.pivot_inv[a] * v;
+        }
+        x
+    }
+}
+
+/// The joint-frame step ω for the local right-hand side `b` (3 per joint): solves
+/// (J + shift·I)·ω = b through the block-tridiagonal form.
+pub fn solve_local(s: &State, f: &Factor, b: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
+    let n = b.len();
+    let h: Vec<Vector3<f64>> = (0..n).map(|j| s.world[j + 1] * b[j]).collect();
+    // Dᵀ·h
+    let rhs: Vec<Vector3<f64>> = (0..n)
+        .map(|a| if a + 1 < n { h[a] - h[a + 1] } else { h[a] })
+        .collect();
+    let x = f.solve(&rhs);
+    (0..n)
+        .map(|j| {
+            let om = if j > 0 { x[j] - x[j - 1] } else { x[0] };
+            s.world[j + 1].transpose() * om
+        })
+        .collect()
+}
