@@ -28,15 +28,28 @@ pub struct Factor {
 impl Chain {
     /// Dᵀ·U·J·Uᵀ·D for the Jacobian J at `s` (see the module docs).
     pub fn tridiagonal(&self, s: &State) -> Tridiag {
+        self.tridiagonal_with_diagonal(s).0
+    }
+
+    /// The block-tridiagonal form and the smallest diagonal entry of J (an upper bound of the
+    /// smallest eigenvalue of its symmetric part).
+    pub fn tridiagonal_with_diagonal(&self, s: &State) -> (Tridiag, f64) {
         let n = self.n();
         let (diag, s_load) = self.blocks(s);
+        let min_diag = diag
+            .iter()
+            .flat_map(|d| (0..3).map(move |i| d[(i, i)]))
+            .fold(f64::INFINITY, f64::min);
         let moment = skew(&self.tip_moment);
+        let world_diag: Vec<Matrix3<f64>> = (0..n)
+            .map(|i| s.world[i + 1] * diag[i] * s.world[i + 1].transpose())
+            .collect();
         // base-frame joint blocks C(i, j): diagonal, above (−S_j) and below (−S_iᵀ − [M])
         let c = |i: usize, j: usize| -> Matrix3<f64> {
             if i >= n || j >= n {
                 Matrix3::zeros()
             } else if i == j {
-                s.world[i + 1] * diag[i] * s.world[i + 1].transpose()
+                world_diag[i]
             } else if i < j {
                 -s_load[j]
             } else {
@@ -58,7 +71,7 @@ impl Chain {
                     .push(c(a + 1, a) - c(a + 2, a) - c(a + 1, a + 1) + c(a + 2, a + 1));
             }
         }
-        t
+        (t, min_diag)
     }
 }
 

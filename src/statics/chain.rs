@@ -236,13 +236,13 @@ impl Chain {
         let (diag, s_load) = self.blocks(s);
         let moment = skew(&self.tip_moment);
         let has_moment = self.tip_moment != Vector3::zeros();
-        for j in 0..n {
-            jac.fixed_view_mut::<3, 3>(3 * j, 3 * j).copy_from(&diag[j]);
+        for (j, d) in diag.iter().enumerate() {
+            jac.fixed_view_mut::<3, 3>(3 * j, 3 * j).copy_from(d);
         }
         for i in 0..n {
             let rit = s.world[i + 1].transpose();
-            for j in i + 1..n {
-                let b = -(rit * s_load[j] * s.world[j + 1]);
+            for (j, sj) in s_load.iter().enumerate().skip(i + 1) {
+                let b = -(rit * sj * s.world[j + 1]);
                 jac.fixed_view_mut::<3, 3>(3 * i, 3 * j).copy_from(&b);
                 let mut bt = b.transpose();
                 if has_moment {

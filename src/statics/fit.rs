@@ -61,7 +61,7 @@ pub fn fit_segments(robot: &Robot, disks: &[usize], frames: &[Pose]) -> (Vec<f64
         let th = log(&rel);
         // the bend δ = κℓ about (−sin φ, cos φ, 0): κ cos φ = θy/ℓ, κ sin φ = −θx/ℓ
         let mut k = Vector2::new(th.y, -th.x) / seg.length;
-        for _ in 0..12 {
+        for _ in 0..10 {
             let e = misfit(&k, ds, &pts);
             let h = 1e-7 / seg.length;
             let mut jtj = Matrix2::zeros();
@@ -91,7 +91,9 @@ pub fn fit_segments(robot: &Robot, disks: &[usize], frames: &[Pose]) -> (Vec<f64
                 break;
             };
             k += dk;
-            if dk.norm() <= 1e-15 * (1.0 + k.norm()) {
+            // converged to rounding (zero-residual fits converge quadratically, loaded ones
+            // linearly at the rate of their small residual)
+            if dk.norm() * seg.length <= 1e-13 * (1.0 + k.norm() * seg.length) {
                 break;
             }
         }

@@ -163,8 +163,8 @@ fn finish(
         out.reason = why;
         return out;
     }
-    let tri = chain.tridiagonal(&out.state);
-    let kmin = min_eigenvalue(chain, &out.state, &tri);
+    let (tri, min_diag) = chain.tridiagonal_with_diagonal(&out.state);
+    let kmin = min_eigenvalue(chain, &tri, min_diag);
     out.min_eigenvalue = kmin;
     // NaN (a non-finite stiffness) counts as unstable
     if kmin.is_nan() || kmin <= 0.0 {
@@ -229,14 +229,11 @@ fn tip_jacobian(chain: &Chain, s: &State, tri: &Tridiag) -> Option<Vec<f64>> {
 
 /// Smallest eigenvalue of the symmetrised stiffness ½(J + Jᵀ) in the joints' own coordinates,
 /// by bisection on the inertia of ½(J + Jᵀ) − σI (Sylvester: that of the block-tridiagonal
-/// form), to 1e-10 relative. Above: the smallest diagonal entry (a Rayleigh quotient).
-fn min_eigenvalue(chain: &Chain, s: &State, tri: &Tridiag) -> f64 {
+/// form), to 1e-7 relative (23 inertia counts from a bracket [0, k]). Above: `min_diag`, the smallest diagonal entry (a Rayleigh
+/// quotient).
+fn min_eigenvalue(chain: &Chain, tri: &Tridiag, min_diag: f64) -> f64 {
     let sym = tri.symmetric();
-    let (diag, _) = chain.blocks(s);
-    let mut hi = diag
-        .iter()
-        .flat_map(|d| (0..3).map(move |i| d[(i, i)]))
-        .fold(f64::INFINITY, f64::min);
+    let mut hi = min_diag;
     if !hi.is_finite() {
         return f64::NAN;
     }
@@ -253,7 +250,7 @@ fn min_eigenvalue(chain: &Chain, s: &State, tri: &Tridiag) -> f64 {
         width *= 2.0;
         lo = hi - width;
     }
-    while hi - lo > 1e-10 * lo.abs().max(hi.abs()) {
+    while hi - lo > 1e-7 * lo.abs().max(hi.abs()) {
         let mid = 0.5 * (lo + hi);
         if mid <= lo || mid >= hi {
             break;
