@@ -23,6 +23,7 @@ pub mod robot;
 pub mod scenarios;
 mod simd;
 pub mod special;
+pub mod statics;
 pub mod tendons;
 pub mod workspace;
 

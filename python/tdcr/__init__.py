@@ -25,7 +25,8 @@ from ._workspace import ManipulabilityResult, WorkspaceResult, manipulability, w
 from .ik import IkResult
 from .obstacles import Box, Capsule, Sphere
 from .planning import Plan, dcm_step, plan_dcm
-from . import scenarios
+from .statics import StaticsResult
+from . import scenarios, statics
 
 __all__ = [
     "DEFAULT_TOLERANCE",
@@ -40,12 +41,14 @@ __all__ = [
     "ShapeError",
     "SingularError",
     "Sphere",
+    "StaticsResult",
     "TdcrError",
     "WorkspaceResult",
     "dcm_step",
     "manipulability",
     "plan_dcm",
     "scenarios",
+    "statics",
     "sweep",
     "to_curvature",
     "to_kappa_phi",

@@ -302,3 +302,23 @@ def _plan_dcm(
 def _scenario(name: Literal["fig4", "fig5", "fig6", "random"], seed: int = 0) -> Dict[str, Any]:
     """The geometry of a built-in scenario (wrapped by tdcr.scenarios): name, segments,
     convention, q0_curvature, tip_path, dt, obstacles, points, alphas, options."""
+
+# Private statics entry point (public API: tdcr.statics.statics, Robot.statics).
+
+def _statics(
+    robot: Robot,
+    tensions: ArrayLike,
+    disks: Sequence[int],
+    bending_stiffness: Union[float, ArrayLike],
+    disk_mass: Union[float, ArrayLike],
+    gravity: Optional[ArrayLike] = None,
+    tip_force: Optional[ArrayLike] = None,
+    tip_moment: Optional[ArrayLike] = None,
+    q0: Optional[ArrayLike] = None,
+    tolerance: float = 1e-10,
+    max_iterations: int = 50,
+) -> Dict[str, Any]:
+    """Static equilibrium of the disk chain (SI units): a dict with the fields of
+    tdcr.statics.StaticsResult (disk_frames (K, 4, 4), q, fit_residual, tendon_lengths,
+    tip_pose, converged, reason, iterations, residual, tolerance, min_stiffness_eigenvalue,
+    tip_jacobian (6, n_tendons))."""

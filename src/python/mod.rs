@@ -8,6 +8,7 @@ mod dcm;
 mod ik;
 mod options;
 mod robot;
+mod statics;
 
 use pyo3::prelude::*;
 
@@ -20,6 +21,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(robot::to_kappa_phi, m)?)?;
     m.add_function(wrap_pyfunction!(bench::_native_loop, m)?)?;
     ik::register(m)?;
+    statics::register(m)?;
     m.add_function(wrap_pyfunction!(dcm::dcm_step, m)?)?;
     m.add_function(wrap_pyfunction!(dcm::_plan_dcm, m)?)?;
     m.add_function(wrap_pyfunction!(dcm::_scenario, m)?)?;
