@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import tdcr
-from tdcr.mujoco.report import _predict
+from tdcr.mujoco.prediction import predict_moment_over_stiffness
 from tdcr.statics import StaticsResult
 
 
@@ -59,7 +59,7 @@ def _mujoco_equilibrium(robot, n, tensions, gravity, force, moment, mass=1e-3):
 
     # start: every joint bent as κ = M/EI would have it (MujocoChain's own prediction)
     chain = tdcr.mujoco.MujocoChain(robot, n)
-    qpos = chain.qpos_from_q(_predict(robot, np.asarray(tensions, float), {"bending_stiffness": chain.bending_stiffness}))
+    qpos = chain.qpos_from_q(predict_moment_over_stiffness(robot, np.asarray(tensions, float), chain.bending_stiffness))
     eps = 1e-7
     for _ in range(60):
         r = f(qpos)

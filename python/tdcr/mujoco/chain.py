@@ -12,7 +12,8 @@ from .._validate import boolean, integer, real_array, real_scalar
 from ._util import _from_physical, _to_physical, import_mujoco
 from .equilibrium import EquilibriumResult, _replace, _static_residual, solve_equilibrium
 from .mjcf import DEFAULT_BENDING_STIFFNESS, _gravity, _per_segment, disk_counts, to_mjcf
-from .report import ComparisonReport, _assemble, _Measured, _predict
+from .prediction import Prediction, predict, segment_masses
+from .report import ComparisonReport, _assemble, _Measured
 
 __all__ = ["MujocoChain", "compare"]
 
@@ -93,6 +94,7 @@ class MujocoChain:
             acc += s.length
         self._disk_s = np.asarray(s_all)
         self._last_qpos: Optional[np.ndarray] = None
+        self._last_prediction: Optional[Prediction] = None
 
     # -- configuration ↔ qpos -----------------------------------------------------------------
     def qpos_from_q(self, q: Sequence[float]) -> np.ndarray:
@@ -153,6 +155,28 @@ class MujocoChain:
             self._recovery[key] = robot
         return robot.configuration(seg_len, "segment", tolerance=0.5)
 
+    # -- prediction ---------------------------------------------------------------------------
+    def predict(self, tensions: Sequence[float]) -> Prediction:
+        """tdcr's prediction of this chain's equilibrium under ``tensions`` (N, validated by the
+        caller): :func:`tdcr.statics.statics` with everything MuJoCo is given (the disk counts,
+        EI, the disk masses read from the compiled model, ``model.opt.gravity`` as it is now),
+        or the κ = M/EI fallback, with the reason in its text, where statics cannot model the
+        chain (hinge triples from ``torsion_stiffness``, disk masses varying within a segment,
+        EI = 0) or did not converge. The bridge applies no tip wrench (MuJoCo's equilibrium
+        solver balances actuator, passive and bias forces only)."""
+        masses, why = segment_masses(np.asarray(self.model.body_mass)[self._disk_bodies[1:]],
+                                     self.disks_per_segment)
+        gravity = np.array(self.model.opt.gravity, dtype=np.float64)
+        if self._hinges:
+            why = ("the chain has hinge triples (torsion_stiffness given); statics models "
+                   "isotropic ball joints (GJ = EI)")
+        elif why and not np.any(gravity):
+            why, masses = "", [0.0] * self.robot.n_segments  # masses do not matter
+        return predict(self.robot, np.asarray(tensions, dtype=np.float64),
+                       disks_per_segment=self.disks_per_segment,
+                       bending_stiffness=self.bending_stiffness, disk_mass=masses,
+                       gravity=gravity, unsupported=why)
+
     # -- public -------------------------------------------------------------------------------
     def solve(self, *, tensions: Optional[Sequence[float]] = None,
               lengths: Optional[Sequence[float]] = None, warm_start: bool = True,
@@ -162,7 +186,9 @@ class MujocoChain:
 
         Give exactly one of ``tensions`` (N, pull ≥ 0, ``actuation="tension"``) or ``lengths``
         (m, base-referenced targets, ``actuation="length"``), each (n_tendons,) in
-        ``robot.tendon_lengths`` order. Returns (result, q_predicted in the robot's convention).
+        ``robot.tendon_lengths`` order. Returns (result, q_predicted in the robot's convention):
+        for tensions :meth:`predict`'s q, from which MuJoCo's Newton solve starts; for lengths
+        (no tensions to predict from) tdcr's disk-law configuration of the targets, as before.
         ``solver_options`` go to :func:`solve_equilibrium`. With ``lengths``, a result is
         converged only if every tendon ends within ``length_tolerance`` (m) of its target: a
         servo settles ``|force|/kp`` long, and an infeasible target leaves a tendon slack or
@@ -185,8 +211,8 @@ class MujocoChain:
                 raise ValueError(
                     f"tensions: expected finite pulls in [0, {hi.max():g}] N (tendons only pull; "
                     f"raise max_tension to go higher), got {u.tolist()}")
-            options = {"bending_stiffness": self.bending_stiffness}
-            qp_pred = _to_physical(_predict(self.robot, u, options), self.robot.convention)
+            pred = self.predict(u)
+            qp_pred = _to_physical(pred.q, self.robot.convention)
             note = ""
         else:
             if self.actuation != "length":
@@ -197,6 +223,7 @@ class MujocoChain:
             if not np.all(np.isfinite(u)) or np.any(u <= 0.0):
                 raise ValueError(f"lengths: expected finite positive lengths (m), got {u.tolist()}")
             note = ""
+            pred = None
             try:
                 qp_pred = np.asarray(self._phys.configuration(u, reference="base"), dtype=np.float64)
             except (ValueError, RuntimeError) as exc:  # tdcr: infeasible target
@@ -235,6 +262,7 @@ class MujocoChain:
             result = _replace(result, reason=f"{result.reason}; {note}")
         if result.converged:
             self._last_qpos = np.array(result.qpos)
+        self._last_prediction = pred
         return result, _from_physical(qp_pred, self.robot.convention)
 
     def compare(self, *, tensions: Optional[Sequence[float]] = None,
@@ -278,11 +306,12 @@ class MujocoChain:
             data.qvel[:] = 0.0
             mj.mj_forward(model, data)
         meas = self._measure()
+        statics = None
         if mode == "q":
             meas = dataclasses.replace(meas, tensions=np.full(nt, np.nan))
             prediction = "the input q"
-        elif mode == "tensions":
-            prediction = "κ = M/EI"
+        elif mode == "tensions" and self._last_prediction is not None:  # set by solve()
+            prediction, statics = self._last_prediction.text, self._last_prediction.statics
         else:
             prediction = "disk law of the length targets"
         return _assemble(
@@ -290,7 +319,8 @@ class MujocoChain:
             recover=lambda law: self._recover_all(meas.seg_len, law), mode=mode,
             actuation=self.actuation, inputs=np.asarray(inputs, dtype=np.float64),
             converged=converged, reason=reason, solve_time=solve_time, equilibrium=eq,
-            q_predicted=q_pred, prediction=prediction, points_per_segment=points_per_segment)
+            q_predicted=q_pred, prediction=prediction, points_per_segment=points_per_segment,
+            statics=statics)
 
 
 def _xyz_angles(quat: Sequence[float]) -> List[float]:
@@ -321,7 +351,10 @@ def compare(
     Give exactly one of:
 
     * ``tensions`` (n_tendons,) N: tendon pulls; MuJoCo (motor actuators) is solved for its
-      static equilibrium, started from the constant-curvature prediction κ = M/EI.
+      static equilibrium, started from the constant-curvature fit of tdcr's prediction. The
+      prediction (``predicted_*``, the report's headline) is :func:`tdcr.statics.statics` of the
+      same chain, gravity and disk masses (:meth:`MujocoChain.predict`), or the κ = M/EI
+      fallback named in ``prediction`` where statics cannot model the chain.
     * ``lengths`` (n_tendons,) m: base-referenced target lengths of pull-only position servos
       (see :func:`tdcr.mjcf.to_mjcf`); started from tdcr's disk-law configuration of them. A
       target the chain cannot reach within 1e-4 m is reported as not converged.

@@ -44,7 +44,8 @@ import numpy as np
 from .._validate import integer, real_array, real_scalar
 from ._util import _readonly, _to_physical, import_mujoco
 from .equilibrium import EquilibriumResult, solve_equilibrium
-from .report import ComparisonReport, _assemble, _Measured, _predict
+from .prediction import Prediction, external_statics_options, predict
+from .report import ComparisonReport, _assemble, _Measured
 
 __all__ = ["MujocoModelMap", "from_model"]
 
@@ -179,7 +180,8 @@ class MujocoModelMap:
         (``mj_forward``). MuJoCo's tendon lengths, split per segment at the site planes, give
         (κ, φ) by the disk law (ERRATA E7), whose frames (``refit_*``) are compared with the site
         planes; the actuator forces give the tensions, from which tdcr predicts the shape
-        (``predicted_*``, κ = M/EI with :attr:`bending_stiffness`; no gravity). Frames are in the
+        (``predicted_*``, :meth:`predict`: the disk-chain statics where it models the model,
+        else κ = M/EI, named in the report's ``prediction``). Frames are in the
         base plane's frame. ``equilibrium``: the result of :meth:`solve` for this state, carried
         into the report (its ``converged`` and ``reason``). Returns a :class:`ComparisonReport`
         in mode ``"state"``.
@@ -195,8 +197,7 @@ class MujocoModelMap:
         meas = self._measure(d)
         if not np.all(np.isfinite(meas.frames)):
             raise ValueError("data: the MuJoCo state is not finite")
-        ei = [x if math.isfinite(x) else 0.0 for x in self.bending_stiffness]
-        q_pred = _predict(self.robot, meas.tensions, {"bending_stiffness": ei})
+        pred = self.predict(meas.tensions, data=d)
         if equilibrium is not None:
             converged, reason = equilibrium.converged, equilibrium.reason
             solve_time = equilibrium.solve_time
@@ -208,8 +209,24 @@ class MujocoModelMap:
             robot=self.robot, phys=self.robot, counts=[s.disks for s in self.robot.segments],
             meas=meas, recover=lambda law: self._recover(meas.seg_len, law), mode="state",
             actuation=actuation, inputs=meas.tensions, converged=converged, reason=reason,
-            solve_time=solve_time, equilibrium=equilibrium, q_predicted=q_pred,
-            prediction="κ = M/EI", points_per_segment=points_per_segment)
+            solve_time=solve_time, equilibrium=equilibrium, q_predicted=pred.q,
+            prediction=pred.text, points_per_segment=points_per_segment, statics=pred.statics)
+
+    def predict(self, tensions: Sequence[float], *, data: Any = None) -> Prediction:
+        """tdcr's prediction of this model's equilibrium under ``tensions`` (N, tdcr order):
+        :func:`tdcr.statics.statics` of :attr:`robot` with the model's EI, site-plane masses and
+        ``model.opt.gravity`` (in the base plane's frame) where statics can model the model
+        (evenly spaced planes, one isotropic ball joint halfway between neighbouring planes,
+        GJ = EI, masses at the plane centres and uniform per segment, no tendon springs, no
+        ``xfrc_applied`` in ``data``); otherwise the κ = M/EI fallback with the reason in its
+        text (see :func:`tdcr.mujoco.prediction.external_statics_options`)."""
+        u = np.asarray(real_array("tensions", tensions, "N"), dtype=np.float64).reshape(-1)
+        options, why = external_statics_options(self, data)
+        if why:
+            options = {"disks_per_segment": [s.disks for s in self.robot.segments],
+                       "bending_stiffness": list(self.bending_stiffness),
+                       "disk_mass": [0.0] * self.robot.n_segments, "gravity": [0.0, 0.0, 0.0]}
+        return predict(self.robot, u, unsupported=why, **options)
 
     # -- solving --------------------------------------------------------------------------------
     def qpos_from_q(self, q: Sequence[float]) -> np.ndarray:
@@ -245,8 +262,8 @@ class MujocoModelMap:
         :func:`solve_equilibrium` (Newton's method, then a damped simulation if needed).
 
         Sets the motor controls of ``data`` (a new ``MjData`` if None) to
-        :meth:`ctrl_from_tensions` and starts from ``qpos`` (default: tdcr's κ = M/EI prediction,
-        :meth:`qpos_from_q`). ``data`` is left at the result; pass it to :meth:`compare` (with
+        :meth:`ctrl_from_tensions` and starts from ``qpos`` (default: :meth:`qpos_from_q` of
+        tdcr's prediction, :meth:`predict`). ``data`` is left at the result; pass it to :meth:`compare` (with
         ``equilibrium=`` the returned result). ``solver_options`` go to
         :func:`solve_equilibrium`.
         """
@@ -260,9 +277,7 @@ class MujocoModelMap:
         for k, a in enumerate(self.actuator_ids):
             data.ctrl[a] = ctrl[k]
         if qpos is None:
-            ei = [x if math.isfinite(x) else 0.0 for x in self.bending_stiffness]
-            q0 = _to_physical(_predict(self.robot, u, {"bending_stiffness": ei}),
-                              self.robot.convention)
+            q0 = _to_physical(self.predict(u).q, self.robot.convention)
             qpos = self.qpos_from_q(q0)
         return solve_equilibrium(self.model, data, qpos, **solver_options)
 

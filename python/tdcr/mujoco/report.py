@@ -4,8 +4,10 @@
 Every report names two kinds of error, so that a reader cannot take one for the other:
 
 * ``predicted_*``: tdcr's prediction from the inputs (the tensions or the length targets), against
-  MuJoCo. For tensions the prediction is made by :func:`_predict`, today κ = M/EI (tendon
-  moments, no gravity);
+  MuJoCo: the headline. For tensions the prediction is the disk-chain statics
+  (:func:`tdcr.statics.statics`, module :mod:`~tdcr.mujoco.prediction`), which equals MuJoCo's
+  equilibrium of tdcr's own chain, with or without gravity; where the MuJoCo model has what
+  statics does not model, the κ = M/EI fallback, named with its reason in ``prediction``;
 * ``refit_*``: the constant-curvature shape fitted to MuJoCo's own tendon lengths, against MuJoCo:
   the kinematic consistency of the two models, small even where the prediction is far off (e.g.
   under gravity).
@@ -17,7 +19,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
-from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -68,15 +70,30 @@ class ComparisonReport:
         segment_tendon_lengths: each tendon's length inside its own segment (n_tendons,), from
             the MuJoCo hole sites.
         tensions: tendon pulls at the state (n_tendons,), N; NaN in mode ``"q"``.
-        prediction: how ``q_predicted`` was made, in words.
-        q_predicted: tdcr's prediction from the inputs (tensions: :func:`_predict`, κ = M/EI;
-            lengths: tdcr's disk-law configuration of the targets; q: q itself).
-        predicted_tip_position_error: ‖p_tip(forward(q_predicted)) − p(MuJoCo end disk)‖ (m):
-            how far tdcr's prediction is from MuJoCo. Shown first by the plot and the notebook.
+        prediction: how the prediction was made, in words: ``"disk-chain statics
+            (tdcr.statics), …"`` (tensions), ``"κ = M/EI (fallback: <why>; …)"`` where statics
+            cannot model the MuJoCo model or did not converge, ``"disk law of the length
+            targets"`` (lengths; length-actuated chains have no tensions to predict from) or
+            ``"the input q"``.
+        statics: the converged :class:`tdcr.statics.StaticsResult` of the prediction, or None
+            (fallback, lengths, q).
+        q_predicted: tdcr's prediction from the inputs (tensions: ``statics.q``, the per-segment
+            constant-curvature fit of the predicted disks, or κ = M/EI; lengths: tdcr's
+            disk-law configuration of the targets; q: q itself).
+        predicted_tip_position_error: the headline: distance (m) of tdcr's predicted tip from
+            the MuJoCo end disk. With statics, its end disk (``statics.tip_pose``); otherwise
+            ``forward(q_predicted)``'s tip. Shown first by ``repr``, :meth:`summary`,
+            :func:`plot_comparison` and the notebook.
         predicted_tip_rotation_error: angle between the two tip rotations (rad).
-        predicted_max_disk_position_error: largest distance between a MuJoCo disk and the
-            predicted backbone at the same arc length (m).
-        predicted_frames, predicted_backbone: ``forward(q_predicted)`` (m + 1, 4, 4) and
+        predicted_max_disk_position_error: with statics, the largest distance between a MuJoCo
+            disk and the same predicted disk; otherwise between a MuJoCo disk and the predicted
+            constant-curvature backbone at the same arc length (m).
+        predicted_disk_frames: (1 + Σn, 4, 4) predicted disk frames, physical (torsion-free
+            at the base) as MuJoCo's: ``statics.disk_frames``, else the discrete chain
+            ``disk_frames`` at ``q_predicted``.
+        predicted_frames, predicted_backbone: with statics, the predicted base and segment-end
+            disk frames (m + 1, 4, 4) and the disk chain's polyline through every disk origin
+            and joint centre (2Σn + 1, 3); otherwise ``forward(q_predicted)`` and
             ``backbone(q_predicted)`` points (K, 3).
         q_continuous: (κ, φ) recovered from the MuJoCo tendon lengths by the continuous law
             (26), (31): for disk chords it returns 2·tan(δ/2)/ds instead of κ (ERRATA E7).
@@ -87,7 +104,9 @@ class ComparisonReport:
         refit_law: ``"input"``, ``"disk"`` (every segment has ``disks``), ``"continuous"`` (no
             segment has) or ``"mixed"``.
         refit_tip_position_error: ‖p_tip(forward(q_refit)) − p(MuJoCo end disk)‖ (m): the
-            kinematic consistency, not a prediction.
+            error of the constant-curvature refit from MuJoCo's own tendon lengths, i.e. the
+            kinematic consistency of the two models, not a prediction (it is small even where
+            a prediction from the inputs is far off). ``tip_position_error`` is its old name.
         refit_tip_rotation_error: angle between the two tip rotations (rad).
         refit_max_disk_position_error: largest distance between a MuJoCo disk and the refit
             constant-curvature backbone at the same arc length (m).
@@ -132,6 +151,8 @@ class ComparisonReport:
     predicted_max_disk_position_error: float
     predicted_frames: np.ndarray
     predicted_backbone: np.ndarray
+    predicted_disk_frames: np.ndarray
+    statics: Optional[Any]
     q_continuous: np.ndarray
     q_disk: np.ndarray
     q_refit: np.ndarray
@@ -145,6 +166,24 @@ class ComparisonReport:
     refit_frames: np.ndarray
     refit_backbone: np.ndarray
 
+    def __repr__(self) -> str:
+        return (f"ComparisonReport(predicted_tip_position_error="
+                f"{self.predicted_tip_position_error:.3e} m, prediction={self.prediction!r}, "
+                f"refit_tip_position_error={self.refit_tip_position_error:.3e} m, "
+                f"mode={self.mode!r}, converged={self.converged}, reason={self.reason!r})")
+
+    def summary(self) -> str:
+        """A few lines in words; the first is the headline, ``predicted_tip_position_error``."""
+        ok = "converged" if self.converged else "NOT converged"
+        return "\n".join([
+            f"predicted tip position error {1e3 * self.predicted_tip_position_error:.4g} mm, "
+            f"{math.degrees(self.predicted_tip_rotation_error):.3g}° ({self.prediction})",
+            f"refit tip position error {1e3 * self.refit_tip_position_error:.4g} mm, "
+            f"{math.degrees(self.refit_tip_rotation_error):.3g}° (constant curvature fitted to "
+            f"MuJoCo's own tendon lengths: kinematic consistency, not a prediction)",
+            f"MuJoCo ({self.mode}, {self.actuation}): {ok}: {self.reason}",
+        ])
+
     def __getattr__(self, name: str) -> Any:
         # only called when normal lookup fails: the deprecated names of the first release
         new = _DEPRECATED.get(name)
@@ -155,39 +194,6 @@ class ComparisonReport:
                       f"lengths; predicted_* is tdcr's prediction)", DeprecationWarning,
                       stacklevel=2)
         return object.__getattribute__(self, new)
-
-
-# --------------------------------------------------------------------------------------------
-# Prediction
-# --------------------------------------------------------------------------------------------
-
-
-def _predict(robot: Any, tensions: np.ndarray, options: Mapping[str, Any]) -> np.ndarray:
-    """tdcr's prediction of the configuration (robot's convention) from tendon tensions (N).
-
-    The one place where the prediction is made, so that it can be swapped for another model
-    (e.g. a statics solver in the core). Today: κ = M/EI per segment, with M the moment about the
-    backbone of every tendon through the segment (its own and the distal ones), EI
-    ``options["bending_stiffness"][i]`` (N·m²); gravity and torsion are not modelled. A segment of
-    EI = 0 is predicted straight.
-    """
-    ei = options["bending_stiffness"]
-    segs = list(robot.segments)
-    m = len(segs)
-    starts = np.concatenate([[0], np.cumsum([s.n_tendons for s in segs])]).astype(int)
-    qp = np.zeros(2 * m)
-    for k in range(m):
-        mx = my = 0.0
-        for i in range(k, m):
-            s = segs[i]
-            for j, beta in enumerate(s.tendon_angles):
-                t = float(tensions[starts[i] + j])
-                mx += t * s.tendon_radius * math.cos(beta)
-                my += t * s.tendon_radius * math.sin(beta)
-        if ei[k] > 0:
-            qp[2 * k] = math.hypot(mx, my) / ei[k]
-            qp[2 * k + 1] = math.atan2(my, mx) if qp[2 * k] > 0 else 0.0
-    return _from_physical(qp, robot.convention)
 
 
 # --------------------------------------------------------------------------------------------
@@ -230,6 +236,7 @@ def _errors(robot: Any, phys: Any, q: np.ndarray, meas: _Measured,
         "chain_pos": float(np.max(np.linalg.norm(chain[:, :3, 3] - mj_frames[:, :3, 3], axis=1))),
         "chain_rot": float(max(_rotation_angle(a[:3, :3], b[:3, :3])
                                for a, b in zip(chain, mj_frames))),
+        "disk_frames": chain,
     }
     if not ok:
         for key in out:
@@ -238,19 +245,39 @@ def _errors(robot: Any, phys: Any, q: np.ndarray, meas: _Measured,
     return out
 
 
+def _statics_errors(res: Any, counts: Sequence[int], meas: _Measured) -> Dict[str, Any]:
+    """Frames, backbone and errors of the statics prediction ``res`` against the MuJoCo disks,
+    disk by disk (the two are the same chain)."""
+    disks = np.asarray(res.disk_frames, dtype=np.float64)
+    mj = meas.frames
+    ends = np.concatenate([[0], np.cumsum(counts)]).astype(int)
+    # the chain's polyline: disk k−1 origin, the joint ds/2 along its z axis, disk k origin
+    ds = np.diff(meas.disk_s)
+    joints = disks[:-1, :3, 3] + 0.5 * ds[:, None] * disks[:-1, :3, 2]
+    line = np.empty((2 * len(disks) - 1, 3))
+    line[0::2], line[1::2] = disks[:, :3, 3], joints
+    return {
+        "frames": disks[ends], "backbone": line, "disk_frames": disks,
+        "tip_pos": float(np.linalg.norm(disks[-1, :3, 3] - mj[-1, :3, 3])),
+        "tip_rot": _rotation_angle(disks[-1, :3, :3], mj[-1, :3, :3]),
+        "max_disk": float(np.max(np.linalg.norm(disks[:, :3, 3] - mj[:, :3, 3], axis=1))),
+    }
+
+
 def _assemble(*, robot: Any, phys: Any, counts: Sequence[int], meas: _Measured,
               recover: Callable[[Sequence[Optional[int]]], np.ndarray], mode: str,
               actuation: str, inputs: np.ndarray, converged: bool, reason: str,
               solve_time: float, equilibrium: Optional[EquilibriumResult],
-              q_predicted: np.ndarray, prediction: str,
-              points_per_segment: int) -> ComparisonReport:
+              q_predicted: np.ndarray, prediction: str, points_per_segment: int,
+              statics: Optional[Any] = None) -> ComparisonReport:
     """Builds the :class:`ComparisonReport` of one MuJoCo state.
 
     ``robot`` is the tdcr robot compared (its convention, its own tendon laws); ``phys`` the
     torsion-free robot with the chain's disks (for ``disk_frames``); ``recover(law)`` returns the
     torsion-free configuration recovered from ``meas.seg_len`` with segment i's tendon law
     ``law[i]`` (None: continuous arcs; n: the disk law), raising ValueError when the lengths map to
-    no configuration."""
+    no configuration. ``statics``: the converged statics result of the prediction, whose disks
+    are then compared with MuJoCo's; None: ``q_predicted``'s constant-curvature frames are."""
     conv = robot.convention
     m = robot.n_segments
     notes: List[str] = []
@@ -291,8 +318,9 @@ def _assemble(*, robot: Any, phys: Any, counts: Sequence[int], meas: _Measured,
     if notes:
         reason = "; ".join([reason] + notes)
     fit = _errors(robot, phys, q_fit, meas, points_per_segment)
-    pred = _errors(robot, phys, np.asarray(q_predicted, dtype=np.float64), meas,
-                   points_per_segment)
+    q_pred = np.asarray(q_predicted, dtype=np.float64)
+    pred = (_errors(robot, phys, q_pred, meas, points_per_segment) if statics is None
+            else _statics_errors(statics, counts, meas))
     circ = []
     start = 0
     for i in range(m):
@@ -309,6 +337,7 @@ def _assemble(*, robot: Any, phys: Any, counts: Sequence[int], meas: _Measured,
         predicted_tip_position_error=pred["tip_pos"], predicted_tip_rotation_error=pred["tip_rot"],
         predicted_max_disk_position_error=pred["max_disk"],
         predicted_frames=_readonly(pred["frames"]), predicted_backbone=_readonly(pred["backbone"]),
+        predicted_disk_frames=_readonly(pred["disk_frames"]), statics=statics,
         q_continuous=_readonly(q_cont), q_disk=_readonly(q_disk), q_refit=_readonly(q_fit),
         refit_law=law, refit_tip_position_error=fit["tip_pos"],
         refit_tip_rotation_error=fit["tip_rot"], refit_max_disk_position_error=fit["max_disk"],
@@ -363,7 +392,8 @@ def plot_comparison(report: ComparisonReport, ax: Any = None, *, show_disks: boo
                     show_refit: bool = True) -> Dict[str, Any]:
     """Draws tdcr's prediction, the constant-curvature refit and the MuJoCo disk chain.
 
-    The prediction (``report.predicted_backbone``, solid) comes first; the refit to MuJoCo's
+    The prediction (``report.predicted_backbone``, solid) comes first: its tip error,
+    ``predicted_tip_position_error``, heads the title and the legend; the refit to MuJoCo's
     tendon lengths (``report.refit_backbone``, dotted) shows the kinematic consistency. The three
     tips have distinct markers, named in the legend. On a 3-D axes the view is 3-D; on a 2-D axes
     the points are projected on their plane of largest extent (the two principal axes of all the
@@ -407,8 +437,11 @@ def plot_comparison(report: ComparisonReport, ax: Any = None, *, show_disks: boo
             return p @ e1, p @ e2
     ep = 1e3 * report.predicted_tip_position_error
     ef = 1e3 * report.refit_tip_position_error
+    short = ("disk-chain statics" if report.statics is not None
+             else "κ = M/EI fallback" if report.prediction.startswith("κ = M/EI (fallback")
+             else report.prediction)
     (artists["predicted"],) = ax.plot(*proj(pred), "-", lw=2, color="C0",
-                                      label=f"tdcr prediction ({report.prediction})")
+                                      label=f"tdcr prediction ({short}), tip {ep:.3g} mm off")
     if show_refit:
         (artists["refit"],) = ax.plot(*proj(fit), ":", lw=2, color="C2",
                                       label="constant-curvature refit to MuJoCo's tendon lengths")
@@ -438,7 +471,7 @@ def plot_comparison(report: ComparisonReport, ax: Any = None, *, show_disks: boo
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_xlabel(_axis_label(e1))
         ax.set_ylabel(_axis_label(e2))
-    ax.set_title(f"predicted tip error {ep:.3g} mm, "
+    ax.set_title(f"predicted tip error {ep:.3g} mm ({short}), "
                  f"{math.degrees(report.predicted_tip_rotation_error):.3g}° "
                  f"(refit {ef:.3g} mm)", fontsize="medium")
     ax.legend(loc="upper left" if three_d else "best", fontsize="x-small", framealpha=0.8)

@@ -1,0 +1,196 @@
+"""tdcr's prediction of a MuJoCo equilibrium from the tendon tensions (the ``predicted_*`` side
+of a :class:`~tdcr.mujoco.report.ComparisonReport`).
+
+The prediction is the disk-chain statics :func:`tdcr.statics.statics`, which models exactly the
+chain :func:`tdcr.mjcf.to_mjcf` writes (ball joints of isotropic stiffness EI/ds, GJ = EI, the
+tendon chords, each disk's weight at its origin). Where a model has something ``statics`` does not
+model (hinge triples with a separate torsion stiffness, per-disk masses varying within a
+segment, uneven disk spacing, other joints or passive forces, applied wrenches), or where
+``statics`` does not converge, the prediction falls back to
+:func:`predict_moment_over_stiffness` (κ = M/EI per segment, no gravity) and the report's
+``prediction`` text says so and why: the fallback is never silent.
+
+Units are SI: m, N, N·m, kg, m/s², rad.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from ._util import _from_physical
+
+__all__ = ["Prediction", "predict", "predict_moment_over_stiffness"]
+
+STATICS = "disk-chain statics (tdcr.statics)"
+FALLBACK = "κ = M/EI (fallback"
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """tdcr's prediction from the tensions.
+
+    Attributes:
+        q: (2m,) predicted configuration (robot's convention): ``statics.q`` (the per-segment fit
+            of the predicted disks) or κ = M/EI.
+        text: how it was made, in words (the report's ``prediction``); a fallback starts with
+            ``"κ = M/EI (fallback"`` and gives the reason.
+        statics: the converged :class:`tdcr.statics.StaticsResult`, or None for the fallback.
+    """
+
+    q: np.ndarray
+    text: str
+    statics: Optional[Any]
+
+
+def predict_moment_over_stiffness(robot: Any, tensions: np.ndarray,
+                                  bending_stiffness: Sequence[float]) -> np.ndarray:
+    """κ = M/EI per segment (robot's convention), the fallback prediction.
+
+    M is the moment about the backbone of every tendon through the segment (its own and the
+    distal ones), from straight-chain moment arms; EI ``bending_stiffness[i]`` (N·m²). Gravity,
+    torsion and the growth of the chords' moment arm as the chain bends are not modelled (κ comes
+    out 1–5 % low against the disk chain). A segment of EI = 0 is predicted straight.
+    """
+    ei = bending_stiffness
+    segs = list(robot.segments)
+    m = len(segs)
+    starts = np.concatenate([[0], np.cumsum([s.n_tendons for s in segs])]).astype(int)
+    qp = np.zeros(2 * m)
+    for k in range(m):
+        mx = my = 0.0
+        for i in range(k, m):
+            s = segs[i]
+            for j, beta in enumerate(s.tendon_angles):
+                t = float(tensions[starts[i] + j])
+                mx += t * s.tendon_radius * math.cos(beta)
+                my += t * s.tendon_radius * math.sin(beta)
+        if ei[k] > 0:
+            qp[2 * k] = math.hypot(mx, my) / ei[k]
+            qp[2 * k + 1] = math.atan2(my, mx) if qp[2 * k] > 0 else 0.0
+    return _from_physical(qp, robot.convention)
+
+
+def _fallback(robot: Any, tensions: np.ndarray, ei: Sequence[float], why: str) -> Prediction:
+    ei = [x if math.isfinite(x) else 0.0 for x in ei]
+    q = predict_moment_over_stiffness(robot, tensions, ei)
+    return Prediction(q=q, text=f"{FALLBACK}: {why}; gravity and tip loads not modelled)",
+                      statics=None)
+
+
+def predict(robot: Any, tensions: np.ndarray, *, disks_per_segment: Sequence[int],
+            bending_stiffness: Sequence[float], disk_mass: Sequence[float],
+            gravity: Sequence[float], unsupported: str = "") -> Prediction:
+    """tdcr's prediction of the equilibrium under ``tensions`` (N): :func:`tdcr.statics.statics`
+    with these options, or the κ = M/EI fallback if ``unsupported`` (why statics cannot model
+    the MuJoCo model) is non-empty, EI is not positive, or statics does not converge."""
+    from ..statics import statics  # noqa: PLC0415 (avoid an import cycle at module load)
+
+    ei = [float(x) for x in bending_stiffness]
+    if not unsupported and not all(math.isfinite(x) and x > 0.0 for x in ei):
+        unsupported = f"bending stiffness {ei} N·m² is not positive in every segment"
+    if unsupported:
+        return _fallback(robot, tensions, ei, unsupported)
+    g = np.asarray(gravity, dtype=np.float64)
+    res = statics(robot, tensions, disks_per_segment=list(disks_per_segment),
+                  bending_stiffness=ei, disk_mass=[float(x) for x in disk_mass],
+                  gravity=g if np.any(g) else None)
+    if not res.converged:
+        return _fallback(robot, tensions, ei, f"statics did not converge: {res.reason}")
+    grav = ("gravity ({:.6g}, {:.6g}, {:.6g}) m/s²".format(*g) if np.any(g) else "no gravity")
+    return Prediction(q=np.asarray(res.q, dtype=np.float64), text=f"{STATICS}, {grav}",
+                      statics=res)
+
+
+def segment_masses(masses: np.ndarray, counts: Sequence[int]) -> Tuple[List[float], str]:
+    """Per-segment disk masses from one mass per moving disk and ``""``, or ``[]`` and the
+    reason why the masses vary within a segment (which statics does not model)."""
+    out, start = [], 0
+    for i, c in enumerate(counts):
+        mk = np.asarray(masses[start:start + c], dtype=np.float64)
+        start += c
+        if mk.max() - mk.min() > 1e-12 * max(abs(float(mk.max())), 1e-300):
+            return [], (f"per-disk masses vary within segment {i + 1} ({mk.min():.6g}…"
+                        f"{mk.max():.6g} kg); statics takes one disk mass per segment")
+        out.append(float(mk.mean()))
+    return out, ""
+
+
+def external_statics_options(mp: Any, data: Any = None) -> Tuple[dict, str]:
+    """The :func:`predict` options of an imported model (:class:`MujocoModelMap`), or the reason
+    why statics cannot model it. Statics models: evenly spaced site planes; between neighbouring
+    planes one ball joint, on the axis halfway between them, of stiffness EI/ds uniform in the
+    segment and spring reference at the straight pose; no tendon springs; under gravity every
+    moving mass on a site-plane body with its centre of mass at the plane centre, uniform in
+    the segment; no applied wrench (``xfrc_applied``) in ``data``."""
+    import mujoco as mj  # noqa: PLC0415 (the map exists only with mujoco installed)
+
+    model, robot = mp.model, mp.robot
+    counts = [s.disks for s in robot.segments]
+    if not mp.uniform_spacing:
+        return {}, mp.spacing_message
+    if data is not None and np.any(np.asarray(data.xfrc_applied)):
+        return {}, "data.xfrc_applied is set; the bridge passes no applied wrench to statics"
+    n_int = len(mp.disk_bodies) - 1
+    ball = int(mj.mjtJoint.mjJNT_BALL)
+    n_ball = sum(int(t) == ball for t in model.jnt_type)
+    if model.njnt != n_int or n_ball != n_int or any(len(j[0]) != 1 for j in mp._joints):
+        return {}, (f"the model has {model.njnt} joints ({n_ball} ball joints) for {n_int} "
+                    f"site-plane intervals; statics models exactly one isotropic ball joint per "
+                    f"interval (GJ = EI), not hinges")
+    d0 = mj.MjData(model)
+    mj.mj_kinematics(model, d0)
+    base = np.eye(4)
+    base[:3, :3] = np.asarray(d0.xmat)[mp.base_body].reshape(3, 3)
+    base[:3, 3] = np.asarray(d0.xpos)[mp.base_body]
+    base = base @ mp._offsets[0]
+    r0, o0 = base[:3, :3], base[:3, 3]
+    s = np.asarray(mp.disk_positions)
+    seg_of = np.searchsorted(np.asarray(mp.segment_end_disks), np.arange(1, n_int + 1))
+    ei = list(mp.bending_stiffness)
+    length = robot.total_length
+    for k, (jids, _, _) in enumerate(mp._joints):
+        j = jids[0]
+        anchor = r0.T @ (np.asarray(d0.xanchor)[j] - o0)
+        mid = np.array([0.0, 0.0, 0.5 * (s[k] + s[k + 1])])
+        if np.linalg.norm(anchor - mid) > 1e-9 * max(length, 1.0):
+            return {}, (f"ball joint {j} is at {np.round(anchor, 9).tolist()} m in the base "
+                        f"plane's frame, not on the axis halfway between its site planes "
+                        f"({mid.tolist()} m), where statics puts it")
+        ki = float(model.jnt_stiffness[j]) * (s[k + 1] - s[k])
+        if abs(ki - ei[seg_of[k]]) > 1e-9 * abs(ei[seg_of[k]]):
+            return {}, (f"joint stiffness varies within segment {seg_of[k] + 1}; statics takes "
+                        f"one EI per segment")
+        adr = int(model.jnt_qposadr[j])
+        if np.max(np.abs(np.asarray(model.qpos_spring)[adr:adr + 4] - [1, 0, 0, 0])) > 1e-12:
+            return {}, f"ball joint {j} has a spring reference other than the straight pose"
+    if np.any(np.asarray(model.tendon_stiffness)[list(mp.tendon_ids)] != 0.0):
+        return {}, "a mapped tendon has a spring (tendon stiffness ≠ 0), which statics omits"
+    g = r0.T @ np.asarray(model.opt.gravity, dtype=np.float64)
+    masses = [0.0] * robot.n_segments
+    if np.any(g):
+        planes = {b: k for k, b in enumerate(mp.disk_bodies)}
+        for b in range(1, model.nbody):
+            moving = False
+            x = b
+            while x > 0 and x != mp.base_body:
+                moving = moving or int(model.body_jntnum[x]) > 0
+                x = int(model.body_parentid[x])
+            if x != mp.base_body or not moving or float(model.body_mass[b]) == 0.0:
+                continue
+            k = planes.get(b)
+            if k is None or k == 0:
+                return {}, (f"body {b} has mass {float(model.body_mass[b]):.6g} kg off the "
+                            f"site-plane bodies; statics puts each disk's weight at its plane "
+                            f"centre")
+            if np.linalg.norm(np.asarray(model.body_ipos)[b] - mp._offsets[k][:3, 3]) > 1e-9:
+                return {}, (f"body {b}'s centre of mass is not at its site plane's centre; "
+                            f"statics puts each disk's weight there")
+        body_mass = np.asarray(model.body_mass)[list(mp.disk_bodies[1:])]
+        masses, why = segment_masses(body_mass, counts)
+        if why:
+            return {}, why
+    return {"disks_per_segment": counts, "bending_stiffness": ei, "disk_mass": masses,
+            "gravity": g}, ""
