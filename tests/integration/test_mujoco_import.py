@@ -18,6 +18,7 @@ import pytest
 import mujoco
 import tdcr
 from tdcr.mujoco import ComparisonReport, MujocoModelMap, compare, from_model
+from tdcr.mujoco.prediction import predict_moment_over_stiffness
 
 
 @dataclass
@@ -520,3 +521,52 @@ def test_a_robot_on_the_world_body_with_other_bodies_in_the_scene():
                          '<body name="link_0" pos="0.1 -0.2 0.3" euler="0.0 0.0 0.0">')
     mp = from_model(mujoco.MjModel.from_xml_string(xml))
     assert abs(mp.robot.segments[0].length - fx.lengths[0]) < 1e-12
+
+
+# --- the prediction: statics where it models the model, else the named fallback -------------
+
+
+def test_imported_disk_chain_is_predicted_by_statics_under_gravity():
+    # tdcr's own chain on a tilted, offset base, gravity along world −z: sideways in the
+    # base plane's frame, which is where statics takes it
+    robot = tdcr.Robot([tdcr.Segment(0.12, 0.01, disks=6),
+                        tdcr.Segment(0.1, 0.008, tendon_angles=[0.3, 2.4, 4.5], disks=5)])
+    xml = _edit(robot.to_mjcf(gravity=True, disk_mass=2e-3),
+                '<body name="disk_0_0" pos="0 0 0">',
+                '<body name="disk_0_0" pos="0.1 0 0.2" euler="0.4 -0.3 0.2">')
+    model = mujoco.MjModel.from_xml_string(xml)
+    mp = from_model(model)
+    t = np.array([2.0, 0.0, 0.5, 0.0, 1.0, 0.0])
+    data = mujoco.MjData(model)
+    res = mp.solve(t, data=data)
+    assert res.converged, res.reason
+    rep = mp.compare(data, equilibrium=res)
+    assert rep.prediction.startswith("disk-chain statics (tdcr.statics), gravity")
+    assert rep.statics is not None
+    assert rep.predicted_tip_position_error <= 1e-6 and rep.predicted_max_disk_position_error <= 1e-6
+    # the fallback on the same state is centimetres off: gravity is what it misses
+    q_old = predict_moment_over_stiffness(mp.robot, t, mp.bending_stiffness)
+    old = np.linalg.norm(np.asarray(mp.robot.forward(q_old))[-1, :3, 3] - rep.disk_frames[-1, :3, 3])
+    assert old > 1e-3
+    # an applied wrench is not passed to statics: the fallback, and it says why
+    data.xfrc_applied[-1, 0] = 0.01
+    rep = mp.compare(data)
+    assert rep.prediction.startswith("κ = M/EI (fallback: data.xfrc_applied is set")
+    assert rep.statics is None
+
+
+@pytest.mark.parametrize("name,why", [("1seg-3t", "not hinges"), ("2seg-uneven", "uneven")])
+def test_imported_model_statics_cannot_model_falls_back_labelled(name, why):
+    fx = build(name)
+    model = mujoco.MjModel.from_xml_string(fx.xml)
+    mp = from_model(model)
+    t = np.zeros(mp.robot.n_tendons)
+    t[1] = 0.5
+    data = mujoco.MjData(model)
+    res = mp.solve(t, data=data)
+    assert res.converged, res.reason
+    rep = mp.compare(data, equilibrium=res)
+    assert rep.prediction.startswith("κ = M/EI (fallback: ") and why in rep.prediction
+    assert rep.statics is None
+    np.testing.assert_allclose(rep.q_predicted, predict_moment_over_stiffness(
+        mp.robot, t, mp.bending_stiffness))
