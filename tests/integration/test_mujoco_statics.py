@@ -7,12 +7,12 @@ MuJoCo's side is checked independently of the prediction: its equilibrium is als
 the straight chain, and its generalised forces are evaluated at the reported state."""
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 import pytest
 
-import mujoco
 import tdcr
-from tdcr.mujoco import MujocoChain, compare, from_model, solve_equilibrium
+from tdcr.mujoco import MujocoChain, compare, solve_equilibrium
 from tdcr.mujoco.prediction import predict_moment_over_stiffness
 
 pytestmark = pytest.mark.mujoco

@@ -18,8 +18,11 @@ The pieces:
   warning.
 * :class:`ComparisonReport` and :func:`plot_comparison` (module :mod:`~tdcr.mujoco.report`):
   each comparison names two errors, ``predicted_*`` (tdcr's prediction from the inputs against
-  MuJoCo) and ``refit_*`` (the constant-curvature shape fitted to MuJoCo's own tendon lengths:
-  kinematic consistency).
+  MuJoCo, the headline) and ``refit_*`` (the constant-curvature shape fitted to MuJoCo's own
+  tendon lengths: kinematic consistency).
+* :mod:`~tdcr.mujoco.prediction`: the prediction from tensions, the disk-chain statics
+  :func:`tdcr.statics.statics` of the same chain, gravity and masses, or, where statics cannot
+  model the MuJoCo model, the κ = M/EI fallback, named with its reason.
 * :mod:`~tdcr.mujoco.mjcf`: the MJCF writer (also importable as :mod:`tdcr.mjcf`).
 
 This package needs the MuJoCo Python bindings, ``mujoco>=4,<5``, and imports them only when a

@@ -156,7 +156,7 @@ class MujocoChain:
         return robot.configuration(seg_len, "segment", tolerance=0.5)
 
     # -- prediction ---------------------------------------------------------------------------
-    def predict(self, tensions: Sequence[float]) -> Prediction:
+    def predict(self, tensions: Any) -> Prediction:
         """tdcr's prediction of this chain's equilibrium under ``tensions`` (N, validated by the
         caller): :func:`tdcr.statics.statics` with everything MuJoCo is given (the disk counts,
         EI, the disk masses read from the compiled model, ``model.opt.gravity`` as it is now),

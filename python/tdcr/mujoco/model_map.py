@@ -212,7 +212,7 @@ class MujocoModelMap:
             solve_time=solve_time, equilibrium=equilibrium, q_predicted=pred.q,
             prediction=pred.text, points_per_segment=points_per_segment, statics=pred.statics)
 
-    def predict(self, tensions: Sequence[float], *, data: Any = None) -> Prediction:
+    def predict(self, tensions: Any, *, data: Any = None) -> Prediction:
         """tdcr's prediction of this model's equilibrium under ``tensions`` (N, tdcr order):
         :func:`tdcr.statics.statics` of :attr:`robot` with the model's EI, site-plane masses and
         ``model.opt.gravity`` (in the base plane's frame) where statics can model the model

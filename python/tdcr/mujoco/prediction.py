@@ -20,7 +20,7 @@ from typing import Any, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from ._util import _from_physical
+from ._util import _from_physical, import_mujoco
 
 __all__ = ["Prediction", "predict", "predict_moment_over_stiffness"]
 
@@ -86,7 +86,7 @@ def predict(robot: Any, tensions: np.ndarray, *, disks_per_segment: Sequence[int
     """tdcr's prediction of the equilibrium under ``tensions`` (N): :func:`tdcr.statics.statics`
     with these options, or the κ = M/EI fallback if ``unsupported`` (why statics cannot model
     the MuJoCo model) is non-empty, EI is not positive, or statics does not converge."""
-    from ..statics import statics  # noqa: PLC0415 (avoid an import cycle at module load)
+    from ..statics import statics  # here, not at module load: tdcr imports tdcr.mujoco lazily
 
     ei = [float(x) for x in bending_stiffness]
     if not unsupported and not all(math.isfinite(x) and x > 0.0 for x in ei):
@@ -125,7 +125,7 @@ def external_statics_options(mp: Any, data: Any = None) -> Tuple[dict, str]:
     segment and spring reference at the straight pose; no tendon springs; under gravity every
     moving mass on a site-plane body with its centre of mass at the plane centre, uniform in
     the segment; no applied wrench (``xfrc_applied``) in ``data``."""
-    import mujoco as mj  # noqa: PLC0415 (the map exists only with mujoco installed)
+    mj = import_mujoco()
 
     model, robot = mp.model, mp.robot
     counts = [s.disks for s in robot.segments]
@@ -180,12 +180,12 @@ def external_statics_options(mp: Any, data: Any = None) -> Tuple[dict, str]:
                 x = int(model.body_parentid[x])
             if x != mp.base_body or not moving or float(model.body_mass[b]) == 0.0:
                 continue
-            k = planes.get(b)
-            if k is None or k == 0:
+            plane = planes.get(b)
+            if plane is None or plane == 0:
                 return {}, (f"body {b} has mass {float(model.body_mass[b]):.6g} kg off the "
                             f"site-plane bodies; statics puts each disk's weight at its plane "
                             f"centre")
-            if np.linalg.norm(np.asarray(model.body_ipos)[b] - mp._offsets[k][:3, 3]) > 1e-9:
+            if np.linalg.norm(np.asarray(model.body_ipos)[b] - mp._offsets[plane][:3, 3]) > 1e-9:
                 return {}, (f"body {b}'s centre of mass is not at its site plane's centre; "
                             f"statics puts each disk's weight there")
         body_mass = np.asarray(model.body_mass)[list(mp.disk_bodies[1:])]
