@@ -90,7 +90,8 @@ def test_headline_comes_first_in_repr_summary_and_plot():
     assert "refit" in rep.summary().splitlines()[1]
     art = plot_comparison(rep)
     ax = art["ax"]
-    assert ax.get_title().startswith("predicted tip error") and "disk-chain statics" in ax.get_title()
+    title = ax.get_title().splitlines()
+    assert title[0].startswith("predicted tip error") and "disk-chain statics" in title[0]
     labels = [x.get_text() for x in ax.get_legend().get_texts()]
     assert labels[0].startswith("tdcr prediction (disk-chain statics), tip")
 

@@ -20,6 +20,7 @@ from typing import Any, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from ..statics import statics
 from ._util import _from_physical, import_mujoco
 
 __all__ = ["Prediction", "predict", "predict_moment_over_stiffness"]
@@ -86,8 +87,6 @@ def predict(robot: Any, tensions: np.ndarray, *, disks_per_segment: Sequence[int
     """tdcr's prediction of the equilibrium under ``tensions`` (N): :func:`tdcr.statics.statics`
     with these options, or the κ = M/EI fallback if ``unsupported`` (why statics cannot model
     the MuJoCo model) is non-empty, EI is not positive, or statics does not converge."""
-    from ..statics import statics  # here, not at module load: tdcr imports tdcr.mujoco lazily
-
     ei = [float(x) for x in bending_stiffness]
     if not unsupported and not all(math.isfinite(x) and x > 0.0 for x in ei):
         unsupported = f"bending stiffness {ei} N·m² is not positive in every segment"

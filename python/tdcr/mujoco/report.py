@@ -471,9 +471,9 @@ def plot_comparison(report: ComparisonReport, ax: Any = None, *, show_disks: boo
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_xlabel(_axis_label(e1))
         ax.set_ylabel(_axis_label(e2))
-    ax.set_title(f"predicted tip error {ep:.3g} mm ({short}), "
-                 f"{math.degrees(report.predicted_tip_rotation_error):.3g}° "
-                 f"(refit {ef:.3g} mm)", fontsize="medium")
+    ax.set_title(f"predicted tip error {ep:.3g} mm, "
+                 f"{math.degrees(report.predicted_tip_rotation_error):.3g}° ({short})\n"
+                 f"refit to MuJoCo's tendon lengths: {ef:.3g} mm", fontsize="medium")
     ax.legend(loc="upper left" if three_d else "best", fontsize="x-small", framealpha=0.8)
     artists["ax"] = ax
     return artists
