@@ -216,8 +216,10 @@ def test_tension_equilibrium_is_a_disk_chain(m):
         mujoco.mj_forward(chain.model, data)
         f = data.qfrc_actuator + data.qfrc_passive - data.qfrc_bias
         assert np.max(np.abs(f)) <= 1e-10
-        # κ = M/EI is the continuum limit of the chain: close for 4–12 disks
-        assert np.allclose(rep.q_predicted[0::2], rep.q_disk[0::2], rtol=0.2, atol=0.05)
+        # the prediction is the disk-chain statics: the same chain, so the same (κ, φ)
+        assert rep.prediction.startswith("disk-chain statics"), rep.prediction
+        assert rep.predicted_tip_position_error <= 1e-9
+        np.testing.assert_allclose(rep.q_predicted[0::2], rep.q_disk[0::2], rtol=1e-7, atol=1e-9)
 
 
 def test_equilibrium_from_far_start_and_simulation():
