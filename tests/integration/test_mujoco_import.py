@@ -570,3 +570,22 @@ def test_imported_model_statics_cannot_model_falls_back_labelled(name, why):
     assert rep.statics is None
     np.testing.assert_allclose(rep.q_predicted, predict_moment_over_stiffness(
         mp.robot, t, mp.bending_stiffness))
+
+
+def test_a_pushing_state_falls_back_and_bad_tensions_are_named():
+    robot = tdcr.Robot.uniform(1, 0.1, 0.01, disks=5)
+    model = mujoco.MjModel.from_xml_string(robot.to_mjcf())
+    mp = from_model(model)
+    model.actuator_ctrlrange[0] = [-1.0, 1.0]  # a user's model may let a motor push
+    data = mujoco.MjData(model)
+    data.ctrl[0] = -0.2  # tdcr's motors: tension = ctrl, so this tendon pushes
+    mujoco.mj_forward(model, data)
+    rep = mp.compare(data)
+    assert rep.tensions[0] == pytest.approx(-0.2)
+    assert rep.prediction.startswith("κ = M/EI (fallback: tendon 0 pushes") and rep.statics is None
+    for bad, err in (([0.1, 0.2], ValueError), ([0.1, np.nan, 0.0], ValueError), ("x", TypeError)):
+        with pytest.raises(err, match="^tensions"):
+            mp.predict(bad)
+        with pytest.raises(err, match="^tensions"):
+            tdcr.mujoco.MujocoChain(robot).predict(bad)
+    assert mp.predict([0.1, 0.0, 0.0]).text.startswith("disk-chain statics")

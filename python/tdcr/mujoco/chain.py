@@ -157,8 +157,8 @@ class MujocoChain:
 
     # -- prediction ---------------------------------------------------------------------------
     def predict(self, tensions: Any) -> Prediction:
-        """tdcr's prediction of this chain's equilibrium under ``tensions`` (N, validated by the
-        caller): :func:`tdcr.statics.statics` with everything MuJoCo is given (the disk counts,
+        """tdcr's prediction of this chain's equilibrium under ``tensions`` ((n_tendons,) N,
+        finite; a negative one falls back): :func:`tdcr.statics.statics` with everything MuJoCo is given (the disk counts,
         EI, the disk masses read from the compiled model, ``model.opt.gravity`` as it is now),
         or the κ = M/EI fallback, with the reason in its text, where statics cannot model the
         chain (hinge triples from ``torsion_stiffness``, disk masses varying within a segment,
@@ -172,8 +172,7 @@ class MujocoChain:
                    "isotropic ball joints (GJ = EI)")
         elif why and not np.any(gravity):
             why, masses = "", [0.0] * self.robot.n_segments  # masses do not matter
-        return predict(self.robot, np.asarray(tensions, dtype=np.float64),
-                       disks_per_segment=self.disks_per_segment,
+        return predict(self.robot, tensions, disks_per_segment=self.disks_per_segment,
                        bending_stiffness=self.bending_stiffness, disk_mass=masses,
                        gravity=gravity, unsupported=why)
 

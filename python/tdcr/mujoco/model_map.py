@@ -44,7 +44,7 @@ import numpy as np
 from .._validate import integer, real_array, real_scalar
 from ._util import _readonly, _to_physical, import_mujoco
 from .equilibrium import EquilibriumResult, solve_equilibrium
-from .prediction import Prediction, external_statics_options, predict
+from .prediction import Prediction, check_tensions, external_statics_options, predict
 from .report import ComparisonReport, _assemble, _Measured
 
 __all__ = ["MujocoModelMap", "from_model"]
@@ -220,7 +220,7 @@ class MujocoModelMap:
         GJ = EI, masses at the plane centres and uniform per segment, no tendon springs, no
         ``xfrc_applied`` in ``data``); otherwise the κ = M/EI fallback with the reason in its
         text (see :func:`tdcr.mujoco.prediction.external_statics_options`)."""
-        u = np.asarray(real_array("tensions", tensions, "N"), dtype=np.float64).reshape(-1)
+        u = check_tensions(tensions, self.robot.n_tendons)
         options, why = external_statics_options(self, data)
         if why:
             options = {"disks_per_segment": [s.disks for s in self.robot.segments],

@@ -20,6 +20,7 @@ from typing import Any, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from .._validate import real_array
 from ..statics import statics
 from ._util import _from_physical, import_mujoco
 
@@ -74,6 +75,17 @@ def predict_moment_over_stiffness(robot: Any, tensions: np.ndarray,
     return _from_physical(qp, robot.convention)
 
 
+def check_tensions(tensions: Any, n: int) -> np.ndarray:
+    """``tensions`` as a float (n,) array, or ValueError/TypeError naming the argument."""
+    u = np.asarray(real_array("tensions", tensions, "N"), dtype=np.float64).reshape(-1)
+    if u.shape != (n,):
+        raise ValueError(f"tensions: expected shape ({n},) (one per tendon), got "
+                         f"{np.shape(tensions)}")
+    if not np.all(np.isfinite(u)):
+        raise ValueError(f"tensions: expected finite values (N), got {u.tolist()}")
+    return u
+
+
 def _fallback(robot: Any, tensions: np.ndarray, ei: Sequence[float], why: str) -> Prediction:
     ei = [x if math.isfinite(x) else 0.0 for x in ei]
     q = predict_moment_over_stiffness(robot, tensions, ei)
@@ -81,13 +93,18 @@ def _fallback(robot: Any, tensions: np.ndarray, ei: Sequence[float], why: str) -
                       statics=None)
 
 
-def predict(robot: Any, tensions: np.ndarray, *, disks_per_segment: Sequence[int],
+def predict(robot: Any, tensions: Any, *, disks_per_segment: Sequence[int],
             bending_stiffness: Sequence[float], disk_mass: Sequence[float],
-            gravity: Sequence[float], unsupported: str = "") -> Prediction:
+            gravity: Any, unsupported: str = "") -> Prediction:
     """tdcr's prediction of the equilibrium under ``tensions`` (N): :func:`tdcr.statics.statics`
     with these options, or the κ = M/EI fallback if ``unsupported`` (why statics cannot model
     the MuJoCo model) is non-empty, EI is not positive, or statics does not converge."""
     ei = [float(x) for x in bending_stiffness]
+    tensions = check_tensions(tensions, robot.n_tendons)
+    if not unsupported and np.any(tensions < 0.0):
+        k = int(np.argmin(tensions))
+        unsupported = (f"tendon {k} pushes ({tensions[k]:.6g} N < 0, e.g. a MuJoCo state with "
+                       f"the motor driven the other way); statics takes pulls only")
     if not unsupported and not all(math.isfinite(x) and x > 0.0 for x in ei):
         unsupported = f"bending stiffness {ei} N·m² is not positive in every segment"
     if unsupported:
