@@ -18,6 +18,7 @@ pub mod ik;
 pub mod model;
 pub mod obstacles;
 pub mod plan;
+pub mod qp;
 pub mod robot;
 pub mod scenarios;
 pub mod special;
