@@ -23,6 +23,7 @@ pub mod robot;
 pub mod scenarios;
 pub mod special;
 pub mod tendons;
+pub mod whole_arm;
 pub mod workspace;
 
 #[cfg(test)]

@@ -275,7 +275,10 @@ impl DenseQp {
                 up += t;
                 if t2 <= t1 {
                     // full step: p becomes active
-                    self.r.column_mut(k).rows_mut(0, k).copy_from(&self.w.rows(0, k));
+                    self.r
+                        .column_mut(k)
+                        .rows_mut(0, k)
+                        .copy_from(&self.w.rows(0, k));
                     let zn = zz.sqrt();
                     self.r[(k, k)] = zn;
                     let mut qk = self.q.column_mut(k);
@@ -332,7 +335,11 @@ mod tests {
         }
     }
 
-    fn random_qp(rng: &mut Rng, n: usize, rows: usize) -> (DMatrix<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+    fn random_qp(
+        rng: &mut Rng,
+        n: usize,
+        rows: usize,
+    ) -> (DMatrix<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
         let a = DMatrix::from_fn(n + 2, n, |_, _| rng.next());
         let h = a.transpose() * &a + DMatrix::identity(n, n) * 1e-3;
         let g: Vec<f64> = (0..n).map(|_| rng.next()).collect();
@@ -387,7 +394,10 @@ mod tests {
             DefaultSolver::new(&p, g, &a, &nb, &[NonnegativeConeT(rows)], settings).unwrap();
         s.solve();
         assert!(
-            matches!(s.solution.status, SolverStatus::Solved | SolverStatus::AlmostSolved),
+            matches!(
+                s.solution.status,
+                SolverStatus::Solved | SolverStatus::AlmostSolved
+            ),
             "{:?}",
             s.solution.status
         );
@@ -408,19 +418,37 @@ mod tests {
             let rows = trial % 31;
             let (h, g, c, b) = random_qp(&mut rng, n, rows);
             let mut x = vec![0.0; n];
-            assert_eq!(qp.solve(&h, &g, &c, &b, &mut x), QpStatus::Solved, "trial {trial}");
+            assert_eq!(
+                qp.solve(&h, &g, &c, &b, &mut x),
+                QpStatus::Solved,
+                "trial {trial}"
+            );
             let xr = clarabel_solve(&h, &g, &c, &b);
             let (f, fr) = (objective(&h, &g, &x), objective(&h, &g, &xr));
-            assert!((f - fr).abs() <= 1e-6 * (1.0 + fr.abs()), "trial {trial}: {f} vs {fr}");
-            let dx: f64 = x.iter().zip(&xr).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+            assert!(
+                (f - fr).abs() <= 1e-6 * (1.0 + fr.abs()),
+                "trial {trial}: {f} vs {fr}"
+            );
+            let dx: f64 = x
+                .iter()
+                .zip(&xr)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>()
+                .sqrt();
             let xn: f64 = xr.iter().map(|a| a * a).sum::<f64>().sqrt();
-            assert!(dx <= 1e-4 * (1.0 + xn), "trial {trial}: |x − x_clarabel| = {dx}");
+            assert!(
+                dx <= 1e-4 * (1.0 + xn),
+                "trial {trial}: |x − x_clarabel| = {dx}"
+            );
             // KKT: Hx + g = Cᵀu, u ≥ 0, complementarity, feasibility
             let u = qp.multipliers();
             for i in 0..rows {
                 let s: f64 = (0..n).map(|j| c[i * n + j] * x[j]).sum::<f64>() - b[i];
                 assert!(s >= -1e-9, "trial {trial}: row {i} violated by {s}");
-                assert!(u[i] >= 0.0 && (u[i] * s).abs() < 1e-8, "trial {trial}: row {i}");
+                assert!(
+                    u[i] >= 0.0 && (u[i] * s).abs() < 1e-8,
+                    "trial {trial}: row {i}"
+                );
             }
             for j in 0..n {
                 let hx: f64 = (0..n).map(|k| h[(j, k)] * x[k]).sum::<f64>() + g[j];
@@ -472,7 +500,10 @@ mod tests {
         );
         // no rows: the unconstrained minimum −H⁻¹g
         let h2 = DMatrix::from_row_slice(2, 2, &[4.0, 1.0, 1.0, 3.0]);
-        assert_eq!(qp.solve(&h2, &[1.0, 2.0], &[], &[], &mut x), QpStatus::Solved);
+        assert_eq!(
+            qp.solve(&h2, &[1.0, 2.0], &[], &[], &mut x),
+            QpStatus::Solved
+        );
         let det = 11.0;
         assert!((x[0] - (-(3.0 - 2.0) / det)).abs() < 1e-14);
         assert!((x[1] - (-(8.0 - 1.0) / det)).abs() < 1e-14);

@@ -1,0 +1,618 @@
+//! Reactive whole-arm obstacle avoidance with hard clearance constraints: the velocity law of
+//! the planner's `method = "qp"`.
+//!
+//! The approach is that of Haviland and Corke's NEO controller for rigid arms (velocity
+//! dampers in a quadratic program), carried over to the continuous backbone of a continuum
+//! robot. At a configuration q (curvature coordinates [κx1, κy1, …]) the joint velocity q̇
+//! solves
+//!
+//!   min ½|J q̇ − ẋ|² + ½λ|q̇|²
+//!   subject to, for every (segment, obstacle) pair with clearance d < d_i,
+//!     ḋ = nᵀ J_p(s) q̇ ≥ −ξ (d − d_s)/(d_i − d_s),
+//!   and, for every curvature or stroke limit whose margin h is inside its band h_i,
+//!     ḣ ≥ −γ h,   γ = ξ/(d_i − d_s).
+//!
+//! * J is the tip's hybrid Jacobian (E16): 3 position rows, or 6 rows [ṗ; ω] for a pose task;
+//!   ẋ is the commanded tip velocity (feed-forward plus feedback, supplied by the caller from
+//!   the tip pose). λ is a small regulariser (the planner's damping squared), so that the
+//!   redundancy is resolved by the minimum-norm velocity wherever no constraint is active: the
+//!   law then equals the damped least-squares tip-only plan.
+//! * d is the clearance of a segment's backbone **arc** from an obstacle (the exact distance of
+//!   [`crate::obstacles`], at any arc length, minus the segment's outer radius); s is the arc
+//!   length of the closest point, n the obstacle's outward normal there, J_p(s) the position
+//!   Jacobian of that backbone point. By the envelope theorem ḋ = nᵀ J_p(s) q̇ although the
+//!   closest point slides along the arc. One row per segment and obstacle (every local minimum
+//!   of the distance along the backbone that a segment holds), so no characteristic points are
+//!   chosen. ξ (m/s) is the approach speed allowed at d = d_i; it falls linearly to 0 at the
+//!   safety distance d_s and turns into a required separation speed below it.
+//! * Limits: a segment's curvature limit K (its `max_curvature` and the physical bound of the
+//!   tendons through it, [`Robot::curvature_limits`], ERRATA S4, S10) has the margin
+//!   h = K − |κ| and ḣ = −κ̂ᵀ(κ̇x, κ̇y); a declared stroke range [lo, hi] of a tendon has the
+//!   margins hi − Δ and Δ − lo with Δ its base-referenced length change from the straight arm
+//!   (ERRATA E19 for ∂Δ/∂q). The bands are `limit_band` times K and times hi − lo. In
+//!   continuous time these dampers keep every margin positive; q̇ = 0 satisfies all of them
+//!   inside the limits.
+//! * Feasibility: q̇ = 0 satisfies every damper while every clearance exceeds d_s. When the
+//!   hard problem has no solution (an obstacle inside d_s that the limits or other obstacles
+//!   do not let the arm leave), it is solved again with one slack σ ≥ 0 added to every
+//!   obstacle row and a heavy cost ½w σ²; [`LawOutcome::slack`] reports σ (m/s), and the
+//!   planner does not call a plan with slack beyond its tolerance a success.
+//!
+//! The QP (2m or 2m + 1 unknowns, a few rows) is solved by [`crate::qp::DenseQp`].
+
+use crate::dcm::Kinematics;
+use crate::error::{Error, Result};
+use crate::model::{Coordinates, Reference};
+use crate::obstacles::{LocalArc, Obstacle};
+use crate::qp::{DenseQp, QpStatus};
+use crate::robot::{Pose, Robot};
+use nalgebra::{DMatrix, Vector3};
+
+/// Tuning of the dampers (SI units).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DamperOptions {
+    /// ξ (m/s): the approach speed allowed at the influence distance.
+    pub approach_speed: f64,
+    /// d_i (m): clearance below which an obstacle constrains the motion.
+    pub influence: f64,
+    /// d_s (m): clearance the dampers keep (approach speed 0 there); < d_i.
+    pub safety: f64,
+    /// Width of the band inside which a curvature or stroke limit is damped, as a fraction of
+    /// the limit K (curvature) or of the stroke range hi − lo.
+    pub limit_band: f64,
+    /// λ, the weight of ½|q̇|² (the regulariser; > 0).
+    pub regularization: f64,
+    /// w, the weight of ½σ² of the feasibility slack.
+    pub slack_weight: f64,
+}
+
+impl Default for DamperOptions {
+    fn default() -> Self {
+        Self {
+            approach_speed: 0.1,
+            influence: 0.03,
+            safety: 0.002,
+            limit_band: 0.1,
+            regularization: 1e-8,
+            slack_weight: 1e6,
+        }
+    }
+}
+
+impl DamperOptions {
+    /// Checks the options, naming the one at fault with the Python names of `plan_dcm`.
+    pub fn validate(&self) -> Result<()> {
+        let pos = |arg: &'static str, x: f64, unit: &str| {
+            if x.is_finite() && x > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::Domain {
+                    arg,
+                    reason: format!("must be finite and > 0 ({unit}), got {x}"),
+                })
+            }
+        };
+        pos("approach_speed", self.approach_speed, "m/s")?;
+        pos("damper_influence", self.influence, "m")?;
+        pos("limit_band", self.limit_band, "fraction of the limit")?;
+        pos("regularization", self.regularization, "weight")?;
+        pos("slack_weight", self.slack_weight, "weight")?;
+        if !(self.safety.is_finite() && self.safety >= 0.0 && self.safety < self.influence) {
+            return Err(Error::Domain {
+                arg: "damper_safety",
+                reason: format!(
+                    "must be finite, ≥ 0 and < damper_influence = {} m, got {} m",
+                    self.influence, self.safety
+                ),
+            });
+        }
+        if self.limit_band >= 1.0 {
+            return Err(Error::Domain {
+                arg: "limit_band",
+                reason: format!("must be < 1, got {}", self.limit_band),
+            });
+        }
+        Ok(())
+    }
+
+    /// γ = ξ/(d_i − d_s) (1/s), the damper gain.
+    pub fn rate(&self) -> f64 {
+        self.approach_speed / (self.influence - self.safety)
+    }
+}
+
+/// What one evaluation of the law found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LawOutcome {
+    /// The feasibility slack σ (m/s) used; 0 when the hard problem was solvable.
+    pub slack: f64,
+    /// Number of obstacle rows and of limit rows in the problem.
+    pub obstacle_rows: usize,
+    pub limit_rows: usize,
+    /// Smallest clearance found among the pairs checked (m; +inf when none is within reach of
+    /// the influence distance: a lower bound then exceeded it).
+    pub nearest: f64,
+}
+
+/// Buffers of the law for one robot; reuse it across calls.
+#[derive(Debug, Clone)]
+pub struct WholeArmLaw {
+    m: usize,
+    kin: Kinematics,
+    limits: Vec<f64>,
+    qp: DenseQp,
+    h: DMatrix<f64>,
+    h_slack: DMatrix<f64>,
+    g: Vec<f64>,
+    /// Rows of C (n values each) and bounds; obstacle rows first.
+    c: Vec<f64>,
+    b: Vec<f64>,
+    /// The same with the slack column.
+    cs: Vec<f64>,
+    bs: Vec<f64>,
+    jt: Vec<[f64; 6]>,
+    xs: Vec<f64>,
+    lengths: Vec<f64>,
+    ljac: Vec<f64>,
+}
+
+impl WholeArmLaw {
+    pub fn new(robot: &Robot) -> Self {
+        let m = robot.n_segments();
+        let n = 2 * m;
+        let nt = robot.n_tendons();
+        Self {
+            m,
+            kin: Kinematics::new(m),
+            limits: robot.curvature_limits(),
+            qp: DenseQp::new(),
+            h: DMatrix::zeros(n, n),
+            h_slack: DMatrix::zeros(n + 1, n + 1),
+            g: vec![0.0; n + 1],
+            c: Vec::new(),
+            b: Vec::new(),
+            cs: Vec::new(),
+            bs: Vec::new(),
+            jt: vec![[0.0; 6]; n],
+            xs: vec![0.0; n + 1],
+            lengths: vec![0.0; nt],
+            ljac: vec![0.0; nt * n],
+        }
+    }
+
+    /// The frames Σ0 … Σm of the last evaluation.
+    pub fn frames(&self) -> &[Pose] {
+        &self.kin.frames
+    }
+
+    /// Evaluates the law at q (curvature coordinates, checked by the caller): `task` receives
+    /// the tip pose and returns the commanded tip velocity (its first 3 values for a position
+    /// task, 6 for a pose task [ṗ; ω], chosen by `pose_task`); q̇ is written to `out`.
+    pub fn velocity(
+        &mut self,
+        robot: &Robot,
+        q: &[f64],
+        obstacles: &[Obstacle],
+        options: &DamperOptions,
+        pose_task: bool,
+        task: impl FnOnce(&Pose) -> [f64; 6],
+        out: &mut [f64],
+    ) -> Result<LawOutcome> {
+        if robot.n_segments() != self.m {
+            *self = Self::new(robot);
+        }
+        let n = 2 * self.m;
+        self.kin.update(robot, q, Coordinates::Curvature)?;
+        let tip = *self.kin.tip();
+        let xd = task(&tip);
+        self.objective(&tip, &xd, if pose_task { 6 } else { 3 }, options);
+        self.c.clear();
+        self.b.clear();
+        let nearest = self.obstacle_rows(robot, q, obstacles, options)?;
+        let obstacle_rows = self.b.len();
+        self.limit_rows(robot, q, options)?;
+        let limit_rows = self.b.len() - obstacle_rows;
+        let mut outcome = LawOutcome {
+            slack: 0.0,
+            obstacle_rows,
+            limit_rows,
+            nearest,
+        };
+        match self
+            .qp
+            .solve(&self.h, &self.g[..n], &self.c, &self.b, &mut out[..n])
+        {
+            QpStatus::Solved => return Ok(outcome),
+            QpStatus::Infeasible | QpStatus::IterationLimit => {}
+            QpStatus::NotConvex => return Err(not_convex()),
+        }
+        outcome.slack = self.solve_with_slack(obstacle_rows, options, out)?;
+        Ok(outcome)
+    }
+
+    /// H = JᵀJ + λI and g = −Jᵀẋ from the tip's hybrid Jacobian (E16).
+    fn objective(&mut self, tip: &Pose, xd: &[f64; 6], rows: usize, options: &DamperOptions) {
+        let n = 2 * self.m;
+        for c in 0..n {
+            let p = self.kin.hybrid_position_col(c, &tip.p);
+            let w = &self.kin.cols[c];
+            self.jt[c] = [p[0], p[1], p[2], w[3], w[4], w[5]];
+        }
+        for i in 0..n {
+            let ji = &self.jt[i];
+            self.g[i] = -(0..rows).map(|r| ji[r] * xd[r]).sum::<f64>();
+            for j in 0..=i {
+                let jj = &self.jt[j];
+                let v = (0..rows).map(|r| ji[r] * jj[r]).sum::<f64>();
+                self.h[(i, j)] = v;
+                self.h[(j, i)] = v;
+            }
+            self.h[(i, i)] += options.regularization;
+        }
+    }
+
+    /// Adds one damper row per (segment, obstacle) pair closer than d_i; returns the smallest
+    /// clearance computed.
+    fn obstacle_rows(
+        &mut self,
+        robot: &Robot,
+        q: &[f64],
+        obstacles: &[Obstacle],
+        options: &DamperOptions,
+    ) -> Result<f64> {
+        let n = 2 * self.m;
+        let mut nearest = f64::INFINITY;
+        for (i, seg) in robot.segments().iter().enumerate() {
+            let (kx, ky) = (q[2 * i], q[2 * i + 1]);
+            let base = self.kin.frames[i];
+            let la = LocalArc::new(kx, ky, seg.length);
+            let mid = base.p + base.r * la.point(0.5 * seg.length).0;
+            let rad = seg.radius.unwrap_or(0.0);
+            for obs in obstacles {
+                // every point of the arc is within ℓ/2 (arc length) of its midpoint
+                if obs.ball_lower_bound(&mid, 0.5 * seg.length) - rad >= options.influence {
+                    continue;
+                }
+                let cl = obs.closest_on_arc(&base, kx, ky, seg.length, rad, i, robot.arc_start(i));
+                nearest = nearest.min(cl.clearance);
+                if cl.clearance >= options.influence {
+                    continue;
+                }
+                // ḋ = nᵀ(v_c + ω_c × p) = nᵀv_c + (p × n)ᵀω_c for the twist columns up to s
+                let start = self.c.len();
+                self.c.resize(start + n, 0.0);
+                let row = &mut self.c[start..start + n];
+                let (nrm, p) = (cl.normal, cl.point);
+                let pxn: Vector3<f64> = p.cross(&nrm);
+                robot.visit_chain::<true>(
+                    q,
+                    Coordinates::Curvature,
+                    robot.convention(),
+                    i,
+                    cl.sigma,
+                    |c, x| {
+                        row[c] = nrm[0] * x[0]
+                            + nrm[1] * x[1]
+                            + nrm[2] * x[2]
+                            + pxn[0] * x[3]
+                            + pxn[1] * x[4]
+                            + pxn[2] * x[5]
+                    },
+                    |_, _| {},
+                )?;
+                self.b.push(
+                    -options.approach_speed * (cl.clearance - options.safety)
+                        / (options.influence - options.safety),
+                );
+            }
+        }
+        Ok(nearest)
+    }
+
+    /// Adds the curvature and stroke dampers whose margin is inside its band.
+    fn limit_rows(&mut self, robot: &Robot, q: &[f64], options: &DamperOptions) -> Result<()> {
+        let n = 2 * self.m;
+        let rate = options.rate();
+        for (i, &lim) in self.limits.iter().enumerate() {
+            let (kx, ky) = (q[2 * i], q[2 * i + 1]);
+            let kappa = kx.hypot(ky);
+            let margin = lim - kappa;
+            if !(lim.is_finite() && margin < options.limit_band * lim && kappa > 0.0) {
+                continue;
+            }
+            // ḣ = −κ̂ᵀ(κ̇x, κ̇y) ≥ −γ h
+            let start = self.c.len();
+            self.c.resize(start + n, 0.0);
+            self.c[start + 2 * i] = -kx / kappa;
+            self.c[start + 2 * i + 1] = -ky / kappa;
+            self.b.push(-rate * margin);
+        }
+        if !robot.has_stroke_limits() {
+            return Ok(());
+        }
+        robot.tendon_lengths_into(
+            q,
+            Coordinates::Curvature,
+            Reference::Base,
+            &mut self.lengths,
+        )?;
+        robot.tendon_length_jacobian_into(
+            q,
+            Coordinates::Curvature,
+            Reference::Base,
+            &mut self.ljac,
+        )?;
+        for (i, seg) in robot.segments().iter().enumerate() {
+            let Some((lo, hi)) = seg.stroke else {
+                continue;
+            };
+            let band = options.limit_band * (hi - lo);
+            let straight = robot.arc_start(i + 1);
+            for j in robot.tendon_range(i) {
+                let change = self.lengths[j] - straight;
+                let grad = &self.ljac[j * n..(j + 1) * n];
+                // hi − Δ ≥ 0: −∇Δ q̇ ≥ −γ(hi − Δ); Δ − lo ≥ 0: ∇Δ q̇ ≥ −γ(Δ − lo)
+                for (sign, margin) in [(-1.0, hi - change), (1.0, change - lo)] {
+                    if margin < band {
+                        self.c.extend(grad.iter().map(|g| sign * g));
+                        self.b.push(-rate * margin);
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Solves again with a slack σ ≥ 0 on every obstacle row; returns σ and writes q̇.
+    fn solve_with_slack(
+        &mut self,
+        obstacle_rows: usize,
+        options: &DamperOptions,
+        out: &mut [f64],
+    ) -> Result<f64> {
+        let n = 2 * self.m;
+        let n1 = n + 1;
+        self.h_slack.fill(0.0);
+        self.h_slack.view_mut((0, 0), (n, n)).copy_from(&self.h);
+        self.h_slack[(n, n)] = options.slack_weight;
+        self.g[n] = 0.0;
+        let rows = self.b.len();
+        self.cs.clear();
+        self.bs.clear();
+        for r in 0..rows {
+            self.cs.extend_from_slice(&self.c[r * n..(r + 1) * n]);
+            self.cs.push(if r < obstacle_rows { 1.0 } else { 0.0 });
+            self.bs.push(self.b[r]);
+        }
+        // σ ≥ 0
+        self.cs.extend(std::iter::repeat_n(0.0, n));
+        self.cs.push(1.0);
+        self.bs.push(0.0);
+        match self.qp.solve(
+            &self.h_slack,
+            &self.g[..n1],
+            &self.cs,
+            &self.bs,
+            &mut self.xs,
+        ) {
+            QpStatus::Solved => {
+                out[..n].copy_from_slice(&self.xs[..n]);
+                Ok(self.xs[n].max(0.0))
+            }
+            QpStatus::NotConvex => Err(not_convex()),
+            // the limit rows alone are satisfied by q̇ = 0 inside the limits; outside them
+            // (after a saturation) no velocity may satisfy them: stand still and report it
+            QpStatus::Infeasible | QpStatus::IterationLimit => {
+                out[..n].fill(0.0);
+                Ok(f64::INFINITY)
+            }
+        }
+    }
+}
+
+fn not_convex() -> Error {
+    Error::Singular {
+        arg: "damping",
+        reason: "the velocity QP of method 'qp' is not strictly convex (|J q̇ − ẋ|² + λ|q̇|² \
+                 with λ = damping² too small); use damping > 0"
+            .into(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{Convention, JacobianKind, Segment};
+    use crate::obstacles::min_clearance;
+    use crate::robot::Point;
+
+    fn robot(m: usize, kmax: Option<f64>) -> Robot {
+        let segs = (0..m)
+            .map(|_| Segment::new(0.1, 0.008, None, None, Some(0.012), kmax).unwrap())
+            .collect();
+        Robot::new(segs, Convention::TorsionFree).unwrap()
+    }
+
+    #[test]
+    fn free_space_is_damped_least_squares() {
+        // no obstacle, no limit in reach: q̇ = (JᵀJ + λI)⁻¹Jᵀẋ (an independent formula)
+        let r = robot(4, None);
+        let q = [3.0, 0.5, 3.0, -1.0, 2.0, 0.3, 2.0, 0.1];
+        let mut law = WholeArmLaw::new(&r);
+        let o = DamperOptions::default();
+        let mut out = [0.0; 8];
+        let xd = [0.01, -0.02, 0.005, 0.0, 0.0, 0.0];
+        let res = law
+            .velocity(&r, &q, &[], &o, false, |_| xd, &mut out)
+            .unwrap();
+        assert_eq!((res.obstacle_rows, res.limit_rows, res.slack), (0, 0, 0.0));
+        let mut j = vec![0.0; 48];
+        r.jacobian_into(
+            &q,
+            Coordinates::Curvature,
+            Point::Frame(4),
+            JacobianKind::Hybrid,
+            &mut j,
+        )
+        .unwrap();
+        let jp = DMatrix::from_row_slice(6, 8, &j).rows(0, 3).into_owned();
+        let hm = jp.transpose() * &jp + DMatrix::identity(8, 8) * o.regularization;
+        let rhs = jp.transpose() * nalgebra::DVector::from_column_slice(&xd[..3]);
+        let want = hm.lu().solve(&rhs).unwrap();
+        for k in 0..8 {
+            assert!((out[k] - want[k]).abs() < 1e-9 * want.amax(), "{k}");
+        }
+    }
+
+    #[test]
+    fn damper_rows_are_the_clearance_rate() {
+        // the row of a sphere near segment 3 predicts the clearance change (finite difference)
+        let r = robot(4, None);
+        let q = [3.0, 0.5, 3.0, -1.0, 2.0, 0.3, 2.0, 0.1];
+        let frames = r.frames(&q, Coordinates::Curvature).unwrap();
+        let la = LocalArc::new(q[4], q[5], 0.1);
+        let p = frames[2].p + frames[2].r * la.point(0.05).0;
+        let centre = p + Vector3::new(0.03, 0.0, 0.0);
+        let obs = [Obstacle::sphere(centre.into(), 0.005).unwrap()];
+        let mut law = WholeArmLaw::new(&r);
+        let o = DamperOptions::default();
+        let mut out = [0.0; 8];
+        let res = law
+            .velocity(&r, &q, &obs, &o, false, |_| [0.0; 6], &mut out)
+            .unwrap();
+        assert!(res.obstacle_rows >= 1);
+        let d0 = min_clearance(&r, &q, Coordinates::Curvature, &obs)
+            .unwrap()
+            .unwrap()
+            .1;
+        // the row of the closest segment
+        let row_of = |seg: usize| {
+            let mut k = 0;
+            for i in 0..4 {
+                let c = obs[0]
+                    .closest_to_segment(&r, &q, Coordinates::Curvature, i)
+                    .unwrap();
+                if c.clearance < o.influence {
+                    if i == seg {
+                        return k;
+                    }
+                    k += 1;
+                }
+            }
+            panic!("no row")
+        };
+        let k = row_of(d0.segment);
+        let row = &law.c[k * 8..(k + 1) * 8];
+        for dir in 0..8 {
+            let h = 1e-6;
+            let mut qp = q;
+            qp[dir] += h;
+            let mut qm = q;
+            qm[dir] -= h;
+            let f = |x: &[f64]| {
+                min_clearance(&r, x, Coordinates::Curvature, &obs)
+                    .unwrap()
+                    .unwrap()
+                    .1
+                    .clearance
+            };
+            let fd = (f(&qp) - f(&qm)) / (2.0 * h);
+            assert!(
+                (fd - row[dir]).abs() < 1e-6,
+                "column {dir}: {fd} vs {}",
+                row[dir]
+            );
+        }
+        let want = -o.approach_speed * (d0.clearance - o.safety) / (o.influence - o.safety);
+        assert!((law.b[k] - want).abs() < 1e-15);
+    }
+
+    /// RK4 with the law on a quintic line, `sub` substeps per sample; returns (max tip error,
+    /// min clearance, max slack).
+    fn integrate(
+        r: &Robot,
+        q0: &[f64],
+        dir: Vector3<f64>,
+        (law_obs, obs): (&[Obstacle], &[Obstacle]),
+        samples: usize,
+        sub: usize,
+    ) -> (f64, f64, f64) {
+        let o = DamperOptions::default();
+        let mut law = WholeArmLaw::new(r);
+        let n = q0.len();
+        let p0 = r.frames(q0, Coordinates::Curvature).unwrap()[r.n_segments()].p;
+        let dur = 10.0;
+        let law_at = |u: f64| {
+            let s = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
+            let ds = 30.0 * u * u * (1.0 - u) * (1.0 - u) / dur;
+            (p0 + dir * s, dir * ds)
+        };
+        let mut q = q0.to_vec();
+        let (mut err, mut clear, mut slack) = (0.0f64, f64::INFINITY, 0.0f64);
+        let h = dur / ((samples - 1) * sub) as f64;
+        let f = |t: f64, q: &[f64], out: &mut [f64], law: &mut WholeArmLaw| {
+            let (pd, vd) = law_at(t / dur);
+            let res = law
+                .velocity(
+                    r,
+                    q,
+                    law_obs,
+                    &o,
+                    false,
+                    |tip| {
+                        let v = vd + (pd - tip.p) * 5.0;
+                        [v[0], v[1], v[2], 0.0, 0.0, 0.0]
+                    },
+                    out,
+                )
+                .unwrap();
+            res.slack
+        };
+        let (mut k1, mut k2, mut k3, mut k4, mut qs) = (
+            vec![0.0; n],
+            vec![0.0; n],
+            vec![0.0; n],
+            vec![0.0; n],
+            vec![0.0; n],
+        );
+        for step in 0..(samples - 1) * sub {
+            let t = step as f64 * h;
+            slack = slack.max(f(t, &q, &mut k1, &mut law));
+            (0..n).for_each(|c| qs[c] = q[c] + 0.5 * h * k1[c]);
+            f(t + 0.5 * h, &qs, &mut k2, &mut law);
+            (0..n).for_each(|c| qs[c] = q[c] + 0.5 * h * k2[c]);
+            f(t + 0.5 * h, &qs, &mut k3, &mut law);
+            (0..n).for_each(|c| qs[c] = q[c] + h * k3[c]);
+            f(t + h, &qs, &mut k4, &mut law);
+            (0..n).for_each(|c| q[c] += h / 6.0 * (k1[c] + 2.0 * k2[c] + 2.0 * k3[c] + k4[c]));
+            let tip = r.frames(&q, Coordinates::Curvature).unwrap()[r.n_segments()].p;
+            err = err.max((tip - law_at((t + h) / dur).0).norm());
+            if let Some((_, c)) = min_clearance(r, &q, Coordinates::Curvature, obs).unwrap() {
+                clear = clear.min(c.clearance);
+            }
+        }
+        (err, clear, slack)
+    }
+
+    #[test]
+    fn avoids_a_sphere_beside_a_middle_segment_while_tracking() {
+        // issue scene: 4 segments, q0 = [3,0, 3,0, 2,0, 2,0], tip 5 cm along +y; a sphere beside
+        // segment 2 where the tip-only plan passes
+        let r = robot(4, Some(30.0));
+        let q0 = [3.0, 0.0, 3.0, 0.0, 2.0, 0.0, 2.0, 0.0];
+        let dir = Vector3::new(0.0, 0.05, 0.0);
+        let (e_free, _, _) = integrate(&r, &q0, dir, (&[], &[]), 501, 1);
+        assert!(e_free < 1e-4, "{e_free}");
+        // where does the tip-only motion put the middle of segment 2 at the end?
+        let frames0 = r.frames(&q0, Coordinates::Curvature).unwrap();
+        let mid = frames0[1].p + frames0[1].r * LocalArc::new(3.0, 0.0, 0.1).point(0.05).0;
+        let obs = [Obstacle::sphere((mid + Vector3::new(0.0, 0.03, 0.0)).into(), 0.01).unwrap()];
+        // the tip-only plan collides
+        let (_, c_free, _) = integrate(&r, &q0, dir, (&[], &obs), 501, 1);
+        assert!(c_free < 0.0, "tip-only clearance {c_free}");
+        let (e, c, s) = integrate(&r, &q0, dir, (&obs, &obs), 501, 1);
+        assert!(c > 0.0, "clearance {c}");
+        assert!(e < 1e-3, "tip error {e}");
+        assert_eq!(s, 0.0);
+    }
+}
