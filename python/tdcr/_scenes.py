@@ -1,0 +1,248 @@
+"""Generated obstacle scenes that are feasible by construction (the benchmark of issue #12).
+
+A seeded scene is built in four steps (units SI: m, s, 1/m):
+
+1. A robot of 4–6 segments (ℓ = 0.1 m, tendon radius 8 mm, outer radius 12 mm,
+   |κ| ≤ 30 1/m) and a bent start q0 (curvature coordinates, |κ| ∈ [3, 12] 1/m per segment).
+2. A smooth **reference motion** q_ref(u) = q0 + s(u)·Δ + b(u)·W over 10 s, with the quintic
+   time law s(u) = 10u³ − 15u⁴ + 6u⁵ and the bump b(u) = 16u²(1 − u)² (zero velocity at both
+   ends), |κ| ≤ 24 1/m throughout. Its tip positions, sampled every ``dt``, are the tip path.
+3. The **tip-only plan** (minimum-norm damped least squares, ``method="paper"`` without
+   characteristic points) along that path.
+4. 1–3 obstacles (spheres and capsules) are put on the tip-only plan's backbone, at random
+   samples and arc lengths (mid-segment points too), each as large as it can be (up to a cap)
+   while every sample of the reference motion keeps ≥ 8 mm of clearance from it. The tip-only
+   plan then collides (the obstacle contains one of its backbone points), while the reference
+   motion proves the scene feasible: it follows the path exactly and keeps its clearance.
+
+The reference clearance is computed on the backbone sampled every ≤ 2 mm of arc length and
+required to exceed 8 mm plus half that spacing, so that the continuous backbone keeps 8 mm.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Optional, Tuple
+
+import numpy as np
+
+from ._robot import Robot
+from .obstacles import Capsule, Obstacle, Sphere
+
+__all__ = ["GeneratedScene", "generate", "CLEARANCE", "DURATION"]
+
+#: Clearance (m) the reference motion keeps from every obstacle.
+CLEARANCE = 0.008
+#: Duration (s) of every generated motion.
+DURATION = 10.0
+_SEG_LENGTH = 0.1
+_OUTER = 0.012
+_KMAX = 30.0
+_POINTS = 50  # backbone samples per segment: spacing 2 mm
+_MIN_RADIUS = 0.004
+_MAX_RADIUS = 0.02
+
+
+@dataclass(frozen=True)
+class GeneratedScene:
+    """A feasible-by-construction planning problem (see :func:`generate`).
+
+    Fields: ``seed``; ``robot``; ``q0`` (2m,) start in [κ, φ] coordinates; ``tip_path``
+    (T, 3) m sampled every ``dt`` s; ``obstacles``; ``q_reference`` (T, 2m) the reference
+    motion in curvature coordinates [κx, κy, …] (1/m), whose tip is exactly ``tip_path``;
+    ``reference_clearance`` (m), its smallest sampled clearance (≥ 8 mm by construction);
+    ``tip_only_clearance`` (m), the smallest clearance of the tip-only plan (< 0: it
+    collides)."""
+
+    seed: int
+    robot: Any
+    q0: np.ndarray
+    tip_path: np.ndarray
+    dt: float
+    obstacles: Tuple[Obstacle, ...]
+    q_reference: np.ndarray
+    reference_clearance: float
+    tip_only_clearance: float
+
+    def run(self, **options: Any) -> Any:
+        """Plans the scene with :func:`tdcr.plan_dcm`; keyword arguments are its options
+        (e.g. ``method="qp"``)."""
+        from .planning import plan_dcm
+
+        kw: dict = dict(dt=self.dt, obstacles=self.obstacles)
+        kw.update(options)
+        return plan_dcm(self.robot, self.q0, self.tip_path, **kw)
+
+
+def _quintic(u: np.ndarray) -> np.ndarray:
+    return u**3 * (10.0 - 15.0 * u + 6.0 * u**2)
+
+
+def _bump(u: np.ndarray) -> np.ndarray:
+    return 16.0 * u**2 * (1.0 - u) ** 2
+
+
+def _kappa(qc: np.ndarray) -> np.ndarray:
+    """|κ| per segment of curvature-coordinate rows (..., 2m) → (..., m)."""
+    return np.hypot(qc[..., 0::2], qc[..., 1::2])
+
+
+def _motion(coef: Tuple[np.ndarray, np.ndarray, np.ndarray], t: np.ndarray) -> np.ndarray:
+    """q_ref at the times t, (T, 2m) curvature coordinates."""
+    q0, delta, bump = coef
+    u = (np.asarray(t) / DURATION)[:, None]
+    return q0 + _quintic(u) * delta + _bump(u) * bump
+
+
+def _reference(
+    rng: np.random.Generator, robot: Any, m: int
+) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """q0, Δ and W of a reference motion within 0.5 ≤ |κ| ≤ 0.8 κ_max (curvature
+    coordinates). W lies in the null space of the tip's position Jacobian at q0, so the bump
+    moves the arm more than the tip: that is where a tip-only plan parts from it."""
+    t = np.linspace(0.0, DURATION, 501)
+    while True:
+        mag = rng.uniform(3.0, 12.0, m)
+        ang = rng.uniform(-np.pi, np.pi, m)
+        q0 = np.empty(2 * m)
+        q0[0::2], q0[1::2] = mag * np.cos(ang), mag * np.sin(ang)
+        jp = robot.jacobian(q0, coordinates="curvature")[:3]
+        null = np.eye(2 * m) - np.linalg.pinv(jp) @ jp
+        coef = (q0, rng.normal(0.0, 1.0, 2 * m), null @ rng.normal(0.0, 6.0, 2 * m))
+        k = _kappa(_motion(coef, t))
+        if k.max() <= 0.8 * _KMAX and k.min() > 0.5:
+            return coef
+
+
+def _distance_to_points(centres: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """min over pts (P, 3) of |c − p| for each centre (K, 3), blockwise."""
+    return np.array([np.sqrt(((pts - c) ** 2).sum(axis=1).min()) for c in centres])
+
+
+def _place(
+    rng: np.random.Generator,
+    plan_pts: np.ndarray,
+    ref_pts: np.ndarray,
+    n_obstacles: int,
+) -> Tuple[Obstacle, ...]:
+    """Obstacles on the tip-only backbone (T, P, 3) away from the reference's (all samples)."""
+    t_len, p_len, _ = plan_pts.shape
+    # the reference must keep CLEARANCE + outer radius + half the sampling spacing
+    keep = CLEARANCE + _OUTER + 0.5 * _SEG_LENGTH / _POINTS
+    full = ref_pts.reshape(-1, 3)
+    # candidates where the two motions part most at the same time and arc length (an upper
+    # bound of the room there), away from the base and the tip
+    gap = np.linalg.norm(plan_pts - ref_pts, axis=2)
+    gap[:, : p_len // 5] = 0.0
+    gap[:, -5:] = 0.0
+    order = np.argsort(gap, axis=None)[::-1]
+    order = order[gap.flat[order] > keep + _MIN_RADIUS]
+    if len(order) == 0:
+        return ()
+    pool = order[: max(1, len(order) // 4)]
+    obstacles: list = []
+    used: list = []
+    tries = 0
+    while len(obstacles) < n_obstacles and tries < 30:
+        tries += 1
+        ti, pi = np.unravel_index(int(rng.choice(pool)), gap.shape)
+        centre = plan_pts[ti, pi]
+        if any(np.linalg.norm(centre - c) < 0.03 for c in used):
+            continue
+        room = _distance_to_points(centre[None, :], full)[0] - keep
+        if room < _MIN_RADIUS:
+            continue
+        if rng.uniform() < 0.5:
+            obs: Obstacle = Sphere(tuple(centre), float(min(room, _MAX_RADIUS)))
+        else:
+            # a capsule across the backbone there: axis ⟂ to the local tangent
+            tangent = plan_pts[ti, pi + 1] - plan_pts[ti, pi - 1]
+            tangent /= np.linalg.norm(tangent)
+            axis = np.cross(tangent, rng.normal(size=3))
+            axis /= np.linalg.norm(axis)
+            half = rng.uniform(0.01, 0.03)
+            a, b = centre - half * axis, centre + half * axis
+            probe = a + np.linspace(0.0, 1.0, 13)[:, None] * (b - a)
+            r_cap = min(_distance_to_points(probe, full).min() - keep, _MAX_RADIUS)
+            if r_cap < _MIN_RADIUS:
+                continue
+            obs = Capsule(tuple(a), tuple(b), float(r_cap))
+        obstacles.append(obs)
+        used.append(centre)
+    return tuple(obstacles)
+
+
+def _sampled_clearance(robot: Any, q: np.ndarray, obstacles: Tuple[Obstacle, ...]) -> float:
+    """Smallest clearance of the sampled backbone (every 2 mm) over all rows of q."""
+    pts = robot.backbone(q, _POINTS, coordinates="curvature").reshape(-1, 3)
+    best = np.inf
+    for o in obstacles:
+        if isinstance(o, Sphere):
+            d = np.linalg.norm(pts - np.asarray(o.center), axis=1) - o.radius
+        else:
+            a, b = np.asarray(o.a), np.asarray(o.b)
+            e = b - a
+            u = np.clip(((pts - a) @ e) / (e @ e), 0.0, 1.0)
+            d = np.linalg.norm(pts - (a + u[:, None] * e), axis=1) - o.radius
+        best = min(best, float(d.min()) - _OUTER)
+    return best
+
+
+def generate(seed: int, *, dt: float = 0.02, n_obstacles: Optional[int] = None) -> GeneratedScene:
+    """A seeded scene, feasible by construction (see the module docstring): the same seed
+    gives the same scene; ``dt`` (s) only changes the sampling of the same continuous motion
+    (for dt-independence tests). ``n_obstacles``: 1–3 (random by default)."""
+    from . import _core
+    from .planning import plan_dcm
+
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed: expected an integer ≥ 0, got {seed!r}")
+    if not (isinstance(dt, (int, float)) and np.isfinite(dt) and 0.0 < dt <= 0.1):
+        raise ValueError(f"dt: expected a number in (0, 0.1] s, got {dt!r}")
+    steps = DURATION / dt
+    if abs(steps - round(steps)) > 1e-9 * steps:
+        raise ValueError(f"dt: must divide the duration {DURATION} s evenly, got {dt!r}")
+    if n_obstacles is not None and n_obstacles not in (1, 2, 3):
+        raise ValueError(f"n_obstacles: expected 1, 2 or 3, got {n_obstacles!r}")
+    # the geometry is drawn at a fixed 0.02 s grid so that every dt gives the same scene
+    rng = np.random.default_rng([20261216, int(seed)])
+    m = int(rng.integers(4, 7))
+    robot = Robot.uniform(m, _SEG_LENGTH, 0.008, radius=_OUTER, max_curvature=_KMAX)
+    n_obs = int(rng.integers(1, 4)) if n_obstacles is None else n_obstacles
+    for _attempt in range(50):
+        coef = _reference(rng, robot, m)
+        q_ref = _motion(coef, np.linspace(0.0, DURATION, 501))
+        frames = robot.forward(q_ref, coordinates="curvature")
+        path = np.ascontiguousarray(frames[:, -1, :3, 3])
+        q0 = _core.to_kappa_phi(q_ref[0])
+        free = plan_dcm(robot, q0, path, dt=0.02)
+        if free.max_tip_position_error > 1e-4:
+            continue  # a reference that even the unobstructed tip-only plan cannot follow
+        plan_pts = robot.backbone(free.q, _POINTS)
+        ref_pts = robot.backbone(q_ref, _POINTS, coordinates="curvature")
+        obstacles = _place(rng, plan_pts, ref_pts, n_obs)
+        if len(obstacles) < n_obs:
+            continue
+        if _sampled_clearance(robot, q_ref, obstacles) < CLEARANCE + 0.5 * _SEG_LENGTH / _POINTS:
+            continue
+        hit = plan_dcm(robot, q0, path, dt=0.02, obstacles=obstacles)
+        if not hit.collided:
+            continue
+        break
+    else:  # pragma: no cover - every seed tried so far succeeds within a few attempts
+        raise RuntimeError(f"seed {seed}: no feasible scene found")
+    # resample the same reference at dt
+    q_fine = _motion(coef, np.linspace(0.0, DURATION, int(round(steps)) + 1))
+    path = np.ascontiguousarray(robot.forward(q_fine, coordinates="curvature")[:, -1, :3, 3])
+    for a in (q0, path, q_fine):
+        a.setflags(write=False)
+    return GeneratedScene(
+        seed=int(seed),
+        robot=robot,
+        q0=q0,
+        tip_path=path,
+        dt=float(dt),
+        obstacles=obstacles,
+        q_reference=q_fine,
+        reference_clearance=_sampled_clearance(robot, q_fine, obstacles),
+        tip_only_clearance=hit.min_clearance,
+    )
