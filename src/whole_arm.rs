@@ -419,6 +419,100 @@ fn not_convex() -> Error {
     }
 }
 
+/// A plan of [`preview_plan`]: T samples.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PreviewPlan {
+    /// T × 2m configurations (curvature coordinates).
+    pub q: Vec<f64>,
+    pub tip_position_error: Vec<f64>,
+    pub clearance: Vec<f64>,
+    /// Largest slack σ over the evaluations of each step (m/s).
+    pub slack: Vec<f64>,
+}
+
+/// The law integrated by RK4 with `substeps` equal substeps per sample along a position path
+/// (T × 3, linear between samples), with the feedback gain `gain` (1/s). A stand-in for the
+/// planner's integrator until `method = "qp"` is wired behind it.
+#[allow(clippy::too_many_arguments)]
+pub fn preview_plan(
+    robot: &Robot,
+    q0: &[f64],
+    path: &[f64],
+    dt: f64,
+    obstacles: &[Obstacle],
+    options: &DamperOptions,
+    gain: f64,
+    substeps: usize,
+) -> Result<PreviewPlan> {
+    robot.check_q(q0).map_err(|e| e.for_arg("q0"))?;
+    options.validate()?;
+    let n = q0.len();
+    let t_len = path.len() / 3;
+    let p = |i: usize| Vector3::new(path[3 * i], path[3 * i + 1], path[3 * i + 2]);
+    let mut law = WholeArmLaw::new(robot);
+    let mut q = q0.to_vec();
+    let mut plan = PreviewPlan {
+        q: Vec::with_capacity(t_len * n),
+        tip_position_error: Vec::with_capacity(t_len),
+        clearance: Vec::with_capacity(t_len),
+        slack: vec![0.0; t_len],
+    };
+    let record = |q: &[f64], i: usize, plan: &mut PreviewPlan| -> Result<()> {
+        plan.q.extend_from_slice(q);
+        let frames = robot.frames(q, Coordinates::Curvature)?;
+        plan.tip_position_error
+            .push((frames[robot.n_segments()].p - p(i)).norm());
+        let c = crate::obstacles::min_clearance(robot, q, Coordinates::Curvature, obstacles)?
+            .map_or(f64::INFINITY, |(_, c)| c.clearance);
+        plan.clearance.push(c);
+        Ok(())
+    };
+    record(&q, 0, &mut plan)?;
+    let h = dt / substeps as f64;
+    let (mut k1, mut k2, mut k3, mut k4, mut qs) = (
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+    );
+    for i in 0..t_len - 1 {
+        let (p0, v) = (p(i), (p(i + 1) - p(i)) / dt);
+        let mut worst: f64 = 0.0;
+        for k in 0..substeps {
+            let t0 = k as f64 * h;
+            let mut f = |tau: f64, x: &[f64], out: &mut [f64]| -> Result<()> {
+                let res = law.velocity(
+                    robot,
+                    x,
+                    obstacles,
+                    options,
+                    false,
+                    |tip| {
+                        let e = p0 + v * tau - tip.p;
+                        let w = v + e * gain;
+                        [w[0], w[1], w[2], 0.0, 0.0, 0.0]
+                    },
+                    out,
+                )?;
+                worst = worst.max(res.slack);
+                Ok(())
+            };
+            f(t0, &q, &mut k1)?;
+            (0..n).for_each(|c| qs[c] = q[c] + 0.5 * h * k1[c]);
+            f(t0 + 0.5 * h, &qs, &mut k2)?;
+            (0..n).for_each(|c| qs[c] = q[c] + 0.5 * h * k2[c]);
+            f(t0 + 0.5 * h, &qs, &mut k3)?;
+            (0..n).for_each(|c| qs[c] = q[c] + h * k3[c]);
+            f(t0 + h, &qs, &mut k4)?;
+            (0..n).for_each(|c| q[c] += h / 6.0 * (k1[c] + 2.0 * k2[c] + 2.0 * k3[c] + k4[c]));
+        }
+        plan.slack[i + 1] = worst;
+        record(&q, i + 1, &mut plan)?;
+    }
+    Ok(plan)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
