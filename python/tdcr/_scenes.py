@@ -208,7 +208,9 @@ def generate(seed: int, *, dt: float = 0.02, n_obstacles: Optional[int] = None) 
     m = int(rng.integers(4, 7))
     robot = Robot.uniform(m, _SEG_LENGTH, 0.008, radius=_OUTER, max_curvature=_KMAX)
     n_obs = int(rng.integers(1, 4)) if n_obstacles is None else n_obstacles
-    for _attempt in range(50):
+    for attempt in range(60):
+        if n_obstacles is None and attempt in (15, 30):
+            n_obs = max(1, n_obs - 1)  # a short arm may not have room for three
         coef = _reference(rng, robot, m)
         q_ref = _motion(coef, np.linspace(0.0, DURATION, 501))
         frames = robot.forward(q_ref, coordinates="curvature")

@@ -111,6 +111,9 @@ def plan_dcm(
     alpha_max: float = 5.0,
     method: str = "paper",
     coordinates: str = "kappa_phi",
+    approach_speed: float = 0.1,
+    damper_influence: float = 0.03,
+    damper_safety: float = 0.002,
 ) -> Plan:
     """Plans a closed-loop DCM motion of ``robot`` from ``q0`` along ``tip_path``.
 
@@ -134,7 +137,20 @@ def plan_dcm(
         influence: clearance (m) beyond which an obstacle does not act (> margin).
         repulsion_speed: the characteristic points' repulsive speed (m/s) at unit weight.
         alpha_max: largest α of ``alphas="auto"``.
-        method: ``"paper"`` (eq 56) or ``"task_priority"`` (ERRATA E18).
+        method: ``"paper"`` (eq 56 with repulsive characteristic ``points``),
+            ``"task_priority"`` (ERRATA E18), or ``"qp"``: reactive whole-arm avoidance with
+            hard clearance constraints. At every integration stage q̇ solves
+            min ½|J q̇ − ẋ|² + ½ damping²·|q̇|² subject to, for every segment and obstacle
+            closer than ``damper_influence``, the velocity damper
+            ḋ ≥ −ξ (d − d_s)/(d_i − d_s) on the closest point of the continuous backbone
+            (ξ = ``approach_speed``, d_i = ``damper_influence``, d_s = ``damper_safety``),
+            and dampers on the curvature and stroke limits. ``points``, ``alphas``,
+            ``margin``, ``influence``, ``repulsion_speed`` and ``alpha_max`` are not used.
+        approach_speed: ξ (m/s), the approach speed the ``"qp"`` dampers allow at
+            ``damper_influence``; > 0.
+        damper_influence: d_i (m), the clearance below which an obstacle constrains the
+            ``"qp"`` motion; > ``damper_safety``.
+        damper_safety: d_s (m) ≥ 0, the clearance the ``"qp"`` dampers keep.
         coordinates: of ``q0`` and of the returned ``Plan.q``.
 
     The scalar options are real numbers (Python or numpy ints and floats, or 0-d arrays of
@@ -166,6 +182,12 @@ def plan_dcm(
                          f"and margin = {margin!r} m")
     repulsion_speed = real_scalar("repulsion_speed", repulsion_speed, unit="m/s", ge=0.0)
     alpha_max = real_scalar("alpha_max", alpha_max, ge=0.0)
+    approach_speed = real_scalar("approach_speed", approach_speed, unit="m/s", gt=0.0)
+    damper_influence = real_scalar("damper_influence", damper_influence, unit="m", gt=0.0)
+    damper_safety = real_scalar("damper_safety", damper_safety, unit="m", ge=0.0)
+    if not damper_safety < damper_influence:
+        raise ValueError(f"damper_safety, damper_influence: damper_safety must be below damper_influence, got "
+                         f"{damper_safety!r} m and {damper_influence!r} m")
     try:
         obstacles = tuple(obstacles)
     except TypeError:
@@ -198,6 +220,9 @@ def plan_dcm(
         alpha_max=alpha_max,
         method=method,
         coordinates="curvature",
+        approach_speed=approach_speed,
+        damper_influence=damper_influence,
+        damper_safety=damper_safety,
     )
     run_time = time.perf_counter() - start
     q = d["q"] if coordinates == "curvature" else _core.to_kappa_phi(d["q"])

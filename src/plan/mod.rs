@@ -32,6 +32,7 @@ mod dcm;
 mod integrate;
 mod method;
 mod path;
+mod qp;
 mod record;
 pub mod validate;
 
@@ -55,6 +56,9 @@ pub enum PlanMethod {
     Paper,
     /// The task-priority form of E18 (points stacked below the tip).
     TaskPriority,
+    /// Whole-arm avoidance with hard clearance constraints: velocity dampers on the continuous
+    /// backbone in a QP ([`crate::whole_arm`]); `points` and `alphas` are not used.
+    Qp,
 }
 
 impl PlanMethod {
@@ -62,10 +66,11 @@ impl PlanMethod {
         match s {
             "paper" => Ok(Self::Paper),
             "task_priority" => Ok(Self::TaskPriority),
+            "qp" => Ok(Self::Qp),
             _ => Err(Error::Choice {
                 arg: "method",
                 got: s.into(),
-                expected: "'paper', 'task_priority'",
+                expected: "'paper', 'task_priority', 'qp'",
             }),
         }
     }
@@ -74,6 +79,7 @@ impl PlanMethod {
         match self {
             Self::Paper => "paper",
             Self::TaskPriority => "task_priority",
+            Self::Qp => "qp",
         }
     }
 }
@@ -128,6 +134,10 @@ pub fn plan_dcm(
     let dcm_method = match opt.method {
         PlanMethod::Paper => Method::Paper,
         PlanMethod::TaskPriority => Method::TaskPriority,
+        PlanMethod::Qp => {
+            let mut method = qp::QpMethod::new(robot, &opt.dampers, opt.damping);
+            return integrate::run(&problem, q0, &mut method, &mut ws);
+        }
     };
     let mut method = dcm::DcmMethod::new(dcm_method, m, points, alphas, &opt);
     integrate::run(&problem, q0, &mut method, &mut ws)

@@ -3,6 +3,7 @@
 use super::{Alphas, PlanMethod};
 use crate::error::{check_finite, Error, Result};
 use crate::model::Coordinates;
+use crate::whole_arm::DamperOptions;
 
 /// Tuning of [`super::plan_dcm`]. `Default` is the E20 working set (gain 5) with the settings
 /// the scenarios use.
@@ -28,6 +29,8 @@ pub struct PlanOptions {
     pub alpha_max: f64,
     /// Planning method.
     pub method: PlanMethod,
+    /// The velocity dampers of `PlanMethod::Qp` (its regulariser is `damping`²).
+    pub dampers: DamperOptions,
 }
 
 impl Default for PlanOptions {
@@ -42,6 +45,7 @@ impl Default for PlanOptions {
             repulsion_speed: 0.1,
             alpha_max: 5.0,
             method: PlanMethod::Paper,
+            dampers: DamperOptions::default(),
         }
     }
 }
@@ -55,6 +59,22 @@ impl PlanOptions {
         positive_finite("margin", self.margin, true)?;
         positive_finite("repulsion_speed", self.repulsion_speed, true)?;
         positive_finite("alpha_max", self.alpha_max, true)?;
+        if self.method == PlanMethod::Qp {
+            self.dampers.validate()?;
+            if self.damping <= 0.0 {
+                return Err(Error::Domain {
+                    arg: "damping",
+                    reason: "must be > 0 for method 'qp' (its QP is regularised by damping²)"
+                        .into(),
+                });
+            }
+            if self.coords != Coordinates::Curvature {
+                return Err(Error::Domain {
+                    arg: "coordinates",
+                    reason: "method 'qp' plans in curvature coordinates".into(),
+                });
+            }
+        }
         if !(self.influence.is_finite() && self.influence > self.margin) {
             return Err(Error::Domain {
                 arg: "influence",

@@ -5,6 +5,7 @@ use super::robot::PyRobot;
 use crate::dcm::{DcmRequest, Method, Task};
 use crate::obstacles::Obstacle;
 use crate::plan::{plan_dcm, Alphas, Plan, PlanMethod, PlanOptions, TipPath};
+use crate::whole_arm::DamperOptions;
 use crate::{Coordinates, Robot};
 use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -183,7 +184,7 @@ fn plan_dict<'py>(py: Python<'py>, plan: Plan, m: usize) -> PyResult<Bound<'py, 
 
 /// The planner's core (see ``tdcr.plan_dcm``, which wraps it): returns a dict of arrays.
 #[pyfunction]
-#[pyo3(signature = (robot, q0, tip_path, dt, obstacles, points, alphas, *, hold_orientation, gain, damping, margin, influence, repulsion_speed, alpha_max, method, coordinates))]
+#[pyo3(signature = (robot, q0, tip_path, dt, obstacles, points, alphas, *, hold_orientation, gain, damping, margin, influence, repulsion_speed, alpha_max, method, coordinates, approach_speed=0.1, damper_influence=0.03, damper_safety=0.002))]
 #[allow(clippy::too_many_arguments)]
 pub fn _plan_dcm<'py>(
     py: Python<'py>,
@@ -203,6 +204,9 @@ pub fn _plan_dcm<'py>(
     alpha_max: f64,
     method: &str,
     coordinates: &str,
+    approach_speed: f64,
+    damper_influence: f64,
+    damper_safety: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let r: &Robot = &robot.get().inner;
     let options = PlanOptions {
@@ -215,6 +219,12 @@ pub fn _plan_dcm<'py>(
         repulsion_speed,
         alpha_max,
         method: PlanMethod::parse(method).map_err(core_err)?,
+        dampers: DamperOptions {
+            approach_speed,
+            influence: damper_influence,
+            safety: damper_safety,
+            ..DamperOptions::default()
+        },
     };
     let q0 = input("q0", q0)?.data.into_owned();
     let path = input("tip_path", tip_path)?;

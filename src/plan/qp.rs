@@ -1,0 +1,87 @@
+//! `method = "qp"`: reactive whole-arm avoidance with hard clearance constraints (velocity
+//! dampers on the continuous backbone, after Haviland and Corke's NEO), as a [`StepMethod`].
+//! The law itself, its QP and its options are in [`crate::whole_arm`]; this module adapts it
+//! to the planner: the tip-task velocity comes from the integrator (closed loop on the tip
+//! error), the law is evaluated afresh at every RK4 stage (no zero-order hold: the dampers
+//! see the stage's own clearances), and a step whose QP needed the feasibility slack is a
+//! [`StepMethod::shortfall`] that fails the plan.
+
+use super::method::{Stage, StepMethod, StepStart};
+use crate::error::Result;
+use crate::model::Task;
+use crate::robot::Robot;
+use crate::whole_arm::{DamperOptions, WholeArmLaw};
+
+/// Slack σ (m/s) above which a step counts as having relaxed the clearance dampers.
+pub(crate) const SLACK_TOLERANCE: f64 = 1e-9;
+
+pub(crate) struct QpMethod {
+    law: WholeArmLaw,
+    options: DamperOptions,
+    wanted: Vec<bool>,
+    /// Largest slack of the current step, and where the first step with slack began.
+    step_slack: f64,
+    step_t: f64,
+}
+
+impl QpMethod {
+    /// `damping` d gives the regulariser λ = d² of the law.
+    pub fn new(robot: &Robot, dampers: &DamperOptions, damping: f64) -> Self {
+        Self {
+            law: WholeArmLaw::new(robot),
+            options: DamperOptions {
+                regularization: damping * damping,
+                ..*dampers
+            },
+            // the law computes its own closest points at every stage
+            wanted: vec![false; robot.n_segments()],
+            step_slack: 0.0,
+            step_t: 0.0,
+        }
+    }
+}
+
+impl StepMethod for QpMethod {
+    fn wanted_segments(&self) -> &[bool] {
+        &self.wanted
+    }
+
+    fn begin_step(&mut self, start: &StepStart) -> Result<()> {
+        self.step_slack = 0.0;
+        self.step_t = start.t;
+        Ok(())
+    }
+
+    fn velocity(&mut self, stage: Stage<'_>, out: &mut [f64]) -> Result<()> {
+        let mut xd = [0.0; 6];
+        xd[..stage.tip_velocity.len()].copy_from_slice(stage.tip_velocity);
+        let res = self.law.velocity(
+            stage.robot,
+            stage.q,
+            stage.obstacles,
+            &self.options,
+            stage.task == Task::Pose,
+            |_| xd,
+            out,
+        )?;
+        self.step_slack = self.step_slack.max(res.slack);
+        Ok(())
+    }
+
+    fn shortfall(&self) -> Option<String> {
+        (self.step_slack > SLACK_TOLERANCE).then(|| {
+            if self.step_slack.is_finite() {
+                format!(
+                    "the QP relaxed the clearance dampers by {:.3e} m/s in the step from t = \
+                     {:.3} s (an obstacle within damper_safety that the arm could not leave)",
+                    self.step_slack, self.step_t
+                )
+            } else {
+                format!(
+                    "no velocity satisfied the limit dampers in the step from t = {:.3} s",
+                    self.step_t
+                )
+            }
+        })
+    }
+}
