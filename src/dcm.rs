@@ -288,6 +288,11 @@ impl DcmWorkspace {
         &self.kin.frames
     }
 
+    /// Twist columns and frames of the last call.
+    pub(crate) fn kinematics(&self) -> &Kinematics {
+        &self.kin
+    }
+
     /// One DCM step at q: writes θ̇ (2m values, in `coords`) to `out`; see [`dcm_step`].
     pub fn step(
         &mut self,

@@ -152,6 +152,11 @@ pub struct WholeArmLaw {
     bs: Vec<f64>,
     jt: Vec<[f64; 6]>,
     xs: Vec<f64>,
+    /// The held obstacle model: rows ∂d/∂q (n values each), clearances d0 at `held_q`.
+    oc: Vec<f64>,
+    od: Vec<f64>,
+    held_q: Vec<f64>,
+    held_nearest: f64,
     lengths: Vec<f64>,
     ljac: Vec<f64>,
 }
@@ -175,6 +180,10 @@ impl WholeArmLaw {
             bs: Vec::new(),
             jt: vec![[0.0; 6]; n],
             xs: vec![0.0; n + 1],
+            oc: Vec::new(),
+            od: Vec::new(),
+            held_q: vec![0.0; n],
+            held_nearest: f64::INFINITY,
             lengths: vec![0.0; nt],
             ljac: vec![0.0; nt * n],
         }
@@ -185,9 +194,11 @@ impl WholeArmLaw {
         &self.kin.frames
     }
 
-    /// Evaluates the law at q (curvature coordinates, checked by the caller): `task` receives
-    /// the tip pose and returns the commanded tip velocity (its first 3 values for a position
-    /// task, 6 for a pose task [ṗ; ω], chosen by `pose_task`); q̇ is written to `out`.
+    /// Evaluates the law at q (curvature coordinates, checked by the caller), with the
+    /// obstacle rows computed exactly at q: `task` receives the tip pose and returns the
+    /// commanded tip velocity (its first 3 values for a position task, 6 for a pose task
+    /// [ṗ; ω], chosen by `pose_task`); q̇ is written to `out`.
+    #[allow(clippy::too_many_arguments)]
     pub fn velocity(
         &mut self,
         robot: &Robot,
@@ -201,14 +212,66 @@ impl WholeArmLaw {
         if robot.n_segments() != self.m {
             *self = Self::new(robot);
         }
+        let mut kin = std::mem::replace(&mut self.kin, Kinematics::new(0));
+        let res = kin.update(robot, q, Coordinates::Curvature).and_then(|_| {
+            self.hold_obstacles(robot, q, &kin.frames, obstacles, options)?;
+            let xd = task(kin.tip());
+            self.velocity_held(robot, &kin, q, options, pose_task, &xd, out)
+        });
+        self.kin = kin;
+        res
+    }
+
+    /// Computes the obstacle rows exactly at q (frames Σ0 … Σm of q given) and holds them:
+    /// until the next call, [`Self::velocity_held`] uses them with the first-order clearance
+    /// d(q') = d(q) + (∂d/∂q)(q' − q) (the closest points held, as the planner holds them over
+    /// one integration substep). Returns the smallest clearance computed.
+    pub(crate) fn hold_obstacles(
+        &mut self,
+        robot: &Robot,
+        q: &[f64],
+        frames: &[Pose],
+        obstacles: &[Obstacle],
+        options: &DamperOptions,
+    ) -> Result<f64> {
+        self.oc.clear();
+        self.od.clear();
+        self.held_q.copy_from_slice(q);
+        self.held_nearest = self.obstacle_rows(robot, q, frames, obstacles, options)?;
+        Ok(self.held_nearest)
+    }
+
+    /// Evaluates the law at q with the kinematics `kin` of q (twist columns and frames, e.g.
+    /// the planner's workspace) and the held obstacle rows; `xd` is the commanded tip
+    /// velocity (3 or 6 values used, by `pose_task`).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn velocity_held(
+        &mut self,
+        robot: &Robot,
+        kin: &Kinematics,
+        q: &[f64],
+        options: &DamperOptions,
+        pose_task: bool,
+        xd: &[f64; 6],
+        out: &mut [f64],
+    ) -> Result<LawOutcome> {
         let n = 2 * self.m;
-        self.kin.update(robot, q, Coordinates::Curvature)?;
-        let tip = *self.kin.tip();
-        let xd = task(&tip);
-        self.objective(&tip, &xd, if pose_task { 6 } else { 3 }, options);
+        self.objective(kin, xd, if pose_task { 6 } else { 3 }, options);
         self.c.clear();
         self.b.clear();
-        let nearest = self.obstacle_rows(robot, q, obstacles, options)?;
+        let span = options.influence - options.safety;
+        for (k, &d0) in self.od.iter().enumerate() {
+            let row = &self.oc[k * n..(k + 1) * n];
+            let d = d0
+                + row
+                    .iter()
+                    .zip(q.iter().zip(&self.held_q))
+                    .map(|(r, (a, b))| r * (a - b))
+                    .sum::<f64>();
+            self.c.extend_from_slice(row);
+            self.b
+                .push(-options.approach_speed * (d - options.safety) / span);
+        }
         let obstacle_rows = self.b.len();
         self.limit_rows(robot, q, options)?;
         let limit_rows = self.b.len() - obstacle_rows;
@@ -216,7 +279,7 @@ impl WholeArmLaw {
             slack: 0.0,
             obstacle_rows,
             limit_rows,
-            nearest,
+            nearest: self.held_nearest,
         };
         match self
             .qp
@@ -231,11 +294,12 @@ impl WholeArmLaw {
     }
 
     /// H = JᵀJ + λI and g = −Jᵀẋ from the tip's hybrid Jacobian (E16).
-    fn objective(&mut self, tip: &Pose, xd: &[f64; 6], rows: usize, options: &DamperOptions) {
+    fn objective(&mut self, kin: &Kinematics, xd: &[f64; 6], rows: usize, options: &DamperOptions) {
         let n = 2 * self.m;
+        let tip = kin.tip().p;
         for c in 0..n {
-            let p = self.kin.hybrid_position_col(c, &tip.p);
-            let w = &self.kin.cols[c];
+            let p = kin.hybrid_position_col(c, &tip);
+            let w = &kin.cols[c];
             self.jt[c] = [p[0], p[1], p[2], w[3], w[4], w[5]];
         }
         for i in 0..n {
@@ -251,12 +315,13 @@ impl WholeArmLaw {
         }
     }
 
-    /// Adds one damper row per (segment, obstacle) pair closer than d_i; returns the smallest
-    /// clearance computed.
+    /// Holds one row ∂d/∂q and clearance d per (segment, obstacle) pair closer than d_i;
+    /// returns the smallest clearance computed.
     fn obstacle_rows(
         &mut self,
         robot: &Robot,
         q: &[f64],
+        frames: &[Pose],
         obstacles: &[Obstacle],
         options: &DamperOptions,
     ) -> Result<f64> {
@@ -264,7 +329,7 @@ impl WholeArmLaw {
         let mut nearest = f64::INFINITY;
         for (i, seg) in robot.segments().iter().enumerate() {
             let (kx, ky) = (q[2 * i], q[2 * i + 1]);
-            let base = self.kin.frames[i];
+            let base = frames[i];
             let la = LocalArc::new(kx, ky, seg.length);
             let mid = base.p + base.r * la.point(0.5 * seg.length).0;
             let rad = seg.radius.unwrap_or(0.0);
@@ -279,9 +344,9 @@ impl WholeArmLaw {
                     continue;
                 }
                 // ḋ = nᵀ(v_c + ω_c × p) = nᵀv_c + (p × n)ᵀω_c for the twist columns up to s
-                let start = self.c.len();
-                self.c.resize(start + n, 0.0);
-                let row = &mut self.c[start..start + n];
+                let start = self.oc.len();
+                self.oc.resize(start + n, 0.0);
+                let row = &mut self.oc[start..start + n];
                 let (nrm, p) = (cl.normal, cl.point);
                 let pxn: Vector3<f64> = p.cross(&nrm);
                 robot.visit_chain::<true>(
@@ -596,7 +661,7 @@ mod tests {
             panic!("no row")
         };
         let k = row_of(d0.segment);
-        let row = &law.c[k * 8..(k + 1) * 8];
+        let row = &law.oc[k * 8..(k + 1) * 8];
         for dir in 0..8 {
             let h = 1e-6;
             let mut qp = q;

@@ -2,9 +2,11 @@
 //! dampers on the continuous backbone, after Haviland and Corke's NEO), as a [`StepMethod`].
 //! The law itself, its QP and its options are in [`crate::whole_arm`]; this module adapts it
 //! to the planner: the tip-task velocity comes from the integrator (closed loop on the tip
-//! error), the law is evaluated afresh at every RK4 stage (no zero-order hold: the dampers
-//! see the stage's own clearances), and a step whose QP needed the feasibility slack is a
-//! [`StepMethod::shortfall`] that fails the plan.
+//! error) and the kinematics from its workspace; the closest points and their rows ∂d/∂q are
+//! computed exactly at the start of every integration substep and held over its RK4 stages,
+//! with the clearance carried to first order, d(q) = d(q0) + (∂d/∂q)(q − q0) (the tip task
+//! and the limits are evaluated at every stage). A step whose QP needed the feasibility slack
+//! is a [`StepMethod::shortfall`] that fails the plan.
 
 use super::method::{Stage, StepMethod, StepStart};
 use crate::error::Result;
@@ -49,19 +51,26 @@ impl StepMethod for QpMethod {
     fn begin_step(&mut self, start: &StepStart) -> Result<()> {
         self.step_slack = 0.0;
         self.step_t = start.t;
+        self.law.hold_obstacles(
+            start.robot,
+            start.q,
+            start.frames,
+            start.obstacles,
+            &self.options,
+        )?;
         Ok(())
     }
 
     fn velocity(&mut self, stage: Stage<'_>, out: &mut [f64]) -> Result<()> {
         let mut xd = [0.0; 6];
         xd[..stage.tip_velocity.len()].copy_from_slice(stage.tip_velocity);
-        let res = self.law.velocity(
+        let res = self.law.velocity_held(
             stage.robot,
+            stage.ws.kinematics(),
             stage.q,
-            stage.obstacles,
             &self.options,
             stage.task == Task::Pose,
-            |_| xd,
+            &xd,
             out,
         )?;
         self.step_slack = self.step_slack.max(res.slack);

@@ -1,0 +1,47 @@
+//! Runs the Fig 6 scene (m = 6, 3 obstacles, 1001 samples) with `method = "paper"` and
+//! `method = "qp"` in turn and prints the median on-CPU time of each; with a second argument
+//! `qp`, only the latter (for a profiler): `cargo run --release --example profile_qp -- 50`.
+use tdcr::plan::PlanMethod;
+use tdcr::scenarios::fig6;
+
+/// Time this thread has run on a CPU (ns), from Linux's schedstat: on a loaded machine the
+/// wall time also counts the time other processes held the cores.
+fn cpu_ns() -> u64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse().ok())
+        .unwrap_or(0)
+}
+
+fn main() {
+    let n: usize = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(20);
+    let only_qp = std::env::args().nth(2).is_some_and(|s| s == "qp");
+    let mut sc = fig6();
+    let mut times = [Vec::new(), Vec::new()];
+    for _ in 0..n {
+        for (k, method) in [PlanMethod::Paper, PlanMethod::Qp].into_iter().enumerate() {
+            if only_qp && k == 0 {
+                continue;
+            }
+            sc.options.method = method;
+            let c0 = cpu_ns();
+            let plan = sc.run().unwrap();
+            times[k].push((cpu_ns() - c0) as f64 * 1e-9);
+            std::hint::black_box(plan);
+        }
+    }
+    for (k, name) in ["paper", "qp"].iter().enumerate() {
+        let t = &mut times[k];
+        if t.is_empty() {
+            continue;
+        }
+        t.sort_by(f64::total_cmp);
+        println!(
+            "{name}: median {:.2} ms on-CPU over {n}",
+            1e3 * t[t.len() / 2]
+        );
+    }
+}
