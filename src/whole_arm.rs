@@ -365,10 +365,7 @@ impl WholeArmLaw {
                     },
                     |_, _| {},
                 )?;
-                self.b.push(
-                    -options.approach_speed * (cl.clearance - options.safety)
-                        / (options.influence - options.safety),
-                );
+                self.od.push(cl.clearance);
             }
         }
         Ok(nearest)
