@@ -46,7 +46,7 @@ use crate::model::{Coordinates, Reference};
 use crate::obstacles::{LocalArc, Obstacle};
 use crate::qp::{DenseQp, QpStatus};
 use crate::robot::{Pose, Robot};
-use nalgebra::{DMatrix, Vector3};
+use nalgebra::{DMatrix, Matrix6, Vector3, Vector6};
 
 /// Tuning of the dampers (SI units).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -256,7 +256,8 @@ impl WholeArmLaw {
         out: &mut [f64],
     ) -> Result<LawOutcome> {
         let n = 2 * self.m;
-        self.objective(kin, xd, if pose_task { 6 } else { 3 }, options);
+        let task_rows = if pose_task { 6 } else { 3 };
+        self.tip_jacobian(kin);
         self.c.clear();
         self.b.clear();
         let span = options.influence - options.safety;
@@ -281,6 +282,19 @@ impl WholeArmLaw {
             limit_rows,
             nearest: self.held_nearest,
         };
+        // the unconstrained optimum, when it satisfies every row, is the solution (KKT with
+        // all multipliers 0); it needs only the r × r system of the tip task
+        let solved = self.damped_least_squares(xd, task_rows, options, &mut out[..n]);
+        let feasible = solved
+            && (0..self.b.len()).all(|k| {
+                let row = &self.c[k * n..(k + 1) * n];
+                let s: f64 = row.iter().zip(out.iter()).map(|(a, x)| a * x).sum();
+                s >= self.b[k]
+            });
+        if feasible {
+            return Ok(outcome);
+        }
+        self.objective(xd, task_rows, options);
         match self
             .qp
             .solve(&self.h, &self.g[..n], &self.c, &self.b, &mut out[..n])
@@ -293,15 +307,51 @@ impl WholeArmLaw {
         Ok(outcome)
     }
 
-    /// H = JᵀJ + λI and g = −Jᵀẋ from the tip's hybrid Jacobian (E16).
-    fn objective(&mut self, kin: &Kinematics, xd: &[f64; 6], rows: usize, options: &DamperOptions) {
-        let n = 2 * self.m;
+    /// The tip's hybrid Jacobian columns (E16) [ṗ; ω] from the twist columns.
+    fn tip_jacobian(&mut self, kin: &Kinematics) {
         let tip = kin.tip().p;
-        for c in 0..n {
+        for c in 0..2 * self.m {
             let p = kin.hybrid_position_col(c, &tip);
             let w = &kin.cols[c];
             self.jt[c] = [p[0], p[1], p[2], w[3], w[4], w[5]];
         }
+    }
+
+    /// q̇ = (JᵀJ + λI)⁻¹Jᵀẋ = Jᵀ(JJᵀ + λI)⁻¹ẋ, by the r × r Cholesky of the latter; false
+    /// if that failed (non-finite entries), leaving the work to the QP and its checks.
+    fn damped_least_squares(
+        &self,
+        xd: &[f64; 6],
+        rows: usize,
+        options: &DamperOptions,
+        out: &mut [f64],
+    ) -> bool {
+        let n = 2 * self.m;
+        // unused rows of a position task are an identity block with a zero right-hand side
+        let mut g = Matrix6::<f64>::identity();
+        for i in 0..rows {
+            for j in 0..=i {
+                let v: f64 = (0..n).map(|c| self.jt[c][i] * self.jt[c][j]).sum();
+                g[(i, j)] = v;
+                g[(j, i)] = v;
+            }
+            g[(i, i)] += options.regularization;
+        }
+        let mut y = Vector6::zeros();
+        y.as_mut_slice()[..rows].copy_from_slice(&xd[..rows]);
+        let Some(ch) = g.cholesky() else {
+            return false;
+        };
+        let y = ch.solve(&y);
+        for (c, o) in out.iter_mut().enumerate().take(n) {
+            *o = (0..rows).map(|r| self.jt[c][r] * y[r]).sum();
+        }
+        out.iter().all(|v| v.is_finite())
+    }
+
+    /// H = JᵀJ + λI and g = −Jᵀẋ from the tip Jacobian of [`Self::tip_jacobian`].
+    fn objective(&mut self, xd: &[f64; 6], rows: usize, options: &DamperOptions) {
+        let n = 2 * self.m;
         for i in 0..n {
             let ji = &self.jt[i];
             self.g[i] = -(0..rows).map(|r| ji[r] * xd[r]).sum::<f64>();
