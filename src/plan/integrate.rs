@@ -99,6 +99,7 @@ pub(crate) fn run<M: StepMethod>(
                 left: dt - tau,
                 t0,
                 clearance: table.min(),
+                distance_step: method.distance_step(),
                 last,
             };
             let (h, lim) = substep(pb, &step, &mut q, method, ws, &mut rk)?;
@@ -170,6 +171,8 @@ struct Substep<'a> {
     t0: f64,
     /// Minimum clearance at the start (m; +inf without obstacles).
     clearance: f64,
+    /// The method's largest obstacle-distance change per substep (m).
+    distance_step: f64,
     /// Take the rest of the interval whatever the bounds.
     last: bool,
 }
@@ -189,7 +192,7 @@ fn step_length(pb: &Problem, q: &[f64], k1: &[f64], st: &Substep) -> f64 {
     }
     if st.clearance.is_finite() {
         let v = backbone_speed_bound(robot, q, k1, coords);
-        let dmax = (DISTANCE_FRACTION * st.clearance).clamp(DISTANCE_FLOOR, DISTANCE_STEP);
+        let dmax = (DISTANCE_FRACTION * st.clearance).clamp(DISTANCE_FLOOR, st.distance_step);
         if v * h > dmax {
             h = dmax / v;
         }

@@ -73,6 +73,12 @@ pub(crate) trait StepMethod {
         &[]
     }
 
+    /// The largest change of an obstacle distance per substep (m) the method's accuracy
+    /// allows (the integrator also bounds it by a fraction of the clearance).
+    fn distance_step(&self) -> f64 {
+        super::integrate::DISTANCE_STEP
+    }
+
     /// A shortfall of the last step that makes the plan fail even if every sample is within
     /// tolerance (e.g. a relaxed hard constraint), described for the plan's `reason`; None
     /// when the method did what it was asked.

@@ -14,6 +14,9 @@ use crate::model::Task;
 use crate::robot::Robot;
 use crate::whole_arm::{DamperOptions, WholeArmLaw};
 
+/// Largest obstacle-distance change per substep (m).
+pub(crate) const DISTANCE_STEP: f64 = 2e-3;
+
 /// Slack σ (m/s) above which a step counts as having relaxed the clearance dampers.
 pub(crate) const SLACK_TOLERANCE: f64 = 1e-9;
 
@@ -75,6 +78,12 @@ impl StepMethod for QpMethod {
         )?;
         self.step_slack = self.step_slack.max(res.slack);
         Ok(())
+    }
+
+    /// The held closest points carry the clearance to first order and the dampers act on the
+    /// rate, so a substep may move the arm farther than the DCM's held repulsion allows.
+    fn distance_step(&self) -> f64 {
+        DISTANCE_STEP
     }
 
     fn shortfall(&self) -> Option<String> {

@@ -208,12 +208,12 @@ pub fn _plan_dcm<'py>(
     alpha_max: f64,
     method: &str,
     coordinates: &str,
-    approach_speed: f64,
-    damper_influence: f64,
-    damper_safety: f64,
     tracking_tolerance: f64,
     orientation_tolerance: f64,
     max_curvature_rate: f64,
+    approach_speed: f64,
+    damper_influence: f64,
+    damper_safety: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let r: &Robot = &robot.get().inner;
     let options = PlanOptions {
