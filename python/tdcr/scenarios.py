@@ -16,6 +16,9 @@ dt = 0.01 s, closed-loop gain 5 and damping 1e-4:
 * **random(seed)**: 5 segments from a random bent start, a random line (5–15 cm) or circle
   (radius 3–5 cm) for the tip, one sphere beside the middle of the arm; all interior frames
   are characteristic points.
+* **generate(seed, dt=0.02)**: the obstacle benchmark of issue 12, scenes feasible by
+  construction (a reference motion keeps ≥ 8 mm of clearance while a tip-only plan collides);
+  see :mod:`tdcr._scenes`.
 """
 from __future__ import annotations
 
@@ -28,8 +31,10 @@ from . import _core
 from ._robot import Robot
 from .obstacles import Box, Capsule, Obstacle, Sphere
 from .planning import Plan, plan_dcm
+from ._scenes import CLEARANCE, GeneratedScene, generate
 
-__all__ = ["Scenario", "fig4", "fig5", "fig6", "random", "get", "metrics", "NAMES"]
+__all__ = ["Scenario", "fig4", "fig5", "fig6", "random", "get", "metrics", "NAMES",
+           "GeneratedScene", "generate", "CLEARANCE"]
 
 NAMES = ("fig4", "fig5", "fig6")
 
