@@ -297,16 +297,22 @@ def test_stroke_and_curvature_limits_are_respected_and_recorded():
             for i, s in enumerate(sc.robot.segments)]
     limited = tdcr.Robot(segs)
     q0 = sc.q0
-    plan = tdcr.plan_dcm(limited, q0, sc.tip_path, dt=sc.dt, damping=1e-3)
+    plan = tdcr.plan_dcm(limited, q0, sc.tip_path, dt=sc.dt, damping=1e-3, method="paper")
     change = np.abs(plan.tendon_lengths - straight)
     assert np.all(change <= np.repeat(lim, 3) + 1e-9)
     assert plan.clip_count > 0 and plan.clip_count == int(plan.clipped.sum())
+    # method="qp" damps the approach to the stroke limits instead of saturating at them
+    plan = tdcr.plan_dcm(limited, q0, sc.tip_path, dt=sc.dt, damping=1e-3, method="qp")
+    assert np.all(np.abs(plan.tendon_lengths - straight) <= np.repeat(lim, 3) + 1e-9)
+    assert plan.clip_count == 0 and not plan.success  # the tip cannot follow: it says so
     # curvature limits
     kmax = 0.9 * np.abs(free.q_kappa_phi()[:, 0::2]).max()
     segs = [tdcr.Segment(s.length, s.tendon_radius, radius=s.radius, max_curvature=kmax) for s in sc.robot.segments]
-    plan = tdcr.plan_dcm(tdcr.Robot(segs), q0, sc.tip_path, dt=sc.dt, damping=1e-3)
+    plan = tdcr.plan_dcm(tdcr.Robot(segs), q0, sc.tip_path, dt=sc.dt, damping=1e-3, method="paper")
     assert np.abs(plan.q_kappa_phi()[:, 0::2]).max() <= kmax * (1 + 1e-12)
     assert plan.clip_count > 0
+    plan = tdcr.plan_dcm(tdcr.Robot(segs), q0, sc.tip_path, dt=sc.dt, damping=1e-3, method="qp")
+    assert np.abs(plan.q_kappa_phi()[:, 0::2]).max() <= kmax * (1 + 1e-12)
 
 
 def test_start_outside_the_limits_is_refused():

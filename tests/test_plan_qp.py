@@ -136,7 +136,7 @@ def test_qp_keeps_the_safety_distance_where_paper_collides():
     tip0 = robot.forward(q0)[-1][:3, 3]
     u = np.linspace(0.0, 1.0, 501)
     path = tip0 + (u**3 * (10 - 15 * u + 6 * u**2))[:, None] * np.array([0.0, 0.05, 0.0])
-    free = tdcr.plan_dcm(robot, q0, path, dt=0.01)
+    free = tdcr.plan_dcm(robot, q0, path, dt=0.01, method="paper")
     fr = robot.forward(free.q[-1])
     p2, x2, p3, x3 = fr[2][:3, 3], fr[2][:3, 0], fr[3][:3, 3], fr[3][:3, 0]
     c3 = p3 + 0.014 * x3

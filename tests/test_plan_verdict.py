@@ -104,7 +104,7 @@ def tip_path(dt):
 
 def beside_frames():
     """A sphere beside Σ2 and a capsule beside Σ3, where the tip-only plan passes."""
-    free = tdcr.plan_dcm(ROBOT4, Q0, tip_path(0.01), dt=0.01)
+    free = tdcr.plan_dcm(ROBOT4, Q0, tip_path(0.01), dt=0.01, method="paper")
     fr = ROBOT4.forward(free.q[-1])
     p2, x2 = fr[2][:3, 3], fr[2][:3, 0]
     p3, x3 = fr[3][:3, 3], fr[3][:3, 0]
@@ -117,7 +117,7 @@ OBSTACLES4 = beside_frames()
 
 def test_scene_needs_avoidance():
     """The tip-only plan tracks the tip but runs into the obstacles, and says so."""
-    plan = tdcr.plan_dcm(ROBOT4, Q0, tip_path(0.01), dt=0.01, obstacles=OBSTACLES4)
+    plan = tdcr.plan_dcm(ROBOT4, Q0, tip_path(0.01), dt=0.01, method="paper", obstacles=OBSTACLES4)
     assert plan.clearance[0] > 0
     assert plan.max_tip_position_error < 1e-5
     assert plan.collided and not plan.success
@@ -131,7 +131,7 @@ def test_scene_needs_avoidance():
 def test_paper_method_succeeds_alike_at_every_dt(dt):
     """Issue 12: at dt = 0.01 the paper method collided (−18 mm) and lost the tip by 84 mm,
     silently. With substeps it now succeeds at dt = 0.02, 0.01 and 0.005 alike."""
-    plan = tdcr.plan_dcm(ROBOT4, Q0, tip_path(dt), dt=dt, obstacles=OBSTACLES4, points=[2, 3])
+    plan = tdcr.plan_dcm(ROBOT4, Q0, tip_path(dt), dt=dt, method="paper", obstacles=OBSTACLES4, points=[2, 3])
     assert plan.success, plan.reason
     assert agree(plan) is True
     assert plan.max_tip_position_error < 1e-3 and plan.min_clearance > 0
@@ -156,7 +156,7 @@ def test_task_priority_and_more_points_are_judged_honestly(points):
 def test_obstacle_on_the_tip_path_fails():
     path = tip_path(0.01)
     on_path = tdcr.Sphere(path[len(path) // 2], 0.005)
-    for method, points in (("paper", [2, 3]), ("task_priority", [2, 3]), ("paper", [])):
+    for method, points in (("paper", [2, 3]), ("task_priority", [2, 3]), ("paper", []), ("qp", [])):
         plan = tdcr.plan_dcm(ROBOT4, Q0, path, dt=0.01, obstacles=[on_path], points=points, method=method)
         assert not plan.success
         assert plan.reason.startswith(("collision with obstacles[0] (Sphere)", "tracking lost"))
@@ -165,7 +165,7 @@ def test_obstacle_on_the_tip_path_fails():
 
 def test_reason_names_the_first_failure_in_time():
     """A tight tolerance fails on tracking before the collision; the times are the first."""
-    plan = tdcr.plan_dcm(ROBOT4, Q0, tip_path(0.01), dt=0.01, obstacles=OBSTACLES4,
+    plan = tdcr.plan_dcm(ROBOT4, Q0, tip_path(0.01), dt=0.01, method="paper", obstacles=OBSTACLES4,
                          tracking_tolerance=1e-9)
     i = int(np.argmax(plan.tip_position_error > 1e-9))
     assert plan.reason.startswith(f"tracking lost at t = {plan.t[i]:.3f} s: ")
@@ -199,7 +199,7 @@ def test_tip_path_must_start_at_the_tip():
 
 
 def test_max_curvature_rate_bounds_every_step():
-    plan = tdcr.plan_dcm(ROBOT4, Q0, tip_path(0.01), dt=0.01, obstacles=OBSTACLES4, points=[2, 3],
+    plan = tdcr.plan_dcm(ROBOT4, Q0, tip_path(0.01), dt=0.01, method="paper", obstacles=OBSTACLES4, points=[2, 3],
                          max_curvature_rate=20.0)
     q = plan.q_curvature()
     rate = np.hypot(np.diff(q[:, 0::2], axis=0), np.diff(q[:, 1::2], axis=0)) / 0.01
@@ -252,12 +252,12 @@ def test_schedule_is_echoed_including_the_last_row():
     path = tip_path(0.01)
     T = path.shape[0]
     sched = np.stack([np.linspace(1.0, 4.0, T), np.linspace(2.0, 0.5, T)], axis=1)
-    plan = tdcr.plan_dcm(ROBOT4, Q0, path, dt=0.01, obstacles=OBSTACLES4, points=[2, 3], alphas=sched)
+    plan = tdcr.plan_dcm(ROBOT4, Q0, path, dt=0.01, method="paper", obstacles=OBSTACLES4, points=[2, 3], alphas=sched)
     active = plan.alphas != 0.0
     assert active[-1].all(), "both points are near the obstacles at the end"
     assert np.array_equal(plan.alphas[active], sched[active])
     assert np.array_equal(plan.alphas[-1], sched[-1]) and not np.array_equal(sched[-1], sched[-2])
     # inactive points are recorded as 0 (their task removed), as with fixed α
-    fixed = tdcr.plan_dcm(ROBOT4, Q0, path, dt=0.01, obstacles=OBSTACLES4, points=[2, 3], alphas=[3.0, 1.0])
+    fixed = tdcr.plan_dcm(ROBOT4, Q0, path, dt=0.01, method="paper", obstacles=OBSTACLES4, points=[2, 3], alphas=[3.0, 1.0])
     assert np.array_equal(fixed.alphas[-1], [3.0, 1.0])
     assert set(np.unique(fixed.alphas[:, 0])) <= {0.0, 3.0}

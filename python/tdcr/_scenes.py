@@ -216,7 +216,7 @@ def generate(seed: int, *, dt: float = 0.02, n_obstacles: Optional[int] = None) 
         frames = robot.forward(q_ref, coordinates="curvature")
         path = np.ascontiguousarray(frames[:, -1, :3, 3])
         q0 = _core.to_kappa_phi(q_ref[0])
-        free = plan_dcm(robot, q0, path, dt=0.02)
+        free = plan_dcm(robot, q0, path, dt=0.02, method="paper")
         if free.max_tip_position_error > 1e-4:
             continue  # a reference that even the unobstructed tip-only plan cannot follow
         plan_pts = robot.backbone(free.q, _POINTS)
@@ -226,7 +226,7 @@ def generate(seed: int, *, dt: float = 0.02, n_obstacles: Optional[int] = None) 
             continue
         if _sampled_clearance(robot, q_ref, obstacles) < CLEARANCE + 0.5 * _SEG_LENGTH / _POINTS:
             continue
-        hit = plan_dcm(robot, q0, path, dt=0.02, obstacles=obstacles)
+        hit = plan_dcm(robot, q0, path, dt=0.02, obstacles=obstacles, method="paper")
         if not hit.collided:
             continue
         break

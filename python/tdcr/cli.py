@@ -104,6 +104,10 @@ def run_demo(scenario: str = "fig5", out: "str | Path" = "tdcr-demo", *,
              progress: bool = True, stream: Any = None) -> Dict[str, Any]:
     """Run a planning scenario, print its metrics and write the figure, GIF and JSON.
 
+    The demo reproduces the paper's figures, so it plans with ``method="paper"`` (eq 56 with
+    the scenario's characteristic points) explicitly, whatever the default of
+    :func:`tdcr.plan_dcm` (``"qp"``, whole-arm avoidance) is; it says so in its output.
+
     Args:
         scenario: "fig4", "fig5" or "fig6" (:mod:`tdcr.scenarios`).
         out: output directory, created when missing.
@@ -137,15 +141,17 @@ def run_demo(scenario: str = "fig5", out: "str | Path" = "tdcr-demo", *,
         n_steps = None
     with bar_cls(total=n_steps, desc=f"planning {scenario}", unit="step") as bar:
         t0 = time.perf_counter()
-        plan = sc.run()
+        plan = sc.run(method="paper")
         wall = time.perf_counter() - t0
         bar.update(len(plan.t) if n_steps is None else n_steps)
     metrics = dict(scenarios.metrics(plan))
     if sc.points:
         # the same scene without the DCM's secondary task (α = 0): the paper's comparison
-        baseline = sc.run(alphas=[0.0] * len(sc.points))
+        baseline = sc.run(method="paper", alphas=[0.0] * len(sc.points))
         metrics["baseline_alpha0_min_clearance_m"] = baseline.min_clearance
         metrics["baseline_alpha0_collided"] = baseline.collided
+    print(f"method: paper (eq 56, the paper's planner, as in its figures; "
+          f"tdcr.plan_dcm's default is 'qp')", file=stream)
     print(format_metrics(sc.name, metrics), file=stream)
 
     files: List[str] = []
@@ -181,6 +187,7 @@ def run_demo(scenario: str = "fig5", out: "str | Path" = "tdcr-demo", *,
             "n_segments": int(plan.robot.n_segments),
             "segment_lengths_m": [s.length for s in plan.robot.segments],
             "convention": plan.robot.convention,
+            "method": "paper",
             "points": list(plan.points),
             "alphas": sc.alphas if isinstance(sc.alphas, str) else np.asarray(sc.alphas),
             "hold_orientation": bool(sc.hold_orientation),

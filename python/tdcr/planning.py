@@ -1,4 +1,5 @@
-"""DCM motion planning (paper §IV, eq 56 corrected per ERRATA E15, E16, E18).
+"""Motion planning: whole-arm avoidance with velocity dampers (``method="qp"``, the default)
+and the paper's DCM (§IV, eq 56 corrected per ERRATA E15, E16, E18; ``method="paper"``).
 
 The planning loop runs in the Rust core with the GIL released; this module converts the
 obstacles and wraps the result in a frozen :class:`Plan`. Units are SI: m, s, rad.
@@ -182,7 +183,7 @@ def plan_dcm(
     influence: float = 0.08,
     repulsion_speed: float = 0.1,
     alpha_max: float = 5.0,
-    method: str = "paper",
+    method: str = "qp",
     coordinates: str = "kappa_phi",
     approach_speed: float = 0.1,
     damper_influence: float = 0.03,
@@ -222,15 +223,20 @@ def plan_dcm(
         influence: clearance (m) beyond which an obstacle does not act (> margin).
         repulsion_speed: the characteristic points' repulsive speed (m/s) at unit weight.
         alpha_max: largest α of ``alphas="auto"``.
-        method: ``"paper"`` (eq 56 with repulsive characteristic ``points``),
-            ``"task_priority"`` (ERRATA E18), or ``"qp"``: reactive whole-arm avoidance with
-            hard clearance constraints. At every integration stage q̇ solves
+        method: ``"qp"`` (the default): reactive whole-arm avoidance with hard clearance
+            constraints; ``"paper"``: eq (56) with repulsive characteristic ``points``,
+            exactly the paper's planner (its figures use it); ``"task_priority"``: the
+            task-priority form of ERRATA E18. With ``"qp"`` At every integration stage q̇ solves
             min ½|J q̇ − ẋ|² + ½ damping²·|q̇|² subject to, for every segment and obstacle
             closer than ``damper_influence``, the velocity damper
             ḋ ≥ −ξ (d − d_s)/(d_i − d_s) on the closest point of the continuous backbone
             (ξ = ``approach_speed``, d_i = ``damper_influence``, d_s = ``damper_safety``),
-            and dampers on the curvature and stroke limits. ``points``, ``alphas``,
-            ``margin``, ``influence``, ``repulsion_speed`` and ``alpha_max`` are not used.
+            and dampers on the curvature and stroke limits (see docs/planner_qp.md).
+            ``"qp"`` takes no ``points`` (a ValueError naming ``points`` says to pass
+            ``method="paper"`` for them) and no ``alphas``; ``margin``, ``influence``,
+            ``repulsion_speed`` and ``alpha_max`` act only on the other methods. It beats
+            ``"paper"`` on the generated obstacle scenes of
+            :func:`tdcr.scenarios.generate` (``benchmarks/planner.py``), hence the default.
         approach_speed: ξ (m/s), the approach speed the ``"qp"`` dampers allow at
             ``damper_influence``; > 0.
         damper_influence: d_i (m), the clearance below which an obstacle constrains the

@@ -67,7 +67,9 @@ class Scenario:
 
     def run(self, **overrides: Any) -> Plan:
         """Plans the scenario; keyword arguments override those of :func:`tdcr.plan_dcm`
-        (e.g. ``alphas=[0.0]`` for the baseline without DCM)."""
+        (e.g. ``alphas=[0.0]`` for the baseline without DCM). With ``method="qp"``, which
+        constrains the whole backbone, the scenario's characteristic points and scale factors
+        are dropped (unless given)."""
         kw: Dict[str, Any] = dict(
             dt=self.dt,
             obstacles=self.obstacles,
@@ -76,6 +78,8 @@ class Scenario:
             hold_orientation=self.hold_orientation,
             **self.options,
         )
+        if overrides.get("method") == "qp":
+            kw["points"], kw["alphas"] = (), "auto"
         kw.update(overrides)
         return plan_dcm(self.robot, self.q0, self.tip_path, **kw)
 

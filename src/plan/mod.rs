@@ -115,6 +115,20 @@ pub fn plan_dcm(
     opt.validate(dt)?;
     let m = robot.n_segments();
     validate::check_points(points, m)?;
+    if opt.method == PlanMethod::Qp && !points.is_empty() {
+        return Err(Error::Domain {
+            arg: "points",
+            reason: "method 'qp' constrains the whole backbone and takes no characteristic \
+                     points; pass method 'paper' or 'task_priority' to use them"
+                .into(),
+        });
+    }
+    if opt.method == PlanMethod::Qp && !matches!(alphas, Alphas::Auto) {
+        return Err(Error::Domain {
+            arg: "alphas",
+            reason: "method 'qp' has no characteristic points to scale; leave alphas 'auto'".into(),
+        });
+    }
     let mut ws = DcmWorkspace::new(robot);
     ws.reserve_points(robot, points.len());
     ws.load(robot, q0, opt.coords)

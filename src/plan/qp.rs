@@ -103,3 +103,51 @@ impl StepMethod for QpMethod {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::{plan_dcm, Alphas, PlanMethod, PlanOptions, TipPath};
+    use crate::error::Error;
+    use crate::scenarios::fig6;
+
+    #[test]
+    fn fig6_succeeds_and_keeps_the_safety_distance() {
+        let mut sc = fig6();
+        sc.options.method = PlanMethod::Qp;
+        let plan = sc.run().unwrap_err();
+        // fig6 defines a characteristic point, which qp refuses by name
+        assert!(
+            matches!(plan, Error::Domain { arg: "points", .. }),
+            "{plan:?}"
+        );
+        let plan = plan_dcm(
+            &sc.robot,
+            &sc.q0,
+            TipPath::Positions(&sc.path),
+            sc.dt,
+            &sc.obstacles,
+            &[],
+            Alphas::Auto,
+            &sc.options,
+        )
+        .unwrap();
+        assert!(plan.success, "{}", plan.reason);
+        assert!(plan.min_clearance() > 0.0015, "{}", plan.min_clearance());
+        // the same with alphas given: refused by name
+        let e = plan_dcm(
+            &sc.robot,
+            &sc.q0,
+            TipPath::Positions(&sc.path),
+            sc.dt,
+            &sc.obstacles,
+            &[],
+            Alphas::Fixed(&[]),
+            &PlanOptions {
+                method: PlanMethod::Qp,
+                ..sc.options
+            },
+        )
+        .unwrap_err();
+        assert!(matches!(e, Error::Domain { arg: "alphas", .. }), "{e:?}");
+    }
+}
