@@ -24,6 +24,9 @@
 //! grows monotonically, so the method ends after finitely many steps; an iteration cap guards
 //! against cycling in floating point.
 
+// The small dense kernels index several arrays in lockstep.
+#![allow(clippy::needless_range_loop)]
+
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
 /// How a [`DenseQp::solve`] ended.

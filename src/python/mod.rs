@@ -4,7 +4,6 @@
 mod convert;
 mod dcm;
 mod ik;
-mod qp_preview;
 mod robot;
 
 use pyo3::prelude::*;
@@ -21,7 +20,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(dcm::dcm_step, m)?)?;
     m.add_function(wrap_pyfunction!(dcm::_plan_dcm, m)?)?;
     m.add_function(wrap_pyfunction!(dcm::_scenario, m)?)?;
-    m.add_function(wrap_pyfunction!(qp_preview::_plan_qp_preview, m)?)?;
     m.add("DEFAULT_TOLERANCE", crate::DEFAULT_TOLERANCE)?;
     Ok(())
 }
