@@ -19,12 +19,14 @@ pub mod math;
 pub mod model;
 pub mod obstacles;
 pub mod plan;
+pub mod qp;
 pub mod robot;
 pub mod scenarios;
 mod simd;
 pub mod special;
 pub mod statics;
 pub mod tendons;
+pub mod whole_arm;
 pub mod workspace;
 
 #[cfg(test)]

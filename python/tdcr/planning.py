@@ -1,4 +1,5 @@
-"""DCM motion planning (paper §IV, eq 56 corrected per ERRATA E15, E16, E18).
+"""Motion planning: whole-arm avoidance with velocity dampers (``method="qp"``, the default)
+and the paper's DCM (§IV, eq 56 corrected per ERRATA E15, E16, E18; ``method="paper"``).
 
 The planning loop runs in the Rust core with the GIL released; this module converts the
 obstacles and wraps the result in a frozen :class:`Plan`. Units are SI: m, s, rad.
@@ -182,8 +183,11 @@ def plan_dcm(
     influence: float = 0.08,
     repulsion_speed: float = 0.1,
     alpha_max: float = 5.0,
-    method: str = "paper",
+    method: str = "qp",
     coordinates: str = "kappa_phi",
+    approach_speed: float = 0.1,
+    damper_influence: float = 0.03,
+    damper_safety: float = 0.002,
     tracking_tolerance: float = TRACKING_TOLERANCE,
     orientation_tolerance: float = ORIENTATION_TOLERANCE,
     max_curvature_rate: float = MAX_CURVATURE_RATE,
@@ -219,7 +223,25 @@ def plan_dcm(
         influence: clearance (m) beyond which an obstacle does not act (> margin).
         repulsion_speed: the characteristic points' repulsive speed (m/s) at unit weight.
         alpha_max: largest α of ``alphas="auto"``.
-        method: ``"paper"`` (eq 56) or ``"task_priority"`` (ERRATA E18).
+        method: ``"qp"`` (the default): reactive whole-arm avoidance with hard clearance
+            constraints; ``"paper"``: eq (56) with repulsive characteristic ``points``,
+            exactly the paper's planner (its figures use it); ``"task_priority"``: the
+            task-priority form of ERRATA E18. With ``"qp"`` At every integration stage q̇ solves
+            min ½|J q̇ − ẋ|² + ½ damping²·|q̇|² subject to, for every segment and obstacle
+            closer than ``damper_influence``, the velocity damper
+            ḋ ≥ −ξ (d − d_s)/(d_i − d_s) on the closest point of the continuous backbone
+            (ξ = ``approach_speed``, d_i = ``damper_influence``, d_s = ``damper_safety``),
+            and dampers on the curvature and stroke limits (see docs/planner_qp.md).
+            ``"qp"`` takes no ``points`` (a ValueError naming ``points`` says to pass
+            ``method="paper"`` for them) and no ``alphas``; ``margin``, ``influence``,
+            ``repulsion_speed`` and ``alpha_max`` act only on the other methods. It beats
+            ``"paper"`` on the generated obstacle scenes of
+            :func:`tdcr.scenarios.generate` (``benchmarks/planner.py``), hence the default.
+        approach_speed: ξ (m/s), the approach speed the ``"qp"`` dampers allow at
+            ``damper_influence``; > 0.
+        damper_influence: d_i (m), the clearance below which an obstacle constrains the
+            ``"qp"`` motion; > ``damper_safety``.
+        damper_safety: d_s (m) ≥ 0, the clearance the ``"qp"`` dampers keep.
         coordinates: of ``q0`` and of the returned ``Plan.q``.
         tracking_tolerance: largest tip position error (m, > 0; default 1 mm) of a successful
             plan, at every sample.
@@ -259,12 +281,18 @@ def plan_dcm(
                          f"and margin = {margin!r} m")
     repulsion_speed = real_scalar("repulsion_speed", repulsion_speed, unit="m/s", ge=0.0)
     alpha_max = real_scalar("alpha_max", alpha_max, ge=0.0)
+    approach_speed = real_scalar("approach_speed", approach_speed, unit="m/s", gt=0.0)
+    damper_influence = real_scalar("damper_influence", damper_influence, unit="m", gt=0.0)
+    damper_safety = real_scalar("damper_safety", damper_safety, unit="m", ge=0.0)
+    if not damper_safety < damper_influence:
+        raise ValueError(f"damper_safety, damper_influence: damper_safety must be below damper_influence, got "
+                         f"{damper_safety!r} m and {damper_influence!r} m")
     tracking_tolerance = real_scalar("tracking_tolerance", tracking_tolerance, unit="m", gt=0.0)
     orientation_tolerance = real_scalar("orientation_tolerance", orientation_tolerance, unit="rad", gt=0.0)
     max_curvature_rate = real_scalar("max_curvature_rate", max_curvature_rate, unit="1/(m·s)",
                                      finite=False, gt=0.0)
     if not isinstance(method, str):
-        raise TypeError(f"method: expected a str ('paper' or 'task_priority'), got {type(method).__name__}")
+        raise TypeError(f"method: expected a str ('paper', 'task_priority' or 'qp'), got {type(method).__name__}")
     try:
         obstacles = tuple(obstacles)
     except TypeError:
@@ -297,6 +325,9 @@ def plan_dcm(
         alpha_max=alpha_max,
         method=method,
         coordinates="curvature",
+        approach_speed=approach_speed,
+        damper_influence=damper_influence,
+        damper_safety=damper_safety,
         tracking_tolerance=tracking_tolerance,
         orientation_tolerance=orientation_tolerance,
         max_curvature_rate=max_curvature_rate,

@@ -16,6 +16,9 @@ dt = 0.01 s, closed-loop gain 5 and damping 1e-4:
 * **random(seed)**: 5 segments from a random bent start, a random line (5–15 cm) or circle
   (radius 3–5 cm) for the tip, one sphere beside the middle of the arm; all interior frames
   are characteristic points.
+* **generate(seed, dt=0.02)**: the obstacle benchmark of issue 12, scenes feasible by
+  construction (a reference motion keeps ≥ 8 mm of clearance while a tip-only plan collides);
+  see :mod:`tdcr._scenes`.
 """
 from __future__ import annotations
 
@@ -28,8 +31,10 @@ from . import _core
 from ._robot import Robot
 from .obstacles import Box, Capsule, Obstacle, Sphere
 from .planning import Plan, plan_dcm
+from ._scenes import CLEARANCE, GeneratedScene, generate
 
-__all__ = ["Scenario", "fig4", "fig5", "fig6", "random", "get", "metrics", "NAMES"]
+__all__ = ["Scenario", "fig4", "fig5", "fig6", "random", "get", "metrics", "NAMES",
+           "GeneratedScene", "generate", "CLEARANCE"]
 
 NAMES = ("fig4", "fig5", "fig6")
 
@@ -62,7 +67,9 @@ class Scenario:
 
     def run(self, **overrides: Any) -> Plan:
         """Plans the scenario; keyword arguments override those of :func:`tdcr.plan_dcm`
-        (e.g. ``alphas=[0.0]`` for the baseline without DCM)."""
+        (e.g. ``alphas=[0.0]`` for the baseline without DCM). With ``method="qp"``, which
+        constrains the whole backbone, the scenario's characteristic points and scale factors
+        are dropped (unless given)."""
         kw: Dict[str, Any] = dict(
             dt=self.dt,
             obstacles=self.obstacles,
@@ -71,6 +78,8 @@ class Scenario:
             hold_orientation=self.hold_orientation,
             **self.options,
         )
+        if overrides.get("method") == "qp":
+            kw["points"], kw["alphas"] = (), "auto"
         kw.update(overrides)
         return plan_dcm(self.robot, self.q0, self.tip_path, **kw)
 

@@ -99,6 +99,7 @@ pub(crate) fn run<M: StepMethod>(
                 left: dt - tau,
                 t0,
                 clearance: &table,
+                distance_step: method.distance_step(),
                 last,
             };
             let (h, lim) = substep(pb, &step, &mut q, method, ws, &mut rk)?;
@@ -170,6 +171,8 @@ struct Substep<'a> {
     t0: f64,
     /// Exact closest approaches at the start.
     clearance: &'a ClearanceTable,
+    /// The method's largest obstacle-distance change per substep (m).
+    distance_step: f64,
     /// Take the rest of the interval whatever the bounds.
     last: bool,
 }
@@ -192,7 +195,7 @@ fn step_length(pb: &Problem, q: &[f64], k1: &[f64], st: &Substep) -> Result<f64>
     for c in st.clearance.exact() {
         let v = backbone_speed_bound(robot, q, k1, coords, c.s);
         let dmax = if c.clearance < pb.options.influence {
-            (DISTANCE_FRACTION * c.clearance).clamp(DISTANCE_FLOOR, DISTANCE_STEP)
+            (DISTANCE_FRACTION * c.clearance).clamp(DISTANCE_FLOOR, st.distance_step)
         } else {
             (DISTANCE_FRACTION * c.clearance).max(DISTANCE_FLOOR)
         };

@@ -32,6 +32,7 @@ mod dcm;
 mod integrate;
 mod method;
 mod path;
+mod qp;
 mod record;
 pub mod validate;
 
@@ -55,6 +56,9 @@ pub enum PlanMethod {
     Paper,
     /// The task-priority form of E18 (points stacked below the tip).
     TaskPriority,
+    /// Whole-arm avoidance with hard clearance constraints: velocity dampers on the continuous
+    /// backbone in a QP ([`crate::whole_arm`]); `points` and `alphas` are not used.
+    Qp,
 }
 
 impl PlanMethod {
@@ -62,10 +66,11 @@ impl PlanMethod {
         match s {
             "paper" => Ok(Self::Paper),
             "task_priority" => Ok(Self::TaskPriority),
+            "qp" => Ok(Self::Qp),
             _ => Err(Error::Choice {
                 arg: "method",
                 got: s.into(),
-                expected: "'paper', 'task_priority'",
+                expected: "'paper', 'task_priority', 'qp'",
             }),
         }
     }
@@ -74,6 +79,7 @@ impl PlanMethod {
         match self {
             Self::Paper => "paper",
             Self::TaskPriority => "task_priority",
+            Self::Qp => "qp",
         }
     }
 }
@@ -109,6 +115,20 @@ pub fn plan_dcm(
     opt.validate(dt)?;
     let m = robot.n_segments();
     validate::check_points(points, m)?;
+    if opt.method == PlanMethod::Qp && !points.is_empty() {
+        return Err(Error::Domain {
+            arg: "points",
+            reason: "method 'qp' constrains the whole backbone and takes no characteristic \
+                     points; pass method 'paper' or 'task_priority' to use them"
+                .into(),
+        });
+    }
+    if opt.method == PlanMethod::Qp && !matches!(alphas, Alphas::Auto) {
+        return Err(Error::Domain {
+            arg: "alphas",
+            reason: "method 'qp' has no characteristic points to scale; leave alphas 'auto'".into(),
+        });
+    }
     let mut ws = DcmWorkspace::new(robot);
     ws.reserve_points(robot, points.len());
     ws.load(robot, q0, opt.coords)
@@ -129,6 +149,10 @@ pub fn plan_dcm(
     let dcm_method = match opt.method {
         PlanMethod::Paper => Method::Paper,
         PlanMethod::TaskPriority => Method::TaskPriority,
+        PlanMethod::Qp => {
+            let mut method = qp::QpMethod::new(robot, &opt.dampers, opt.damping);
+            return integrate::run(&problem, q0, &mut method, &mut ws);
+        }
     };
     let mut method = dcm::DcmMethod::new(dcm_method, m, points, alphas, &opt);
     integrate::run(&problem, q0, &mut method, &mut ws)

@@ -113,7 +113,7 @@ def test_singular_error_from_the_planner():
     start)."""
     path = np.array([[0.0, 0.0, 0.2], [0.001, 0.0, 0.2], [0.002, 0.0, 0.2]])
     with pytest.raises(SingularError, match="^damping:"):
-        tdcr.plan_dcm(ROBOT, STRAIGHT, path, dt=0.01, damping=0.0)
+        tdcr.plan_dcm(ROBOT, STRAIGHT, path, dt=0.01, damping=0.0, method="paper")
 
 
 @pytest.mark.parametrize("call, arg", [
