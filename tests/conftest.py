@@ -68,6 +68,7 @@ MARKERS = {
     "test_threads.py": ("slow",),
     "test_fuzz.py": ("slow",),
     "test_sweep.py": ("slow",),
+    "test_plan_qp.py": ("slow",),
 }
 
 
