@@ -88,9 +88,22 @@ class StaticsResult:
     tip_jacobian: npt.NDArray[np.float64]
 
     def __post_init__(self) -> None:
-        for name in ("disk_frames", "q", "fit_residual", "tendon_lengths", "tip_pose",
-                     "tip_jacobian"):
+        for name in _ARRAY_FIELDS:
             getattr(self, name).setflags(write=False)
+
+    @classmethod
+    def _from_core(cls, d: dict) -> "StaticsResult":
+        """The result from ``_core._statics``'s dict of every field (its arrays fresh, not
+        shared): the fields are set directly, without the dataclass ``__init__`` (a third of
+        the Python-side cost of a 2 × 10 solve)."""
+        out = object.__new__(cls)
+        for name in _ARRAY_FIELDS:
+            d[name].setflags(write=False)
+        out.__dict__.update(d)
+        return out
+
+
+_ARRAY_FIELDS = ("disk_frames", "q", "fit_residual", "tendon_lengths", "tip_pose", "tip_jacobian")
 
 
 def _disk_counts(robot: "Robot", disks_per_segment: Union[int, Sequence[int], None]) -> List[int]:
@@ -150,9 +163,16 @@ def statics(
         ValueError or TypeError naming the argument: wrong shapes, NaN/inf, negative tensions,
         non-positive stiffness, negative masses.
     """
-    counts = _disk_counts(robot, disks_per_segment)
-    tolerance = real_scalar("tolerance", tolerance, gt=0.0)
-    max_iterations = integer("max_iterations", max_iterations, ge=1)
+    # plain int / float arguments skip the Python checks: the Rust core checks their ranges
+    # (counts ≥ 1, tolerance finite and > 0, max_iterations ≥ 1) with the same messages
+    if type(disks_per_segment) is int and disks_per_segment >= 1:
+        counts = [disks_per_segment] * robot.n_segments
+    else:
+        counts = _disk_counts(robot, disks_per_segment)
+    if type(tolerance) is not float:
+        tolerance = real_scalar("tolerance", tolerance, gt=0.0)
+    if type(max_iterations) is not int:
+        max_iterations = integer("max_iterations", max_iterations, ge=1)
     d = _core._statics(robot, tensions, counts, bending_stiffness, disk_mass, gravity,
                        tip_force, tip_moment, q0, tolerance, max_iterations)
-    return StaticsResult(**d)
+    return StaticsResult._from_core(d)
