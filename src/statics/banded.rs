@@ -148,8 +148,8 @@ impl Tridiag {
         let mut count = 0;
         let mut carry = Matrix3::zeros(); // A(a, a−1)·P⁻¹·A(a−1, a)
         for a in 0..n {
-            let (d, up, _) = self.shifted(a, -sigma);
-            let p = d - carry;
+            let dd = if a + 1 < n { 2.0 } else { 1.0 };
+            let p = self.diag[a] - carry - Matrix3::identity() * (sigma * dd);
             // scalar LDLᵀ of the 3 × 3 pivot: the signs of its pivots are its inertia
             let d1 = p[(0, 0)];
             let l10 = p[(1, 0)] / d1;
@@ -163,9 +163,15 @@ impl Tridiag {
                 }
                 count += usize::from(x < 0.0);
             }
-            if let Some(u) = up {
-                let inv = p.try_inverse()?;
-                carry = u.transpose() * inv * u;
+            if a + 1 < n {
+                // Uᵀ·P⁻¹·U = Yᵀ·diag(d)⁻¹·Y with Y = L⁻¹·U, U = A(a, a+1) = upper + σI
+                let u = self.upper[a] + Matrix3::identity() * sigma;
+                let y0 = u.row(0);
+                let y1 = u.row(1) - y0 * l10;
+                let y2 = u.row(2) - y0 * l20 - y1 * l21;
+                carry = y0.transpose() * (y0 / d1)
+                    + y1.transpose() * (y1 / d2)
+                    + y2.transpose() * (y2 / d3);
             }
         }
         Some(count)
