@@ -32,6 +32,9 @@ pub struct Chain {
     /// Tip force and moment at the end disk's origin (N, N·m; base frame).
     pub tip_force: Vector3<f64>,
     pub tip_moment: Vector3<f64>,
+    /// Per joint the distinct holes of the pulling tendons through it, each with the summed
+    /// pull of its tendons (tendons through one hole have one chord); from `group_pulls`.
+    pub pulls: Vec<Vec<(Vector3<f64>, f64)>>,
 }
 
 /// Frames and residual of one configuration.
@@ -71,10 +74,23 @@ impl Chain {
         self.ds.len()
     }
 
-    /// Tendons that span joint j (0-based), i.e. have a chord from disk j to disk j + 1.
-    #[inline]
-    fn tendons_at(&self, j: usize) -> impl Iterator<Item = usize> + '_ {
-        (0..self.span.len()).filter(move |&t| self.span[t] > j && self.tension[t] != 0.0)
+    /// Fills `pulls` from `hole`, `span` and `tension`: for joint j (0-based) the tendons with
+    /// a chord from disk j to disk j + 1 and a non-zero pull, merged by hole.
+    pub fn group_pulls(&mut self) {
+        self.pulls = (0..self.n())
+            .map(|j| {
+                let mut out: Vec<(Vector3<f64>, f64)> = Vec::new();
+                for t in
+                    (0..self.span.len()).filter(|&t| self.span[t] > j && self.tension[t] != 0.0)
+                {
+                    match out.iter_mut().find(|(h, _)| *h == self.hole[t]) {
+                        Some((_, pull)) => *pull += self.tension[t],
+                        None => out.push((self.hole[t], self.tension[t])),
+                    }
+                }
+                out
+            })
+            .collect();
     }
 
     /// Chord of tendon hole `h` across joint j (parent frame), and its lever v = ds/2·e_z + h.
@@ -115,9 +131,9 @@ impl Chain {
             msum += origin[j + 1].cross(&self.weight[j]);
             let spring = log(&rot[j]) * self.stiffness[j];
             let mut tendon = Vector3::zeros();
-            for t in self.tendons_at(j) {
-                let (c, v) = self.chord(&rmat[j], j, &self.hole[t]);
-                tendon += v.cross(&(rmat[j].transpose() * c.normalize())) * self.tension[t];
+            for (hole, pull) in &self.pulls[j] {
+                let (c, v) = self.chord(&rmat[j], j, hole);
+                tendon += v.cross(&(rmat[j].transpose() * c.normalize())) * *pull;
             }
             // −Σ (p_k − a_j) × F_k in the base frame, then in disk j's frame
             let load = world[j + 1].transpose() * (anchor[j].cross(&fsum) - msum);
@@ -208,8 +224,8 @@ impl Chain {
         let th = skew(&theta);
         let mut h = (Matrix3::identity() + th * th * beta) * self.stiffness[j];
         let r = s.rot[j].to_rotation_matrix().into_inner();
-        for t in self.tendons_at(j) {
-            let (c, v) = self.chord(&r, j, &self.hole[t]);
+        for (hole, pull) in &self.pulls[j] {
+            let (c, v) = self.chord(&r, j, hole);
             let len = c.norm();
             let u = c / len;
             let da = -r * skew(&v); // ∂c/∂ω
@@ -218,7 +234,7 @@ impl Chain {
             let wv = w * v.transpose();
             let hess = da.transpose() * proj * da / len + 0.5 * (wv + wv.transpose())
                 - Matrix3::identity() * w.dot(&v);
-            h += hess * self.tension[t];
+            h += hess * *pull;
         }
         h
     }

@@ -202,6 +202,7 @@ impl Robot {
             tension: tensions.to_vec(),
             tip_force: Vector3::from(opts.tip_force),
             tip_moment: Vector3::from(opts.tip_moment),
+            pulls: Vec::new(),
         };
         for (i, seg) in self.segments().iter().enumerate() {
             let n = opts.disks[i];
@@ -220,6 +221,7 @@ impl Robot {
                 chain.span.push(chain.ds.len());
             }
         }
+        chain.group_pulls();
         chain
     }
 
