@@ -4,40 +4,24 @@
 use super::chain::log;
 use crate::model::{Arc, Coordinates};
 use crate::robot::{Pose, Robot};
-use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
+use nalgebra::{Matrix2, Rotation3, UnitQuaternion, Vector2, Vector3};
 
-/// Disk origins of one segment's discrete constant-curvature chain (curvature vector k,
-/// pitch ds), in its base disk's frame.
-fn chain_points(k: &Vector2<f64>, ds: f64, n: usize) -> Vec<Vector3<f64>> {
+/// Misfit of one segment's discrete constant-curvature chain (curvature vector k, pitch ds)
+/// to the disk origins `pts` (its base disk's frame), written into `out`: out_i = p_i(k) − pts_i.
+fn misfit(k: &Vector2<f64>, ds: f64, pts: &[Vector3<f64>], out: &mut Vec<Vector3<f64>>) {
     let rot = Arc::from_pair(k.x, k.y, Coordinates::Curvature, ds).rotation_tf();
     let half = Vector3::new(0.0, 0.0, 0.5 * ds);
+    // one disk step: Trans(ds/2)·Rot·Trans(ds/2)
     let step = Pose {
-        r: Matrix3::identity(),
-        p: half,
-    }
-    .compose(&Pose {
         r: rot,
-        p: Vector3::zeros(),
-    })
-    .compose(&Pose {
-        r: Matrix3::identity(),
-        p: half,
-    });
+        p: half + rot * half,
+    };
     let mut t = Pose::identity();
-    (0..n)
-        .map(|_| {
-            t = t.compose(&step);
-            t.p
-        })
-        .collect()
-}
-
-fn misfit(k: &Vector2<f64>, ds: f64, pts: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
-    chain_points(k, ds, pts.len())
-        .iter()
-        .zip(pts)
-        .map(|(a, b)| a - b)
-        .collect()
+    out.clear();
+    out.extend(pts.iter().map(|b| {
+        t = t.compose(&step);
+        t.p - b
+    }));
 }
 
 /// Least-squares fit (Gauss–Newton on the curvature vector, started from the end disk's
@@ -56,29 +40,30 @@ pub fn fit_segments(robot: &Robot, disks: &[usize], frames: &[Pose]) -> (Vec<f64
             .iter()
             .map(|f| base.r.transpose() * (f.p - base.p))
             .collect();
-        let rel =
-            nalgebra::UnitQuaternion::from_matrix(&(base.r.transpose() * frames[start + n].r));
+        // a product of rotation matrices: orthonormal to rounding, so the direct conversion
+        let rel = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+            base.r.transpose() * frames[start + n].r,
+        ));
         let th = log(&rel);
         // the bend δ = κℓ about (−sin φ, cos φ, 0): κ cos φ = θy/ℓ, κ sin φ = −θx/ℓ
         let mut k = Vector2::new(th.y, -th.x) / seg.length;
+        let (mut e, mut ep, mut em) = (Vec::new(), Vec::new(), Vec::new());
+        let mut cols = [Vec::new(), Vec::new()];
         for _ in 0..10 {
-            let e = misfit(&k, ds, &pts);
+            misfit(&k, ds, &pts, &mut e);
             let h = 1e-7 / seg.length;
+            for (c, col) in cols.iter_mut().enumerate() {
+                let mut kp = k;
+                let mut km = k;
+                kp[c] += h;
+                km[c] -= h;
+                misfit(&kp, ds, &pts, &mut ep);
+                misfit(&km, ds, &pts, &mut em);
+                col.clear();
+                col.extend(ep.iter().zip(&em).map(|(a, b)| (a - b) / (2.0 * h)));
+            }
             let mut jtj = Matrix2::zeros();
             let mut jte = Vector2::zeros();
-            let cols: Vec<Vec<Vector3<f64>>> = (0..2)
-                .map(|c| {
-                    let mut kp = k;
-                    let mut km = k;
-                    kp[c] += h;
-                    km[c] -= h;
-                    let (ep, em) = (misfit(&kp, ds, &pts), misfit(&km, ds, &pts));
-                    ep.iter()
-                        .zip(&em)
-                        .map(|(a, b)| (a - b) / (2.0 * h))
-                        .collect()
-                })
-                .collect();
             for p in 0..n {
                 for a in 0..2 {
                     jte[a] += cols[a][p].dot(&e[p]);
@@ -97,7 +82,7 @@ pub fn fit_segments(robot: &Robot, disks: &[usize], frames: &[Pose]) -> (Vec<f64
                 break;
             }
         }
-        let e = misfit(&k, ds, &pts);
+        misfit(&k, ds, &pts, &mut e);
         resid[i] = e.iter().map(|v| v.norm()).fold(0.0, f64::max);
         q[2 * i] = k.norm();
         q[2 * i + 1] = if k.norm() > 0.0 { k.y.atan2(k.x) } else { 0.0 };

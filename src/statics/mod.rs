@@ -21,7 +21,7 @@ pub use chain::Chain;
 use crate::error::{check_finite, check_len, Error, Result};
 use crate::model::{Convention, Coordinates};
 use crate::robot::{Pose, Robot};
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 
 /// Options of [`Robot::statics`]; per-segment values have one entry per segment.
 #[derive(Debug, Clone, PartialEq)]
@@ -265,7 +265,8 @@ impl Robot {
             let r = self
                 .arc(&qp, Coordinates::KappaPhi, i, seg.length / n as f64)
                 .rotation_tf();
-            let qr = UnitQuaternion::from_matrix(&r);
+            // r is orthonormal (a closed form): the direct conversion, not the iterative fit
+            let qr = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
             rot.extend(std::iter::repeat_n(qr, n));
         }
         rot
