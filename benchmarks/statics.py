@@ -8,23 +8,29 @@ constant-curvature prediction (no warm start). Reports the median over repeated 
 in the same run, the median of ``tdcr.mujoco.solve_equilibrium`` on the ``to_mjcf`` model
 with the same gravity and tensions, started from the same prediction
 (``solve_equilibrium`` balances actuator, passive and bias forces only, so the MuJoCo solve
-has no tip force; its time is a lower bound for the loaded case). Nothing is asserted.
+has no tip force; its time is a lower bound for the loaded case). When MuJoCo does not
+converge its row says so with its reason, and no ratio is printed. Also: the bare
+``_core._statics`` call (the cost of the Python wrapper is the difference) and a robot whose
+segments' tendons sit at distinct angles (rotated by 0.35 rad per segment: no tendons share a
+hole, so no chords are merged). Nothing is asserted.
 
-    python benchmarks/statics.py [--repeat 2000]
+    python benchmarks/statics.py [--repeat 2000] [--no-mujoco]
 """
 from __future__ import annotations
 
 import argparse
 import time
+from typing import Tuple
 
 import numpy as np
 
 import tdcr
+from tdcr import _core
 
 
-def robot(m: int) -> tdcr.Robot:
-    return tdcr.Robot([tdcr.Segment(0.1, 0.01, tendon_angles=[0.0, 2.1, 4.2]) for _ in range(m)],
-                      convention="torsion_free")
+def robot(m: int, twist: float = 0.0) -> tdcr.Robot:
+    return tdcr.Robot([tdcr.Segment(0.1, 0.01, tendon_angles=[i * twist + a for a in (0.0, 2.1, 4.2)])
+                       for i in range(m)], convention="torsion_free")
 
 
 def median_time(fn, repeat: int) -> float:
@@ -37,45 +43,51 @@ def median_time(fn, repeat: int) -> float:
     return float(np.median(times))
 
 
+def mujoco_time(r: tdcr.Robot, t: np.ndarray, gravity: np.ndarray, repeat: int) -> Tuple[float, str]:
+    """Median time of ``solve_equilibrium`` (default options) from the κ = M/EI start, and
+    ``""`` or why it did not converge."""
+    from tdcr.mujoco import MujocoChain, solve_equilibrium
+    from tdcr.mujoco.report import _predict
+
+    chain = MujocoChain(r, 10)
+    chain.model.opt.gravity[:] = gravity
+    chain.data.ctrl[:] = t
+    start = chain.qpos_from_q(_predict(r, t, {"bending_stiffness": chain.bending_stiffness}))
+    outs = []
+    elapsed = median_time(lambda: outs.append(solve_equilibrium(chain.model, chain.data, start)),
+                          repeat)
+    bad = [o for o in outs if not o.converged]
+    return elapsed, (f"MuJoCo did not converge: {bad[0].reason}" if bad else "")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=2000)
+    ap.add_argument("--no-mujoco", action="store_true")
     args = ap.parse_args()
     gravity = np.array([-9.81, 0.0, 0.0])
     force = np.array([0.02, -0.01, 0.0])
-    print(f"{'robot':<10}{'statics µs':>12}{'iters':>7}{'MuJoCo µs':>12}{'ratio':>9}")
-    for m in (2, 6):
-        r = robot(m)
+    print(f"{'robot':<16}{'statics µs':>12}{'_core µs':>10}{'iters':>7}{'MuJoCo µs':>12}"
+          f"{'ratio':>8}")
+    for m, twist in ((2, 0.0), (6, 0.0), (2, 0.35), (6, 0.35)):
+        r = robot(m, twist)
         t = np.tile([0.3, 0.0, 0.1], m)
         res = r.statics(t, disks_per_segment=10, gravity=gravity, tip_force=force)
         assert res.converged, res.reason
         ours = median_time(lambda: r.statics(t, disks_per_segment=10, gravity=gravity,
                                               tip_force=force), args.repeat)
-        mj_time = float("nan")
-        note = ""
-        try:
-            import mujoco
-            from tdcr.mujoco import MujocoChain, solve_equilibrium
-            from tdcr.mujoco.report import _predict
-
-            chain = MujocoChain(r, 10)
-            chain.model.opt.gravity[:] = gravity
-            chain.data.ctrl[:] = t
-            start = chain.qpos_from_q(_predict(r, t, {"bending_stiffness": chain.bending_stiffness}))
-
-            status = []
-
-            def mj() -> None:
-                out = solve_equilibrium(chain.model, chain.data, start)
-                status.append(out.converged)
-
-            mj_time = median_time(mj, max(5, args.repeat // 200))
-            note = "" if all(status) else "  (MuJoCo did not converge)"
-            del mujoco
-        except ImportError:
-            pass
-        print(f"{f'{m} x 10':<10}{ours * 1e6:>12.1f}{res.iterations:>7}{mj_time * 1e6:>12.0f}"
-              f"{mj_time / ours:>9.0f}{note}")
+        bare = median_time(lambda: _core._statics(r, t, [10] * m, 0.01, 1e-3, gravity, force,
+                                                  None, None, 1e-10, 50), args.repeat)
+        mj_time, note = float("nan"), ""
+        if not args.no_mujoco and twist == 0.0:
+            try:
+                mj_time, note = mujoco_time(r, t, gravity, max(3, args.repeat // 200))
+            except ImportError:
+                note = "mujoco not installed"
+        ratio = f"{mj_time / ours:>8.0f}" if mj_time == mj_time and not note else f"{'—':>8}"
+        name = f"{m} x 10" + (f" tw {twist}" if twist else "")
+        print(f"{name:<16}{ours * 1e6:>12.1f}{bare * 1e6:>10.1f}{res.iterations:>7}"
+              f"{mj_time * 1e6:>12.0f}{ratio}" + (f"  ({note})" if note else ""))
 
 
 if __name__ == "__main__":
