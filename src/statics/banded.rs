@@ -41,34 +41,27 @@ impl Chain {
             .flat_map(|d| (0..3).map(move |i| d[(i, i)]))
             .fold(f64::INFINITY, f64::min);
         let moment = skew(&self.tip_moment);
+        // base-frame joint blocks C(i, j): W_i = R_i·diag_i·R_iᵀ on the diagonal, −S_j above
+        // and −S_iᵀ − [M] below; in DᵀCD the terms of joint a + 2 cancel, leaving
+        // (a, a) = W_a + S_{a+1} + S_{a+1}ᵀ + [M] + W_{a+1}, (a, a+1) = −S_{a+1} − W_{a+1},
+        // (a+1, a) = −S_{a+1}ᵀ − [M] − W_{a+1}
         let world_diag: Vec<Matrix3<f64>> = (0..n)
             .map(|i| s.world[i + 1] * diag[i] * s.world[i + 1].transpose())
             .collect();
-        // base-frame joint blocks C(i, j): diagonal, above (−S_j) and below (−S_iᵀ − [M])
-        let c = |i: usize, j: usize| -> Matrix3<f64> {
-            if i >= n || j >= n {
-                Matrix3::zeros()
-            } else if i == j {
-                world_diag[i]
-            } else if i < j {
-                -s_load[j]
-            } else {
-                -s_load[i].transpose() - moment
-            }
-        };
         let mut t = Tridiag {
             diag: Vec::with_capacity(n),
             upper: Vec::with_capacity(n.saturating_sub(1)),
             lower: Vec::with_capacity(n.saturating_sub(1)),
         };
         for a in 0..n {
-            t.diag
-                .push(c(a, a) - c(a + 1, a) - c(a, a + 1) + c(a + 1, a + 1));
             if a + 1 < n {
-                t.upper
-                    .push(c(a, a + 1) - c(a + 1, a + 1) - c(a, a + 2) + c(a + 1, a + 2));
-                t.lower
-                    .push(c(a + 1, a) - c(a + 2, a) - c(a + 1, a + 1) + c(a + 2, a + 1));
+                let (sn, wn) = (&s_load[a + 1], &world_diag[a + 1]);
+                t.diag
+                    .push(world_diag[a] + sn + sn.transpose() + moment + wn);
+                t.upper.push(-sn - wn);
+                t.lower.push(-sn.transpose() - moment - wn);
+            } else {
+                t.diag.push(world_diag[a]);
             }
         }
         (t, min_diag)

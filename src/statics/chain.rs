@@ -41,6 +41,9 @@ pub struct Chain {
 #[derive(Debug, Clone)]
 pub struct State {
     pub rot: Vec<UnitQuaternion<f64>>,
+    /// Each joint's rotation as a matrix and its rotation vector θ_j = log R_j.
+    pub rmat: Vec<Matrix3<f64>>,
+    pub theta: Vec<Vector3<f64>>,
     /// World rotation and origin of disks 0 … N (0: the base disk).
     pub world: Vec<Matrix3<f64>>,
     pub origin: Vec<Vector3<f64>>,
@@ -113,6 +116,7 @@ impl Chain {
             .iter()
             .map(|q| q.to_rotation_matrix().into_inner())
             .collect();
+        let theta: Vec<Vector3<f64>> = rot.iter().map(log).collect();
         for j in 0..n {
             let half = 0.5 * self.ds[j];
             let a = origin[j] + world[j].column(2) * half;
@@ -129,7 +133,7 @@ impl Chain {
         for j in (0..n).rev() {
             fsum += self.weight[j];
             msum += origin[j + 1].cross(&self.weight[j]);
-            let spring = log(&rot[j]) * self.stiffness[j];
+            let spring = theta[j] * self.stiffness[j];
             let mut tendon = Vector3::zeros();
             for (hole, pull) in &self.pulls[j] {
                 let (c, v) = self.chord(&rmat[j], j, hole);
@@ -152,6 +156,8 @@ impl Chain {
         }
         State {
             rot,
+            rmat,
+            theta,
             world,
             origin,
             anchor,
@@ -184,10 +190,7 @@ impl Chain {
         (0..self.span.len())
             .map(|t| {
                 (0..self.span[t])
-                    .map(|j| {
-                        let r = s.rot[j].to_rotation_matrix().into_inner();
-                        self.chord(&r, j, &self.hole[t]).0.norm()
-                    })
+                    .map(|j| self.chord(&s.rmat[j], j, &self.hole[t]).0.norm())
                     .sum()
             })
             .collect()
@@ -198,7 +201,7 @@ impl Chain {
         let n = self.n();
         let mut out = DMatrix::zeros(3 * n, self.span.len());
         for j in 0..n {
-            let r = s.rot[j].to_rotation_matrix().into_inner();
+            let r = s.rmat[j];
             for t in 0..self.span.len() {
                 if self.span[t] > j {
                     let (c, v) = self.chord(&r, j, &self.hole[t]);
@@ -213,7 +216,7 @@ impl Chain {
     /// The joint's own 3 × 3 block from its spring and tendon chords: the second derivative of
     /// ½k|θ|² + Σ T·L along R_j·exp([ω]).
     fn local_block(&self, s: &State, j: usize) -> Matrix3<f64> {
-        let theta = log(&s.rot[j]);
+        let theta = s.theta[j];
         let a = theta.norm();
         // β = 1/θ² − (1 + cos θ)/(2θ sin θ), the [θ]² coefficient of J_r⁻¹(θ)
         let beta = if a < 1e-4 {
@@ -223,16 +226,20 @@ impl Chain {
         };
         let th = skew(&theta);
         let mut h = (Matrix3::identity() + th * th * beta) * self.stiffness[j];
-        let r = s.rot[j].to_rotation_matrix().into_inner();
+        let r = &s.rmat[j];
         for (hole, pull) in &self.pulls[j] {
-            let (c, v) = self.chord(&r, j, hole);
+            let (c, v) = self.chord(r, j, hole);
             let len = c.norm();
-            let u = c / len;
-            let da = -r * skew(&v); // ∂c/∂ω
-            let proj = Matrix3::identity() - u * u.transpose();
-            let w = r.transpose() * u;
+            let w = r.transpose() * (c / len); // the chord direction in disk j's frame
+                                               // ∂c/∂ω = −R[v], so (∂c/∂ω)ᵀ(I − uuᵀ)(∂c/∂ω) = [v]ᵀ(I − wwᵀ)[v]
+                                               // = |v|²I − vvᵀ − (w × v)(w × v)ᵀ
+            let wxv = w.cross(&v);
             let wv = w * v.transpose();
-            let hess = da.transpose() * proj * da / len + 0.5 * (wv + wv.transpose())
+            let hess = (Matrix3::identity() * v.norm_squared()
+                - v * v.transpose()
+                - wxv * wxv.transpose())
+                / len
+                + 0.5 * (wv + wv.transpose())
                 - Matrix3::identity() * w.dot(&v);
             h += hess * *pull;
         }
