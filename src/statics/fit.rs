@@ -49,6 +49,7 @@ pub fn fit_segments(robot: &Robot, disks: &[usize], frames: &[Pose]) -> (Vec<f64
         let mut k = Vector2::new(th.y, -th.x) / seg.length;
         let (mut e, mut ep, mut em) = (Vec::new(), Vec::new(), Vec::new());
         let mut cols = [Vec::new(), Vec::new()];
+        let mut last_step = f64::INFINITY;
         for _ in 0..10 {
             misfit(&k, ds, &pts, &mut e);
             let h = 1e-7 / seg.length;
@@ -77,10 +78,13 @@ pub fn fit_segments(robot: &Robot, disks: &[usize], frames: &[Pose]) -> (Vec<f64
             };
             k += dk;
             // converged to rounding (zero-residual fits converge quadratically, loaded ones
-            // linearly at the rate of their small residual)
-            if dk.norm() * seg.length <= 1e-13 * (1.0 + k.norm() * seg.length) {
+            // linearly at the rate of their small residual), or at the floor the rounding of
+            // the difference quotients sets (~1e-11: the step no longer shrinks)
+            let step = dk.norm() * seg.length;
+            if step <= 1e-13 * (1.0 + k.norm() * seg.length) || step >= last_step {
                 break;
             }
+            last_step = step;
         }
         misfit(&k, ds, &pts, &mut e);
         resid[i] = e.iter().map(|v| v.norm()).fold(0.0, f64::max);
