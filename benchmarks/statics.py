@@ -19,6 +19,7 @@ hole, so no chords are merged). Nothing is asserted.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import time
 from typing import Tuple
 
@@ -47,12 +48,12 @@ def mujoco_time(r: tdcr.Robot, t: np.ndarray, gravity: np.ndarray, repeat: int) 
     """Median time of ``solve_equilibrium`` (default options) from the κ = M/EI start, and
     ``""`` or why it did not converge."""
     from tdcr.mujoco import MujocoChain, solve_equilibrium
-    from tdcr.mujoco.report import _predict
+    from tdcr.mujoco.prediction import predict_moment_over_stiffness
 
     chain = MujocoChain(r, 10)
     chain.model.opt.gravity[:] = gravity
     chain.data.ctrl[:] = t
-    start = chain.qpos_from_q(_predict(r, t, {"bending_stiffness": chain.bending_stiffness}))
+    start = chain.qpos_from_q(predict_moment_over_stiffness(r, t, chain.bending_stiffness))
     outs = []
     elapsed = median_time(lambda: outs.append(solve_equilibrium(chain.model, chain.data, start)),
                           repeat)
@@ -80,10 +81,10 @@ def main() -> None:
                                                   None, None, 1e-10, 50), args.repeat)
         mj_time, note = float("nan"), ""
         if not args.no_mujoco and twist == 0.0:
-            try:
-                mj_time, note = mujoco_time(r, t, gravity, max(3, args.repeat // 200))
-            except ImportError:
+            if importlib.util.find_spec("mujoco") is None:
                 note = "mujoco not installed"
+            else:
+                mj_time, note = mujoco_time(r, t, gravity, max(3, args.repeat // 200))
         ratio = f"{mj_time / ours:>8.0f}" if mj_time == mj_time and not note else f"{'—':>8}"
         name = f"{m} x 10" + (f" tw {twist}" if twist else "")
         print(f"{name:<16}{ours * 1e6:>12.1f}{bare * 1e6:>10.1f}{res.iterations:>7}"
