@@ -163,15 +163,15 @@ def statics(
         ValueError or TypeError naming the argument: wrong shapes, NaN/inf, negative tensions,
         non-positive stiffness, negative masses.
     """
-    # plain int / float arguments skip the Python checks: the Rust core checks their ranges
-    # (counts ≥ 1, tolerance finite and > 0, max_iterations ≥ 1) with the same messages
+    # plain int / float arguments in range skip the Python checks; a float tolerance goes to
+    # the Rust core as it is, which checks it (finite and > 0) with the same message
     if type(disks_per_segment) is int and disks_per_segment >= 1:
         counts = [disks_per_segment] * robot.n_segments
     else:
         counts = _disk_counts(robot, disks_per_segment)
     if type(tolerance) is not float:
         tolerance = real_scalar("tolerance", tolerance, gt=0.0)
-    if type(max_iterations) is not int:
+    if not (type(max_iterations) is int and max_iterations >= 1):
         max_iterations = integer("max_iterations", max_iterations, ge=1)
     d = _core._statics(robot, tensions, counts, bending_stiffness, disk_mass, gravity,
                        tip_force, tip_moment, q0, tolerance, max_iterations)
