@@ -75,10 +75,10 @@ def main() -> None:
         t = np.tile([0.3, 0.0, 0.1], m)
         res = r.statics(t, disks_per_segment=10, gravity=gravity, tip_force=force)
         assert res.converged, res.reason
-        ours = median_time(lambda: r.statics(t, disks_per_segment=10, gravity=gravity,
-                                              tip_force=force), args.repeat)
-        bare = median_time(lambda: _core._statics(r, t, [10] * m, 0.01, 1e-3, gravity, force,
-                                                  None, None, 1e-10, 50), args.repeat)
+        ours = median_time(lambda r=r, t=t: r.statics(t, disks_per_segment=10, gravity=gravity,
+                                                      tip_force=force), args.repeat)
+        bare = median_time(lambda r=r, t=t, m=m: _core._statics(
+            r, t, [10] * m, 0.01, 1e-3, gravity, force, None, None, 1e-10, 50), args.repeat)
         mj_time, note = float("nan"), ""
         if not args.no_mujoco and twist == 0.0:
             if importlib.util.find_spec("mujoco") is None:

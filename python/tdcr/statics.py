@@ -28,7 +28,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from numbers import Integral
-from typing import TYPE_CHECKING, Any, List, Optional, Sequence, Union
+from typing import TYPE_CHECKING, Any, List, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -92,7 +92,7 @@ class StaticsResult:
             getattr(self, name).setflags(write=False)
 
     @classmethod
-    def _from_core(cls, d: dict) -> "StaticsResult":
+    def _from_core(cls, d: dict) -> StaticsResult:
         """The result from ``_core._statics``'s dict of every field (its arrays fresh, not
         shared): the fields are set directly, without the dataclass ``__init__`` (a third of
         the Python-side cost of a 2 × 10 solve)."""
@@ -106,7 +106,7 @@ class StaticsResult:
 _ARRAY_FIELDS = ("disk_frames", "q", "fit_residual", "tendon_lengths", "tip_pose", "tip_jacobian")
 
 
-def _disk_counts(robot: "Robot", disks_per_segment: Union[int, Sequence[int], None]) -> List[int]:
+def _disk_counts(robot: Robot, disks_per_segment: Union[int, Sequence[int], None]) -> List[int]:
     """Disks per segment as :func:`tdcr.mjcf.to_mjcf` counts them: an int for all segments,
     one per segment, or ``None`` (each segment's ``disks``, 10 where unset)."""
     m = robot.n_segments
@@ -127,7 +127,7 @@ def _disk_counts(robot: "Robot", disks_per_segment: Union[int, Sequence[int], No
 
 
 def statics(
-    robot: "Robot",
+    robot: Robot,
     tensions: Any,
     *,
     disks_per_segment: Union[int, Sequence[int], None] = None,
