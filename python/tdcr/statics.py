@@ -28,7 +28,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from numbers import Integral
-from typing import TYPE_CHECKING, Any, List, Optional, Sequence, Union
+from typing import TYPE_CHECKING, Any, List, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -88,12 +88,25 @@ class StaticsResult:
     tip_jacobian: npt.NDArray[np.float64]
 
     def __post_init__(self) -> None:
-        for name in ("disk_frames", "q", "fit_residual", "tendon_lengths", "tip_pose",
-                     "tip_jacobian"):
+        for name in _ARRAY_FIELDS:
             getattr(self, name).setflags(write=False)
 
+    @classmethod
+    def _from_core(cls, d: dict) -> StaticsResult:
+        """The result from ``_core._statics``'s dict of every field (its arrays fresh, not
+        shared): the fields are set directly, without the dataclass ``__init__`` (a third of
+        the Python-side cost of a 2 × 10 solve)."""
+        out = object.__new__(cls)
+        for name in _ARRAY_FIELDS:
+            d[name].setflags(write=False)
+        out.__dict__.update(d)
+        return out
 
-def _disk_counts(robot: "Robot", disks_per_segment: Union[int, Sequence[int], None]) -> List[int]:
+
+_ARRAY_FIELDS = ("disk_frames", "q", "fit_residual", "tendon_lengths", "tip_pose", "tip_jacobian")
+
+
+def _disk_counts(robot: Robot, disks_per_segment: Union[int, Sequence[int], None]) -> List[int]:
     """Disks per segment as :func:`tdcr.mjcf.to_mjcf` counts them: an int for all segments,
     one per segment, or ``None`` (each segment's ``disks``, 10 where unset)."""
     m = robot.n_segments
@@ -114,7 +127,7 @@ def _disk_counts(robot: "Robot", disks_per_segment: Union[int, Sequence[int], No
 
 
 def statics(
-    robot: "Robot",
+    robot: Robot,
     tensions: Any,
     *,
     disks_per_segment: Union[int, Sequence[int], None] = None,
@@ -150,9 +163,16 @@ def statics(
         ValueError or TypeError naming the argument: wrong shapes, NaN/inf, negative tensions,
         non-positive stiffness, negative masses.
     """
-    counts = _disk_counts(robot, disks_per_segment)
-    tolerance = real_scalar("tolerance", tolerance, gt=0.0)
-    max_iterations = integer("max_iterations", max_iterations, ge=1)
+    # plain int / float arguments in range skip the Python checks; a float tolerance goes to
+    # the Rust core as it is, which checks it (finite and > 0) with the same message
+    if type(disks_per_segment) is int and disks_per_segment >= 1:
+        counts = [disks_per_segment] * robot.n_segments
+    else:
+        counts = _disk_counts(robot, disks_per_segment)
+    if type(tolerance) is not float:
+        tolerance = real_scalar("tolerance", tolerance, gt=0.0)
+    if not (type(max_iterations) is int and max_iterations >= 1):
+        max_iterations = integer("max_iterations", max_iterations, ge=1)
     d = _core._statics(robot, tensions, counts, bending_stiffness, disk_mass, gravity,
                        tip_force, tip_moment, q0, tolerance, max_iterations)
-    return StaticsResult(**d)
+    return StaticsResult._from_core(d)

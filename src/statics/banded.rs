@@ -41,34 +41,27 @@ impl Chain {
             .flat_map(|d| (0..3).map(move |i| d[(i, i)]))
             .fold(f64::INFINITY, f64::min);
         let moment = skew(&self.tip_moment);
+        // base-frame joint blocks C(i, j): W_i = R_i·diag_i·R_iᵀ on the diagonal, −S_j above
+        // and −S_iᵀ − [M] below; in DᵀCD the terms of joint a + 2 cancel, leaving
+        // (a, a) = W_a + S_{a+1} + S_{a+1}ᵀ + [M] + W_{a+1}, (a, a+1) = −S_{a+1} − W_{a+1},
+        // (a+1, a) = −S_{a+1}ᵀ − [M] − W_{a+1}
         let world_diag: Vec<Matrix3<f64>> = (0..n)
             .map(|i| s.world[i + 1] * diag[i] * s.world[i + 1].transpose())
             .collect();
-        // base-frame joint blocks C(i, j): diagonal, above (−S_j) and below (−S_iᵀ − [M])
-        let c = |i: usize, j: usize| -> Matrix3<f64> {
-            if i >= n || j >= n {
-                Matrix3::zeros()
-            } else if i == j {
-                world_diag[i]
-            } else if i < j {
-                -s_load[j]
-            } else {
-                -s_load[i].transpose() - moment
-            }
-        };
         let mut t = Tridiag {
             diag: Vec::with_capacity(n),
             upper: Vec::with_capacity(n.saturating_sub(1)),
             lower: Vec::with_capacity(n.saturating_sub(1)),
         };
         for a in 0..n {
-            t.diag
-                .push(c(a, a) - c(a + 1, a) - c(a, a + 1) + c(a + 1, a + 1));
             if a + 1 < n {
-                t.upper
-                    .push(c(a, a + 1) - c(a + 1, a + 1) - c(a, a + 2) + c(a + 1, a + 2));
-                t.lower
-                    .push(c(a + 1, a) - c(a + 2, a) - c(a + 1, a + 1) + c(a + 2, a + 1));
+                let (sn, wn) = (&s_load[a + 1], &world_diag[a + 1]);
+                t.diag
+                    .push(world_diag[a] + sn + sn.transpose() + moment + wn);
+                t.upper.push(-sn - wn);
+                t.lower.push(-sn.transpose() - moment - wn);
+            } else {
+                t.diag.push(world_diag[a]);
             }
         }
         (t, min_diag)
@@ -148,8 +141,8 @@ impl Tridiag {
         let mut count = 0;
         let mut carry = Matrix3::zeros(); // A(a, a−1)·P⁻¹·A(a−1, a)
         for a in 0..n {
-            let (d, up, _) = self.shifted(a, -sigma);
-            let p = d - carry;
+            let dd = if a + 1 < n { 2.0 } else { 1.0 };
+            let p = self.diag[a] - carry - Matrix3::identity() * (sigma * dd);
             // scalar LDLᵀ of the 3 × 3 pivot: the signs of its pivots are its inertia
             let d1 = p[(0, 0)];
             let l10 = p[(1, 0)] / d1;
@@ -163,9 +156,15 @@ impl Tridiag {
                 }
                 count += usize::from(x < 0.0);
             }
-            if let Some(u) = up {
-                let inv = p.try_inverse()?;
-                carry = u.transpose() * inv * u;
+            if a + 1 < n {
+                // Uᵀ·P⁻¹·U = Yᵀ·diag(d)⁻¹·Y with Y = L⁻¹·U, U = A(a, a+1) = upper + σI
+                let u = self.upper[a] + Matrix3::identity() * sigma;
+                let y0 = u.row(0);
+                let y1 = u.row(1) - y0 * l10;
+                let y2 = u.row(2) - y0 * l20 - y1 * l21;
+                carry = y0.transpose() * (y0 / d1)
+                    + y1.transpose() * (y1 / d2)
+                    + y2.transpose() * (y2 / d3);
             }
         }
         Some(count)

@@ -32,12 +32,18 @@ pub struct Chain {
     /// Tip force and moment at the end disk's origin (N, N·m; base frame).
     pub tip_force: Vector3<f64>,
     pub tip_moment: Vector3<f64>,
+    /// Per joint the distinct holes of the pulling tendons through it, each with the summed
+    /// pull of its tendons (tendons through one hole have one chord); from `group_pulls`.
+    pub pulls: Vec<Vec<(Vector3<f64>, f64)>>,
 }
 
 /// Frames and residual of one configuration.
 #[derive(Debug, Clone)]
 pub struct State {
     pub rot: Vec<UnitQuaternion<f64>>,
+    /// Each joint's rotation as a matrix and its rotation vector θ_j = log R_j.
+    pub rmat: Vec<Matrix3<f64>>,
+    pub theta: Vec<Vector3<f64>>,
     /// World rotation and origin of disks 0 … N (0: the base disk).
     pub world: Vec<Matrix3<f64>>,
     pub origin: Vec<Vector3<f64>>,
@@ -71,10 +77,23 @@ impl Chain {
         self.ds.len()
     }
 
-    /// Tendons that span joint j (0-based), i.e. have a chord from disk j to disk j + 1.
-    #[inline]
-    fn tendons_at(&self, j: usize) -> impl Iterator<Item = usize> + '_ {
-        (0..self.span.len()).filter(move |&t| self.span[t] > j && self.tension[t] != 0.0)
+    /// Fills `pulls` from `hole`, `span` and `tension`: for joint j (0-based) the tendons with
+    /// a chord from disk j to disk j + 1 and a non-zero pull, merged by hole.
+    pub fn group_pulls(&mut self) {
+        self.pulls = (0..self.n())
+            .map(|j| {
+                let mut out: Vec<(Vector3<f64>, f64)> = Vec::new();
+                for t in
+                    (0..self.span.len()).filter(|&t| self.span[t] > j && self.tension[t] != 0.0)
+                {
+                    match out.iter_mut().find(|(h, _)| *h == self.hole[t]) {
+                        Some((_, pull)) => *pull += self.tension[t],
+                        None => out.push((self.hole[t], self.tension[t])),
+                    }
+                }
+                out
+            })
+            .collect();
     }
 
     /// Chord of tendon hole `h` across joint j (parent frame), and its lever v = ds/2·e_z + h.
@@ -97,6 +116,7 @@ impl Chain {
             .iter()
             .map(|q| q.to_rotation_matrix().into_inner())
             .collect();
+        let theta: Vec<Vector3<f64>> = rot.iter().map(log).collect();
         for j in 0..n {
             let half = 0.5 * self.ds[j];
             let a = origin[j] + world[j].column(2) * half;
@@ -113,11 +133,11 @@ impl Chain {
         for j in (0..n).rev() {
             fsum += self.weight[j];
             msum += origin[j + 1].cross(&self.weight[j]);
-            let spring = log(&rot[j]) * self.stiffness[j];
+            let spring = theta[j] * self.stiffness[j];
             let mut tendon = Vector3::zeros();
-            for t in self.tendons_at(j) {
-                let (c, v) = self.chord(&rmat[j], j, &self.hole[t]);
-                tendon += v.cross(&(rmat[j].transpose() * c.normalize())) * self.tension[t];
+            for (hole, pull) in &self.pulls[j] {
+                let (c, v) = self.chord(&rmat[j], j, hole);
+                tendon += v.cross(&(rmat[j].transpose() * c.normalize())) * *pull;
             }
             // −Σ (p_k − a_j) × F_k in the base frame, then in disk j's frame
             let load = world[j + 1].transpose() * (anchor[j].cross(&fsum) - msum);
@@ -136,6 +156,8 @@ impl Chain {
         }
         State {
             rot,
+            rmat,
+            theta,
             world,
             origin,
             anchor,
@@ -168,10 +190,7 @@ impl Chain {
         (0..self.span.len())
             .map(|t| {
                 (0..self.span[t])
-                    .map(|j| {
-                        let r = s.rot[j].to_rotation_matrix().into_inner();
-                        self.chord(&r, j, &self.hole[t]).0.norm()
-                    })
+                    .map(|j| self.chord(&s.rmat[j], j, &self.hole[t]).0.norm())
                     .sum()
             })
             .collect()
@@ -182,7 +201,7 @@ impl Chain {
         let n = self.n();
         let mut out = DMatrix::zeros(3 * n, self.span.len());
         for j in 0..n {
-            let r = s.rot[j].to_rotation_matrix().into_inner();
+            let r = s.rmat[j];
             for t in 0..self.span.len() {
                 if self.span[t] > j {
                     let (c, v) = self.chord(&r, j, &self.hole[t]);
@@ -197,7 +216,7 @@ impl Chain {
     /// The joint's own 3 × 3 block from its spring and tendon chords: the second derivative of
     /// ½k|θ|² + Σ T·L along R_j·exp([ω]).
     fn local_block(&self, s: &State, j: usize) -> Matrix3<f64> {
-        let theta = log(&s.rot[j]);
+        let theta = s.theta[j];
         let a = theta.norm();
         // β = 1/θ² − (1 + cos θ)/(2θ sin θ), the [θ]² coefficient of J_r⁻¹(θ)
         let beta = if a < 1e-4 {
@@ -207,18 +226,22 @@ impl Chain {
         };
         let th = skew(&theta);
         let mut h = (Matrix3::identity() + th * th * beta) * self.stiffness[j];
-        let r = s.rot[j].to_rotation_matrix().into_inner();
-        for t in self.tendons_at(j) {
-            let (c, v) = self.chord(&r, j, &self.hole[t]);
+        let r = &s.rmat[j];
+        for (hole, pull) in &self.pulls[j] {
+            let (c, v) = self.chord(r, j, hole);
             let len = c.norm();
-            let u = c / len;
-            let da = -r * skew(&v); // ∂c/∂ω
-            let proj = Matrix3::identity() - u * u.transpose();
-            let w = r.transpose() * u;
+            let w = r.transpose() * (c / len); // the chord direction in disk j's frame
+                                               // ∂c/∂ω = −R[v], so (∂c/∂ω)ᵀ(I − uuᵀ)(∂c/∂ω) = [v]ᵀ(I − wwᵀ)[v]
+                                               // = |v|²I − vvᵀ − (w × v)(w × v)ᵀ
+            let wxv = w.cross(&v);
             let wv = w * v.transpose();
-            let hess = da.transpose() * proj * da / len + 0.5 * (wv + wv.transpose())
+            let hess = (Matrix3::identity() * v.norm_squared()
+                - v * v.transpose()
+                - wxv * wxv.transpose())
+                / len
+                + 0.5 * (wv + wv.transpose())
                 - Matrix3::identity() * w.dot(&v);
-            h += hess * self.tension[t];
+            h += hess * *pull;
         }
         h
     }

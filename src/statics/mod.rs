@@ -21,7 +21,7 @@ pub use chain::Chain;
 use crate::error::{check_finite, check_len, Error, Result};
 use crate::model::{Convention, Coordinates};
 use crate::robot::{Pose, Robot};
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 
 /// Options of [`Robot::statics`]; per-segment values have one entry per segment.
 #[derive(Debug, Clone, PartialEq)]
@@ -202,6 +202,7 @@ impl Robot {
             tension: tensions.to_vec(),
             tip_force: Vector3::from(opts.tip_force),
             tip_moment: Vector3::from(opts.tip_moment),
+            pulls: Vec::new(),
         };
         for (i, seg) in self.segments().iter().enumerate() {
             let n = opts.disks[i];
@@ -220,6 +221,7 @@ impl Robot {
                 chain.span.push(chain.ds.len());
             }
         }
+        chain.group_pulls();
         chain
     }
 
@@ -263,7 +265,8 @@ impl Robot {
             let r = self
                 .arc(&qp, Coordinates::KappaPhi, i, seg.length / n as f64)
                 .rotation_tf();
-            let qr = UnitQuaternion::from_matrix(&r);
+            // r is orthonormal (a closed form): the direct conversion, not the iterative fit
+            let qr = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
             rot.extend(std::iter::repeat_n(qr, n));
         }
         rot
