@@ -75,15 +75,16 @@ pub fn forward(robot: &Robot, input: &[f64], coords: Coordinates, out: &mut [f64
         return for_each(input, nq, out, no, |x, y| robot.forward_into(x, coords, y));
     }
     let lens: Vec<f64> = robot.segments().iter().map(|s| s.length).collect();
+    let limits: Vec<f64> = lens.iter().map(|l| l.max(1.0)).collect();
     let spec = GroupSpec {
         lens: &lens,
+        limits: &limits,
         conv: robot.convention(),
         kind: JacobianKind::Spatial,
         n_config: nq,
     };
     for_chunks(input, nq, out, no, |x, y| {
         dispatch(Kernel {
-            robot,
             spec: &spec,
             input: x,
             out: y,
@@ -111,16 +112,17 @@ pub fn jacobian(
         return for_each(input, nq, out, no, single);
     };
     let mut lens: Vec<f64> = robot.segments()[..=last].iter().map(|s| s.length).collect();
+    let limits: Vec<f64> = robot.segments().iter().map(|s| s.length.max(1.0)).collect();
     lens[last] = sigma;
     let spec = GroupSpec {
         lens: &lens,
+        limits: &limits,
         conv: robot.convention(),
         kind,
         n_config: nq,
     };
     for_chunks(input, nq, out, no, |x, y| {
         dispatch(Kernel {
-            robot,
             spec: &spec,
             input: x,
             out: y,
@@ -143,7 +145,6 @@ fn dispatch<Op: WithSimd>(op: Op) -> Op::Output {
 
 /// One chunk of a batch on instruction set `S`: groups of `lanes` configurations.
 struct Kernel<'a, F> {
-    robot: &'a Robot,
     spec: &'a GroupSpec<'a>,
     input: &'a [f64],
     out: &'a mut [f64],
@@ -163,7 +164,6 @@ where
     #[inline(always)]
     fn with_simd<S: Simd>(self, s: S) -> Result<()> {
         let Kernel {
-            robot,
             spec,
             input,
             out,
@@ -173,42 +173,24 @@ where
         } = self;
         let nq = spec.n_config;
         let lanes = simd::lanes::<S>();
-        let mut soa = if jacobian {
-            simd::scratch_jacobian(spec)
-        } else {
-            simd::scratch_forward(spec)
-        };
+        let mut scratch = simd::Scratch::new(spec);
         for (x, y) in input.chunks(lanes * nq).zip(out.chunks_mut(lanes * no)) {
-            if !lanes_ok(robot, spec, x) {
+            let count = x.len() / nq;
+            let ok = if jacobian {
+                simd::jacobian_group(s, x, count, spec, &mut scratch, y)
+            } else {
+                simd::forward_group(s, x, count, spec, &mut scratch, y)
+            };
+            // a lane out of the lane kernels' range, or an invalid row: the single calls,
+            // whose error is then that of a loop
+            if !ok {
                 for (xi, yi) in x.chunks_exact(nq).zip(y.chunks_exact_mut(no)) {
                     single(xi, yi)?;
                 }
-            } else if jacobian {
-                simd::jacobian_group(s, x, x.len() / nq, spec, &mut soa, y);
-            } else {
-                simd::forward_group(s, x, x.len() / nq, spec, &mut soa, y);
             }
         }
         Ok(())
     }
-}
-
-/// Checks each row (an invalid one goes to the single call, whose error is then that of a
-/// loop) and whether every angle is inside the lane sincos's range; false sends the group to
-/// the single call.
-#[inline(always)]
-fn lanes_ok(robot: &Robot, spec: &GroupSpec, x: &[f64]) -> bool {
-    let mut ok = true;
-    for row in x.chunks_exact(spec.n_config) {
-        if !robot.angles_in_range(row) {
-            return false;
-        }
-        for (pair, &len) in row.chunks_exact(2).zip(spec.lens) {
-            let half = (pair[0] * len) * 0.5;
-            ok &= half.abs() < simd::MEDIUM_LIMIT && pair[1].abs() < simd::MEDIUM_LIMIT;
-        }
-    }
-    ok
 }
 
 #[cfg(test)]

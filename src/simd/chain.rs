@@ -1,15 +1,18 @@
 //! The chain walk of [`crate::robot::Robot::visit_chain`] in kappa_phi coordinates, one
 //! configuration per lane, and the forward / Jacobian kernels on a group of lanes.
 
-use super::sincos::{sincos, sincos_phi};
-use super::{lanes, MAX_LANES, V, V3};
+use super::sincos::{sincos, sincos_phi, MEDIUM_LIMIT};
+use super::{all, has_transpose4, lanes, transpose4, MAX_LANES, V, V3};
 use crate::model::{Convention, JacobianKind};
+use crate::robot::MAX_ANGLE;
 use pulp::Simd;
 
 /// What a group kernel computes, shared by all groups of a batch.
 pub(crate) struct GroupSpec<'a> {
     /// Arc length of each walked segment: ℓ_i, and σ for the last one.
     pub lens: &'a [f64],
+    /// max(ℓ_i, 1) of every segment, for the angle check of `Robot::check_q`.
+    pub limits: &'a [f64],
     pub conv: Convention,
     pub kind: JacobianKind,
     /// 2m, the length of one configuration.
@@ -74,15 +77,63 @@ pub(crate) struct PoseV<S: Simd> {
     p: V3<S>,
 }
 
-/// Lane `k`'s q[j] for every lane of the group (lanes past `count` repeat lane 0).
-#[inline(always)]
-fn gather<S: Simd>(s: S, q: &[f64], stride: usize, count: usize, j: usize) -> V<S> {
-    let mut x = [0.0; MAX_LANES];
-    for (k, xk) in x.iter_mut().enumerate().take(lanes::<S>()) {
-        let lane = if k < count { k } else { 0 };
-        *xk = q[lane * stride + j];
+/// Scratch for one batch chunk: the group's configurations transposed to lanes (2m values),
+/// and a structure-of-arrays image of one group's Jacobian (column-major, 6 values per column,
+/// zero in the columns past the point), for the paths without register transposes.
+pub(crate) struct Scratch {
+    q: Vec<[f64; MAX_LANES]>,
+    soa: Vec<[f64; MAX_LANES]>,
+}
+
+impl Scratch {
+    pub(crate) fn new(spec: &GroupSpec) -> Self {
+        Scratch {
+            q: vec![[0.0; MAX_LANES]; spec.n_config],
+            soa: vec![[0.0; MAX_LANES]; 6 * spec.n_config],
+        }
     }
-    V::load(s, &x)
+}
+
+/// `qs[j][k]` = q[j] of lane k's configuration (lanes past `count` repeat lane 0).
+#[inline(always)]
+fn load_q<S: Simd>(s: S, q: &[f64], count: usize, qs: &mut [[f64; MAX_LANES]]) {
+    let nq = qs.len();
+    let mut done = 0;
+    if count == lanes::<S>() && has_transpose4(s) {
+        done = nq - nq % 4;
+        for j in (0..done).step_by(4) {
+            let rows = [
+                V::load_slice(s, &q[j..]),
+                V::load_slice(s, &q[nq + j..]),
+                V::load_slice(s, &q[2 * nq + j..]),
+                V::load_slice(s, &q[3 * nq + j..]),
+            ];
+            let cols = transpose4(rows).unwrap();
+            for (i, c) in cols.iter().enumerate() {
+                c.store(&mut qs[j + i]);
+            }
+        }
+    }
+    for k in 0..lanes::<S>() {
+        let lane = if k < count { k } else { 0 };
+        for (x, &v) in qs[done..]
+            .iter_mut()
+            .zip(&q[lane * nq + done..(lane + 1) * nq])
+        {
+            x[k] = v;
+        }
+    }
+}
+
+/// Lanes whose segment-`i` pair fails `Robot::check_q`'s fast test |q|·max(ℓ, 1) ≤ MAX_ANGLE
+/// (or is NaN) are cleared in `ok`.
+#[inline(always)]
+fn check_pair<S: Simd>(s: S, ok: S::m64s, kappa: V<S>, phi: V<S>, lim: f64) -> S::m64s {
+    let max = V::splat(s, MAX_ANGLE);
+    s.and_m64s(
+        ok,
+        s.and_m64s((kappa.abs() * lim).le(max), (phi.abs() * lim).le(max)),
+    )
 }
 
 /// The chain walk over `spec.lens` (eq 16, 39 with E9): `column(c, [v; ω])` gets the spatial
@@ -90,12 +141,11 @@ fn gather<S: Simd>(s: S, q: &[f64], stride: usize, count: usize, j: usize) -> V<
 #[inline(always)]
 fn walk<S: Simd, const TWISTS: bool>(
     s: S,
-    q: &[f64],
-    count: usize,
+    qs: &[[f64; MAX_LANES]],
     spec: &GroupSpec,
     mut column: impl FnMut(usize, [V<S>; 6]),
     mut frame: impl FnMut(usize, &PoseV<S>),
-) -> PoseV<S> {
+) -> (PoseV<S>, bool) {
     let mut t = PoseV {
         r: [
             V3::splat(s, [1.0, 0.0, 0.0]),
@@ -104,9 +154,16 @@ fn walk<S: Simd, const TWISTS: bool>(
         ],
         p: V3::splat(s, [0.0; 3]),
     };
+    let zero = V::splat(s, 0.0);
+    let mut ok = zero.le(zero);
+    let medium = V::splat(s, MEDIUM_LIMIT);
     for (i, &len) in spec.lens.iter().enumerate() {
-        let kappa = gather(s, q, spec.n_config, count, 2 * i);
-        let phi = gather(s, q, spec.n_config, count, 2 * i + 1);
+        let kappa = V::load(s, &qs[2 * i]);
+        let phi = V::load(s, &qs[2 * i + 1]);
+        // the lane sincos covers |x| < MEDIUM_LIMIT; other groups take the single calls
+        ok = check_pair(s, ok, kappa, phi, spec.limits[i]);
+        let half = (kappa * len) * 0.5;
+        ok = s.and_m64s(ok, s.and_m64s(half.abs().lt(medium), phi.abs().lt(medium)));
         let a = arc(kappa, phi, len);
         let [r0, r1, z] = t.r;
         if TWISTS {
@@ -149,99 +206,154 @@ fn walk<S: Simd, const TWISTS: bool>(
         t.r = [c0, c1, z1];
         frame(i + 1, &t);
     }
-    t
-}
-
-/// Copies lane k < count of the structure-of-arrays `soa` to `out[k·len ..][..len]`.
-#[inline(always)]
-fn transpose_out(soa: &[[f64; MAX_LANES]], out: &mut [f64], count: usize) {
-    let len = soa.len();
-    for (k, o) in out.chunks_exact_mut(len).take(count).enumerate() {
-        for (o, x) in o.iter_mut().zip(soa) {
-            *o = x[k];
-        }
+    // segments past the point are not walked but checked as the single call does
+    for i in spec.lens.len()..spec.limits.len() {
+        let (kappa, phi) = (V::load(s, &qs[2 * i]), V::load(s, &qs[2 * i + 1]));
+        ok = check_pair(s, ok, kappa, phi, spec.limits[i]);
     }
-}
-
-/// Scratch for one batch chunk: a structure-of-arrays image of one group's output.
-pub(crate) fn scratch_forward(spec: &GroupSpec) -> Vec<[f64; MAX_LANES]> {
-    let mut soa = vec![[0.0; MAX_LANES]; 16 * (spec.lens.len() + 1)];
-    for f in soa.chunks_exact_mut(16) {
-        for i in [0, 5, 10, 15] {
-            f[i] = [1.0; MAX_LANES];
-        }
-    }
-    soa
-}
-
-/// Scratch for [`jacobian_group`]: 6 × 2m lanes, zero in the columns past the point.
-pub(crate) fn scratch_jacobian(spec: &GroupSpec) -> Vec<[f64; MAX_LANES]> {
-    vec![[0.0; MAX_LANES]; 6 * spec.n_config]
+    (t, all(s, ok))
 }
 
 /// Frames Σ0 … Σm of `count` ≤ lanes configurations `q` into `out` (16·(m+1) each).
-/// `soa` comes from [`scratch_forward`].
+/// False when a lane fails the checks of the single call (then `out` is partly written).
 #[inline(always)]
 pub(crate) fn forward_group<S: Simd>(
     s: S,
     q: &[f64],
     count: usize,
     spec: &GroupSpec,
-    soa: &mut [[f64; MAX_LANES]],
+    scratch: &mut Scratch,
     out: &mut [f64],
-) {
-    walk::<S, false>(
+) -> bool {
+    load_q(s, q, count, &mut scratch.q);
+    let no = out.len() / count;
+    const IDENTITY: [f64; 16] = [
+        1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+    ];
+    for o in out.chunks_exact_mut(no) {
+        o[..16].copy_from_slice(&IDENTITY);
+    }
+    let wide = count == lanes::<S>() && has_transpose4(s);
+    let (_, ok) = walk::<S, false>(
         s,
-        q,
-        count,
+        &scratch.q,
         spec,
         |_, _| {},
         |f, t| {
-            let frame = &mut soa[16 * f..16 * f + 12];
             for i in 0..3 {
-                for j in 0..3 {
-                    t.r[j].0[i].store(&mut frame[4 * i + j]);
+                let row = [t.r[0].0[i], t.r[1].0[i], t.r[2].0[i], t.p.0[i]];
+                if let Some(lane_rows) = transpose4(row).filter(|_| wide) {
+                    // lane k's row i of frame f, written in place
+                    for (k, v) in lane_rows.iter().enumerate() {
+                        v.store_slice(&mut out[k * no + 16 * f + 4 * i..]);
+                    }
+                } else {
+                    let mut x = [[0.0; MAX_LANES]; 4];
+                    for (v, x) in row.iter().zip(&mut x) {
+                        v.store(x);
+                    }
+                    for (k, o) in out.chunks_exact_mut(no).enumerate() {
+                        let o = &mut o[16 * f + 4 * i..16 * f + 4 * i + 4];
+                        for (o, x) in o.iter_mut().zip(&x) {
+                            *o = x[k];
+                        }
+                    }
                 }
-                t.p.0[i].store(&mut frame[4 * i + 3]);
+            }
+            for o in out.chunks_exact_mut(no) {
+                o[16 * f + 12..16 * f + 16].copy_from_slice(&IDENTITY[12..]);
             }
         },
     );
-    transpose_out(soa, out, count);
+    ok
 }
 
 /// The 6 × 2m Jacobians of `count` ≤ lanes configurations (row-major, 12m each), of the
-/// frame at the end of `spec.lens`. `soa` comes from [`scratch_jacobian`].
+/// frame at the end of `spec.lens`. False when a lane fails the checks of the single call
+/// (then `out` is partly written).
 #[inline(always)]
 pub(crate) fn jacobian_group<S: Simd>(
     s: S,
     q: &[f64],
     count: usize,
     spec: &GroupSpec,
-    soa: &mut [[f64; MAX_LANES]],
+    scratch: &mut Scratch,
     out: &mut [f64],
-) {
-    let n = spec.n_config;
-    let t = walk::<S, true>(
+) -> bool {
+    load_q(s, q, count, &mut scratch.q);
+    let soa = &mut scratch.soa;
+    let (t, ok) = walk::<S, true>(
         s,
-        q,
-        count,
+        &scratch.q,
         spec,
         |c, x| {
-            for (r, v) in x.iter().enumerate() {
-                v.store(&mut soa[r * n + c]);
+            for (d, v) in soa[6 * c..6 * c + 6].iter_mut().zip(x) {
+                v.store(d);
             }
         },
         |_, _| {},
     );
-    if spec.kind != JacobianKind::Spatial {
-        for c in 0..2 * spec.lens.len() {
-            let x: [V<S>; 6] = core::array::from_fn(|r| V::load(s, &soa[r * n + c]));
-            for (r, v) in to_kind(spec.kind, x, &t).iter().enumerate() {
-                v.store(&mut soa[r * n + c]);
+    let n = spec.n_config;
+    let cols = 2 * spec.lens.len();
+    let mut done = 0;
+    if count == lanes::<S>() && has_transpose4(s) {
+        // four columns at a time: per row, a 4 × 4 transpose gives each lane's 4 values
+        done = cols - cols % 4;
+        for c in (0..done).step_by(4) {
+            let x = [
+                column(s, spec.kind, soa, c, &t),
+                column(s, spec.kind, soa, c + 1, &t),
+                column(s, spec.kind, soa, c + 2, &t),
+                column(s, spec.kind, soa, c + 3, &t),
+            ];
+            for r in 0..6 {
+                let lane_rows = transpose4([x[0][r], x[1][r], x[2][r], x[3][r]]).unwrap();
+                for (k, v) in lane_rows.iter().enumerate() {
+                    v.store_slice(&mut out[k * 6 * n + r * n + c..]);
+                }
             }
         }
     }
-    transpose_out(soa, out, count);
+    for c in done..cols {
+        let x = column(s, spec.kind, soa, c, &t);
+        for (d, v) in soa[6 * c..6 * c + 6].iter_mut().zip(x) {
+            v.store(d);
+        }
+    }
+    // the rest, lane by lane (columns past the point are zero in `soa`)
+    for (k, o) in out.chunks_exact_mut(6 * n).take(count).enumerate() {
+        for (r, row) in o.chunks_exact_mut(n).enumerate() {
+            for (c, v) in row.iter_mut().enumerate().skip(done) {
+                *v = soa[6 * c + r][k];
+            }
+        }
+    }
+    ok
+}
+
+/// Column `c` of the image `soa` as a column of `kind`.
+#[inline(always)]
+fn column<S: Simd>(
+    s: S,
+    kind: JacobianKind,
+    soa: &[[f64; MAX_LANES]],
+    c: usize,
+    t: &PoseV<S>,
+) -> [V<S>; 6] {
+    let x = &soa[6 * c..6 * c + 6];
+    let x = [
+        V::load(s, &x[0]),
+        V::load(s, &x[1]),
+        V::load(s, &x[2]),
+        V::load(s, &x[3]),
+        V::load(s, &x[4]),
+        V::load(s, &x[5]),
+    ];
+    if kind == JacobianKind::Spatial {
+        x
+    } else {
+        to_kind(kind, x, t)
+    }
 }
 
 /// A spatial twist column [v; ω] as a hybrid [ṗ; ω] or body (Tᵀ-rotated) column, with the

@@ -9,12 +9,9 @@
 mod chain;
 mod sincos;
 
-pub(crate) use chain::{
-    forward_group, jacobian_group, scratch_forward, scratch_jacobian, GroupSpec,
-};
+pub(crate) use chain::{forward_group, jacobian_group, GroupSpec, Scratch};
 #[cfg(test)]
 pub(crate) use sincos::sincos;
-pub(crate) use sincos::MEDIUM_LIMIT;
 
 use pulp::Simd;
 use std::ops::{Add, Div, Mul, Neg, Sub};
@@ -50,6 +47,22 @@ impl<S: Simd> V<S> {
     pub fn store(self, x: &mut [f64; MAX_LANES]) {
         const { assert!(core::mem::size_of::<S::f64s>() <= 8 * MAX_LANES) };
         // SAFETY: as in `load`; `x` is writable for the whole register.
+        unsafe { core::ptr::write_unaligned(x.as_mut_ptr().cast::<S::f64s>(), self.1) }
+    }
+    /// Lanes from `x[..lanes]` (panics if `x` is shorter).
+    #[inline(always)]
+    pub fn load_slice(s: S, x: &[f64]) -> Self {
+        assert!(x.len() >= lanes::<S>());
+        // SAFETY: S::f64s is `lanes` plain f64 lanes, all inside `x` (checked above).
+        V(s, unsafe {
+            core::ptr::read_unaligned(x.as_ptr().cast::<S::f64s>())
+        })
+    }
+    /// Lanes into `x[..lanes]` (panics if `x` is shorter).
+    #[inline(always)]
+    pub fn store_slice(self, x: &mut [f64]) {
+        assert!(x.len() >= lanes::<S>());
+        // SAFETY: as in `load_slice`; `x` is writable for the whole register.
         unsafe { core::ptr::write_unaligned(x.as_mut_ptr().cast::<S::f64s>(), self.1) }
     }
     #[inline(always)]
@@ -89,6 +102,56 @@ impl<S: Simd> V<S> {
 #[inline(always)]
 pub(crate) fn any<S: Simd>(s: S, mask: S::m64s) -> bool {
     s.first_true_m64s(mask) < lanes::<S>()
+}
+
+/// Whether every lane of `mask` is set.
+#[inline(always)]
+pub(crate) fn all<S: Simd>(s: S, mask: S::m64s) -> bool {
+    !any(s, s.not_m64s(mask))
+}
+
+/// Whether [`transpose4`] is available: 4 lanes of AVX (pulp's `V3`).
+#[inline(always)]
+pub(crate) fn has_transpose4<S: Simd>(s: S) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if (&s as &dyn core::any::Any).is::<pulp::x86::V3>() {
+        return true;
+    }
+    let _ = s;
+    false
+}
+
+/// The 4 × 4 transpose of four 4-lane registers (lane k of output i is lane i of input k),
+/// by AVX shuffles; `None` unless [`has_transpose4`]. Moves bits only, no arithmetic.
+#[inline(always)]
+pub(crate) fn transpose4<S: Simd>(x: [V<S>; 4]) -> Option<[V<S>; 4]> {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(&v3) = (&x[0].0 as &dyn core::any::Any).downcast_ref::<pulp::x86::V3>() {
+        use core::arch::x86_64::__m256d;
+        let lanes = [x[0].1, x[1].1, x[2].1, x[3].1];
+        // SAFETY: S is V3 (checked above), so S::f64s is pulp's f64x4: 32 bytes, as __m256d.
+        let m: [__m256d; 4] = unsafe { core::mem::transmute_copy(&lanes) };
+        let avx = v3.avx;
+        let (t0, t1) = (
+            avx._mm256_unpacklo_pd(m[0], m[1]),
+            avx._mm256_unpackhi_pd(m[0], m[1]),
+        );
+        let (t2, t3) = (
+            avx._mm256_unpacklo_pd(m[2], m[3]),
+            avx._mm256_unpackhi_pd(m[2], m[3]),
+        );
+        let r = [
+            avx._mm256_permute2f128_pd::<0x20>(t0, t2),
+            avx._mm256_permute2f128_pd::<0x20>(t1, t3),
+            avx._mm256_permute2f128_pd::<0x31>(t0, t2),
+            avx._mm256_permute2f128_pd::<0x31>(t1, t3),
+        ];
+        let s = x[0].0;
+        // SAFETY: as above, back from __m256d to S::f64s.
+        let r: [S::f64s; 4] = unsafe { core::mem::transmute_copy(&r) };
+        return Some([V(s, r[0]), V(s, r[1]), V(s, r[2]), V(s, r[3])]);
+    }
+    None
 }
 
 macro_rules! binop {
