@@ -234,6 +234,11 @@ pub(crate) fn forward_group<S: Simd>(
         o[..16].copy_from_slice(&IDENTITY);
     }
     let wide = count == lanes::<S>() && has_transpose4(s);
+    assert!(out.len() == count * no && no >= 16 * (spec.lens.len() + 1));
+    // `out` is not used again while `base` is
+    let base = out.as_mut_ptr();
+    // SAFETY: k < count and f ≤ m, so frame f of lane k is inside out[..count·no] (asserted)
+    let frame_ptr = |k: usize, f: usize| unsafe { base.add(k * no + 16 * f) };
     let (_, ok) = walk::<S, false>(
         s,
         &scratch.q,
@@ -245,23 +250,26 @@ pub(crate) fn forward_group<S: Simd>(
                 if let Some(lane_rows) = transpose4(row).filter(|_| wide) {
                     // lane k's row i of frame f, written in place
                     for (k, v) in lane_rows.iter().enumerate() {
-                        v.store_slice(&mut out[k * no + 16 * f + 4 * i..]);
+                        // SAFETY: 4·i + 4 ≤ 16, inside frame f of lane k < count = 4
+                        unsafe { v.store_ptr(frame_ptr(k, f).add(4 * i)) };
                     }
                 } else {
                     let mut x = [[0.0; MAX_LANES]; 4];
                     for (v, x) in row.iter().zip(&mut x) {
                         v.store(x);
                     }
-                    for (k, o) in out.chunks_exact_mut(no).enumerate() {
-                        let o = &mut o[16 * f + 4 * i..16 * f + 4 * i + 4];
-                        for (o, x) in o.iter_mut().zip(&x) {
-                            *o = x[k];
+                    for k in 0..count {
+                        for (j, x) in x.iter().enumerate() {
+                            // SAFETY: 4·i + j < 16, inside frame f of lane k < count
+                            unsafe { *frame_ptr(k, f).add(4 * i + j) = x[k] };
                         }
                     }
                 }
             }
-            for o in out.chunks_exact_mut(no) {
-                o[16 * f + 12..16 * f + 16].copy_from_slice(&IDENTITY[12..]);
+            for k in 0..count {
+                // SAFETY: the last row of frame f of lane k < count
+                let last = unsafe { frame_ptr(k, f).add(12) };
+                unsafe { core::ptr::copy_nonoverlapping(IDENTITY[12..].as_ptr(), last, 4) };
             }
         },
     );
@@ -299,6 +307,8 @@ pub(crate) fn jacobian_group<S: Simd>(
     if count == lanes::<S>() && has_transpose4(s) {
         // four columns at a time: per row, a 4 × 4 transpose gives each lane's 4 values
         done = cols - cols % 4;
+        assert!(out.len() >= 4 * 6 * n && done <= n);
+        let base = out.as_mut_ptr();
         for c in (0..done).step_by(4) {
             let x = [
                 column(s, spec.kind, soa, c, &t),
@@ -306,10 +316,11 @@ pub(crate) fn jacobian_group<S: Simd>(
                 column(s, spec.kind, soa, c + 2, &t),
                 column(s, spec.kind, soa, c + 3, &t),
             ];
-            for r in 0..6 {
-                let lane_rows = transpose4([x[0][r], x[1][r], x[2][r], x[3][r]]).unwrap();
+            for (r, &a) in x[0].iter().enumerate() {
+                let lane_rows = transpose4([a, x[1][r], x[2][r], x[3][r]]).unwrap();
                 for (k, v) in lane_rows.iter().enumerate() {
-                    v.store_slice(&mut out[k * 6 * n + r * n + c..]);
+                    // SAFETY: k < 4, r < 6 and c + 4 ≤ n: inside out[..24n] (asserted)
+                    unsafe { v.store_ptr(base.add(k * 6 * n + r * n + c)) };
                 }
             }
         }
@@ -319,6 +330,9 @@ pub(crate) fn jacobian_group<S: Simd>(
         for (d, v) in soa[6 * c..6 * c + 6].iter_mut().zip(x) {
             v.store(d);
         }
+    }
+    if done == n {
+        return ok;
     }
     // the rest, lane by lane (columns past the point are zero in `soa`)
     for (k, o) in out.chunks_exact_mut(6 * n).take(count).enumerate() {

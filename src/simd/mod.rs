@@ -58,12 +58,14 @@ impl<S: Simd> V<S> {
             core::ptr::read_unaligned(x.as_ptr().cast::<S::f64s>())
         })
     }
-    /// Lanes into `x[..lanes]` (panics if `x` is shorter).
+    /// Lanes into `p[..lanes]`.
+    ///
+    /// # Safety
+    /// `p` must be valid for writes of `lanes` f64.
     #[inline(always)]
-    pub fn store_slice(self, x: &mut [f64]) {
-        assert!(x.len() >= lanes::<S>());
-        // SAFETY: as in `load_slice`; `x` is writable for the whole register.
-        unsafe { core::ptr::write_unaligned(x.as_mut_ptr().cast::<S::f64s>(), self.1) }
+    pub unsafe fn store_ptr(self, p: *mut f64) {
+        // SAFETY: the caller's promise.
+        unsafe { core::ptr::write_unaligned(p.cast::<S::f64s>(), self.1) }
     }
     #[inline(always)]
     pub fn abs(self) -> Self {
