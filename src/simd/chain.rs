@@ -66,8 +66,12 @@ fn t_minus_sin_over_t3<S: Simd>(t: V<S>, sinc: V<S>) -> V<S> {
     let p67 = x * C[7] + C[6];
     let p89 = x * C[9] + C[8];
     let series = (p01 + x2 * p23) + x4 * ((p45 + x2 * p67) + x4 * p89);
+    let near = t.abs().lt(V::splat(t.0, 1.0));
+    if all(t.0, near) {
+        return series;
+    }
     let direct = (V::splat(t.0, 1.0) - sinc) / x;
-    V::select(t.abs().lt(V::splat(t.0, 1.0)), series, direct)
+    V::select(near, series, direct)
 }
 
 /// A pose of lanes: rotation columns and position.
@@ -101,14 +105,12 @@ fn load_q<S: Simd>(s: S, q: &[f64], count: usize, qs: &mut [[f64; MAX_LANES]]) {
     let mut done = 0;
     if count == lanes::<S>() && has_transpose4(s) {
         done = nq - nq % 4;
+        assert!(q.len() >= 4 * nq);
+        let base = q.as_ptr();
         for j in (0..done).step_by(4) {
-            let rows = [
-                V::load_slice(s, &q[j..]),
-                V::load_slice(s, &q[nq + j..]),
-                V::load_slice(s, &q[2 * nq + j..]),
-                V::load_slice(s, &q[3 * nq + j..]),
-            ];
-            let cols = transpose4(rows).unwrap();
+            // SAFETY: k < 4 and j + 4 ≤ nq: inside q[..4·nq] (asserted)
+            let row = |k: usize| unsafe { V::load_ptr(s, base.add(k * nq + j)) };
+            let cols = transpose4([row(0), row(1), row(2), row(3)]).unwrap();
             for (i, c) in cols.iter().enumerate() {
                 c.store(&mut qs[j + i]);
             }

@@ -49,14 +49,14 @@ impl<S: Simd> V<S> {
         // SAFETY: as in `load`; `x` is writable for the whole register.
         unsafe { core::ptr::write_unaligned(x.as_mut_ptr().cast::<S::f64s>(), self.1) }
     }
-    /// Lanes from `x[..lanes]` (panics if `x` is shorter).
+    /// Lanes from `p[..lanes]`.
+    ///
+    /// # Safety
+    /// `p` must be valid for reads of `lanes` f64.
     #[inline(always)]
-    pub fn load_slice(s: S, x: &[f64]) -> Self {
-        assert!(x.len() >= lanes::<S>());
-        // SAFETY: S::f64s is `lanes` plain f64 lanes, all inside `x` (checked above).
-        V(s, unsafe {
-            core::ptr::read_unaligned(x.as_ptr().cast::<S::f64s>())
-        })
+    pub unsafe fn load_ptr(s: S, p: *const f64) -> Self {
+        // SAFETY: the caller's promise.
+        V(s, unsafe { core::ptr::read_unaligned(p.cast::<S::f64s>()) })
     }
     /// Lanes into `p[..lanes]`.
     ///

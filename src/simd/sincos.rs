@@ -47,6 +47,18 @@ fn k_cos<S: Simd>(x: V<S>, y: V<S>) -> V<S> {
     w + (((V::splat(x.0, 1.0) - w) - hz) + (z * r - x * y))
 }
 
+/// libm's k_cos(x, 0) for finite x: there x·0 = ±0 and z·r − (±0) = z·r exactly (z·r = +0
+/// when x = ±0), so the term is dropped.
+#[inline(always)]
+fn k_cos0<S: Simd>(x: V<S>) -> V<S> {
+    let z = x * x;
+    let w = z * z;
+    let r = z * ((z * ((z * C3) + C2)) + C1) + w * w * ((z * ((z * C6) + C5)) + C4);
+    let hz = z * 0.5;
+    let w = V::splat(x.0, 1.0) - hz;
+    w + (((V::splat(x.0, 1.0) - w) - hz) + z * r)
+}
+
 /// libm's k_sin(x, y, iy) for both iy: (iy = 0, iy = 1).
 #[inline(always)]
 fn k_sin_poly<S: Simd>(x: V<S>) -> (V<S>, V<S>, V<S>) {
@@ -136,7 +148,7 @@ pub(crate) fn sincos<S: Simd>(x: V<S>) -> (V<S>, V<S>) {
         // |x| ≤ π/4 in every lane: the kernels with y = 0, no reduction
         let (z, v, r) = k_sin_poly(x);
         let sn = x + v * ((z * r) + S1);
-        let cs = k_cos(x, zero);
+        let cs = k_cos0(x);
         return (
             V::select(tiny, x, sn),
             V::select(tiny, V::splat(s, 1.0), cs),
