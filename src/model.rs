@@ -414,7 +414,7 @@ impl Arc {
     }
 
     /// From a configuration pair in the given coordinates.
-    #[inline]
+    #[inline(always)]
     pub fn from_pair(a: f64, b: f64, coords: Coordinates, len: f64) -> Self {
         match coords {
             Coordinates::KappaPhi => {

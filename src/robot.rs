@@ -179,7 +179,7 @@ impl Robot {
         })
     }
 
-    #[inline]
+    #[inline(always)]
     pub(crate) fn arc(&self, q: &[f64], coords: Coordinates, i: usize, len: f64) -> Arc {
         Arc::from_pair(q[2 * i], q[2 * i + 1], coords, len)
     }
