@@ -390,8 +390,8 @@ impl Arc {
     #[inline]
     pub fn new(kappa: f64, c: f64, s: f64, len: f64) -> Self {
         let t = kappa * len;
-        // libm (musl's kernels): about 30 % fewer instructions than glibc's sincos here
-        let (sh, ch) = libm::sincos(0.5 * t);
+        // libm (musl's kernels), its |x| ≤ π/4 branch inlined: fewer instructions than glibc's
+        let (sh, ch) = crate::simd::sincos_f64(0.5 * t);
         // sinc(t/2) from the same sine (no second trig call)
         // below |t/2| = 1e-8, sinc(t/2) = 1 − (t/2)²/6 is 1 in f64 (and t/2 may underflow)
         let sinc_half = if (0.5 * t).abs() < 1e-8 {
@@ -541,11 +541,11 @@ impl Arc {
 #[inline]
 pub(crate) fn sincos_phi(phi: f64) -> (f64, f64) {
     if phi.abs() <= PI {
-        let (s, c) = libm::sincos(0.25 * phi);
+        let (s, c) = crate::simd::sincos_f64(0.25 * phi);
         let (s, c) = (2.0 * s * c, (c - s) * (c + s));
         (2.0 * s * c, (c - s) * (c + s))
     } else {
-        libm::sincos(phi)
+        crate::simd::sincos_f64(phi)
     }
 }
 

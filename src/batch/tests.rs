@@ -202,7 +202,8 @@ fn invalid_row_gives_the_loop_error() {
     }
 }
 
-/// The lane sincos against libm's, bit for bit, near every reduction branch.
+/// The lane sincos (and the single calls' `sincos_f64`) against libm's, bit for bit, near
+/// every reduction branch.
 #[test]
 fn lane_sincos_matches_libm() {
     struct Op<'a>(&'a [f64]);
@@ -247,6 +248,15 @@ fn lane_sincos_matches_libm() {
     xs.extend((0..2_000).map(|_| 1.6e6 * (u() - 0.5)));
     let neg: Vec<f64> = xs.iter().map(|x| -x).collect();
     xs.extend(neg);
+    for x in &xs {
+        let (s, c) = simd::sincos_f64(*x);
+        let (s0, c0) = libm::sincos(*x);
+        assert_eq!(
+            (s.to_bits(), c.to_bits()),
+            (s0.to_bits(), c0.to_bits()),
+            "sincos_f64({x:e})"
+        );
+    }
     for force in [false, true] {
         let got = if force {
             Op(&xs).with_simd(pulp::Scalar::new())

@@ -12,6 +12,7 @@ mod sincos;
 pub(crate) use chain::{forward_group, jacobian_group, GroupSpec, Scratch};
 #[cfg(test)]
 pub(crate) use sincos::sincos;
+pub(crate) use sincos::sincos_f64;
 
 use pulp::Simd;
 use std::ops::{Add, Div, Mul, Neg, Sub};

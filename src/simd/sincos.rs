@@ -136,6 +136,29 @@ fn rem_pio2<S: Simd>(x: V<S>) -> (V<S>, V<S>, V<S>) {
     (f_n, y0, y1)
 }
 
+/// libm's k_sin(x, 0, 0) and k_cos(x, 0), for 2⁻²⁷·√2 ≤ |x| ≤ π/4.
+#[inline(always)]
+fn sincos_small<S: Simd>(x: V<S>) -> (V<S>, V<S>) {
+    let (z, v, r) = k_sin_poly(x);
+    (x + v * ((z * r) + S1), k_cos0(x))
+}
+
+/// `libm::sincos(x)`, bit for bit, with its |x| ≤ π/4 branch inlined (the one-lane instance
+/// of the lane kernels; the single calls' angles φ/4 and, for κℓ ≤ π/2, κℓ/2 take it);
+/// other x call libm.
+#[inline(always)]
+pub(crate) fn sincos_f64(x: f64) -> (f64, f64) {
+    let ax = x.abs();
+    if ax < bound(0x3fe9_21fb) {
+        if ax < f64::from_bits(0x3e46_a09e_0000_0000) {
+            return (x, 1.0);
+        }
+        let (sn, cs) = sincos_small(V::splat(pulp::Scalar::new(), x));
+        return (sn.1, cs.1);
+    }
+    libm::sincos(x)
+}
+
 /// Lane-wise `libm::sincos(x)` for |x| < [`MEDIUM_LIMIT`]: (sin x, cos x).
 #[inline(always)]
 pub(crate) fn sincos<S: Simd>(x: V<S>) -> (V<S>, V<S>) {
@@ -146,9 +169,7 @@ pub(crate) fn sincos<S: Simd>(x: V<S>) -> (V<S>, V<S>) {
     let tiny = ax.lt(V::splat(s, f64::from_bits(0x3e46_a09e_0000_0000)));
     if !any(s, s.not_m64s(small)) {
         // |x| ≤ π/4 in every lane: the kernels with y = 0, no reduction
-        let (z, v, r) = k_sin_poly(x);
-        let sn = x + v * ((z * r) + S1);
-        let cs = k_cos0(x);
+        let (sn, cs) = sincos_small(x);
         return (
             V::select(tiny, x, sn),
             V::select(tiny, V::splat(s, 1.0), cs),
