@@ -116,6 +116,9 @@ fn load_q<S: Simd>(s: S, q: &[f64], count: usize, qs: &mut [[f64; MAX_LANES]]) {
             }
         }
     }
+    if done == nq {
+        return;
+    }
     for k in 0..lanes::<S>() {
         let lane = if k < count { k } else { 0 };
         for (x, &v) in qs[done..]
