@@ -4,7 +4,7 @@
 //! Every kernel performs, lane by lane, the same IEEE operations in the same order as the
 //! single-call code ([`crate::robot::Robot::visit_chain`], `libm::sincos`): no fused
 //! multiply-add, no reassociation. Results are therefore bit-identical to a loop of single
-//! calls; `core_tests` and `tests/test_simd_batch.py` check this with `to_bits`.
+//! calls; `src/batch/tests.rs` and `tests/contract/test_simd_batch.py` check this bit for bit.
 
 mod chain;
 mod sincos;
