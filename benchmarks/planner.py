@@ -17,7 +17,8 @@
 
     python benchmarks/planner.py [--scenes 100] [--rounds 15]
 
-``benchmarks/run.py`` can import :func:`speed` and :func:`success_rate`.
+``benchmarks/run.py`` imports :func:`plan_case` (its table's plan rows); :func:`speed` and
+:func:`success_rate` are this script's own report.
 """
 from __future__ import annotations
 
@@ -56,6 +57,16 @@ def speed(rounds: int = 15) -> Dict[str, float]:
         "segments": sc.robot.n_segments,
         "obstacles": len(sc.obstacles),
     }
+
+
+METHODS = ("paper", "qp")
+
+
+def plan_case(method: str):
+    """A zero-argument callable that runs one Fig 6 plan (m = 6, 3 obstacles, 1,001 samples,
+    pose task) with ``method``: the workload ``benchmarks/run.py`` times in its table."""
+    sc = scenarios.fig6()
+    return lambda: sc.run(method=method)
 
 
 def success_rate(scenes: int = 100) -> Dict[str, object]:

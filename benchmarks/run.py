@@ -357,7 +357,8 @@ def plan_methods(tdcr) -> list:
 
 
 def plan_cases(tdcr) -> list:
-    """The planner's 1,001-step plan of the Fig. 5 scenario, one case per method (op "plan").
+    """The planner's 1,001-step plan, one case per method (op "plan"): Fig 6 (m = 6, three
+    obstacles) from ``benchmarks/planner.py``, or Fig 5 if that script is missing.
 
     ``benchmarks/planner.py``, where present, supplies the workload: ``planner.plan_case(method)``
     returns a zero-argument callable that runs one plan (and ``planner.METHODS`` may list the
