@@ -12,6 +12,7 @@ targets.
 
     python benchmarks/ik.py [--targets 2000] [--m 2 3 4 5 6 7]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -37,10 +38,14 @@ def main() -> None:
     ap.add_argument("--max-curvature", type=float, default=10.0)
     args = ap.parse_args()
     n = args.targets
-    print(f"{n} random reachable targets per row; ℓ = 0.2 m, R = 0.015 m, "
-          f"max_curvature = {args.max_curvature:g} 1/m; tol = 1e-6")
-    head = (f"{'m':>2} {'task':>8} {'success %':>10} {'median it':>10} {'p99 it':>7} "
-            f"{'median µs/solve':>16} {'batch mean µs':>15}")
+    print(
+        f"{n} random reachable targets per row; ℓ = 0.2 m, R = 0.015 m, "
+        f"max_curvature = {args.max_curvature:g} 1/m; tol = 1e-6"
+    )
+    head = (
+        f"{'m':>2} {'task':>8} {'success %':>10} {'median it':>10} {'p99 it':>7} "
+        f"{'median µs/solve':>16} {'batch mean µs':>15}"
+    )
     print(head)
     print("-" * len(head))
     for m in args.m:
@@ -62,9 +67,11 @@ def main() -> None:
             batch = r.inverse_kinematics(targets, task=task)
             t_batch = (time.perf_counter() - t0) / n
             assert np.array_equal(batch.converged, ok) and np.array_equal(batch.iterations, its)
-            print(f"{m:>2} {task:>8} {100 * ok.mean():>10.2f} {np.median(its):>10.0f} "
-                  f"{np.percentile(its, 99):>7.0f} {1e6 * np.median(times):>16.1f} "
-                  f"{1e6 * t_batch:>15.2f}")
+            print(
+                f"{m:>2} {task:>8} {100 * ok.mean():>10.2f} {np.median(its):>10.0f} "
+                f"{np.percentile(its, 99):>7.0f} {1e6 * np.median(times):>16.1f} "
+                f"{1e6 * t_batch:>15.2f}"
+            )
 
 
 if __name__ == "__main__":

@@ -27,6 +27,7 @@ Formulas (t = κℓ, c = cos t, s = sin t, all quotients in non-cancelling forms
   φ (paper): v = 0, ω = e3.
 * spatial column: Ad_{Σ_{i−1}} of the local twist; hybrid: v + ω × p_tip moved to the tip point.
 """
+
 from __future__ import annotations
 
 import math
@@ -34,7 +35,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-__all__ = ["NumpyPCC", "segment_transforms", "forward", "jacobian", "tendon_lengths", "dcm_position"]
+__all__ = ["NumpyPCC", "dcm_position", "forward", "jacobian", "segment_transforms", "tendon_lengths"]
 
 _DEFAULT_ANGLES = (1.5 * math.pi, 5.0 * math.pi / 6.0, math.pi / 6.0)
 
@@ -58,8 +59,9 @@ def _cosc2(xp, t):
 def _tms3(xp, t):
     """(t − sin t)/t³: Taylor series below |t| = 0.25 (error < 1e-19), direct above (< 2e-14)."""
     t2 = t * t
-    series = 1.0 / 6.0 - t2 * (1.0 / 120.0 - t2 * (1.0 / 5040.0 - t2 * (1.0 / 362880.0 - t2 * (
-        1.0 / 39916800.0 - t2 / 6227020800.0))))
+    series = 1.0 / 6.0 - t2 * (
+        1.0 / 120.0 - t2 * (1.0 / 5040.0 - t2 * (1.0 / 362880.0 - t2 * (1.0 / 39916800.0 - t2 / 6227020800.0)))
+    )
     small = xp.abs(t) < 0.25
     safe = xp.where(small, 1.0, t)
     direct = (safe - xp.sin(safe)) / (safe * safe * safe)
@@ -111,7 +113,7 @@ def _segment_terms(xp, ell, q):
 def _local(xp, ell, q, convention):
     """(terms, local transforms (…, m, 4, 4))."""
     terms = _segment_terms(xp, ell, q)
-    t, c, s, omc, cp, sp, cc, px, pz = terms
+    t, c, s, omc, cp, sp, _cc, px, pz = terms
     zero, one = xp.zeros_like(t), xp.ones_like(t)
     # torsion-free rotation, columns r0 r1 r2
     r00, r01, r02 = 1.0 - omc * cp * cp, -omc * sp * cp, s * cp
@@ -124,10 +126,22 @@ def _local(xp, ell, q, convention):
     elif convention != "torsion_free":
         raise ValueError(f"convention: unknown value {convention!r}")
     entries = [
-        r00, r01, r02, px * cp,
-        r10, r11, r12, px * sp,
-        r20, r21, r22, pz,
-        zero, zero, zero, one,
+        r00,
+        r01,
+        r02,
+        px * cp,
+        r10,
+        r11,
+        r12,
+        px * sp,
+        r20,
+        r21,
+        r22,
+        pz,
+        zero,
+        zero,
+        zero,
+        one,
     ]
     out = _pack(xp, entries)
     return terms, out.reshape(out.shape[:-1] + (4, 4))
@@ -261,7 +275,7 @@ class NumpyPCC:
         self.convention = convention
 
     @classmethod
-    def from_robot(cls, robot) -> "NumpyPCC":
+    def from_robot(cls, robot) -> NumpyPCC:
         """The same geometry as a ``tdcr.Robot`` (arc tendons, one angle set for all segments)."""
         segs = robot.segments
         if any(s.disks is not None for s in segs):

@@ -20,6 +20,7 @@ installed (``import_or_none``). Units are SI.
 * :class:`JaxPCC`: the numpy model of ``numpy_pcc.py`` run under ``jax.numpy`` (float64),
   ``jax.jit`` per call and ``jax.jit(jax.vmap(·))`` for batches.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -27,16 +28,15 @@ import math
 from typing import Any, Optional
 
 import numpy as np
-
 import numpy_pcc
 
-__all__ = ["import_or_none", "PinRigid", "PinPCC", "MujocoRigid", "JaxPCC"]
+__all__ = ["JaxPCC", "MujocoRigid", "PinPCC", "PinRigid", "import_or_none"]
 
 
 def import_or_none(name: str) -> Optional[Any]:
     try:
         return importlib.import_module(name)
-    except Exception:  # noqa: BLE001 - an optional peer that fails to import is just absent
+    except Exception:
         return None
 
 
@@ -188,7 +188,9 @@ def _mjcf_rigid(lengths) -> str:
     tip = f'<site name="tip" pos="0 0 {lengths[-1]!r}"/>'
     return (
         '<mujoco model="rigid_chain"><option gravity="0 0 0"/><worldbody>'
-        + "".join(body_open) + tip + "".join(body_close)
+        + "".join(body_open)
+        + tip
+        + "".join(body_close)
         + "</worldbody></mujoco>"
     )
 

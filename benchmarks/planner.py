@@ -19,6 +19,7 @@
 
 ``benchmarks/run.py`` can import :func:`speed` and :func:`success_rate`.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -26,7 +27,6 @@ import statistics
 import time
 from typing import Dict, List
 
-import tdcr
 from tdcr import scenarios
 
 
@@ -82,8 +82,10 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=15)
     args = ap.parse_args()
     sp = speed(args.rounds)
-    print(f"Fig 6 (m = {sp['segments']}, {sp['obstacles']} obstacles, {sp['samples']} samples), "
-          f"median CPU time over {args.rounds} rounds:")
+    print(
+        f"Fig 6 (m = {sp['segments']}, {sp['obstacles']} obstacles, {sp['samples']} samples), "
+        f"median CPU time over {args.rounds} rounds:"
+    )
     print(f"  paper {sp['paper_ms']:.2f} ms   qp {sp['qp_ms']:.2f} ms   qp/paper {sp['qp_over_paper']:.2f}")
     sr = success_rate(args.scenes)
     print(f"Success on {sr['scenes']} generated scenes (Plan.success):")

@@ -9,6 +9,7 @@ and ``tdcr.sweep`` on a ``LocalCluster(n_workers=2, threads_per_worker=1)`` whos
 with RAYON_NUM_THREADS=1 (one core each). The cluster's start-up is not timed; one warm-up
 sweep runs on it first.
 """
+
 import argparse
 import json
 import os
@@ -17,6 +18,7 @@ import sys
 import time
 
 import numpy as np
+
 import tdcr
 
 
@@ -51,8 +53,13 @@ def main() -> int:
     solve(params[0])  # warm-up (imports, page faults)
     rows["one process, rayon on all cores"] = run_serial(params)
     env = dict(os.environ, RAYON_NUM_THREADS="1")
-    out = subprocess.run([sys.executable, __file__, "--serial-only", "--sets", str(a.sets), "--targets",
-                          str(a.targets)], env=env, capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [sys.executable, __file__, "--serial-only", "--sets", str(a.sets), "--targets", str(a.targets)],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     rows["one process, RAYON_NUM_THREADS=1"] = json.loads(out.stdout)
     from dask.distributed import Client, LocalCluster
 

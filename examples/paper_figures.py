@@ -7,6 +7,7 @@ plans the motion, plans the same scene with α = 0 (no obstacle avoidance) for c
 prints max tip position error, max orientation error, min clearance and run time, and writes
 a figure with the arm at several times and the obstacles to OUT_DIR (default ``paper-figures``).
 """
+
 from __future__ import annotations
 
 import math
@@ -16,16 +17,18 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
-import tdcr  # noqa: E402
-from tdcr import plot, scenarios  # noqa: E402
+from tdcr import plot, scenarios
 
 
 def main(out: Path) -> list:
     out.mkdir(parents=True, exist_ok=True)
     rows = []
-    header = f"{'scene':<6} {'tip err [mm]':>12} {'ori err [deg]':>13} {'clearance [mm]':>15} {'α=0 clearance [mm]':>19} {'time [ms]':>9}"
+    header = (
+        f"{'scene':<6} {'tip err [mm]':>12} {'ori err [deg]':>13} {'clearance [mm]':>15} "
+        f"{'α=0 clearance [mm]':>19} {'time [ms]':>9}"
+    )
     print(header)
     print("-" * len(header))
     for name in scenarios.NAMES:

@@ -17,6 +17,7 @@ not a test module.
   strict-xfail reproducer, so a fix shows up as an XPASS; then remove its marker and its id
   from ``OPEN_BUGS``, and the fuzz tests treat any recurrence as a regression.
 """
+
 from __future__ import annotations
 
 import collections
@@ -27,7 +28,6 @@ from typing import Any, Callable, Iterator, Optional, Tuple
 
 import numpy as np
 import pytest
-
 
 ALLOWED = (ValueError, TypeError)
 
@@ -52,7 +52,7 @@ def attempt(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Tuple[Any, Opt
         return None, exc
     except (KeyboardInterrupt, SystemExit):  # pragma: no cover
         raise
-    except BaseException as exc:  # noqa: BLE001 - that is the point
+    except BaseException as exc:
         raise Unexpected(
             f"{type(exc).__module__}.{type(exc).__qualname__} escaped "
             f"{getattr(fn, '__qualname__', fn)!s} (only ValueError/TypeError are allowed): {exc}"
@@ -107,11 +107,13 @@ def snapshot(x: Any) -> Any:
 
 def unchanged(x: Any, before: Any) -> bool:
     if isinstance(x, np.ndarray):
-        return x.dtype == before.dtype and x.shape == before.shape and bool(
-            np.array_equal(x, before, equal_nan=x.dtype.kind in "fc"))
+        return (
+            x.dtype == before.dtype
+            and x.shape == before.shape
+            and bool(np.array_equal(x, before, equal_nan=x.dtype.kind in "fc"))
+        )
     if isinstance(x, (list, tuple)):
-        return type(x) is type(before) and len(x) == len(before) and all(
-            unchanged(a, b) for a, b in zip(x, before))
+        return type(x) is type(before) and len(x) == len(before) and all(unchanged(a, b) for a, b in zip(x, before))
     if isinstance(x, float) and math.isnan(x):
         return isinstance(before, float) and math.isnan(before)
     return x == before
@@ -180,9 +182,14 @@ def pieces_at(robot: Any, s: Optional[float] = None, points_per_segment: Optiona
     return out
 
 
-def known_nan_region(robot: Any, q: Any, coordinates: str = "kappa_phi", *,
-                     paper_curvature_derivative: bool = False,
-                     pieces: Optional[np.ndarray] = None) -> Optional[str]:
+def known_nan_region(
+    robot: Any,
+    q: Any,
+    coordinates: str = "kappa_phi",
+    *,
+    paper_curvature_derivative: bool = False,
+    pieces: Optional[np.ndarray] = None,
+) -> Optional[str]:
     """The known bug whose region (robot, q) lies in, or None.
 
     B1: a segment (or the evaluated piece of it, ``pieces``) with a subnormal bend angle
@@ -234,4 +241,3 @@ def finite_or_known(out: Any, bug: Optional[str], what: str) -> None:
         hit(bug)
         return
     raise AssertionError(f"{what}: non-finite result for finite input: {outs}")
-

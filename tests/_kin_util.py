@@ -3,6 +3,7 @@
 Everything here is independent of the code under test: finite differences, vee maps, angle
 wrapping and generators of configurations that hit the special cases of ERRATA E3 and S1–S9.
 """
+
 from __future__ import annotations
 
 import math
@@ -91,8 +92,14 @@ def special_thetas() -> list:
     return out
 
 
-def random_configurations(rng: np.random.Generator, lengths, n: int, special_fraction: float = 0.5,
-                          signed: bool = True, theta_max: float = 2 * math.pi + 0.5) -> np.ndarray:
+def random_configurations(
+    rng: np.random.Generator,
+    lengths,
+    n: int,
+    special_fraction: float = 0.5,
+    signed: bool = True,
+    theta_max: float = 2 * math.pi + 0.5,
+) -> np.ndarray:
     """n kappa_phi configurations; each segment's bend t = κℓ is special with the given
     probability, else uniform in [−theta_max, theta_max] (or [0, theta_max] unsigned)."""
     lengths = np.asarray(lengths, dtype=float)
@@ -108,7 +115,9 @@ def random_configurations(rng: np.random.Generator, lengths, n: int, special_fra
             if not signed:
                 t = abs(t)
             qs[r, 2 * i] = t / lengths[i]
-            qs[r, 2 * i + 1] = rng.uniform(-math.pi, math.pi) if rng.random() > 0.1 else rng.choice([0.0, math.pi, -math.pi / 2, 7.0])
+            qs[r, 2 * i + 1] = (
+                rng.uniform(-math.pi, math.pi) if rng.random() > 0.1 else rng.choice([0.0, math.pi, -math.pi / 2, 7.0])
+            )
     return qs
 
 

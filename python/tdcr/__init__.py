@@ -6,9 +6,10 @@ errata). Units are SI throughout: metres, 1/m, radians, seconds.
 The compiled core lives in the private module ``tdcr._core``; this package re-exports it and
 adds the Python layer (obstacles, plotting, MuJoCo bridge).
 """
+
 from __future__ import annotations
 
-from . import _core
+from . import scenarios, statics
 from ._core import (
     DEFAULT_TOLERANCE,
     InfeasibleError,
@@ -26,7 +27,6 @@ from .ik import IkResult
 from .obstacles import Box, Capsule, Sphere
 from .planning import Plan, dcm_step, plan_dcm
 from .statics import StaticsResult
-from . import scenarios, statics
 
 __all__ = [
     "DEFAULT_TOLERANCE",
@@ -54,7 +54,6 @@ __all__ = [
     "to_kappa_phi",
     "workspace",
 ]
-
 
 
 def _version() -> str:

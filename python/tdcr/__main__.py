@@ -1,4 +1,5 @@
 """``python -m tdcr``: see :mod:`tdcr.cli` (``python -m tdcr demo --help``)."""
+
 from __future__ import annotations
 
 import sys

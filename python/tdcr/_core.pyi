@@ -1,4 +1,5 @@
 """Type stubs of the compiled core ``tdcr._core`` (import from ``tdcr``). Units are SI."""
+
 from typing import Any, Dict, Literal, Optional, Sequence, Tuple, TypeVar, Union
 
 import numpy as np
@@ -135,9 +136,7 @@ class Robot:
     @property
     def total_length(self) -> float:
         """Sum of the segment lengths (m)."""
-    def forward(
-        self, q: ArrayLike, *, coordinates: Coordinates = "kappa_phi", out: Optional[Array] = None
-    ) -> Array:
+    def forward(self, q: ArrayLike, *, coordinates: Coordinates = "kappa_phi", out: Optional[Array] = None) -> Array:
         """Frames Σ0 … Σm, shape (m+1, 4, 4) (or (N, m+1, 4, 4)); translations in m (eq 16).
         ``out``: a writeable C-contiguous float64 array of that shape, written and returned
         (no allocation; its contents are unspecified after an error)."""

@@ -1,4 +1,5 @@
 """The public Robot class: the compiled core's Robot plus Python-side conveniences."""
+
 from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any, Literal, Optional, Sequence, Union
@@ -45,7 +46,7 @@ class Robot(_core.Robot):
         restarts: int = 8,
         seed: int = 0,
         coordinates: str = "kappa_phi",
-    ) -> "IkResult":
+    ) -> IkResult:
         """Configuration(s) that put the tip at ``target`` (SI units); see
         :func:`tdcr.ik.inverse_kinematics` for the arguments.
 
@@ -132,10 +133,7 @@ class Robot(_core.Robot):
         d = real_array("displacements", displacements, unit="m")
         n = self.n_tendons
         if d.ndim not in (1, 2) or d.shape[-1] != n:
-            raise ValueError(
-                f"displacements: expected shape ({n},) or (N, {n}), one value per tendon, "
-                f"got {d.shape}"
-            )
+            raise ValueError(f"displacements: expected shape ({n},) or (N, {n}), one value per tendon, got {d.shape}")
         if not np.all(np.isfinite(d)):
             raise ValueError("displacements: must be finite (m)")
         try:
@@ -150,7 +148,7 @@ class Robot(_core.Robot):
         except ValueError as e:
             msg = str(e)
             if msg.startswith("lengths:"):
-                msg = msg[len("lengths:"):].lstrip()
+                msg = msg[len("lengths:") :].lstrip()
                 raise ValueError(f"displacements: {msg}") from None
             raise
 
@@ -167,7 +165,7 @@ class Robot(_core.Robot):
         q0: Any = None,
         tolerance: float = 1e-10,
         max_iterations: int = 50,
-    ) -> "StaticsResult":
+    ) -> StaticsResult:
         """Static equilibrium of this robot's disk chain (the model of :meth:`to_mjcf`) under
         tendon pulls ``tensions`` (N), gravity (m/s², a base-frame 3-vector) and a tip force
         (N) and moment (N·m) at the end disk; see :func:`tdcr.statics.statics`.

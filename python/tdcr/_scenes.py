@@ -18,6 +18,7 @@ A seeded scene is built in four steps (units SI: m, s, 1/m):
 The reference clearance is computed on the backbone sampled every ≤ 2 mm of arc length and
 required to exceed 8 mm plus half that spacing, so that the continuous backbone keeps 8 mm.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -28,7 +29,7 @@ import numpy as np
 from ._robot import Robot
 from .obstacles import Capsule, Obstacle, Sphere
 
-__all__ = ["GeneratedScene", "generate", "CLEARANCE", "DURATION"]
+__all__ = ["CLEARANCE", "DURATION", "GeneratedScene", "generate"]
 
 #: Clearance (m) the reference motion keeps from every obstacle.
 CLEARANCE = 0.008
@@ -93,9 +94,7 @@ def _motion(coef: Tuple[np.ndarray, np.ndarray, np.ndarray], t: np.ndarray) -> n
     return q0 + _quintic(u) * delta + _bump(u) * bump
 
 
-def _reference(
-    rng: np.random.Generator, robot: Any, m: int
-) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _reference(rng: np.random.Generator, robot: Any, m: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """q0, Δ and W of a reference motion within 0.5 ≤ |κ| ≤ 0.8 κ_max (curvature
     coordinates). W lies in the null space of the tip's position Jacobian at q0, so the bump
     moves the arm more than the tip: that is where a tip-only plan parts from it."""
@@ -125,7 +124,7 @@ def _place(
     n_obstacles: int,
 ) -> Tuple[Obstacle, ...]:
     """Obstacles on the tip-only backbone (T, P, 3) away from the reference's (all samples)."""
-    t_len, p_len, _ = plan_pts.shape
+    _t_len, p_len, _ = plan_pts.shape
     # the reference must keep CLEARANCE + outer radius + half the sampling spacing
     keep = CLEARANCE + _OUTER + 0.5 * _SEG_LENGTH / _POINTS
     full = ref_pts.reshape(-1, 3)
@@ -233,7 +232,7 @@ def generate(seed: int, *, dt: float = 0.02, n_obstacles: Optional[int] = None) 
     else:  # pragma: no cover - every seed tried so far succeeds within a few attempts
         raise RuntimeError(f"seed {seed}: no feasible scene found")
     # resample the same reference at dt
-    q_fine = _motion(coef, np.linspace(0.0, DURATION, int(round(steps)) + 1))
+    q_fine = _motion(coef, np.linspace(0.0, DURATION, round(steps) + 1))
     path = np.ascontiguousarray(robot.forward(q_fine, coordinates="curvature")[:, -1, :3, 3])
     for a in (q0, path, q_fine):
         a.setflags(write=False)

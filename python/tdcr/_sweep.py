@@ -5,6 +5,7 @@ No scheduler here: :func:`sweep` only calls ``executor.submit`` and
 a Dask ``Client.get_executor()`` or any other object with the standard interface runs it.
 See docs/sweeps.md.
 """
+
 from __future__ import annotations
 
 import concurrent.futures as cf
@@ -65,7 +66,7 @@ def sweep(
                 if bar is not None:
                     bar.update(1)
             return out
-        chunks = [items[i:i + chunksize] for i in range(0, len(items), chunksize)]
+        chunks = [items[i : i + chunksize] for i in range(0, len(items), chunksize)]
         futures = {executor.submit(_run_chunk, func, c): k for k, c in enumerate(chunks)}
         results: List[Optional[List[R]]] = [None] * len(chunks)
         try:

@@ -10,6 +10,7 @@ kind, bad value; a ``ValueError``, as the compiled core raises) whose message st
 ``"name: "``. The compiled core converts its arguments by the same rules
 (``src/python/convert.rs``).
 """
+
 from __future__ import annotations
 
 import math
@@ -60,9 +61,16 @@ def _bound(x: float, ge: Optional[float], gt: Optional[float], le: Optional[floa
     return None
 
 
-def real_scalar(name: str, value: Any, *, unit: str = "", finite: bool = True,
-                ge: Optional[float] = None, gt: Optional[float] = None,
-                le: Optional[float] = None) -> float:
+def real_scalar(
+    name: str,
+    value: Any,
+    *,
+    unit: str = "",
+    finite: bool = True,
+    ge: Optional[float] = None,
+    gt: Optional[float] = None,
+    le: Optional[float] = None,
+) -> float:
     """``value`` as a Python float, checked.
 
     Accepts Python ints and floats, any ``numbers.Real``, numpy integer and floating scalars

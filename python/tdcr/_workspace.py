@@ -2,6 +2,7 @@
 
 Exposed as ``tdcr.workspace`` and ``tdcr.manipulability``. Units are SI: m, 1/m, rad.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -89,7 +90,7 @@ class ManipulabilityResult:
         self.__post_init__()
 
 
-def workspace(robot: "Robot", samples: int = 10_000, seed: int = 0) -> WorkspaceResult:
+def workspace(robot: Robot, samples: int = 10_000, seed: int = 0) -> WorkspaceResult:
     """Samples the reachable tip workspace.
 
     Each segment's curvature vector (κx, κy) is drawn uniformly over its admissible disk
@@ -125,7 +126,7 @@ def workspace(robot: "Robot", samples: int = 10_000, seed: int = 0) -> Workspace
 
 
 def manipulability(
-    robot: "Robot",
+    robot: Robot,
     q: npt.ArrayLike,
     kind: Literal["position", "hybrid"] = "position",
     *,
@@ -154,5 +155,4 @@ def manipulability(
     out = _core._manipulability(robot, q, kind, coordinates=coordinates)
     if out.ndim == 1:
         return ManipulabilityResult(yoshikawa=float(out[0]), condition=float(out[1]))
-    return ManipulabilityResult(yoshikawa=np.ascontiguousarray(out[:, 0]),
-                                condition=np.ascontiguousarray(out[:, 1]))
+    return ManipulabilityResult(yoshikawa=np.ascontiguousarray(out[:, 0]), condition=np.ascontiguousarray(out[:, 1]))

@@ -13,6 +13,7 @@ reproduces the paper's figures; the metrics say which method ran and the plan's 
 - ``metrics.json``: the scenario, its parameters and metrics (SI units; a non-finite value,
   such as the clearance without obstacles, is written as null).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -101,9 +102,16 @@ def _tqdm(progress: bool) -> Any:
     return tqdm
 
 
-def run_demo(scenario: str = "fig5", out: str | Path = "tdcr-demo", *,
-             animation: bool = True, fps: float = 15.0, max_frames: int = 60,
-             progress: bool = True, stream: Any = None) -> Dict[str, Any]:
+def run_demo(
+    scenario: str = "fig5",
+    out: str | Path = "tdcr-demo",
+    *,
+    animation: bool = True,
+    fps: float = 15.0,
+    max_frames: int = 60,
+    progress: bool = True,
+    stream: Any = None,
+) -> Dict[str, Any]:
     """Run a planning scenario, print its metrics and write the figure, GIF and JSON.
 
     The demo reproduces the paper's figures, so it plans with ``method="paper"`` (eq 56 with
@@ -153,8 +161,7 @@ def run_demo(scenario: str = "fig5", out: str | Path = "tdcr-demo", *,
         baseline = sc.run(method="paper", alphas=[0.0] * len(sc.points))
         metrics["baseline_alpha0_min_clearance_m"] = baseline.min_clearance
         metrics["baseline_alpha0_collided"] = baseline.collided
-    print(f"method: paper (eq 56, the paper's planner, as in its figures; "
-          f"tdcr.plan_dcm's default is 'qp')", file=stream)
+    print("method: paper (eq 56, the paper's planner, as in its figures; tdcr.plan_dcm's default is 'qp')", file=stream)
     print(format_metrics(sc.name, metrics), file=stream)
     print(f"verdict: {plan.reason}", file=stream)
 
@@ -212,26 +219,30 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="python -m tdcr",
         description="tdcr: kinematics and DCM motion planning of tendon-driven continuum "
-                    "robots (piecewise constant curvature, SI units).")
+        "robots (piecewise constant curvature, SI units).",
+    )
     parser.add_argument("--version", action="version", version=f"tdcr {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     demo = sub.add_parser(
-        "demo", help="plan a paper scenario and write its figure, GIF and metrics",
+        "demo",
+        help="plan a paper scenario and write its figure, GIF and metrics",
         description="Run a DCM planning scenario of the paper (Figs 4-6, parameters of "
-                    "ERRATA E20) on built-in defaults: no input files or network. Prints the "
-                    "metrics table and writes OUT/<scenario>.png, OUT/<scenario>.gif and "
-                    "OUT/metrics.json.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    demo.add_argument("--scenario", choices=SCENARIOS, default="fig5",
-                      help="fig4: straight line, no obstacle; fig5: straight line past a "
-                           "sphere; fig6: curve through three obstacles, orientation held")
-    demo.add_argument("--out", default="tdcr-demo", metavar="DIR",
-                      help="output directory (created when missing)")
-    demo.add_argument("--no-animation", action="store_true",
-                      help="skip the GIF (the slowest part)")
+        "ERRATA E20) on built-in defaults: no input files or network. Prints the "
+        "metrics table and writes OUT/<scenario>.png, OUT/<scenario>.gif and "
+        "OUT/metrics.json.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    demo.add_argument(
+        "--scenario",
+        choices=SCENARIOS,
+        default="fig5",
+        help="fig4: straight line, no obstacle; fig5: straight line past a "
+        "sphere; fig6: curve through three obstacles, orientation held",
+    )
+    demo.add_argument("--out", default="tdcr-demo", metavar="DIR", help="output directory (created when missing)")
+    demo.add_argument("--no-animation", action="store_true", help="skip the GIF (the slowest part)")
     demo.add_argument("--fps", type=float, default=15.0, help="GIF frames per second")
-    demo.add_argument("--max-frames", type=int, default=60,
-                      help="most GIF frames; the plan's steps are subsampled")
+    demo.add_argument("--max-frames", type=int, default=60, help="most GIF frames; the plan's steps are subsampled")
     demo.add_argument("--no-progress", action="store_true", help="no progress bars")
     return parser
 
@@ -248,8 +259,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             parser.error("--max-frames: must be at least 1")
         if not args.fps > 0:
             parser.error("--fps: must be positive")
-        run_demo(args.scenario, args.out, animation=not args.no_animation, fps=args.fps,
-                 max_frames=args.max_frames, progress=not args.no_progress)
+        run_demo(
+            args.scenario,
+            args.out,
+            animation=not args.no_animation,
+            fps=args.fps,
+            max_frames=args.max_frames,
+            progress=not args.no_progress,
+        )
         return 0
     parser.error(f"unknown command {args.command!r}")  # pragma: no cover
     return 2  # pragma: no cover

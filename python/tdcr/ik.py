@@ -14,6 +14,7 @@ than 1e150 m from the base is refused, as its residual overflows).
 
 Units are SI: m, 1/m, rad.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -85,8 +86,15 @@ class IkResult:
     def __post_init__(self) -> None:
         if isinstance(self.message, list):
             object.__setattr__(self, "message", tuple(self.message))
-        for name in ("q", "tendon_lengths", "converged", "iterations", "position_error",
-                     "orientation_error", "curvature_limits"):
+        for name in (
+            "q",
+            "tendon_lengths",
+            "converged",
+            "iterations",
+            "position_error",
+            "orientation_error",
+            "curvature_limits",
+        ):
             _frozen(getattr(self, name))
 
     def __len__(self) -> int:
@@ -94,7 +102,7 @@ class IkResult:
             raise TypeError("a single IkResult has no len(); batches do")
         return int(np.shape(self.converged)[0])
 
-    def __getitem__(self, i: int) -> "IkResult":
+    def __getitem__(self, i: int) -> IkResult:
         """The i-th result of a batch, as a single IkResult."""
         if np.ndim(self.converged) == 0:
             raise TypeError("a single IkResult cannot be indexed")
@@ -116,7 +124,7 @@ class IkResult:
 
 
 def inverse_kinematics(
-    robot: "Robot",
+    robot: Robot,
     target: npt.ArrayLike,
     q0: Optional[npt.ArrayLike] = None,
     *,

@@ -3,8 +3,12 @@
 ``tdcr.mjcf`` stays importable (and does not import mujoco); the code lives in
 :mod:`tdcr.mujoco.mjcf`, whose docstring documents the model and the element names.
 """
+
 from __future__ import annotations
 
-from .mujoco.mjcf import *  # noqa: F401,F403
-from .mujoco.mjcf import __all__  # noqa: F401
-from .mujoco.mjcf import _per_segment, disk_counts  # noqa: F401  (used by callers of old paths)
+from .mujoco.mjcf import *  # noqa: F403
+from .mujoco.mjcf import (  # noqa: F401  (used by callers of old paths)
+    __all__,
+    _per_segment,
+    disk_counts,
+)

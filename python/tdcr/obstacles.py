@@ -3,6 +3,7 @@
 Each obstacle is an immutable value. Distances to the robot are computed in the Rust core from
 the backbone arcs and each segment's outer ``radius``.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -12,7 +13,7 @@ import numpy as np
 
 from ._validate import real_array, real_scalar
 
-__all__ = ["Sphere", "Capsule", "Box", "Obstacle"]
+__all__ = ["Box", "Capsule", "Obstacle", "Sphere"]
 
 
 def _real(name: str, value) -> np.ndarray:

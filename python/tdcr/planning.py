@@ -9,6 +9,7 @@ tip stays within ``tracking_tolerance`` of the path (and ``orientation_tolerance
 orientation), the whole backbone keeps a positive clearance, and no curvature or stroke limit
 is reached; otherwise ``Plan.reason`` says what failed first, where and when.
 """
+
 from __future__ import annotations
 
 import time
@@ -21,8 +22,15 @@ from . import _core
 from ._validate import boolean, integer, real_array, real_scalar
 from .obstacles import Box, Capsule, Obstacle, Sphere
 
-__all__ = ["Plan", "plan_dcm", "dcm_step", "TRACKING_TOLERANCE", "ORIENTATION_TOLERANCE",
-           "MAX_CURVATURE_RATE", "DAMPING"]
+__all__ = [
+    "DAMPING",
+    "MAX_CURVATURE_RATE",
+    "ORIENTATION_TOLERANCE",
+    "TRACKING_TOLERANCE",
+    "Plan",
+    "dcm_step",
+    "plan_dcm",
+]
 
 #: Default ``tracking_tolerance`` of :func:`plan_dcm` (m).
 TRACKING_TOLERANCE = 1e-3
@@ -71,9 +79,18 @@ def dcm_step(
             θ̇ = J⁺ẋ + (J_s N)⁺(ẋ_s − J_s J⁺ẋ), the points stacked (ERRATA E18).
         coordinates: ``"kappa_phi"`` or ``"curvature"``, of ``q`` and of the result.
     """
-    return _core.dcm_step(robot, q, tip_velocity, points=points, point_velocities=point_velocities,
-                          alphas=alphas, task=task, damping=damping, method=method,
-                          coordinates=coordinates)
+    return _core.dcm_step(
+        robot,
+        q,
+        tip_velocity,
+        points=points,
+        point_velocities=point_velocities,
+        alphas=alphas,
+        task=task,
+        damping=damping,
+        method=method,
+        coordinates=coordinates,
+    )
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -277,20 +294,23 @@ def plan_dcm(
     margin = real_scalar("margin", margin, unit="m", ge=0.0)
     influence = real_scalar("influence", influence, unit="m")
     if not influence > margin:
-        raise ValueError(f"influence, margin: influence must exceed margin, got influence = {influence!r} m "
-                         f"and margin = {margin!r} m")
+        raise ValueError(
+            f"influence, margin: influence must exceed margin, got influence = {influence!r} m "
+            f"and margin = {margin!r} m"
+        )
     repulsion_speed = real_scalar("repulsion_speed", repulsion_speed, unit="m/s", ge=0.0)
     alpha_max = real_scalar("alpha_max", alpha_max, ge=0.0)
     approach_speed = real_scalar("approach_speed", approach_speed, unit="m/s", gt=0.0)
     damper_influence = real_scalar("damper_influence", damper_influence, unit="m", gt=0.0)
     damper_safety = real_scalar("damper_safety", damper_safety, unit="m", ge=0.0)
     if not damper_safety < damper_influence:
-        raise ValueError(f"damper_safety, damper_influence: damper_safety must be below damper_influence, got "
-                         f"{damper_safety!r} m and {damper_influence!r} m")
+        raise ValueError(
+            f"damper_safety, damper_influence: damper_safety must be below damper_influence, got "
+            f"{damper_safety!r} m and {damper_influence!r} m"
+        )
     tracking_tolerance = real_scalar("tracking_tolerance", tracking_tolerance, unit="m", gt=0.0)
     orientation_tolerance = real_scalar("orientation_tolerance", orientation_tolerance, unit="rad", gt=0.0)
-    max_curvature_rate = real_scalar("max_curvature_rate", max_curvature_rate, unit="1/(m·s)",
-                                     finite=False, gt=0.0)
+    max_curvature_rate = real_scalar("max_curvature_rate", max_curvature_rate, unit="1/(m·s)", finite=False, gt=0.0)
     if not isinstance(method, str):
         raise TypeError(f"method: expected a str ('paper', 'task_priority' or 'qp'), got {type(method).__name__}")
     try:

@@ -20,21 +20,33 @@ dt = 0.01 s, closed-loop gain 5 and damping 1e-4:
   construction (a reference motion keeps ≥ 8 mm of clearance while a tip-only plan collides);
   see :mod:`tdcr._scenes`.
 """
+
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
-from typing import Any, Dict, Optional, Tuple
+from dataclasses import dataclass, field
+from typing import Any, Dict, Tuple
 
 import numpy as np
 
 from . import _core
 from ._robot import Robot
+from ._scenes import CLEARANCE, GeneratedScene, generate
 from .obstacles import Box, Capsule, Obstacle, Sphere
 from .planning import Plan, plan_dcm
-from ._scenes import CLEARANCE, GeneratedScene, generate
 
-__all__ = ["Scenario", "fig4", "fig5", "fig6", "random", "get", "metrics", "NAMES",
-           "GeneratedScene", "generate", "CLEARANCE"]
+__all__ = [
+    "CLEARANCE",
+    "NAMES",
+    "GeneratedScene",
+    "Scenario",
+    "fig4",
+    "fig5",
+    "fig6",
+    "generate",
+    "get",
+    "metrics",
+    "random",
+]
 
 NAMES = ("fig4", "fig5", "fig6")
 

@@ -2,6 +2,7 @@
 is a TypeError whose message itself (not only a note) starts with the argument's name; bools
 are refused wherever a number is expected; the numeric types the Python layer accepts are
 accepted here too; and the signatures Python shows are the defaults the calls use."""
+
 from __future__ import annotations
 
 import ast
@@ -43,14 +44,14 @@ LENGTHS_JUNK = ["abc", np.ones(6, bool), [True] * 6, np.ones(6, complex)]
 
 
 def _rows(arg, call, values):
-    return [pytest.param(arg, call, v, id=f"{call.__name__}-{arg}-{type(v).__name__}{i}")
-            for i, v in enumerate(values)]
+    return [pytest.param(arg, call, v, id=f"{call.__name__}-{arg}-{type(v).__name__}{i}") for i, v in enumerate(values)]
 
 
 def _named(name):
     def deco(f):
         f.__name__ = name
         return f
+
     return deco
 
 
@@ -63,10 +64,16 @@ for _arg in ("radius", "max_curvature"):
     TABLE += _rows(_arg, _named("Segment")(lambda v, a=_arg: seg(**{a: v})), REAL_OPT_JUNK)
     TABLE += _rows(_arg, _named("uniform")(lambda v, a=_arg: uniform(**{a: v})), REAL_OPT_JUNK)
 TABLE += _rows("disks", _named("Segment")(lambda v: seg(disks=v)), INT_JUNK)
-TABLE += _rows("tendon_angles", _named("Segment")(lambda v: seg(tendon_angles=v)),
-               ["abc", np.ones(3, bool), [True, False, True], np.ones(3, complex)])
-TABLE += _rows("stroke", _named("Segment")(lambda v: seg(stroke=v)),
-               ["ab", 0.1, True, ("a", 0.1), (True, 0.1), (np.True_, 0.1), (1j, 0.1)])
+TABLE += _rows(
+    "tendon_angles",
+    _named("Segment")(lambda v: seg(tendon_angles=v)),
+    ["abc", np.ones(3, bool), [True, False, True], np.ones(3, complex)],
+)
+TABLE += _rows(
+    "stroke",
+    _named("Segment")(lambda v: seg(stroke=v)),
+    ["ab", 0.1, True, ("a", 0.1), (True, 0.1), (np.True_, 0.1), (1j, 0.1)],
+)
 TABLE += _rows("n_segments", _named("uniform")(lambda v: uniform(n_segments=v)), INT_JUNK)
 TABLE += _rows("convention", _named("Robot")(lambda v: tdcr.Robot(ROBOT.segments, v)), STR_JUNK)
 TABLE += _rows("convention", _named("uniform")(lambda v: uniform(convention=v)), STR_JUNK)
@@ -99,15 +106,17 @@ for _name, _f in L_METHODS.items():
 TABLE += _rows("coordinates", _named("configuration")(lambda v: ROBOT.configuration(LENGTHS, coordinates=v)), STR_JUNK)
 for _name in ("tendon_lengths", "tendon_length_jacobian"):
     TABLE += _rows("reference", _named(_name)(lambda v, n=_name: getattr(ROBOT, n)(Q, reference=v)), STR_JUNK)
-TABLE += _rows("out", _named("forward")(lambda v: ROBOT.forward(Q, out=v)),
-               ["a", np.zeros((3, 4, 4), np.float32), [[0.0] * 4] * 4])
-TABLE += _rows("out", _named("jacobian")(lambda v: ROBOT.jacobian(Q, out=v)),
-               ["a", np.zeros((6, 4), int), True])
+TABLE += _rows(
+    "out", _named("forward")(lambda v: ROBOT.forward(Q, out=v)), ["a", np.zeros((3, 4, 4), np.float32), [[0.0] * 4] * 4]
+)
+TABLE += _rows("out", _named("jacobian")(lambda v: ROBOT.jacobian(Q, out=v)), ["a", np.zeros((6, 4), int), True])
 TABLE += _rows("points_per_segment", _named("backbone")(lambda v: ROBOT.backbone(Q, v)), INT_JUNK)
 TABLE += _rows("disks_per_segment", _named("disk_frames")(lambda v: DISK_ROBOT.disk_frames(Q, v)), INT_JUNK)
 TABLE += _rows("s", _named("frame_at")(lambda v: ROBOT.frame_at(Q, v)), REAL_JUNK + [None])
-for _name, _f in (("jacobian", lambda **k: ROBOT.jacobian(Q, **k)),
-                  ("tendon_jacobian", lambda **k: ROBOT.tendon_jacobian(LENGTHS, **k))):
+for _name, _f in (
+    ("jacobian", lambda **k: ROBOT.jacobian(Q, **k)),
+    ("tendon_jacobian", lambda **k: ROBOT.tendon_jacobian(LENGTHS, **k)),
+):
     TABLE += _rows("s", _named(_name)(lambda v, f=_f: f(s=v)), REAL_OPT_JUNK)
     TABLE += _rows("point", _named(_name)(lambda v, f=_f: f(point=v)), INT_JUNK)
     TABLE += _rows("kind", _named(_name)(lambda v, f=_f: f(kind=v)), STR_JUNK)
@@ -117,20 +126,26 @@ TABLE += _rows("kind", _named("manipulability")(lambda v: tdcr.manipulability(RO
 # Python-layer entry points that pass an argument straight to the core
 TABLE += _rows("tol", _named("inverse_kinematics")(lambda v: ROBOT.inverse_kinematics(TIP, tol=v)), REAL_JUNK)
 TABLE += _rows("task", _named("inverse_kinematics")(lambda v: ROBOT.inverse_kinematics(TIP, task=v)), STR_JUNK)
-TABLE += _rows("coordinates", _named("inverse_kinematics")(lambda v: ROBOT.inverse_kinematics(TIP, coordinates=v)), STR_JUNK)
+TABLE += _rows(
+    "coordinates", _named("inverse_kinematics")(lambda v: ROBOT.inverse_kinematics(TIP, coordinates=v)), STR_JUNK
+)
 TABLE += _rows("target", _named("inverse_kinematics")(lambda v: ROBOT.inverse_kinematics(v)), ["abc", [True] * 3])
 TABLE += _rows("samples", _named("workspace")(lambda v: tdcr.workspace(ROBOT, v)), INT_JUNK)
 TABLE += _rows("damping", _named("dcm_step")(lambda v: tdcr.dcm_step(ROBOT, Q, [0.01, 0, 0], damping=v)), REAL_JUNK)
 for _arg in ("task", "method", "coordinates"):
-    TABLE += _rows(_arg, _named("dcm_step")(lambda v, a=_arg: tdcr.dcm_step(ROBOT, Q, [0.01, 0, 0], **{a: v})), STR_JUNK)
+    TABLE += _rows(
+        _arg, _named("dcm_step")(lambda v, a=_arg: tdcr.dcm_step(ROBOT, Q, [0.01, 0, 0], **{a: v})), STR_JUNK
+    )
 TABLE += _rows("tip_velocity", _named("dcm_step")(lambda v: tdcr.dcm_step(ROBOT, Q, v)), ["abc", [True] * 3])
 
 # Entry points whose arguments are converted in src/python/dcm.rs and src/python/ik.rs
 # (other owners): pyo3's own conversion there still leaves the name out of the message and
 # takes bools as floats. Marked until those files use convert::real and options::Wrap.
-ELSEWHERE = {("dcm_step", a) for a in ("damping", "task", "method", "coordinates")} | {
-    ("inverse_kinematics", a) for a in ("tol", "task", "coordinates")} | {
-    ("manipulability", a) for a in ("kind", "coordinates")}
+ELSEWHERE = (
+    {("dcm_step", a) for a in ("damping", "task", "method", "coordinates")}
+    | {("inverse_kinematics", a) for a in ("tol", "task", "coordinates")}
+    | {("manipulability", a) for a in ("kind", "coordinates")}
+)
 
 
 @pytest.mark.parametrize("arg, call, value", TABLE)
@@ -143,36 +158,66 @@ def test_wrong_type_is_a_type_error_naming_the_argument(arg, call, value):
     assert msg.startswith(f"{arg}:") or msg.startswith(f"{arg}["), msg
 
 
-BOOL_ROWS = [p for p in TABLE if isinstance(p.values[2], (bool, np.bool_))
-             or (isinstance(p.values[2], np.ndarray) and p.values[2].dtype == bool)
-             or (isinstance(p.values[2], (list, tuple)) and any(isinstance(x, (bool, np.bool_)) for x in p.values[2]))]
+BOOL_ROWS = [
+    p
+    for p in TABLE
+    if isinstance(p.values[2], (bool, np.bool_))
+    or (isinstance(p.values[2], np.ndarray) and p.values[2].dtype == bool)
+    or (isinstance(p.values[2], (list, tuple)) and any(isinstance(x, (bool, np.bool_)) for x in p.values[2]))
+]
 
 
 def test_the_table_covers_bools_for_every_numeric_argument():
     """Bools (Python, numpy, bool arrays and lists of bools) are in the table for each number
     or array argument: the compiled core used to take them as 1.0 and 0.0."""
     args = {p.values[0] for p in BOOL_ROWS}
-    for a in ("length", "tendon_radius", "radius", "max_curvature", "stroke", "tendon_angles",
-              "q", "lengths", "s", "tolerance", "disks", "point", "n_segments",
-              "points_per_segment", "disks_per_segment"):
+    for a in (
+        "length",
+        "tendon_radius",
+        "radius",
+        "max_curvature",
+        "stroke",
+        "tendon_angles",
+        "q",
+        "lengths",
+        "s",
+        "tolerance",
+        "disks",
+        "point",
+        "n_segments",
+        "points_per_segment",
+        "disks_per_segment",
+    ):
         assert a in args, a
 
 
-@pytest.mark.parametrize("value", [0.1, 1, np.float64(0.1), np.float32(0.1), np.int64(1), np.array(0.1),
-                                   np.array(1, dtype=np.int32), Fraction(1, 10)])
+@pytest.mark.parametrize(
+    "value",
+    [
+        0.1,
+        1,
+        np.float64(0.1),
+        np.float32(0.1),
+        np.int64(1),
+        np.array(0.1),
+        np.array(1, dtype=np.int32),
+        Fraction(1, 10),
+    ],
+)
 def test_every_real_number_type_the_python_layer_takes_is_taken(value):
     s = seg(length=value, radius=value)
     assert s.length == pytest.approx(float(value), rel=1e-7) and s.radius == s.length
     assert ROBOT.frame_at(Q, value * 0.1).shape == (4, 4)
-    np.testing.assert_array_equal(ROBOT.configuration(LENGTHS, tolerance=value),
-                                  ROBOT.configuration(LENGTHS, tolerance=float(value)))
+    np.testing.assert_array_equal(
+        ROBOT.configuration(LENGTHS, tolerance=value), ROBOT.configuration(LENGTHS, tolerance=float(value))
+    )
 
 
 def test_stroke_takes_any_pair_and_refuses_other_lengths():
     for pair in [(-0.01, 0.01), [-0.01, 0.01], np.array([-0.01, 0.01])]:
         assert seg(stroke=pair).stroke == (-0.01, 0.01)
     for bad in [(-0.01,), (-0.01, 0.0, 0.01), ()]:
-        with pytest.raises(tdcr.ShapeError, match="^stroke: expected shape"):
+        with pytest.raises(tdcr.ShapeError, match=r"^stroke: expected shape"):
             seg(stroke=bad)
 
 
@@ -195,14 +240,25 @@ def _stub_defaults(cls: str, method: str) -> dict:
                 if isinstance(f, ast.FunctionDef) and f.name == method:
                     a = f.args
                     pos = a.posonlyargs + a.args
-                    out = {p.arg: d for p, d in zip(pos[len(pos) - len(a.defaults):], a.defaults)}
+                    out = {p.arg: d for p, d in zip(pos[len(pos) - len(a.defaults) :], a.defaults)}
                     out.update({p.arg: d for p, d in zip(a.kwonlyargs, a.kw_defaults) if d is not None})
                     return {k: (v.value if isinstance(v, ast.Constant) else ...) for k, v in out.items()}
     raise AssertionError(f"{cls}.{method} not in the stub")
 
 
-METHODS = ["forward", "backbone", "frame_at", "disk_frames", "jacobian", "tendon_lengths",
-           "tendon_length_jacobian", "configuration", "actuation_jacobian", "tendon_jacobian", "uniform"]
+METHODS = [
+    "forward",
+    "backbone",
+    "frame_at",
+    "disk_frames",
+    "jacobian",
+    "tendon_lengths",
+    "tendon_length_jacobian",
+    "configuration",
+    "actuation_jacobian",
+    "tendon_jacobian",
+    "uniform",
+]
 
 
 @pytest.mark.parametrize("method", METHODS + ["__init__"])

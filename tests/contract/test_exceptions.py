@@ -2,6 +2,7 @@
 and ``SingularError`` under it. Each variant of the core's error enum (src/error.rs) reaches
 Python as its class, and every class is still a ValueError, so an old ``except ValueError``
 keeps working."""
+
 from __future__ import annotations
 
 import pathlib
@@ -112,14 +113,17 @@ def test_singular_error_from_the_planner():
     """The planner's own linear systems surface the same class (damping=0 at a straight
     start)."""
     path = np.array([[0.0, 0.0, 0.2], [0.001, 0.0, 0.2], [0.002, 0.0, 0.2]])
-    with pytest.raises(SingularError, match="^damping:"):
+    with pytest.raises(SingularError, match=r"^damping:"):
         tdcr.plan_dcm(ROBOT, STRAIGHT, path, dt=0.01, damping=0.0, method="paper")
 
 
-@pytest.mark.parametrize("call, arg", [
-    (lambda: tdcr.plan_dcm(ROBOT, Q, np.zeros((3, 3)), dt=-1.0), "dt"),
-    (lambda: tdcr.plan_dcm(ROBOT, Q, [[0.0, 0.0], [0.0]], dt=0.01), "tip_path"),
-])
+@pytest.mark.parametrize(
+    "call, arg",
+    [
+        (lambda: tdcr.plan_dcm(ROBOT, Q, np.zeros((3, 3)), dt=-1.0), "dt"),
+        (lambda: tdcr.plan_dcm(ROBOT, Q, [[0.0, 0.0], [0.0]], dt=0.01), "tip_path"),
+    ],
+)
 def test_python_layer_refusals_are_tdcr_errors_too(call, arg):
     """The Python layer's checks (tdcr._validate) raise the same base class."""
     with pytest.raises(TdcrError) as info:

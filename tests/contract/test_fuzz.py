@@ -18,6 +18,7 @@ example budget; ``TDCR_FUZZ_RANDOM=1`` draws fresh random examples instead. The 
 generated cases and API calls is printed at the end of the module (``-rA`` or the terminal
 summary line "test_fuzz: …").
 """
+
 from __future__ import annotations
 
 import math
@@ -32,6 +33,7 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 import tdcr
+
 from _fuzz_util import (
     CALLS,
     CASES,
@@ -44,15 +46,15 @@ from _fuzz_util import (
     known_conversion_overflow,
     known_nan_region,
     layouts,
-    pieces_at,
     message,
     names,
+    pieces_at,
     snapshot,
     unchanged,
 )
 
 SCALE = float(os.environ.get("TDCR_FUZZ_SCALE", "1"))
-COMPLEX_WARNING = getattr(getattr(np, "exceptions", np), "ComplexWarning")  # numpy < 1.25: np.ComplexWarning
+COMPLEX_WARNING = getattr(np, "exceptions", np).ComplexWarning  # numpy < 1.25: np.ComplexWarning
 RANDOM = bool(os.environ.get("TDCR_FUZZ_RANDOM"))
 
 
@@ -63,8 +65,7 @@ def fuzz(n: int):
         derandomize=not RANDOM,
         database=None,
         print_blob=True,
-        suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
-                               HealthCheck.filter_too_much],
+        suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.filter_too_much],
     )
 
 
@@ -73,8 +74,7 @@ def _report_counts(request):
     yield
     total = sum(CASES.values())
     calls = sum(CALLS.values())
-    line = (f"test_fuzz: {total} generated cases, {calls} API calls; "
-            f"known-bug hits {dict(sorted(KNOWN_HITS.items()))}")
+    line = f"test_fuzz: {total} generated cases, {calls} API calls; known-bug hits {dict(sorted(KNOWN_HITS.items()))}"
     capture = request.config.pluginmanager.get_plugin("capturemanager")
     tr = request.config.pluginmanager.get_plugin("terminalreporter")
     if capture is not None and tr is not None:
@@ -97,9 +97,34 @@ def case(name: str) -> None:
 # Strategies
 # ---------------------------------------------------------------------------------------------
 MAXF = sys.float_info.max
-SPECIAL = [0.0, -0.0, 5e-324, -5e-324, 1e-310, 2.2250738585072014e-308, 1e-300, -1e-300,
-           1e-150, 1e-12, -1e-8, 1e-3, 0.2, 1.0, math.pi, -math.pi, 2 * math.pi, 7.0, 10.0,
-           1e3, 1e8, 1e150, 1e300, -1e300, MAXF, -MAXF]
+SPECIAL = [
+    0.0,
+    -0.0,
+    5e-324,
+    -5e-324,
+    1e-310,
+    2.2250738585072014e-308,
+    1e-300,
+    -1e-300,
+    1e-150,
+    1e-12,
+    -1e-8,
+    1e-3,
+    0.2,
+    1.0,
+    math.pi,
+    -math.pi,
+    2 * math.pi,
+    7.0,
+    10.0,
+    1e3,
+    1e8,
+    1e150,
+    1e300,
+    -1e300,
+    MAXF,
+    -MAXF,
+]
 moderate = st.floats(-30.0, 30.0, allow_nan=False)
 wild = st.floats(allow_nan=False, allow_infinity=False)
 values = st.one_of(moderate, moderate, st.sampled_from(SPECIAL), wild)
@@ -149,8 +174,7 @@ def physical_q(draw, robot, coordinates="kappa_phi", batch=None):
     """Configurations inside the physical range (|κ|R < 0.95), with special bends."""
     lim = curvature_limits(robot)
     lengths = np.array([s.length for s in robot.segments])
-    frac = st.one_of(st.floats(-0.95, 0.95),
-                     st.sampled_from([0.0, 1e-300, -1e-300, 1e-12, 0.5, -0.9]))
+    frac = st.one_of(st.floats(-0.95, 0.95), st.sampled_from([0.0, 1e-300, -1e-300, 1e-12, 0.5, -0.9]))
     thetas = st.sampled_from([math.pi, 2 * math.pi, 3 * math.pi, -2 * math.pi])
     n = 1 if batch is None else batch
     rows = []
@@ -204,9 +228,23 @@ def junk_array(draw, n: int):
         x.flat[draw(st.integers(0, x.size - 1))] = draw(st.sampled_from(NONFINITE))
         return kind, (x if draw(st.booleans()) else x.tolist())
     if kind == "dtype":
-        dt = draw(st.sampled_from(["complex", "bool", "str", "bytes", "datetime", "timedelta",
-                                   "object_none", "object_complex", "object_str", "structured",
-                                   "void"]))
+        dt = draw(
+            st.sampled_from(
+                [
+                    "complex",
+                    "bool",
+                    "str",
+                    "bytes",
+                    "datetime",
+                    "timedelta",
+                    "object_none",
+                    "object_complex",
+                    "object_str",
+                    "structured",
+                    "void",
+                ]
+            )
+        )
         x = {
             "complex": lambda: np.ones(n, complex),  # refused even with zero imaginary parts
             "bool": lambda: np.ones(n, bool),
@@ -223,8 +261,23 @@ def junk_array(draw, n: int):
         if draw(st.booleans()) and dt in ("complex", "bool", "str", "bytes", "object_none"):
             x = x.tolist()
         return f"dtype:{dt}", x
-    py = draw(st.sampled_from(["none", "str", "bytes", "dict", "set", "object", "scalar",
-                               "empty_list", "ragged", "generator", "nested_ragged"]))
+    py = draw(
+        st.sampled_from(
+            [
+                "none",
+                "str",
+                "bytes",
+                "dict",
+                "set",
+                "object",
+                "scalar",
+                "empty_list",
+                "ragged",
+                "generator",
+                "nested_ragged",
+            ]
+        )
+    )
     return f"python:{py}", {
         "none": lambda: None,
         "str": lambda: "abc",
@@ -252,7 +305,7 @@ def check_refused(kind: str, f, x, *argnames: str) -> None:
             assert "finite" in message(err), message(err)
     if kind == "shape" and primary:
         assert isinstance(err, ValueError), message(err)
-    if not isinstance(x, type((i for i in ()))):
+    if not isinstance(x, type(i for i in ())):
         assert unchanged(x, before)
 
 
@@ -282,8 +335,16 @@ def check_layouts(data, f, x: np.ndarray, out, err) -> None:
 # ---------------------------------------------------------------------------------------------
 # Robot methods of q
 # ---------------------------------------------------------------------------------------------
-Q_METHODS = ["forward", "backbone", "frame_at", "disk_frames", "jacobian", "jacobian_s",
-             "tendon_lengths", "tendon_length_jacobian"]
+Q_METHODS = [
+    "forward",
+    "backbone",
+    "frame_at",
+    "disk_frames",
+    "jacobian",
+    "jacobian_s",
+    "tendon_lengths",
+    "tendon_length_jacobian",
+]
 
 
 def q_method(data, robot, name, coords):
@@ -300,14 +361,20 @@ def q_method(data, robot, name, coords):
         q_method.pieces = pieces_at(robot, points_per_segment=20 if pps is None else pps)
         return (lambda q: robot.backbone(q, pps, **kw)), (k, 3), False, ()
     if name == "frame_at":
-        s = data.draw(st.one_of(st.floats(0.0, robot.total_length), st.sampled_from([0.0, robot.total_length])), label="s")
+        s = data.draw(
+            st.one_of(st.floats(0.0, robot.total_length), st.sampled_from([0.0, robot.total_length])), label="s"
+        )
         q_method.pieces = pieces_at(robot, s=s)
         return (lambda q: robot.frame_at(q, s, **kw)), (4, 4), False, ("s",)
     if name == "disk_frames":
         dps = data.draw(st.sampled_from([None, 1, 3]), label="disks_per_segment")
         counts = [dps or s.disks or 0 for s in robot.segments]
-        return ((lambda q: robot.disk_frames(q, dps, **kw)), (1 + sum(counts), 4, 4), False,
-                ("disks_per_segment", "convention"))
+        return (
+            (lambda q: robot.disk_frames(q, dps, **kw)),
+            (1 + sum(counts), 4, 4),
+            False,
+            ("disks_per_segment", "convention"),
+        )
     if name == "jacobian":
         point = data.draw(st.one_of(st.none(), st.integers(0, m)), label="point")
         kind = data.draw(KINDS, label="kind")
@@ -344,8 +411,7 @@ def test_q_methods_valid_shapes(data):
         assert_names(err, "q", *extra)
     else:
         assert out.dtype == np.float64 and out.shape == q.shape[:-1] + item, (out.shape, item)
-        bug = known_nan_region(robot, q, coords, paper_curvature_derivative=derivative,
-                               pieces=q_method.pieces)
+        bug = known_nan_region(robot, q, coords, paper_curvature_derivative=derivative, pieces=q_method.pieces)
         finite_or_known(out, bug, name)
     check_layouts(data, f, q, out, err)
 
@@ -366,8 +432,11 @@ def test_q_methods_refuse_junk(data):
 # Robot methods of tendon lengths
 # ---------------------------------------------------------------------------------------------
 L_METHODS = ["configuration", "actuation_jacobian", "tendon_jacobian"]
-TOLERANCES = st.one_of(st.just(None), st.sampled_from([1e-12, 1e-6, 1e-3, 0.5, 10.0, 1e300]),
-                       st.sampled_from([0.0, -1e-6, math.nan, math.inf, 5e-324]))
+TOLERANCES = st.one_of(
+    st.just(None),
+    st.sampled_from([1e-12, 1e-6, 1e-3, 0.5, 10.0, 1e300]),
+    st.sampled_from([0.0, -1e-6, math.nan, math.inf, 5e-324]),
+)
 
 
 def l_method(data, robot, name, ref):
@@ -382,8 +451,7 @@ def l_method(data, robot, name, ref):
         return (lambda l: robot.actuation_jacobian(l, ref, coordinates=coords, **kw)), (n, nt), coords, True
     point = data.draw(st.one_of(st.none(), st.integers(0, m)), label="point")
     kind = data.draw(KINDS, label="kind")
-    return ((lambda l: robot.tendon_jacobian(l, point, kind=kind, reference=ref, **kw)), (6, nt),
-            "kappa_phi", True)
+    return ((lambda l: robot.tendon_jacobian(l, point, kind=kind, reference=ref, **kw)), (6, nt), "kappa_phi", True)
 
 
 @st.composite
@@ -416,7 +484,7 @@ def test_length_methods(data):
     robot = data.draw(robots(), label="robot")
     ref = data.draw(REFS, label="reference")
     name = data.draw(st.sampled_from(L_METHODS), label="method")
-    f, item, coords, derivative = l_method(data, robot, name, ref)
+    f, item, _coords, derivative = l_method(data, robot, name, ref)
     l = data.draw(lengths_for(robot, ref), label="lengths")
     out, err = attempt(f, l)
     if err is not None:
@@ -452,15 +520,22 @@ def test_length_methods_refuse_junk(data):
 # ---------------------------------------------------------------------------------------------
 def junk_scalars():
     return st.one_of(
-        st.none(), st.booleans(), st.integers(-5, 60), st.sampled_from([2**64, -(2**64), 2**100]),
-        st.floats(allow_nan=True, allow_infinity=True), st.sampled_from(["", "x", "1", "tip"]),
+        st.none(),
+        st.booleans(),
+        st.integers(-5, 60),
+        st.sampled_from([2**64, -(2**64), 2**100]),
+        st.floats(allow_nan=True, allow_infinity=True),
+        st.sampled_from(["", "x", "1", "tip"]),
         st.sampled_from([1j, b"1", [1], (1,), np.int64(2), np.float64(0.1), np.array(1), np.array([1.0])]),
     )
 
 
 OPTIONS = {
     # option: (callable(robot, q, value), valid-value strategy)
-    "coordinates": (lambda r, q, v: r.forward(q, coordinates=v), st.sampled_from(["kappa_phi", "curvature", "Curvature", "xy"])),
+    "coordinates": (
+        lambda r, q, v: r.forward(q, coordinates=v),
+        st.sampled_from(["kappa_phi", "curvature", "Curvature", "xy"]),
+    ),
     "kind": (lambda r, q, v: r.jacobian(q, kind=v), st.sampled_from(["hybrid", "spatial", "body", "world"])),
     "reference": (lambda r, q, v: r.tendon_lengths(q, v), st.sampled_from(["segment", "base", "motor"])),
     "point": (lambda r, q, v: r.jacobian(q, v), st.integers(-3, 8)),
@@ -468,7 +543,10 @@ OPTIONS = {
     "s_jacobian": (lambda r, q, v: r.jacobian(q, s=v), st.floats(-1.0, 40.0)),
     "points_per_segment": (lambda r, q, v: r.backbone(q, v), st.integers(-3, 60)),
     "disks_per_segment": (lambda r, q, v: r.disk_frames(q, v), st.integers(-3, 60)),
-    "tolerance": (lambda r, q, v: r.configuration(r.tendon_lengths(q, "segment"), "segment", tolerance=v), st.floats(allow_nan=True)),
+    "tolerance": (
+        lambda r, q, v: r.configuration(r.tendon_lengths(q, "segment"), "segment", tolerance=v),
+        st.floats(allow_nan=True),
+    ),
     # out=: "fresh" is a new array of the right shape (the result must equal the allocating call)
     "out": (lambda r, q, v: _with_out(r.forward, q, v, (r.n_segments + 1, 4, 4)), st.sampled_from(["fresh"])),
     "out_jacobian": (lambda r, q, v: _with_out(r.jacobian, q, v, (6, 2 * r.n_segments)), st.sampled_from(["fresh"])),
@@ -526,8 +604,11 @@ SEGMENT_ARGS = {
     "disks": st.one_of(st.none(), st.integers(-2, 40)),
     "radius": st.one_of(st.none(), st.floats(1e-6, 1.0), st.sampled_from([0.0, -1.0, math.nan])),
     "max_curvature": st.one_of(st.none(), st.floats(1e-3, 1e4), st.sampled_from([0.0, -5.0, math.inf])),
-    "stroke": st.one_of(st.none(), st.tuples(st.floats(-0.1, 0.05), st.floats(-0.05, 0.1)),
-                        st.sampled_from([(0.0, 0.0), (math.nan, 0.1), [-0.01, 0.01], (-0.01,)])),
+    "stroke": st.one_of(
+        st.none(),
+        st.tuples(st.floats(-0.1, 0.05), st.floats(-0.05, 0.1)),
+        st.sampled_from([(0.0, 0.0), (math.nan, 0.1), [-0.01, 0.01], (-0.01,)]),
+    ),
 }
 
 
@@ -564,7 +645,9 @@ def test_segment_constructor(data):
 @given(data=st.data())
 def test_robot_constructors(data):
     case("robot_constructors")
-    conv = data.draw(st.one_of(st.sampled_from(["torsion_free", "paper", "Paper", ""]), junk_scalars()), label="convention")
+    conv = data.draw(
+        st.one_of(st.sampled_from(["torsion_free", "paper", "Paper", ""]), junk_scalars()), label="convention"
+    )
     if data.draw(st.booleans()):
         segs = data.draw(st.lists(st.one_of(segments(), junk_scalars()), max_size=4), label="segments")
         if data.draw(st.booleans()):
@@ -665,7 +748,7 @@ def check_ik_result(robot, res, target, tol, task, coordinates):
         assert all_finite(res.orientation_error)
     else:
         assert np.all(np.isnan(res.orientation_error))  # documented: NaN for a bare position
-    tg = tg.reshape((-1,) + tg.shape[(1 if batch else 0):])
+    tg = tg.reshape((-1,) + tg.shape[(1 if batch else 0) :])
     conv = np.atleast_1d(res.converged)
     perr = np.atleast_1d(res.position_error)
     for i in range(qs.shape[0]):
@@ -690,21 +773,31 @@ def test_inverse_kinematics(data):
     ValueError/TypeError naming the argument."""
     case("inverse_kinematics")
     robot = data.draw(robots(max_segments=3), label="robot")
-    kind, target = data.draw(ik_target(robot), label="target")
+    _kind, target = data.draw(ik_target(robot), label="target")
     task = data.draw(st.sampled_from(["position", "position", "pose", "Pose"]), label="task")
     kw = {"task": task, "max_iterations": 15, "restarts": 1}
     if data.draw(st.booleans()):
-        opt = data.draw(st.sampled_from(["tol", "max_iterations", "restarts", "seed", "coordinates", "q0"]), label="option")
-        kw[opt] = data.draw({
-            "tol": st.one_of(st.sampled_from([1e-9, 1e-3, 1e300, 5e-324]),
-                             st.sampled_from([0.0, -1.0, math.nan, math.inf, "1e-6", None])),
-            "max_iterations": st.one_of(st.integers(-1, 15), INT_OPTION),
-            "restarts": st.one_of(st.integers(-1, 2), INT_OPTION),
-            "seed": st.one_of(st.integers(0, 2**64 - 1), INT_OPTION),
-            "coordinates": st.sampled_from(["kappa_phi", "curvature", "xyz", None]),
-            "q0": st.one_of(physical_q(robot), hnp.arrays(np.float64, robot.n_config, elements=values),
-                            st.sampled_from([None, [0.0], "abc", np.zeros(robot.n_config, complex)])),
-        }[opt], label=opt)
+        opt = data.draw(
+            st.sampled_from(["tol", "max_iterations", "restarts", "seed", "coordinates", "q0"]), label="option"
+        )
+        kw[opt] = data.draw(
+            {
+                "tol": st.one_of(
+                    st.sampled_from([1e-9, 1e-3, 1e300, 5e-324]),
+                    st.sampled_from([0.0, -1.0, math.nan, math.inf, "1e-6", None]),
+                ),
+                "max_iterations": st.one_of(st.integers(-1, 15), INT_OPTION),
+                "restarts": st.one_of(st.integers(-1, 2), INT_OPTION),
+                "seed": st.one_of(st.integers(0, 2**64 - 1), INT_OPTION),
+                "coordinates": st.sampled_from(["kappa_phi", "curvature", "xyz", None]),
+                "q0": st.one_of(
+                    physical_q(robot),
+                    hnp.arrays(np.float64, robot.n_config, elements=values),
+                    st.sampled_from([None, [0.0], "abc", np.zeros(robot.n_config, complex)]),
+                ),
+            }[opt],
+            label=opt,
+        )
         if opt in ("max_iterations", "restarts") and isinstance(kw[opt], int) and kw[opt] > 15:
             kw[opt] = 15  # keep it fast
     if kw.get("max_iterations") is True:
@@ -716,8 +809,9 @@ def test_inverse_kinematics(data):
         res, err = attempt(call, robot, target, **kw)
     except AssertionError as exc:
         if isinstance(exc.__cause__, OverflowError) and any(
-                isinstance(v, int) and not isinstance(v, bool) and not (-(2**63) <= v < 2**63 and (v >= 0 or k != "seed"))
-                for k, v in kw.items()):
+            isinstance(v, int) and not isinstance(v, bool) and not (-(2**63) <= v < 2**63 and (v >= 0 or k != "seed"))
+            for k, v in kw.items()
+        ):
             hit("B6")
             return
         raise
@@ -776,7 +870,9 @@ def test_manipulability(data):
     kind = data.draw(st.sampled_from(["position", "hybrid", "Position", None]), label="kind")
     if data.draw(st.integers(0, 4)) == 0:
         jk, x = data.draw(junk_array(robot.n_config), label="q")
-        check_refused(jk, lambda v: tdcr.manipulability(robot, v, kind or "position", coordinates=coords), x, "q", "kind")
+        check_refused(
+            jk, lambda v: tdcr.manipulability(robot, v, kind or "position", coordinates=coords), x, "q", "kind"
+        )
         return
     q = data.draw(any_q(robot, coords), label="q")
     note(f"exact q = {q.tolist()!r}, segments = {robot.segments!r}")
@@ -794,8 +890,11 @@ def test_manipulability(data):
         return
     y, c = np.asarray(out.yoshikawa), np.asarray(out.condition)
     assert y.shape == c.shape == q.shape[:-1]
-    if not all_finite(y) and robot.convention == "paper" and np.any(
-            (_kappa(robot, q, coords) > 0) & (_kappa(robot, q, coords) < 1e-140)):
+    if (
+        not all_finite(y)
+        and robot.convention == "paper"
+        and np.any((_kappa(robot, q, coords) > 0) & (_kappa(robot, q, coords) < 1e-140))
+    ):
         hit("B14")  # the SVD of a Jacobian with 1/κ ≈ 1e150+ entries returns NaN
         return
     assert all_finite(y) and np.all(y >= 0)
@@ -823,22 +922,40 @@ def test_dcm_step(data):
     coords = data.draw(COORDS, label="coordinates")
     task = data.draw(st.sampled_from(["position", "position", "pose", "orientation"]), label="task")
     rows = 6 if task == "pose" else 3
-    q = data.draw(st.one_of(physical_q(robot, coords), hnp.arrays(np.float64, robot.n_config, elements=values)), label="q")
-    v = data.draw(st.one_of(hnp.arrays(np.float64, rows, elements=st.floats(-1, 1)),
-                            hnp.arrays(np.float64, rows, elements=values)), label="tip_velocity")
-    kw = {"task": task, "coordinates": coords,
-          "damping": data.draw(st.one_of(st.sampled_from([0.0, 1e-4, 1e-2]), st.floats(0, 1e3), st.sampled_from([-1.0, math.nan, math.inf])), label="damping"),
-          "method": data.draw(st.sampled_from(["paper", "task_priority", "none"]), label="method")}
+    q = data.draw(
+        st.one_of(physical_q(robot, coords), hnp.arrays(np.float64, robot.n_config, elements=values)), label="q"
+    )
+    v = data.draw(
+        st.one_of(
+            hnp.arrays(np.float64, rows, elements=st.floats(-1, 1)), hnp.arrays(np.float64, rows, elements=values)
+        ),
+        label="tip_velocity",
+    )
+    kw = {
+        "task": task,
+        "coordinates": coords,
+        "damping": data.draw(
+            st.one_of(
+                st.sampled_from([0.0, 1e-4, 1e-2]), st.floats(0, 1e3), st.sampled_from([-1.0, math.nan, math.inf])
+            ),
+            label="damping",
+        ),
+        "method": data.draw(st.sampled_from(["paper", "task_priority", "none"]), label="method"),
+    }
     if m > 1 and data.draw(st.booleans()):
         pts = data.draw(st.lists(st.integers(1, m - 1), min_size=1, max_size=3), label="points")
         kw["points"] = pts
-        kw["point_velocities"] = data.draw(hnp.arrays(np.float64, (len(pts), 3), elements=st.floats(-1, 1)), label="point_velocities")
+        kw["point_velocities"] = data.draw(
+            hnp.arrays(np.float64, (len(pts), 3), elements=st.floats(-1, 1)), label="point_velocities"
+        )
         if data.draw(st.booleans()):
             kw["alphas"] = data.draw(hnp.arrays(np.float64, len(pts), elements=st.floats(-5, 5)), label="alphas")
     if data.draw(st.integers(0, 4)) == 0:  # one junk argument
-        arg = data.draw(st.sampled_from(["q", "tip_velocity", "points", "point_velocities", "alphas"]), label="junk_arg")
+        arg = data.draw(
+            st.sampled_from(["q", "tip_velocity", "points", "point_velocities", "alphas"]), label="junk_arg"
+        )
         n = {"q": robot.n_config, "tip_velocity": rows, "points": 1, "point_velocities": 3, "alphas": 1}[arg]
-        jk, x = data.draw(junk_array(n), label="junk")
+        _jk, x = data.draw(junk_array(n), label="junk")
         if arg == "q":
             q = x
         elif arg == "tip_velocity":
@@ -848,8 +965,7 @@ def test_dcm_step(data):
     f = lambda qq: tdcr.dcm_step(robot, qq, v, **kw)  # noqa: E731
     out, err = attempt(f, q)
     if err is not None:
-        if (not names(err, "q", "tip_velocity", *kw) and names(err, "alphas")
-                and "overflows" in message(err)):
+        if not names(err, "q", "tip_velocity", *kw) and names(err, "alphas") and "overflows" in message(err):
             hit("B9")  # an overflow caused by tip_velocity is reported as "alphas"
             return
         assert_names(err, "q", "tip_velocity", *kw)
@@ -858,8 +974,10 @@ def test_dcm_step(data):
     assert out.shape == (robot.n_config,) and out.dtype == np.float64
     if not all_finite(out):
         bug = known_nan_region(robot, q, coords, paper_curvature_derivative=True)
-        big = max([float(np.max(np.abs(v)))] + [float(np.max(np.abs(np.asarray(kw[k])), initial=0))
-                                                for k in ("point_velocities", "alphas") if k in kw])
+        big = max(
+            [float(np.max(np.abs(v)))]
+            + [float(np.max(np.abs(np.asarray(kw[k])), initial=0)) for k in ("point_velocities", "alphas") if k in kw]
+        )
         if bug is None and big > 1e150:
             bug = "B9"  # overflow of huge velocities
         finite_or_known(out, bug, "dcm_step")
@@ -918,38 +1036,69 @@ def test_plan_dcm(data):
     if m > 1 and data.draw(st.booleans()):
         kw["points"] = data.draw(st.lists(st.integers(1, m - 1), min_size=1, max_size=2, unique=True), label="points")
         if data.draw(st.booleans()):
-            kw["alphas"] = data.draw(hnp.arrays(np.float64, len(kw["points"]), elements=st.floats(-5, 5)), label="alphas")
+            kw["alphas"] = data.draw(
+                hnp.arrays(np.float64, len(kw["points"]), elements=st.floats(-5, 5)), label="alphas"
+            )
     if data.draw(st.booleans()):
         c = np.asarray(robot.forward(q0))[max(1, m // 2), :3, 3]
         kw["obstacles"] = [tdcr.Sphere(c + np.array([0.0, 0.3, 0.0]) * robot.total_length, 0.1 * robot.total_length)]
-    for opt, strat in (("gain", st.floats(0, 50)), ("damping", st.sampled_from([0.0, 1e-4, 1e-2])),
-                       ("hold_orientation", st.booleans()), ("method", st.sampled_from(["paper", "task_priority"])),
-                       ("coordinates", st.sampled_from(["kappa_phi", "curvature"]))):
+    for opt, strat in (
+        ("gain", st.floats(0, 50)),
+        ("damping", st.sampled_from([0.0, 1e-4, 1e-2])),
+        ("hold_orientation", st.booleans()),
+        ("method", st.sampled_from(["paper", "task_priority"])),
+        ("coordinates", st.sampled_from(["kappa_phi", "curvature"])),
+    ):
         if data.draw(st.booleans()):
             kw[opt] = data.draw(strat, label=opt)
     if kw.get("coordinates") == "curvature":
         q0 = np.asarray(tdcr.to_curvature(q0))
     junk = None
     if data.draw(st.integers(0, 3)) == 0:
-        junk = data.draw(st.sampled_from(["q0", "tip_path", "dt", "gain", "damping", "margin", "influence",
-                                          "repulsion_speed", "alpha_max", "method", "coordinates", "alphas", "points"]), label="junk_arg")
+        junk = data.draw(
+            st.sampled_from(
+                [
+                    "q0",
+                    "tip_path",
+                    "dt",
+                    "gain",
+                    "damping",
+                    "margin",
+                    "influence",
+                    "repulsion_speed",
+                    "alpha_max",
+                    "method",
+                    "coordinates",
+                    "alphas",
+                    "points",
+                ]
+            ),
+            label="junk_arg",
+        )
         if junk == "q0":
             q0 = data.draw(junk_array(robot.n_config), label="junk")[1]
         elif junk == "tip_path":
-            path = data.draw(st.one_of(junk_array(3).map(lambda t: t[1]),
-                                       st.sampled_from([np.zeros((1, 3)), np.zeros((0, 3)), np.full((3, 3), 1e300)])), label="junk")
+            path = data.draw(
+                st.one_of(
+                    junk_array(3).map(lambda t: t[1]),
+                    st.sampled_from([np.zeros((1, 3)), np.zeros((0, 3)), np.full((3, 3), 1e300)]),
+                ),
+                label="junk",
+            )
         else:
             kw[junk] = data.draw(junk_scalars(), label="junk")
     before_q0, before_path = snapshot(q0), snapshot(path)
     try:
         plan, err = attempt(tdcr.plan_dcm, robot, q0, path, **kw)
-    except AssertionError as exc:
+    except AssertionError:
         # B10 (fixed): the Python wrapper let numpy/AttributeError messages through unnamed
-        if junk in ("q0", "tip_path", "dt", "points", "obstacles") or junk in kw and junk in ("gain", "damping", "margin", "influence", "repulsion_speed", "alpha_max"):
+        if junk in ("q0", "tip_path", "dt", "points", "obstacles") or (
+            junk in kw and junk in ("gain", "damping", "margin", "influence", "repulsion_speed", "alpha_max")
+        ):
             hit("B10")
             return
         raise
-    if not isinstance(q0, type((i for i in ()))):
+    if not isinstance(q0, type(i for i in ())):
         assert unchanged(q0, before_q0)
     assert unchanged(path, before_path)
     if err is not None:
@@ -967,8 +1116,9 @@ def test_plan_dcm(data):
         return
     if junk is not None:
         # accepted junk must have been a valid value after all (since the B10 fix)
-        assert valid_plan_option(junk, q0 if junk == "q0" else path if junk == "tip_path" else kw[junk], kw), \
+        assert valid_plan_option(junk, q0 if junk == "q0" else path if junk == "tip_path" else kw[junk], kw), (
             f"{junk}={kw.get(junk)!r} accepted"
+        )
     T = np.asarray(path).shape[0]
     assert plan.q.shape == (T, m * 2) and plan.t.shape == (T,)
     if not all_finite(plan.tip_position_error) and np.max(np.abs(np.asarray(path, dtype=float))) > 1e150:
@@ -995,18 +1145,31 @@ def test_plan_dcm(data):
 def test_obstacles(data):
     case("obstacles")
     cls = data.draw(st.sampled_from([tdcr.Sphere, tdcr.Capsule, tdcr.Box]))
-    vec = st.one_of(hnp.arrays(np.float64, 3, elements=st.floats(-1, 1)),
-                    st.lists(st.floats(-1, 1), min_size=3, max_size=3),
-                    junk_array(3).map(lambda t: t[1]))
+    vec = st.one_of(
+        hnp.arrays(np.float64, 3, elements=st.floats(-1, 1)),
+        st.lists(st.floats(-1, 1), min_size=3, max_size=3),
+        junk_array(3).map(lambda t: t[1]),
+    )
     pos = st.one_of(st.floats(1e-3, 1.0), junk_scalars())
     if cls is tdcr.Sphere:
         kw = {"center": data.draw(vec), "radius": data.draw(pos)}
     elif cls is tdcr.Capsule:
         kw = {"a": data.draw(vec), "b": data.draw(vec), "radius": data.draw(pos)}
     else:
-        kw = {"center": data.draw(vec), "half_extents": data.draw(vec),
-              "rotation": data.draw(st.one_of(st.none(), st.just(np.eye(3)), st.just(np.diag([1.0, -1.0, -1.0])),
-                                              st.just(2 * np.eye(3)), st.just(np.eye(3) * 1j), st.just("x")))}
+        kw = {
+            "center": data.draw(vec),
+            "half_extents": data.draw(vec),
+            "rotation": data.draw(
+                st.one_of(
+                    st.none(),
+                    st.just(np.eye(3)),
+                    st.just(np.diag([1.0, -1.0, -1.0])),
+                    st.just(2 * np.eye(3)),
+                    st.just(np.eye(3) * 1j),
+                    st.just("x"),
+                )
+            ),
+        }
     before = {k: snapshot(v) for k, v in kw.items()}
     try:
         o, err = attempt(cls, **kw)
@@ -1016,7 +1179,7 @@ def test_obstacles(data):
             return
         raise
     for k, v in kw.items():
-        if not isinstance(v, type((i for i in ()))):
+        if not isinstance(v, type(i for i in ())):
             assert unchanged(v, before[k])
     if err is not None:
         if not names(err, *kw):
@@ -1035,16 +1198,40 @@ def test_obstacles(data):
 def test_to_mjcf(data):
     case("to_mjcf")
     robot = data.draw(robots(max_segments=2), label="robot")
-    opt = data.draw(st.sampled_from(["disks_per_segment", "bending_stiffness", "actuation", "disk_mass",
-                                     "disk_radius", "timestep", "kp", "max_tension", "disk_thickness",
-                                     "armature", "damping"]), label="option")
+    opt = data.draw(
+        st.sampled_from(
+            [
+                "disks_per_segment",
+                "bending_stiffness",
+                "actuation",
+                "disk_mass",
+                "disk_radius",
+                "timestep",
+                "kp",
+                "max_tension",
+                "disk_thickness",
+                "armature",
+                "damping",
+            ]
+        ),
+        label="option",
+    )
     v = data.draw(st.one_of(junk_scalars(), st.lists(st.floats(-1, 1), max_size=3)), label="value")
     if opt == "disks_per_segment" and isinstance(v, int) and not isinstance(v, bool) and v > 60:
         v = 60
     xml, err = attempt(robot.to_mjcf, **{opt: v})
     if err is not None:
-        if not names(err, opt) and opt in ("timestep", "kp", "max_tension", "disk_mass", "disk_radius",
-                                            "bending_stiffness", "disk_thickness", "armature", "damping"):
+        if not names(err, opt) and opt in (
+            "timestep",
+            "kp",
+            "max_tension",
+            "disk_mass",
+            "disk_radius",
+            "bending_stiffness",
+            "disk_thickness",
+            "armature",
+            "damping",
+        ):
             hit("B13")  # (fixed) float(value) without the option's name
             return
         assert_names(err, opt)
@@ -1056,14 +1243,19 @@ def test_to_mjcf(data):
             items = list(v) if isinstance(v, (list, tuple)) or (isinstance(v, np.ndarray) and v.ndim) else [v]
             assert len(items) in (1, robot.n_segments) and all(_real_number(x) for x in items), (opt, v)
             zero_ok = opt in ("bending_stiffness", "armature", "damping")
-            assert all(math.isfinite(float(x)) and (float(x) > 0 or zero_ok and float(x) == 0) for x in items), (opt, v)
+            assert all(math.isfinite(float(x)) and (float(x) > 0 or (zero_ok and float(x) == 0)) for x in items), (
+                opt,
+                v,
+            )
 
 
 @fuzz(100)
 @given(data=st.data())
 def test_sweep(data):
     case("sweep")
-    params = data.draw(st.one_of(st.lists(st.integers(0, 5), max_size=5), st.sampled_from([None, 3, "ab"])), label="params")
+    params = data.draw(
+        st.one_of(st.lists(st.integers(0, 5), max_size=5), st.sampled_from([None, 3, "ab"])), label="params"
+    )
     chunk = data.draw(st.one_of(st.integers(-1, 3), st.sampled_from([True, 1.5, "2", None])), label="chunksize")
     out, err = attempt(tdcr.sweep, lambda p: p, params, None, chunk, False)
     if err is not None:

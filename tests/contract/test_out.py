@@ -1,11 +1,13 @@
 """``out=`` of Robot.forward and Robot.jacobian: the result is written into the caller's array,
 bit-for-bit the allocating call's, and bad arrays are refused naming ``out``."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
 import tdcr
+
 from _fuzz_util import raises_naming
 
 ROBOT = tdcr.Robot.uniform(4, 0.2, 0.015)

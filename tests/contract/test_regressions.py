@@ -6,6 +6,7 @@ is fixed the test XPASSes, which fails the run: then remove both.
 
 Crashes and hangs run in a subprocess with a timeout, so they cannot take the suite down.
 """
+
 from __future__ import annotations
 
 import math
@@ -18,6 +19,7 @@ import numpy as np
 import pytest
 
 import tdcr
+
 from _fuzz_util import assert_names
 
 ROBOT = tdcr.Robot.uniform(3, 0.2, 0.015)
@@ -41,8 +43,9 @@ def finite_or_value_error(f, *args, arg="q", **kwargs):
 
 
 def run_isolated(code: str, timeout: float = 30.0) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True,
-                          text=True, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True, timeout=timeout
+    )
 
 
 # --- B1: subnormal bend angle t = κℓ -------------------------------------------------------------
@@ -50,7 +53,9 @@ def run_isolated(code: str, timeout: float = 30.0) -> subprocess.CompletedProces
 def test_subnormal_bend_angle_gives_a_finite_result(call):
     r = tdcr.Robot.uniform(1, 1.0, 0.01)
     if call == "frame_at_interior":  # κℓ = 3e-12 is fine, but κ·s = 4e-324 at s = 2.2e-313 m
-        finite_or_value_error(tdcr.Robot.uniform(1, 0.2, 0.015).frame_at, [1.6666666666666667e-11, 0.0], 2.2250738585e-313)
+        finite_or_value_error(
+            tdcr.Robot.uniform(1, 0.2, 0.015).frame_at, [1.6666666666666667e-11, 0.0], 2.2250738585e-313
+        )
     elif call == "curvature":  # hypot(1e-323, 1e-323)·0.2 is the smallest subnormal as well
         finite_or_value_error(tdcr.Robot.uniform(1, 0.2, 0.015).forward, [1e-323, 1e-323], coordinates="curvature")
     else:
@@ -108,8 +113,10 @@ def test_to_kappa_phi_is_finite_near_the_float_maximum():
 
 
 # --- B6: OverflowError for out-of-range integers --------------------------------------------------------
-@pytest.mark.parametrize("case", ["ik_seed_negative", "ik_seed_huge", "ik_max_iterations", "ik_restarts",
-                                  "workspace_samples", "workspace_seed"])
+@pytest.mark.parametrize(
+    "case",
+    ["ik_seed_negative", "ik_seed_huge", "ik_max_iterations", "ik_restarts", "workspace_samples", "workspace_seed"],
+)
 def test_out_of_range_integers_are_value_errors_naming_the_argument(case):
     ik = tdcr.ik.inverse_kinematics
     target = [0.1, 0.0, 0.4]
@@ -127,7 +134,9 @@ def test_out_of_range_integers_are_value_errors_naming_the_argument(case):
 
 
 # --- B7: IK position error overflows ----------------------------------------------------------------------
-@pytest.mark.parametrize("target", [[1.7e308] * 3, [1e300, -1e300, 0.0], [0.0, 0.0, 1.000001e150], [5e149, -5e149, 7e149]])
+@pytest.mark.parametrize(
+    "target", [[1.7e308] * 3, [1e300, -1e300, 0.0], [0.0, 0.0, 1.000001e150], [5e149, -5e149, 7e149]]
+)
 def test_ik_refuses_a_target_beyond_1e150_m(target):
     """B7 (fixed): a target farther than 1e150 m from the base is refused naming target (the
     distance of [1.7e308] * 3 is not even representable); within it, the error is the finite
@@ -149,17 +158,22 @@ def test_ik_refuses_a_target_beyond_1e150_m(target):
 @pytest.mark.parametrize("case", ["paper_subnormal_kappa", "overflowing_bend"])
 def test_manipulability_returns_at_extreme_bends(case):
     call = {
-        "paper_subnormal_kappa": "tdcr.manipulability(tdcr.Robot.uniform(2, 0.2, 0.015, convention='paper'), [5e-324, 0, 4.5, 0])",
+        "paper_subnormal_kappa": (
+            "tdcr.manipulability(tdcr.Robot.uniform(2, 0.2, 0.015, convention='paper'), [5e-324, 0, 4.5, 0])"
+        ),
         "overflowing_bend": "tdcr.manipulability(tdcr.Robot.uniform(1, 10.0, 0.05), [1e308, 0.0])",
     }[case]
     try:
-        p = run_isolated(f"""
+        p = run_isolated(
+            f"""
             import tdcr
             try:
                 print({call})
             except ValueError as exc:
                 print("refused:", exc)
-        """, timeout=20)
+        """,
+            timeout=20,
+        )
     except subprocess.TimeoutExpired:
         pytest.fail("manipulability did not return within 20 s")
     assert p.returncode == 0, p.stderr[-500:]
@@ -171,14 +185,34 @@ def test_dcm_step_overflow_names_the_argument(case):
     if case == "tip_velocity":
         finite_or_value_error(tdcr.dcm_step, ROBOT, Q, [1.7e308] * 3, arg="tip_velocity")
     else:
-        finite_or_value_error(tdcr.dcm_step, ROBOT, Q, [0.1, 0, 0], points=[1], point_velocities=[[0, 1.0, 0]],
-                              alphas=[1e308], arg="alphas")
+        finite_or_value_error(
+            tdcr.dcm_step,
+            ROBOT,
+            Q,
+            [0.1, 0, 0],
+            points=[1],
+            point_velocities=[[0, 1.0, 0]],
+            alphas=[1e308],
+            arg="alphas",
+        )
 
 
 # --- B10: plan_dcm's Python wrapper ------------------------------------------------------------------------
-@pytest.mark.parametrize("case", ["complex_q0_curvature", "complex_q0_list", "complex_q0_array", "object_q0",
-                                  "string_path", "string_dt", "fractional_point", "points_none",
-                                  "obstacles_int", "robot_none"])
+@pytest.mark.parametrize(
+    "case",
+    [
+        "complex_q0_curvature",
+        "complex_q0_list",
+        "complex_q0_array",
+        "object_q0",
+        "string_path",
+        "string_dt",
+        "fractional_point",
+        "points_none",
+        "obstacles_int",
+        "robot_none",
+    ],
+)
 def test_plan_dcm_validates_its_arguments(case):
     q = Q
     path = np.tile(ROBOT.forward(q)[-1, :3, 3], (3, 1))
@@ -229,10 +263,23 @@ def test_plan_dcm_names_q0_for_a_bad_start():
 
 
 # --- B13: to_mjcf scalar options ----------------------------------------------------------------------------
-@pytest.mark.parametrize("option", ["timestep", "kp", "max_tension", "armature", "disk_thickness", "disk_mass",
-                                    "disk_radius", "bending_stiffness", "damping"])
-@pytest.mark.parametrize("value", ["x", "0.1", None, True, 1j, np.array([1.0]), [1.0, "x"], math.nan, -math.inf,
-                                   2**2000])
+@pytest.mark.parametrize(
+    "option",
+    [
+        "timestep",
+        "kp",
+        "max_tension",
+        "armature",
+        "disk_thickness",
+        "disk_mass",
+        "disk_radius",
+        "bending_stiffness",
+        "damping",
+    ],
+)
+@pytest.mark.parametrize(
+    "value", ["x", "0.1", None, True, 1j, np.array([1.0]), [1.0, "x"], math.nan, -math.inf, 2**2000]
+)
 def test_to_mjcf_names_a_bad_option(option, value):
     """B13 (fixed): every numeric to_mjcf option goes through the shared real-scalar check (per item
     for the per-segment options): TypeError or ValueError naming the option."""
@@ -314,8 +361,10 @@ def test_workspace_seed_none_is_named():
 
 
 @pytest.mark.parametrize("option", ["dt", "gain", "damping", "margin", "influence", "repulsion_speed", "alpha_max"])
-@pytest.mark.parametrize("value", [None, "x", "0.1", 1j, [1.0], np.array([1.0]), True, np.bool_(False),
-                                   math.nan, math.inf, -math.inf, 2**2000])
+@pytest.mark.parametrize(
+    "value",
+    [None, "x", "0.1", 1j, [1.0], np.array([1.0]), True, np.bool_(False), math.nan, math.inf, -math.inf, 2**2000],
+)
 def test_plan_dcm_scalar_options_are_real_numbers(option, value):
     """B10 (residual, fixed): plan_dcm's scalar options go through one real-scalar check: a
     TypeError naming the option for non-numbers (bools, strings, complex, sequences and arrays),
@@ -405,6 +454,5 @@ def test_ik_and_plan_dcm_name_q0_for_an_out_of_range_start(coordinates):
         tdcr.ik.inverse_kinematics(ROBOT, [0.1, 0.0, 0.4], [1e150, 1e150] * 3, coordinates=coordinates)
     assert_names(info.value, "q0")
     with pytest.raises(ValueError) as info:
-        tdcr.plan_dcm(ROBOT, [1e150, 1e150] * 3, np.tile([0.1, 0.0, 0.4], (3, 1)), dt=0.01,
-                      coordinates=coordinates)
+        tdcr.plan_dcm(ROBOT, [1e150, 1e150] * 3, np.tile([0.1, 0.0, 0.4], (3, 1)), dt=0.01, coordinates=coordinates)
     assert_names(info.value, "q0")

@@ -4,10 +4,12 @@ and edge configurations: κ = 0 and −0, tiny κ, both sides of the series cut-
 bend angles at multiples of π/2 (the sine's reduction branches), |φ| > π, angles beyond the
 lane sine's range (the single-call path), every kind, point and convention, and batch sizes
 that are not a multiple of the lane width (4 with AVX2, 8 with AVX-512), including 0 and 1."""
+
 import math
 
 import numpy as np
 import pytest
+
 import tdcr
 
 LENGTHS = (0.12, 0.2, 0.15, 0.1, 0.25, 0.18)
@@ -19,8 +21,19 @@ def make_robot(m: int, convention: str) -> tdcr.Robot:
 
 
 def edge_values(length: float):
-    kappas = [0.0, -0.0, 1e-300, 1e-20, 1e-9, 1.0 / length, np.nextafter(1.0 / length, 0.0),
-              np.nextafter(1.0 / length, 2.0), -3.0, 25.0, 1e5]
+    kappas = [
+        0.0,
+        -0.0,
+        1e-300,
+        1e-20,
+        1e-9,
+        1.0 / length,
+        np.nextafter(1.0 / length, 0.0),
+        np.nextafter(1.0 / length, 2.0),
+        -3.0,
+        25.0,
+        1e5,
+    ]
     for j in range(1, 10):
         c = j * math.pi / length
         kappas += [c, np.nextafter(c, 0.0), np.nextafter(c, 1e9), -c]

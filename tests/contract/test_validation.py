@@ -1,6 +1,7 @@
 """Input validation of the public API: bad input raises ValueError or TypeError whose message
 names the argument (and the expected shape or range); inputs are never mutated; every
 array-like layout gives the same result as a C-contiguous float64 array."""
+
 from __future__ import annotations
 
 import math
@@ -9,6 +10,7 @@ import numpy as np
 import pytest
 
 import tdcr
+
 from _fuzz_util import layouts, raises_naming
 
 M = 3
@@ -140,7 +142,11 @@ def test_segment_wrong_types(arg, value):
 
 @pytest.mark.parametrize("angles", [[0.0, 1.0], [1.0], [], [0.0, 2.0, 2.0], [0.0, 1.0, 1.0 + 2 * math.pi]])
 def test_segment_needs_three_distinct_holes(angles):
-    with raises_naming("tendon_angles", "3", exc=ValueError) if len(angles) < 3 else raises_naming("tendon_angles", exc=ValueError):
+    with (
+        raises_naming("tendon_angles", "3", exc=ValueError)
+        if len(angles) < 3
+        else raises_naming("tendon_angles", exc=ValueError)
+    ):
         tdcr.Segment(0.2, 0.01, tendon_angles=angles)
 
 
@@ -413,8 +419,7 @@ def test_segment_refuses_angles_in_degrees(angles):
     tdcr.Segment(0.1, 0.008, tendon_angles=[-2 * math.pi, 1.0, 2.0])
 
 
-@pytest.mark.parametrize("angles", [[0, 2, 4, 2 * math.pi], [0.0, 1.0, 2.0, 3.0, 1.0],
-                                    [-math.pi, 1.0, 2.0, math.pi]])
+@pytest.mark.parametrize("angles", [[0, 2, 4, 2 * math.pi], [0.0, 1.0, 2.0, 3.0, 1.0], [-math.pi, 1.0, 2.0, math.pi]])
 def test_segment_refuses_two_holes_at_one_angle(angles):
     with raises_naming("tendon_angles", "same angle", exc=ValueError):
         tdcr.Segment(0.1, 0.008, tendon_angles=angles)
@@ -462,8 +467,9 @@ def test_workspace_sample_count_is_bounded(samples):
         tdcr.workspace(ROBOT, samples=samples)
 
 
-@pytest.mark.parametrize("arg,value", [("restarts", 10**12), ("restarts", 2**62),
-                                       ("restarts", 2**70), ("max_iterations", 10**10)])
+@pytest.mark.parametrize(
+    "arg,value", [("restarts", 10**12), ("restarts", 2**62), ("restarts", 2**70), ("max_iterations", 10**10)]
+)
 def test_ik_work_is_bounded(arg, value):
     with raises_naming(arg, "10", exc=ValueError):
         ROBOT.inverse_kinematics([0.05, 0.0, 0.5], **{arg: value})

@@ -1,4 +1,5 @@
 """The README's examples run and print what the README says (doctest)."""
+
 import doctest
 import pathlib
 

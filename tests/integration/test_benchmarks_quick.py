@@ -1,6 +1,7 @@
 """``benchmarks/run.py --quick`` runs end to end and writes its report. No timing is asserted:
 the quick mode's repetition counts are far too small for its numbers to mean anything, and CI
 machines are shared. Peers that are not installed are skipped by the script itself."""
+
 from __future__ import annotations
 
 import json

@@ -1,5 +1,6 @@
 """``python -m tdcr demo``: runs the paper's scenarios on built-in defaults and writes the
 figure, the GIF and metrics.json."""
+
 from __future__ import annotations
 
 import json
@@ -16,6 +17,7 @@ pytest.importorskip("matplotlib")
 pytest.importorskip("tqdm")
 Image = pytest.importorskip("PIL.Image")
 
+
 def scenarios():
     """tdcr.scenarios (the paper's Figs 4-6), imported when a test needs a plan."""
     from tdcr import scenarios as module
@@ -26,8 +28,9 @@ def scenarios():
 def run(args, cwd: Path, timeout: float = 300.0) -> subprocess.CompletedProcess:
     env = dict(os.environ, MPLBACKEND="Agg")
     env.pop("DISPLAY", None)
-    return subprocess.run([sys.executable, "-m", "tdcr", *args], cwd=cwd, env=env,
-                          capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "tdcr", *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout
+    )
 
 
 def same(a, b) -> bool:
@@ -71,8 +74,10 @@ def test_demo_defaults_no_animation(tmp_path: Path):
 
 def test_demo_animation(tmp_path: Path):
     out = tmp_path / "out dir"
-    res = run(["demo", "--scenario", "fig4", "--out", str(out), "--max-frames", "6",
-               "--fps", "5", "--no-progress"], cwd=tmp_path)
+    res = run(
+        ["demo", "--scenario", "fig4", "--out", str(out), "--max-frames", "6", "--fps", "5", "--no-progress"],
+        cwd=tmp_path,
+    )
     assert res.returncode == 0, res.stderr
     assert sorted(p.name for p in out.iterdir()) == ["fig4.gif", "fig4.png", "metrics.json"]
     with Image.open(out / "fig4.gif") as im:
@@ -86,8 +91,7 @@ def test_demo_animation(tmp_path: Path):
 def test_demo_in_process(tmp_path: Path, capsys):
     from tdcr import cli
 
-    assert cli.main(["demo", "--scenario", "fig6", "--out", str(tmp_path), "--no-animation",
-                     "--no-progress"]) == 0
+    assert cli.main(["demo", "--scenario", "fig6", "--out", str(tmp_path), "--no-animation", "--no-progress"]) == 0
     record = json.loads((tmp_path / "metrics.json").read_text())
     assert record["scenario"] == "fig6" and record["parameters"]["hold_orientation"] is True
     assert record["parameters"]["n_obstacles"] == 3

@@ -1,4 +1,5 @@
 """The example scripts run end to end and report what the paper's experiments require."""
+
 import math
 import runpy
 import subprocess
@@ -11,7 +12,9 @@ EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 def test_paper_figures_example(tmp_path):
     res = subprocess.run(
         [sys.executable, str(EXAMPLES / "paper_figures.py"), str(tmp_path)],
-        capture_output=True, text=True, timeout=300,
+        capture_output=True,
+        text=True,
+        timeout=300,
     )
     assert res.returncode == 0, res.stderr
     for name in ("fig4", "fig5", "fig6"):

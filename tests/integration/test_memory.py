@@ -6,6 +6,7 @@ workspace), takes the RSS, runs the loop, collects garbage and takes it again. T
 5 MB of growth: a leak of one 8-byte value per call of a 10⁶-call loop would show 8 MB.
 Results are discarded as the loop goes, so a leak is the only thing that can hold memory.
 """
+
 from __future__ import annotations
 
 import gc
@@ -48,8 +49,7 @@ def report(name, n, grown, elapsed):
 
 @pytest.mark.parametrize("name", ["forward", "jacobian"])
 def test_million_calls(name):
-    f = {"forward": lambda: ROBOT.forward(Q),
-         "jacobian": lambda: ROBOT.jacobian(Q, kind="spatial")}[name]
+    f = {"forward": lambda: ROBOT.forward(Q), "jacobian": lambda: ROBOT.jacobian(Q, kind="spatial")}[name]
 
     def loop(n):
         for _ in range(n):
@@ -70,7 +70,10 @@ def test_other_paths():
     target = ROBOT.forward(Q)[-1, :3, 3]
     as_list = Q.tolist()
     loops = {
-        "tendon_lengths+configuration": (100_000, lambda: ROBOT.configuration(ROBOT.tendon_lengths(Q, "segment"), "segment")),
+        "tendon_lengths+configuration": (
+            100_000,
+            lambda: ROBOT.configuration(ROBOT.tendon_lengths(Q, "segment"), "segment"),
+        ),
         "tendon_jacobian": (100_000, lambda: ROBOT.tendon_jacobian(lengths, reference="segment")),
         "list_input": (100_000, lambda: ROBOT.forward(as_list)),
         "manipulability": (100_000, lambda: tdcr.manipulability(ROBOT, Q)),
@@ -85,9 +88,12 @@ def test_other_paths():
             pass
 
     loops["error_path"] = (100_000, error)
-    loops["dcm_step"] = (100_000, lambda: tdcr.dcm_step(ROBOT, Q, V, points=[1], point_velocities=[[0, 0.01, 0]],
-                                                        damping=1e-3))
+    loops["dcm_step"] = (
+        100_000,
+        lambda: tdcr.dcm_step(ROBOT, Q, V, points=[1], point_velocities=[[0, 0.01, 0]], damping=1e-3),
+    )
     for name, (n, f) in loops.items():
+
         def loop(k, f=f):
             for _ in range(k):
                 f()

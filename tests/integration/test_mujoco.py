@@ -4,6 +4,7 @@ mujoco (>=4,<5) is imported directly, not skipped: the test extra installs it. T
 MuJoCo raise warnings run in a temporary directory, since MuJoCo appends them to
 ``MUJOCO_LOG.TXT`` in the working directory.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -12,10 +13,10 @@ import subprocess
 import sys
 import time
 
+import mujoco
 import numpy as np
 import pytest
 
-import mujoco  # noqa: F401  (a real dependency of these tests)
 import tdcr
 from tdcr import mjcf
 from tdcr.mujoco import (
@@ -38,8 +39,7 @@ def random_q(rng: np.random.Generator, m: int, kmax: float = 8.0) -> np.ndarray:
 def random_robot(rng: np.random.Generator, m: int, disks=(4, 13), **kw) -> tdcr.Robot:
     """Segments of different lengths, radii and disk counts."""
     segs = [
-        tdcr.Segment(float(rng.uniform(0.1, 0.25)), float(rng.uniform(0.006, 0.012)),
-                     disks=int(rng.integers(*disks)))
+        tdcr.Segment(float(rng.uniform(0.1, 0.25)), float(rng.uniform(0.006, 0.012)), disks=int(rng.integers(*disks)))
         for _ in range(m)
     ]
     return tdcr.Robot(segs, **kw)
@@ -110,8 +110,7 @@ def test_xml_compiles_with_documented_structure(m, actuation, gravity):
             assert model.actuator_trnid[t, 0] == t
             # holes on the base disk and every disk of segments 1..i
             assert model.tendon_num[t] == 1 + sum(counts[: i + 1])
-            sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE,
-                                    mjcf.site_name(i + 1, j + 1, i + 1, seg.disks))
+            sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, mjcf.site_name(i + 1, j + 1, i + 1, seg.disks))
             r = seg.tendon_radius
             assert np.allclose(model.site_pos[sid], [r * math.cos(beta), r * math.sin(beta), 0])
             if actuation == "tension":
@@ -156,15 +155,13 @@ def test_disk_frames_match_mujoco_kinematically(m):
         assert np.max(np.abs(rep.disk_frames[:, :3, :3] - ref[:, :3, :3])) <= 1e-12
         assert rep.refit_chain_position_error <= POS_TOL and rep.refit_chain_rotation_error <= 1e-12
         # MuJoCo's spatial tendons obey tdcr's disk chord law (E7)
-        assert np.allclose(rep.tendon_lengths, robot.tendon_lengths(q, reference="base"),
-                           rtol=0, atol=1e-13)
+        assert np.allclose(rep.tendon_lengths, robot.tendon_lengths(q, reference="base"), rtol=0, atol=1e-13)
         assert np.allclose(rep.segment_tendon_lengths, robot.tendon_lengths(q, "segment"), rtol=0, atol=1e-13)
         # the chord-corrected law recovers q; the continuous law returns 2·tan(δ/2)/ds
         assert np.allclose(rep.q_disk[0::2], q[0::2], rtol=1e-9, atol=1e-9)
         for i, seg in enumerate(robot.segments):
             ds = seg.length / seg.disks
-            assert rep.q_continuous[2 * i] == pytest.approx(2 * math.tan(q[2 * i] * ds / 2) / ds,
-                                                            rel=1e-9)
+            assert rep.q_continuous[2 * i] == pytest.approx(2 * math.tan(q[2 * i] * ds / 2) / ds, rel=1e-9)
         assert np.all(rep.circle_fit_residual <= 1e-12)
 
 
@@ -227,8 +224,7 @@ def test_equilibrium_from_far_start_and_simulation():
     chain = MujocoChain(robot)
     chain.data.ctrl[:] = [1.5, 0, 0, 0, 0.5, 0]
     newton = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q([0, 0, 0, 0]))
-    sim = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q([1, 2, 3, -1]),
-                            method="simulate")
+    sim = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q([1, 2, 3, -1]), method="simulate")
     assert newton.converged and sim.converged, (newton.reason, sim.reason)
     assert sim.method == "simulation+newton" and sim.simulation_steps > 0
     assert np.allclose(newton.qpos, sim.qpos, atol=1e-9)
@@ -236,8 +232,7 @@ def test_equilibrium_from_far_start_and_simulation():
 
 def test_gravity_bends_the_chain_off_constant_curvature():
     robot = tdcr.Robot.uniform(2, 0.2, 0.01, disks=10)
-    rep = compare(robot, tensions=[1, 0, 0, 0, 1, 0], gravity=True,
-                  mjcf_options={"disk_mass": 2e-4})
+    rep = compare(robot, tensions=[1, 0, 0, 0, 1, 0], gravity=True, mjcf_options={"disk_mass": 2e-4})
     assert rep.converged, rep.reason
     assert rep.equilibrium.residual <= rep.equilibrium.tolerance
     assert np.all(rep.circle_fit_residual > 1e-6)  # no longer circular arcs
@@ -329,8 +324,9 @@ def test_mujoco_reset_is_not_reported_as_rest(tmp_path, monkeypatch):
     chain = MujocoChain(robot, timestep=0.05, integrator="Euler", damping=0.0)
     chain.data.ctrl[:] = [5, 0, 0]
     for _ in range(2):  # a second reset on the same mjData is caught as well
-        res = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q([2.0, 0.5]),
-                                method="simulate", tune_simulation=False)
+        res = solve_equilibrium(
+            chain.model, chain.data, chain.qpos_from_q([2.0, 0.5]), method="simulate", tune_simulation=False
+        )
         assert not res.converged
         assert "mjWARN_BADQACC" in res.warnings
         assert "reset" in res.reason
@@ -361,11 +357,9 @@ def test_time_and_iteration_limits_return_quickly():
     chain = MujocoChain(robot)
     chain.data.ctrl[:] = [2, 0, 0, 0, 2, 0]
     t = time.perf_counter()
-    res = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q([0, 0, 0, 0]),
-                            method="newton", max_iter=1)
+    res = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q([0, 0, 0, 0]), method="newton", max_iter=1)
     assert not res.converged and "did not converge" in res.reason
-    res = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q([0, 0, 0, 0]),
-                            method="simulate", max_steps=10)
+    res = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q([0, 0, 0, 0]), method="simulate", max_steps=10)
     assert not res.converged and "rest" in res.reason
     assert time.perf_counter() - t < 1.0
 

@@ -21,15 +21,16 @@ stiffness under tension (method ``none``), and the iteration (``max_iter=1``) an
 * option validation (B17, fixed: ``max_iter`` and ``max_steps`` must be integers ≥ 1; the
   tolerances and the time limit finite and > 0; all named).
 """
+
 from __future__ import annotations
 
 import math
 import time
 
+import mujoco
 import numpy as np
 import pytest
 
-import mujoco  # noqa: F401  (a real dependency of these tests)
 import tdcr
 from tdcr.mujoco import MujocoChain, compare, solve_equilibrium
 
@@ -100,8 +101,9 @@ def test_unstable_actuation_every_method(method, tensions):
 
 
 def test_gravity_on_a_limp_heavy_chain_is_unstable_not_converged():
-    rep = compare(one_segment(), tensions=[0, 0, 0], gravity=True, bending_stiffness=1e-6,
-                  mjcf_options={"disk_mass": 1.0})
+    rep = compare(
+        one_segment(), tensions=[0, 0, 0], gravity=True, bending_stiffness=1e-6, mjcf_options={"disk_mass": 1.0}
+    )
     assert not rep.converged and rep.reason
 
 
@@ -181,16 +183,21 @@ def test_zero_stiffness_for_length_actuation_and_one_segment_of_two():
 def kappa_r_above_one(robot):
     seg = robot.segments[0]
     kappa = 1.5 / seg.tendon_radius
-    return np.array([seg.length * (1 - seg.tendon_radius * kappa * math.cos(math.pi / 2 - b)) for b in seg.tendon_angles])
+    return np.array(
+        [seg.length * (1 - seg.tendon_radius * kappa * math.cos(math.pi / 2 - b)) for b in seg.tendon_angles]
+    )
 
 
 @pytest.mark.parametrize("case", ["shrunk_half", "stretched_double", "one_short", "kappa_r_above_one"])
 def test_tdcr_infeasible_length_targets_are_not_converged(case):
     robot = one_segment()
     base = robot.tendon_lengths([3.0, 0.4], "base")
-    target = {"shrunk_half": 0.5 * base, "stretched_double": 2.0 * base,
-              "one_short": base * np.array([0.8, 1.0, 1.0]),
-              "kappa_r_above_one": kappa_r_above_one(robot)}[case]
+    target = {
+        "shrunk_half": 0.5 * base,
+        "stretched_double": 2.0 * base,
+        "one_short": base * np.array([0.8, 1.0, 1.0]),
+        "kappa_r_above_one": kappa_r_above_one(robot),
+    }[case]
     with pytest.raises(ValueError):
         robot.configuration(target, "base")  # tdcr itself refuses the target
     t0 = time.perf_counter()
@@ -211,8 +218,9 @@ def test_time_limit_is_honoured_on_a_small_chain(method, limit):
     chain.data.ctrl[:] = [2, 0, 0, 0, 2, 0]
     kw = dict(max_iter=10**6, jacobian="dense") if method == "newton" else dict(max_steps=10**9, tune_simulation=False)
     t0 = time.perf_counter()
-    res = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q([0, 0, 0, 0]), method=method,
-                            time_limit=limit, **kw)
+    res = solve_equilibrium(
+        chain.model, chain.data, chain.qpos_from_q([0, 0, 0, 0]), method=method, time_limit=limit, **kw
+    )
     elapsed = time.perf_counter() - t0
     assert elapsed <= limit + SLACK, elapsed
     if not res.converged:
@@ -238,12 +246,16 @@ def test_time_limit_holds_on_a_large_chain(method):
     robot = tdcr.Robot.uniform(6, 0.2, 0.01, disks=40)
     chain = MujocoChain(robot)
     chain.data.ctrl[:] = np.linspace(0, 2, robot.n_tendons)
-    kw = {"newton": dict(max_iter=10**6, jacobian="dense"), "simulate": dict(max_steps=10**9, tune_simulation=False),
-          "auto": dict(jacobian="dense")}[method]
+    kw = {
+        "newton": dict(max_iter=10**6, jacobian="dense"),
+        "simulate": dict(max_steps=10**9, tune_simulation=False),
+        "auto": dict(jacobian="dense"),
+    }[method]
     limit = 0.02 if method == "newton" else 0.05
     t0 = time.perf_counter()
-    res = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q(np.zeros(12)), method=method,
-                            time_limit=limit, **kw)
+    res = solve_equilibrium(
+        chain.model, chain.data, chain.qpos_from_q(np.zeros(12)), method=method, time_limit=limit, **kw
+    )
     elapsed = time.perf_counter() - t0
     assert not res.converged
     assert "time limit" in res.reason, res.reason
@@ -284,7 +296,9 @@ def test_converged_length_results_reach_their_targets(m):
     converged = 0
     for _ in range(8):
         q = np.column_stack([rng.uniform(0, 5, m), rng.uniform(-math.pi, math.pi, m)]).ravel()
-        target = robot.tendon_lengths(q, "base") + rng.choice([0.0, 0.0, 2e-3, -2e-3]) * rng.uniform(0, 1, robot.n_tendons)
+        target = robot.tendon_lengths(q, "base") + rng.choice([0.0, 0.0, 2e-3, -2e-3]) * rng.uniform(
+            0, 1, robot.n_tendons
+        )
         res, _ = chain.solve(lengths=target, time_limit=3.0)
         assert res.reason
         if res.converged:
@@ -332,8 +346,9 @@ def test_solver_tolerances_are_validated(option, value):
 def test_numpy_integer_limits_are_accepted():
     chain = MujocoChain(one_segment())
     chain.data.ctrl[:] = [1.0, 0.0, 0.0]
-    res = solve_equilibrium(chain.model, chain.data, max_iter=np.int64(50), max_steps=np.int32(1000),
-                            time_limit=np.float64(2.0))
+    res = solve_equilibrium(
+        chain.model, chain.data, max_iter=np.int64(50), max_steps=np.int32(1000), time_limit=np.float64(2.0)
+    )
     assert res.converged, res.reason
 
 
@@ -359,8 +374,7 @@ def test_compare_reports_a_failed_recovery_instead_of_raising(case):
 def test_own_law_failure_is_not_compared():
     """A robot without disks is modelled by the continuous law: when that law cannot represent
     the MuJoCo chain the report says so, is not converged, and its tdcr side is NaN."""
-    rep = compare(tdcr.Robot.uniform(1, 0.2, 0.01), tensions=[1, 0, 0], bending_stiffness=1e-12,
-                  disks_per_segment=10)
+    rep = compare(tdcr.Robot.uniform(1, 0.2, 0.01), tensions=[1, 0, 0], bending_stiffness=1e-12, disks_per_segment=10)
     assert not rep.converged and rep.refit_law == "continuous"
     assert "not compared" in rep.reason and "lengths:" not in rep.reason, rep.reason
     assert np.all(np.isnan(rep.q_refit)) and np.all(np.isnan(rep.refit_frames))
@@ -368,8 +382,9 @@ def test_own_law_failure_is_not_compared():
     assert np.all(np.isfinite(rep.disk_frames)) and np.all(np.isfinite(rep.q_disk))
 
 
-@pytest.mark.parametrize("lengths", [[math.nan, 0.2, 0.2], [0.0, 0.2, 0.2], [-0.1, 0.2, 0.2], [0.2, 0.2],
-                                     [math.inf, 0.2, 0.2]])
+@pytest.mark.parametrize(
+    "lengths", [[math.nan, 0.2, 0.2], [0.0, 0.2, 0.2], [-0.1, 0.2, 0.2], [0.2, 0.2], [math.inf, 0.2, 0.2]]
+)
 def test_bad_length_input_is_refused_up_front(lengths):
     with pytest.raises(ValueError) as info:
         compare(one_segment(), lengths=lengths)

@@ -5,6 +5,7 @@ three) hinges per link at the link's start, one site per link for each tendon at
 mid-point, tendons from the base link to each segment's last site, motors with ctrl = −tension,
 tendon 0 on +x. Expected values come from the generator's own arithmetic, never from from_model.
 """
+
 from __future__ import annotations
 
 import math
@@ -12,10 +13,10 @@ import warnings
 from dataclasses import dataclass
 from typing import List, Optional, Sequence
 
+import mujoco
 import numpy as np
 import pytest
 
-import mujoco
 import tdcr
 from tdcr.mujoco import ComparisonReport, MujocoModelMap, compare, from_model
 from tdcr.mujoco.prediction import predict_moment_over_stiffness
@@ -24,21 +25,30 @@ from tdcr.mujoco.prediction import predict_moment_over_stiffness
 @dataclass
 class Fixture:
     xml: str
-    lengths: List[float]        # segment lengths (m): plane to plane
+    lengths: List[float]  # segment lengths (m): plane to plane
     radii: List[float]
-    angles: List[List[float]]   # rad in [0, 2π)
+    angles: List[List[float]]  # rad in [0, 2π)
     disks: List[int]
-    link: List[float]           # link length per segment (m)
+    link: List[float]  # link length per segment (m)
     base_link: float
-    stiffness: List[float]      # hinge stiffness per segment (N·m/rad)
+    stiffness: List[float]  # hinge stiffness per segment (N·m/rad)
     uniform: bool
 
 
-def external_model(links: Sequence[int], link_length: Sequence[float], radii: Sequence[float],
-                   n_tendons: Sequence[int], *, rotation: Sequence[float] = (),
-                   hinges: int = 2, stiffness: Sequence[float] = (), base_link: Optional[float] = None,
-                   base_euler: Sequence[float] = (0.0, 0.0, 0.0), gravity: float = 0.0,
-                   mass: float = 1e-3) -> Fixture:
+def external_model(
+    links: Sequence[int],
+    link_length: Sequence[float],
+    radii: Sequence[float],
+    n_tendons: Sequence[int],
+    *,
+    rotation: Sequence[float] = (),
+    hinges: int = 2,
+    stiffness: Sequence[float] = (),
+    base_link: Optional[float] = None,
+    base_euler: Sequence[float] = (0.0, 0.0, 0.0),
+    gravity: float = 0.0,
+    mass: float = 1e-3,
+) -> Fixture:
     """An external-layout model: segment i has links[i] links of length link_length[i], its
     n_tendons[i] tendons on radius radii[i] at angles rotation[i] + 2πj/n (tendon 0 on +x when
     rotation is 0)."""
@@ -46,20 +56,28 @@ def external_model(links: Sequence[int], link_length: Sequence[float], radii: Se
     rotation = list(rotation) or [0.0] * m
     stiffness = list(stiffness) or [0.5] * m
     base_link = link_length[0] if base_link is None else base_link
-    angles = [[(rotation[i] + 2 * math.pi * j / n_tendons[i]) % (2 * math.pi)
-               for j in range(n_tendons[i])] for i in range(m)]
+    angles = [
+        [(rotation[i] + 2 * math.pi * j / n_tendons[i]) % (2 * math.pi) for j in range(n_tendons[i])] for i in range(m)
+    ]
     tendons = [(i, j) for i in range(m) for j in range(n_tendons[i])]
-    out = ['<mujoco model="external">', '  <compiler angle="radian" autolimits="true"/>',
-           f'  <option gravity="0 0 {-gravity!r}" timestep="1e-3" integrator="implicitfast">',
-           '    <flag contact="disable"/>', '  </option>', '  <worldbody>']
+    out = [
+        '<mujoco model="external">',
+        '  <compiler angle="radian" autolimits="true"/>',
+        f'  <option gravity="0 0 {-gravity!r}" timestep="1e-3" integrator="implicitfast">',
+        '    <flag contact="disable"/>',
+        "  </option>",
+        "  <worldbody>",
+    ]
 
     def sites(indent: str, link_id: int, through: int, half: float) -> None:
-        for (i, j) in tendons:
+        for i, j in tendons:
             if i >= through:
                 b = angles[i][j]
-                out.append(f'{indent}<site name="s{i}_{j}_{link_id}" '
-                           f'pos="{radii[i] * math.cos(b)!r} {radii[i] * math.sin(b)!r} {half!r}" '
-                           f'size="0.001"/>')
+                out.append(
+                    f'{indent}<site name="s{i}_{j}_{link_id}" '
+                    f'pos="{radii[i] * math.cos(b)!r} {radii[i] * math.sin(b)!r} {half!r}" '
+                    f'size="0.001"/>'
+                )
 
     e = " ".join(repr(float(x)) for x in base_euler)
     out.append(f'    <body name="link_0" pos="0.1 -0.2 0.3" euler="{e}">')
@@ -74,12 +92,12 @@ def external_model(links: Sequence[int], link_length: Sequence[float], radii: Se
             ll = link_length[i]
             ind = "    " + "  " * depth
             out.append(f'{ind}<body name="link_{lid}" pos="0 0 {prev_len!r}">')
-            for ax, name in ((("1 0 0", "x"), ("0 1 0", "y"), ("0 0 1", "z"))[:hinges]):
+            for ax, name in (("1 0 0", "x"), ("0 1 0", "y"), ("0 0 1", "z"))[:hinges]:
                 k = stiffness[i] if name != "z" else 2.0 * stiffness[i]
-                out.append(f'{ind}  <joint name="j{lid}{name}" type="hinge" axis="{ax}" '
-                           f'stiffness="{k!r}" damping="0.01"/>')
-            out.append(f'{ind}  <geom type="capsule" fromto="0 0 0 0 0 {ll!r}" size="0.002" '
-                       f'mass="{mass!r}"/>')
+                out.append(
+                    f'{ind}  <joint name="j{lid}{name}" type="hinge" axis="{ax}" stiffness="{k!r}" damping="0.01"/>'
+                )
+            out.append(f'{ind}  <geom type="capsule" fromto="0 0 0 0 0 {ll!r}" size="0.002" mass="{mass!r}"/>')
             sites(ind + "  ", lid, i, 0.5 * ll)
             planes.append(z + 0.5 * ll)
             z += ll
@@ -90,14 +108,14 @@ def external_model(links: Sequence[int], link_length: Sequence[float], radii: Se
     out.append("  </worldbody>")
     out.append("  <tendon>")
     ends = np.cumsum(links)
-    for (i, j) in tendons:
+    for i, j in tendons:
         out.append(f'    <spatial name="t{i}_{j}">')
         for k in range(int(ends[i]) + 1):
             out.append(f'      <site site="s{i}_{j}_{k}"/>')
         out.append("    </spatial>")
     out.append("  </tendon>")
     out.append("  <actuator>")
-    for (i, j) in tendons:
+    for i, j in tendons:
         out.append(f'    <motor name="a{i}_{j}" tendon="t{i}_{j}" gear="1" ctrlrange="-100 0"/>')
     out.append("  </actuator>")
     out.append("</mujoco>")
@@ -105,25 +123,45 @@ def external_model(links: Sequence[int], link_length: Sequence[float], radii: Se
     idx = np.concatenate([[0], ends])
     lengths = [float(planes[idx[i + 1]] - planes[idx[i]]) for i in range(m)]
     gaps = np.diff(planes)
-    uniform = all(np.ptp(gaps[idx[i]:idx[i + 1]]) < 1e-12 for i in range(m))
-    return Fixture("\n".join(out), lengths, list(radii), angles, list(links),
-                   list(link_length), base_link, list(stiffness), uniform)
+    uniform = all(np.ptp(gaps[idx[i] : idx[i + 1]]) < 1e-12 for i in range(m))
+    return Fixture(
+        "\n".join(out),
+        lengths,
+        list(radii),
+        angles,
+        list(links),
+        list(link_length),
+        base_link,
+        list(stiffness),
+        uniform,
+    )
 
 
 CASES = {
     "1seg-3t": dict(links=[8], link_length=[0.025], radii=[0.008], n_tendons=[3]),
-    "1seg-4t-rot": dict(links=[6], link_length=[0.03], radii=[0.01], n_tendons=[4],
-                        rotation=[0.4]),
-    "2seg-3t-4t": dict(links=[7, 5], link_length=[0.02, 0.02], radii=[0.01, 0.006],
-                       n_tendons=[3, 4], rotation=[0.0, math.pi / 3]),
-    "2seg-uneven": dict(links=[5, 4], link_length=[0.03, 0.02], radii=[0.01, 0.007],
-                        n_tendons=[4, 3], rotation=[0.2, 1.0]),
-    "3seg-triples": dict(links=[4, 4, 3], link_length=[0.025, 0.025, 0.025],
-                         radii=[0.012, 0.009, 0.006], n_tendons=[3, 3, 4],
-                         rotation=[0.0, 2 * math.pi / 9, 4 * math.pi / 9], hinges=3),
-    "3seg-rotated-base": dict(links=[3, 4, 5], link_length=[0.03, 0.03, 0.03],
-                              radii=[0.01, 0.008, 0.007], n_tendons=[4, 4, 3],
-                              rotation=[0.1, 0.9, 2.0], base_euler=[0.3, -0.5, 1.1]),
+    "1seg-4t-rot": dict(links=[6], link_length=[0.03], radii=[0.01], n_tendons=[4], rotation=[0.4]),
+    "2seg-3t-4t": dict(
+        links=[7, 5], link_length=[0.02, 0.02], radii=[0.01, 0.006], n_tendons=[3, 4], rotation=[0.0, math.pi / 3]
+    ),
+    "2seg-uneven": dict(
+        links=[5, 4], link_length=[0.03, 0.02], radii=[0.01, 0.007], n_tendons=[4, 3], rotation=[0.2, 1.0]
+    ),
+    "3seg-triples": dict(
+        links=[4, 4, 3],
+        link_length=[0.025, 0.025, 0.025],
+        radii=[0.012, 0.009, 0.006],
+        n_tendons=[3, 3, 4],
+        rotation=[0.0, 2 * math.pi / 9, 4 * math.pi / 9],
+        hinges=3,
+    ),
+    "3seg-rotated-base": dict(
+        links=[3, 4, 5],
+        link_length=[0.03, 0.03, 0.03],
+        radii=[0.01, 0.008, 0.007],
+        n_tendons=[4, 4, 3],
+        rotation=[0.1, 0.9, 2.0],
+        base_euler=[0.3, -0.5, 1.1],
+    ),
 }
 
 
@@ -154,8 +192,9 @@ def test_from_model_recovers_the_geometry(name):
     assert mp.actuator_kinds == ("motor",) * len(names) and mp.actuator_signs == (-1.0,) * len(names)
     ends = np.cumsum(fx.disks)
     assert mp.segment_end_disks == tuple(int(e) for e in ends)
-    assert [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) for b in mp.segment_end_bodies] \
-        == [f"link_{e}" for e in ends]
+    assert [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) for b in mp.segment_end_bodies] == [
+        f"link_{e}" for e in ends
+    ]
     assert len(mp.disk_bodies) == 1 + sum(fx.disks)
     # EI = hinge stiffness × plane spacing (even spacing cases)
     if fx.uniform:
@@ -210,8 +249,7 @@ def _tip_errors_by_hand(fx: Fixture, model, data, robot_expected: tdcr.Robot, te
     return refit, pred
 
 
-@pytest.mark.parametrize("name", ["1seg-3t", "1seg-4t-rot", "2seg-3t-4t", "3seg-triples",
-                                  "3seg-rotated-base"])
+@pytest.mark.parametrize("name", ["1seg-3t", "1seg-4t-rot", "2seg-3t-4t", "3seg-triples", "3seg-rotated-base"])
 def test_settled_compare_equals_a_recomputation(name):
     fx = build(name)
     model = mujoco.MjModel.from_xml_string(fx.xml)
@@ -227,8 +265,12 @@ def test_settled_compare_equals_a_recomputation(name):
     rep = mp.compare(data, equilibrium=res)
     assert np.array_equal(data.ctrl, ctrl_before)  # the state is not modified
     assert isinstance(rep, ComparisonReport) and rep.mode == "state" and rep.converged
-    robot_expected = tdcr.Robot([tdcr.Segment(fx.lengths[i], fx.radii[i], tendon_angles=fx.angles[i],
-                                              disks=fx.disks[i]) for i in range(len(fx.disks))])
+    robot_expected = tdcr.Robot(
+        [
+            tdcr.Segment(fx.lengths[i], fx.radii[i], tendon_angles=fx.angles[i], disks=fx.disks[i])
+            for i in range(len(fx.disks))
+        ]
+    )
     refit, pred = _tip_errors_by_hand(fx, model, data, robot_expected, tensions)
     assert abs(rep.refit_tip_position_error - refit) < 1e-12
     assert abs(rep.predicted_tip_position_error - pred) < 1e-12
@@ -260,19 +302,23 @@ def test_compare_any_state_and_keyframe():
 @pytest.mark.parametrize("m", [1, 2, 3])
 def test_to_mjcf_round_trips_to_the_same_robot(m):
     rng = np.random.default_rng(m)
-    segs = [tdcr.Segment(float(rng.uniform(0.1, 0.2)), float(rng.uniform(0.005, 0.012)),
-                         tendon_angles=sorted(rng.uniform(0, 2 * math.pi, 3 + i % 2)),
-                         disks=int(rng.integers(3, 9))) for i in range(m)]
+    segs = [
+        tdcr.Segment(
+            float(rng.uniform(0.1, 0.2)),
+            float(rng.uniform(0.005, 0.012)),
+            tendon_angles=sorted(rng.uniform(0, 2 * math.pi, 3 + i % 2)),
+            disks=int(rng.integers(3, 9)),
+        )
+        for i in range(m)
+    ]
     robot = tdcr.Robot(segs)
     for actuation in ("tension", "length"):
-        model = mujoco.MjModel.from_xml_string(robot.to_mjcf(actuation=actuation,
-                                                              bending_stiffness=0.02))
+        model = mujoco.MjModel.from_xml_string(robot.to_mjcf(actuation=actuation, bending_stiffness=0.02))
         mp = from_model(model)
         for a, b in zip(robot.segments, mp.robot.segments):
             assert abs(a.length - b.length) < 1e-12 and a.disks == b.disks
             assert abs(a.tendon_radius - b.tendon_radius) < 1e-15
-            np.testing.assert_allclose(np.mod(a.tendon_angles, 2 * math.pi), b.tendon_angles,
-                                       atol=1e-12)
+            np.testing.assert_allclose(np.mod(a.tendon_angles, 2 * math.pi), b.tendon_angles, atol=1e-12)
         assert mp.uniform_spacing
         np.testing.assert_allclose(mp.bending_stiffness, 0.02, rtol=1e-12)
         assert mp.actuator_kinds == (("motor",) if actuation == "tension" else ("position",)) * robot.n_tendons
@@ -302,15 +348,16 @@ def _edit(xml: str, old: str, new: str, count: int = 1) -> str:
 def test_refuses_sites_not_in_planes():
     fx = build("1seg-3t")
     xml = fx.xml.replace('0.0125" size="0.001"/>', '0.0135" size="0.001"/>', 1)
-    with pytest.raises(ValueError, match="sites not in planes.*link_0.*spread 0.001 m"):
+    with pytest.raises(ValueError, match=r"sites not in planes.*link_0.*spread 0.001 m"):
         from_model(mujoco.MjModel.from_xml_string(xml))
 
 
 def test_refuses_tendons_not_sharing_holes():
     fx = build("1seg-3t")
     import re
-    xml = re.sub(r'(<site name="s0_1_3" pos=")([^ ]+) ', r'\g<1>0.0 ', fx.xml)
-    with pytest.raises(ValueError, match="not sharing holes.*t0_1.*link_3"):
+
+    xml = re.sub(r'(<site name="s0_1_3" pos=")([^ ]+) ', r"\g<1>0.0 ", fx.xml)
+    with pytest.raises(ValueError, match=r"not sharing holes.*t0_1.*link_3"):
         from_model(mujoco.MjModel.from_xml_string(xml))
 
 
@@ -322,6 +369,7 @@ def test_refuses_unequal_radii_within_a_segment():
     def scale(mt):
         x, y, z = (float(v) for v in mt.group(2).split())
         return f'{mt.group(1)}{1.2 * x!r} {1.2 * y!r} {z!r}"'
+
     xml = re.sub(r'(<site name="s0_2_\d+" pos=")([^"]+)"', scale, fx.xml)
     with pytest.raises(ValueError, match=r"unequal hole radii within segment 1.*t0_2"):
         from_model(mujoco.MjModel.from_xml_string(xml))
@@ -330,9 +378,13 @@ def test_refuses_unequal_radii_within_a_segment():
 def test_refuses_branching_chains():
     fx = build("1seg-3t")
     # a second arm on link_2 with a joint
-    xml = _edit(fx.xml, '<body name="link_3"', '<body name="side" pos="0.05 0 0"><joint type="hinge" '
-                'axis="1 0 0"/><geom size="0.01"/></body><body name="link_3"')
-    with pytest.raises(ValueError, match="branching chains.*link_2.*side"):
+    xml = _edit(
+        fx.xml,
+        '<body name="link_3"',
+        '<body name="side" pos="0.05 0 0"><joint type="hinge" '
+        'axis="1 0 0"/><geom size="0.01"/></body><body name="link_3"',
+    )
+    with pytest.raises(ValueError, match=r"branching chains.*link_2.*side"):
         from_model(mujoco.MjModel.from_xml_string(xml))
 
 
@@ -344,38 +396,41 @@ def test_refuses_a_tendon_that_skips_a_disk():
 
 
 def test_refuses_other_inputs():
-    with pytest.raises(TypeError, match="model: expected a compiled mujoco.MjModel"):
+    with pytest.raises(TypeError, match=r"model: expected a compiled mujoco.MjModel"):
         from_model("<mujoco/>")
     model = mujoco.MjModel.from_xml_string(build("1seg-3t").xml)
-    with pytest.raises(ValueError, match="tendons.*no tendon named 'nope'"):
+    with pytest.raises(ValueError, match=r"tendons.*no tendon named 'nope'"):
         from_model(model, tendons=["nope"])
     with pytest.raises(ValueError, match="2 spatial tendon"):
         from_model(model, tendons=["t0_0", "t0_1"])
-    with pytest.raises(ValueError, match="starts on .*not on the base"):
+    with pytest.raises(ValueError, match=r"starts on .*not on the base"):
         from_model(model, base_body="link_1")
     mp = from_model(model)
     with pytest.raises(ValueError, match=r"tensions: expected shape \(3,\)"):
         mp.solve([1.0, 2.0])
     with pytest.raises(ValueError, match="tensions: expected finite pulls"):
         mp.solve([1.0, -2.0, 0.0])
-    with pytest.raises(TypeError, match="data: expected a mujoco.MjData"):
+    with pytest.raises(TypeError, match=r"data: expected a mujoco.MjData"):
         mp.compare(None)
 
 
 # --- deprecated report names --------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("old,new", [
-    ("tip_position_error", "refit_tip_position_error"),
-    ("tip_rotation_error", "refit_tip_rotation_error"),
-    ("max_disk_position_error", "refit_max_disk_position_error"),
-    ("chain_position_error", "refit_chain_position_error"),
-    ("chain_rotation_error", "refit_chain_rotation_error"),
-    ("tdcr_frames", "refit_frames"),
-    ("tdcr_backbone", "refit_backbone"),
-    ("q_model", "q_refit"),
-    ("model_law", "refit_law"),
-])
+@pytest.mark.parametrize(
+    "old,new",
+    [
+        ("tip_position_error", "refit_tip_position_error"),
+        ("tip_rotation_error", "refit_tip_rotation_error"),
+        ("max_disk_position_error", "refit_max_disk_position_error"),
+        ("chain_position_error", "refit_chain_position_error"),
+        ("chain_rotation_error", "refit_chain_rotation_error"),
+        ("tdcr_frames", "refit_frames"),
+        ("tdcr_backbone", "refit_backbone"),
+        ("q_model", "q_refit"),
+        ("model_law", "refit_law"),
+    ],
+)
 def test_old_report_names_are_deprecated_aliases(old, new, _report):
     with pytest.warns(DeprecationWarning, match=f"{old} is deprecated.*use {new}"):
         value = getattr(_report, old)
@@ -441,20 +496,25 @@ def test_gravity_vector_and_per_disk_masses():
     model = mujoco.MjModel.from_xml_string(robot.to_mjcf(gravity=[9.81, 0.0, 0.0], disk_mass=masses))
     np.testing.assert_allclose(model.opt.gravity, [9.81, 0, 0])
     np.testing.assert_allclose(model.body_mass[2:], masses)
-    assert "gravity=\"0 0 -9.81\"" in robot.to_mjcf(gravity=True)
+    assert 'gravity="0 0 -9.81"' in robot.to_mjcf(gravity=True)
     # sideways gravity bends the chain towards +x
-    rep = compare(robot, tensions=[0.0, 0.0, 0.0], gravity=[9.81, 0.0, 0.0],
-                  mjcf_options={"disk_mass": masses})
+    rep = compare(robot, tensions=[0.0, 0.0, 0.0], gravity=[9.81, 0.0, 0.0], mjcf_options={"disk_mass": masses})
     assert rep.converged, rep.reason
     assert rep.disk_frames[-1, 0, 3] > 1e-4
     # the prediction ignores gravity: straight, and its error is reported as such
     assert rep.predicted_tip_position_error == pytest.approx(
-        np.linalg.norm(rep.disk_frames[-1, :3, 3] - [0, 0, 0.2]), rel=1e-12)
-    for bad, err in ((2, TypeError), (1, TypeError), ("yes", TypeError), ([0, 0], ValueError),
-                     ([0, 0, np.nan], ValueError)):
+        np.linalg.norm(rep.disk_frames[-1, :3, 3] - [0, 0, 0.2]), rel=1e-12
+    )
+    for bad, err in (
+        (2, TypeError),
+        (1, TypeError),
+        ("yes", TypeError),
+        ([0, 0], ValueError),
+        ([0, 0, np.nan], ValueError),
+    ):
         with pytest.raises(err, match="gravity"):
             robot.to_mjcf(gravity=bad)
-    with pytest.raises(ValueError, match="disk_mass: expected a real, 1 values .* or 4"):
+    with pytest.raises(ValueError, match=r"disk_mass: expected a real, 1 values .* or 4"):
         robot.to_mjcf(disk_mass=[1e-3, 1e-3])
 
 
@@ -476,12 +536,12 @@ def test_plot_comparison_names_prediction_refit_and_tips():
 
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
+
     from tdcr.mujoco import plot_comparison
 
     robot = tdcr.Robot.uniform(2, 0.2, 0.01, disks=10)
     # bent in the y–z plane: an x–z view would show a line
-    rep = compare(robot, tensions=[0, 0, 0, 0, 0, 0], gravity=[0.0, -9.81, 0.0],
-                  mjcf_options={"disk_mass": 5e-3})
+    rep = compare(robot, tensions=[0, 0, 0, 0, 0, 0], gravity=[0.0, -9.81, 0.0], mjcf_options={"disk_mass": 5e-3})
     assert rep.converged, rep.reason
     for three_d in (True, False):
         fig = plt.figure()
@@ -516,9 +576,11 @@ def test_joints_off_the_midpoint_are_noted():
 def test_a_robot_on_the_world_body_with_other_bodies_in_the_scene():
     fx = build("1seg-3t")
     # the base sites on the world body itself, and a free ball elsewhere in the scene
-    xml = fx.xml.replace('<body name="link_0" pos="0.1 -0.2 0.3" euler="0.0 0.0 0.0">',
-                         '<body name="ball" pos="1 1 1"><freejoint/><geom size="0.01"/></body>'
-                         '<body name="link_0" pos="0.1 -0.2 0.3" euler="0.0 0.0 0.0">')
+    xml = fx.xml.replace(
+        '<body name="link_0" pos="0.1 -0.2 0.3" euler="0.0 0.0 0.0">',
+        '<body name="ball" pos="1 1 1"><freejoint/><geom size="0.01"/></body>'
+        '<body name="link_0" pos="0.1 -0.2 0.3" euler="0.0 0.0 0.0">',
+    )
     mp = from_model(mujoco.MjModel.from_xml_string(xml))
     assert abs(mp.robot.segments[0].length - fx.lengths[0]) < 1e-12
 
@@ -529,11 +591,14 @@ def test_a_robot_on_the_world_body_with_other_bodies_in_the_scene():
 def test_imported_disk_chain_is_predicted_by_statics_under_gravity():
     # tdcr's own chain on a tilted, offset base, gravity along world −z: sideways in the
     # base plane's frame, which is where statics takes it
-    robot = tdcr.Robot([tdcr.Segment(0.12, 0.01, disks=6),
-                        tdcr.Segment(0.1, 0.008, tendon_angles=[0.3, 2.4, 4.5], disks=5)])
-    xml = _edit(robot.to_mjcf(gravity=True, disk_mass=2e-3),
-                '<body name="disk_0_0" pos="0 0 0">',
-                '<body name="disk_0_0" pos="0.1 0 0.2" euler="0.4 -0.3 0.2">')
+    robot = tdcr.Robot(
+        [tdcr.Segment(0.12, 0.01, disks=6), tdcr.Segment(0.1, 0.008, tendon_angles=[0.3, 2.4, 4.5], disks=5)]
+    )
+    xml = _edit(
+        robot.to_mjcf(gravity=True, disk_mass=2e-3),
+        '<body name="disk_0_0" pos="0 0 0">',
+        '<body name="disk_0_0" pos="0.1 0 0.2" euler="0.4 -0.3 0.2">',
+    )
     model = mujoco.MjModel.from_xml_string(xml)
     mp = from_model(model)
     t = np.array([2.0, 0.0, 0.5, 0.0, 1.0, 0.0])
@@ -568,8 +633,7 @@ def test_imported_model_statics_cannot_model_falls_back_labelled(name, why):
     rep = mp.compare(data, equilibrium=res)
     assert rep.prediction.startswith("κ = M/EI (fallback: ") and why in rep.prediction
     assert rep.statics is None
-    np.testing.assert_allclose(rep.q_predicted, predict_moment_over_stiffness(
-        mp.robot, t, mp.bending_stiffness))
+    np.testing.assert_allclose(rep.q_predicted, predict_moment_over_stiffness(mp.robot, t, mp.bending_stiffness))
 
 
 def test_a_pushing_state_falls_back_and_bad_tensions_are_named():
@@ -584,8 +648,8 @@ def test_a_pushing_state_falls_back_and_bad_tensions_are_named():
     assert rep.tensions[0] == pytest.approx(-0.2)
     assert rep.prediction.startswith("κ = M/EI (fallback: tendon 0 pushes") and rep.statics is None
     for bad, err in (([0.1, 0.2], ValueError), ([0.1, np.nan, 0.0], ValueError), ("x", TypeError)):
-        with pytest.raises(err, match="^tensions"):
+        with pytest.raises(err, match=r"^tensions"):
             mp.predict(bad)
-        with pytest.raises(err, match="^tensions"):
+        with pytest.raises(err, match=r"^tensions"):
             tdcr.mujoco.MujocoChain(robot).predict(bad)
     assert mp.predict([0.1, 0.0, 0.0]).text.startswith("disk-chain statics")

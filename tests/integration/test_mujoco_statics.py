@@ -5,6 +5,7 @@ MuJoCo model, the κ = M/EI fallback is used and named, with its reason, in ``pr
 
 MuJoCo's side is checked independently of the prediction: its equilibrium is also solved from
 the straight chain, and its generalised forces are evaluated at the reported state."""
+
 from __future__ import annotations
 
 import mujoco
@@ -19,9 +20,12 @@ pytestmark = pytest.mark.mujoco
 
 
 def _robot(m: int) -> tdcr.Robot:
-    return tdcr.Robot([tdcr.Segment(0.12 - 0.02 * i, 0.01 - 0.001 * i,
-                                    tendon_angles=[0.3 * i, 0.3 * i + 2.1, 0.3 * i + 4.2])
-                       for i in range(m)])
+    return tdcr.Robot(
+        [
+            tdcr.Segment(0.12 - 0.02 * i, 0.01 - 0.001 * i, tendon_angles=[0.3 * i, 0.3 * i + 2.1, 0.3 * i + 4.2])
+            for i in range(m)
+        ]
+    )
 
 
 def _tensions(m: int) -> np.ndarray:
@@ -111,7 +115,8 @@ def test_fallback_hinge_triples_is_labelled():
     np.testing.assert_allclose(rep.q_predicted, _fallback_q(robot, t, chain))
     tip = np.asarray(robot.forward(rep.q_predicted))[-1, :3, 3]
     assert rep.predicted_tip_position_error == pytest.approx(
-        np.linalg.norm(tip - rep.disk_frames[-1, :3, 3]), abs=1e-15)
+        np.linalg.norm(tip - rep.disk_frames[-1, :3, 3]), abs=1e-15
+    )
     assert rep.predicted_tip_position_error > 1e-3
     assert "κ = M/EI (fallback: the chain has hinge triples" in rep.summary().splitlines()[0]
 
@@ -135,8 +140,7 @@ def test_per_disk_masses_fall_back_only_under_gravity():
 def test_statics_failure_falls_back_and_says_so():
     # a heavy upright chain buckles: statics reports it, the bridge falls back and names why
     robot = tdcr.Robot.uniform(2, 0.2, 0.01, disks=10)
-    rep = compare(robot, tensions=[1.0, 0, 0, 0, 0.5, 0], gravity=True,
-                  mjcf_options={"disk_mass": 5e-3})
+    rep = compare(robot, tensions=[1.0, 0, 0, 0, 0.5, 0], gravity=True, mjcf_options={"disk_mass": 5e-3})
     assert rep.prediction.startswith("κ = M/EI (fallback: statics did not converge")
     assert rep.statics is None
 

@@ -4,6 +4,7 @@ Checked against MuJoCo's equilibrium of the same ``to_mjcf`` model (its own forc
 Newton iterations in the test), a closed-form single-joint balance, the discrete
 constant-curvature chain, finite differences of the solver itself (compliance) and the
 continuum (Kirchhoff-rod) limit."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -18,9 +19,12 @@ from tdcr.statics import StaticsResult
 
 
 def _robot(m: int, convention: str = "torsion_free", disks=None) -> tdcr.Robot:
-    segs = [tdcr.Segment(0.1 - 0.01 * i, 0.01 - 0.001 * i,
-                         tendon_angles=[0.4 * i, 0.4 * i + 2.1, 0.4 * i + 4.2], disks=disks)
-            for i in range(m)]
+    segs = [
+        tdcr.Segment(
+            0.1 - 0.01 * i, 0.01 - 0.001 * i, tendon_angles=[0.4 * i, 0.4 * i + 2.1, 0.4 * i + 4.2], disks=disks
+        )
+        for i in range(m)
+    ]
     return tdcr.Robot(segs, convention=convention)
 
 
@@ -40,6 +44,7 @@ def _log(r: np.ndarray) -> np.ndarray:
 # MuJoCo: its own forces and its own Newton iterations, started from constant curvature
 # ---------------------------------------------------------------------------------------
 
+
 def _mujoco_equilibrium(robot, n, tensions, gravity, force, moment, mass=1e-3):
     mujoco = pytest.importorskip("mujoco")
     model = mujoco.MjModel.from_xml_string(robot.to_mjcf(disks_per_segment=n, disk_mass=mass))
@@ -53,8 +58,9 @@ def _mujoco_equilibrium(robot, n, tensions, gravity, force, moment, mass=1e-3):
         data.qvel[:] = 0.0
         mujoco.mj_forward(model, data)
         applied = np.zeros(model.nv)
-        mujoco.mj_applyFT(model, data, np.asarray(force, float), np.asarray(moment, float),
-                          data.xpos[end].copy(), end, applied)
+        mujoco.mj_applyFT(
+            model, data, np.asarray(force, float), np.asarray(moment, float), data.xpos[end].copy(), end, applied
+        )
         return data.qfrc_actuator + data.qfrc_passive - data.qfrc_bias + applied
 
     # start: every joint bent as κ = M/EI would have it (MujocoChain's own prediction)
@@ -99,12 +105,12 @@ CASES = [
 def test_equals_mujoco_equilibrium(m, n, gravity, force, moment):
     robot = _robot(m)
     tensions = np.array([0.3, 0.0, 0.1, 0.0, 0.2, 0.05, 0.1, 0.0, 0.0][: 3 * m])
-    res = robot.statics(tensions, disks_per_segment=n, disk_mass=2e-3, gravity=gravity,
-                        tip_force=force, tip_moment=moment)
+    res = robot.statics(
+        tensions, disks_per_segment=n, disk_mass=2e-3, gravity=gravity, tip_force=force, tip_moment=moment
+    )
     assert res.converged, res.reason
     zero = [0.0, 0.0, 0.0]
-    frames, resid, f = _mujoco_equilibrium(robot, n, tensions, gravity, force or zero,
-                                           moment or zero, mass=2e-3)
+    frames, resid, _f = _mujoco_equilibrium(robot, n, tensions, gravity, force or zero, moment or zero, mass=2e-3)
     assert resid < 1e-13
     assert res.disk_frames.shape == (1 + m * n, 4, 4)
     dpos = np.max(np.linalg.norm(frames[:, :3, 3] - res.disk_frames[:, :3, 3], axis=1))
@@ -137,6 +143,7 @@ def test_solution_has_zero_mujoco_residual():
 # Without load: the discrete constant-curvature chain
 # ---------------------------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("m", [1, 2, 3])
 def test_unloaded_is_discrete_constant_curvature(m):
     robot = _robot(m, disks=6)
@@ -146,16 +153,14 @@ def test_unloaded_is_discrete_constant_curvature(m):
     chain = robot.disk_frames(res.q)
     np.testing.assert_allclose(res.disk_frames, chain, atol=1e-12)
     assert np.all(res.fit_residual < 1e-12)
-    np.testing.assert_allclose(res.tendon_lengths, robot.tendon_lengths(res.q, reference="base"),
-                               atol=1e-12)
+    np.testing.assert_allclose(res.tendon_lengths, robot.tendon_lengths(res.q, reference="base"), atol=1e-12)
 
 
 def test_unloaded_single_tendon_closed_form():
     """One tendon of one segment: each joint bends by δ with k·δ = T·(R cos(δ/2) + ds/2·sin(δ/2)),
     the moment of the chord about the joint (disk law of ERRATA E7)."""
     n, ell, rad, ei, t = 8, 0.1, 0.01, 0.01, 0.8
-    robot = tdcr.Robot([tdcr.Segment(ell, rad, tendon_angles=[0.0, 2.0, 4.0], disks=n)],
-                       convention="torsion_free")
+    robot = tdcr.Robot([tdcr.Segment(ell, rad, tendon_angles=[0.0, 2.0, 4.0], disks=n)], convention="torsion_free")
     res = robot.statics([t, 0.0, 0.0], bending_stiffness=ei)
     ds, k = ell / n, ei / (ell / n)
     d = t * rad / k
@@ -183,11 +188,17 @@ def test_paper_convention_q():
 # Compliance: tip_jacobian against finite differences of statics
 # ---------------------------------------------------------------------------------------
 
+
 def test_tip_jacobian_matches_finite_differences():
     robot = _robot(2)
     t = np.array([0.3, 0.05, 0.1, 0.02, 0.2, 0.05])
-    kw = dict(disks_per_segment=6, gravity=[2.0, 0.0, -9.81], tip_force=[0.01, 0.0, -0.01],
-              tip_moment=[0.0, 0.001, 0.0], tolerance=1e-13)
+    kw = dict(
+        disks_per_segment=6,
+        gravity=[2.0, 0.0, -9.81],
+        tip_force=[0.01, 0.0, -0.01],
+        tip_moment=[0.0, 0.001, 0.0],
+        tolerance=1e-13,
+    )
     res = robot.statics(t, **kw)
     assert res.tip_jacobian.shape == (6, 6)
     h = 1e-5
@@ -206,14 +217,16 @@ def test_tip_jacobian_matches_finite_differences():
 # Continuum limit: the chain converges to a Kirchhoff rod with the same EI
 # ---------------------------------------------------------------------------------------
 
+
 def test_continuum_limit_second_order():
     """Tip-loaded cantilever. The tip position converges as O(ds²) (ratio ≈ 4 per halving),
     and the limit is the Euler-Bernoulli deflection F ℓ³/(3EI) in small deflection."""
     ell, ei, force = 0.1, 0.01, 1e-3
     robot = tdcr.Robot([tdcr.Segment(ell, 0.01)], convention="torsion_free")
     ns = [5, 10, 20, 40, 80, 160]
-    tips = {n: robot.statics([0.0, 0.0, 0.0], disks_per_segment=n,
-                             tip_force=[force, 0.0, 0.0]).tip_pose[:3, 3] for n in ns}
+    tips = {
+        n: robot.statics([0.0, 0.0, 0.0], disks_per_segment=n, tip_force=[force, 0.0, 0.0]).tip_pose[:3, 3] for n in ns
+    }
     err = [np.linalg.norm(tips[n] - tips[160]) for n in ns[:-1]]
     rates = [err[i] / err[i + 1] for i in range(len(err) - 2)]  # the last pair is biased by n=160
     assert all(3.5 < r < 4.5 for r in rates), (err, rates)
@@ -224,6 +237,7 @@ def test_continuum_limit_second_order():
 # ---------------------------------------------------------------------------------------
 # Failure is reported, never a false equilibrium
 # ---------------------------------------------------------------------------------------
+
 
 def test_buckling_is_not_converged():
     robot = _robot(1)
@@ -239,8 +253,7 @@ def test_buckling_is_not_converged():
 
 def test_max_iterations_is_not_converged():
     robot = _robot(2)
-    res = robot.statics([0.5, 0, 0, 0, 0.5, 0], gravity=[0, 0, -9.81], tip_force=[0.05, 0, 0],
-                        max_iterations=1)
+    res = robot.statics([0.5, 0, 0, 0, 0.5, 0], gravity=[0, 0, -9.81], tip_force=[0.05, 0, 0], max_iterations=1)
     assert not res.converged and "max_iterations" in res.reason
     assert res.residual > res.tolerance
 
@@ -261,24 +274,27 @@ def test_inputs_not_mutated():
     assert t.tolist() == [0.1, 0.2, 0.0] and g.tolist() == [0.0, 0.0, -9.81]
 
 
-@pytest.mark.parametrize("kwargs,arg", [
-    (dict(tensions=[-0.1, 0.0, 0.0]), "tensions"),
-    (dict(tensions=[np.nan, 0.0, 0.0]), "tensions"),
-    (dict(tensions=[0.1, 0.0]), "tensions"),
-    (dict(gravity=[0.0, -9.81]), "gravity"),
-    (dict(gravity=[[0.0, 0.0, -9.81]]), "gravity"),
-    (dict(gravity=[0.0, 0.0, np.inf]), "gravity"),
-    (dict(tip_force=[np.nan, 0.0, 0.0]), "tip_force"),
-    (dict(tip_moment=[0.0, np.inf, 0.0]), "tip_moment"),
-    (dict(bending_stiffness=0.0), "bending_stiffness"),
-    (dict(bending_stiffness=[0.01, 0.01]), "bending_stiffness"),
-    (dict(disk_mass=-1.0), "disk_mass"),
-    (dict(disks_per_segment=0), "disks_per_segment"),
-    (dict(q0=[0.0]), "q0"),
-    (dict(q0=[np.nan, 0.0]), "q0"),
-    (dict(tolerance=0.0), "tolerance"),
-    (dict(max_iterations=0), "max_iterations"),
-])
+@pytest.mark.parametrize(
+    "kwargs,arg",
+    [
+        (dict(tensions=[-0.1, 0.0, 0.0]), "tensions"),
+        (dict(tensions=[np.nan, 0.0, 0.0]), "tensions"),
+        (dict(tensions=[0.1, 0.0]), "tensions"),
+        (dict(gravity=[0.0, -9.81]), "gravity"),
+        (dict(gravity=[[0.0, 0.0, -9.81]]), "gravity"),
+        (dict(gravity=[0.0, 0.0, np.inf]), "gravity"),
+        (dict(tip_force=[np.nan, 0.0, 0.0]), "tip_force"),
+        (dict(tip_moment=[0.0, np.inf, 0.0]), "tip_moment"),
+        (dict(bending_stiffness=0.0), "bending_stiffness"),
+        (dict(bending_stiffness=[0.01, 0.01]), "bending_stiffness"),
+        (dict(disk_mass=-1.0), "disk_mass"),
+        (dict(disks_per_segment=0), "disks_per_segment"),
+        (dict(q0=[0.0]), "q0"),
+        (dict(q0=[np.nan, 0.0]), "q0"),
+        (dict(tolerance=0.0), "tolerance"),
+        (dict(max_iterations=0), "max_iterations"),
+    ],
+)
 def test_bad_input_names_argument(kwargs, arg):
     kw = dict(tensions=[0.1, 0.0, 0.0])
     kw.update(kwargs)

@@ -1,4 +1,5 @@
 """tdcr.sweep on executors: serial, threads, and a real local Dask cluster."""
+
 from __future__ import annotations
 
 import concurrent.futures as cf
@@ -54,11 +55,9 @@ def test_exceptions_propagate():
 def test_dask_local_cluster_equals_serial():
     distributed = pytest.importorskip("dask.distributed")
     serial = sweep(solve, PARAMS, progress=False)
-    with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
-                                  dashboard_address=None) as cluster:
+    with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None) as cluster:
         with distributed.Client(cluster) as client:
             out = sweep(solve, PARAMS, executor=client.get_executor(), chunksize=2)
             same(out, serial)
-            out1 = sweep(solve, PARAMS, executor=client.get_executor(), chunksize=1,
-                         progress=False)
+            out1 = sweep(solve, PARAMS, executor=client.get_executor(), chunksize=1, progress=False)
             same(out1, serial)

@@ -11,6 +11,7 @@
   of an array that others pass to the batch path; every output row is the result of one
   whole input row (no torn rows: the input is copied while the GIL is held).
 """
+
 from __future__ import annotations
 
 import sys
@@ -30,8 +31,9 @@ M = ROBOT.n_segments
 
 def configurations(n: int, seed: int) -> np.ndarray:
     rng = np.random.default_rng(seed)
-    q = np.column_stack([rng.uniform(-30, 30, (n, M)), rng.uniform(-4, 4, (n, M))])[:, np.argsort(
-        np.r_[np.arange(M) * 2, np.arange(M) * 2 + 1])]
+    q = np.column_stack([rng.uniform(-30, 30, (n, M)), rng.uniform(-4, 4, (n, M))])[
+        :, np.argsort(np.r_[np.arange(M) * 2, np.arange(M) * 2 + 1])
+    ]
     q[::7, 0::2] = 0.0  # straight segments (S1)
     q[::11, 0] = 1e-300
     return np.ascontiguousarray(q)
@@ -48,13 +50,19 @@ def calls():
     arcs = [0.05, 0.3, 0.59]
     out = {
         "forward": lambda i: ROBOT.forward(Q[i % len(Q)]),
-        "jacobian": lambda i: (ROBOT.jacobian(Q[i % len(Q)], points[i % 5], kind=kinds[i % 3])
-                               if i % 4 else ROBOT.jacobian(Q[i % len(Q)], s=arcs[i % 3], kind=kinds[i % 3],
-                                                            coordinates="curvature")),
+        "jacobian": lambda i: (
+            ROBOT.jacobian(Q[i % len(Q)], points[i % 5], kind=kinds[i % 3])
+            if i % 4
+            else ROBOT.jacobian(Q[i % len(Q)], s=arcs[i % 3], kind=kinds[i % 3], coordinates="curvature")
+        ),
     }
-    out["dcm_step"] = lambda i: (tdcr.dcm_step(ROBOT, Q[i % len(Q)], V, damping=1e-3) if i % 2 else
-                                 tdcr.dcm_step(ROBOT, Q[i % len(Q)], V, points=[1], point_velocities=[[0, 0.01, 0]],
-                                               damping=1e-3, method="task_priority"))
+    out["dcm_step"] = lambda i: (
+        tdcr.dcm_step(ROBOT, Q[i % len(Q)], V, damping=1e-3)
+        if i % 2
+        else tdcr.dcm_step(
+            ROBOT, Q[i % len(Q)], V, points=[1], point_velocities=[[0, 0.01, 0]], damping=1e-3, method="task_priority"
+        )
+    )
     return out
 
 
@@ -99,7 +107,7 @@ def test_shared_robot_across_threads():
                         errors.append((name, k, i))
                         return
                 counts[k] += 1
-        except BaseException as exc:  # noqa: BLE001
+        except BaseException as exc:
             errors.append(exc)
 
     def batches() -> None:
@@ -112,7 +120,7 @@ def test_shared_robot_across_threads():
                 assert np.array_equal(res.q, ref_ik.q) and np.array_equal(res.converged, ref_ik.converged)
                 assert np.array_equal(tdcr.workspace(ROBOT, 2000, seed=3).points, ref_ws.points)
                 batch_runs[0] += 1
-        except BaseException as exc:  # noqa: BLE001
+        except BaseException as exc:
             errors.append(exc)
 
     threads = [threading.Thread(target=worker, args=(k,)) for k in range(N_THREADS)]
@@ -129,8 +137,10 @@ def test_shared_robot_across_threads():
     assert not errors, errors[:3]
     assert sum(counts) == per_thread * N_THREADS == TOTAL_CALLS
     assert batch_runs[0] >= 2
-    print(f"threads: {TOTAL_CALLS} calls each of {sorted(work)} on {N_THREADS} threads and "
-          f"{batch_runs[0]} rounds of batch calls in {elapsed:.2f} s")
+    print(
+        f"threads: {TOTAL_CALLS} calls each of {sorted(work)} on {N_THREADS} threads and "
+        f"{batch_runs[0]} rounds of batch calls in {elapsed:.2f} s"
+    )
     assert elapsed < 30
 
 
@@ -156,7 +166,7 @@ def test_batch_input_is_copied_before_the_gil_is_released():
                 if not np.all(is_a | is_b):
                     errors.append("torn row")
                     return
-        except BaseException as exc:  # noqa: BLE001
+        except BaseException as exc:
             errors.append(exc)
 
     w = threading.Thread(target=writer)

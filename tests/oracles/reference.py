@@ -50,6 +50,7 @@ Jacobians (ERRATA C.1, E9, E12): rows [v; ω], 2m columns.
 They are computed here from explicit 4 × 4 derivatives of the closed-form segment matrices and
 the product rule on the chain (16), not from twist columns and adjoints as the core does.
 """
+
 from __future__ import annotations
 
 import math
@@ -402,11 +403,15 @@ def _torsion_free_curvature(length: float, kx: float, ky: float) -> Tuple[np.nda
     t_mat = _homogeneous(r, p)
     derivs = []
     # (∂A/∂κx, κx, e1) and (∂A/∂κy, κy, e2)
-    for da, k, e in ((length * _hat([0.0, 1.0, 0.0]), kx, np.array([1.0, 0.0, 0.0])),
-                     (length * _hat([-1.0, 0.0, 0.0]), ky, np.array([0.0, 1.0, 0.0]))):
+    for da, k, e in (
+        (length * _hat([0.0, 1.0, 0.0]), kx, np.array([1.0, 0.0, 0.0])),
+        (length * _hat([-1.0, 0.0, 0.0]), ky, np.array([0.0, 1.0, 0.0])),
+    ):
         dt_factor = l2 * k  # (∂t/∂κ_·)·t
         dr = dt_factor * f1 * a + sn * da + dt_factor * f2 * a2 + cc * (da @ a + a @ da)
-        dp = l2 * (dt_factor * f2 * np.array([kx, ky, 0.0]) + cc * e) + length * dt_factor * f1 * np.array([0.0, 0.0, 1.0])
+        dp = l2 * (dt_factor * f2 * np.array([kx, ky, 0.0]) + cc * e) + length * dt_factor * f1 * np.array(
+            [0.0, 0.0, 1.0]
+        )
         d = np.zeros((4, 4))
         d[:3, :3] = dr
         d[:3, 3] = dp
@@ -435,8 +440,7 @@ def _segment_and_derivatives(
     k2 = kx * kx + ky * ky
     if k2 == 0.0:
         raise ValueError(
-            "q: the paper-convention frame is not differentiable in curvature coordinates at κ = 0 "
-            "(ERRATA E17.2)"
+            "q: the paper-convention frame is not differentiable in curvature coordinates at κ = 0 (ERRATA E17.2)"
         )
     phi = math.atan2(ky, kx)
     rz = _rz(phi)

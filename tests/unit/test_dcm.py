@@ -1,5 +1,8 @@
 """DCM step and planner (paper §IV, eq 56 with ERRATA E15, E16, E18), checked against numpy
 re-derivations, the stability property, and the paper's experiments."""
+
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -214,10 +217,10 @@ def test_plan_records_consistent_fields(figures):
     # the tip error is |target − FK(q)|
     tips = sc.robot.forward(plan.q)[:, -1, :3, 3]
     assert np.allclose(np.linalg.norm(tips - plan.target, axis=1), plan.tip_position_error, atol=1e-12)
-    with pytest.raises(Exception):
-        plan.q[0, 0] = 1.0  # read-only
-    with pytest.raises(Exception):
-        plan.collided = True  # frozen
+    with pytest.raises(ValueError, match="read-only"):
+        plan.q[0, 0] = 1.0
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        plan.collided = True
 
 
 def test_planner_does_not_drift_open_loop_would():
@@ -293,8 +296,10 @@ def test_stroke_and_curvature_limits_are_respected_and_recorded():
     assert np.any(used > start * 1.05)
     # stroke ranges that hold at the start but are tighter than the free motion needs
     lim = np.where(used > start, start + 0.5 * (used - start), used + 1e-3)
-    segs = [tdcr.Segment(s.length, s.tendon_radius, radius=s.radius, stroke=(-lim[i], lim[i]))
-            for i, s in enumerate(sc.robot.segments)]
+    segs = [
+        tdcr.Segment(s.length, s.tendon_radius, radius=s.radius, stroke=(-lim[i], lim[i]))
+        for i, s in enumerate(sc.robot.segments)
+    ]
     limited = tdcr.Robot(segs)
     q0 = sc.q0
     plan = tdcr.plan_dcm(limited, q0, sc.tip_path, dt=sc.dt, damping=1e-3, method="paper")

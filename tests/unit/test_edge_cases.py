@@ -15,6 +15,7 @@ transported to the base frame: the hybrid column is [R_{j−1} ∂p_sub; R_{j−
 and body columns follow from it. The comparison is per column: |J − J_fd| ≤ 1e-7·max|J_col|
 plus the differences' own rounding bound, 8·eps·max|f|/h.
 """
+
 from __future__ import annotations
 
 import math
@@ -31,8 +32,15 @@ KINDS = ("hybrid", "spatial", "body")
 
 #: bend angles t = κℓ of one segment (κ = t/ℓ); "+tiny"/"-tiny" are κ = ±1e-300 exactly.
 BENDS = {
-    "zero": 0.0, "+tiny": "+1e-300", "-tiny": "-1e-300", "pi": math.pi, "2pi": 2 * math.pi,
-    "3pi": 3 * math.pi, "4pi+": 4 * math.pi + 0.5, "-2pi": -2 * math.pi, "generic": 1.3,
+    "zero": 0.0,
+    "+tiny": "+1e-300",
+    "-tiny": "-1e-300",
+    "pi": math.pi,
+    "2pi": 2 * math.pi,
+    "3pi": 3 * math.pi,
+    "4pi+": 4 * math.pi + 0.5,
+    "-2pi": -2 * math.pi,
+    "generic": 1.3,
 }
 
 
@@ -70,10 +78,12 @@ def cases(robot: tdcr.Robot):
     straight, all tiny, all at 2π."""
     m = robot.n_segments
     phis = [0.7, -2.0, 3.0][:m]
-    out = [("all_straight", config(robot, [0.0] * m, phis)),
-           ("all_straight_phi0", np.zeros(2 * m)),
-           ("all_tiny", config(robot, ["+1e-300"] * m, phis)),
-           ("all_2pi", config(robot, [2 * math.pi] * m, phis))]
+    out = [
+        ("all_straight", config(robot, [0.0] * m, phis)),
+        ("all_straight_phi0", np.zeros(2 * m)),
+        ("all_tiny", config(robot, ["+1e-300"] * m, phis)),
+        ("all_2pi", config(robot, [2 * math.pi] * m, phis)),
+    ]
     for i in range(m):
         for name, b in BENDS.items():
             bends = [BENDS["generic"]] * m
@@ -127,8 +137,8 @@ def fd_jacobian(robot, q, coordinates, point=None, s=None):
     floor = np.zeros(2 * m)
     start = np.concatenate([[0.0], np.cumsum([seg.length for seg in robot.segments])])
     for j in range(1, k + 1):
-        sub = tdcr.Robot(list(robot.segments[j - 1:k]), convention=robot.convention)
-        qs = np.array(q[2 * (j - 1):2 * k], dtype=float)
+        sub = tdcr.Robot(list(robot.segments[j - 1 : k]), convention=robot.convention)
+        qs = np.array(q[2 * (j - 1) : 2 * k], dtype=float)
         rb = frames[j - 1][:3, :3]
 
         def f(x, sub=sub, j=j):
@@ -213,7 +223,9 @@ def test_jacobians_match_finite_differences(kind, convention, coordinates):
             fd, floor = fd_jacobian(robot, x, coordinates, point, s)
             for kind_ in KINDS:
                 j = robot.jacobian(x, point, s=s, kind=kind_, coordinates=coordinates)
-                assert_columns_match(j, fd[kind_], floor, f"{kind}/{convention}/{coordinates}/{name}/{kind_}/point={point}/s={s}")
+                assert_columns_match(
+                    j, fd[kind_], floor, f"{kind}/{convention}/{coordinates}/{name}/{kind_}/point={point}/s={s}"
+                )
                 checked += 1
     assert checked > 0
 
@@ -266,8 +278,11 @@ def tendon_cases(robot):
     m = robot.n_segments
     lim = limits(robot)
     half = np.column_stack([0.5 * lim, np.zeros(m)])
-    out = [("straight", np.zeros(2 * m)), ("tiny", config(robot, ["+1e-300"] * m, [0.3] * m)),
-           ("-tiny", config(robot, ["-1e-300"] * m, [0.3] * m))]
+    out = [
+        ("straight", np.zeros(2 * m)),
+        ("tiny", config(robot, ["+1e-300"] * m, [0.3] * m)),
+        ("-tiny", config(robot, ["-1e-300"] * m, [0.3] * m)),
+    ]
     for phi in (math.pi / 2, -math.pi / 2):
         q = half.copy()
         q[:, 1] = phi
@@ -304,8 +319,10 @@ def test_tendon_length_jacobian_matches_fd(name, coordinates, reference):
         for c in range(j.shape[1]):
             e = np.zeros_like(x)
             e[c] = h[c]
-            fd[:, c] = (robot.tendon_lengths(x + e, reference, coordinates=coordinates)
-                        - robot.tendon_lengths(x - e, reference, coordinates=coordinates)) / (2 * h[c])
+            fd[:, c] = (
+                robot.tendon_lengths(x + e, reference, coordinates=coordinates)
+                - robot.tendon_lengths(x - e, reference, coordinates=coordinates)
+            ) / (2 * h[c])
             floor[c] = 8 * EPS * float(np.max(np.abs(l0))) / h[c]
         assert_columns_match(j, fd, floor, f"{name}/{coordinates}/{reference}/{case}")
 
@@ -332,7 +349,7 @@ def test_configuration_round_trip_and_actuation_jacobian(name, reference):
             l = robot.tendon_lengths(np.zeros(2 * m), reference)
             start = 0
             for s in robot.segments:  # equal lengths within each segment's set of tendons
-                own = l[start:start + s.n_tendons]
+                own = l[start : start + s.n_tendons]
                 assert np.all(own == own[0])
                 start += s.n_tendons
         ja = robot.actuation_jacobian(lengths, reference, coordinates="curvature", tolerance=1e-2)
@@ -348,8 +365,10 @@ def test_configuration_round_trip_and_actuation_jacobian(name, reference):
             hc = 1e-6 * seg.length
             e = np.zeros_like(lengths)
             e[c] = hc
-            fd[:, c] = (robot.configuration(lengths + e, reference, coordinates="curvature", tolerance=1e-2)
-                        - robot.configuration(lengths - e, reference, coordinates="curvature", tolerance=1e-2)) / (2 * hc)
+            fd[:, c] = (
+                robot.configuration(lengths + e, reference, coordinates="curvature", tolerance=1e-2)
+                - robot.configuration(lengths - e, reference, coordinates="curvature", tolerance=1e-2)
+            ) / (2 * hc)
             # the rounding of the lengths (eps·|l|: 10 m for a base-referenced tendon behind a
             # 10 m segment) amplified by the configuration's sensitivity (the largest row sum)
             floor[c] = 8 * EPS * float(np.max(np.abs(lengths))) * float(np.max(np.sum(np.abs(ja), axis=1))) / hc
@@ -372,7 +391,8 @@ def test_tendon_jacobian_at_l2_equals_l3_and_straight(reference):
             assert np.allclose(tj, robot.jacobian(qk) @ ja, rtol=1e-9, atol=1e-12)
         qc = robot.configuration(lengths, reference, coordinates="curvature")
         prod = robot.jacobian(qc, coordinates="curvature") @ robot.actuation_jacobian(
-            lengths, reference, coordinates="curvature")
+            lengths, reference, coordinates="curvature"
+        )
         assert np.all(np.isfinite(prod)), case
 
 
@@ -390,7 +410,6 @@ def test_ik_from_and_to_singular_configurations(kind):
     """The straight start (S6) and targets on the full-reach boundary (S7): IK converges
     where reachable and reports the true error."""
     robot = robot_of(kind)
-    m = robot.n_segments
     for name, q in cases(robot):
         if not np.all(np.abs(q[0::2]) < 0.9 * limits(robot)):
             continue
@@ -416,9 +435,16 @@ def test_dcm_step_at_singular_configurations(kind):
             out = tdcr.dcm_step(robot, x, v, damping=1e-4 * robot.total_length, coordinates=coordinates)
             assert np.all(np.isfinite(out)), (name, coordinates)
             if m > 1:
-                out = tdcr.dcm_step(robot, x, v, points=[1], point_velocities=[[0.0, 0.01, 0.0]],
-                                    damping=1e-4 * robot.total_length, method="task_priority",
-                                    coordinates=coordinates)
+                out = tdcr.dcm_step(
+                    robot,
+                    x,
+                    v,
+                    points=[1],
+                    point_velocities=[[0.0, 0.01, 0.0]],
+                    damping=1e-4 * robot.total_length,
+                    method="task_priority",
+                    coordinates=coordinates,
+                )
                 assert np.all(np.isfinite(out)), (name, coordinates)
         if name.startswith("all_straight"):
             with pytest.raises(ValueError, match="damping"):

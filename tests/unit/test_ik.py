@@ -1,4 +1,5 @@
 """Inverse kinematics (tdcr.ik): FK round trips, batches, success rates, limits, errors."""
+
 from __future__ import annotations
 
 import math
@@ -95,8 +96,7 @@ def test_q0_and_coordinates():
     # starting at the answer takes no step; per-target q0 rows in a batch
     again = r.inverse_kinematics(t, res.q, task="pose", coordinates="curvature")
     assert again.iterations == 0
-    b = r.inverse_kinematics(np.stack([t, t]), np.stack([res.q, res.q]), task="pose",
-                             coordinates="curvature")
+    b = r.inverse_kinematics(np.stack([t, t]), np.stack([res.q, res.q]), task="pose", coordinates="curvature")
     assert np.all(b.iterations == 0)
     # the module-level function is the same solver
     f = inverse_kinematics(r, t[:3, 3])
@@ -162,8 +162,7 @@ def test_bad_options_raise():
     with pytest.raises(ValueError, match="max_iterations"):
         r.inverse_kinematics([0.0, 0.0, 0.3], max_iterations=0)
     with pytest.raises(ValueError, match="task"):
-        tdcr.Robot.uniform(2, 0.2, 0.015, convention="paper").inverse_kinematics(
-            np.eye(4), task="pose")
+        tdcr.Robot.uniform(2, 0.2, 0.015, convention="paper").inverse_kinematics(np.eye(4), task="pose")
 
 
 def test_paper_convention_position():
@@ -186,8 +185,7 @@ def test_result_is_frozen_and_pickles():
     assert np.array_equal(back.q, res.q) and back.converged == res.converged
     assert back.iterations == res.iterations and not back.q.flags.writeable
     rb = pickle.loads(pickle.dumps(r))
-    assert np.array_equal(rb.inverse_kinematics([0.05, 0.0, 0.5]).q,
-                          r.inverse_kinematics([0.05, 0.0, 0.5]).q)
+    assert np.array_equal(rb.inverse_kinematics([0.05, 0.0, 0.5]).q, r.inverse_kinematics([0.05, 0.0, 0.5]).q)
 
 
 def test_ik_respects_tendon_stroke_ranges():

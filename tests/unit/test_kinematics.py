@@ -1,6 +1,7 @@
 """Forward and differential kinematics of tdcr.Robot, each checked against something
 independent: central finite differences, integration of the backbone ODE, the pure-numpy
 reference, the frame identities of ERRATA E17 and S9, and loops of single calls."""
+
 from __future__ import annotations
 
 import math
@@ -11,7 +12,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import tdcr
-from oracles import reference as ref
 
 from _kin_util import (
     CONVENTIONS,
@@ -24,12 +24,15 @@ from _kin_util import (
     rel_err,
     rz,
 )
+from oracles import reference as ref
 
 TOTAL = sum(LENGTHS)
 
 
 def make_robot(convention: str = "torsion_free", disks=None) -> tdcr.Robot:
-    segs = [tdcr.Segment(l, r, disks=None if disks is None else d) for l, r, d in zip(LENGTHS, RADII, disks or (None,) * 3)]
+    segs = [
+        tdcr.Segment(l, r, disks=None if disks is None else d) for l, r, d in zip(LENGTHS, RADII, disks or (None,) * 3)
+    ]
     return tdcr.Robot(segs, convention=convention)
 
 
@@ -63,7 +66,7 @@ def test_jacobian_at_frames_matches_fd(convention, coordinates):
         for point in (1, 2, 3):
             if not _differentiable(convention, coordinates, q, point):
                 continue
-            fd = fd_jacobians(lambda x: robot.forward(x, coordinates=coordinates)[point], qq)
+            fd = fd_jacobians(lambda x, point=point: robot.forward(x, coordinates=coordinates)[point], qq)
             for kind in KINDS:
                 j = robot.jacobian(qq, point, kind=kind, coordinates=coordinates)
                 assert j.shape == (6, 6)
@@ -89,7 +92,7 @@ def test_jacobian_at_arc_lengths_matches_fd(convention, coordinates):
         seg = int(np.searchsorted(np.cumsum(LENGTHS), s)) + 1
         if not _differentiable(convention, coordinates, q, min(seg, 3)):
             continue
-        fd = fd_jacobians(lambda x: robot.frame_at(x, s, coordinates=coordinates), qq)
+        fd = fd_jacobians(lambda x, s=s: robot.frame_at(x, s, coordinates=coordinates), qq)
         for kind in KINDS:
             j = robot.jacobian(qq, s=s, kind=kind, coordinates=coordinates)
             if s == 0.0:
@@ -150,11 +153,13 @@ def test_single_segment_matches_paper_closed_forms():
         ell, kappa, phi = rng.uniform(0.05, 0.5), rng.uniform(0.5, 30.0), rng.uniform(-math.pi, math.pi)
         t = kappa * ell
         c, s = math.cos(phi), math.sin(phi)
-        r14 = np.array([
-            [c * math.cos(t), -s, c * math.sin(t)],
-            [s * math.cos(t), c, s * math.sin(t)],
-            [-math.sin(t), 0.0, math.cos(t)],
-        ])
+        r14 = np.array(
+            [
+                [c * math.cos(t), -s, c * math.sin(t)],
+                [s * math.cos(t), c, s * math.sin(t)],
+                [-math.sin(t), 0.0, math.cos(t)],
+            ]
+        )
         p15 = np.array([c * (1 - math.cos(t)), s * (1 - math.cos(t)), math.sin(t)]) / kappa
         for conv in CONVENTIONS:
             tr = tdcr.Robot([tdcr.Segment(ell, 0.01)], convention=conv).forward([kappa, phi])
@@ -242,9 +247,22 @@ def test_agrees_with_reference(convention, coordinates):
     rng = np.random.default_rng(400)
     for q in random_configurations(rng, LENGTHS, 60):
         qq = in_coords(q, coordinates)
-        assert np.max(np.abs(robot.forward(qq, coordinates=coordinates) - ref.forward(LENGTHS, qq, convention, coordinates))) < 1e-12
+        assert (
+            np.max(
+                np.abs(robot.forward(qq, coordinates=coordinates) - ref.forward(LENGTHS, qq, convention, coordinates))
+            )
+            < 1e-12
+        )
         s = rng.uniform(0, TOTAL)
-        assert np.max(np.abs(robot.frame_at(qq, s, coordinates=coordinates) - ref.frame_at(LENGTHS, qq, s, convention, coordinates))) < 1e-12
+        assert (
+            np.max(
+                np.abs(
+                    robot.frame_at(qq, s, coordinates=coordinates)
+                    - ref.frame_at(LENGTHS, qq, s, convention, coordinates)
+                )
+            )
+            < 1e-12
+        )
         if convention == "paper" and coordinates == "curvature" and np.min(np.abs(q[0::2])) == 0.0:
             continue
         for kind in KINDS:

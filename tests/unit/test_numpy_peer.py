@@ -6,6 +6,7 @@ series cut-offs of either implementation; its batch path must equal its per-call
 optional peers of ``benchmarks/peers.py`` (JAX, the exact Pinocchio PCC chain, the rigid
 MuJoCo/Pinocchio chains) are checked when installed.
 """
+
 from __future__ import annotations
 
 import math
@@ -38,8 +39,9 @@ def robots(convention):
 def configurations(seed=0, n=60):
     rng = np.random.default_rng(seed)
     qs = random_configurations(rng, LENGTHS, n)
-    extra = np.array([[t / ell if k % 2 == 0 else 0.7 for k, ell in enumerate(np.repeat(LENGTHS, 2))]
-                      for t in CUTOFF_THETAS])
+    extra = np.array(
+        [[t / ell if k % 2 == 0 else 0.7 for k, ell in enumerate(np.repeat(LENGTHS, 2))] for t in CUTOFF_THETAS]
+    )
     return np.concatenate([qs, extra])
 
 

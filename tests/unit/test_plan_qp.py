@@ -5,6 +5,7 @@ The re-check uses only public pieces: ``robot.forward`` for the tip, dense ``rob
 samples with each obstacle's distance written here in numpy for the clearance. Speed is
 measured in ``benchmarks/planner.py``, not here.
 """
+
 import functools
 
 import numpy as np
@@ -44,7 +45,7 @@ def recheck(plan):
     return float(err.max()), float(clearance_of(plan.robot, qk, plan.obstacles).min())
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def scene(seed, dt=0.02):
     return scenarios.generate(seed, dt=dt)
 

@@ -5,6 +5,7 @@ The re-check uses only public, independent pieces: ``robot.forward`` for the tip
 ``robot.backbone`` samples with each obstacle's own distance formula (numpy) for the
 clearance, and the segments' declared limits applied to ``Plan.q``.
 """
+
 import numpy as np
 import pytest
 
@@ -99,7 +100,7 @@ DURATION = 5.0
 
 def tip_path(dt):
     """5 cm along +y, quintic time law over 5 s, sampled every dt."""
-    u = np.linspace(0.0, 1.0, int(round(DURATION / dt)) + 1)
+    u = np.linspace(0.0, 1.0, round(DURATION / dt) + 1)
     s = u**3 * (10 - 15 * u + 6 * u**2)
     return TIP0 + s[:, None] * np.array([0.0, 0.05, 0.0])
 
@@ -139,15 +140,14 @@ def test_paper_method_succeeds_alike_at_every_dt(dt):
     assert plan.max_tip_position_error < 1e-3 and plan.min_clearance > 0
     assert plan.substeps[:-1].min() >= 1 and plan.substeps[-1] == 0
     assert plan.substeps.max() > 1  # the avoidance needed substeps
-    assert plan.t.shape == (int(round(DURATION / dt)) + 1,)  # sampled at the path's samples
+    assert plan.t.shape == (round(DURATION / dt) + 1,)  # sampled at the path's samples
 
 
 @pytest.mark.parametrize("points", [[2, 3], [1, 2, 3]])
 def test_task_priority_and_more_points_are_judged_honestly(points):
     """task_priority avoids contact but loses the tip: the plan must say so, with when."""
     for method in ("paper", "task_priority"):
-        plan = tdcr.plan_dcm(ROBOT4, Q0, tip_path(0.01), dt=0.01, obstacles=OBSTACLES4,
-                             points=points, method=method)
+        plan = tdcr.plan_dcm(ROBOT4, Q0, tip_path(0.01), dt=0.01, obstacles=OBSTACLES4, points=points, method=method)
         agree(plan)
         if not plan.success:
             assert plan.reason.startswith(("tracking lost at t = ", "collision with"))
@@ -167,8 +167,9 @@ def test_obstacle_on_the_tip_path_fails():
 
 def test_reason_names_the_first_failure_in_time():
     """A tight tolerance fails on tracking before the collision; the times are the first."""
-    plan = tdcr.plan_dcm(ROBOT4, Q0, tip_path(0.01), dt=0.01, method="paper", obstacles=OBSTACLES4,
-                         tracking_tolerance=1e-9)
+    plan = tdcr.plan_dcm(
+        ROBOT4, Q0, tip_path(0.01), dt=0.01, method="paper", obstacles=OBSTACLES4, tracking_tolerance=1e-9
+    )
     i = int(np.argmax(plan.tip_position_error > 1e-9))
     assert plan.reason.startswith(f"tracking lost at t = {plan.t[i]:.3f} s: ")
     assert plan.reason.endswith(" mm > 1e-6 mm")
@@ -201,8 +202,16 @@ def test_tip_path_must_start_at_the_tip():
 
 
 def test_max_curvature_rate_bounds_every_step():
-    plan = tdcr.plan_dcm(ROBOT4, Q0, tip_path(0.01), dt=0.01, method="paper", obstacles=OBSTACLES4, points=[2, 3],
-                         max_curvature_rate=20.0)
+    plan = tdcr.plan_dcm(
+        ROBOT4,
+        Q0,
+        tip_path(0.01),
+        dt=0.01,
+        method="paper",
+        obstacles=OBSTACLES4,
+        points=[2, 3],
+        max_curvature_rate=20.0,
+    )
     q = plan.q_curvature()
     rate = np.hypot(np.diff(q[:, 0::2], axis=0), np.diff(q[:, 1::2], axis=0)) / 0.01
     assert rate.max() <= 20.0 * (1 + 1e-9)
@@ -260,6 +269,8 @@ def test_schedule_is_echoed_including_the_last_row():
     assert np.array_equal(plan.alphas[active], sched[active])
     assert np.array_equal(plan.alphas[-1], sched[-1]) and not np.array_equal(sched[-1], sched[-2])
     # inactive points are recorded as 0 (their task removed), as with fixed α
-    fixed = tdcr.plan_dcm(ROBOT4, Q0, path, dt=0.01, method="paper", obstacles=OBSTACLES4, points=[2, 3], alphas=[3.0, 1.0])
+    fixed = tdcr.plan_dcm(
+        ROBOT4, Q0, path, dt=0.01, method="paper", obstacles=OBSTACLES4, points=[2, 3], alphas=[3.0, 1.0]
+    )
     assert np.array_equal(fixed.alphas[-1], [3.0, 1.0])
     assert set(np.unique(fixed.alphas[:, 0])) <= {0.0, 3.0}

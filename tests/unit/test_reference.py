@@ -1,14 +1,13 @@
 """Self-consistency of the pure-numpy reference (tests/oracles/reference.py) against independent checks:
 a generic matrix exponential, the paper's closed forms (14), (15), integration of the backbone
 ODE, central finite differences and the geometry of the disk chain."""
+
 from __future__ import annotations
 
 import math
 
 import numpy as np
 import pytest
-
-from oracles import reference as ref
 
 from _kin_util import (
     CONVENTIONS,
@@ -24,13 +23,14 @@ from _kin_util import (
     rel_err,
     special_thetas,
 )
+from oracles import reference as ref
 
 
 def expm_taylor(a: np.ndarray) -> np.ndarray:
     """Matrix exponential by scaling and squaring of a long Taylor series (independent of the
     closed forms under test)."""
     norm = np.max(np.sum(np.abs(a), axis=1))
-    k = max(0, int(math.ceil(math.log2(norm / 0.25))) if norm > 0.25 else 0)
+    k = max(0, math.ceil(math.log2(norm / 0.25)) if norm > 0.25 else 0)
     x = a / 2.0**k
     out, term = np.eye(a.shape[0]), np.eye(a.shape[0])
     for n in range(1, 30):
@@ -121,12 +121,12 @@ def test_jacobian_matches_finite_differences(convention, coordinates):
             if np.min(np.abs(q[0::2])) < 1.0:  # not differentiable at κ = 0 (E17.2)
                 continue
         for point in (1, 2, 3):
-            fd = fd_jacobians(lambda x: ref.forward(LENGTHS, x, convention, coordinates)[point], qq)
+            fd = fd_jacobians(lambda x, point=point: ref.forward(LENGTHS, x, convention, coordinates)[point], qq)
             for kind in KINDS:
                 j = ref.jacobian(LENGTHS, qq, point, kind, convention, coordinates)
                 assert rel_err(j, fd[kind]) < 1e-7, (kind, point, q)
         s = rng.uniform(0, sum(LENGTHS))
-        fd = fd_jacobians(lambda x: ref.frame_at(LENGTHS, x, s, convention, coordinates), qq)
+        fd = fd_jacobians(lambda x, s=s: ref.frame_at(LENGTHS, x, s, convention, coordinates), qq)
         for kind in KINDS:
             j = ref.jacobian(LENGTHS, qq, None, kind, convention, coordinates, s=s)
             assert rel_err(j, fd[kind]) < 1e-7, (kind, s, q)
@@ -167,7 +167,8 @@ def test_tendon_arc_law_matches_path_length():
         q = np.array([rng.uniform(0, 40), rng.uniform(-math.pi, math.pi)])
         r, beta = 0.015, rng.uniform(0, 2 * math.pi)
         hole = np.array([r * math.cos(beta), r * math.sin(beta), 0.0, 1.0])
-        def polyline(n):
+
+        def polyline(n, q=q, hole=hole):
             pts = np.array([(ref.frame_at(ell, q, s) @ hole)[:3] for s in np.linspace(0, ell[0], n + 1)])
             return np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1))
 
@@ -235,7 +236,10 @@ def test_tendon_length_jacobian_matches_fd(coordinates, disks, reference):
     rng = np.random.default_rng(19)
     for q in random_configurations(rng, LENGTHS, 15, theta_max=2.5):
         qq = q if coordinates == "kappa_phi" else ref.to_curvature(q)
-        fun = lambda x: ref.tendon_lengths(LENGTHS, RADII, None, x, reference, coordinates, disks)
+
+        def fun(x):
+            return ref.tendon_lengths(LENGTHS, RADII, None, x, reference, coordinates, disks)
+
         j = ref.tendon_length_jacobian(LENGTHS, RADII, None, qq, reference, coordinates, disks)
         assert rel_err(j, fd_vector_jacobian(fun, qq)) < 1e-7
 

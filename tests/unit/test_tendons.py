@@ -1,6 +1,7 @@
 """The tendon maps of tdcr.Robot (§II.B, ERRATA C.3, E4–E7, E13, E19, S1, S2, S8, S10), each
 checked against something independent: round trips, finite differences, the paper's closed
 forms (26) with atan2 and (31), the disk-chain geometry, and the pure-numpy reference."""
+
 from __future__ import annotations
 
 import math
@@ -11,7 +12,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import tdcr
-from oracles import reference as ref
 
 from _kin_util import (
     COORDINATES,
@@ -25,6 +25,7 @@ from _kin_util import (
     rel_err,
     wrap,
 )
+from oracles import reference as ref
 
 ANGLES = {
     "default3": None,
@@ -111,7 +112,7 @@ def test_agrees_with_reference(angles, disks, reference, coordinates):
     case=st.sampled_from(CASES),
 )
 def test_round_trip_property(kappa, phi, reference, case):
-    angles, disks = case
+    _angles, _disks = case
     robot = ROBOT_CACHE[case]
     q = np.ravel(np.column_stack([kappa, phi]))
     back = robot.configuration(robot.tendon_lengths(q, reference), reference)
@@ -136,7 +137,7 @@ def test_phi_range_at_pi(angles):
     round-off makes κy a tiny negative number (atan2 then rounds to −π)."""
     robot = tdcr.Robot([tdcr.Segment(0.2, 0.015, tendon_angles=ANGLES[angles])])
     for kappa in np.linspace(0.5, 40.0, 200):
-        kappa_back, phi = robot.configuration(robot.tendon_lengths([kappa, math.pi], "segment"), "segment")
+        _kappa_back, phi = robot.configuration(robot.tendon_lengths([kappa, math.pi], "segment"), "segment")
         assert -math.pi < phi <= math.pi, (kappa, phi)
         assert abs(wrap(phi - math.pi)) < 1e-9
 
@@ -148,7 +149,7 @@ def test_l2_equals_l3():
         lengths = np.array([0.2 + a, 0.2 - a / 2, 0.2 - a / 2])
         kappa, phi = robot.configuration(lengths, "segment")
         assert abs(phi - math.copysign(math.pi / 2, a)) < 1e-12
-        k_ref, phi_ref = ref.closed_form_configuration(*lengths, 0.015)
+        k_ref, _phi_ref = ref.closed_form_configuration(*lengths, 0.015)
         assert abs(kappa - k_ref) < 1e-12 * k_ref
         assert np.allclose(robot.tendon_lengths([kappa, phi], "segment"), lengths, rtol=0, atol=1e-15)
 
@@ -465,22 +466,19 @@ def test_displacements_round_trip_and_sign():
     for disks in (None, DISKS):
         robot = make_robot(ANGLES["uneven3"], disks)
         assert np.array_equal(robot.tendon_displacements(np.zeros(6)), np.zeros(9))
-        assert np.allclose(robot.straight_tendon_lengths(),
-                           np.repeat(np.cumsum(LENGTHS), 3), rtol=0, atol=1e-15)
+        assert np.allclose(robot.straight_tendon_lengths(), np.repeat(np.cumsum(LENGTHS), 3), rtol=0, atol=1e-15)
         rng = np.random.default_rng(21)
         qs = np.array(admissible(rng, 20))
         d = robot.tendon_displacements(qs)
         assert d.shape == (20, 9)
-        assert np.allclose(d, robot.tendon_lengths(qs, "base") - robot.straight_tendon_lengths(),
-                           rtol=0, atol=0)
+        assert np.allclose(d, robot.tendon_lengths(qs, "base") - robot.straight_tendon_lengths(), rtol=0, atol=0)
         back = robot.configuration_from_displacements(d)
         assert np.allclose(tdcr.to_curvature(back), tdcr.to_curvature(qs), rtol=0, atol=1e-8)
         for i, q in enumerate(qs):
             assert np.array_equal(robot.tendon_displacements(q), d[i])
             assert np.array_equal(robot.configuration_from_displacements(d[i]), back[i])
         qc = robot.configuration_from_displacements(d[0], coordinates="curvature")
-        assert np.allclose(robot.tendon_displacements(qc, coordinates="curvature"), d[0],
-                           rtol=0, atol=1e-15)
+        assert np.allclose(robot.tendon_displacements(qc, coordinates="curvature"), d[0], rtol=0, atol=1e-15)
     # bending segment 1 towards hole 1 (φ = β_1) pulls that tendon in
     robot = make_robot(ANGLES["uneven3"])
     d = robot.tendon_displacements([5.0, ANGLES["uneven3"][0], 0, 0, 0, 0])
@@ -489,15 +487,15 @@ def test_displacements_round_trip_and_sign():
 
 def test_displacements_errors_name_the_argument():
     robot = make_robot()
-    with pytest.raises(ValueError, match="displacements.*shape"):
+    with pytest.raises(ValueError, match=r"displacements.*shape"):
         robot.configuration_from_displacements(np.zeros(4))
-    with pytest.raises(ValueError, match="displacements.*finite"):
+    with pytest.raises(ValueError, match=r"displacements.*finite"):
         robot.configuration_from_displacements([math.nan] + [0.0] * 8)
     with pytest.raises(TypeError, match="displacements"):
         robot.configuration_from_displacements(["a"] * 9)
     bad = np.zeros(9)
     bad[0] = 0.01
-    with pytest.raises(ValueError, match="^displacements: infeasible"):
+    with pytest.raises(ValueError, match=r"^displacements: infeasible"):
         robot.configuration_from_displacements(bad)
 
 
@@ -506,7 +504,7 @@ def test_displacements_passed_as_lengths_get_a_hint():
     q = np.array([4.0, 0.3, 6.0, -1.0, 5.0, 2.5])
     d = robot.tendon_displacements(q)
     for reference in ("base", "segment"):
-        with pytest.raises(ValueError, match="displacements.*configuration_from_displacements"):
+        with pytest.raises(ValueError, match=r"displacements.*configuration_from_displacements"):
             robot.configuration(d, reference)
     # all positive but tiny (a slack robot's pay-out): still a hint
     with pytest.raises(ValueError, match="configuration_from_displacements"):

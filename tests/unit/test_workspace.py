@@ -1,4 +1,5 @@
 """Workspace sampling, manipulability and the headless plot helpers."""
+
 from __future__ import annotations
 
 import math

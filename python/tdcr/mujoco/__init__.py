@@ -36,6 +36,7 @@ paper frames then differ from the disks by the roll Rz(ψ_m), which shows as tip
 
 Units are SI: m, 1/m, rad, N, N·m, s.
 """
+
 from __future__ import annotations
 
 from ._util import import_mujoco
@@ -46,14 +47,14 @@ from .model_map import MujocoModelMap, from_model
 from .report import ComparisonReport, plot_comparison
 
 __all__ = [
-    "EquilibriumResult",
     "ComparisonReport",
+    "EquilibriumResult",
     "MujocoChain",
     "MujocoModelMap",
-    "solve_equilibrium",
     "compare",
     "from_model",
-    "plot_comparison",
     "import_mujoco",
+    "plot_comparison",
+    "solve_equilibrium",
     "to_mjcf",
 ]

@@ -4,6 +4,7 @@ The statics residual is f(q) = qfrc_actuator + qfrc_passive − qfrc_bias at qve
 Jacobian is taken by finite differences with the tendon forces frozen, plus the exact coupling of
 length-dependent (servo) actuators; servos that clamp are handled by an active-set loop.
 """
+
 from __future__ import annotations
 
 import math
@@ -12,13 +13,19 @@ from typing import Any, List, Optional, Tuple
 
 import numpy as np
 
+
 class _Jac:
     """∂f/∂v of the statics: block-diagonal (one 3 × 3 block per ball joint) plus the low-rank
     servo coupling Jᵀ·diag(D)·J, or dense. Solves with the Woodbury identity, so no dense
     factorisation is needed in the coloured mode."""
 
-    def __init__(self, *, blocks: Optional[np.ndarray] = None, dense: Optional[np.ndarray] = None,
-                 coupling: Optional[Tuple[np.ndarray, np.ndarray]] = None) -> None:
+    def __init__(
+        self,
+        *,
+        blocks: Optional[np.ndarray] = None,
+        dense: Optional[np.ndarray] = None,
+        coupling: Optional[Tuple[np.ndarray, np.ndarray]] = None,
+    ) -> None:
         self.blocks, self.dense, self.coupling = blocks, dense, coupling
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
@@ -52,7 +59,7 @@ class _Jac:
         nv = 3 * len(kb)
         k = np.zeros((nv, nv))
         for j in range(len(kb)):
-            k[3 * j:3 * j + 3, 3 * j:3 * j + 3] = kb[j]
+            k[3 * j : 3 * j + 3, 3 * j : 3 * j + 3] = kb[j]
         jc, dc = self.coupling
         k -= jc.T @ (dc[:, None] * jc)
         ev = np.linalg.eigvalsh(k)
@@ -77,8 +84,9 @@ class SolveAborted(Exception):
 class _Solver:
     """State shared by the Newton and simulation phases of one solve."""
 
-    def __init__(self, mj: Any, model: Any, data: Any, *, rtol: float, atol: float, eps: float,
-                 time_limit: float, jacobian: str) -> None:
+    def __init__(
+        self, mj: Any, model: Any, data: Any, *, rtol: float, atol: float, eps: float, time_limit: float, jacobian: str
+    ) -> None:
         self.mj, self.m, self.d = mj, model, data
         self.rtol, self.atol, self.eps = rtol, atol, eps
         self.t0 = time.perf_counter()
@@ -104,11 +112,16 @@ class _Solver:
         all_ball = all_ball and m.nv == 3 * m.njnt
         # or hinge triples (bending x, y and torsion z per disk): three consecutive dofs per body
         body = np.asarray(m.jnt_bodyid, dtype=np.int64)
-        hinge3 = (m.njnt > 0 and m.njnt % 3 == 0 and m.nv == m.njnt
-                  and bool(np.all(jtype == int(mj.mjtJoint.mjJNT_HINGE)))
-                  and bool(np.array_equal(dofadr, np.arange(m.njnt)))
-                  and bool(np.all(body[0::3] == body[1::3])) and bool(np.all(body[0::3] == body[2::3]))
-                  and len(set(body[0::3].tolist())) == m.njnt // 3)
+        hinge3 = (
+            m.njnt > 0
+            and m.njnt % 3 == 0
+            and m.nv == m.njnt
+            and bool(np.all(jtype == int(mj.mjtJoint.mjJNT_HINGE)))
+            and bool(np.array_equal(dofadr, np.arange(m.njnt)))
+            and bool(np.all(body[0::3] == body[1::3]))
+            and bool(np.all(body[0::3] == body[2::3]))
+            and len(set(body[0::3].tolist())) == m.njnt // 3
+        )
         # "auto" colours only ball chains; hinge triples only on request (jacobian="coloured"),
         # by a caller that knows each tendon chord spans one body's joints (tdcr's own chain)
         grouped = all_ball or hinge3
@@ -120,8 +133,10 @@ class _Solver:
         if jacobian == "auto":
             jacobian = "coloured" if (all_ball and not gravity_on) else "dense"
         if jacobian == "coloured" and not grouped:
-            raise ValueError("jacobian: 'coloured' needs a model whose joints are all ball joints "
-                             "with consecutive dofs, or hinge triples, one per body")
+            raise ValueError(
+                "jacobian: 'coloured' needs a model whose joints are all ball joints "
+                "with consecutive dofs, or hinge triples, one per body"
+            )
         if jacobian not in ("coloured", "dense"):
             raise ValueError(f"jacobian: expected 'auto', 'coloured' or 'dense', got {jacobian!r}")
         self.jacobian = jacobian
@@ -199,8 +214,11 @@ class _Solver:
     def _servo_raw(self) -> np.ndarray:
         """Unclamped servo forces gain·ctrl + b0 + b1·actuator_length (N)."""
         d = self.d
-        return (self.sv_gain * np.asarray(d.ctrl)[self.sv_act] + self.sv_b0
-                + self.sv_b1 * np.asarray(d.actuator_length)[self.sv_act])
+        return (
+            self.sv_gain * np.asarray(d.ctrl)[self.sv_act]
+            + self.sv_b0
+            + self.sv_b1 * np.asarray(d.actuator_length)[self.sv_act]
+        )
 
     def _servo_delta(self) -> Optional[np.ndarray]:
         """Tendon-space force of the active set minus MuJoCo's, or None if they agree."""
@@ -209,8 +227,7 @@ class _Solver:
         raw = self._servo_raw()
         want = np.where(np.isnan(self.fixed), raw, self.fixed)
         dw = np.zeros(self.nten)
-        np.add.at(dw, self.sv_ten,
-                  self.sv_gear * (want - np.asarray(self.d.actuator_force)[self.sv_act]))
+        np.add.at(dw, self.sv_ten, self.sv_gear * (want - np.asarray(self.d.actuator_force)[self.sv_act]))
         return dw
 
     def _jt_dot(self, w: np.ndarray) -> np.ndarray:
@@ -229,9 +246,13 @@ class _Solver:
 
     def scale(self) -> float:
         d = self.d
-        return float(max(np.max(np.abs(d.qfrc_actuator), initial=0.0),
-                         np.max(np.abs(d.qfrc_passive), initial=0.0),
-                         np.max(np.abs(d.qfrc_bias), initial=0.0)))
+        return float(
+            max(
+                np.max(np.abs(d.qfrc_actuator), initial=0.0),
+                np.max(np.abs(d.qfrc_passive), initial=0.0),
+                np.max(np.abs(d.qfrc_bias), initial=0.0),
+            )
+        )
 
     def tolerance(self) -> float:
         """Acceptance threshold on ‖f‖∞ (N·m): atol + rtol·scale, plus the round-off floor of the
@@ -250,8 +271,7 @@ class _Solver:
             return 0.0
         length = np.abs(np.asarray(self.d.actuator_length)[self.sv_act])
         noise = np.zeros(self.nten)
-        np.add.at(noise, self.sv_ten,
-                  8.0 * np.finfo(float).eps * np.abs(self.sv_b1 * self.sv_gear) * length)
+        np.add.at(noise, self.sv_ten, 8.0 * np.finfo(float).eps * np.abs(self.sv_b1 * self.sv_gear) * length)
         floor = float(np.max(np.abs(self.tendon_jacobian()).T @ noise, initial=0.0))
         return floor if math.isfinite(floor) else 0.0
 
@@ -286,8 +306,7 @@ class _Solver:
     def classify(self, raw: np.ndarray) -> np.ndarray:
         """Active set of the servos for unclamped forces raw: NaN (taut, the kink at zero force
         included), or the bound the force is clamped to (0 for a slack pull-only tendon)."""
-        kink = 1e-12 * np.abs(self.sv_b1) * np.maximum(
-            np.abs(np.asarray(self.d.actuator_length)[self.sv_act]), 1.0)
+        kink = 1e-12 * np.abs(self.sv_b1) * np.maximum(np.abs(np.asarray(self.d.actuator_length)[self.sv_act]), 1.0)
         out = np.full(len(raw), np.nan)
         out = np.where(raw < self.sv_lo, self.sv_lo, out)
         out = np.where(raw > self.sv_hi + kink, self.sv_hi, out)
@@ -308,15 +327,14 @@ class _Solver:
         else:
             taut = np.isnan(self.classify(self._servo_raw()))
         diag = np.zeros(self.nten)
-        np.add.at(diag, self.sv_ten[taut], (self.sv_gear ** 2 * self.sv_b1)[taut])
+        np.add.at(diag, self.sv_ten[taut], (self.sv_gear**2 * self.sv_b1)[taut])
         rows = np.nonzero(diag)[0]
         if not len(rows):
             return None
         return self.tendon_jacobian()[rows], diag[rows]
 
     # -- Jacobian -----------------------------------------------------------------------------
-    def jacobian_at(self, qpos: np.ndarray, *, evaluated: bool = False,
-                    all_active: bool = False) -> "_Jac":
+    def jacobian_at(self, qpos: np.ndarray, *, evaluated: bool = False, all_active: bool = False) -> _Jac:
         """∂f/∂v at qpos by finite differences with the tendon forces frozen, plus the servo
         coupling. ``evaluated``: mjData already holds qpos. Leaves mjData at the last perturbed
         point."""
@@ -358,8 +376,9 @@ class _Solver:
         return _Jac(dense=a)
 
     # -- Newton -------------------------------------------------------------------------------
-    def newton(self, qpos: np.ndarray, max_iter: int, max_step: float,
-               stability: bool = True) -> Tuple[bool, np.ndarray, str, float]:
+    def newton(
+        self, qpos: np.ndarray, max_iter: int, max_step: float, stability: bool = True
+    ) -> Tuple[bool, np.ndarray, str, float]:
         """Newton's method from qpos. Returns (converged, qpos, reason, min_stiffness).
         Without ``stability`` a point with a small residual is accepted unchecked."""
         mj, m = self.mj, self.m
@@ -387,10 +406,14 @@ class _Solver:
                     jac = self.jacobian_at(q, evaluated=True)
                     kmin, kmax = jac.stiffness_bounds()
                 if not kmin > 1e-6 * max(kmax, 1e-300):
-                    return (False, q,
-                            f"unstable equilibrium: the stiffness −∂f/∂q has eigenvalue "
-                            f"{kmin:.3e} N·m/rad ≤ 0 (largest {kmax:.3e}); the chain buckles "
-                            f"under this actuation", kmin)
+                    return (
+                        False,
+                        q,
+                        f"unstable equilibrium: the stiffness −∂f/∂q has eigenvalue "
+                        f"{kmin:.3e} N·m/rad ≤ 0 (largest {kmax:.3e}); the chain buckles "
+                        f"under this actuation",
+                        kmin,
+                    )
                 return True, q, f"Newton converged in {it} iterations (‖f‖∞ = {r:.2e} ≤ {tol:.2e} N·m)", kmin
             if it == max_iter:
                 break
@@ -445,7 +468,7 @@ class _Solver:
         limit = 3 * len(self.sv_act) + 5
         rounds = 0
         try:
-            for rounds in range(1, limit + 1):
+            for rounds in range(1, limit + 1):  # noqa: B007 (the count is reported after the loop)
                 ok, q, why, kmin = self.newton(q, max_iter, max_step, stability=False)
                 if not ok:
                     return ok, q, why, kmin
@@ -456,9 +479,14 @@ class _Solver:
                 held = np.nan_to_num(self.fixed)
                 # violation of each servo's state; flip only the worst one per round
                 viol = np.where(
-                    taut, np.maximum(raw - self.sv_hi, self.sv_lo - raw),
-                    np.where(held >= self.sv_hi, self.sv_hi - raw,  # slack/at hi: should pull
-                             raw - self.sv_lo))                     # at lo: should relax
+                    taut,
+                    np.maximum(raw - self.sv_hi, self.sv_lo - raw),
+                    np.where(
+                        held >= self.sv_hi,
+                        self.sv_hi - raw,  # slack/at hi: should pull
+                        raw - self.sv_lo,
+                    ),
+                )  # at lo: should relax
                 worst = int(np.argmax(viol)) if len(viol) else 0
                 if not len(viol) or viol[worst] <= tol:
                     break
@@ -472,8 +500,10 @@ class _Solver:
             self.fixed = None
         ok, q, why, kmin = self.newton(q, max_iter, max_step)
         if ok:
-            why = (f"Newton converged ({self.iterations} iterations, {rounds} rounds over the "
-                   f"servos' slack/taut states; final {why.split('(', 1)[-1].rstrip(')')})")
+            why = (
+                f"Newton converged ({self.iterations} iterations, {rounds} rounds over the "
+                f"servos' slack/taut states; final {why.split('(', 1)[-1].rstrip(')')})"
+            )
         return ok, q, why, kmin
 
     # -- damped simulation --------------------------------------------------------------------
@@ -481,8 +511,7 @@ class _Solver:
         """Damped simulation from qpos at rest until it comes to rest. Returns (qpos, note).
         Raises SolveAborted on a MuJoCo warning/reset, non-finite state, or limits."""
         mj, m, d = self.mj, self.m, self.d
-        saved = (np.array(m.dof_damping), np.array(m.dof_armature), float(m.opt.timestep),
-                 int(m.opt.integrator))
+        saved = (np.array(m.dof_damping), np.array(m.dof_armature), float(m.opt.timestep), int(m.opt.integrator))
         try:
             if tune:
                 jac = self.jacobian_at(np.asarray(qpos, dtype=np.float64), all_active=True)
@@ -528,7 +557,8 @@ class _Solver:
                     raise SolveAborted(
                         f"MuJoCo raised {', '.join(warned)} during the damped simulation: it reset "
                         f"mjData to qpos0 at rest, which is not an equilibrium of this actuation "
-                        f"(false rest detected and rejected)")
+                        f"(false rest detected and rejected)"
+                    )
                 if d.time < t_prev:
                     raise SolveAborted("mjData was reset during the damped simulation (time went back)")
                 t_prev = float(d.time)

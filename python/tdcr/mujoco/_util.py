@@ -1,12 +1,12 @@
 """Shared helpers of :mod:`tdcr.mujoco`: the lazy mujoco import, read-only copies, angle and
 frame conventions (ERRATA E17), and the circle fit of a segment's disk centres."""
+
 from __future__ import annotations
 
 import math
 from typing import Any
 
 import numpy as np
-
 
 _INSTALL_HINT = "pip install 'tdcr[mujoco]'"
 
@@ -18,11 +18,10 @@ def import_mujoco() -> Any:
         ImportError: mujoco is missing or not ``>=4,<5``; the message says how to install it.
     """
     try:
-        import mujoco  # noqa: PLC0415 (lazy on purpose)
+        import mujoco
     except ImportError as exc:  # pragma: no cover - exercised by monkeypatching in tests
         raise ImportError(
-            "tdcr.mujoco needs the MuJoCo Python bindings (mujoco>=4,<5), which are not "
-            f"installed: {_INSTALL_HINT}"
+            f"tdcr.mujoco needs the MuJoCo Python bindings (mujoco>=4,<5), which are not installed: {_INSTALL_HINT}"
         ) from exc
     version = getattr(mujoco, "__version__", "0")
     try:
@@ -30,9 +29,7 @@ def import_mujoco() -> Any:
     except ValueError:
         major = -1
     if major != 4:
-        raise ImportError(
-            f"tdcr.mujoco needs mujoco>=4,<5, found mujoco {version}: {_INSTALL_HINT}"
-        )
+        raise ImportError(f"tdcr.mujoco needs mujoco>=4,<5, found mujoco {version}: {_INSTALL_HINT}")
     return mujoco
 
 
@@ -50,9 +47,7 @@ def _wrap(a: np.ndarray) -> np.ndarray:
 def _rotation_angle(ra: np.ndarray, rb: np.ndarray) -> float:
     """Angle (rad) of the rotation raᵀ·rb, accurate near 0 and π."""
     r = ra.T @ rb
-    s = 0.5 * math.sqrt(
-        (r[2, 1] - r[1, 2]) ** 2 + (r[0, 2] - r[2, 0]) ** 2 + (r[1, 0] - r[0, 1]) ** 2
-    )
+    s = 0.5 * math.sqrt((r[2, 1] - r[1, 2]) ** 2 + (r[0, 2] - r[2, 0]) ** 2 + (r[1, 0] - r[0, 1]) ** 2)
     c = 0.5 * (np.trace(r) - 1.0)
     return float(math.atan2(s, c))
 

@@ -1,4 +1,5 @@
 """A MuJoCo disk chain of a tdcr robot: :class:`MujocoChain` and :func:`compare`."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -37,12 +38,17 @@ class MujocoChain:
         robot, actuation, disks_per_segment, bending_stiffness, xml, model, data.
     """
 
-    def __init__(self, robot: Any, disks_per_segment: Union[int, Sequence[int], None] = None,
-                 bending_stiffness: Union[float, Sequence[float]] = DEFAULT_BENDING_STIFFNESS,
-                 actuation: str = "tension", gravity: Union[bool, Sequence[float]] = False,
-                 **mjcf_options: Any) -> None:
+    def __init__(
+        self,
+        robot: Any,
+        disks_per_segment: Union[int, Sequence[int], None] = None,
+        bending_stiffness: Union[float, Sequence[float]] = DEFAULT_BENDING_STIFFNESS,
+        actuation: str = "tension",
+        gravity: Union[bool, Sequence[float]] = False,
+        **mjcf_options: Any,
+    ) -> None:
         mj = import_mujoco()
-        import tdcr  # noqa: PLC0415 (avoid an import cycle at module load)
+        import tdcr
 
         self._mj = mj
         self.robot = robot
@@ -52,10 +58,16 @@ class MujocoChain:
         self.disks_per_segment: Tuple[int, ...] = tuple(counts)
         m = robot.n_segments
         self.bending_stiffness: Tuple[float, ...] = tuple(
-            _per_segment("bending_stiffness", bending_stiffness, m, allow_zero=True))
-        self.xml = to_mjcf(robot, disks_per_segment=list(counts),
-                           bending_stiffness=list(self.bending_stiffness),
-                           actuation=actuation, gravity=gravity, **mjcf_options)
+            _per_segment("bending_stiffness", bending_stiffness, m, allow_zero=True)
+        )
+        self.xml = to_mjcf(
+            robot,
+            disks_per_segment=list(counts),
+            bending_stiffness=list(self.bending_stiffness),
+            actuation=actuation,
+            gravity=gravity,
+            **mjcf_options,
+        )
         self.model = mj.MjModel.from_xml_string(self.xml)
         self.data = mj.MjData(self.model)
         # ball joints (4 qpos per disk) or hinge triples x, y, z (torsion_stiffness=…)
@@ -63,9 +75,17 @@ class MujocoChain:
         self._hinges = bool(self.model.njnt) and int(self.model.jnt_type[0]) == hinge
         segs = list(robot.segments)
         self._phys = tdcr.Robot(
-            [tdcr.Segment(s.length, s.tendon_radius, tendon_angles=list(s.tendon_angles),
-                          disks=counts[i], radius=s.radius, max_curvature=s.max_curvature)
-             for i, s in enumerate(segs)],
+            [
+                tdcr.Segment(
+                    s.length,
+                    s.tendon_radius,
+                    tendon_angles=list(s.tendon_angles),
+                    disks=counts[i],
+                    radius=s.radius,
+                    max_curvature=s.max_curvature,
+                )
+                for i, s in enumerate(segs)
+            ],
             convention="torsion_free",
         )
         self._segs = segs
@@ -74,7 +94,7 @@ class MujocoChain:
         # site ids of every tendon's holes, per segment it traverses, with the base disk of
         # that segment first: holes[(i, j)][k] = [site ids from disk (k,0)…(k,n_k)]
         sid = lambda name: mj.mj_name2id(self.model, mj.mjtObj.mjOBJ_SITE, name)  # noqa: E731
-        from .mjcf import site_name  # noqa: PLC0415
+        from .mjcf import site_name
 
         self._holes: Dict[Tuple[int, int], List[np.ndarray]] = {}
         for i in range(m):
@@ -82,8 +102,7 @@ class MujocoChain:
                 per = []
                 prev = sid(site_name(i + 1, j + 1, 0, 0))
                 for k in range(i + 1):
-                    ids = [prev] + [sid(site_name(i + 1, j + 1, k + 1, x))
-                                    for x in range(1, counts[k] + 1)]
+                    ids = [prev] + [sid(site_name(i + 1, j + 1, k + 1, x)) for x in range(1, counts[k] + 1)]
                     per.append(np.asarray(ids, dtype=np.int64))
                     prev = ids[-1]
                 self._holes[(i, j)] = per
@@ -107,8 +126,7 @@ class MujocoChain:
             ds = s.length / n
             kappa, psi = qp[2 * i], qp[2 * i + 1]
             half = 0.5 * kappa * ds
-            quat = [math.cos(half), -math.sin(half) * math.sin(psi),
-                    math.sin(half) * math.cos(psi), 0.0]
+            quat = [math.cos(half), -math.sin(half) * math.sin(psi), math.sin(half) * math.cos(psi), 0.0]
             if self._hinges:
                 out.extend(_xyz_angles(quat) * n)
             else:
@@ -133,8 +151,9 @@ class MujocoChain:
         f = np.asarray(d.actuator_force)
         for a in range(model.nu):
             tens[int(model.actuator_trnid[a, 0])] += -float(model.actuator_gear[a, 0]) * f[a]
-        return _Measured(frames=frames, ten_length=np.array(d.ten_length), seg_len=seg_len,
-                         tensions=tens, disk_s=self._disk_s)
+        return _Measured(
+            frames=frames, ten_length=np.array(d.ten_length), seg_len=seg_len, tensions=tens, disk_s=self._disk_s
+        )
 
     def _recover_all(self, seg_len: np.ndarray, law: Sequence[Optional[int]]) -> np.ndarray:
         """Torsion-free (κ, φ) from each tendon's length inside its own segment, by the core's
@@ -142,14 +161,16 @@ class MujocoChain:
         atan2 and 31, which returns κ′ = 2 tan(δ/2)/ds for disk chords; n: the disk chord
         law of ERRATA E7). The tolerance is loose on purpose: chords are shorter than arcs,
         and reporting that mismatch is the point of the comparison."""
-        import tdcr  # noqa: PLC0415 (avoid an import cycle at module load)
+        import tdcr
 
         key = tuple(law)
         robot = self._recovery.get(key)
         if robot is None:
             robot = tdcr.Robot(
-                [tdcr.Segment(s.length, s.tendon_radius, tendon_angles=list(s.tendon_angles),
-                              disks=key[i]) for i, s in enumerate(self._segs)],
+                [
+                    tdcr.Segment(s.length, s.tendon_radius, tendon_angles=list(s.tendon_angles), disks=key[i])
+                    for i, s in enumerate(self._segs)
+                ],
                 convention="torsion_free",
             )
             self._recovery[key] = robot
@@ -158,29 +179,41 @@ class MujocoChain:
     # -- prediction ---------------------------------------------------------------------------
     def predict(self, tensions: Any) -> Prediction:
         """tdcr's prediction of this chain's equilibrium under ``tensions`` ((n_tendons,) N,
-        finite; a negative one falls back): :func:`tdcr.statics.statics` with everything MuJoCo is given (the disk counts,
-        EI, the disk masses read from the compiled model, ``model.opt.gravity`` as it is now),
+        finite; a negative one falls back): :func:`tdcr.statics.statics` with everything MuJoCo
+        is given (the disk counts, EI, the disk masses read from the compiled model,
+        ``model.opt.gravity`` as it is now),
         or the κ = M/EI fallback, with the reason in its text, where statics cannot model the
         chain (hinge triples from ``torsion_stiffness``, disk masses varying within a segment,
         EI = 0) or did not converge. The bridge applies no tip wrench (MuJoCo's equilibrium
         solver balances actuator, passive and bias forces only)."""
-        masses, why = segment_masses(np.asarray(self.model.body_mass)[self._disk_bodies[1:]],
-                                     self.disks_per_segment)
+        masses, why = segment_masses(np.asarray(self.model.body_mass)[self._disk_bodies[1:]], self.disks_per_segment)
         gravity = np.array(self.model.opt.gravity, dtype=np.float64)
         if self._hinges:
-            why = ("the chain has hinge triples (torsion_stiffness given); statics models "
-                   "isotropic ball joints (GJ = EI)")
+            why = (
+                "the chain has hinge triples (torsion_stiffness given); statics models isotropic ball joints (GJ = EI)"
+            )
         elif why and not np.any(gravity):
             why, masses = "", [0.0] * self.robot.n_segments  # masses do not matter
-        return predict(self.robot, tensions, disks_per_segment=self.disks_per_segment,
-                       bending_stiffness=self.bending_stiffness, disk_mass=masses,
-                       gravity=gravity, unsupported=why)
+        return predict(
+            self.robot,
+            tensions,
+            disks_per_segment=self.disks_per_segment,
+            bending_stiffness=self.bending_stiffness,
+            disk_mass=masses,
+            gravity=gravity,
+            unsupported=why,
+        )
 
     # -- public -------------------------------------------------------------------------------
-    def solve(self, *, tensions: Optional[Sequence[float]] = None,
-              lengths: Optional[Sequence[float]] = None, warm_start: bool = True,
-              length_tolerance: float = 1e-4,
-              **solver_options: Any) -> Tuple[EquilibriumResult, np.ndarray]:
+    def solve(
+        self,
+        *,
+        tensions: Optional[Sequence[float]] = None,
+        lengths: Optional[Sequence[float]] = None,
+        warm_start: bool = True,
+        length_tolerance: float = 1e-4,
+        **solver_options: Any,
+    ) -> Tuple[EquilibriumResult, np.ndarray]:
         """Sets the controls and solves the static equilibrium.
 
         Give exactly one of ``tensions`` (N, pull ≥ 0, ``actuation="tension"``) or ``lengths``
@@ -209,7 +242,8 @@ class MujocoChain:
             if not np.all(np.isfinite(u)) or np.any(u < 0.0) or np.any(u > hi):
                 raise ValueError(
                     f"tensions: expected finite pulls in [0, {hi.max():g}] N (tendons only pull; "
-                    f"raise max_tension to go higher), got {u.tolist()}")
+                    f"raise max_tension to go higher), got {u.tolist()}"
+                )
             pred = self.predict(u)
             qp_pred = _to_physical(pred.q, self.robot.convention)
             note = ""
@@ -233,8 +267,7 @@ class MujocoChain:
         t0 = time.perf_counter()
         if warm_start and self._last_qpos is not None:
             # start from whichever of the prediction and the last equilibrium is closer
-            if _static_residual(mj, model, data, self._last_qpos) < _static_residual(
-                    mj, model, data, q_start):
+            if _static_residual(mj, model, data, self._last_qpos) < _static_residual(mj, model, data, q_start):
                 q_start = self._last_qpos
         t_pick = time.perf_counter() - t0
         if self._hinges and not any(self.gravity):
@@ -249,12 +282,20 @@ class MujocoChain:
             if float(err.max()) > tol:
                 worst = int(np.argmax(err))
                 slack = float(data.actuator_force[worst]) >= 0.0
-                why = ("slack (pull-only servo at zero force)" if slack
-                       else f"pulled with {-float(data.actuator_force[worst]):.3g} N")
+                why = (
+                    "slack (pull-only servo at zero force)"
+                    if slack
+                    else f"pulled with {-float(data.actuator_force[worst]):.3g} N"
+                )
                 extra = f"; {note}" if note else ""
-                result = _replace(result, converged=False, reason=(
-                    f"length target not reached: tendon {worst} is {err[worst]:.3e} m off its "
-                    f"target (> {tol:g} m), {why}: infeasible length target{extra}"))
+                result = _replace(
+                    result,
+                    converged=False,
+                    reason=(
+                        f"length target not reached: tendon {worst} is {err[worst]:.3e} m off its "
+                        f"target (> {tol:g} m), {why}: infeasible length target{extra}"
+                    ),
+                )
             elif note:
                 result = _replace(result, reason=f"{result.reason}; {note}")
         elif note:
@@ -264,10 +305,16 @@ class MujocoChain:
         self._last_prediction = pred
         return result, _from_physical(qp_pred, self.robot.convention)
 
-    def compare(self, *, tensions: Optional[Sequence[float]] = None,
-                lengths: Optional[Sequence[float]] = None, q: Optional[Sequence[float]] = None,
-                warm_start: bool = True, points_per_segment: int = 40,
-                **solver_options: Any) -> ComparisonReport:
+    def compare(
+        self,
+        *,
+        tensions: Optional[Sequence[float]] = None,
+        lengths: Optional[Sequence[float]] = None,
+        q: Optional[Sequence[float]] = None,
+        warm_start: bool = True,
+        points_per_segment: int = 40,
+        **solver_options: Any,
+    ) -> ComparisonReport:
         """Runs MuJoCo for one input and compares it with tdcr. Give exactly one of
         ``tensions``, ``lengths`` (see :meth:`solve`) or ``q`` (robot's convention; the MuJoCo
         joints are set from it, no equilibrium is solved). Returns a :class:`ComparisonReport`.
@@ -296,8 +343,7 @@ class MujocoChain:
             solve_time = 0.0
             q_pred = qin
         else:
-            eq, q_pred = self.solve(tensions=tensions, lengths=lengths, warm_start=warm_start,
-                                    **solver_options)
+            eq, q_pred = self.solve(tensions=tensions, lengths=lengths, warm_start=warm_start, **solver_options)
             mode = "tensions" if tensions is not None else "lengths"
             inputs = np.asarray(tensions if tensions is not None else lengths, dtype=np.float64)
             converged, reason, solve_time = eq.converged, eq.reason, eq.solve_time
@@ -314,12 +360,23 @@ class MujocoChain:
         else:
             prediction = "disk law of the length targets"
         return _assemble(
-            robot=robot, phys=self._phys, counts=self.disks_per_segment, meas=meas,
-            recover=lambda law: self._recover_all(meas.seg_len, law), mode=mode,
-            actuation=self.actuation, inputs=np.asarray(inputs, dtype=np.float64),
-            converged=converged, reason=reason, solve_time=solve_time, equilibrium=eq,
-            q_predicted=q_pred, prediction=prediction, points_per_segment=points_per_segment,
-            statics=statics)
+            robot=robot,
+            phys=self._phys,
+            counts=self.disks_per_segment,
+            meas=meas,
+            recover=lambda law: self._recover_all(meas.seg_len, law),
+            mode=mode,
+            actuation=self.actuation,
+            inputs=np.asarray(inputs, dtype=np.float64),
+            converged=converged,
+            reason=reason,
+            solve_time=solve_time,
+            equilibrium=eq,
+            q_predicted=q_pred,
+            prediction=prediction,
+            points_per_segment=points_per_segment,
+            statics=statics,
+        )
 
 
 def _xyz_angles(quat: Sequence[float]) -> List[float]:
@@ -364,6 +421,5 @@ def compare(
     :func:`solve_equilibrium`. Returns a frozen :class:`ComparisonReport`.
     """
     actuation = "length" if lengths is not None else "tension"
-    chain = MujocoChain(robot, disks_per_segment, bending_stiffness, actuation, gravity,
-                        **(mjcf_options or {}))
+    chain = MujocoChain(robot, disks_per_segment, bending_stiffness, actuation, gravity, **(mjcf_options or {}))
     return chain.compare(tensions=tensions, lengths=lengths, q=q, **solver_options)

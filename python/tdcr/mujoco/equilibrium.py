@@ -3,6 +3,7 @@
 The solver itself (Newton's method with a coloured or dense finite-difference Jacobian, and a
 damped simulation to rest as fallback) is in :mod:`tdcr.mujoco._newton`.
 """
+
 from __future__ import annotations
 
 import math
@@ -58,7 +59,6 @@ class EquilibriumResult:
     qpos: np.ndarray
 
 
-
 def _control_problem(mj: Any, model: Any, data: Any) -> Optional[str]:
     """Why ``data.ctrl`` is not a usable input, naming the first bad control, or None.
 
@@ -79,8 +79,10 @@ def _control_problem(mj: Any, model: Any, data: Any) -> Optional[str]:
     bad = np.nonzero(~np.isfinite(u) | (np.abs(np.nan_to_num(u, nan=0.0, posinf=np.inf)) > maxval))[0]
     if len(bad):
         i = int(bad[0])
-        return (f"{label(i)} = {float(u[i])!r} is not a usable control (NaN, ±inf or beyond MuJoCo's "
-                f"mjMAXVAL = {maxval:g}, which MuJoCo clamps or rejects with mjWARN_BADCTRL)")
+        return (
+            f"{label(i)} = {float(u[i])!r} is not a usable control (NaN, ±inf or beyond MuJoCo's "
+            f"mjMAXVAL = {maxval:g}, which MuJoCo clamps or rejects with mjWARN_BADCTRL)"
+        )
     if int(model.opt.disableflags) & int(mj.mjtDisableBit.mjDSBL_CLAMPCTRL):
         return None
     limited = np.asarray(model.actuator_ctrllimited, dtype=bool)
@@ -88,8 +90,10 @@ def _control_problem(mj: Any, model: Any, data: Any) -> Optional[str]:
     out = limited & ((u < lo) | (u > hi))
     if np.any(out):
         i = int(np.nonzero(out)[0][0])
-        return (f"{label(i)} = {u[i]:g} is outside its ctrlrange [{lo[i]:g}, {hi[i]:g}]: MuJoCo "
-                f"would clamp it to {min(max(u[i], lo[i]), hi[i]):g} silently and solve another input")
+        return (
+            f"{label(i)} = {u[i]:g} is outside its ctrlrange [{lo[i]:g}, {hi[i]:g}]: MuJoCo "
+            f"would clamp it to {min(max(u[i], lo[i]), hi[i]):g} silently and solve another input"
+        )
     return None
 
 
@@ -128,8 +132,9 @@ def solve_equilibrium(
 
     A result is ``converged`` only if ``‖f‖∞ ≤ atol + rtol·scale`` (scale: the largest
     actuator, passive or bias force; plus, with length servos, their round-off floor
-    8·ε·kp·L mapped to the joints, so that a gain of 1e10 can converge), the equilibrium is stable (the symmetrised stiffness
-    −∂f/∂q is positive definite) and MuJoCo raised no warning. MuJoCo silently resets mjData to
+    8·ε·kp·L mapped to the joints, so that a gain of 1e10 can converge), the equilibrium is
+    stable (the symmetrised stiffness −∂f/∂q is positive definite) and MuJoCo raised no
+    warning. MuJoCo silently resets mjData to
     ``qpos0`` with ``qvel = 0`` when a simulation becomes unstable; that state looks at rest and
     is detected and rejected (the solve clears the ``data.warning`` counters when it starts, so
     that every warning it reports is its own). Iteration, step and wall-time limits bound the
@@ -180,8 +185,7 @@ def solve_equilibrium(
             raise ValueError(f"qpos: expected shape ({model.nq},), got {np.shape(qpos)}")
         if not np.all(np.isfinite(q0)):
             raise ValueError("qpos: must be finite")
-    s = _Solver(mj, model, data, rtol=rtol, atol=atol, eps=eps, time_limit=time_limit,
-                jacobian=jacobian)
+    s = _Solver(mj, model, data, rtol=rtol, atol=atol, eps=eps, time_limit=time_limit, jacobian=jacobian)
 
     def result(ok: bool, reason: str, meth: str, q: np.ndarray, kmin: float) -> EquilibriumResult:
         q = np.asarray(q, dtype=np.float64)
@@ -200,10 +204,18 @@ def solve_equilibrium(
         if ok and not r <= tol:
             ok, reason = False, f"residual ‖f‖∞ = {r:.3e} N·m above {tol:.3e}"
         return EquilibriumResult(
-            converged=bool(ok), reason=reason, method=meth, residual=r, tolerance=tol,
-            iterations=s.iterations, forward_calls=s.nforward, simulation_steps=s.nsteps,
-            min_stiffness=float(kmin), warnings=warned,
-            solve_time=time.perf_counter() - s.t0, qpos=_readonly(q),
+            converged=bool(ok),
+            reason=reason,
+            method=meth,
+            residual=r,
+            tolerance=tol,
+            iterations=s.iterations,
+            forward_calls=s.nforward,
+            simulation_steps=s.nsteps,
+            min_stiffness=float(kmin),
+            warnings=warned,
+            solve_time=time.perf_counter() - s.t0,
+            qpos=_readonly(q),
         )
 
     # the input first: a control MuJoCo would reject or clamp is not the input asked for
@@ -214,8 +226,13 @@ def solve_equilibrium(
     # a chain without stiffness has no isolated static equilibrium: say so up front
     if model.njnt and np.any(np.asarray(model.jnt_stiffness) <= 0.0):
         data.qpos[:] = q0
-        return result(False, "zero joint stiffness (bending_stiffness = 0): the chain has no "
-                             "stable static equilibrium", "none", q0, math.nan)
+        return result(
+            False,
+            "zero joint stiffness (bending_stiffness = 0): the chain has no stable static equilibrium",
+            "none",
+            q0,
+            math.nan,
+        )
     notes: List[str] = []
     try:
         if method in ("auto", "newton"):
@@ -229,17 +246,23 @@ def solve_equilibrium(
         return result(ok, f"{prefix}; then {why}", "simulation+newton", q, kmin)
     except SolveAborted as exc:
         reason = "; ".join(notes + [str(exc)])
-        return result(False, reason, "simulation+newton" if method != "newton" else "newton",
-                      np.array(data.qpos), math.nan)
-
+        return result(
+            False, reason, "simulation+newton" if method != "newton" else "newton", np.array(data.qpos), math.nan
+        )
 
 
 def _static_residual(mj: Any, model: Any, data: Any, qpos: np.ndarray) -> float:
     """‖qfrc_actuator + qfrc_passive − qfrc_bias‖∞ at qpos, qvel = 0 (statics stages only)."""
     data.qpos[:] = qpos
     data.qvel[:] = 0.0
-    for stage in (mj.mj_kinematics, mj.mj_comPos, mj.mj_tendon, mj.mj_transmission,
-                  mj.mj_fwdVelocity, mj.mj_fwdActuation):
+    for stage in (
+        mj.mj_kinematics,
+        mj.mj_comPos,
+        mj.mj_tendon,
+        mj.mj_transmission,
+        mj.mj_fwdVelocity,
+        mj.mj_fwdActuation,
+    ):
         stage(model, data)
     f = np.asarray(data.qfrc_actuator) + np.asarray(data.qfrc_passive) - np.asarray(data.qfrc_bias)
     r = float(np.max(np.abs(f), initial=0.0))
@@ -247,6 +270,6 @@ def _static_residual(mj: Any, model: Any, data: Any, qpos: np.ndarray) -> float:
 
 
 def _replace(res: EquilibriumResult, **changes: Any) -> EquilibriumResult:
-    import dataclasses  # noqa: PLC0415
+    import dataclasses
 
     return dataclasses.replace(res, **changes)

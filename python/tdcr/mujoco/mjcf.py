@@ -54,6 +54,7 @@ first, each in ``tendon_angles`` order), so ``data.ten_length`` equals
 and joints appear in the order of :meth:`tdcr.Robot.disk_frames` (body id 1 is ``disk_0_0``).
 Units are SI (m, kg, s, N, rad).
 """
+
 from __future__ import annotations
 
 import math
@@ -66,15 +67,15 @@ import numpy as np
 from .._validate import integer, real_scalar
 
 __all__ = [
-    "to_mjcf",
+    "DEFAULT_BENDING_STIFFNESS",
+    "MAX_BODIES",
+    "actuator_name",
     "disk_counts",
     "disk_name",
     "joint_name",
     "site_name",
     "tendon_name",
-    "actuator_name",
-    "DEFAULT_BENDING_STIFFNESS",
-    "MAX_BODIES",
+    "to_mjcf",
 ]
 
 #: Default flexural rigidity EI of the backbone (N·m²): about a 1.5 mm nitinol rod.
@@ -132,7 +133,8 @@ def _per_segment(name: str, value: Any, m: int, *, allow_zero: bool) -> List[flo
     each item is checked by :func:`tdcr._validate.real_scalar` (named ``name[i]``)."""
     bound = {"ge": 0.0} if allow_zero else {"gt": 0.0}
     if isinstance(value, (str, bytes)) or not (
-            hasattr(value, "__iter__") and not (isinstance(value, np.ndarray) and value.ndim == 0)):
+        hasattr(value, "__iter__") and not (isinstance(value, np.ndarray) and value.ndim == 0)
+    ):
         return [real_scalar(name, value, **bound)] * m
     try:
         items = list(value)
@@ -175,7 +177,8 @@ def _check_size(counts: Sequence[int]) -> None:
         raise ValueError(
             f"disks_per_segment: {list(counts) if len(counts) <= 8 else '…'} gives a model of "
             f"{total + 1:.4g} bodies, more than tdcr.mjcf.MAX_BODIES = {MAX_BODIES:,} (the "
-            f"MJCF text alone would take about {1e-9 * 1000 * total:.3g} GB)")
+            f"MJCF text alone would take about {1e-9 * 1000 * total:.3g} GB)"
+        )
 
 
 def _gravity(value: Any) -> List[float]:
@@ -183,8 +186,7 @@ def _gravity(value: Any) -> List[float]:
     if isinstance(value, (bool, np.bool_)):
         return [0.0, 0.0, -9.81] if value else [0.0, 0.0, 0.0]
     if isinstance(value, (str, bytes, Integral)) or not hasattr(value, "__len__"):
-        raise TypeError(f"gravity: expected a bool or a 3-vector of reals (m/s²), got "
-                        f"{type(value).__name__} {value!r}")
+        raise TypeError(f"gravity: expected a bool or a 3-vector of reals (m/s²), got {type(value).__name__} {value!r}")
     items = list(value)
     if len(items) != 3:
         raise ValueError(f"gravity: expected a 3-vector (m/s²), got {len(items)} values")
@@ -194,19 +196,24 @@ def _gravity(value: Any) -> List[float]:
 def _per_disk(name: str, value: Any, counts: Sequence[int]) -> List[List[float]]:
     """A positive real per disk, from a scalar, one per segment (m) or one per disk (Σn)."""
     m, total = len(counts), sum(counts)
-    if (hasattr(value, "__len__") and not isinstance(value, (str, bytes))
-            and not (isinstance(value, np.ndarray) and value.ndim == 0)):
+    if (
+        hasattr(value, "__len__")
+        and not isinstance(value, (str, bytes))
+        and not (isinstance(value, np.ndarray) and value.ndim == 0)
+    ):
         items = list(value)
         if len(items) == total and total != m:
             vals = [real_scalar(f"{name}[{k}]", v, gt=0.0) for k, v in enumerate(items)]
             out, k = [], 0
             for c in counts:
-                out.append(vals[k:k + c])
+                out.append(vals[k : k + c])
                 k += c
             return out
         if len(items) != m:
-            raise ValueError(f"{name}: expected a real, {m} values (one per segment) or {total} "
-                             f"(one per moving disk), got {len(items)}")
+            raise ValueError(
+                f"{name}: expected a real, {m} values (one per segment) or {total} "
+                f"(one per moving disk), got {len(items)}"
+            )
     per = _per_segment(name, value, m, allow_zero=False)
     return [[per[i]] * c for i, c in enumerate(counts)]
 
@@ -285,8 +292,9 @@ def to_mjcf(
     counts = disk_counts(robot, disks_per_segment)
     _check_size(counts)
     ei = _per_segment("bending_stiffness", bending_stiffness, m, allow_zero=True)
-    gj = (None if torsion_stiffness is None
-          else _per_segment("torsion_stiffness", torsion_stiffness, m, allow_zero=False))
+    gj = (
+        None if torsion_stiffness is None else _per_segment("torsion_stiffness", torsion_stiffness, m, allow_zero=False)
+    )
     masses = _per_disk("disk_mass", disk_mass, counts)
     disk_thickness = real_scalar("disk_thickness", disk_thickness, unit="m", gt=0.0)
     kp = real_scalar("kp", kp, unit="N/m", gt=0.0)
@@ -297,10 +305,7 @@ def to_mjcf(
     # holes through segment k: the tendons of segments k…m
     max_hole = [max(s.tendon_radius for s in segs[k:]) for k in range(m)]
     if disk_radius is None:
-        radii = [
-            float(s.radius) if s.radius is not None else 1.25 * max_hole[k]
-            for k, s in enumerate(segs)
-        ]
+        radii = [float(s.radius) if s.radius is not None else 1.25 * max_hole[k] for k, s in enumerate(segs)]
     else:
         radii = _per_segment("disk_radius", disk_radius, m, allow_zero=False)
     for k in range(m):
@@ -310,6 +315,7 @@ def to_mjcf(
                 f"radius {max_hole[k]} m of a tendon through it"
             )
     t = float(disk_thickness)
+
     def inertia(k: int, mass: float) -> tuple:  # (Ixx, Izz) of a solid cylinder disk
         r = radii[k]
         return mass * (3.0 * r * r + t * t) / 12.0, 0.5 * mass * r * r
@@ -319,11 +325,9 @@ def to_mjcf(
         damp = []
         for k in range(m):
             ds = segs[k].length / counts[k]
-            damp.append([2.0 * math.sqrt(ei[k] / ds * (inertia(k, mu)[0] + mu * (0.5 * ds) ** 2))
-                         for mu in masses[k]])
+            damp.append([2.0 * math.sqrt(ei[k] / ds * (inertia(k, mu)[0] + mu * (0.5 * ds) ** 2)) for mu in masses[k]])
     else:
-        damp = [[x] * counts[k] for k, x in enumerate(_per_segment("damping", damping, m,
-                                                                 allow_zero=True))]
+        damp = [[x] * counts[k] for k, x in enumerate(_per_segment("damping", damping, m, allow_zero=True))]
 
     out: List[str] = []
     w = out.append
@@ -380,24 +384,20 @@ def to_mjcf(
             mu = masses[i][k - 1]
             ixx, izz = inertia(i, mu)
             w(f'{ind}<body name="{disk_name(i + 1, k)}" pos="{_vec(0, 0, ds)}">')
-            common = (f'pos="{_vec(0, 0, -0.5 * ds)}" damping="{_num(damp[i][k - 1])}" '
-                      f'armature="{_num(armature)}"')
+            common = f'pos="{_vec(0, 0, -0.5 * ds)}" damping="{_num(damp[i][k - 1])}" armature="{_num(armature)}"'
             if gj is None:
-                w(f'{ind}  <joint name="{joint_name(i + 1, k)}" type="ball" {common} '
-                  f'stiffness="{_vec(k_joint, 0, 0)}"/>')
+                w(
+                    f'{ind}  <joint name="{joint_name(i + 1, k)}" type="ball" {common} '
+                    f'stiffness="{_vec(k_joint, 0, 0)}"/>'
+                )
             else:
-                for axis, vec, stiff in (("x", "1 0 0", k_joint), ("y", "0 1 0", k_joint),
-                                         ("z", "0 0 1", gj[i] / ds)):
-                    w(f'{ind}  <joint name="{joint_name(i + 1, k)}_{axis}" type="hinge" '
-                      f'axis="{vec}" {common} stiffness="{_num(stiff)}"/>')
-            w(
-                f'{ind}  <inertial pos="0 0 0" mass="{_num(mu)}" '
-                f'diaginertia="{_vec(ixx, ixx, izz)}"/>'
-            )
-            w(
-                f'{ind}  <geom name="{disk_name(i + 1, k)}_geom" type="cylinder" '
-                f'size="{_vec(radii[i], 0.5 * t)}"/>'
-            )
+                for axis, vec, stiff in (("x", "1 0 0", k_joint), ("y", "0 1 0", k_joint), ("z", "0 0 1", gj[i] / ds)):
+                    w(
+                        f'{ind}  <joint name="{joint_name(i + 1, k)}_{axis}" type="hinge" '
+                        f'axis="{vec}" {common} stiffness="{_num(stiff)}"/>'
+                    )
+            w(f'{ind}  <inertial pos="0 0 0" mass="{_num(mu)}" diaginertia="{_vec(ixx, ixx, izz)}"/>')
+            w(f'{ind}  <geom name="{disk_name(i + 1, k)}_geom" type="cylinder" size="{_vec(radii[i], 0.5 * t)}"/>')
             # half-links drawn on both sides of the disk
             w(
                 f'{ind}  <geom name="{disk_name(i + 1, k)}_link0" type="capsule" '

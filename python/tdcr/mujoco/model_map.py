@@ -31,6 +31,7 @@ even spacing.
 
 Units are SI: m, rad, N, N·m.
 """
+
 from __future__ import annotations
 
 import copy
@@ -102,8 +103,7 @@ class MujocoModelMap:
     torsion_stiffness: Tuple[float, ...]
     notes: Tuple[str, ...]
     _offsets: np.ndarray = field(repr=False, compare=False)
-    _joints: Tuple[Tuple[Tuple[int, ...], int, np.ndarray], ...] = field(repr=False,
-                                                                         compare=False)
+    _joints: Tuple[Tuple[Tuple[int, ...], int, np.ndarray], ...] = field(repr=False, compare=False)
 
     # -- reading a state ------------------------------------------------------------------------
     def disk_frames(self, data: Any) -> np.ndarray:
@@ -138,15 +138,16 @@ class MujocoModelMap:
         n = len(self.tendon_ids)
         u = real_array("tensions", tensions, "N").reshape(-1)
         if u.shape != (n,):
-            raise ValueError(f"tensions: expected shape ({n},) (one per tendon, tdcr order), got "
-                             f"{np.shape(tensions)}")
+            raise ValueError(f"tensions: expected shape ({n},) (one per tendon, tdcr order), got {np.shape(tensions)}")
         if not np.all(np.isfinite(u)) or np.any(u < 0.0):
             raise ValueError(f"tensions: expected finite pulls ≥ 0 N, got {u.tolist()}")
         missing = [k for k, kind in enumerate(self.actuator_kinds) if kind != "motor"]
         if missing:
             k = missing[0]
-            raise ValueError(f"tensions: tdcr tendon {k} (MuJoCo tendon {self.tendon_ids[k]}) has "
-                             f"no motor ({self.actuator_kinds[k]}), so no tension can be set")
+            raise ValueError(
+                f"tensions: tdcr tendon {k} (MuJoCo tendon {self.tendon_ids[k]}) has "
+                f"no motor ({self.actuator_kinds[k]}), so no tension can be set"
+            )
         return u
 
     def _measure(self, data: Any) -> _Measured:
@@ -157,22 +158,32 @@ class MujocoModelMap:
         k = 0
         for i, seg in enumerate(self.robot.segments):
             for _ in range(seg.n_tendons):
-                p = sites[list(self.disk_sites[k][ends[i]:ends[i + 1] + 1])]
+                p = sites[list(self.disk_sites[k][ends[i] : ends[i + 1] + 1])]
                 seg_len[k] = float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
                 k += 1
         ten_length = np.asarray(data.ten_length)[list(self.tendon_ids)]
-        return _Measured(frames=frames, ten_length=np.array(ten_length), seg_len=seg_len,
-                         tensions=self.tensions(data), disk_s=np.asarray(self.disk_positions))
+        return _Measured(
+            frames=frames,
+            ten_length=np.array(ten_length),
+            seg_len=seg_len,
+            tensions=self.tensions(data),
+            disk_s=np.asarray(self.disk_positions),
+        )
 
     def _recover(self, seg_len: np.ndarray, law: Sequence[Optional[int]]) -> np.ndarray:
-        import tdcr  # noqa: PLC0415 (avoid an import cycle at module load)
+        import tdcr
 
-        r = tdcr.Robot([tdcr.Segment(s.length, s.tendon_radius, tendon_angles=list(s.tendon_angles),
-                                     disks=law[i]) for i, s in enumerate(self.robot.segments)])
+        r = tdcr.Robot(
+            [
+                tdcr.Segment(s.length, s.tendon_radius, tendon_angles=list(s.tendon_angles), disks=law[i])
+                for i, s in enumerate(self.robot.segments)
+            ]
+        )
         return np.asarray(r.configuration(seg_len, "segment", tolerance=0.5), dtype=np.float64)
 
-    def compare(self, data: Any, *, equilibrium: Optional[EquilibriumResult] = None,
-                points_per_segment: int = 40) -> ComparisonReport:
+    def compare(
+        self, data: Any, *, equilibrium: Optional[EquilibriumResult] = None, points_per_segment: int = 40
+    ) -> ComparisonReport:
         """Compares tdcr with any MuJoCo state of this model: the user's simulation, a settled
         equilibrium (:meth:`solve`), a keyframe.
 
@@ -206,11 +217,23 @@ class MujocoModelMap:
         kinds = set(self.actuator_kinds)
         actuation = "length" if kinds == {"position"} else "tension"
         return _assemble(
-            robot=self.robot, phys=self.robot, counts=[s.disks for s in self.robot.segments],
-            meas=meas, recover=lambda law: self._recover(meas.seg_len, law), mode="state",
-            actuation=actuation, inputs=meas.tensions, converged=converged, reason=reason,
-            solve_time=solve_time, equilibrium=equilibrium, q_predicted=pred.q,
-            prediction=pred.text, points_per_segment=points_per_segment, statics=pred.statics)
+            robot=self.robot,
+            phys=self.robot,
+            counts=[s.disks for s in self.robot.segments],
+            meas=meas,
+            recover=lambda law: self._recover(meas.seg_len, law),
+            mode="state",
+            actuation=actuation,
+            inputs=meas.tensions,
+            converged=converged,
+            reason=reason,
+            solve_time=solve_time,
+            equilibrium=equilibrium,
+            q_predicted=pred.q,
+            prediction=pred.text,
+            points_per_segment=points_per_segment,
+            statics=pred.statics,
+        )
 
     def predict(self, tensions: Any, *, data: Any = None) -> Prediction:
         """tdcr's prediction of this model's equilibrium under ``tensions`` (N, tdcr order):
@@ -223,9 +246,12 @@ class MujocoModelMap:
         u = check_tensions(tensions, self.robot.n_tendons)
         options, why = external_statics_options(self, data)
         if why:
-            options = {"disks_per_segment": [s.disks for s in self.robot.segments],
-                       "bending_stiffness": list(self.bending_stiffness),
-                       "disk_mass": [0.0] * self.robot.n_segments, "gravity": [0.0, 0.0, 0.0]}
+            options = {
+                "disks_per_segment": [s.disks for s in self.robot.segments],
+                "bending_stiffness": list(self.bending_stiffness),
+                "disk_mass": [0.0] * self.robot.n_segments,
+                "gravity": [0.0, 0.0, 0.0],
+            }
         return predict(self.robot, u, unsupported=why, **options)
 
     # -- solving --------------------------------------------------------------------------------
@@ -237,8 +263,7 @@ class MujocoModelMap:
         mj = import_mujoco()
         q = np.asarray(q, dtype=np.float64).reshape(-1)
         qpos = np.array(self.model.qpos0, dtype=np.float64)
-        seg_of = np.searchsorted(np.asarray(self.segment_end_disks),
-                                 np.arange(1, len(self.disk_bodies)))
+        seg_of = np.searchsorted(np.asarray(self.segment_end_disks), np.arange(1, len(self.disk_bodies)))
         s = np.asarray(self.disk_positions)
         for k, (jids, kind, axes) in enumerate(self._joints):
             i = int(seg_of[k])
@@ -247,17 +272,22 @@ class MujocoModelMap:
             if kind == _BALL:
                 adr = int(self.model.jnt_qposadr[jids[0]])
                 quat = np.zeros(4)
-                mj.mju_axisAngle2Quat(quat, rot / max(np.linalg.norm(rot), 1e-300),
-                                      float(np.linalg.norm(rot)))
-                qpos[adr:adr + 4] = quat
+                mj.mju_axisAngle2Quat(quat, rot / max(np.linalg.norm(rot), 1e-300), float(np.linalg.norm(rot)))
+                qpos[adr : adr + 4] = quat
             elif len(jids):
                 theta = np.linalg.lstsq(axes, rot, rcond=None)[0]
                 for j, th in zip(jids, theta):
                     qpos[int(self.model.jnt_qposadr[j])] += th
         return qpos
 
-    def solve(self, tensions: Sequence[float], *, data: Any = None,
-              qpos: Optional[Sequence[float]] = None, **solver_options: Any) -> EquilibriumResult:
+    def solve(
+        self,
+        tensions: Sequence[float],
+        *,
+        data: Any = None,
+        qpos: Optional[Sequence[float]] = None,
+        **solver_options: Any,
+    ) -> EquilibriumResult:
         """Static equilibrium of the model under tendon ``tensions`` (N, tdcr order), with
         :func:`solve_equilibrium` (Newton's method, then a damped simulation if needed).
 
@@ -300,8 +330,9 @@ def _is_ancestor(model: Any, a: int, b: int) -> bool:
     return a == b
 
 
-def from_model(model: Any, *, base_body: Any = None, tendons: Optional[Sequence[Any]] = None,
-               tolerance: float = 1e-6) -> MujocoModelMap:
+def from_model(
+    model: Any, *, base_body: Any = None, tendons: Optional[Sequence[Any]] = None, tolerance: float = 1e-6
+) -> MujocoModelMap:
     """Reads a compiled ``mujoco.MjModel`` as a tendon-driven continuum robot.
 
     See the module docstring of :mod:`tdcr.mujoco.model_map` for what is read and how.
@@ -322,7 +353,7 @@ def from_model(model: Any, *, base_body: Any = None, tendons: Optional[Sequence[
         TypeError: ``model`` is not a ``mujoco.MjModel``.
     """
     mj = import_mujoco()
-    import tdcr  # noqa: PLC0415 (avoid an import cycle at module load)
+    import tdcr
 
     if not isinstance(model, mj.MjModel):
         raise TypeError(f"model: expected a compiled mujoco.MjModel, got {type(model).__name__}")
@@ -346,43 +377,45 @@ def from_model(model: Any, *, base_body: Any = None, tendons: Optional[Sequence[
 
     site_wrap = int(mj.mjtWrap.mjWRAP_SITE)
     if tendons is None:  # the spatial tendons through sites (fixed tendons wrap joints)
-        ids = [t for t in range(model.ntendon) if int(model.tendon_num[t]) > 0
-               and int(model.wrap_type[int(model.tendon_adr[t])]) == site_wrap]
+        ids = [
+            t
+            for t in range(model.ntendon)
+            if int(model.tendon_num[t]) > 0 and int(model.wrap_type[int(model.tendon_adr[t])]) == site_wrap
+        ]
     else:
         if isinstance(tendons, (str, bytes)):
             tendons = [tendons]
-        ids = [resolve(t, obj.mjOBJ_TENDON, f"tendons[{k}]", model.ntendon)
-               for k, t in enumerate(tendons)]
+        ids = [resolve(t, obj.mjOBJ_TENDON, f"tendons[{k}]", model.ntendon) for k, t in enumerate(tendons)]
         if len(set(ids)) != len(ids):
             raise ValueError(f"tendons: a tendon is given twice ({ids})")
     if len(ids) < 3:
-        raise ValueError(f"model: found {len(ids)} spatial tendon(s); a TDCR segment needs at "
-                         f"least 3 tendons")
+        raise ValueError(f"model: found {len(ids)} spatial tendon(s); a TDCR segment needs at least 3 tendons")
     paths: Dict[int, List[int]] = {}
     for t in ids:
         adr, num = int(model.tendon_adr[t]), int(model.tendon_num[t])
         types_ = [int(model.wrap_type[adr + k]) for k in range(num)]
         if any(x != site_wrap for x in types_):
-            raise ValueError(f"{tname(t)} wraps a geometry or a pulley: only tendons through "
-                             f"sites are read as TDCR tendons")
+            raise ValueError(
+                f"{tname(t)} wraps a geometry or a pulley: only tendons through sites are read as TDCR tendons"
+            )
         paths[t] = [int(model.wrap_objid[adr + k]) for k in range(num)]
         if num < 2:
-            raise ValueError(f"{tname(t)} has {num} site: a TDCR tendon runs from the base "
-                             f"through at least one disk")
+            raise ValueError(f"{tname(t)} has {num} site: a TDCR tendon runs from the base through at least one disk")
     bodies = {t: [int(model.site_bodyid[s]) for s in p] for t, p in paths.items()}
     if base_body is None:
         firsts = sorted({b[0] for b in bodies.values()})
         if len(firsts) != 1:
-            raise ValueError(f"model: the tendons start on different bodies "
-                             f"({', '.join(bname(b) for b in firsts)}); pass base_body= and "
-                             f"tendons= to choose one robot")
+            raise ValueError(
+                f"model: the tendons start on different bodies "
+                f"({', '.join(bname(b) for b in firsts)}); pass base_body= and "
+                f"tendons= to choose one robot"
+            )
         base = firsts[0]
     else:
         base = resolve(base_body, obj.mjOBJ_BODY, "base_body", model.nbody)
         for t, b in bodies.items():
             if b[0] != base:
-                raise ValueError(f"{tname(t)} starts on {bname(b[0])}, not on the base "
-                                 f"{bname(base)}")
+                raise ValueError(f"{tname(t)} starts on {bname(b[0])}, not on the base {bname(base)}")
     # the chain: the longest tendon's bodies; every other tendon runs along a prefix of it
     longest = max(ids, key=lambda t: (len(bodies[t]), -t))
     chain = bodies[longest]
@@ -390,22 +423,26 @@ def from_model(model: Any, *, base_body: Any = None, tendons: Optional[Sequence[
         b = bodies[t]
         if len(set(b)) != len(b):
             dup = next(x for x in b if b.count(x) > 1)
-            raise ValueError(f"{tname(t)} has two sites on {bname(dup)}: a TDCR tendon has one "
-                             f"hole per disk")
-        if b != chain[:len(b)]:
+            raise ValueError(f"{tname(t)} has two sites on {bname(dup)}: a TDCR tendon has one hole per disk")
+        if b != chain[: len(b)]:
             k = next(k for k in range(len(b)) if k >= len(chain) or b[k] != chain[k])
             if k < len(chain) and b[k] in chain:
-                raise ValueError(f"{tname(t)} skips {bname(chain[k])} (goes on to "
-                                 f"{bname(b[k])}): every tendon needs a hole in every disk up "
-                                 f"to its end")
+                raise ValueError(
+                    f"{tname(t)} skips {bname(chain[k])} (goes on to "
+                    f"{bname(b[k])}): every tendon needs a hole in every disk up "
+                    f"to its end"
+                )
             raise ValueError(
                 f"branching chains: {tname(t)} goes from {bname(b[k - 1])} to {bname(b[k])}, "
                 f"{tname(longest)} to {bname(chain[k]) if k < len(chain) else 'nowhere'}: the "
-                f"backbone must be one serial chain")
+                f"backbone must be one serial chain"
+            )
     for k in range(1, len(chain)):
         if not _is_ancestor(model, chain[k - 1], chain[k]) or chain[k - 1] == chain[k]:
-            raise ValueError(f"{bname(chain[k])} is not a descendant of {bname(chain[k - 1])}: the "
-                             f"tendon sites must run along a serial chain of bodies")
+            raise ValueError(
+                f"{bname(chain[k])} is not a descendant of {bname(chain[k - 1])}: the "
+                f"tendon sites must run along a serial chain of bodies"
+            )
     # bodies from the base to the last disk, and the ones carrying joints between the planes
     path = [chain[-1]]
     while path[-1] != base:
@@ -415,14 +452,15 @@ def from_model(model: Any, *, base_body: Any = None, tendons: Optional[Sequence[
     for b in path[:-1]:
         if b == 0:  # a robot on the world body: the rest of the scene is not a branch
             continue
-        kids = [c for c in range(1, model.nbody) if int(model.body_parentid[c]) == b
-                and c not in on_path]
+        kids = [c for c in range(1, model.nbody) if int(model.body_parentid[c]) == b and c not in on_path]
         for c in kids:
             sub = [x for x in range(1, model.nbody) if _is_ancestor(model, c, x)]
             if any(int(model.body_jntnum[x]) for x in sub):
-                raise ValueError(f"branching chains: {bname(b)} has a second child {bname(c)} "
-                                 f"with joints besides the backbone: the backbone must be one "
-                                 f"serial chain")
+                raise ValueError(
+                    f"branching chains: {bname(b)} has a second child {bname(c)} "
+                    f"with joints besides the backbone: the backbone must be one "
+                    f"serial chain"
+                )
     # geometry at qpos0
     data = mj.MjData(model)
     mj.mj_kinematics(model, data)
@@ -434,16 +472,20 @@ def from_model(model: Any, *, base_body: Any = None, tendons: Optional[Sequence[
     for k, b in enumerate(chain):
         zs = [site_local[paths[t][k]][2] for t in ids if len(paths[t]) > k]
         if max(zs) - min(zs) > tol:
-            raise ValueError(f"sites not in planes: the tendon sites on {bname(b)} lie at axial "
-                             f"positions {min(zs):.6g}…{max(zs):.6g} m along the base's z axis "
-                             f"(spread {max(zs) - min(zs):.3g} m > {tol:g} m): a disk's holes "
-                             f"lie in one plane perpendicular to the backbone")
+            raise ValueError(
+                f"sites not in planes: the tendon sites on {bname(b)} lie at axial "
+                f"positions {min(zs):.6g}…{max(zs):.6g} m along the base's z axis "
+                f"(spread {max(zs) - min(zs):.3g} m > {tol:g} m): a disk's holes "
+                f"lie in one plane perpendicular to the backbone"
+            )
         plane_s[k] = float(np.mean(zs))
     if np.any(np.diff(plane_s) <= tol):
         k = int(np.argmax(np.diff(plane_s) <= tol))
-        raise ValueError(f"the site planes of {bname(chain[k])} and {bname(chain[k + 1])} are at "
-                         f"{plane_s[k]:.6g} and {plane_s[k + 1]:.6g} m along the base's z axis: "
-                         f"the chain must run along +z of the base body, straight at qpos0")
+        raise ValueError(
+            f"the site planes of {bname(chain[k])} and {bname(chain[k + 1])} are at "
+            f"{plane_s[k]:.6g} and {plane_s[k + 1]:.6g} m along the base's z axis: "
+            f"the chain must run along +z of the base body, straight at qpos0"
+        )
     holes: Dict[int, np.ndarray] = {}
     for t in ids:
         xy = np.array([site_local[s][:2] for s in paths[t]])
@@ -454,7 +496,8 @@ def from_model(model: Any, *, base_body: Any = None, tendons: Optional[Sequence[
                 f"tendons not sharing holes: {tname(t)} has its hole at ({xy[0, 0]:.6g}, "
                 f"{xy[0, 1]:.6g}) m on {bname(chain[0])} but at ({xy[k, 0]:.6g}, {xy[k, 1]:.6g}) "
                 f"m on {bname(chain[k])}: a tendon keeps its hole through every disk (and the "
-                f"chain must be straight at qpos0)")
+                f"chain must be straight at qpos0)"
+            )
         holes[t] = xy.mean(axis=0)
     # segments end where tendons terminate
     ends = sorted({len(paths[t]) - 1 for t in ids})
@@ -467,25 +510,32 @@ def from_model(model: Any, *, base_body: Any = None, tendons: Optional[Sequence[
         group = sorted(group)
         radii = np.array([float(np.hypot(*holes[t])) for t in group])
         if len(group) < 3:
-            raise ValueError(f"segment {i + 1} (ending on {bname(chain[e])}) has "
-                             f"{len(group)} tendon(s) ({', '.join(tname(t) for t in group)}); "
-                             f"tdcr needs at least 3 per segment")
+            raise ValueError(
+                f"segment {i + 1} (ending on {bname(chain[e])}) has "
+                f"{len(group)} tendon(s) ({', '.join(tname(t) for t in group)}); "
+                f"tdcr needs at least 3 per segment"
+            )
         if radii.max() - radii.min() > tol:
             lo, hi = int(np.argmin(radii)), int(np.argmax(radii))
-            raise ValueError(f"unequal hole radii within segment {i + 1}: {tname(group[lo])} at "
-                             f"{radii[lo]:.6g} m, {tname(group[hi])} at {radii[hi]:.6g} m: tdcr's "
-                             f"segment has one tendon radius")
+            raise ValueError(
+                f"unequal hole radii within segment {i + 1}: {tname(group[lo])} at "
+                f"{radii[lo]:.6g} m, {tname(group[hi])} at {radii[hi]:.6g} m: tdcr's "
+                f"segment has one tendon radius"
+            )
         angles = [float(math.atan2(holes[t][1], holes[t][0]) % (2.0 * math.pi)) for t in group]
-        gaps = np.diff(plane_s[prev:e + 1])
+        gaps = np.diff(plane_s[prev : e + 1])
         if gaps.max() - gaps.min() > tol:
-            uneven.append(f"segment {i + 1}: site planes {gaps.min():.6g}…{gaps.max():.6g} m "
-                          f"apart")
+            uneven.append(f"segment {i + 1}: site planes {gaps.min():.6g}…{gaps.max():.6g} m apart")
         try:
-            segments.append(tdcr.Segment(float(plane_s[e] - plane_s[prev]), float(radii.mean()),
-                                         tendon_angles=angles, disks=e - prev))
+            segments.append(
+                tdcr.Segment(
+                    float(plane_s[e] - plane_s[prev]), float(radii.mean()), tendon_angles=angles, disks=e - prev
+                )
+            )
         except ValueError as exc:
-            raise ValueError(f"segment {i + 1} (tendons {', '.join(tname(t) for t in group)}) is "
-                             f"not a tdcr segment: {exc}") from None
+            raise ValueError(
+                f"segment {i + 1} (tendons {', '.join(tname(t) for t in group)}) is not a tdcr segment: {exc}"
+            ) from None
         prev = e
     robot = tdcr.Robot(segments)
     # frames of the site planes: body frame → plane centre with the base plane's orientation
@@ -503,20 +553,27 @@ def from_model(model: Any, *, base_body: Any = None, tendons: Optional[Sequence[
     anchor = np.asarray(data.xanchor)
     prev = 0
     for i, e in enumerate(ends):
-        off = [abs(float((r0.T @ (anchor[j] - o0))[2]) - 0.5 * (plane_s[k] + plane_s[k + 1]))
-               for k in range(prev, e) for j in joints[k][0]]
+        off = [
+            abs(float((r0.T @ (anchor[j] - o0))[2]) - 0.5 * (plane_s[k] + plane_s[k + 1]))
+            for k in range(prev, e)
+            for j in joints[k][0]
+        ]
         if off and max(off) > tol:
-            notes.append(f"segment {i + 1}: joints up to {max(off):.3g} m off the midpoint between "
-                         f"their site planes, where tdcr's disk law puts them")
+            notes.append(
+                f"segment {i + 1}: joints up to {max(off):.3g} m off the midpoint between "
+                f"their site planes, where tdcr's disk law puts them"
+            )
         prev = e
     acts, kinds, signs = [], [], []
     index = {t: k for k, t in enumerate(order)}
     for t in order:
-        on = [a for a in range(model.nu) if int(model.actuator_trntype[a]) == _TRN_TENDON
-              and int(model.actuator_trnid[a, 0]) == t]
+        on = [
+            a
+            for a in range(model.nu)
+            if int(model.actuator_trntype[a]) == _TRN_TENDON and int(model.actuator_trnid[a, 0]) == t
+        ]
         if len(on) > 1:
-            notes.append(f"{tname(t)} has {len(on)} actuators; the first, {on[0]}, is used to "
-                         f"set tensions")
+            notes.append(f"{tname(t)} has {len(on)} actuators; the first, {on[0]}, is used to set tensions")
         if not on:
             acts.append(-1)
             kinds.append("none")
@@ -534,23 +591,44 @@ def from_model(model: Any, *, base_body: Any = None, tendons: Optional[Sequence[
             kinds.append("position" if fixed and affine else "other")
             signs.append(math.nan)
     return MujocoModelMap(
-        robot=robot, model=model, base_body=int(base), tendon_ids=tuple(order),
-        tendon_index=types.MappingProxyType(index), disk_bodies=tuple(chain),
+        robot=robot,
+        model=model,
+        base_body=int(base),
+        tendon_ids=tuple(order),
+        tendon_index=types.MappingProxyType(index),
+        disk_bodies=tuple(chain),
         disk_positions=_readonly(plane_s - plane_s[0]),
         disk_sites=tuple(tuple(paths[t]) for t in order),
-        segment_end_bodies=tuple(chain[e] for e in ends), segment_end_disks=tuple(ends),
+        segment_end_bodies=tuple(chain[e] for e in ends),
+        segment_end_disks=tuple(ends),
         uniform_spacing=not uneven,
-        spacing_message=("uneven site-plane spacing, which tdcr's disk law (even spacing "
-                         "ℓ/n) does not model: " + "; ".join(uneven)) if uneven else "",
-        actuator_ids=tuple(acts), actuator_kinds=tuple(kinds), actuator_signs=tuple(signs),
-        bending_stiffness=tuple(bend), torsion_stiffness=tuple(tors), notes=tuple(notes),
-        _offsets=_readonly(offsets), _joints=tuple(joints),
+        spacing_message=(
+            "uneven site-plane spacing, which tdcr's disk law (even spacing ℓ/n) does not model: " + "; ".join(uneven)
+        )
+        if uneven
+        else "",
+        actuator_ids=tuple(acts),
+        actuator_kinds=tuple(kinds),
+        actuator_signs=tuple(signs),
+        bending_stiffness=tuple(bend),
+        torsion_stiffness=tuple(tors),
+        notes=tuple(notes),
+        _offsets=_readonly(offsets),
+        _joints=tuple(joints),
     )
 
 
-def _stiffness(mj: Any, model: Any, path: List[int], chain: List[int], plane_s: np.ndarray,
-               ends: List[int], offsets: np.ndarray, notes: List[str],
-               bname: Any) -> Tuple[List[float], List[float], list]:
+def _stiffness(
+    mj: Any,
+    model: Any,
+    path: List[int],
+    chain: List[int],
+    plane_s: np.ndarray,
+    ends: List[int],
+    offsets: np.ndarray,
+    notes: List[str],
+    bname: Any,
+) -> Tuple[List[float], List[float], list]:
     """EI and GJ per segment from the joints between consecutive site planes, and, for each
     plane interval, (joint ids, kind, axes in the plane frame) for :meth:`qpos_from_q`."""
     hinge, ball = int(mj.mjtJoint.mjJNT_HINGE), int(mj.mjtJoint.mjJNT_BALL)
@@ -561,7 +639,7 @@ def _stiffness(mj: Any, model: Any, path: List[int], chain: List[int], plane_s: 
     for k in range(1, len(chain)):
         lo, hi = pos_in_path[chain[k - 1]], pos_in_path[chain[k]]
         jids: List[int] = []
-        for b in path[lo + 1:hi + 1]:
+        for b in path[lo + 1 : hi + 1]:
             adr, num = int(model.body_jntadr[b]), int(model.body_jntnum[b])
             jids.extend(range(adr, adr + num))
         ds = float(plane_s[k] - plane_s[k - 1])
@@ -579,8 +657,10 @@ def _stiffness(mj: Any, model: Any, path: List[int], chain: List[int], plane_s: 
                 axes.append(ax)
                 (kt if abs(ax[2]) > 0.5 else kb).append(stiff * ds)
             else:
-                notes.append(f"joint {j} of {bname(int(model.jnt_bodyid[j]))} is neither a hinge "
-                             f"nor a ball joint; it is not read as a bending joint")
+                notes.append(
+                    f"joint {j} of {bname(int(model.jnt_bodyid[j]))} is neither a hinge "
+                    f"nor a ball joint; it is not read as a bending joint"
+                )
         if kind == ball:
             jids = [j for j in jids if int(model.jnt_type[j]) == ball][:1]
             axes_arr = np.zeros((3, 0))
@@ -601,10 +681,11 @@ def _stiffness(mj: Any, model: Any, path: List[int], chain: List[int], plane_s: 
                 continue
             v = np.asarray(vals)
             if v.max() - v.min() > 1e-9 * max(abs(v.max()), 1e-300):
-                notes.append(f"segment {i + 1}: {label} stiffness varies along the segment "
-                             f"({v.min():.6g}…{v.max():.6g} N·m² as stiffness × spacing); the "
-                             f"mean is used")
+                notes.append(
+                    f"segment {i + 1}: {label} stiffness varies along the segment "
+                    f"({v.min():.6g}…{v.max():.6g} N·m² as stiffness × spacing); the "
+                    f"mean is used"
+                )
             out.append(float(v.mean()))
         prev = e
     return bend, tors, joints
-

@@ -12,6 +12,7 @@ segment, uneven disk spacing, other joints or passive forces, applied wrenches),
 
 Units are SI: m, N, N·m, kg, m/s², rad.
 """
+
 from __future__ import annotations
 
 import math
@@ -47,8 +48,7 @@ class Prediction:
     statics: Optional[Any]
 
 
-def predict_moment_over_stiffness(robot: Any, tensions: np.ndarray,
-                                  bending_stiffness: Sequence[float]) -> np.ndarray:
+def predict_moment_over_stiffness(robot: Any, tensions: np.ndarray, bending_stiffness: Sequence[float]) -> np.ndarray:
     """κ = M/EI per segment (robot's convention), the fallback prediction.
 
     M is the moment about the backbone of every tendon through the segment (its own and the
@@ -79,8 +79,7 @@ def check_tensions(tensions: Any, n: int) -> np.ndarray:
     """``tensions`` as a float (n,) array, or ValueError/TypeError naming the argument."""
     u = np.asarray(real_array("tensions", tensions, "N"), dtype=np.float64).reshape(-1)
     if u.shape != (n,):
-        raise ValueError(f"tensions: expected shape ({n},) (one per tendon), got "
-                         f"{np.shape(tensions)}")
+        raise ValueError(f"tensions: expected shape ({n},) (one per tendon), got {np.shape(tensions)}")
     if not np.all(np.isfinite(u)):
         raise ValueError(f"tensions: expected finite values (N), got {u.tolist()}")
     return u
@@ -89,13 +88,19 @@ def check_tensions(tensions: Any, n: int) -> np.ndarray:
 def _fallback(robot: Any, tensions: np.ndarray, ei: Sequence[float], why: str) -> Prediction:
     ei = [x if math.isfinite(x) else 0.0 for x in ei]
     q = predict_moment_over_stiffness(robot, tensions, ei)
-    return Prediction(q=q, text=f"{FALLBACK}: {why}; gravity and tip loads not modelled)",
-                      statics=None)
+    return Prediction(q=q, text=f"{FALLBACK}: {why}; gravity and tip loads not modelled)", statics=None)
 
 
-def predict(robot: Any, tensions: Any, *, disks_per_segment: Sequence[int],
-            bending_stiffness: Sequence[float], disk_mass: Sequence[float],
-            gravity: Any, unsupported: str = "") -> Prediction:
+def predict(
+    robot: Any,
+    tensions: Any,
+    *,
+    disks_per_segment: Sequence[int],
+    bending_stiffness: Sequence[float],
+    disk_mass: Sequence[float],
+    gravity: Any,
+    unsupported: str = "",
+) -> Prediction:
     """tdcr's prediction of the equilibrium under ``tensions`` (N): :func:`tdcr.statics.statics`
     with these options, or the κ = M/EI fallback if ``unsupported`` (why statics cannot model
     the MuJoCo model) is non-empty, EI is not positive, or statics does not converge."""
@@ -103,21 +108,27 @@ def predict(robot: Any, tensions: Any, *, disks_per_segment: Sequence[int],
     tensions = check_tensions(tensions, robot.n_tendons)
     if not unsupported and np.any(tensions < 0.0):
         k = int(np.argmin(tensions))
-        unsupported = (f"tendon {k} pushes ({tensions[k]:.6g} N < 0, e.g. a MuJoCo state with "
-                       f"the motor driven the other way); statics takes pulls only")
+        unsupported = (
+            f"tendon {k} pushes ({tensions[k]:.6g} N < 0, e.g. a MuJoCo state with "
+            f"the motor driven the other way); statics takes pulls only"
+        )
     if not unsupported and not all(math.isfinite(x) and x > 0.0 for x in ei):
         unsupported = f"bending stiffness {ei} N·m² is not positive in every segment"
     if unsupported:
         return _fallback(robot, tensions, ei, unsupported)
     g = np.asarray(gravity, dtype=np.float64)
-    res = statics(robot, tensions, disks_per_segment=list(disks_per_segment),
-                  bending_stiffness=ei, disk_mass=[float(x) for x in disk_mass],
-                  gravity=g if np.any(g) else None)
+    res = statics(
+        robot,
+        tensions,
+        disks_per_segment=list(disks_per_segment),
+        bending_stiffness=ei,
+        disk_mass=[float(x) for x in disk_mass],
+        gravity=g if np.any(g) else None,
+    )
     if not res.converged:
         return _fallback(robot, tensions, ei, f"statics did not converge: {res.reason}")
-    grav = ("gravity ({:.6g}, {:.6g}, {:.6g}) m/s²".format(*g) if np.any(g) else "no gravity")
-    return Prediction(q=np.asarray(res.q, dtype=np.float64), text=f"{STATICS}, {grav}",
-                      statics=res)
+    grav = "gravity ({:.6g}, {:.6g}, {:.6g}) m/s²".format(*g) if np.any(g) else "no gravity"
+    return Prediction(q=np.asarray(res.q, dtype=np.float64), text=f"{STATICS}, {grav}", statics=res)
 
 
 def segment_masses(masses: np.ndarray, counts: Sequence[int]) -> Tuple[List[float], str]:
@@ -125,11 +136,13 @@ def segment_masses(masses: np.ndarray, counts: Sequence[int]) -> Tuple[List[floa
     reason why the masses vary within a segment (which statics does not model)."""
     out, start = [], 0
     for i, c in enumerate(counts):
-        mk = np.asarray(masses[start:start + c], dtype=np.float64)
+        mk = np.asarray(masses[start : start + c], dtype=np.float64)
         start += c
         if mk.max() - mk.min() > 1e-12 * max(abs(float(mk.max())), 1e-300):
-            return [], (f"per-disk masses vary within segment {i + 1} ({mk.min():.6g}…"
-                        f"{mk.max():.6g} kg); statics takes one disk mass per segment")
+            return [], (
+                f"per-disk masses vary within segment {i + 1} ({mk.min():.6g}…"
+                f"{mk.max():.6g} kg); statics takes one disk mass per segment"
+            )
         out.append(float(mk.mean()))
     return out, ""
 
@@ -153,9 +166,11 @@ def external_statics_options(mp: Any, data: Any = None) -> Tuple[dict, str]:
     ball = int(mj.mjtJoint.mjJNT_BALL)
     n_ball = sum(int(t) == ball for t in model.jnt_type)
     if model.njnt != n_int or n_ball != n_int or any(len(j[0]) != 1 for j in mp._joints):
-        return {}, (f"the model has {model.njnt} joints ({n_ball} ball joints) for {n_int} "
-                    f"site-plane intervals; statics models exactly one isotropic ball joint per "
-                    f"interval (GJ = EI), not hinges")
+        return {}, (
+            f"the model has {model.njnt} joints ({n_ball} ball joints) for {n_int} "
+            f"site-plane intervals; statics models exactly one isotropic ball joint per "
+            f"interval (GJ = EI), not hinges"
+        )
     d0 = mj.MjData(model)
     mj.mj_kinematics(model, d0)
     base = np.eye(4)
@@ -172,15 +187,16 @@ def external_statics_options(mp: Any, data: Any = None) -> Tuple[dict, str]:
         anchor = r0.T @ (np.asarray(d0.xanchor)[j] - o0)
         mid = np.array([0.0, 0.0, 0.5 * (s[k] + s[k + 1])])
         if np.linalg.norm(anchor - mid) > 1e-9 * max(length, 1.0):
-            return {}, (f"ball joint {j} is at {np.round(anchor, 9).tolist()} m in the base "
-                        f"plane's frame, not on the axis halfway between its site planes "
-                        f"({mid.tolist()} m), where statics puts it")
+            return {}, (
+                f"ball joint {j} is at {np.round(anchor, 9).tolist()} m in the base "
+                f"plane's frame, not on the axis halfway between its site planes "
+                f"({mid.tolist()} m), where statics puts it"
+            )
         ki = float(model.jnt_stiffness[j]) * (s[k + 1] - s[k])
         if abs(ki - ei[seg_of[k]]) > 1e-9 * abs(ei[seg_of[k]]):
-            return {}, (f"joint stiffness varies within segment {seg_of[k] + 1}; statics takes "
-                        f"one EI per segment")
+            return {}, (f"joint stiffness varies within segment {seg_of[k] + 1}; statics takes one EI per segment")
         adr = int(model.jnt_qposadr[j])
-        if np.max(np.abs(np.asarray(model.qpos_spring)[adr:adr + 4] - [1, 0, 0, 0])) > 1e-12:
+        if np.max(np.abs(np.asarray(model.qpos_spring)[adr : adr + 4] - [1, 0, 0, 0])) > 1e-12:
             return {}, f"ball joint {j} has a spring reference other than the straight pose"
     if np.any(np.asarray(model.tendon_stiffness)[list(mp.tendon_ids)] != 0.0):
         return {}, "a mapped tendon has a spring (tendon stiffness ≠ 0), which statics omits"
@@ -198,15 +214,18 @@ def external_statics_options(mp: Any, data: Any = None) -> Tuple[dict, str]:
                 continue
             plane = planes.get(b)
             if plane is None or plane == 0:
-                return {}, (f"body {b} has mass {float(model.body_mass[b]):.6g} kg off the "
-                            f"site-plane bodies; statics puts each disk's weight at its plane "
-                            f"centre")
+                return {}, (
+                    f"body {b} has mass {float(model.body_mass[b]):.6g} kg off the "
+                    f"site-plane bodies; statics puts each disk's weight at its plane "
+                    f"centre"
+                )
             if np.linalg.norm(np.asarray(model.body_ipos)[b] - mp._offsets[plane][:3, 3]) > 1e-9:
-                return {}, (f"body {b}'s centre of mass is not at its site plane's centre; "
-                            f"statics puts each disk's weight there")
+                return {}, (
+                    f"body {b}'s centre of mass is not at its site plane's centre; "
+                    f"statics puts each disk's weight there"
+                )
         body_mass = np.asarray(model.body_mass)[list(mp.disk_bodies[1:])]
         masses, why = segment_masses(body_mass, counts)
         if why:
             return {}, why
-    return {"disks_per_segment": counts, "bending_stiffness": ei, "disk_mass": masses,
-            "gravity": g}, ""
+    return {"disks_per_segment": counts, "bending_stiffness": ei, "disk_mass": masses, "gravity": g}, ""

@@ -14,6 +14,7 @@ Every report names two kinds of error, so that a reader cannot take one for the 
 
 Units are SI: m, rad, N.
 """
+
 from __future__ import annotations
 
 import math
@@ -167,32 +168,39 @@ class ComparisonReport:
     refit_backbone: np.ndarray
 
     def __repr__(self) -> str:
-        return (f"ComparisonReport(predicted_tip_position_error="
-                f"{self.predicted_tip_position_error:.3e} m, prediction={self.prediction!r}, "
-                f"refit_tip_position_error={self.refit_tip_position_error:.3e} m, "
-                f"mode={self.mode!r}, converged={self.converged}, reason={self.reason!r})")
+        return (
+            f"ComparisonReport(predicted_tip_position_error="
+            f"{self.predicted_tip_position_error:.3e} m, prediction={self.prediction!r}, "
+            f"refit_tip_position_error={self.refit_tip_position_error:.3e} m, "
+            f"mode={self.mode!r}, converged={self.converged}, reason={self.reason!r})"
+        )
 
     def summary(self) -> str:
         """A few lines in words; the first is the headline, ``predicted_tip_position_error``."""
         ok = "converged" if self.converged else "NOT converged"
-        return "\n".join([
-            f"predicted tip position error {1e3 * self.predicted_tip_position_error:.4g} mm, "
-            f"{math.degrees(self.predicted_tip_rotation_error):.3g}° ({self.prediction})",
-            f"refit tip position error {1e3 * self.refit_tip_position_error:.4g} mm, "
-            f"{math.degrees(self.refit_tip_rotation_error):.3g}° (constant curvature fitted to "
-            f"MuJoCo's own tendon lengths: kinematic consistency, not a prediction)",
-            f"MuJoCo ({self.mode}, {self.actuation}): {ok}: {self.reason}",
-        ])
+        return "\n".join(
+            [
+                f"predicted tip position error {1e3 * self.predicted_tip_position_error:.4g} mm, "
+                f"{math.degrees(self.predicted_tip_rotation_error):.3g}° ({self.prediction})",
+                f"refit tip position error {1e3 * self.refit_tip_position_error:.4g} mm, "
+                f"{math.degrees(self.refit_tip_rotation_error):.3g}° (constant curvature fitted to "
+                f"MuJoCo's own tendon lengths: kinematic consistency, not a prediction)",
+                f"MuJoCo ({self.mode}, {self.actuation}): {ok}: {self.reason}",
+            ]
+        )
 
     def __getattr__(self, name: str) -> Any:
         # only called when normal lookup fails: the deprecated names of the first release
         new = _DEPRECATED.get(name)
         if new is None:
             raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
-        warnings.warn(f"ComparisonReport.{name} is deprecated and will be removed in the next "
-                      f"release: use {new} (the constant-curvature refit to MuJoCo's tendon "
-                      f"lengths; predicted_* is tdcr's prediction)", DeprecationWarning,
-                      stacklevel=2)
+        warnings.warn(
+            f"ComparisonReport.{name} is deprecated and will be removed in the next "
+            f"release: use {new} (the constant-curvature refit to MuJoCo's tendon "
+            f"lengths; predicted_* is tdcr's prediction)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
         return object.__getattribute__(self, new)
 
 
@@ -214,8 +222,7 @@ class _Measured:
     disk_s: np.ndarray
 
 
-def _errors(robot: Any, phys: Any, q: np.ndarray, meas: _Measured,
-            points_per_segment: int) -> Dict[str, Any]:
+def _errors(robot: Any, phys: Any, q: np.ndarray, meas: _Measured, points_per_segment: int) -> Dict[str, Any]:
     """Frames, backbone and errors of tdcr at q (robot's convention) against the MuJoCo disks;
     NaN everywhere if q is not finite (tdcr cannot represent the state)."""
     m = robot.n_segments
@@ -224,8 +231,7 @@ def _errors(robot: Any, phys: Any, q: np.ndarray, meas: _Measured,
     frames = np.asarray(robot.forward(qe), dtype=np.float64)
     mj_frames = meas.frames
     total = robot.total_length
-    arc = np.array([np.asarray(robot.frame_at(qe, min(float(x), total)))[:3, 3]
-                    for x in meas.disk_s])
+    arc = np.array([np.asarray(robot.frame_at(qe, min(float(x), total)))[:3, 3] for x in meas.disk_s])
     chain = np.asarray(phys.disk_frames(_to_physical(qe, robot.convention)), dtype=np.float64)
     out = {
         "frames": frames,
@@ -234,8 +240,7 @@ def _errors(robot: Any, phys: Any, q: np.ndarray, meas: _Measured,
         "tip_rot": _rotation_angle(frames[-1, :3, :3], mj_frames[-1, :3, :3]),
         "max_disk": float(np.max(np.linalg.norm(arc - mj_frames[:, :3, 3], axis=1))),
         "chain_pos": float(np.max(np.linalg.norm(chain[:, :3, 3] - mj_frames[:, :3, 3], axis=1))),
-        "chain_rot": float(max(_rotation_angle(a[:3, :3], b[:3, :3])
-                               for a, b in zip(chain, mj_frames))),
+        "chain_rot": float(max(_rotation_angle(a[:3, :3], b[:3, :3]) for a, b in zip(chain, mj_frames))),
         "disk_frames": chain,
     }
     if not ok:
@@ -257,19 +262,34 @@ def _statics_errors(res: Any, counts: Sequence[int], meas: _Measured) -> Dict[st
     line = np.empty((2 * len(disks) - 1, 3))
     line[0::2], line[1::2] = disks[:, :3, 3], joints
     return {
-        "frames": disks[ends], "backbone": line, "disk_frames": disks,
+        "frames": disks[ends],
+        "backbone": line,
+        "disk_frames": disks,
         "tip_pos": float(np.linalg.norm(disks[-1, :3, 3] - mj[-1, :3, 3])),
         "tip_rot": _rotation_angle(disks[-1, :3, :3], mj[-1, :3, :3]),
         "max_disk": float(np.max(np.linalg.norm(disks[:, :3, 3] - mj[:, :3, 3], axis=1))),
     }
 
 
-def _assemble(*, robot: Any, phys: Any, counts: Sequence[int], meas: _Measured,
-              recover: Callable[[Sequence[Optional[int]]], np.ndarray], mode: str,
-              actuation: str, inputs: np.ndarray, converged: bool, reason: str,
-              solve_time: float, equilibrium: Optional[EquilibriumResult],
-              q_predicted: np.ndarray, prediction: str, points_per_segment: int,
-              statics: Optional[Any] = None) -> ComparisonReport:
+def _assemble(
+    *,
+    robot: Any,
+    phys: Any,
+    counts: Sequence[int],
+    meas: _Measured,
+    recover: Callable[[Sequence[Optional[int]]], np.ndarray],
+    mode: str,
+    actuation: str,
+    inputs: np.ndarray,
+    converged: bool,
+    reason: str,
+    solve_time: float,
+    equilibrium: Optional[EquilibriumResult],
+    q_predicted: np.ndarray,
+    prediction: str,
+    points_per_segment: int,
+    statics: Optional[Any] = None,
+) -> ComparisonReport:
     """Builds the :class:`ComparisonReport` of one MuJoCo state.
 
     ``robot`` is the tdcr robot compared (its convention, its own tendon laws); ``phys`` the
@@ -291,9 +311,11 @@ def _assemble(*, robot: Any, phys: Any, counts: Sequence[int], meas: _Measured,
             return _from_physical(recover(law), conv)
         except ValueError as exc:
             msg = str(exc)
-            msg = msg[len("lengths: "):] if msg.startswith("lengths: ") else msg
-            notes.append(f"{field} is NaN: the MuJoCo chain's tendon lengths map to no "
-                         f"configuration under the {law_name} law ({msg})")
+            msg = msg[len("lengths: ") :] if msg.startswith("lengths: ") else msg
+            notes.append(
+                f"{field} is NaN: the MuJoCo chain's tendon lengths map to no "
+                f"configuration under the {law_name} law ({msg})"
+            )
             return np.full(2 * m, np.nan)
 
     q_cont = refit([None] * m, "q_continuous", "continuous")
@@ -302,8 +324,7 @@ def _assemble(*, robot: Any, phys: Any, counts: Sequence[int], meas: _Measured,
         q_fit, law = np.asarray(inputs, dtype=np.float64), "input"
     else:
         own = [s.disks for s in robot.segments]
-        law = ("disk" if all(x is not None for x in own)
-               else "continuous" if all(x is None for x in own) else "mixed")
+        law = "disk" if all(x is not None for x in own) else "continuous" if all(x is None for x in own) else "mixed"
         if own == [None] * m:
             q_fit = q_cont
         elif own == list(counts):
@@ -312,37 +333,59 @@ def _assemble(*, robot: Any, phys: Any, counts: Sequence[int], meas: _Measured,
             q_fit = refit(own, "q_refit", law)
         if not np.all(np.isfinite(q_fit)):
             converged = False  # tdcr cannot represent this MuJoCo state: no comparison
-            notes.append(f"not compared (not converged): the robot's own {law} law cannot "
-                         f"represent the MuJoCo chain, so q_refit, the refit frames and "
-                         f"every refit error are NaN")
+            notes.append(
+                f"not compared (not converged): the robot's own {law} law cannot "
+                f"represent the MuJoCo chain, so q_refit, the refit frames and "
+                f"every refit error are NaN"
+            )
     if notes:
         reason = "; ".join([reason] + notes)
     fit = _errors(robot, phys, q_fit, meas, points_per_segment)
     q_pred = np.asarray(q_predicted, dtype=np.float64)
-    pred = (_errors(robot, phys, q_pred, meas, points_per_segment) if statics is None
-            else _statics_errors(statics, counts, meas))
+    pred = (
+        _errors(robot, phys, q_pred, meas, points_per_segment)
+        if statics is None
+        else _statics_errors(statics, counts, meas)
+    )
     circ = []
     start = 0
     for i in range(m):
-        circ.append(_circle_residual(meas.frames[start:start + counts[i] + 1, :3, 3]))
+        circ.append(_circle_residual(meas.frames[start : start + counts[i] + 1, :3, 3]))
         start += counts[i]
     return ComparisonReport(
-        mode=mode, convention=conv, actuation=actuation,
-        disks_per_segment=tuple(int(c) for c in counts), inputs=_readonly(inputs),
-        converged=bool(converged), reason=reason, solve_time=float(solve_time),
-        equilibrium=equilibrium, disk_frames=_readonly(meas.frames),
+        mode=mode,
+        convention=conv,
+        actuation=actuation,
+        disks_per_segment=tuple(int(c) for c in counts),
+        inputs=_readonly(inputs),
+        converged=bool(converged),
+        reason=reason,
+        solve_time=float(solve_time),
+        equilibrium=equilibrium,
+        disk_frames=_readonly(meas.frames),
         tendon_lengths=_readonly(meas.ten_length),
-        segment_tendon_lengths=_readonly(meas.seg_len), tensions=_readonly(meas.tensions),
-        prediction=prediction, q_predicted=_readonly(q_predicted),
-        predicted_tip_position_error=pred["tip_pos"], predicted_tip_rotation_error=pred["tip_rot"],
+        segment_tendon_lengths=_readonly(meas.seg_len),
+        tensions=_readonly(meas.tensions),
+        prediction=prediction,
+        q_predicted=_readonly(q_predicted),
+        predicted_tip_position_error=pred["tip_pos"],
+        predicted_tip_rotation_error=pred["tip_rot"],
         predicted_max_disk_position_error=pred["max_disk"],
-        predicted_frames=_readonly(pred["frames"]), predicted_backbone=_readonly(pred["backbone"]),
-        predicted_disk_frames=_readonly(pred["disk_frames"]), statics=statics,
-        q_continuous=_readonly(q_cont), q_disk=_readonly(q_disk), q_refit=_readonly(q_fit),
-        refit_law=law, refit_tip_position_error=fit["tip_pos"],
-        refit_tip_rotation_error=fit["tip_rot"], refit_max_disk_position_error=fit["max_disk"],
-        refit_chain_position_error=fit["chain_pos"], refit_chain_rotation_error=fit["chain_rot"],
-        circle_fit_residual=_readonly(circ), refit_frames=_readonly(fit["frames"]),
+        predicted_frames=_readonly(pred["frames"]),
+        predicted_backbone=_readonly(pred["backbone"]),
+        predicted_disk_frames=_readonly(pred["disk_frames"]),
+        statics=statics,
+        q_continuous=_readonly(q_cont),
+        q_disk=_readonly(q_disk),
+        q_refit=_readonly(q_fit),
+        refit_law=law,
+        refit_tip_position_error=fit["tip_pos"],
+        refit_tip_rotation_error=fit["tip_rot"],
+        refit_max_disk_position_error=fit["max_disk"],
+        refit_chain_position_error=fit["chain_pos"],
+        refit_chain_rotation_error=fit["chain_rot"],
+        circle_fit_residual=_readonly(circ),
+        refit_frames=_readonly(fit["frames"]),
         refit_backbone=_readonly(fit["backbone"]),
     )
 
@@ -388,8 +431,9 @@ def _axis_label(v: np.ndarray) -> str:
     return "along ({:.2f}, {:.2f}, {:.2f}) (m)".format(*v)
 
 
-def plot_comparison(report: ComparisonReport, ax: Any = None, *, show_disks: bool = True,
-                    show_refit: bool = True) -> Dict[str, Any]:
+def plot_comparison(
+    report: ComparisonReport, ax: Any = None, *, show_disks: bool = True, show_refit: bool = True
+) -> Dict[str, Any]:
     """Draws tdcr's prediction, the constant-curvature refit and the MuJoCo disk chain.
 
     The prediction (``report.predicted_backbone``, solid) comes first: its tip error,
@@ -409,7 +453,7 @@ def plot_comparison(report: ComparisonReport, ax: Any = None, *, show_disks: boo
         only) and ``"ax"``.
     """
     if ax is None:
-        from matplotlib.figure import Figure  # noqa: PLC0415
+        from matplotlib.figure import Figure
 
         fig = Figure(figsize=(5, 5))
         ax = fig.add_subplot(projection="3d")
@@ -417,14 +461,18 @@ def plot_comparison(report: ComparisonReport, ax: Any = None, *, show_disks: boo
     pred = np.asarray(report.predicted_backbone)
     fit = np.asarray(report.refit_backbone)
     pts = np.asarray(report.disk_frames)[:, :3, 3]
-    tips = {"predicted": np.asarray(report.predicted_frames)[-1, :3, 3],
-            "refit": np.asarray(report.refit_frames)[-1, :3, 3], "mujoco": pts[-1]}
+    tips = {
+        "predicted": np.asarray(report.predicted_frames)[-1, :3, 3],
+        "refit": np.asarray(report.refit_frames)[-1, :3, 3],
+        "mujoco": pts[-1],
+    }
     status = "" if report.converged else " (not converged)"
     drawn = [pred, pts] + ([fit] if show_refit else [])
     allp = np.vstack(drawn)
     allp = allp[np.all(np.isfinite(allp), axis=1)]  # (NaN tdcr side: not compared)
     artists: Dict[str, Any] = {}
     if three_d:
+
         def proj(p: np.ndarray) -> Tuple[np.ndarray, ...]:
             p = np.atleast_2d(p)
             return p[:, 0], p[:, 1], p[:, 2]
@@ -435,27 +483,34 @@ def plot_comparison(report: ComparisonReport, ax: Any = None, *, show_disks: boo
         def proj(p: np.ndarray) -> Tuple[np.ndarray, ...]:
             p = np.atleast_2d(p)
             return p @ e1, p @ e2
+
     ep = 1e3 * report.predicted_tip_position_error
     ef = 1e3 * report.refit_tip_position_error
-    short = ("disk-chain statics" if report.statics is not None
-             else "κ = M/EI fallback" if report.prediction.startswith("κ = M/EI (fallback")
-             else report.prediction)
-    (artists["predicted"],) = ax.plot(*proj(pred), "-", lw=2, color="C0",
-                                      label=f"tdcr prediction ({short}), tip {ep:.3g} mm off")
+    short = (
+        "disk-chain statics"
+        if report.statics is not None
+        else "κ = M/EI fallback"
+        if report.prediction.startswith("κ = M/EI (fallback")
+        else report.prediction
+    )
+    (artists["predicted"],) = ax.plot(
+        *proj(pred), "-", lw=2, color="C0", label=f"tdcr prediction ({short}), tip {ep:.3g} mm off"
+    )
     if show_refit:
-        (artists["refit"],) = ax.plot(*proj(fit), ":", lw=2, color="C2",
-                                      label="constant-curvature refit to MuJoCo's tendon lengths")
-    (artists["mujoco"],) = ax.plot(*proj(pts), "--", lw=1, color="C3",
-                                   label=f"MuJoCo disk chain{status}")
+        (artists["refit"],) = ax.plot(
+            *proj(fit), ":", lw=2, color="C2", label="constant-curvature refit to MuJoCo's tendon lengths"
+        )
+    (artists["mujoco"],) = ax.plot(*proj(pts), "--", lw=1, color="C3", label=f"MuJoCo disk chain{status}")
     if show_disks:
         (artists["disks"],) = ax.plot(*proj(pts), "o", ms=3, color="C3")
-    (artists["tip_predicted"],) = ax.plot(*proj(tips["predicted"]), "*", ms=12, color="C0",
-                                          mec="k", label=f"predicted tip ({ep:.3g} mm off)")
+    (artists["tip_predicted"],) = ax.plot(
+        *proj(tips["predicted"]), "*", ms=12, color="C0", mec="k", label=f"predicted tip ({ep:.3g} mm off)"
+    )
     if show_refit:
-        (artists["tip_refit"],) = ax.plot(*proj(tips["refit"]), "D", ms=7, color="C2", mec="k",
-                                          label=f"refit tip ({ef:.3g} mm off)")
-    (artists["tip_mujoco"],) = ax.plot(*proj(tips["mujoco"]), "X", ms=9, color="C3", mec="k",
-                                       label="MuJoCo tip")
+        (artists["tip_refit"],) = ax.plot(
+            *proj(tips["refit"]), "D", ms=7, color="C2", mec="k", label=f"refit tip ({ef:.3g} mm off)"
+        )
+    (artists["tip_mujoco"],) = ax.plot(*proj(tips["mujoco"]), "X", ms=9, color="C3", mec="k", label="MuJoCo tip")
     artists["tdcr"], artists["tip"] = artists["predicted"], artists["tip_mujoco"]
     if three_d:
         if len(allp):
@@ -471,9 +526,12 @@ def plot_comparison(report: ComparisonReport, ax: Any = None, *, show_disks: boo
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_xlabel(_axis_label(e1))
         ax.set_ylabel(_axis_label(e2))
-    ax.set_title(f"predicted tip error {ep:.3g} mm, "
-                 f"{math.degrees(report.predicted_tip_rotation_error):.3g}° ({short})\n"
-                 f"refit to MuJoCo's tendon lengths: {ef:.3g} mm", fontsize="medium")
+    ax.set_title(
+        f"predicted tip error {ep:.3g} mm, "
+        f"{math.degrees(report.predicted_tip_rotation_error):.3g}° ({short})\n"
+        f"refit to MuJoCo's tendon lengths: {ef:.3g} mm",
+        fontsize="medium",
+    )
     ax.legend(loc="upper left" if three_d else "best", fontsize="x-small", framealpha=0.8)
     artists["ax"] = ax
     return artists
