@@ -151,7 +151,7 @@ def _place(
         if room < _MIN_RADIUS:
             continue
         if rng.uniform() < 0.5:
-            obs: Obstacle = Sphere(tuple(centre), float(min(room, _MAX_RADIUS)))
+            obs: Obstacle = Sphere(np.array(centre), float(min(room, _MAX_RADIUS)))
         else:
             # a capsule across the backbone there: axis ⟂ to the local tangent
             tangent = plan_pts[ti, pi + 1] - plan_pts[ti, pi - 1]
@@ -164,7 +164,7 @@ def _place(
             r_cap = min(_distance_to_points(probe, full).min() - keep, _MAX_RADIUS)
             if r_cap < _MIN_RADIUS:
                 continue
-            obs = Capsule(tuple(a), tuple(b), float(r_cap))
+            obs = Capsule(np.array(a), np.array(b), float(r_cap))
         obstacles.append(obs)
         used.append(centre)
     return tuple(obstacles)
@@ -178,6 +178,7 @@ def _sampled_clearance(robot: Any, q: np.ndarray, obstacles: Tuple[Obstacle, ...
         if isinstance(o, Sphere):
             d = np.linalg.norm(pts - np.asarray(o.center), axis=1) - o.radius
         else:
+            assert isinstance(o, Capsule)  # the generator places spheres and capsules only
             a, b = np.asarray(o.a), np.asarray(o.b)
             e = b - a
             u = np.clip(((pts - a) @ e) / (e @ e), 0.0, 1.0)

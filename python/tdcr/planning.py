@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Any, Optional, Sequence, Tuple, Union
+from typing import Any, Literal, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -50,10 +50,10 @@ def dcm_step(
     points: Optional[Sequence[int]] = None,
     point_velocities: Any = None,
     alphas: Any = None,
-    task: str = "position",
+    task: Literal["position", "pose"] = "position",
     damping: float = 0.0,
-    method: str = "paper",
-    coordinates: str = "kappa_phi",
+    method: Literal["paper", "task_priority"] = "paper",
+    coordinates: Literal["kappa_phi", "curvature"] = "kappa_phi",
 ) -> np.ndarray:
     """One step of the dynamic coordination method (eq 56 corrected per ERRATA E15, E16, E18).
 
@@ -200,8 +200,8 @@ def plan_dcm(
     influence: float = 0.08,
     repulsion_speed: float = 0.1,
     alpha_max: float = 5.0,
-    method: str = "qp",
-    coordinates: str = "kappa_phi",
+    method: Literal["qp", "paper", "task_priority"] = "qp",
+    coordinates: Literal["kappa_phi", "curvature"] = "kappa_phi",
     approach_speed: float = 0.1,
     damper_influence: float = 0.03,
     damper_safety: float = 0.002,

@@ -24,7 +24,7 @@ dt = 0.01 s, closed-loop gain 5 and damping 1e-4:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Dict, Tuple
+from typing import Any, Dict, Literal, Tuple, cast
 
 import numpy as np
 
@@ -96,7 +96,7 @@ class Scenario:
         return plan_dcm(self.robot, self.q0, self.tip_path, **kw)
 
 
-def _load(name: str, seed: int = 0) -> Scenario:
+def _load(name: Literal["fig4", "fig5", "fig6", "random"], seed: int = 0) -> Scenario:
     d = _core._scenario(name, seed)
     robot = Robot(d["segments"], d["convention"])
     opts = dict(d["options"])
@@ -145,7 +145,7 @@ def get(name: str) -> Scenario:
     """The scenario called ``name`` ("fig4", "fig5" or "fig6")."""
     if name not in NAMES:
         raise ValueError(f"name: unknown scenario {name!r}, expected one of {NAMES}")
-    return _load(name)
+    return _load(cast(Literal["fig4", "fig5", "fig6"], name))
 
 
 def metrics(plan: Plan) -> Dict[str, Any]:

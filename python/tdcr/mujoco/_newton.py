@@ -32,6 +32,7 @@ class _Jac:
         if self.dense is not None:
             return np.linalg.solve(self.dense, rhs)
         b = self.blocks
+        assert b is not None  # one of dense and blocks is set
         nj = len(b)
         z = np.linalg.solve(b, rhs.reshape(nj, 3, 1)).reshape(-1)
         if self.coupling is None:
@@ -51,6 +52,7 @@ class _Jac:
         if self.dense is not None:
             ev = np.linalg.eigvalsh(-0.5 * (self.dense + self.dense.T))
             return float(ev.min()), float(np.abs(ev).max())
+        assert self.blocks is not None  # one of dense and blocks is set
         kb = -0.5 * (self.blocks + np.swapaxes(self.blocks, 1, 2))
         ev = np.linalg.eigvalsh(kb)
         kmin, kmax = float(ev.min()), float(np.abs(ev).max())
@@ -69,6 +71,7 @@ class _Jac:
         """Σ_j |A_ij| (an upper bound of the stiffness felt by each coordinate)."""
         if self.dense is not None:
             return np.sum(np.abs(self.dense), axis=1)
+        assert self.blocks is not None  # one of dense and blocks is set
         out = np.sum(np.abs(self.blocks), axis=2).reshape(-1)
         if self.coupling is not None:
             jc, dc = self.coupling

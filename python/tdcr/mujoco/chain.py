@@ -8,6 +8,7 @@ import time
 from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
+import numpy.typing as npt
 
 from .._validate import boolean, integer, real_array, real_scalar
 from ._util import _from_physical, _to_physical, import_mujoco
@@ -116,7 +117,7 @@ class MujocoChain:
         self._last_prediction: Optional[Prediction] = None
 
     # -- configuration ↔ qpos -----------------------------------------------------------------
-    def qpos_from_q(self, q: Sequence[float]) -> np.ndarray:
+    def qpos_from_q(self, q: npt.ArrayLike) -> np.ndarray:
         """MuJoCo qpos of the chain bent as q (robot's convention): a unit quaternion per ball
         joint, or the angles (a, b, c) of the hinge triple with Rx(a)·Ry(b)·Rz(c) the bend."""
         qp = _to_physical(np.asarray(q, dtype=np.float64), self.robot.convention)
@@ -252,7 +253,7 @@ class MujocoChain:
                 raise ValueError("lengths= needs a chain built with actuation='length'")
             u = real_array("lengths", lengths, "m").reshape(-1)
             if u.shape != (nt,):
-                raise ValueError(f"lengths: expected shape ({nt},), got {np.shape(lengths)}")
+                raise ValueError(f"lengths: expected shape ({nt},), got {np.shape(np.asarray(lengths))}")
             if not np.all(np.isfinite(u)) or np.any(u <= 0.0):
                 raise ValueError(f"lengths: expected finite positive lengths (m), got {u.tolist()}")
             note = ""

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Any, List, Optional, Tuple
 
 import numpy as np
+import numpy.typing as npt
 
 from .._validate import boolean, integer, real_array, real_scalar
 from ._newton import SolveAborted, _Solver
@@ -100,7 +101,7 @@ def _control_problem(mj: Any, model: Any, data: Any) -> Optional[str]:
 def solve_equilibrium(
     model: Any,
     data: Any,
-    qpos: Optional[np.ndarray] = None,
+    qpos: Optional[npt.ArrayLike] = None,
     *,
     method: str = "auto",
     rtol: float = 1e-10,

@@ -131,11 +131,11 @@ def _vec(*xs: float) -> str:
 def _per_segment(name: str, value: Any, m: int, *, allow_zero: bool) -> List[float]:
     """Broadcasts a scalar or a length-m sequence of finite non-negative (or positive) reals;
     each item is checked by :func:`tdcr._validate.real_scalar` (named ``name[i]``)."""
-    bound = {"ge": 0.0} if allow_zero else {"gt": 0.0}
+    ge, gt = (0.0, None) if allow_zero else (None, 0.0)
     if isinstance(value, (str, bytes)) or not (
         hasattr(value, "__iter__") and not (isinstance(value, np.ndarray) and value.ndim == 0)
     ):
-        return [real_scalar(name, value, **bound)] * m
+        return [real_scalar(name, value, ge=ge, gt=gt)] * m
     try:
         items = list(value)
     except TypeError:
@@ -144,7 +144,7 @@ def _per_segment(name: str, value: Any, m: int, *, allow_zero: bool) -> List[flo
         ) from None
     if len(items) != m:
         raise ValueError(f"{name}: expected {m} values (one per segment), got {len(items)}")
-    return [real_scalar(f"{name}[{i}]", v, **bound) for i, v in enumerate(items)]
+    return [real_scalar(f"{name}[{i}]", v, ge=ge, gt=gt) for i, v in enumerate(items)]
 
 
 def disk_counts(robot: Any, disks_per_segment: Union[int, Sequence[int], None] = None) -> List[int]:

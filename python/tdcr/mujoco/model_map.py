@@ -41,6 +41,7 @@ from dataclasses import dataclass, field
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
+import numpy.typing as npt
 
 from .._validate import integer, real_array, real_scalar
 from ._util import _readonly, _to_physical, import_mujoco
@@ -255,7 +256,7 @@ class MujocoModelMap:
         return predict(self.robot, u, unsupported=why, **options)
 
     # -- solving --------------------------------------------------------------------------------
-    def qpos_from_q(self, q: Sequence[float]) -> np.ndarray:
+    def qpos_from_q(self, q: npt.ArrayLike) -> np.ndarray:
         """A qpos that bends the chain approximately as q (torsion-free [κ, φ] per segment):
         each plane-to-plane rotation δ = κ·Δs about (−sin φ, cos φ, 0) is shared among the
         joints between the planes (exact for one ball joint, first order for hinges). Other
@@ -285,7 +286,7 @@ class MujocoModelMap:
         tensions: Sequence[float],
         *,
         data: Any = None,
-        qpos: Optional[Sequence[float]] = None,
+        qpos: Optional[npt.ArrayLike] = None,
         **solver_options: Any,
     ) -> EquilibriumResult:
         """Static equilibrium of the model under tendon ``tensions`` (N, tdcr order), with
@@ -449,15 +450,15 @@ def from_model(
         path.append(int(model.body_parentid[path[-1]]))
     path.reverse()
     on_path = set(path)
-    for b in path[:-1]:
-        if b == 0:  # a robot on the world body: the rest of the scene is not a branch
+    for body in path[:-1]:
+        if body == 0:  # a robot on the world body: the rest of the scene is not a branch
             continue
-        kids = [c for c in range(1, model.nbody) if int(model.body_parentid[c]) == b and c not in on_path]
+        kids = [c for c in range(1, model.nbody) if int(model.body_parentid[c]) == body and c not in on_path]
         for c in kids:
             sub = [x for x in range(1, model.nbody) if _is_ancestor(model, c, x)]
             if any(int(model.body_jntnum[x]) for x in sub):
                 raise ValueError(
-                    f"branching chains: {bname(b)} has a second child {bname(c)} "
+                    f"branching chains: {bname(body)} has a second child {bname(c)} "
                     f"with joints besides the backbone: the backbone must be one "
                     f"serial chain"
                 )
@@ -469,11 +470,11 @@ def from_model(
     site_local = {s: r0.T @ (np.asarray(data.site_xpos)[s] - o0) for p in paths.values() for s in p}
     n_planes = len(chain)
     plane_s = np.zeros(n_planes)
-    for k, b in enumerate(chain):
+    for k, body in enumerate(chain):
         zs = [site_local[paths[t][k]][2] for t in ids if len(paths[t]) > k]
         if max(zs) - min(zs) > tol:
             raise ValueError(
-                f"sites not in planes: the tendon sites on {bname(b)} lie at axial "
+                f"sites not in planes: the tendon sites on {bname(body)} lie at axial "
                 f"positions {min(zs):.6g}…{max(zs):.6g} m along the base's z axis "
                 f"(spread {max(zs) - min(zs):.3g} m > {tol:g} m): a disk's holes "
                 f"lie in one plane perpendicular to the backbone"
@@ -540,12 +541,12 @@ def from_model(
     robot = tdcr.Robot(segments)
     # frames of the site planes: body frame → plane centre with the base plane's orientation
     offsets = np.zeros((n_planes, 4, 4))
-    for k, b in enumerate(chain):
+    for k, body in enumerate(chain):
         world = np.eye(4)
         world[:3, :3] = r0
         world[:3, 3] = o0 + r0 @ np.array([0.0, 0.0, plane_s[k]])
         tb = np.eye(4)
-        tb[:3, :3], tb[:3, 3] = xmat[b], xpos[b]
+        tb[:3, :3], tb[:3, 3] = xmat[body], xpos[body]
         offsets[k] = np.linalg.inv(tb) @ world
     notes: List[str] = []
     bend, tors, joints = _stiffness(mj, model, path, chain, plane_s, ends, offsets, notes, bname)
@@ -670,7 +671,8 @@ def _stiffness(
         joints.append((tuple(jids), kind, axes_arr))
         bend_k.append(kb)
         tors_k.append(kt)
-    bend, tors = [], []
+    bend: List[float] = []
+    tors: List[float] = []
     prev = 0
     for i, e in enumerate(ends):
         kb = [x for k in range(prev, e) for x in bend_k[k]]
