@@ -4,6 +4,27 @@ from typing import Any, Dict, Literal, Optional, Sequence, Tuple, TypeVar, Union
 
 import numpy as np
 import numpy.typing as npt
+from typing_extensions import Self, disjoint_base, final
+
+__all__ = [
+    "DEFAULT_TOLERANCE",
+    "InfeasibleError",
+    "Robot",
+    "Segment",
+    "ShapeError",
+    "SingularError",
+    "TdcrError",
+    "_ik_solve",
+    "_manipulability",
+    "_native_loop",
+    "_plan_dcm",
+    "_scenario",
+    "_statics",
+    "_workspace_sample",
+    "dcm_step",
+    "to_curvature",
+    "to_kappa_phi",
+]
 
 ArrayLike = npt.ArrayLike
 Array = npt.NDArray[np.float64]
@@ -34,6 +55,7 @@ class SingularError(TdcrError):
     """A linear system that is singular at this configuration (e.g. a straight arm with
     ``damping=0``): use ``damping > 0`` or move off the singularity."""
 
+@final
 class Segment:
     """One constant-curvature segment of a tendon-driven continuum robot (SI units).
 
@@ -49,8 +71,8 @@ class Segment:
     |κℓ| for IK, ``workspace`` and the planner, so that no segment curls beyond a half turn.
     """
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         length: float,
         tendon_radius: float,
         tendon_angles: Optional[ArrayLike] = None,
@@ -58,8 +80,8 @@ class Segment:
         radius: Optional[float] = None,
         max_curvature: Optional[float] = None,
         stroke: Optional[Tuple[float, float]] = None,
-        max_bend: float = ...,
-    ) -> None: ...
+        max_bend: Optional[float] = None,
+    ) -> Self: ...
     @property
     def length(self) -> float:
         """Backbone arc length ℓ (m)."""
@@ -93,6 +115,7 @@ class Segment:
     def n_tendons(self) -> int:
         """Number of tendons ending in this segment."""
 
+@disjoint_base
 class Robot:
     """An m-segment tendon-driven continuum robot with piecewise constant curvature.
 
@@ -101,7 +124,7 @@ class Robot:
     released, rayon), identical to a loop of single calls.
     """
 
-    def __init__(self, segments: Sequence[Segment], convention: Convention = "torsion_free") -> None: ...
+    def __new__(cls, segments: Sequence[Segment], convention: Convention = "torsion_free") -> Self: ...
     @classmethod
     def uniform(
         cls: type[_R],
@@ -115,7 +138,7 @@ class Robot:
         radius: Optional[float] = None,
         max_curvature: Optional[float] = None,
         stroke: Optional[Tuple[float, float]] = None,
-        max_bend: float = ...,
+        max_bend: Optional[float] = None,
     ) -> _R:
         """A robot of ``n_segments`` identical segments (arguments as for Segment)."""
     @property
@@ -231,16 +254,16 @@ def _ik_solve(
     *,
     task: Literal["position", "pose"] = "position",
     tol: float = 1e-6,
-    max_iterations: int = 100,
-    restarts: int = 8,
-    seed: int = 0,
+    max_iterations: Optional[int] = None,
+    restarts: Optional[int] = None,
+    seed: Optional[int] = None,
     coordinates: Literal["kappa_phi", "curvature"] = "kappa_phi",
 ) -> Dict[str, Any]:
     """IK of target (3,) / (4, 4) or a batch (N, 3) / (N, 4, 4): a dict with keys q,
     tendon_lengths, converged, iterations, position_error, orientation_error (the fields of
     tdcr.ik.IkResult)."""
 
-def _workspace_sample(robot: Robot, samples: int, seed: int = 0) -> Dict[str, Array]:
+def _workspace_sample(robot: Robot, samples: int, seed: Optional[int] = None) -> Dict[str, Array]:
     """Seeded workspace samples: q (N, 2m), points (N, 3), orientations (N, 3, 3),
     manipulability (N,), condition (N,)."""
 

@@ -261,11 +261,12 @@ METHODS = [
 ]
 
 
-@pytest.mark.parametrize("method", METHODS + ["__init__"])
+@pytest.mark.parametrize("method", METHODS + ["__new__"])
 def test_runtime_signature_matches_the_stub(method):
     """Parameter names, kinds and literal defaults of the runtime signature (spelled out in
     the binding's text_signature) agree with _core.pyi."""
-    runtime = inspect.signature(getattr(tdcr._core.Robot, method) if method != "__init__" else tdcr._core.Robot)
+    # the constructor is pyo3's __new__; its signature is the class's
+    runtime = inspect.signature(getattr(tdcr._core.Robot, method) if method != "__new__" else tdcr._core.Robot)
     stub = _stub_defaults("Robot", method)
     rt = {n: p.default for n, p in runtime.parameters.items() if p.default is not inspect.Parameter.empty}
     assert set(rt) == set(stub), (rt, stub)
