@@ -30,6 +30,7 @@ nav:
   - API:
       - tdcr: api/tdcr.md
       - tdcr.ik: api/ik.md
+      - tdcr.statics: api/statics.md
       - tdcr.plot: api/plot.md
       - tdcr.mujoco and tdcr.mjcf: api/mujoco.md
       - tdcr.scenarios: api/scenarios.md

@@ -82,6 +82,19 @@ class Segment:
         stroke: Optional[Tuple[float, float]] = None,
         max_bend: Optional[float] = None,
     ) -> Self: ...
+    # the same parameters as __new__, for the docs: griffe reads a class's parameters from
+    # __init__ (scripts/stubtest-allowlist.txt)
+    def __init__(
+        self,
+        length: float,
+        tendon_radius: float,
+        tendon_angles: Optional[ArrayLike] = None,
+        disks: Optional[int] = None,
+        radius: Optional[float] = None,
+        max_curvature: Optional[float] = None,
+        stroke: Optional[Tuple[float, float]] = None,
+        max_bend: Optional[float] = None,
+    ) -> None: ...
     @property
     def length(self) -> float:
         """Backbone arc length ℓ (m)."""

@@ -18,7 +18,7 @@ dt = 0.01 s, closed-loop gain 5 and damping 1e-4:
   are characteristic points.
 * **generate(seed, dt=0.02)**: the obstacle benchmark of issue 12, scenes feasible by
   construction (a reference motion keeps ≥ 8 mm of clearance while a tip-only plan collides);
-  see :mod:`tdcr._scenes`.
+  see :func:`generate`.
 """
 
 from __future__ import annotations

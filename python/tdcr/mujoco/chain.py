@@ -35,8 +35,9 @@ class MujocoChain:
         gravity: ``True`` adds gravity along −z; a 3-vector (m/s²) sets it.
         **mjcf_options: further keyword arguments of :func:`tdcr.mjcf.to_mjcf`.
 
-    Attributes:
-        robot, actuation, disks_per_segment, bending_stiffness, xml, model, data.
+    Its attributes are the arguments as given or resolved (``robot``, ``actuation``,
+    ``disks_per_segment``, ``bending_stiffness``) and the MuJoCo model built from them
+    (``xml``, ``model``, ``data``).
     """
 
     def __init__(

@@ -1,7 +1,7 @@
 """MuJoCo's static equilibrium: :func:`solve_equilibrium` and its :class:`EquilibriumResult`.
 
 The solver itself (Newton's method with a coloured or dense finite-difference Jacobian, and a
-damped simulation to rest as fallback) is in :mod:`tdcr.mujoco._newton`.
+damped simulation to rest as fallback) is in the private module ``tdcr.mujoco._newton``.
 """
 
 from __future__ import annotations
@@ -149,10 +149,12 @@ def solve_equilibrium(
     ``"none"`` and the reason names the control (``"ctrl[0] (actuator_1_1) = -inf …"``).
 
     Args:
-        model, data: ``mujoco.MjModel`` and ``mujoco.MjData``; ``data.ctrl`` holds the input.
+        model: the ``mujoco.MjModel``.
+        data: its ``mujoco.MjData``; ``data.ctrl`` holds the input.
         qpos: initial guess (``model.nq``,); default: the current ``data.qpos``.
         method: ``"auto"``, ``"newton"`` or ``"simulate"``.
-        rtol, atol: acceptance tolerance on ‖f‖∞ (relative, absolute in N·m), > 0.
+        rtol: relative acceptance tolerance on ‖f‖∞, > 0.
+        atol: absolute acceptance tolerance on ‖f‖∞ (N·m), > 0.
         max_iter: Newton iterations per Newton phase, an int ≥ 1.
         max_step: largest change of one joint coordinate per Newton iteration (rad), > 0.
         time_limit: wall-time limit of the whole solve (s), > 0.

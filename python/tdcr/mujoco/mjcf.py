@@ -30,7 +30,7 @@ Model (ERRATA E7, the chain of :meth:`tdcr.Robot.disk_frames`)
 * Contacts are disabled (``<flag contact="disable"/>`` and ``contype = conaffinity = 0``);
   gravity is ``0 0 -9.81`` when ``gravity=True``, a given 3-vector (m/s², base frame), else zero.
   The base disk faces +z.
-* Size: a model of more than :data:`MAX_BODIES` bodies is refused (``disks_per_segment``) before
+* Size: a model of more than ``MAX_BODIES`` (100 000) bodies is refused (``disks_per_segment``) before
   any text is written.
 
 Names (stable; use the helpers below rather than formatting them yourself)

@@ -26,7 +26,7 @@ What is read, in the reference pose ``qpos0`` (which must be the straight robot)
 Models that cannot be read so are refused with a ValueError that names what was found and why it
 breaks the reading (a branching chain, sites not in planes, holes not shared, unequal hole radii
 within a segment, a tendon that skips a body or wraps a geometry). Uneven plane spacing within a
-segment is read, but flagged (:attr:`MujocoModelMap.uniform_spacing`): tdcr's disk law assumes
+segment is read, but flagged (``MujocoModelMap.uniform_spacing``): tdcr's disk law assumes
 even spacing.
 
 Units are SI: m, rad, N, N·m.
@@ -188,7 +188,7 @@ class MujocoModelMap:
         """Compares tdcr with any MuJoCo state of this model: the user's simulation, a settled
         equilibrium (:meth:`solve`), a keyframe.
 
-        ``data`` (a ``mujoco.MjData`` of :attr:`model`) is not modified: a copy is evaluated
+        ``data`` (a ``mujoco.MjData`` of ``model``) is not modified: a copy is evaluated
         (``mj_forward``). MuJoCo's tendon lengths, split per segment at the site planes, give
         (κ, φ) by the disk law (ERRATA E7), whose frames (``refit_*``) are compared with the site
         planes; the actuator forces give the tensions, from which tdcr predicts the shape
@@ -238,7 +238,7 @@ class MujocoModelMap:
 
     def predict(self, tensions: Any, *, data: Any = None) -> Prediction:
         """tdcr's prediction of this model's equilibrium under ``tensions`` (N, tdcr order):
-        :func:`tdcr.statics.statics` of :attr:`robot` with the model's EI, site-plane masses and
+        :func:`tdcr.statics.statics` of ``robot`` with the model's EI, site-plane masses and
         ``model.opt.gravity`` (in the base plane's frame) where statics can model the model
         (evenly spaced planes, one isotropic ball joint halfway between neighbouring planes,
         GJ = EI, masses at the plane centres and uniform per segment, no tendon springs, no
@@ -631,7 +631,7 @@ def _stiffness(
     bname: Any,
 ) -> Tuple[List[float], List[float], list]:
     """EI and GJ per segment from the joints between consecutive site planes, and, for each
-    plane interval, (joint ids, kind, axes in the plane frame) for :meth:`qpos_from_q`."""
+    plane interval, (joint ids, kind, axes in the plane frame) for :meth:`MujocoModelMap.qpos_from_q`."""
     hinge, ball = int(mj.mjtJoint.mjJNT_HINGE), int(mj.mjtJoint.mjJNT_BALL)
     pos_in_path = {b: k for k, b in enumerate(path)}
     joints = []
