@@ -1,6 +1,7 @@
 //! DCM step, planner and scenario bindings.
 
-use super::convert::{core_err, guarded, input, int_arg};
+use super::convert::{guarded, input, int_arg, real, shape_error, value_error};
+use super::options::Wrap;
 use super::robot::PyRobot;
 use crate::dcm::{DcmRequest, Method, Task};
 use crate::obstacles::Obstacle;
@@ -15,12 +16,26 @@ use pyo3::types::{PyDict, PyList, PyTuple};
 fn vector(arg: &'static str, obj: &Bound<'_, PyAny>, shape: &[usize]) -> PyResult<Vec<f64>> {
     let x = input(arg, obj)?;
     if x.shape != shape {
-        return Err(PyValueError::new_err(format!(
-            "{arg}: expected shape {shape:?}, got {:?}",
-            x.shape
-        )));
+        let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
+        let expected = match dims.as_slice() {
+            [d] => format!("({d},)"),
+            _ => format!("({})", dims.join(", ")),
+        };
+        return Err(shape_error(arg, expected, &x.shape));
     }
     Ok(x.data.into_owned())
+}
+
+/// The `damping=` of `dcm_step`: a real number (d ≥ 0 is the core's check), extracted by the
+/// rule of [`real`], so that `damping=True` or a str is refused under its name.
+pub struct Damping(pub f64);
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Damping {
+    type Error = PyErr;
+
+    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        real("damping", &obj).map(Damping)
+    }
 }
 
 fn points_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<usize>> {
@@ -47,7 +62,10 @@ fn points_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<usize>> {
 /// ``damping`` d ≥ 0 gives J⁺ = Jᵀ(JJᵀ + d²I)⁻¹; with d = 0 a rank-deficient J raises
 /// ValueError (a straight arm, ERRATA S6).
 #[pyfunction]
-#[pyo3(signature = (robot, q, tip_velocity, *, points=None, point_velocities=None, alphas=None, task="position", damping=0.0, method="paper", coordinates="kappa_phi"))]
+#[pyo3(
+    signature = (robot, q, tip_velocity, *, points=None, point_velocities=None, alphas=None, task=Wrap(Task::Position), damping=Damping(0.0), method=Wrap(Method::Paper), coordinates=Wrap(Coordinates::KappaPhi)),
+    text_signature = "(robot, q, tip_velocity, *, points=None, point_velocities=None, alphas=None, task=\"position\", damping=0.0, method=\"paper\", coordinates=\"kappa_phi\")"
+)]
 #[allow(clippy::too_many_arguments)]
 pub fn dcm_step<'py>(
     py: Python<'py>,
@@ -57,37 +75,37 @@ pub fn dcm_step<'py>(
     points: Option<&Bound<'py, PyAny>>,
     point_velocities: Option<&Bound<'py, PyAny>>,
     alphas: Option<&Bound<'py, PyAny>>,
-    task: &str,
-    damping: f64,
-    method: &str,
-    coordinates: &str,
+    task: Wrap<Task>,
+    damping: Damping,
+    method: Wrap<Method>,
+    coordinates: Wrap<Coordinates>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let r: &Robot = &robot.get().inner;
-    let coords = Coordinates::parse(coordinates).map_err(core_err)?;
-    let task = Task::parse(task).map_err(core_err)?;
-    let method = Method::parse(method).map_err(core_err)?;
+    let (coords, task, method) = (coordinates.0, task.0, method.0);
+    let damping = damping.0;
     let n = r.n_config();
     let qx = input("q", q)?;
     if qx.shape != [n] {
-        return Err(PyValueError::new_err(format!(
-            "q: expected shape ({n},) (2m configuration values), got {:?}",
-            qx.shape
-        )));
+        return Err(shape_error(
+            "q",
+            format!("({n},) (2m configuration values)"),
+            &qx.shape,
+        ));
     }
     let xd = input("tip_velocity", tip_velocity)?;
     if xd.shape != [task.rows()] {
-        return Err(PyValueError::new_err(format!(
-            "tip_velocity: expected shape ({},) for this task, got {:?}",
-            task.rows(),
-            xd.shape
-        )));
+        return Err(shape_error(
+            "tip_velocity",
+            format!("({},) for this task", task.rows()),
+            &xd.shape,
+        ));
     }
     let pts = points_arg(points)?;
     let s = pts.len();
     let pv: Vec<[f64; 3]> = match point_velocities {
         None if s == 0 => Vec::new(),
         None => {
-            return Err(PyValueError::new_err(format!(
+            return Err(value_error(format!(
                 "point_velocities: expected shape ({s}, 3) for {s} points, got None"
             )))
         }
@@ -206,8 +224,8 @@ pub fn _plan_dcm<'py>(
     influence: f64,
     repulsion_speed: f64,
     alpha_max: f64,
-    method: &str,
-    coordinates: &str,
+    method: Wrap<PlanMethod>,
+    coordinates: Wrap<Coordinates>,
     tracking_tolerance: f64,
     orientation_tolerance: f64,
     max_curvature_rate: f64,
@@ -220,7 +238,7 @@ pub fn _plan_dcm<'py>(
         tracking_tolerance,
         orientation_tolerance,
         max_curvature_rate,
-        coords: Coordinates::parse(coordinates).map_err(core_err)?,
+        coords: coordinates.0,
         hold_orientation,
         gain,
         damping,
@@ -228,7 +246,7 @@ pub fn _plan_dcm<'py>(
         influence,
         repulsion_speed,
         alpha_max,
-        method: PlanMethod::parse(method).map_err(core_err)?,
+        method: method.0,
         dampers: DamperOptions {
             approach_speed,
             influence: damper_influence,
@@ -242,9 +260,11 @@ pub fn _plan_dcm<'py>(
         [t, 3] => (false, *t),
         [t, 4, 4] => (true, *t),
         s => {
-            return Err(PyValueError::new_err(format!(
-                "tip_path: expected shape (T, 3) positions or (T, 4, 4) poses, got {s:?}"
-            )))
+            return Err(shape_error(
+                "tip_path",
+                "(T, 3) positions or (T, 4, 4) poses",
+                s,
+            ))
         }
     };
     let path_data = path.data.into_owned();
@@ -262,10 +282,11 @@ pub fn _plan_dcm<'py>(
             if x.shape == [s] || (x.shape == [t, s]) {
                 Some((x.data.into_owned(), x.shape.len() == 2))
             } else {
-                return Err(PyValueError::new_err(format!(
-                    "alphas: expected \"auto\", shape ({s},) or ({t}, {s}) for {s} points and {t} samples, got {:?}",
-                    x.shape
-                )));
+                return Err(shape_error(
+                    "alphas",
+                    format!("\"auto\", ({s},) or ({t}, {s}) for {s} points and {t} samples"),
+                    &x.shape,
+                ));
             }
         }
     };

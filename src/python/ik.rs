@@ -3,13 +3,15 @@
 //! The functions are private (`_core._ik_solve`, `_core._workspace_sample`,
 //! `_core._manipulability`); the public API is `tdcr.ik`, `tdcr._workspace`.
 
-use super::convert::{core_err, guarded, input, int_arg, map_items, opt_int_arg};
+use super::convert::{
+    core_err, guarded, input, int_arg, map_items, opt_int_arg, real, shape_error,
+};
+use super::options::Wrap;
 use super::robot::PyRobot;
 use crate::ik::{IkOptions, IkSolution, Target, Task};
 use crate::model::Coordinates;
 use crate::workspace::{check_count, ManipulabilityKind};
 use numpy::{PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -21,33 +23,23 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     Ok(())
 }
 
-fn shape_str(s: &[usize]) -> String {
-    format!(
-        "({})",
-        s.iter()
-            .map(|d| d.to_string())
-            .collect::<Vec<_>>()
-            .join(", ")
-    )
-}
-
 /// The solver options from the keyword arguments; counts refused beyond
 /// [`crate::ik::MAX_TOTAL_STEPS`] by the core.
 fn ik_options(
-    task: &str,
+    task: Task,
     tol: f64,
     max_iterations: Option<&Bound<'_, PyAny>>,
     restarts: Option<&Bound<'_, PyAny>>,
     seed: Option<&Bound<'_, PyAny>>,
-    coordinates: &str,
+    coordinates: Coordinates,
 ) -> PyResult<IkOptions> {
     let opts = IkOptions {
-        task: Task::parse(task).map_err(core_err)?,
+        task,
         tol,
         max_iterations: opt_int_arg("max_iterations", max_iterations, 1)?.unwrap_or(100),
         restarts: opt_int_arg("restarts", restarts, 0)?.unwrap_or(8),
         seed: opt_int_arg("seed", seed, 0)?.unwrap_or(0) as u64,
-        coordinates: Coordinates::parse(coordinates).map_err(core_err)?,
+        coordinates,
     };
     opts.validate().map_err(core_err)?;
     Ok(opts)
@@ -63,11 +55,11 @@ fn ik_targets(target: &Bound<'_, PyAny>) -> PyResult<(Option<usize>, Vec<Target>
         [n, 3] => (Some(*n), 3),
         [n, 4, 4] => (Some(*n), 16),
         s => {
-            return Err(PyValueError::new_err(format!(
-                "target: expected shape (3,) or (4, 4), with an optional leading batch axis, \
-                 got {}",
-                shape_str(s)
-            )))
+            return Err(shape_error(
+                "target",
+                "(3,) or (4, 4), with an optional leading batch axis",
+                s,
+            ))
         }
     };
     let targets = t
@@ -93,11 +85,14 @@ fn ik_q0(
         ([k], _) if *k == nq => {}
         ([n, k], Some(b)) if *k == nq && *n == b => {}
         (s, _) => {
-            return Err(PyValueError::new_err(format!(
-                "q0: expected shape ({nq},){}, got {}",
-                batch_n.map_or(String::new(), |b| format!(" or ({b}, {nq})")),
-                shape_str(s)
-            )))
+            return Err(shape_error(
+                "q0",
+                format!(
+                    "({nq},){}",
+                    batch_n.map_or(String::new(), |b| format!(" or ({b}, {nq})"))
+                ),
+                s,
+            ))
         }
     }
     Ok(Some(x.data.into_owned()))
@@ -154,26 +149,42 @@ fn solutions_dict<'py>(
     Ok(d)
 }
 
+/// The `tol=` of `_ik_solve`: a real number (positive is the core's check), extracted by the
+/// rule of [`real`], so that `tol=True` or a str is refused under its name.
+struct Tol(f64);
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Tol {
+    type Error = PyErr;
+
+    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        real("tol", &obj).map(Tol)
+    }
+}
+
 /// Solves IK for one target, (3,) or (4, 4), or a batch (N, 3) / (N, 4, 4). Returns a dict
 /// of the IkResult fields (arrays with a leading N for a batch). Batches release the GIL and
 /// run on rayon; each item is the same single solve, so results equal a loop bit for bit.
 #[pyfunction]
-#[pyo3(name = "_ik_solve", signature = (robot, target, q0=None, *, task="position", tol=1e-6, max_iterations=None, restarts=None, seed=None, coordinates="kappa_phi"))]
+#[pyo3(
+    name = "_ik_solve",
+    signature = (robot, target, q0=None, *, task=Wrap(Task::Position), tol=Tol(1e-6), max_iterations=None, restarts=None, seed=None, coordinates=Wrap(Coordinates::KappaPhi)),
+    text_signature = "(robot, target, q0=None, *, task=\"position\", tol=1e-06, max_iterations=None, restarts=None, seed=None, coordinates=\"kappa_phi\")"
+)]
 #[allow(clippy::too_many_arguments)]
 fn ik_solve<'py>(
     py: Python<'py>,
     robot: &Bound<'py, PyRobot>,
     target: &Bound<'py, PyAny>,
     q0: Option<&Bound<'py, PyAny>>,
-    task: &str,
-    tol: f64,
+    task: Wrap<Task>,
+    tol: Tol,
     max_iterations: Option<&Bound<'py, PyAny>>,
     restarts: Option<&Bound<'py, PyAny>>,
     seed: Option<&Bound<'py, PyAny>>,
-    coordinates: &str,
+    coordinates: Wrap<Coordinates>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let r = &robot.get().inner;
-    let opts = ik_options(task, tol, max_iterations, restarts, seed, coordinates)?;
+    let opts = ik_options(task.0, tol.0, max_iterations, restarts, seed, coordinates.0)?;
     // values per result: q, tendon lengths, limits and four scalars; the size of a batch
     // given as a numpy array is checked from its shape, before its data are copied
     let per_item = r.n_config() + r.n_tendons() + r.n_segments() + 4;
@@ -240,17 +251,20 @@ fn workspace_sample<'py>(
 
 /// (Yoshikawa measure, condition number) of the tip Jacobian, shape (2,) or (N, 2).
 #[pyfunction]
-#[pyo3(name = "_manipulability", signature = (robot, q, kind="position", *, coordinates="kappa_phi"))]
+#[pyo3(
+    name = "_manipulability",
+    signature = (robot, q, kind=Wrap(ManipulabilityKind::Position), *, coordinates=Wrap(Coordinates::KappaPhi)),
+    text_signature = "(robot, q, kind=\"position\", *, coordinates=\"kappa_phi\")"
+)]
 fn manipulability<'py>(
     py: Python<'py>,
     robot: &Bound<'py, PyRobot>,
     q: &Bound<'py, PyAny>,
-    kind: &str,
-    coordinates: &str,
+    kind: Wrap<ManipulabilityKind>,
+    coordinates: Wrap<Coordinates>,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let r = &robot.get().inner;
-    let kind = ManipulabilityKind::parse(kind).map_err(core_err)?;
-    let c = Coordinates::parse(coordinates).map_err(core_err)?;
+    let (kind, c) = (kind.0, coordinates.0);
     map_items(
         py,
         "q",

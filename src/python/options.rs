@@ -12,6 +12,7 @@
 
 use super::convert::{core_err, real};
 use crate::dcm::Method;
+use crate::plan::PlanMethod;
 use crate::{Convention, Coordinates, JacobianKind, ManipulabilityKind, Reference, Task};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
@@ -44,6 +45,7 @@ choice!(
     Reference,
     Task,
     Method,
+    PlanMethod,
     ManipulabilityKind
 );
 

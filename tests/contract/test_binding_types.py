@@ -138,20 +138,9 @@ for _arg in ("task", "method", "coordinates"):
     )
 TABLE += _rows("tip_velocity", _named("dcm_step")(lambda v: tdcr.dcm_step(ROBOT, Q, v)), ["abc", [True] * 3])
 
-# Entry points whose arguments are converted in src/python/dcm.rs and src/python/ik.rs
-# (other owners): pyo3's own conversion there still leaves the name out of the message and
-# takes bools as floats. Marked until those files use convert::real and options::Wrap.
-ELSEWHERE = (
-    {("dcm_step", a) for a in ("damping", "task", "method", "coordinates")}
-    | {("inverse_kinematics", a) for a in ("tol", "task", "coordinates")}
-    | {("manipulability", a) for a in ("kind", "coordinates")}
-)
-
 
 @pytest.mark.parametrize("arg, call, value", TABLE)
 def test_wrong_type_is_a_type_error_naming_the_argument(arg, call, value):
-    if (call.__name__, arg) in ELSEWHERE:
-        pytest.xfail(f"{call.__name__}({arg}=) is converted in dcm.rs / ik.rs")
     with pytest.raises(TypeError) as info:
         call(value)
     msg = str(info.value)
