@@ -1,8 +1,30 @@
 """Type stubs of the compiled core ``tdcr._core`` (import from ``tdcr``). Units are SI."""
+
 from typing import Any, Dict, Literal, Optional, Sequence, Tuple, TypeVar, Union
 
 import numpy as np
 import numpy.typing as npt
+from typing_extensions import Self, disjoint_base, final
+
+__all__ = [
+    "DEFAULT_TOLERANCE",
+    "InfeasibleError",
+    "Robot",
+    "Segment",
+    "ShapeError",
+    "SingularError",
+    "TdcrError",
+    "_ik_solve",
+    "_manipulability",
+    "_native_loop",
+    "_plan_dcm",
+    "_scenario",
+    "_statics",
+    "_workspace_sample",
+    "dcm_step",
+    "to_curvature",
+    "to_kappa_phi",
+]
 
 ArrayLike = npt.ArrayLike
 Array = npt.NDArray[np.float64]
@@ -33,6 +55,7 @@ class SingularError(TdcrError):
     """A linear system that is singular at this configuration (e.g. a straight arm with
     ``damping=0``): use ``damping > 0`` or move off the singularity."""
 
+@final
 class Segment:
     """One constant-curvature segment of a tendon-driven continuum robot (SI units).
 
@@ -48,6 +71,19 @@ class Segment:
     |κℓ| for IK, ``workspace`` and the planner, so that no segment curls beyond a half turn.
     """
 
+    def __new__(
+        cls,
+        length: float,
+        tendon_radius: float,
+        tendon_angles: Optional[ArrayLike] = None,
+        disks: Optional[int] = None,
+        radius: Optional[float] = None,
+        max_curvature: Optional[float] = None,
+        stroke: Optional[Tuple[float, float]] = None,
+        max_bend: Optional[float] = None,
+    ) -> Self: ...
+    # the same parameters as __new__, for the docs: griffe reads a class's parameters from
+    # __init__ (scripts/stubtest-allowlist.txt)
     def __init__(
         self,
         length: float,
@@ -57,7 +93,7 @@ class Segment:
         radius: Optional[float] = None,
         max_curvature: Optional[float] = None,
         stroke: Optional[Tuple[float, float]] = None,
-        max_bend: float = ...,
+        max_bend: Optional[float] = None,
     ) -> None: ...
     @property
     def length(self) -> float:
@@ -92,6 +128,7 @@ class Segment:
     def n_tendons(self) -> int:
         """Number of tendons ending in this segment."""
 
+@disjoint_base
 class Robot:
     """An m-segment tendon-driven continuum robot with piecewise constant curvature.
 
@@ -100,7 +137,7 @@ class Robot:
     released, rayon), identical to a loop of single calls.
     """
 
-    def __init__(self, segments: Sequence[Segment], convention: Convention = "torsion_free") -> None: ...
+    def __new__(cls, segments: Sequence[Segment], convention: Convention = "torsion_free") -> Self: ...
     @classmethod
     def uniform(
         cls: type[_R],
@@ -114,7 +151,7 @@ class Robot:
         radius: Optional[float] = None,
         max_curvature: Optional[float] = None,
         stroke: Optional[Tuple[float, float]] = None,
-        max_bend: float = ...,
+        max_bend: Optional[float] = None,
     ) -> _R:
         """A robot of ``n_segments`` identical segments (arguments as for Segment)."""
     @property
@@ -135,9 +172,7 @@ class Robot:
     @property
     def total_length(self) -> float:
         """Sum of the segment lengths (m)."""
-    def forward(
-        self, q: ArrayLike, *, coordinates: Coordinates = "kappa_phi", out: Optional[Array] = None
-    ) -> Array:
+    def forward(self, q: ArrayLike, *, coordinates: Coordinates = "kappa_phi", out: Optional[Array] = None) -> Array:
         """Frames Σ0 … Σm, shape (m+1, 4, 4) (or (N, m+1, 4, 4)); translations in m (eq 16).
         ``out``: a writeable C-contiguous float64 array of that shape, written and returned
         (no allocation; its contents are unspecified after an error)."""
@@ -232,16 +267,16 @@ def _ik_solve(
     *,
     task: Literal["position", "pose"] = "position",
     tol: float = 1e-6,
-    max_iterations: int = 100,
-    restarts: int = 8,
-    seed: int = 0,
+    max_iterations: Optional[int] = None,
+    restarts: Optional[int] = None,
+    seed: Optional[int] = None,
     coordinates: Literal["kappa_phi", "curvature"] = "kappa_phi",
 ) -> Dict[str, Any]:
     """IK of target (3,) / (4, 4) or a batch (N, 3) / (N, 4, 4): a dict with keys q,
     tendon_lengths, converged, iterations, position_error, orientation_error (the fields of
     tdcr.ik.IkResult)."""
 
-def _workspace_sample(robot: Robot, samples: int, seed: int = 0) -> Dict[str, Array]:
+def _workspace_sample(robot: Robot, samples: int, seed: Optional[int] = None) -> Dict[str, Array]:
     """Seeded workspace samples: q (N, 2m), points (N, 3), orientations (N, 3, 3),
     manipulability (N,), condition (N,)."""
 

@@ -18,6 +18,7 @@ A seeded scene is built in four steps (units SI: m, s, 1/m):
 The reference clearance is computed on the backbone sampled every ≤ 2 mm of arc length and
 required to exceed 8 mm plus half that spacing, so that the continuous backbone keeps 8 mm.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -28,7 +29,7 @@ import numpy as np
 from ._robot import Robot
 from .obstacles import Capsule, Obstacle, Sphere
 
-__all__ = ["GeneratedScene", "generate", "CLEARANCE", "DURATION"]
+__all__ = ["CLEARANCE", "DURATION", "GeneratedScene", "generate"]
 
 #: Clearance (m) the reference motion keeps from every obstacle.
 CLEARANCE = 0.008
@@ -93,9 +94,7 @@ def _motion(coef: Tuple[np.ndarray, np.ndarray, np.ndarray], t: np.ndarray) -> n
     return q0 + _quintic(u) * delta + _bump(u) * bump
 
 
-def _reference(
-    rng: np.random.Generator, robot: Any, m: int
-) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _reference(rng: np.random.Generator, robot: Any, m: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """q0, Δ and W of a reference motion within 0.5 ≤ |κ| ≤ 0.8 κ_max (curvature
     coordinates). W lies in the null space of the tip's position Jacobian at q0, so the bump
     moves the arm more than the tip: that is where a tip-only plan parts from it."""
@@ -125,7 +124,7 @@ def _place(
     n_obstacles: int,
 ) -> Tuple[Obstacle, ...]:
     """Obstacles on the tip-only backbone (T, P, 3) away from the reference's (all samples)."""
-    t_len, p_len, _ = plan_pts.shape
+    _t_len, p_len, _ = plan_pts.shape
     # the reference must keep CLEARANCE + outer radius + half the sampling spacing
     keep = CLEARANCE + _OUTER + 0.5 * _SEG_LENGTH / _POINTS
     full = ref_pts.reshape(-1, 3)
@@ -152,7 +151,7 @@ def _place(
         if room < _MIN_RADIUS:
             continue
         if rng.uniform() < 0.5:
-            obs: Obstacle = Sphere(tuple(centre), float(min(room, _MAX_RADIUS)))
+            obs: Obstacle = Sphere(np.array(centre), float(min(room, _MAX_RADIUS)))
         else:
             # a capsule across the backbone there: axis ⟂ to the local tangent
             tangent = plan_pts[ti, pi + 1] - plan_pts[ti, pi - 1]
@@ -165,7 +164,7 @@ def _place(
             r_cap = min(_distance_to_points(probe, full).min() - keep, _MAX_RADIUS)
             if r_cap < _MIN_RADIUS:
                 continue
-            obs = Capsule(tuple(a), tuple(b), float(r_cap))
+            obs = Capsule(np.array(a), np.array(b), float(r_cap))
         obstacles.append(obs)
         used.append(centre)
     return tuple(obstacles)
@@ -179,6 +178,7 @@ def _sampled_clearance(robot: Any, q: np.ndarray, obstacles: Tuple[Obstacle, ...
         if isinstance(o, Sphere):
             d = np.linalg.norm(pts - np.asarray(o.center), axis=1) - o.radius
         else:
+            assert isinstance(o, Capsule)  # the generator places spheres and capsules only
             a, b = np.asarray(o.a), np.asarray(o.b)
             e = b - a
             u = np.clip(((pts - a) @ e) / (e @ e), 0.0, 1.0)
@@ -233,7 +233,7 @@ def generate(seed: int, *, dt: float = 0.02, n_obstacles: Optional[int] = None) 
     else:  # pragma: no cover - every seed tried so far succeeds within a few attempts
         raise RuntimeError(f"seed {seed}: no feasible scene found")
     # resample the same reference at dt
-    q_fine = _motion(coef, np.linspace(0.0, DURATION, int(round(steps)) + 1))
+    q_fine = _motion(coef, np.linspace(0.0, DURATION, round(steps) + 1))
     path = np.ascontiguousarray(robot.forward(q_fine, coordinates="curvature")[:, -1, :3, 3])
     for a in (q0, path, q_fine):
         a.setflags(write=False)

@@ -18,23 +18,35 @@ dt = 0.01 s, closed-loop gain 5 and damping 1e-4:
   are characteristic points.
 * **generate(seed, dt=0.02)**: the obstacle benchmark of issue 12, scenes feasible by
   construction (a reference motion keeps ≥ 8 mm of clearance while a tip-only plan collides);
-  see :mod:`tdcr._scenes`.
+  see :func:`generate`.
 """
+
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
-from typing import Any, Dict, Optional, Tuple
+from dataclasses import dataclass, field
+from typing import Any, Dict, Literal, Tuple, cast
 
 import numpy as np
 
 from . import _core
 from ._robot import Robot
+from ._scenes import CLEARANCE, GeneratedScene, generate
 from .obstacles import Box, Capsule, Obstacle, Sphere
 from .planning import Plan, plan_dcm
-from ._scenes import CLEARANCE, GeneratedScene, generate
 
-__all__ = ["Scenario", "fig4", "fig5", "fig6", "random", "get", "metrics", "NAMES",
-           "GeneratedScene", "generate", "CLEARANCE"]
+__all__ = [
+    "CLEARANCE",
+    "NAMES",
+    "GeneratedScene",
+    "Scenario",
+    "fig4",
+    "fig5",
+    "fig6",
+    "generate",
+    "get",
+    "metrics",
+    "random",
+]
 
 NAMES = ("fig4", "fig5", "fig6")
 
@@ -84,7 +96,7 @@ class Scenario:
         return plan_dcm(self.robot, self.q0, self.tip_path, **kw)
 
 
-def _load(name: str, seed: int = 0) -> Scenario:
+def _load(name: Literal["fig4", "fig5", "fig6", "random"], seed: int = 0) -> Scenario:
     d = _core._scenario(name, seed)
     robot = Robot(d["segments"], d["convention"])
     opts = dict(d["options"])
@@ -133,7 +145,7 @@ def get(name: str) -> Scenario:
     """The scenario called ``name`` ("fig4", "fig5" or "fig6")."""
     if name not in NAMES:
         raise ValueError(f"name: unknown scenario {name!r}, expected one of {NAMES}")
-    return _load(name)
+    return _load(cast(Literal["fig4", "fig5", "fig6"], name))
 
 
 def metrics(plan: Plan) -> Dict[str, Any]:
