@@ -50,6 +50,7 @@ Outputs: ``results.md`` (tables, targets, checks, machine), ``results.png`` (tim
 and ``results.json`` (everything) in ``--out`` (default: this folder; for ``--quick`` a
 temporary folder unless ``--out`` is given).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -157,7 +158,7 @@ class Case:
             "    return _t1 - _t0, _w1 - _w0",
         ]
         scope: dict = {}
-        exec(compile("\n".join(src), f"<case {self.key}>", "exec"), scope)  # noqa: S102
+        exec(compile("\n".join(src), f"<case {self.key}>", "exec"), scope)
         self._block = scope["_block"]
         self._ns = ns
         self.calls = 1
@@ -176,7 +177,7 @@ class Case:
             if t >= target_ns / 4 or calls >= 1 << 20:
                 break
             calls *= 2
-        self.calls = max(1, int(math.ceil(calls * target_ns / max(t, 1))))
+        self.calls = max(1, math.ceil(calls * target_ns / max(t, 1)))
 
     def run_round(self) -> None:
         t, w = self.block(self.calls)
@@ -197,7 +198,7 @@ def quantile(xs, p):
     if not s:
         return float("nan")
     k = (len(s) - 1) * p
-    lo, hi = int(math.floor(k)), int(math.ceil(k))
+    lo, hi = math.floor(k), math.ceil(k)
     return s[lo] + (s[hi] - s[lo]) * (k - lo)
 
 
@@ -247,8 +248,16 @@ def blas_info() -> list:
 
 def git_describe() -> str:
     try:
-        rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True, timeout=10)
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT, capture_output=True, text=True, timeout=10)
+        rev = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True, timeout=10
+        )
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            timeout=10,
+        )
         if rev.returncode == 0:
             return rev.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
     except (OSError, subprocess.SubprocessError):
@@ -269,7 +278,10 @@ def machine_info(mods, affinity=None) -> dict:
         "platform": platform.platform(),
         "versions": versions(mods),
         "blas": blas_info(),
-        "env": {k: os.environ.get(k) for k in ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE", "RAYON_NUM_THREADS", "OMP_NUM_THREADS")},
+        "env": {
+            k: os.environ.get(k)
+            for k in ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE", "RAYON_NUM_THREADS", "OMP_NUM_THREADS")
+        },
         "git": git_describe(),
         "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         "loadavg_start": os.getloadavg() if hasattr(os, "getloadavg") else None,
@@ -373,8 +385,14 @@ def plan_cases(tdcr) -> list:
             cases.append(Case("plan", method, 0, "f()", {"f": planner.plan_case(method)}))
         return cases
     sc = tdcr.scenarios.fig5()
-    kw = dict(dt=sc.dt, obstacles=sc.obstacles, points=sc.points, alphas=sc.alphas,
-              hold_orientation=sc.hold_orientation, **sc.options)
+    kw = dict(
+        dt=sc.dt,
+        obstacles=sc.obstacles,
+        points=sc.points,
+        alphas=sc.alphas,
+        hold_orientation=sc.hold_orientation,
+        **sc.options,
+    )
     for method in plan_methods(tdcr):
         f = (lambda kw: lambda: tdcr.plan_dcm(sc.robot, sc.q0, sc.tip_path, **kw))({**kw, "method": method})
         cases.append(Case("plan", method, len(sc.robot.segments), "f()", {"f": f}))
@@ -399,8 +417,16 @@ def per_call_cases(m: int, built: dict, mods: dict) -> list:
     native_loop = getattr(getattr(tdcr, "_core", None), "_native_loop", None)
     if native_loop is not None:  # the core in a Rust loop of K calls, same rounds (binding overhead)
         for op in (*NATIVE, "dcm"):
-            cases.append(Case(op, "native", m, "f(r, o, q, K)",
-                              {"f": native_loop, "r": robot, "o": op, "q": q, "K": NATIVE_LOOP}, n_items=NATIVE_LOOP))
+            cases.append(
+                Case(
+                    op,
+                    "native",
+                    m,
+                    "f(r, o, q, K)",
+                    {"f": native_loop, "r": robot, "o": op, "q": q, "K": NATIVE_LOOP},
+                    n_items=NATIVE_LOOP,
+                )
+            )
     if "numpy" in built:
         p = built["numpy"]
         cases += [
@@ -452,24 +478,30 @@ def checks(m: int, built: dict, mods: dict, n_batch: int) -> dict:
             p = built[name]
             out[f"{name} jacobian"] = float(np.max(np.abs(p.jacobian(q) - ref["jacobian"])))
             out[f"{name} jacobian spatial"] = float(
-                np.max(np.abs(p.jacobian(q, p.pin.WORLD) - ref["jacobian_spatial"])))
+                np.max(np.abs(p.jacobian(q, p.pin.WORLD) - ref["jacobian_spatial"]))
+            )
             out[f"{name} tip frame"] = float(np.max(np.abs(p.forward(q).homogeneous - ref["forward"][-1])))
     if "jax" in built:
         p = built["jax"]
         out["jax forward"] = float(np.max(np.abs(np.asarray(p.forward(q)) - ref["forward"])))
         out["jax jacobian"] = float(np.max(np.abs(np.asarray(p.jacobian(q)) - ref["jacobian"])))
         out["jax vmap jacobian"] = float(
-            np.max(np.abs(np.asarray(p.jacobian_batch(p.device_put(qs))) - robot.jacobian(qs))))
+            np.max(np.abs(np.asarray(p.jacobian_batch(p.device_put(qs))) - robot.jacobian(qs)))
+        )
     if "pin_rigid" in built and "mujoco" in built:
         out["rigid: mujoco vs pinocchio jacobian"] = float(
-            np.max(np.abs(built["mujoco"].jacobian(q) - built["pin_rigid"].jacobian(q))))
+            np.max(np.abs(built["mujoco"].jacobian(q) - built["pin_rigid"].jacobian(q)))
+        )
         out["rigid: mujoco without mj_comPos vs with (expected large)"] = float(
-            np.max(np.abs(built["mujoco"].jacobian_kinematics_only(q) - built["mujoco"].jacobian(q))))
+            np.max(np.abs(built["mujoco"].jacobian_kinematics_only(q) - built["mujoco"].jacobian(q)))
+        )
     if hasattr(tdcr, "dcm_step"):
         try:
             qd = np.asarray(tdcr.dcm_step(robot, q, v))
-            out["tdcr.dcm_step vs numpy pinv(J_p)·v"] = float(np.max(np.abs(qd - np.linalg.pinv(ref["jacobian"][:3]) @ v)))
-        except Exception as exc:  # noqa: BLE001 - report, do not abort the benchmark
+            out["tdcr.dcm_step vs numpy pinv(J_p)·v"] = float(
+                np.max(np.abs(qd - np.linalg.pinv(ref["jacobian"][:3]) @ v))
+            )
+        except Exception as exc:
             out["tdcr.dcm_step vs numpy pinv(J_p)·v"] = f"error: {exc!r}"
     return out
 
@@ -493,6 +525,7 @@ def batch_worker(cfg: dict) -> int:
         os.sched_setaffinity(0, set(cpus))  # before any library starts a thread: all inherit it
     import numpy as np
     import numpy_pcc
+
     import tdcr
 
     peers_wanted = set(cfg["peers"])
@@ -565,15 +598,26 @@ def run_batch_subprocess(args, cpus, peers_wanted, op: str, clock: str, env_extr
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "batch.json"
         cfg = {
-            "ms": args.m, "jax_ms": args.jax_m, "n": args.batch_n, "rounds": args.batch_rounds,
-            "block_ns": args.block_ms * 1e6, "seed": args.seed + len(op), "peers": sorted(peers_wanted),
-            "out": str(out), "cpus": cpus, "quiet": args.quiet, "op": op, "clock": clock, "label": label,
+            "ms": args.m,
+            "jax_ms": args.jax_m,
+            "n": args.batch_n,
+            "rounds": args.batch_rounds,
+            "block_ns": args.block_ms * 1e6,
+            "seed": args.seed + len(op),
+            "peers": sorted(peers_wanted),
+            "out": str(out),
+            "cpus": cpus,
+            "quiet": args.quiet,
+            "op": op,
+            "clock": clock,
+            "label": label,
             "forward": op == "batch",
         }
         env = dict(os.environ)
         env.update(env_extra)
-        proc = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--batch-worker", json.dumps(cfg)],
-                              env=env, cwd=str(ROOT))
+        proc = subprocess.run(
+            [sys.executable, str(Path(__file__).resolve()), "--batch-worker", json.dumps(cfg)], env=env, cwd=str(ROOT)
+        )
         if proc.returncode != 0 or not out.is_file():
             return {"error": f"batch worker exited with {proc.returncode}"}
         data = json.loads(out.read_text())
@@ -586,8 +630,13 @@ def run_batch_subprocess(args, cpus, peers_wanted, op: str, clock: str, env_extr
             base = data["raw"].get(f"{o}|{ref}|{m}")
             if not peer.startswith("tdcr") and base:
                 ratios[key + suffix] = median([a / b for a, b in zip(series[xs], base[xs]) if b > 0])
-    return {"affinity": data["affinity"], "blas": data["blas"], "env": env_extra, "summary": data["cases"],
-            "ratios": ratios}
+    return {
+        "affinity": data["affinity"],
+        "blas": data["blas"],
+        "env": env_extra,
+        "summary": data["cases"],
+        "ratios": ratios,
+    }
 
 
 # ----------------------------------------------------------------------------------------------
@@ -597,7 +646,12 @@ def case_summary(c: Case, loop_ns: float = 0.0) -> dict:
     cpu = [x - loop_ns for x in c.cpu]
     wall = [x - loop_ns for x in c.wall]
     return {
-        "op": c.op, "peer": c.peer, "m": c.m, "clock": c.clock, "calls_per_block": c.calls, "rounds": len(c.cpu),
+        "op": c.op,
+        "peer": c.peer,
+        "m": c.m,
+        "clock": c.clock,
+        "calls_per_block": c.calls,
+        "rounds": len(c.cpu),
         "n_items": c.n_items,
         "median_ns": median(cpu if c.clock != "wall" else wall),
         "p25_ns": quantile(cpu if c.clock != "wall" else wall, 0.25),
@@ -637,7 +691,7 @@ def fmt_ratio(r) -> str:
 
 def evaluate_targets(res: dict) -> list:
     """(target text, measured text, verdict) rows for m = 6 (and m = 24 for the overhead)."""
-    s, ratios, batch, native = res["summary"], res["ratios"], res.get("batch", {}), res["native"]
+    s, ratios, batch = res["summary"], res["ratios"], res.get("batch", {})
 
     def med(op, peer, m=6):
         c = s.get(f"{op}|{peer}|{m}")
@@ -695,8 +749,7 @@ def evaluate_targets(res: dict) -> list:
             over = py - nat
             # criterion (the fallback) runs before this script, as another process: a negative
             # difference is noise between the two runs, not a measurement of the binding
-            verdict = "inconsistent (native > Python: rerun)" if over < 0 else (
-                "met" if over <= 250 else "MISSED")
+            verdict = "inconsistent (native > Python: rerun)" if over < 0 else ("met" if over <= 250 else "MISSED")
             rows.append((label, f"{over / 1000:.3f} µs ({py / 1000:.3f} − {nat / 1000:.3f})", verdict))
     return rows
 
@@ -716,19 +769,26 @@ def batch_tables(res: dict, b: dict, ms, st) -> list:
         cols = [p for p in ("tdcr", "tdcr_out", "numpy", "jax") if any(k.startswith(f"{op}|{p}|") for k in bs)]
         if not cols:
             continue
-        lines += [f"## {OP_TITLES[op]}", "",
-                  f"N = {st['batch_n']}. One core: a subprocess pinned to CPU {b.get('cpu')} with "
-                  "RAYON_NUM_THREADS=1 and single-threaded BLAS/XLA, process CPU time, "
-                  f"{st['batch_rounds']} rounds shared by the jacobian and forward cases. ns per {unit} "
-                  "(ratio peer/tdcr, same round); throughput in millions per second. `tdcr out=` writes into "
-                  "one kept array (no fresh output pages, each a page fault, per call); peers' ratios are "
-                  "given against both. JAX gets its input already on its device and returns a device array "
-                  "(no conversions timed)." + (" Last column: tdcr with all threads (wall time)." if op == "batch" else ""),
-                  ""]
+        lines += [
+            f"## {OP_TITLES[op]}",
+            "",
+            f"N = {st['batch_n']}. One core: a subprocess pinned to CPU {b.get('cpu')} with "
+            "RAYON_NUM_THREADS=1 and single-threaded BLAS/XLA, process CPU time, "
+            f"{st['batch_rounds']} rounds shared by the jacobian and forward cases. ns per {unit} "
+            "(ratio peer/tdcr, same round); throughput in millions per second. `tdcr out=` writes into "
+            "one kept array (no fresh output pages, each a page fault, per call); peers' ratios are "
+            "given against both. JAX gets its input already on its device and returns a device array "
+            "(no conversions timed)." + (" Last column: tdcr with all threads (wall time)." if op == "batch" else ""),
+            "",
+        ]
         extra = " | tdcr, all threads |" if op == "batch" else " |"
-        lines += ["| m | " + " | ".join(f"{PEER_TITLES[p].replace(' jit', ' jit(vmap)')}, 1 core" for p in cols)
-                  + " | tdcr M/s, 1 core | tdcr out= M/s, 1 core" + extra,
-                  "|---:|" + "---:|" * (len(cols) + 2 + (op == "batch"))]
+        lines += [
+            "| m | "
+            + " | ".join(f"{PEER_TITLES[p].replace(' jit', ' jit(vmap)')}, 1 core" for p in cols)
+            + " | tdcr M/s, 1 core | tdcr out= M/s, 1 core"
+            + extra,
+            "|---:|" + "---:|" * (len(cols) + 2 + (op == "batch")),
+        ]
         for m in ms:
             cells = []
             for p in cols:
@@ -748,8 +808,11 @@ def batch_tables(res: dict, b: dict, ms, st) -> list:
                 cells.append(f"{t['n_items'] / t['median_ns'] * 1e3:.2f}" if t else "—")
             if op == "batch":
                 a = res.get("batch_all", {}).get("summary", {}).get(f"batch_all|tdcr|{m}")
-                cells.append(f"{a['median_ns'] / a['n_items']:.0f} ns ({a['n_items'] / a['median_ns'] * 1e3:.2f} M/s)"
-                             if a else "—")
+                cells.append(
+                    f"{a['median_ns'] / a['n_items']:.0f} ns ({a['n_items'] / a['median_ns'] * 1e3:.2f} M/s)"
+                    if a
+                    else "—"
+                )
             lines.append(f"| {m} | " + " | ".join(cells) + " |")
         lines += [""]
     return lines
@@ -770,46 +833,74 @@ def readme_speed(res: dict) -> str:
 
     lines = [
         "Medians from `benchmarks/run.py` (interleaved round-robin, thread CPU time, "
-        f"{mi['cpu']} VM with {mi['logical_cpus']} cores, load average {fmt_load(mi.get('loadavg_start'))} at the start; "
+        f"{mi['cpu']} VM with {mi['logical_cpus']} cores, "
+        f"load average {fmt_load(mi.get('loadavg_start'))} at the start; "
         f"run of {mi['date']}, commit {mi['git']}). Full tables, the method and the correctness checks are in "
         "[benchmarks/results.md](benchmarks/results.md); what was profiled and tried is in "
         "[benchmarks/profiling.md](benchmarks/profiling.md). Regenerate with "
-        "`pip install \".[bench]\" && python benchmarks/run.py --update-readme`. Time per call from Python at "
+        '`pip install ".[bench]" && python benchmarks/run.py --update-readme`. Time per call from Python at '
         "m = 6, and each peer's time over tdcr's in the same rounds:",
         "",
-        "| call | tdcr | numpy (same PCC model) | Pinocchio rigid chain (not PCC) | Pinocchio PCC (10 links/segment) | MuJoCo rigid chain |",
+        "| call | tdcr | numpy (same PCC model) | Pinocchio rigid chain (not PCC) "
+        "| Pinocchio PCC (10 links/segment) | MuJoCo rigid chain |",
         "|---|---|---|---|---|---|",
     ]
-    for op, title in (("forward", "`forward` (all frames)"), ("jacobian", "`jacobian` (hybrid, tip)"),
-                      ("dcm", "`dcm_step` vs peer J + `np.linalg.pinv`")):
-        lines.append(f"| {title} | {us(op)} | " + " | ".join(cell(op, p) for p in ("numpy", "pin_rigid", "pin_pcc10", "mujoco")) + " |")
+    for op, title in (
+        ("forward", "`forward` (all frames)"),
+        ("jacobian", "`jacobian` (hybrid, tip)"),
+        ("dcm", "`dcm_step` vs peer J + `np.linalg.pinv`"),
+    ):
+        lines.append(
+            f"| {title} | {us(op)} | "
+            + " | ".join(cell(op, p) for p in ("numpy", "pin_rigid", "pin_pcc10", "mujoco"))
+            + " |"
+        )
     lines.append("")
     bs, br = b.get("summary", {}), b.get("ratios", {})
     for op, what in (("batch", "Batched Jacobians"), ("batch_forward", "Batched forward kinematics")):
         t, to = bs.get(f"{op}|tdcr|6"), bs.get(f"{op}|tdcr_out|6")
         if not t:
             continue
-        mps = lambda c: f"{c['n_items'] / c['median_ns'] * 1e3:.1f} M/s" if c else "n/a"  # noqa: E731
-        rr = lambda peer, suf="": fmt_ratio(br[f"{op}|{peer}|6{suf}"]) if f"{op}|{peer}|6{suf}" in br else "n/a"  # noqa: E731
-        lines += [f"**{what}** (N = {st['batch_n']}, m = 6, one core; SIMD lanes, bit-identical to a loop):",
-                  f"- {mps(t)} ({mps(to)} writing into a kept array with `out=`);",
-                  f"- {rr('numpy')} numpy's vectorised batch ({rr('numpy', '/out')} with `out=`);",
-                  f"- {rr('jax')} JAX `jit(vmap)` ({rr('jax', '/out')} with `out=`).", ""]
+
+        def mps(c: dict) -> str:
+            return f"{c['n_items'] / c['median_ns'] * 1e3:.1f} M/s" if c else "n/a"
+
+        def rr(peer: str, suf: str = "", op: str = op) -> str:
+            key = f"{op}|{peer}|6{suf}"
+            return fmt_ratio(br[key]) if key in br else "n/a"
+
+        lines += [
+            f"**{what}** (N = {st['batch_n']}, m = 6, one core; SIMD lanes, bit-identical to a loop):",
+            f"- {mps(t)} ({mps(to)} writing into a kept array with `out=`);",
+            f"- {rr('numpy')} numpy's vectorised batch ({rr('numpy', '/out')} with `out=`);",
+            f"- {rr('jax')} JAX `jit(vmap)` ({rr('jax', '/out')} with `out=`).",
+            "",
+        ]
     plans = sorted((k.split("|")[1], c) for k, c in s.items() if k.startswith("plan|"))
     if plans:
-        lines += ["**Planner.** The 1,001-step plan of the Fig. 5 scenario: "
-                  + ", ".join(f"{m} {c['median_ns'] / 1e6:.1f} ms" for m, c in plans) + ".", ""]
+        lines += [
+            "**Planner.** The 1,001-step plan of the Fig. 5 scenario: "
+            + ", ".join(f"{m} {c['median_ns'] / 1e6:.1f} ms" for m, c in plans)
+            + ".",
+            "",
+        ]
     over = []
     for op in NATIVE:
         nat, py = native_ns(res, op, 24), s.get(f"{op}|tdcr|24")
         if nat is not None and py is not None:
             over.append((py["median_ns"] - nat) / 1000)
     if over:
-        lines += [f"**Binding overhead.** The binding adds {min(over):.2f}–{max(over):.2f} µs to the native call "
-                  "at m = 24, measured in the same rounds. The VM's speed drifts by up to ±30 % over minutes, "
-                  "which moves the absolute times more than the ratios (see `profiling.md`).", ""]
-    lines += ["**Agreement.** The numpy peer agrees with tdcr to 1e-15 and the Pinocchio PCC chain to 2e-16 "
-              "(`tests/test_numpy_peer.py`).", ""]
+        lines += [
+            f"**Binding overhead.** The binding adds {min(over):.2f}–{max(over):.2f} µs to the native call "
+            "at m = 24, measured in the same rounds. The VM's speed drifts by up to ±30 % over minutes, "
+            "which moves the absolute times more than the ratios (see `profiling.md`).",
+            "",
+        ]
+    lines += [
+        "**Agreement.** The numpy peer agrees with tdcr to 1e-15 and the Pinocchio PCC chain to 2e-16 "
+        "(`tests/test_numpy_peer.py`).",
+        "",
+    ]
     import textwrap
 
     def wrap(line: str) -> str:
@@ -836,19 +927,26 @@ def write_markdown(res: dict, path: Path) -> None:
     if st["quick"]:
         lines += ["**Quick mode: tiny repetition counts, the numbers mean nothing.**", ""]
     v = mi["versions"]
-    blas = ", ".join(f"{b.get('internal_api')} {b.get('version')} ({b.get('architecture')})"
-                     for b in mi["blas"] if b.get("user_api") == "blas") or "unknown"
+    blas = (
+        ", ".join(
+            f"{b.get('internal_api')} {b.get('version')} ({b.get('architecture')})"
+            for b in mi["blas"]
+            if b.get("user_api") == "blas"
+        )
+        or "unknown"
+    )
     lines += [
         f"- Machine: {mi['cpu']}, {mi['logical_cpus']} logical CPUs ({mi['usable_cpus']} usable); {mi['platform']}",
         f"- Load average at start / end: {fmt_load(mi.get('loadavg_start'))} / {fmt_load(mi.get('loadavg_end'))}",
         "- Versions: " + ", ".join(f"{k} {val}" for k, val in v.items()),
-        f"- BLAS: {blas}; OPENBLAS_CORETYPE={mi['env'].get('OPENBLAS_CORETYPE')}, OPENBLAS_L2_SIZE={mi['env'].get('OPENBLAS_L2_SIZE')}",
+        f"- BLAS: {blas}; OPENBLAS_CORETYPE={mi['env'].get('OPENBLAS_CORETYPE')}, "
+        f"OPENBLAS_L2_SIZE={mi['env'].get('OPENBLAS_L2_SIZE')}",
         f"- tdcr commit {mi['git']}, run {mi['date']}, {st['elapsed_s']:.0f} s",
         f"- Method: interleaved round-robin, {st['rounds']} rounds × blocks of ≥ {st['block_ms']} ms per case; "
         f"median over rounds of the time per call; pinned to CPU {st.get('pinned_cpu')}; clock: thread CPU time "
         "(JAX: process CPU time, its threads share the pinned core); the empty-loop "
-        f"cost ({st['loop_ns']:.1f} ns per iteration) subtracted. Ratio = median over rounds of peer/tdcr in the same round "
-        "(> 1: tdcr faster).",
+        f"cost ({st['loop_ns']:.1f} ns per iteration) subtracted. "
+        "Ratio = median over rounds of peer/tdcr in the same round (> 1: tdcr faster).",
         "- Segments ℓ = 0.2 m, q as in benches/kinematics.rs (κ_i = 1.5 + 0.2(i−1) 1/m, φ_i = 0.3(2i−1) rad).",
         "",
     ]
@@ -860,8 +958,10 @@ def write_markdown(res: dict, path: Path) -> None:
         if not peers_here:
             continue
         lines += [f"## {OP_TITLES[op]}", "", "Median µs per call (ratio peer/tdcr).", ""]
-        lines += ["| m | " + " | ".join(PEER_TITLES[p] for p in peers_here) + " |",
-                  "|---:|" + "---:|" * len(peers_here)]
+        lines += [
+            "| m | " + " | ".join(PEER_TITLES[p] for p in peers_here) + " |",
+            "|---:|" + "---:|" * len(peers_here),
+        ]
         for m in ms:
             cells = []
             for p in peers_here:
@@ -875,10 +975,15 @@ def write_markdown(res: dict, path: Path) -> None:
         lines += [""]
     plans = sorted((k, c) for k, c in s.items() if k.startswith("plan|"))
     if plans:
-        lines += ["## plan_dcm: the 1,001-step plan of the Fig. 5 scenario", "",
-                  "One plan per call (RK4 over 1,000 sample intervals), in the same interleaved rounds as "
-                  "the per-call cases. Median ms per plan.", "",
-                  "| method | ms per plan | µs per step |", "|---|---:|---:|"]
+        lines += [
+            "## plan_dcm: the 1,001-step plan of the Fig. 5 scenario",
+            "",
+            "One plan per call (RK4 over 1,000 sample intervals), in the same interleaved rounds as "
+            "the per-call cases. Median ms per plan.",
+            "",
+            "| method | ms per plan | µs per step |",
+            "|---|---:|---:|",
+        ]
         for k, c in plans:
             lines.append(f"| {k.split('|')[1]} | {c['median_ns'] / 1e6:.2f} | {c['median_ns'] / 1e3 / 1000:.2f} |")
         lines += [""]
@@ -897,12 +1002,15 @@ def write_markdown(res: dict, path: Path) -> None:
     lines += ["## Binding overhead (Python call − native)", ""]
     same_run = any(k.split("|")[1] == "native" for k in s)
     if same_run:
-        lines += [f"Native: the core called {NATIVE_LOOP} times in a Rust loop (`tdcr._core._native_loop`, "
-                  "one kept output buffer, GIL held), timed as a case of the same interleaved rounds as the "
-                  "Python calls, so both see the same machine noise. In parentheses: criterion's median "
-                  f"from a separate run ({nat.get('measured', 'not measured')}), for reference.", "",
-                  "| m | " + " | ".join(f"{op}: Python / native / overhead µs" for op in (*NATIVE, "dcm")) + " |",
-                  "|---:|" + "---:|" * (len(NATIVE) + 1)]
+        lines += [
+            f"Native: the core called {NATIVE_LOOP} times in a Rust loop (`tdcr._core._native_loop`, "
+            "one kept output buffer, GIL held), timed as a case of the same interleaved rounds as the "
+            "Python calls, so both see the same machine noise. In parentheses: criterion's median "
+            f"from a separate run ({nat.get('measured', 'not measured')}), for reference.",
+            "",
+            "| m | " + " | ".join(f"{op}: Python / native / overhead µs" for op in (*NATIVE, "dcm")) + " |",
+            "|---:|" + "---:|" * (len(NATIVE) + 1),
+        ]
         for m in ms:
             cells = []
             for op in (*NATIVE, "dcm"):
@@ -912,19 +1020,27 @@ def write_markdown(res: dict, path: Path) -> None:
                 if c is None or n_ns is None:
                     cells.append("n/a")
                 else:
-                    cells.append(f"{fmt_time(c['median_ns'])} / {fmt_time(n_ns)}"
-                                 + (f" ({fmt_time(crit)})" if crit is not None else "")
-                                 + f" / {(c['median_ns'] - n_ns) / 1000:.3f}")
+                    cells.append(
+                        f"{fmt_time(c['median_ns'])} / {fmt_time(n_ns)}"
+                        + (f" ({fmt_time(crit)})" if crit is not None else "")
+                        + f" / {(c['median_ns'] - n_ns) / 1000:.3f}"
+                    )
             lines.append(f"| {m} | " + " | ".join(cells) + " |")
         lines += [""]
     elif not nat["found"]:
-        lines += [f"n/a: no criterion estimates in `{nat['dir']}` (run `cargo bench --bench kinematics`, "
-                  "or this script with `--cargo-bench`).", ""]
+        lines += [
+            f"n/a: no criterion estimates in `{nat['dir']}` (run `cargo bench --bench kinematics`, "
+            "or this script with `--cargo-bench`).",
+            "",
+        ]
     else:
         stale = " **Stale: older than the newest file in src/ — re-run `cargo bench`.**" if nat["stale"] else ""
-        lines += [f"Native: criterion medians (wall time), measured {nat.get('measured', '?')}.{stale}", "",
-                  "| m | " + " | ".join(f"{op}: Python / native / overhead µs" for op in NATIVE) + " |",
-                  "|---:|" + "---:|" * len(NATIVE)]
+        lines += [
+            f"Native: criterion medians (wall time), measured {nat.get('measured', '?')}.{stale}",
+            "",
+            "| m | " + " | ".join(f"{op}: Python / native / overhead µs" for op in NATIVE) + " |",
+            "|---:|" + "---:|" * len(NATIVE),
+        ]
         for m in ms:
             cells = []
             for op in NATIVE:
@@ -933,23 +1049,29 @@ def write_markdown(res: dict, path: Path) -> None:
                 if c is None or n_ns is None:
                     cells.append("n/a")
                 else:
-                    cells.append(f"{fmt_time(c['median_ns'])} / {fmt_time(n_ns)} / {(c['median_ns'] - n_ns) / 1000:.3f}")
+                    cells.append(
+                        f"{fmt_time(c['median_ns'])} / {fmt_time(n_ns)} / {(c['median_ns'] - n_ns) / 1000:.3f}"
+                    )
             lines.append(f"| {m} | " + " | ".join(cells) + " |")
         lines += [""]
     lines += ["## Correctness checks (max |peer − tdcr|)", "", "| m | check | value |", "|---:|---|---:|"]
     for m, chk in res["checks"].items():
         for name, val in chk.items():
             lines.append(f"| {m} | {name} | {val if isinstance(val, str) else f'{val:.2e}'} |")
-    lines += ["", "## Notes", "",
-              "- Pinocchio/MuJoCo *rigid* chains (Rz + Ry + fixed translation per segment) have the same "
-              "DOF but are not the PCC model: they are the speed reference.",
-              "- Pinocchio PCC chains are exact: each of n sub-arcs per segment is Ry(δ/2)·Pz(chord)·Ry(δ/2) "
-              "between Rz(φ) and Rz(−φ) (2n + 3 joints per segment); the 2m-column Jacobian is "
-              "J_θ·∂θ/∂q (chain rule, updated per call); the joint map and the product are numpy.",
-              "- MuJoCo: `mj_jacSite` needs `mj_comPos` after `mj_kinematics` (it reads `cdof` and "
-              "`subtree_com`); without it the Jacobian is wrong (see checks). Forward = `mj_kinematics` only.",
-              "- DCM peers: hybrid position Jacobian J_p (3 × 2m) + `np.linalg.pinv(J_p) @ v`.",
-              ""]
+    lines += [
+        "",
+        "## Notes",
+        "",
+        "- Pinocchio/MuJoCo *rigid* chains (Rz + Ry + fixed translation per segment) have the same "
+        "DOF but are not the PCC model: they are the speed reference.",
+        "- Pinocchio PCC chains are exact: each of n sub-arcs per segment is Ry(δ/2)·Pz(chord)·Ry(δ/2) "
+        "between Rz(φ) and Rz(−φ) (2n + 3 joints per segment); the 2m-column Jacobian is "
+        "J_θ·∂θ/∂q (chain rule, updated per call); the joint map and the product are numpy.",
+        "- MuJoCo: `mj_jacSite` needs `mj_comPos` after `mj_kinematics` (it reads `cdof` and "
+        "`subtree_com`); without it the Jacobian is wrong (see checks). Forward = `mj_kinematics` only.",
+        "- DCM peers: hybrid position Jacobian J_p (3 × 2m) + `np.linalg.pinv(J_p) @ v`.",
+        "",
+    ]
     path.write_text("\n".join(lines))
 
 
@@ -987,8 +1109,13 @@ def plot(res: dict, path: Path) -> bool:
             ba = res.get("batch_all", {}).get("summary", {})
             xs = [m for m in ms if f"batch_all|tdcr|{m}" in ba]
             if xs:
-                (line,) = ax.plot(xs, [ba[f"batch_all|tdcr|{m}"]["median_ns"] / ba[f"batch_all|tdcr|{m}"]["n_items"]
-                                       for m in xs], marker="x", linestyle="--", color=style["tdcr"]["color"])
+                (line,) = ax.plot(
+                    xs,
+                    [ba[f"batch_all|tdcr|{m}"]["median_ns"] / ba[f"batch_all|tdcr|{m}"]["n_items"] for m in xs],
+                    marker="x",
+                    linestyle="--",
+                    color=style["tdcr"]["color"],
+                )
                 handles.setdefault("tdcr batch, all threads (others: 1 core)", line)
         ax.set_title(OP_TITLES[op], fontsize=10)
         ax.set_xscale("log")
@@ -1001,9 +1128,12 @@ def plot(res: dict, path: Path) -> bool:
         ax.grid(True, which="both", alpha=0.3)
     fig.legend(list(handles.values()), list(handles.keys()), loc="outside lower center", ncol=4, fontsize=9)
     mi = res["machine"]
-    fig.suptitle(f"tdcr benchmarks: {mi['cpu']}, {mi['usable_cpus']} CPUs, Python {mi['versions']['python']}, "
-                 f"numpy {mi['versions'].get('numpy', '?')} ({'quick' if res['settings']['quick'] else 'full'} run, {mi['date']})",
-                 fontsize=11)
+    fig.suptitle(
+        f"tdcr benchmarks: {mi['cpu']}, {mi['usable_cpus']} CPUs, Python {mi['versions']['python']}, "
+        f"numpy {mi['versions'].get('numpy', '?')} "
+        f"({'quick' if res['settings']['quick'] else 'full'} run, {mi['date']})",
+        fontsize=11,
+    )
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return True
@@ -1013,10 +1143,17 @@ def plot(res: dict, path: Path) -> bool:
 # Main
 # ----------------------------------------------------------------------------------------------
 def parse_args(argv):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--quick", action="store_true",
-                    help="seconds: m = 1, 3 (JAX at m = 1 only), tiny repetition counts (numbers meaningless)")
-    ap.add_argument("--out", type=Path, default=None, help="output folder (default: benchmarks/, or a temp folder with --quick)")
+    ap = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument(
+        "--quick",
+        action="store_true",
+        help="seconds: m = 1, 3 (JAX at m = 1 only), tiny repetition counts (numbers meaningless)",
+    )
+    ap.add_argument(
+        "--out", type=Path, default=None, help="output folder (default: benchmarks/, or a temp folder with --quick)"
+    )
     ap.add_argument("--m", type=int, nargs="+", default=None, help="segment counts (default 1 3 6 12 24)")
     ap.add_argument("--peers", nargs="+", default=None, choices=PEERS[1:], help="peers to run (default: all installed)")
     ap.add_argument("--rounds", type=int, default=None, help="round-robin rounds per call benchmark (default 300)")
@@ -1055,14 +1192,24 @@ def main(argv=None) -> int:
         os.sched_setaffinity(0, {pin})
     import numpy as np
     import peers as peer_mod
+
     import tdcr
 
     mods = {"tdcr": tdcr, "numpy": np}
     for name in ("pinocchio", "mujoco", "jax", "scipy", "threadpoolctl"):
         mods[name] = peer_mod.import_or_none(name)
     wanted = set(args.peers) if args.peers else set(PEERS[1:])
-    missing = [n for n, mod in (("pin_rigid", "pinocchio"), ("pin_pcc10", "pinocchio"), ("pin_pcc1", "pinocchio"),
-                                ("mujoco", "mujoco"), ("jax", "jax")) if n in wanted and mods[mod] is None]
+    missing = [
+        n
+        for n, mod in (
+            ("pin_rigid", "pinocchio"),
+            ("pin_pcc10", "pinocchio"),
+            ("pin_pcc1", "pinocchio"),
+            ("mujoco", "mujoco"),
+            ("jax", "jax"),
+        )
+        if n in wanted and mods[mod] is None
+    ]
     if missing and not args.quiet:
         print(f"not installed, skipped: {', '.join(missing)}", file=sys.stderr)
     if args.cargo_bench:
@@ -1086,12 +1233,15 @@ def main(argv=None) -> int:
     for c in list(cases):  # a case that raises (e.g. dcm_step at a rank-deficient m = 1) is skipped
         try:
             c.block(1)
-        except Exception as exc:  # noqa: BLE001
+        except Exception as exc:
             skipped[c.key] = f"{type(exc).__name__}: {exc}"
             cases.remove(c)
     if not args.quiet:
-        print(f"{len(cases)} cases, {args.rounds} rounds" + (f", {len(skipped)} skipped" if skipped else ""),
-              file=sys.stderr, flush=True)
+        print(
+            f"{len(cases)} cases, {args.rounds} rounds" + (f", {len(skipped)} skipped" if skipped else ""),
+            file=sys.stderr,
+            flush=True,
+        )
     run_rounds(cases, args.rounds, args.block_ms * 1e6, args.seed, "per call", args.quiet)
     loop_ns = median(loop.cpu)
     by_key = {c.key: c for c in cases}
@@ -1111,8 +1261,9 @@ def main(argv=None) -> int:
     if not args.no_batch:
         if not args.quiet:
             print("batched benchmark (subprocess, one core) ...", file=sys.stderr, flush=True)
-        batch = run_batch_subprocess(args, [pin] if pin is not None else None, wanted, "batch", "process",
-                                     BATCH_ENV, "batch (1 core)")
+        batch = run_batch_subprocess(
+            args, [pin] if pin is not None else None, wanted, "batch", "process", BATCH_ENV, "batch (1 core)"
+        )
         batch["cpu"] = pin
         if not args.quiet:
             print("batched benchmark, tdcr with all threads (subprocess) ...", file=sys.stderr, flush=True)
@@ -1121,9 +1272,17 @@ def main(argv=None) -> int:
     machine["loadavg_end"] = os.getloadavg() if hasattr(os, "getloadavg") else None
     res = {
         "machine": machine,
-        "settings": {"quick": args.quick, "ms": args.m, "pinned_cpu": pin, "rounds": args.rounds, "block_ms": args.block_ms,
-                     "batch_n": args.batch_n, "batch_rounds": args.batch_rounds, "loop_ns": loop_ns,
-                     "elapsed_s": time.perf_counter() - t_start},
+        "settings": {
+            "quick": args.quick,
+            "ms": args.m,
+            "pinned_cpu": pin,
+            "rounds": args.rounds,
+            "block_ms": args.block_ms,
+            "batch_n": args.batch_n,
+            "batch_rounds": args.batch_rounds,
+            "loop_ns": loop_ns,
+            "elapsed_s": time.perf_counter() - t_start,
+        },
         "summary": summary,
         "ratios": ratios,
         "batch": batch,
@@ -1145,8 +1304,12 @@ def main(argv=None) -> int:
         update_readme(res, ROOT / "README.md")
     if not args.quiet:
         print((out / "results.md").read_text())
-    print(f"wrote {out / 'results.md'}" + (f", {out / 'results.png'}" if plotted else " (no matplotlib: no plot)")
-          + f", {out / 'results.json'}", file=sys.stderr)
+    print(
+        f"wrote {out / 'results.md'}"
+        + (f", {out / 'results.png'}" if plotted else " (no matplotlib: no plot)")
+        + f", {out / 'results.json'}",
+        file=sys.stderr,
+    )
     return 0
 
 

@@ -16,6 +16,7 @@ hole, so no chords are merged). Nothing is asserted.
 
     python benchmarks/statics.py [--repeat 2000] [--no-mujoco]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -30,8 +31,10 @@ from tdcr import _core
 
 
 def robot(m: int, twist: float = 0.0) -> tdcr.Robot:
-    return tdcr.Robot([tdcr.Segment(0.1, 0.01, tendon_angles=[i * twist + a for a in (0.0, 2.1, 4.2)])
-                       for i in range(m)], convention="torsion_free")
+    return tdcr.Robot(
+        [tdcr.Segment(0.1, 0.01, tendon_angles=[i * twist + a for a in (0.0, 2.1, 4.2)]) for i in range(m)],
+        convention="torsion_free",
+    )
 
 
 def median_time(fn, repeat: int) -> float:
@@ -55,8 +58,7 @@ def mujoco_time(r: tdcr.Robot, t: np.ndarray, gravity: np.ndarray, repeat: int) 
     chain.data.ctrl[:] = t
     start = chain.qpos_from_q(predict_moment_over_stiffness(r, t, chain.bending_stiffness))
     outs = []
-    elapsed = median_time(lambda: outs.append(solve_equilibrium(chain.model, chain.data, start)),
-                          repeat)
+    elapsed = median_time(lambda: outs.append(solve_equilibrium(chain.model, chain.data, start)), repeat)
     bad = [o for o in outs if not o.converged]
     return elapsed, (f"MuJoCo did not converge: {bad[0].reason}" if bad else "")
 
@@ -68,17 +70,19 @@ def main() -> None:
     args = ap.parse_args()
     gravity = np.array([-9.81, 0.0, 0.0])
     force = np.array([0.02, -0.01, 0.0])
-    print(f"{'robot':<16}{'statics µs':>12}{'_core µs':>10}{'iters':>7}{'MuJoCo µs':>12}"
-          f"{'ratio':>8}")
+    print(f"{'robot':<16}{'statics µs':>12}{'_core µs':>10}{'iters':>7}{'MuJoCo µs':>12}{'ratio':>8}")
     for m, twist in ((2, 0.0), (6, 0.0), (2, 0.35), (6, 0.35)):
         r = robot(m, twist)
         t = np.tile([0.3, 0.0, 0.1], m)
         res = r.statics(t, disks_per_segment=10, gravity=gravity, tip_force=force)
         assert res.converged, res.reason
-        ours = median_time(lambda r=r, t=t: r.statics(t, disks_per_segment=10, gravity=gravity,
-                                                      tip_force=force), args.repeat)
-        bare = median_time(lambda r=r, t=t, m=m: _core._statics(
-            r, t, [10] * m, 0.01, 1e-3, gravity, force, None, None, 1e-10, 50), args.repeat)
+        ours = median_time(
+            lambda r=r, t=t: r.statics(t, disks_per_segment=10, gravity=gravity, tip_force=force), args.repeat
+        )
+        bare = median_time(
+            lambda r=r, t=t, m=m: _core._statics(r, t, [10] * m, 0.01, 1e-3, gravity, force, None, None, 1e-10, 50),
+            args.repeat,
+        )
         mj_time, note = float("nan"), ""
         if not args.no_mujoco and twist == 0.0:
             if importlib.util.find_spec("mujoco") is None:
@@ -87,8 +91,10 @@ def main() -> None:
                 mj_time, note = mujoco_time(r, t, gravity, max(3, args.repeat // 200))
         ratio = f"{mj_time / ours:>8.0f}" if mj_time == mj_time and not note else f"{'—':>8}"
         name = f"{m} x 10" + (f" tw {twist}" if twist else "")
-        print(f"{name:<16}{ours * 1e6:>12.1f}{bare * 1e6:>10.1f}{res.iterations:>7}"
-              f"{mj_time * 1e6:>12.0f}{ratio}" + (f"  ({note})" if note else ""))
+        print(
+            f"{name:<16}{ours * 1e6:>12.1f}{bare * 1e6:>10.1f}{res.iterations:>7}"
+            f"{mj_time * 1e6:>12.0f}{ratio}" + (f"  ({note})" if note else "")
+        )
 
 
 if __name__ == "__main__":

@@ -24,6 +24,7 @@ follow within ``max_iterations`` returns ``converged=False`` with the reason.
 
 Units are SI: m, N, N·m, kg, m/s², rad.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -112,15 +113,15 @@ def _disk_counts(robot: Robot, disks_per_segment: Union[int, Sequence[int], None
     m = robot.n_segments
     if disks_per_segment is None:
         return [s.disks if s.disks is not None else 10 for s in robot.segments]
-    if isinstance(disks_per_segment, (Integral, np.integer)) and not isinstance(
-            disks_per_segment, (bool, np.bool_)):
+    if isinstance(disks_per_segment, (Integral, np.integer)) and not isinstance(disks_per_segment, (bool, np.bool_)):
         return [integer("disks_per_segment", disks_per_segment, ge=1)] * m
     try:
         counts = list(disks_per_segment)  # type: ignore[arg-type]
     except TypeError:
         raise TypeError(
             "disks_per_segment: expected a positive int, a sequence of m ints or None, got "
-            f"{type(disks_per_segment).__name__}") from None
+            f"{type(disks_per_segment).__name__}"
+        ) from None
     if len(counts) != m:
         raise ValueError(f"disks_per_segment: expected {m} values, got {len(counts)}")
     return [integer(f"disks_per_segment[{i}]", c, ge=1) for i, c in enumerate(counts)]
@@ -160,8 +161,9 @@ def statics(
         A frozen :class:`StaticsResult`.
 
     Raises:
-        ValueError or TypeError naming the argument: wrong shapes, NaN/inf, negative tensions,
-        non-positive stiffness, negative masses.
+        TypeError: naming the argument, for a non-real or boolean input.
+        ValueError: naming the argument, for wrong shapes, NaN/inf, negative tensions,
+            non-positive stiffness or negative masses.
     """
     # plain int / float arguments in range skip the Python checks; a float tolerance goes to
     # the Rust core as it is, which checks it (finite and > 0) with the same message
@@ -173,6 +175,17 @@ def statics(
         tolerance = real_scalar("tolerance", tolerance, gt=0.0)
     if not (type(max_iterations) is int and max_iterations >= 1):
         max_iterations = integer("max_iterations", max_iterations, ge=1)
-    d = _core._statics(robot, tensions, counts, bending_stiffness, disk_mass, gravity,
-                       tip_force, tip_moment, q0, tolerance, max_iterations)
+    d = _core._statics(
+        robot,
+        tensions,
+        counts,
+        bending_stiffness,
+        disk_mass,
+        gravity,
+        tip_force,
+        tip_moment,
+        q0,
+        tolerance,
+        max_iterations,
+    )
     return StaticsResult._from_core(d)
