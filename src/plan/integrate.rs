@@ -7,7 +7,7 @@
 //! interval: the bend angle κℓ of no segment may change by more than [`BEND_STEP`] per
 //! substep, and no obstacle distance by more than [`DISTANCE_FRACTION`] · c, clamped to
 //! [[`DISTANCE_FLOOR`], [`DISTANCE_STEP`]], c the current minimum clearance, by the bound v̄
-//! on the speed of every backbone point (see [`backbone_speed_bound`]). At most
+//! on the speed of every backbone point (see [`segment_speed_bounds`]). At most
 //! [`MAX_SUBSTEPS`] substeps are taken per interval. Every stage's q̇ is scaled down to
 //! `PlanOptions::max_curvature_rate` where it asks for more.
 
@@ -17,11 +17,12 @@ use super::method::{Stage, StepMethod, StepStart};
 use super::path::{Interval, TipReference};
 use super::record::{Plan, Recorder};
 use super::validate::PlanOptions;
-use crate::dcm::DcmWorkspace;
+use crate::dcm::{DcmWorkspace, Kinematics};
 use crate::error::{Error, Result};
 use crate::model::Coordinates;
 use crate::obstacles::Obstacle;
 use crate::robot::Robot;
+use nalgebra::Vector3;
 
 /// Largest change of a segment's bend angle κℓ per substep (rad).
 pub const BEND_STEP: f64 = 0.02;
@@ -177,10 +178,10 @@ struct Substep<'a> {
     last: bool,
 }
 
-/// The substep length for q̇ = `k1` at q: the bounds of the module documentation. The
-/// distance of every exactly evaluated pair changes at most at v̄(s), s the arc length of
-/// its closest point; the other pairs at most at v̄(L).
-fn step_length(pb: &Problem, q: &[f64], k1: &[f64], st: &Substep) -> Result<f64> {
+/// The substep length for q̇ = `k1` at q (whose kinematics `kin` holds): the bounds of the
+/// module documentation. The distance of every exactly evaluated pair changes at most at the
+/// speed bound of its segment; the pairs not evaluated exactly at the largest bound.
+fn step_length(pb: &Problem, q: &[f64], k1: &[f64], kin: &Kinematics, st: &Substep) -> Result<f64> {
     if st.last {
         return Ok(st.left);
     }
@@ -192,8 +193,17 @@ fn step_length(pb: &Problem, q: &[f64], k1: &[f64], st: &Substep) -> Result<f64>
             h = BEND_STEP / (r * s.length);
         }
     }
+    let mut speed = [0.0; SPEED_STACK];
+    let mut heap = Vec::new();
+    let speed: &mut [f64] = if robot.n_segments() <= SPEED_STACK {
+        &mut speed[..robot.n_segments()]
+    } else {
+        heap.resize(robot.n_segments(), 0.0);
+        &mut heap
+    };
+    segment_speed_bounds(robot, q, k1, coords, kin, speed);
     for c in st.clearance.exact() {
-        let v = backbone_speed_bound(robot, q, k1, coords, c.s);
+        let v = speed[c.segment];
         let dmax = if c.clearance < pb.options.influence {
             (DISTANCE_FRACTION * c.clearance).clamp(DISTANCE_FLOOR, st.distance_step)
         } else {
@@ -205,7 +215,7 @@ fn step_length(pb: &Problem, q: &[f64], k1: &[f64], st: &Substep) -> Result<f64>
     }
     let far = st.clearance.skipped_bound();
     if far.is_finite() {
-        let v = backbone_speed_bound(robot, q, k1, coords, robot.total_length());
+        let v = speed.iter().copied().fold(0.0, f64::max);
         let dmax = (DISTANCE_FRACTION * far).max(DISTANCE_FLOOR);
         if v * h > dmax {
             h = dmax / v;
@@ -219,28 +229,40 @@ fn step_length(pb: &Problem, q: &[f64], k1: &[f64], st: &Substep) -> Result<f64>
     })
 }
 
-/// A bound v̄(s) on the speed (m/s) of every backbone point up to arc length s: moving
-/// segment j's curvature vector at |κ̇_j| moves its own points by ≤ |κ̇_j| σ²/2 and turns its
-/// end frame at ≤ |κ̇_j| ℓ_j, so a point at arc length r beyond the segment moves by
-/// ≤ |κ̇_j| (ℓ_j²/2 + ℓ_j r); segments starting beyond s do not move it.
-pub(crate) fn backbone_speed_bound(
+/// Segments whose speed bounds [`step_length`] keeps on the stack.
+const SPEED_STACK: usize = 16;
+
+/// For every segment i, a bound (m/s) on the speed of each of its backbone points under q̇,
+/// written to `out[i]`. The segments before i move frame Σi rigidly with the twist
+/// (v, ω) = Σ_{c < 2i} J_c q̇_c (`kin.cols`, spatial, in the base frame), so a point p of the
+/// segment moves at ≤ |v + ω × p_i| + |ω| |p − p_i| ≤ |ṗ_i| + |ω| ℓ_i (the chord is at most
+/// the arc); its own curvature vector moves it by ≤ |κ̇_i| σ²/2 ≤ |κ̇_i| ℓ_i²/2 relative to
+/// Σi. Unlike a sum of per-segment worst cases, the twist is the actual one, so motions of
+/// the segments that cancel (the tip held on its path) are not counted twice.
+pub(crate) fn segment_speed_bounds(
     robot: &Robot,
     q: &[f64],
     qdot: &[f64],
     coords: Coordinates,
-    s: f64,
-) -> f64 {
-    robot
-        .segments()
-        .iter()
-        .enumerate()
-        .take_while(|(j, _)| robot.arc_start(*j) < s)
-        .map(|(j, seg)| {
-            let own = (s - robot.arc_start(j)).min(seg.length);
-            let after = (s - robot.arc_start(j) - seg.length).max(0.0);
-            segment_rate(q, qdot, coords, j) * own * (0.5 * own + after)
-        })
-        .sum()
+    kin: &Kinematics,
+    out: &mut [f64],
+) {
+    let mut tw = [0.0; 6];
+    for (i, seg) in robot.segments().iter().enumerate() {
+        let p = &kin.frames[i].p;
+        let (v, w) = (
+            Vector3::new(tw[0], tw[1], tw[2]),
+            Vector3::new(tw[3], tw[4], tw[5]),
+        );
+        let base = (v + w.cross(p)).norm();
+        let own = segment_rate(q, qdot, coords, i) * 0.5 * seg.length * seg.length;
+        out[i] = base + w.norm() * seg.length + own;
+        for c in [2 * i, 2 * i + 1] {
+            for (t, x) in tw.iter_mut().zip(kin.cols[c].iter()) {
+                *t += x * qdot[c];
+            }
+        }
+    }
 }
 
 /// One RK4 substep; returns its length and whether any stage was rate-limited. The
@@ -257,46 +279,47 @@ fn substep<M: StepMethod>(
     let (robot, opt) = (pb.robot, pb.options);
     let task = pb.reference.task();
     let mut limited = false;
-    let mut stage = |tau: f64, qx: Option<&[f64]>, out: &mut [f64]| -> Result<()> {
-        if let Some(qx) = qx {
-            ws.load(robot, qx, opt.coords)?;
-        }
-        let xd = st.interval.tip_velocity(tau, &ws.tip_pose(), opt.gain);
-        let qc = qx.unwrap_or(q);
-        method.velocity(
-            Stage {
-                robot,
-                coords: opt.coords,
-                q: qc,
-                t: st.t0 + tau,
-                task,
-                tip_velocity: &xd[..task.rows()],
-                obstacles: pb.obstacles,
-                ws,
-            },
-            out,
-        )?;
-        limited |= limit_rate(qc, out, opt.coords, opt.max_curvature_rate);
-        Ok(())
-    };
+    let mut stage =
+        |ws: &mut DcmWorkspace, tau: f64, qx: Option<&[f64]>, out: &mut [f64]| -> Result<()> {
+            if let Some(qx) = qx {
+                ws.load(robot, qx, opt.coords)?;
+            }
+            let xd = st.interval.tip_velocity(tau, &ws.tip_pose(), opt.gain);
+            let qc = qx.unwrap_or(q);
+            method.velocity(
+                Stage {
+                    robot,
+                    coords: opt.coords,
+                    q: qc,
+                    t: st.t0 + tau,
+                    task,
+                    tip_velocity: &xd[..task.rows()],
+                    obstacles: pb.obstacles,
+                    ws,
+                },
+                out,
+            )?;
+            limited |= limit_rate(qc, out, opt.coords, opt.max_curvature_rate);
+            Ok(())
+        };
     let n = q.len();
     let [k1, k2, k3, k4] = &mut rk.k;
     let qs = &mut rk.qs;
     let tau0 = st.tau;
-    stage(tau0, None, k1)?;
-    let h = step_length(pb, q, k1, st)?;
+    stage(ws, tau0, None, k1)?;
+    let h = step_length(pb, q, k1, ws.kinematics(), st)?;
     for c in 0..n {
         qs[c] = q[c] + 0.5 * h * k1[c];
     }
-    stage(tau0 + 0.5 * h, Some(qs), k2)?;
+    stage(ws, tau0 + 0.5 * h, Some(qs), k2)?;
     for c in 0..n {
         qs[c] = q[c] + 0.5 * h * k2[c];
     }
-    stage(tau0 + 0.5 * h, Some(qs), k3)?;
+    stage(ws, tau0 + 0.5 * h, Some(qs), k3)?;
     for c in 0..n {
         qs[c] = q[c] + h * k3[c];
     }
-    stage(tau0 + h, Some(qs), k4)?;
+    stage(ws, tau0 + h, Some(qs), k4)?;
     for c in 0..n {
         q[c] += h / 6.0 * (k1[c] + 2.0 * k2[c] + 2.0 * k3[c] + k4[c]);
     }

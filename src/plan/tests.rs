@@ -312,3 +312,59 @@ fn tracks_a_line_and_saturates_curvature() {
         }
     }
 }
+
+/// The per-segment speed bound of the substep control is ≥ the speed of every backbone point
+/// of the segment, measured by central differences of the exact arc geometry along q̇.
+#[test]
+fn segment_speed_bounds_cover_finite_differences() {
+    use crate::dcm::Kinematics;
+    use crate::obstacles::LocalArc;
+    use crate::plan::clearance::{q_kx, q_ky};
+    let r = robot(4);
+    let cases: [(Coordinates, [f64; 8], [f64; 8]); 3] = [
+        (
+            Coordinates::Curvature,
+            [3.0, 0.5, -2.0, 1.0, 1.5, -2.5, 0.3, 4.0],
+            [1.0, -2.0, 0.5, 3.0, -1.5, 0.2, 2.0, -1.0],
+        ),
+        (
+            Coordinates::Curvature,
+            [0.0; 8],
+            [0.5, 0.0, -0.5, 0.0, 0.5, 0.0, -0.5, 0.0],
+        ),
+        (
+            Coordinates::KappaPhi,
+            [3.0, 0.5, 2.0, 1.0, 1.5, -2.5, 4.0, 0.3],
+            [1.0, -2.0, 0.5, 3.0, -1.5, 0.2, 2.0, -1.0],
+        ),
+    ];
+    for (coords, q, qd) in cases {
+        let mut kin = Kinematics::new(4);
+        kin.update(&r, &q, coords).unwrap();
+        let mut bound = [0.0; 4];
+        super::integrate::segment_speed_bounds(&r, &q, &qd, coords, &kin, &mut bound);
+        let eps = 1e-6;
+        let at = |s: f64| -> Vec<f64> { q.iter().zip(&qd).map(|(a, b)| a + s * b).collect() };
+        let (qp, qm) = (at(eps), at(-eps));
+        let (fp, fm) = (r.frames(&qp, coords).unwrap(), r.frames(&qm, coords).unwrap());
+        for (i, seg) in r.segments().iter().enumerate() {
+            let mut fastest: f64 = 0.0;
+            for k in 0..=20 {
+                let sigma = seg.length * k as f64 / 20.0;
+                let point = |qx: &[f64], f: &[crate::robot::Pose]| {
+                    let la = LocalArc::new(q_kx(qx, coords, i), q_ky(qx, coords, i), seg.length);
+                    f[i].p + f[i].r * la.point(sigma).0
+                };
+                let v = (point(&qp, &fp) - point(&qm, &fm)).norm() / (2.0 * eps);
+                fastest = fastest.max(v);
+            }
+            assert!(
+                fastest <= bound[i] * (1.0 + 1e-6) + 1e-9,
+                "{coords:?} segment {i}: speed {fastest} > bound {}",
+                bound[i]
+            );
+            // not vacuous: within a small factor of the fastest point
+            assert!(bound[i] <= 4.0 * fastest + 1e-9, "segment {i}: {} vs {fastest}", bound[i]);
+        }
+    }
+}
