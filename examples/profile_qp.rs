@@ -20,6 +20,8 @@ fn main() {
         .unwrap_or(20);
     let only_qp = std::env::args().nth(2).is_some_and(|s| s == "qp");
     let mut sc = fig6();
+    // the figure's characteristic point is the paper method's; "qp" takes none
+    let paper_points = std::mem::take(&mut sc.points);
     let mut times = [Vec::new(), Vec::new()];
     for _ in 0..n {
         for (k, method) in [PlanMethod::Paper, PlanMethod::Qp].into_iter().enumerate() {
@@ -27,9 +29,14 @@ fn main() {
                 continue;
             }
             sc.options.method = method;
+            sc.points = match method {
+                PlanMethod::Qp => vec![],
+                _ => paper_points.clone(),
+            };
             let c0 = cpu_ns();
             let plan = sc.run().unwrap();
             times[k].push((cpu_ns() - c0) as f64 * 1e-9);
+            assert!(plan.success, "{method:?}: {}", plan.reason);
             std::hint::black_box(plan);
         }
     }
