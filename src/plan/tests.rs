@@ -346,7 +346,10 @@ fn segment_speed_bounds_cover_finite_differences() {
         let eps = 1e-6;
         let at = |s: f64| -> Vec<f64> { q.iter().zip(&qd).map(|(a, b)| a + s * b).collect() };
         let (qp, qm) = (at(eps), at(-eps));
-        let (fp, fm) = (r.frames(&qp, coords).unwrap(), r.frames(&qm, coords).unwrap());
+        let (fp, fm) = (
+            r.frames(&qp, coords).unwrap(),
+            r.frames(&qm, coords).unwrap(),
+        );
         for (i, seg) in r.segments().iter().enumerate() {
             let mut fastest: f64 = 0.0;
             for k in 0..=20 {
@@ -364,7 +367,11 @@ fn segment_speed_bounds_cover_finite_differences() {
                 bound[i]
             );
             // not vacuous: within a small factor of the fastest point
-            assert!(bound[i] <= 4.0 * fastest + 1e-9, "segment {i}: {} vs {fastest}", bound[i]);
+            assert!(
+                bound[i] <= 4.0 * fastest + 1e-9,
+                "segment {i}: {} vs {fastest}",
+                bound[i]
+            );
         }
     }
 }
