@@ -22,6 +22,9 @@ nav:
       - MuJoCo comparison: notebooks/03_mujoco_comparison.ipynb
       - Conventions and errata: notebooks/04_conventions_and_errata.ipynb
   - Guides:
+      - Motion planning: planner.md
+      - Whole-arm QP planner: planner_qp.md
+      - Statics: statics.md
       - Inverse kinematics: ik.md
       - Sweeps and Dask: sweeps.md
       - Errata: errata.md
