@@ -28,8 +28,7 @@ Units are SI: m, N, N·m, kg, m/s², rad.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from numbers import Integral
-from typing import TYPE_CHECKING, Any, List, Sequence, Union
+from typing import TYPE_CHECKING, Any, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -107,26 +106,6 @@ class StaticsResult:
 _ARRAY_FIELDS = ("disk_frames", "q", "fit_residual", "tendon_lengths", "tip_pose", "tip_jacobian")
 
 
-def _disk_counts(robot: Robot, disks_per_segment: Union[int, Sequence[int], None]) -> List[int]:
-    """Disks per segment as :func:`tdcr.mjcf.to_mjcf` counts them: an int for all segments,
-    one per segment, or ``None`` (each segment's ``disks``, 10 where unset)."""
-    m = robot.n_segments
-    if disks_per_segment is None:
-        return [s.disks if s.disks is not None else 10 for s in robot.segments]
-    if isinstance(disks_per_segment, (Integral, np.integer)) and not isinstance(disks_per_segment, (bool, np.bool_)):
-        return [integer("disks_per_segment", disks_per_segment, ge=1)] * m
-    try:
-        counts = list(disks_per_segment)  # type: ignore[arg-type]
-    except TypeError:
-        raise TypeError(
-            "disks_per_segment: expected a positive int, a sequence of m ints or None, got "
-            f"{type(disks_per_segment).__name__}"
-        ) from None
-    if len(counts) != m:
-        raise ValueError(f"disks_per_segment: expected {m} values, got {len(counts)}")
-    return [integer(f"disks_per_segment[{i}]", c, ge=1) for i, c in enumerate(counts)]
-
-
 def statics(
     robot: Robot,
     tensions: Any,
@@ -170,7 +149,9 @@ def statics(
     if type(disks_per_segment) is int and disks_per_segment >= 1:
         counts = [disks_per_segment] * robot.n_segments
     else:
-        counts = _disk_counts(robot, disks_per_segment)
+        from .mjcf import disk_counts  # here: tdcr.mujoco imports this module
+
+        counts = disk_counts(robot, disks_per_segment)  # as to_mjcf counts them
     if type(tolerance) is not float:
         tolerance = real_scalar("tolerance", tolerance, gt=0.0)
     if not (type(max_iterations) is int and max_iterations >= 1):
