@@ -879,7 +879,7 @@ def readme_speed(res: dict) -> str:
     plans = sorted((k.split("|")[1], c) for k, c in s.items() if k.startswith("plan|"))
     if plans:
         lines += [
-            "**Planner.** The 1,001-step plan of the Fig. 5 scenario: "
+            "**Planner.** The 1,001-sample Fig 6 plan (m = 6, three obstacles; issue target ≤ 10 ms): "
             + ", ".join(f"{m} {c['median_ns'] / 1e6:.1f} ms" for m, c in plans)
             + ".",
             "",
@@ -976,7 +976,7 @@ def write_markdown(res: dict, path: Path) -> None:
     plans = sorted((k, c) for k, c in s.items() if k.startswith("plan|"))
     if plans:
         lines += [
-            "## plan_dcm: the 1,001-step plan of the Fig. 5 scenario",
+            "## plan_dcm: the 1,001-sample Fig 6 plan (m = 6, three obstacles)",
             "",
             "One plan per call (RK4 over 1,000 sample intervals), in the same interleaved rounds as "
             "the per-call cases. Median ms per plan.",

@@ -305,8 +305,9 @@ def dcm_step(
     method: Literal["paper", "task_priority"] = "paper",
     coordinates: Coordinates = "kappa_phi",
 ) -> Array:
-    """One DCM step (eq 56, ERRATA E15, E16, E18): q̇ (2m,) per second. ``damping`` defaults
-    to the exact 0 (the planner's default is 1e-4; see tdcr.planning.dcm_step)."""
+    """One step of the dynamic coordination method (eq 56 corrected per ERRATA E15, E16,
+    E18): q̇ (2m,) in the units of ``coordinates`` per second. ``damping`` defaults to the
+    exact 0 (a rank-deficient J raises SingularError); :func:`tdcr.plan_dcm` damps by 1e-4."""
 
 def _plan_dcm(
     robot: Robot,

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Any, Literal, Optional, Sequence, Tuple, Union
+from typing import Any, Literal, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -42,55 +42,10 @@ MAX_CURVATURE_RATE = 100.0
 DAMPING = 1e-4
 
 
-def dcm_step(
-    robot: Any,
-    q: Any,
-    tip_velocity: Any,
-    *,
-    points: Optional[Sequence[int]] = None,
-    point_velocities: Any = None,
-    alphas: Any = None,
-    task: Literal["position", "pose"] = "position",
-    damping: float = 0.0,
-    method: Literal["paper", "task_priority"] = "paper",
-    coordinates: Literal["kappa_phi", "curvature"] = "kappa_phi",
-) -> np.ndarray:
-    """One step of the dynamic coordination method (eq 56 corrected per ERRATA E15, E16, E18).
-
-    Returns q̇ (2m,) in the units of ``coordinates`` per second.
-
-    Args:
-        robot: a :class:`tdcr.Robot`.
-        q: the configuration (2m,) in ``coordinates``.
-        tip_velocity: ṗ (3,) in m/s for ``task="position"``, or [ṗ; ω] (6,) in m/s and rad/s
-            for ``task="pose"``, base-frame components, matched with the hybrid Jacobian rows.
-        points: frame indices k (1 … m−1) of the characteristic points.
-        point_velocities: (s, 3) their planned velocities Ṗ_k (m/s).
-        alphas: (s,) their scale factors (default 1); 0 removes a point's task.
-        task: ``"position"`` or ``"pose"``.
-        damping: d ≥ 0 of every pseudo-inverse Jᵀ(JJᵀ + d²I)⁻¹ (ERRATA E15). The planner
-            damps by default (``DAMPING`` = 1e-4) because its integration passes near
-            singular configurations; :func:`dcm_step` defaults to the exact 0 for one step. The default 0 is
-            the exact Moore–Penrose inverse of eq (56), which a single step can afford: a
-            rank-deficient J (a straight arm, ERRATA S6) raises ValueError naming ``damping``.
-            :func:`plan_dcm` defaults to ``DAMPING`` = 1e-4 instead, because its integration
-            passes near singular configurations, where an undamped step would blow up.
-        method: ``"paper"``: θ̇ = J⁺ẋ + (I − J⁺J) Σ α_k J_k⁺Ṗ_k; ``"task_priority"``:
-            θ̇ = J⁺ẋ + (J_s N)⁺(ẋ_s − J_s J⁺ẋ), the points stacked (ERRATA E18).
-        coordinates: ``"kappa_phi"`` or ``"curvature"``, of ``q`` and of the result.
-    """
-    return _core.dcm_step(
-        robot,
-        q,
-        tip_velocity,
-        points=points,
-        point_velocities=point_velocities,
-        alphas=alphas,
-        task=task,
-        damping=damping,
-        method=method,
-        coordinates=coordinates,
-    )
+#: One DCM step, eq (56) corrected (ERRATA E15, E16, E18): the compiled core's own function,
+#: re-exported without a Python wrapper (a wrapper doubled the per-call cost); its signature
+#: and types are in ``_core.pyi``, its docstring in ``src/python/dcm.rs``.
+dcm_step = _core.dcm_step
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:

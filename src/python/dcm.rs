@@ -53,14 +53,26 @@ fn points_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<usize>> {
 
 /// One step of the dynamic coordination method (eq 56 corrected per ERRATA E15, E16, E18).
 ///
-/// Returns q̇ (2m,) in the units of q per second. ``tip_velocity`` is ṗ (3,) in m/s for
-/// ``task="position"`` or [ṗ; ω] (6,) in m/s and rad/s for ``task="pose"``, matched with the
-/// hybrid Jacobian rows. ``points`` are frame indices k (1 … m−1) of the characteristic
-/// points, ``point_velocities`` (s, 3) their planned velocities Ṗ_k (m/s) and ``alphas``
-/// (s,) their scale factors (default 1). ``method="paper"``: θ̇ = J⁺ẋ + (I − J⁺J) Σ α_k J_k⁺Ṗ_k;
-/// ``method="task_priority"``: θ̇ = J⁺ẋ + (J_k N)⁺(α_k Ṗ_k − J_k J⁺ẋ), stacked over the points.
-/// ``damping`` d ≥ 0 gives J⁺ = Jᵀ(JJᵀ + d²I)⁻¹; with d = 0 a rank-deficient J raises
-/// ValueError (a straight arm, ERRATA S6).
+/// Returns q̇ (2m,) in the units of ``coordinates`` per second.
+///
+/// Args:
+///     robot: a :class:`tdcr.Robot`.
+///     q: the configuration (2m,) in ``coordinates``.
+///     tip_velocity: ṗ (3,) in m/s for ``task="position"``, or [ṗ; ω] (6,) in m/s and rad/s
+///         for ``task="pose"``, base-frame components, matched with the hybrid Jacobian rows.
+///     points: frame indices k (1 … m−1) of the characteristic points.
+///     point_velocities: (s, 3) their planned velocities Ṗ_k (m/s).
+///     alphas: (s,) their scale factors (default 1); 0 removes a point's task.
+///     task: ``"position"`` or ``"pose"``.
+///     damping: d ≥ 0 of every pseudo-inverse Jᵀ(JJᵀ + d²I)⁻¹ (ERRATA E15). The default 0 is
+///         the exact Moore–Penrose inverse of eq (56), which a single step can afford: a
+///         rank-deficient J (a straight arm, ERRATA S6) raises SingularError (a ValueError)
+///         naming ``damping``. :func:`tdcr.plan_dcm` defaults to 1e-4 instead, because its
+///         integration passes near singular configurations, where an undamped step would
+///         blow up.
+///     method: ``"paper"``: θ̇ = J⁺ẋ + (I − J⁺J) Σ α_k J_k⁺Ṗ_k; ``"task_priority"``:
+///         θ̇ = J⁺ẋ + (J_s N)⁺(ẋ_s − J_s J⁺ẋ), the points stacked (ERRATA E18).
+///     coordinates: ``"kappa_phi"`` or ``"curvature"``, of ``q`` and of the result.
 #[pyfunction]
 #[pyo3(
     signature = (robot, q, tip_velocity, *, points=None, point_velocities=None, alphas=None, task=Wrap(Task::Position), damping=Damping(0.0), method=Wrap(Method::Paper), coordinates=Wrap(Coordinates::KappaPhi)),
