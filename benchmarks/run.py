@@ -898,7 +898,7 @@ def readme_speed(res: dict) -> str:
         ]
     lines += [
         "**Agreement.** The numpy peer agrees with tdcr to 1e-15 and the Pinocchio PCC chain to 2e-16 "
-        "(`tests/test_numpy_peer.py`).",
+        "(`tests/unit/test_numpy_peer.py`).",
         "",
     ]
     import textwrap
