@@ -1,6 +1,8 @@
 //! A fixed workload for instruction-count profiling of the core:
 //! `valgrind --tool=callgrind target/release/examples/profile_core [forward|jacobian|dcm|batch|batch_forward|batch_loop] [m] [n]`
-//! (`batch`, `batch_forward`: the SIMD batch kernels; `batch_loop`: single calls on rayon)
+//! (`batch`, `batch_forward`: the SIMD batch kernels; `batch_loop`: single calls on rayon;
+//! `batch* m n rounds`: 1 + rounds rounds of n rows, the first untimed, default 20;
+//! with COLD=1 in the environment the cache is flushed between rounds)
 //! (also prints the wall time per call, for A/B runs outside valgrind).
 use tdcr::{Convention, Coordinates, JacobianKind, Point, Robot, Segment};
 
@@ -37,8 +39,18 @@ fn main() {
             .collect();
         let mut jac = vec![0.0; 16 * (m + 1) * n];
         let (kp, tip, hybrid) = (Coordinates::KappaPhi, Point::Frame(m), JacobianKind::Hybrid);
-        let start = std::time::Instant::now();
-        for _ in 0..20 {
+        let rounds: usize = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(20);
+        // one untimed round first: faults in the output pages and starts rayon's pool
+        // COLD=1: 64 MB written between rounds (untimed), so the output is not in cache, as
+        // in the Python benchmark where the peers' temporaries run between the rounds
+        let mut evict = std::env::var_os("COLD").map(|_| vec![0u8; 64 << 20]);
+        let mut elapsed = std::time::Duration::ZERO;
+        for round in 0..=rounds {
+            if let Some(e) = evict.as_mut() {
+                e.iter_mut().for_each(|b| *b = b.wrapping_add(round as u8));
+                std::hint::black_box(&e);
+            }
+            let start = std::time::Instant::now();
             match what {
                 "batch_loop" => tdcr::batch::for_each(&qs, 2 * m, &mut jac, 12 * m, |x, out| {
                     r.jacobian_into(x, kp, tip, hybrid, out)
@@ -47,8 +59,11 @@ fn main() {
                 _ => tdcr::batch::jacobian(&r, &qs, kp, tip, hybrid, &mut jac[..12 * m * n]),
             }
             .unwrap();
+            if round > 0 {
+                elapsed += start.elapsed();
+            }
         }
-        let ns = start.elapsed().as_nanos() as f64 / (20 * n) as f64;
+        let ns = elapsed.as_nanos() as f64 / (rounds * n) as f64;
         println!("batch m={m}: {ns:.1} ns per row ({})", jac[3]);
         return;
     }

@@ -173,8 +173,19 @@ where
         } = self;
         let nq = spec.n_config;
         let lanes = simd::lanes::<S>();
+        let out_ptr_len = (out.as_ptr(), out.len());
         let mut scratch = simd::Scratch::new(spec);
-        for (x, y) in input.chunks(lanes * nq).zip(out.chunks_mut(lanes * no)) {
+        let group_out = lanes * no;
+        for (g, (x, y)) in input
+            .chunks(lanes * nq)
+            .zip(out.chunks_mut(group_out))
+            .enumerate()
+        {
+            // the next group's output lines, requested while this group computes: an output
+            // that is not in cache would otherwise stall each store on its line's read
+            if let Some(next) = out_next(g, group_out, out_ptr_len) {
+                prefetch(next);
+            }
             let count = x.len() / nq;
             let ok = if jacobian {
                 simd::jacobian_group(s, x, count, spec, &mut scratch, y)
@@ -191,6 +202,34 @@ where
         }
         Ok(())
     }
+}
+
+/// The part of the output `(ptr, len)` after group `g` (groups of `group_out` values), at most
+/// one group long; None past the end.
+#[inline(always)]
+fn out_next(g: usize, group_out: usize, (ptr, len): (*const f64, usize)) -> Option<(*const f64, usize)> {
+    let start = (g + 1) * group_out;
+    (start < len).then(|| {
+        // SAFETY: start < len, inside the output
+        (unsafe { ptr.add(start) }, group_out.min(len - start))
+    })
+}
+
+/// Hints the CPU to bring `(ptr, len)` (f64 values) into cache: one prefetch per 64-byte line.
+/// A hint only: it reads nothing and cannot fault; no-op off x86-64.
+#[inline(always)]
+fn prefetch((ptr, len): (*const f64, usize)) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use core::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        for i in (0..len).step_by(8) {
+            // SAFETY: a prefetch of an address inside the output (i < len); prefetches have
+            // no architectural effect (SSE, on every x86-64)
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(ptr.add(i).cast::<i8>()) };
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (ptr, len);
 }
 
 #[cfg(test)]
