@@ -60,12 +60,12 @@ fn t_minus_sin_over_t3<S: Simd>(t: V<S>, sinc: V<S>) -> V<S> {
     const C: [f64; 10] = crate::special::T_MINUS_SIN_SERIES;
     let x = t * t;
     let (x2, x4) = (x * x, (x * x) * (x * x));
-    let p01 = x.mul_add(C[1], C[0]);
-    let p23 = x.mul_add(C[3], C[2]);
-    let p45 = x.mul_add(C[5], C[4]);
-    let p67 = x.mul_add(C[7], C[6]);
-    let p89 = x.mul_add(C[9], C[8]);
-    let series = x4.mul_add(x4.mul_add(p89, x2.mul_add(p67, p45)), x2.mul_add(p23, p01));
+    let p01 = x * C[1] + C[0];
+    let p23 = x * C[3] + C[2];
+    let p45 = x * C[5] + C[4];
+    let p67 = x * C[7] + C[6];
+    let p89 = x * C[9] + C[8];
+    let series = (p01 + x2 * p23) + x4 * ((p45 + x2 * p67) + x4 * p89);
     let near = t.abs().lt(V::splat(t.0, 1.0));
     if all(t.0, near) {
         return series;
@@ -177,18 +177,18 @@ fn walk<S: Simd, const TWISTS: bool>(
                 let v = rv.add(p.cross(rw));
                 [v.0[0], v.0[1], v.0[2], rw.0[0], rw.0[1], rw.0[2]]
             };
-            let e1 = r1.scale_add(a.s, r0.scale(a.c));
-            let e2 = r0.scale_sub_from(a.s, r1.scale(a.c));
+            let e1 = r0.scale(a.c).add(r1.scale(a.s));
+            let e2 = r1.scale(a.c).sub(r0.scale(a.s));
             let ca = a.cosc2 * (-len * len);
             let cb = (a.t * (len * len)) * t_minus_sin_over_t3(a.t, a.sinc);
             column(
                 2 * i,
-                spatial(z.scale_add(cb, e1.scale(ca)), e2.scale(V::splat(s, len))),
+                spatial(e1.scale(ca).add(z.scale(cb)), e2.scale(V::splat(s, len))),
             );
             let col = match spec.conv {
                 Convention::TorsionFree => spatial(
                     e2.scale((a.cosc2 * -len) * a.t),
-                    z.scale_sub((a.cosc2 * a.t) * a.t, e1.scale(a.t * a.sinc)),
+                    z.scale((a.cosc2 * a.t) * a.t).sub(e1.scale(a.t * a.sinc)),
                 ),
                 Convention::Paper => spatial(V3::splat(s, [0.0; 3]), z),
             };
@@ -196,16 +196,16 @@ fn walk<S: Simd, const TWISTS: bool>(
         }
         // T_i = T_{i−1}·T_loc (eq 16) as in Robot::visit_chain
         let (ax, ay) = (a.kx * len, a.ky * len);
-        let u = r1.scale_add(ay, r0.scale(ax));
-        let g = z.scale_add(a.sinc, u.scale(a.cosc2));
-        t.p = g.scale_add(V::splat(s, len), t.p);
-        let (a0, a1) = (g.scale_sub_from(ax, r0), g.scale_sub_from(ay, r1));
-        let z1 = z.scale_sub_from((a.cosc2 * a.t) * a.t, u.scale_add(a.sinc, z));
+        let u = r0.scale(ax).add(r1.scale(ay));
+        let g = u.scale(a.cosc2).add(z.scale(a.sinc));
+        t.p = t.p.add(g.scale(V::splat(s, len)));
+        let (a0, a1) = (r0.sub(g.scale(ax)), r1.sub(g.scale(ay)));
+        let z1 = z.add(u.scale(a.sinc)).sub(z.scale((a.cosc2 * a.t) * a.t));
         let (c0, c1) = match spec.conv {
             Convention::TorsionFree => (a0, a1),
             Convention::Paper => (
-                a1.scale_add(a.s, a0.scale(a.c)),
-                a0.scale_sub_from(a.s, a1.scale(a.c)),
+                a0.scale(a.c).add(a1.scale(a.s)),
+                a1.scale(a.c).sub(a0.scale(a.s)),
             ),
         };
         t.r = [c0, c1, z1];
@@ -383,13 +383,13 @@ fn to_kind<S: Simd>(kind: JacobianKind, x: [V<S>; 6], t: &PoseV<S>) -> [V<S>; 6]
     let (wx, wy, wz) = (x[3], x[4], x[5]);
     // ṗ = v + ω × p
     let pd = [
-        wz.mul_sub_from(p[1], wy.mul_add(p[2], x[0])),
-        wx.mul_sub_from(p[2], wz.mul_add(p[0], x[1])),
-        wy.mul_sub_from(p[0], wx.mul_add(p[1], x[2])),
+        (x[0] + wy * p[2]) - wz * p[1],
+        (x[1] + wz * p[0]) - wx * p[2],
+        (x[2] + wx * p[1]) - wy * p[0],
     ];
     if kind == JacobianKind::Body {
         // Rᵀ·ṗ and Rᵀ·ω, summed as nalgebra's gemv does
-        let dot = |c: &V3<S>, y: [V<S>; 3]| c.0[2].mul_add(y[2], c.0[1].mul_add(y[1], c.0[0] * y[0]));
+        let dot = |c: &V3<S>, y: [V<S>; 3]| (c.0[0] * y[0] + c.0[1] * y[1]) + c.0[2] * y[2];
         let w = [wx, wy, wz];
         let [r0, r1, r2] = &t.r;
         [

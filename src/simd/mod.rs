@@ -27,9 +27,6 @@ pub(crate) fn lanes<S: Simd>() -> usize {
     core::mem::size_of::<S::f64s>() / 8
 }
 
-/// Whether [`V::mul_add`] fuses (on instruction sets with FMA).
-const FUSED: bool = false;
-
 /// Largest lane count of any instruction set (AVX-512).
 pub(crate) const MAX_LANES: usize = 8;
 
@@ -70,34 +67,6 @@ impl<S: Simd> V<S> {
     pub unsafe fn store_ptr(self, p: *mut f64) {
         // SAFETY: the caller's promise.
         unsafe { core::ptr::write_unaligned(p.cast::<S::f64s>(), self.1) }
-    }
-    /// self·b + c: one fused multiply-add where the instruction set has FMA (AVX2, AVX-512),
-    /// so one rounding instead of two; on pulp's one-lane scalar set exactly `self * b + c`.
-    #[inline(always)]
-    pub fn mul_add(self, b: impl Into<Lanes<S>>, c: impl Into<Lanes<S>>) -> Self {
-        let s = self.0;
-        let (b, c) = (b.into().get(s), c.into().get(s));
-        if FUSED {
-            V(s, s.mul_add_e_f64s(self.1, b, c))
-        } else {
-            V(s, s.add_f64s(s.mul_f64s(self.1, b), c))
-        }
-    }
-    /// c − self·b, fused as [`V::mul_add`] (on the scalar set exactly `c - self * b`).
-    #[inline(always)]
-    pub fn mul_sub_from(self, b: impl Into<Lanes<S>>, c: Self) -> Self {
-        let s = self.0;
-        let b = b.into().get(s);
-        if FUSED {
-            V(s, s.negate_mul_add_e_f64s(self.1, b, c.1))
-        } else {
-            V(s, s.sub_f64s(c.1, s.mul_f64s(self.1, b)))
-        }
-    }
-    /// self·b − c, fused as [`V::mul_add`] (on the scalar set exactly `self * b - c`).
-    #[inline(always)]
-    pub fn mul_sub(self, b: impl Into<Lanes<S>>, c: Self) -> Self {
-        self.mul_add(b, -c)
     }
     #[inline(always)]
     pub fn abs(self) -> Self {
@@ -188,36 +157,6 @@ pub(crate) fn transpose4<S: Simd>(x: [V<S>; 4]) -> Option<[V<S>; 4]> {
     None
 }
 
-/// An operand of [`V::mul_add`]: lanes, or one f64 for every lane.
-pub(crate) enum Lanes<S: Simd> {
-    V(V<S>),
-    F(f64),
-}
-
-impl<S: Simd> Lanes<S> {
-    #[inline(always)]
-    fn get(self, s: S) -> S::f64s {
-        match self {
-            Lanes::V(v) => v.1,
-            Lanes::F(x) => s.splat_f64s(x),
-        }
-    }
-}
-
-impl<S: Simd> From<V<S>> for Lanes<S> {
-    #[inline(always)]
-    fn from(v: V<S>) -> Self {
-        Lanes::V(v)
-    }
-}
-
-impl<S: Simd> From<f64> for Lanes<S> {
-    #[inline(always)]
-    fn from(x: f64) -> Self {
-        Lanes::F(x)
-    }
-}
-
 macro_rules! binop {
     ($tr:ident, $f:ident, $op:ident) => {
         impl<S: Simd> $tr for V<S> {
@@ -273,32 +212,10 @@ impl<S: Simd> V3<S> {
         let ([a, b, c], [x, y, z]) = (self.0, o.0);
         V3([a - x, b - y, c - z])
     }
-    /// self·k + c, fused per component as [`V::mul_add`].
-    #[inline(always)]
-    pub fn scale_add(self, k: V<S>, c: Self) -> Self {
-        let ([a, b, d], [x, y, z]) = (self.0, c.0);
-        V3([a.mul_add(k, x), b.mul_add(k, y), d.mul_add(k, z)])
-    }
-    /// c − self·k, fused per component as [`V::mul_add`].
-    #[inline(always)]
-    pub fn scale_sub_from(self, k: V<S>, c: Self) -> Self {
-        let ([a, b, d], [x, y, z]) = (self.0, c.0);
-        V3([a.mul_sub_from(k, x), b.mul_sub_from(k, y), d.mul_sub_from(k, z)])
-    }
-    /// self·k − c, fused per component as [`V::mul_add`].
-    #[inline(always)]
-    pub fn scale_sub(self, k: V<S>, c: Self) -> Self {
-        let ([a, b, d], [x, y, z]) = (self.0, c.0);
-        V3([a.mul_sub(k, x), b.mul_sub(k, y), d.mul_sub(k, z)])
-    }
     /// nalgebra's `cross`: [ay bz − az by, az bx − ax bz, ax by − ay bx].
     #[inline(always)]
     pub fn cross(self, o: Self) -> Self {
         let ([ax, ay, az], [bx, by, bz]) = (self.0, o.0);
-        V3([
-            ay.mul_sub(bz, az * by),
-            az.mul_sub(bx, ax * bz),
-            ax.mul_sub(by, ay * bx),
-        ])
+        V3([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx])
     }
 }

@@ -39,29 +39,24 @@ const C6: f64 = f64::from_bits(0xbda8fae9_be8838d4);
 /// libm's k_cos(x, y).
 #[inline(always)]
 fn k_cos<S: Simd>(x: V<S>, y: V<S>) -> V<S> {
-    let (z, r) = cos_poly(x);
-    let hz = z * 0.5;
-    let w = V::splat(x.0, 1.0) - hz;
-    w + (((V::splat(x.0, 1.0) - w) - hz) + z.mul_sub(r, x * y))
-}
-
-/// (z, r) of libm's k_cos: z = x², r = z·(C1 + z·(C2 + z·C3)) + z⁴·(C4 + z·(C5 + z·C6)).
-#[inline(always)]
-fn cos_poly<S: Simd>(x: V<S>) -> (V<S>, V<S>) {
     let z = x * x;
     let w = z * z;
-    let hi = (w * w) * z.mul_add(z.mul_add(C6, C5), C4);
-    (z, z.mul_add(z.mul_add(z.mul_add(C3, C2), C1), hi))
+    let r = z * ((z * ((z * C3) + C2)) + C1) + w * w * ((z * ((z * C6) + C5)) + C4);
+    let hz = z * 0.5;
+    let w = V::splat(x.0, 1.0) - hz;
+    w + (((V::splat(x.0, 1.0) - w) - hz) + (z * r - x * y))
 }
 
 /// libm's k_cos(x, 0) for finite x: there x·0 = ±0 and z·r − (±0) = z·r exactly (z·r = +0
 /// when x = ±0), so the term is dropped.
 #[inline(always)]
 fn k_cos0<S: Simd>(x: V<S>) -> V<S> {
-    let (z, r) = cos_poly(x);
+    let z = x * x;
+    let w = z * z;
+    let r = z * ((z * ((z * C3) + C2)) + C1) + w * w * ((z * ((z * C6) + C5)) + C4);
     let hz = z * 0.5;
     let w = V::splat(x.0, 1.0) - hz;
-    w + z.mul_add(r, (V::splat(x.0, 1.0) - w) - hz)
+    w + (((V::splat(x.0, 1.0) - w) - hz) + z * r)
 }
 
 /// libm's k_sin(x, y, iy) for both iy: (iy = 0, iy = 1).
@@ -69,7 +64,7 @@ fn k_cos0<S: Simd>(x: V<S>) -> V<S> {
 fn k_sin_poly<S: Simd>(x: V<S>) -> (V<S>, V<S>, V<S>) {
     let z = x * x;
     let w = z * z;
-    let r = (z * w).mul_add(z.mul_add(S6, S5), z.mul_add(z.mul_add(S4, S3), S2));
+    let r = ((z * ((z * S4) + S3)) + S2) + z * w * ((z * S6) + S5);
     (z, z * x, r)
 }
 
@@ -78,7 +73,7 @@ fn k_sin_poly<S: Simd>(x: V<S>) -> (V<S>, V<S>, V<S>) {
 fn round<S: Simd>(t: V<S>, f_n: V<S>, p: f64, pt: f64) -> (V<S>, V<S>, V<S>) {
     let w = f_n * p;
     let r = t - w;
-    let w = f_n.mul_sub(pt, (t - r) - w);
+    let w = f_n * pt - ((t - r) - w);
     (r, w, r - w)
 }
 
@@ -106,7 +101,7 @@ fn rem_pio2<S: Simd>(x: V<S>) -> (V<S>, V<S>, V<S>) {
         ),
     );
     let k = V::select(x.lt(V::splat(s, 0.0)), -k, k);
-    let f_n = x.mul_add(INV_PIO2, TO_INT) - TO_INT;
+    let f_n = (x * INV_PIO2 + TO_INT) - TO_INT;
     let f_n = V::select(medium, f_n, k);
     let mut r = x - f_n * PIO2_1;
     let mut w = f_n * PIO2_1T;
@@ -145,7 +140,7 @@ fn rem_pio2<S: Simd>(x: V<S>) -> (V<S>, V<S>, V<S>) {
 #[inline(always)]
 fn sincos_small<S: Simd>(x: V<S>) -> (V<S>, V<S>) {
     let (z, v, r) = k_sin_poly(x);
-    (v.mul_add(z.mul_add(r, S1), x), k_cos0(x))
+    (x + v * ((z * r) + S1), k_cos0(x))
 }
 
 /// `libm::sincos(x)`, bit for bit, with its |x| ≤ π/4 branch inlined (the one-lane instance
@@ -187,8 +182,8 @@ pub(crate) fn sincos<S: Simd>(x: V<S>) -> (V<S>, V<S>) {
         V::select(small, zero, y1),
     );
     let (z, v, r) = k_sin_poly(y0);
-    let sin0 = v.mul_add(z.mul_add(r, S1), y0);
-    let sin1 = y0 - v.mul_sub_from(S1, z.mul_sub(v.mul_sub_from(r, y1 * 0.5), y1));
+    let sin0 = y0 + v * ((z * r) + S1);
+    let sin1 = y0 - ((z * (y1 * 0.5 - v * r) - y1) - v * S1);
     let sn = V::select(small, sin0, sin1);
     let cs = k_cos(y0, y1);
     // quadrant n & 3 from the low bits of f_n + 1.5·2⁵²
