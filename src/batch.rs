@@ -207,7 +207,11 @@ where
 /// The part of the output `(ptr, len)` after group `g` (groups of `group_out` values), at most
 /// one group long; None past the end.
 #[inline(always)]
-fn out_next(g: usize, group_out: usize, (ptr, len): (*const f64, usize)) -> Option<(*const f64, usize)> {
+fn out_next(
+    g: usize,
+    group_out: usize,
+    (ptr, len): (*const f64, usize),
+) -> Option<(*const f64, usize)> {
     let start = (g + 1) * group_out;
     (start < len).then(|| {
         // SAFETY: start < len, inside the output
