@@ -1,6 +1,7 @@
 //! Runs the Fig 6 scene (m = 6, 3 obstacles, 1001 samples) with `method = "paper"` and
-//! `method = "qp"` in turn and prints the median on-CPU time of each; with a second argument
-//! `qp`, only the latter (for a profiler): `cargo run --release --example profile_qp -- 50`.
+//! `method = "qp"` in turn and prints the median on-CPU time of each and the substeps of a
+//! plan; with a second argument `qp` or `paper`, only that method (for a profiler):
+//! `cargo run --release --example profile_qp -- 50`.
 use tdcr::plan::PlanMethod;
 use tdcr::scenarios::fig6;
 
@@ -18,14 +19,15 @@ fn main() {
         .nth(1)
         .and_then(|s| s.parse().ok())
         .unwrap_or(20);
-    let only_qp = std::env::args().nth(2).is_some_and(|s| s == "qp");
+    let only = std::env::args().nth(2);
     let mut sc = fig6();
     // the figure's characteristic point is the paper method's; "qp" takes none
     let paper_points = std::mem::take(&mut sc.points);
     let mut times = [Vec::new(), Vec::new()];
+    let mut substeps = [0; 2];
     for _ in 0..n {
         for (k, method) in [PlanMethod::Paper, PlanMethod::Qp].into_iter().enumerate() {
-            if only_qp && k == 0 {
+            if only.as_ref().is_some_and(|o| o != method.name()) {
                 continue;
             }
             sc.options.method = method;
@@ -37,6 +39,7 @@ fn main() {
             let plan = sc.run().unwrap();
             times[k].push((cpu_ns() - c0) as f64 * 1e-9);
             assert!(plan.success, "{method:?}: {}", plan.reason);
+            substeps[k] = plan.substeps.iter().sum();
             std::hint::black_box(plan);
         }
     }
@@ -47,8 +50,9 @@ fn main() {
         }
         t.sort_by(f64::total_cmp);
         println!(
-            "{name}: median {:.2} ms on-CPU over {n}",
-            1e3 * t[t.len() / 2]
+            "{name}: median {:.2} ms on-CPU over {n}, {} substeps",
+            1e3 * t[t.len() / 2],
+            substeps[k]
         );
     }
 }

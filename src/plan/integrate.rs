@@ -31,9 +31,10 @@ pub const DISTANCE_FRACTION: f64 = 0.25;
 /// ... but never less than this (m), so a substep is not shrunk to nothing at contact ...
 pub const DISTANCE_FLOOR: f64 = 1e-4;
 /// ... and never more than this (m): the DCM's repulsion is held over a substep, and its
-/// weight follows the clearance, so a coarser step lets the avoidance lag (the scene of
-/// `tests/test_plan_verdict.py` loses the tip at dt = 0.02 s with 1 mm).
-pub const DISTANCE_STEP: f64 = 5e-4;
+/// weight follows the clearance, so a coarser step lets the avoidance lag. The tip error of
+/// the scene of `tests/unit/test_plan_verdict.py` at dt = 0.02 s grows with it: 0.79 mm at
+/// 0.4 mm, 1.007 mm (a failure) at 0.5 mm with the speed bound of [`segment_speed_bounds`].
+pub const DISTANCE_STEP: f64 = 4e-4;
 /// Most substeps per sample interval (a bound on the cost; the verdict judges the result).
 pub const MAX_SUBSTEPS: usize = 256;
 
@@ -234,11 +235,15 @@ const SPEED_STACK: usize = 16;
 
 /// For every segment i, a bound (m/s) on the speed of each of its backbone points under q̇,
 /// written to `out[i]`. The segments before i move frame Σi rigidly with the twist
-/// (v, ω) = Σ_{c < 2i} J_c q̇_c (`kin.cols`, spatial, in the base frame), so a point p of the
-/// segment moves at ≤ |v + ω × p_i| + |ω| |p − p_i| ≤ |ṗ_i| + |ω| ℓ_i (the chord is at most
-/// the arc); its own curvature vector moves it by ≤ |κ̇_i| σ²/2 ≤ |κ̇_i| ℓ_i²/2 relative to
-/// Σi. Unlike a sum of per-segment worst cases, the twist is the actual one, so motions of
-/// the segments that cancel (the tip held on its path) are not counted twice.
+/// (v, ω) = Σ_{c < 2i} J_c q̇_c (`kin.cols`, spatial, in the base frame), those up to i move
+/// Σi+1 likewise, so the speeds a = |ṗ(0)| of the segment's base and b = |ṗ(ℓ)| of its end
+/// are exact. Along the arc, ∂ṗ/∂σ = Ω(σ) × t(σ) (t the unit tangent, Ω the angular velocity
+/// of the backbone frame at σ), and |Ω(σ)| ≤ |ω| + σ|κ̇| (the bend rotates by σκ), so the
+/// speed s(σ) = |ṗ(σ)| has |s′| ≤ |ω| + σ|κ̇|; the bound is the largest s allowed by that
+/// from both ends ([`speed_from_ends`]). The twist is the actual one, so motions of the
+/// segments that cancel (the tip held on its path) are not counted twice, and the speed of
+/// the end (held on the path for the last segment) tightens the bound where the base moves
+/// faster than the rest of the segment.
 pub(crate) fn segment_speed_bounds(
     robot: &Robot,
     q: &[f64],
@@ -248,21 +253,35 @@ pub(crate) fn segment_speed_bounds(
     out: &mut [f64],
 ) {
     let mut tw = [0.0; 6];
-    for (i, seg) in robot.segments().iter().enumerate() {
-        let p = &kin.frames[i].p;
+    let point_speed = |tw: &[f64; 6], p: &Vector3<f64>| {
         let (v, w) = (
             Vector3::new(tw[0], tw[1], tw[2]),
             Vector3::new(tw[3], tw[4], tw[5]),
         );
-        let base = (v + w.cross(p)).norm();
-        let own = segment_rate(q, qdot, coords, i) * 0.5 * seg.length * seg.length;
-        out[i] = base + w.norm() * seg.length + own;
+        ((v + w.cross(p)).norm(), w.norm())
+    };
+    for (i, seg) in robot.segments().iter().enumerate() {
+        let (a, w) = point_speed(&tw, &kin.frames[i].p);
+        let (l, rate) = (seg.length, segment_rate(q, qdot, coords, i));
         for c in [2 * i, 2 * i + 1] {
             for (t, x) in tw.iter_mut().zip(kin.cols[c].iter()) {
                 *t += x * qdot[c];
             }
         }
+        let (b, _) = point_speed(&tw, &kin.frames[i + 1].p);
+        out[i] = speed_from_ends(a, b, w, rate, l);
     }
+}
+
+/// The largest speed over σ ∈ [0, ℓ] of a function s with s(0) = a, s(ℓ) = b and
+/// |s′(σ)| ≤ w + r σ: the crossing of the two envelopes a + wσ + rσ²/2 (from the base) and
+/// b + w(ℓ − σ) + r(ℓ² − σ²)/2 (from the end).
+fn speed_from_ends(a: f64, b: f64, w: f64, r: f64, l: f64) -> f64 {
+    // r σ² + 2w σ + c = 0 with c = a − b − wℓ − rℓ²/2 ≤ 0 (b is within a's envelope)
+    let c = (a - b - w * l - 0.5 * r * l * l).min(0.0);
+    let den = w + (w * w - r * c).sqrt();
+    let sigma = if den > 0.0 { (-c / den).clamp(0.0, l) } else { 0.0 };
+    a + w * sigma + 0.5 * r * sigma * sigma
 }
 
 /// One RK4 substep; returns its length and whether any stage was rate-limited. The

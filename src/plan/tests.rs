@@ -314,14 +314,18 @@ fn tracks_a_line_and_saturates_curvature() {
 }
 
 /// The per-segment speed bound of the substep control is ≥ the speed of every backbone point
-/// of the segment, measured by central differences of the exact arc geometry along q̇.
+/// of the segment, measured by central differences of the exact arc geometry along q̇, on fixed
+/// and on pseudo-random configurations and rates (both coordinate systems, straight and bent
+/// segments, one segment moving alone); and it is not vacuous: within 4× of the fastest
+/// point on every segment.
 #[test]
 fn segment_speed_bounds_cover_finite_differences() {
     use crate::dcm::Kinematics;
     use crate::obstacles::LocalArc;
     use crate::plan::clearance::{q_kx, q_ky};
+    use crate::scenarios::SplitMix;
     let r = robot(4);
-    let cases: [(Coordinates, [f64; 8], [f64; 8]); 3] = [
+    let mut cases: Vec<(Coordinates, [f64; 8], [f64; 8])> = vec![
         (
             Coordinates::Curvature,
             [3.0, 0.5, -2.0, 1.0, 1.5, -2.5, 0.3, 4.0],
@@ -337,7 +341,23 @@ fn segment_speed_bounds_cover_finite_differences() {
             [3.0, 0.5, 2.0, 1.0, 1.5, -2.5, 4.0, 0.3],
             [1.0, -2.0, 0.5, 3.0, -1.5, 0.2, 2.0, -1.0],
         ),
+        (
+            Coordinates::Curvature,
+            [2.0, 1.0, -1.0, 2.0, 3.0, 0.0, 1.0, 1.0],
+            [0.0, 0.0, 0.0, 0.0, 2.0, -1.0, 0.0, 0.0],
+        ),
     ];
+    let mut g = SplitMix(7);
+    for k in 0..40 {
+        let coords = if k % 2 == 0 {
+            Coordinates::Curvature
+        } else {
+            Coordinates::KappaPhi
+        };
+        let q: [f64; 8] = std::array::from_fn(|_| g.uniform(-6.0, 6.0));
+        let qd: [f64; 8] = std::array::from_fn(|_| g.uniform(-3.0, 3.0));
+        cases.push((coords, q, qd));
+    }
     for (coords, q, qd) in cases {
         let mut kin = Kinematics::new(4);
         kin.update(&r, &q, coords).unwrap();
@@ -352,8 +372,8 @@ fn segment_speed_bounds_cover_finite_differences() {
         );
         for (i, seg) in r.segments().iter().enumerate() {
             let mut fastest: f64 = 0.0;
-            for k in 0..=20 {
-                let sigma = seg.length * k as f64 / 20.0;
+            for k in 0..=100 {
+                let sigma = seg.length * k as f64 / 100.0;
                 let point = |qx: &[f64], f: &[crate::robot::Pose]| {
                     let la = LocalArc::new(q_kx(qx, coords, i), q_ky(qx, coords, i), seg.length);
                     f[i].p + f[i].r * la.point(sigma).0
@@ -363,13 +383,12 @@ fn segment_speed_bounds_cover_finite_differences() {
             }
             assert!(
                 fastest <= bound[i] * (1.0 + 1e-6) + 1e-9,
-                "{coords:?} segment {i}: speed {fastest} > bound {}",
+                "{coords:?} {q:?} {qd:?} segment {i}: speed {fastest} > bound {}",
                 bound[i]
             );
-            // not vacuous: within a small factor of the fastest point
             assert!(
                 bound[i] <= 4.0 * fastest + 1e-9,
-                "segment {i}: {} vs {fastest}",
+                "{coords:?} {q:?} {qd:?} segment {i}: bound {} vs {fastest}",
                 bound[i]
             );
         }
