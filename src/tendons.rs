@@ -79,6 +79,20 @@ fn check_passage_domain(seg: &Segment, arc: &Arc, i: usize) -> Result<()> {
     Ok(())
 }
 
+/// Tendon j of segment `owner` (0-based) would have length `len` ≤ 0 in segment k.
+fn nonpositive_length(len: f64, j: usize, owner: usize, k: usize) -> Error {
+    Error::Domain {
+        arg: "q",
+        reason: format!(
+            "tendon {} of segment {} would have length {len:.3e} m ≤ 0 in segment {}: outside \
+             the physical range (ERRATA S4)",
+            j + 1,
+            owner + 1,
+            k + 1
+        ),
+    }
+}
+
 /// κ·R < 1 for the tendons of segment `owner` passing through segment `k` (ERRATA S4).
 fn check_physical(arc: &Arc, radius: f64, owner: usize, k: usize) -> Result<()> {
     let kr = arc.kappa.abs() * radius;
@@ -156,16 +170,7 @@ impl Robot {
                 for (j, &dir) in owner.tendon_directions().iter().enumerate() {
                     let (len, grad) = passage(seg, &arc, owner.tendon_radius, dir);
                     if len <= 0.0 {
-                        return Err(Error::Domain {
-                            arg: "q",
-                            reason: format!(
-                                "tendon {} of segment {} would have length {len:.3e} m ≤ 0 in \
-                                 segment {}: outside the physical range (ERRATA S4)",
-                                j + 1,
-                                i + 1,
-                                k + 1
-                            ),
-                        });
+                        return Err(nonpositive_length(len, j, i, k));
                     }
                     f(self.tendon_range(i).start + j, k, &arc, len, grad);
                 }
@@ -175,6 +180,11 @@ impl Robot {
     }
 
     /// Tendon lengths (m), segment 1's tendons first, each in `tendon_angles` order.
+    ///
+    /// The passages of [`passage`] without their gradients, and with the factors of the disk
+    /// law (cos(δ/2), sinc(δ/2)) computed once per segment rather than once per tendon through
+    /// it: the same values, bit for bit, and the same checks in the same order (the planner
+    /// records the lengths at every sample).
     pub fn tendon_lengths_into(
         &self,
         q: &[f64],
@@ -182,8 +192,40 @@ impl Robot {
         reference: Reference,
         out: &mut [f64],
     ) -> Result<()> {
+        self.check_q(q)?;
         out.fill(0.0);
-        self.for_each_passage(q, coords, reference, |row, _, _, len, _| out[row] += len)
+        let segs = self.segments();
+        for (k, seg) in segs.iter().enumerate() {
+            let arc = self.arc(q, coords, k, seg.length);
+            check_passage_domain(seg, &arc, k)?;
+            let l = seg.length;
+            // L = ℓ·(c − R·h·u), u = κx cos β + κy sin β (eq 19; E7 for disks)
+            let (c, h) = match seg.disks {
+                None => (1.0, 1.0),
+                Some(n) => {
+                    let x = 0.5 * arc.kappa * (l / n as f64);
+                    (x.cos(), sinc(x))
+                }
+            };
+            let owners = match reference {
+                Reference::Segment => k..k + 1,
+                Reference::Base => k..segs.len(),
+            };
+            for i in owners {
+                let owner = &segs[i];
+                check_physical(&arc, owner.tendon_radius, i, k)?;
+                let start = self.tendon_range(i).start;
+                for (j, &(cb, sb)) in owner.tendon_directions().iter().enumerate() {
+                    let u = arc.kx * cb + arc.ky * sb;
+                    let len = l * (c - owner.tendon_radius * h * u);
+                    if len <= 0.0 {
+                        return Err(nonpositive_length(len, j, i, k));
+                    }
+                    out[start + j] += len;
+                }
+            }
+        }
+        Ok(())
     }
 
     /// ∂(tendon lengths)/∂q, n_tendons × 2m row-major (ERRATA E19).
@@ -738,6 +780,39 @@ mod tests {
 
     fn reason(e: Error) -> String {
         e.to_string()
+    }
+
+    /// The lengths' own loop (factors per segment, no gradients) gives the sums of the
+    /// passages of [`passage`] bit for bit, and refuses what they refuse, with the same error.
+    #[test]
+    fn lengths_equal_the_summed_passages() {
+        let cases: [(&[f64], Coordinates); 4] = [
+            (&[4.0, 0.3, 6.0, -1.0, 5.0, 2.5], Coordinates::KappaPhi),
+            (&[2.0, -3.0, 0.0, 0.0, -4.5, 1.5], Coordinates::Curvature),
+            (&[0.0; 6], Coordinates::KappaPhi),
+            (&[1e-9, 2.0, 30.0, 0.5, 7.0, -3.0], Coordinates::KappaPhi),
+        ];
+        for disks in [None, Some(10), Some(1)] {
+            let r = robot(disks);
+            for (q, coords) in cases {
+                for reference in [Reference::Base, Reference::Segment] {
+                    let mut fast = vec![0.0; 9];
+                    let got = r.tendon_lengths_into(q, coords, reference, &mut fast);
+                    let mut summed = vec![0.0; 9];
+                    let want = r.for_each_passage(q, coords, reference, |row, _, _, len, _| {
+                        summed[row] += len
+                    });
+                    match (got, want) {
+                        (Ok(()), Ok(())) => {
+                            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                            assert_eq!(bits(&fast), bits(&summed), "{disks:?} {q:?}");
+                        }
+                        (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
+                        (a, b) => panic!("{disks:?} {q:?}: {a:?} vs {b:?}"),
+                    }
+                }
+            }
+        }
     }
 
     #[test]

@@ -43,7 +43,7 @@
 use crate::dcm::Kinematics;
 use crate::error::{Error, Result};
 use crate::model::{Coordinates, Reference};
-use crate::obstacles::{LocalArc, Obstacle};
+use crate::obstacles::{Closest, LocalArc, Obstacle};
 use crate::qp::{DenseQp, QpStatus};
 use crate::robot::{Pose, Robot};
 use nalgebra::{DMatrix, Matrix6, Vector3, Vector6};
@@ -375,7 +375,6 @@ impl WholeArmLaw {
         obstacles: &[Obstacle],
         options: &DamperOptions,
     ) -> Result<f64> {
-        let n = 2 * self.m;
         let mut nearest = f64::INFINITY;
         for (i, seg) in robot.segments().iter().enumerate() {
             let (kx, ky) = (q[2 * i], q[2 * i + 1]);
@@ -390,35 +389,68 @@ impl WholeArmLaw {
                 }
                 let cl = obs.closest_on_arc(&base, kx, ky, seg.length, rad, i, robot.arc_start(i));
                 nearest = nearest.min(cl.clearance);
-                if cl.clearance >= options.influence {
-                    continue;
+                if cl.clearance < options.influence {
+                    self.push_obstacle_row(robot, q, &cl)?;
                 }
-                // ḋ = nᵀ(v_c + ω_c × p) = nᵀv_c + (p × n)ᵀω_c for the twist columns up to s
-                let start = self.oc.len();
-                self.oc.resize(start + n, 0.0);
-                let row = &mut self.oc[start..start + n];
-                let (nrm, p) = (cl.normal, cl.point);
-                let pxn: Vector3<f64> = p.cross(&nrm);
-                robot.visit_chain::<true>(
-                    q,
-                    Coordinates::Curvature,
-                    robot.convention(),
-                    i,
-                    cl.sigma,
-                    |c, x| {
-                        row[c] = nrm[0] * x[0]
-                            + nrm[1] * x[1]
-                            + nrm[2] * x[2]
-                            + pxn[0] * x[3]
-                            + pxn[1] * x[4]
-                            + pxn[2] * x[5]
-                    },
-                    |_, _| {},
-                )?;
-                self.od.push(cl.clearance);
             }
         }
         Ok(nearest)
+    }
+
+    /// Holds the obstacle rows of closest approaches already computed exactly at q (the
+    /// planner's clearance table, which evaluates every pair whose lower bound is below d_i):
+    /// the rows of [`Self::hold_obstacles`] without computing the closest points again.
+    /// `closest` must hold every (segment, obstacle) pair with clearance < d_i, in the order
+    /// segment by segment, obstacle by obstacle, as `hold_obstacles` adds them. Returns the
+    /// smallest clearance among them.
+    pub(crate) fn hold_closest<'c>(
+        &mut self,
+        robot: &Robot,
+        q: &[f64],
+        closest: impl IntoIterator<Item = &'c Closest>,
+        options: &DamperOptions,
+    ) -> Result<f64> {
+        self.oc.clear();
+        self.od.clear();
+        self.held_q.copy_from_slice(q);
+        let mut nearest = f64::INFINITY;
+        for cl in closest {
+            nearest = nearest.min(cl.clearance);
+            if cl.clearance < options.influence {
+                self.push_obstacle_row(robot, q, cl)?;
+            }
+        }
+        self.held_nearest = nearest;
+        Ok(nearest)
+    }
+
+    /// Appends the row ∂d/∂q and the clearance d of one closest approach to the held model.
+    fn push_obstacle_row(&mut self, robot: &Robot, q: &[f64], cl: &Closest) -> Result<()> {
+        let n = 2 * self.m;
+        // ḋ = nᵀ(v_c + ω_c × p) = nᵀv_c + (p × n)ᵀω_c for the twist columns up to s
+        let start = self.oc.len();
+        self.oc.resize(start + n, 0.0);
+        let row = &mut self.oc[start..start + n];
+        let (nrm, p) = (cl.normal, cl.point);
+        let pxn: Vector3<f64> = p.cross(&nrm);
+        robot.visit_chain::<true>(
+            q,
+            Coordinates::Curvature,
+            robot.convention(),
+            cl.segment,
+            cl.sigma,
+            |c, x| {
+                row[c] = nrm[0] * x[0]
+                    + nrm[1] * x[1]
+                    + nrm[2] * x[2]
+                    + pxn[0] * x[3]
+                    + pxn[1] * x[4]
+                    + pxn[2] * x[5]
+            },
+            |_, _| {},
+        )?;
+        self.od.push(cl.clearance);
+        Ok(())
     }
 
     /// Adds the curvature and stroke dampers whose margin is inside its band.

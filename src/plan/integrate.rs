@@ -63,7 +63,9 @@ pub(crate) fn run<M: StepMethod>(
     let (robot, opt) = (pb.robot, pb.options);
     let t_len = pb.reference.len();
     let n_points = method.alphas().len();
+    let influence = method.influence().unwrap_or(opt.influence);
     let mut rec = Recorder::new(robot, opt.coords, pb.reference, pb.obstacles, opt, n_points);
+    rec.influence = influence;
     let mut table = ClearanceTable::new(robot.n_segments(), pb.obstacles.len());
     let wanted = method.wanted_segments().to_vec();
     let mut q = q0.to_vec();
@@ -86,7 +88,7 @@ pub(crate) fn run<M: StepMethod>(
                     opt.coords,
                     ws.frames(),
                     pb.obstacles,
-                    opt.influence,
+                    influence,
                     &wanted,
                 );
             }
@@ -101,6 +103,7 @@ pub(crate) fn run<M: StepMethod>(
                 left: dt - tau,
                 t0,
                 clearance: &table,
+                influence,
                 distance_step: method.distance_step(),
                 last,
             };
@@ -173,6 +176,8 @@ struct Substep<'a> {
     t0: f64,
     /// Exact closest approaches at the start.
     clearance: &'a ClearanceTable,
+    /// The distance within which the method's pairs are exact and their change is capped (m).
+    influence: f64,
     /// The method's largest obstacle-distance change per substep (m).
     distance_step: f64,
     /// Take the rest of the interval whatever the bounds.
@@ -205,7 +210,7 @@ fn step_length(pb: &Problem, q: &[f64], k1: &[f64], kin: &Kinematics, st: &Subst
     segment_speed_bounds(robot, q, k1, coords, kin, speed);
     for c in st.clearance.exact() {
         let v = speed[c.segment];
-        let dmax = if c.clearance < pb.options.influence {
+        let dmax = if c.clearance < st.influence {
             (DISTANCE_FRACTION * c.clearance).clamp(DISTANCE_FLOOR, st.distance_step)
         } else {
             (DISTANCE_FRACTION * c.clearance).max(DISTANCE_FLOOR)

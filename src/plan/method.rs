@@ -61,6 +61,13 @@ pub(crate) trait StepMethod {
     /// needs exactly in [`StepStart::clearance`] (length m); the minimum is always exact.
     fn wanted_segments(&self) -> &[bool];
 
+    /// The distance (m) within which the pairs of [`Self::wanted_segments`] are evaluated
+    /// exactly, and beyond which the substep control does not cap their distance change;
+    /// None: `PlanOptions::influence`.
+    fn influence(&self) -> Option<f64> {
+        None
+    }
+
     /// Called at the start of every (sub)step.
     fn begin_step(&mut self, start: &StepStart) -> Result<()>;
 

@@ -2,8 +2,9 @@
 //! dampers on the continuous backbone, after Haviland and Corke's NEO), as a [`StepMethod`].
 //! The law itself, its QP and its options are in [`crate::whole_arm`]; this module adapts it
 //! to the planner: the tip-task velocity comes from the integrator (closed loop on the tip
-//! error) and the kinematics from its workspace; the closest points and their rows ∂d/∂q are
-//! computed exactly at the start of every integration substep and held over its RK4 stages,
+//! error), the kinematics from its workspace and the closest points from its clearance table
+//! (every pair within the dampers' influence distance, exact at the start of every integration
+//! substep); the rows ∂d/∂q are computed there and held over the substep's RK4 stages,
 //! with the clearance carried to first order, d(q) = d(q0) + (∂d/∂q)(q − q0) (the tip task
 //! and the limits are evaluated at every stage). A step whose QP needed the feasibility slack
 //! is a [`StepMethod::shortfall`] that fails the plan.
@@ -38,8 +39,9 @@ impl QpMethod {
                 regularization: damping * damping,
                 ..*dampers
             },
-            // the law computes its own closest points at every stage
-            wanted: vec![false; robot.n_segments()],
+            // every pair within the dampers' influence distance is a row: the integrator's
+            // clearance table evaluates them exactly at the start of every substep
+            wanted: vec![true; robot.n_segments()],
             step_slack: 0.0,
             step_t: 0.0,
         }
@@ -54,14 +56,17 @@ impl StepMethod for QpMethod {
     fn begin_step(&mut self, start: &StepStart) -> Result<()> {
         self.step_slack = 0.0;
         self.step_t = start.t;
-        self.law.hold_obstacles(
+        self.law.hold_closest(
             start.robot,
             start.q,
-            start.frames,
-            start.obstacles,
+            start.clearance.exact(),
             &self.options,
         )?;
         Ok(())
+    }
+
+    fn influence(&self) -> Option<f64> {
+        Some(self.options.influence)
     }
 
     fn velocity(&mut self, stage: Stage<'_>, out: &mut [f64]) -> Result<()> {

@@ -83,7 +83,8 @@ pub(crate) struct Recorder<'a> {
     coords: Coordinates,
     reference: &'a TipReference,
     obstacles: &'a [Obstacle],
-    influence: f64,
+    /// The distance within which the method's wanted pairs are evaluated exactly (m).
+    pub influence: f64,
     /// First failure (sample, text); the plan's reason.
     failure: Option<String>,
     /// Failures of the step under way, judged at the sample it reaches.
