@@ -804,7 +804,8 @@ mod tests {
                     });
                     match (got, want) {
                         (Ok(()), Ok(())) => {
-                            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                            let bits =
+                                |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                             assert_eq!(bits(&fast), bits(&summed), "{disks:?} {q:?}");
                         }
                         (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),

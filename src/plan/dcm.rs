@@ -24,6 +24,10 @@ use crate::error::Result;
 use crate::obstacles::Closest;
 use nalgebra::Vector3;
 
+/// A substep whose later RK4 stages ask for a q̇ more than this many times larger (in norm)
+/// than its first, by which its length was chosen, is taken again, shorter by that factor.
+pub(crate) const STAGE_GROWTH: f64 = 2.0;
+
 /// The DCM of eq (56) (`Method::Paper`) or of E18 (`Method::TaskPriority`) with repulsive
 /// characteristic points.
 pub(crate) struct DcmMethod<'a> {
@@ -122,5 +126,13 @@ impl StepMethod for DcmMethod<'_> {
 
     fn alphas(&self) -> &[f64] {
         &self.alpha_now
+    }
+
+    /// The null-space velocity of the repulsion can grow many times over a substep chosen
+    /// from its start (30× in the scene of `tests/unit/test_plan_verdict.py`); such steps were
+    /// where the plans depended on dt (a 20 ms step at dt = 0.02 s lost 0.8–1 mm of tip
+    /// tracking that 5 ms steps did not).
+    fn stage_growth(&self) -> Option<f64> {
+        Some(STAGE_GROWTH)
     }
 }

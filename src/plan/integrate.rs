@@ -31,12 +31,12 @@ pub const DISTANCE_FRACTION: f64 = 0.25;
 /// ... but never less than this (m), so a substep is not shrunk to nothing at contact ...
 pub const DISTANCE_FLOOR: f64 = 1e-4;
 /// ... and never more than this (m): the DCM's repulsion is held over a substep, and its
-/// weight follows the clearance, so a coarser step lets the avoidance lag. The tip error of
-/// the scene of `tests/unit/test_plan_verdict.py` at dt = 0.02 s grows with it: 0.79 mm at
-/// 0.4 mm, 1.007 mm (a failure) at 0.5 mm with the speed bound of [`segment_speed_bounds`].
-pub const DISTANCE_STEP: f64 = 4e-4;
+/// weight follows the clearance, so a coarser step lets the avoidance lag.
+pub const DISTANCE_STEP: f64 = 5e-4;
 /// Most substeps per sample interval (a bound on the cost; the verdict judges the result).
 pub const MAX_SUBSTEPS: usize = 256;
+/// Retries of one substep before it is taken whatever its stages.
+const MAX_RETRIES: usize = 4;
 
 /// Everything fixed over a plan.
 pub(crate) struct Problem<'a> {
@@ -80,8 +80,9 @@ pub(crate) fn run<M: StepMethod>(
         let dt = pb.reference.dt;
         let t0 = i as f64 * dt;
         let (mut tau, mut count, mut limited) = (0.0, 0, false);
+        let (mut max_h, mut retries) = (f64::INFINITY, 0);
         loop {
-            if count > 0 {
+            if count > 0 && retries == 0 {
                 table.update(
                     robot,
                     &q,
@@ -96,7 +97,6 @@ pub(crate) fn run<M: StepMethod>(
             if count == 0 {
                 rec.alphas(i, method.alphas());
             }
-            let last = count + 1 >= MAX_SUBSTEPS;
             let step = Substep {
                 interval: &interval,
                 tau,
@@ -105,9 +105,20 @@ pub(crate) fn run<M: StepMethod>(
                 clearance: &table,
                 influence,
                 distance_step: method.distance_step(),
-                last,
+                max_h,
+                last: count + 1 >= MAX_SUBSTEPS,
+                growth: method.stage_growth().filter(|_| retries < MAX_RETRIES),
             };
-            let (h, lim) = substep(pb, &step, &mut q, method, ws, &mut rk)?;
+            let (h, lim) = match substep(pb, &step, &mut q, method, ws, &mut rk)? {
+                Taken { h, limited } => (h, limited),
+                Retry { h } => {
+                    // the kinematics of q again, for the same start
+                    ws.load(robot, &q, opt.coords)?;
+                    (max_h, retries) = (h, retries + 1);
+                    continue;
+                }
+            };
+            (max_h, retries) = (f64::INFINITY, 0);
             limited |= lim;
             if let Some(j) = q.iter().position(|x| !x.is_finite()) {
                 return Err(Error::Singular {
@@ -180,9 +191,23 @@ struct Substep<'a> {
     influence: f64,
     /// The method's largest obstacle-distance change per substep (m).
     distance_step: f64,
+    /// Upper bound of h (s): +inf, or the length a rejected try of this substep asked for.
+    max_h: f64,
     /// Take the rest of the interval whatever the bounds.
     last: bool,
+    /// The growth of |q̇| over the stages that makes the substep be taken again
+    /// ([`StepMethod::stage_growth`]); None: not checked.
+    growth: Option<f64>,
 }
+
+/// What [`substep`] did.
+enum Outcome {
+    /// Taken: q advanced by h; whether a stage was rate-limited.
+    Taken { h: f64, limited: bool },
+    /// Not taken (q unchanged): a later stage's q̇ outgrew the first; try again with ≤ h.
+    Retry { h: f64 },
+}
+use Outcome::{Retry, Taken};
 
 /// The substep length for q̇ = `k1` at q (whose kinematics `kin` holds): the bounds of the
 /// module documentation. The distance of every exactly evaluated pair changes at most at the
@@ -192,7 +217,7 @@ fn step_length(pb: &Problem, q: &[f64], k1: &[f64], kin: &Kinematics, st: &Subst
         return Ok(st.left);
     }
     let (robot, coords) = (pb.robot, pb.options.coords);
-    let mut h = st.left;
+    let mut h = st.left.min(st.max_h);
     for (seg, s) in robot.segments().iter().enumerate() {
         let r = segment_rate(q, k1, coords, seg);
         if r * s.length * h > BEND_STEP {
@@ -285,13 +310,18 @@ fn speed_from_ends(a: f64, b: f64, w: f64, r: f64, l: f64) -> f64 {
     // r σ² + 2w σ + c = 0 with c = a − b − wℓ − rℓ²/2 ≤ 0 (b is within a's envelope)
     let c = (a - b - w * l - 0.5 * r * l * l).min(0.0);
     let den = w + (w * w - r * c).sqrt();
-    let sigma = if den > 0.0 { (-c / den).clamp(0.0, l) } else { 0.0 };
+    let sigma = if den > 0.0 {
+        (-c / den).clamp(0.0, l)
+    } else {
+        0.0
+    };
     a + w * sigma + 0.5 * r * sigma * sigma
 }
 
-/// One RK4 substep; returns its length and whether any stage was rate-limited. The
-/// workspace holds the kinematics of q on entry and of the last stage on exit. q may come
-/// out non-finite.
+/// One RK4 substep: q advanced, or left as it is when a later stage's |q̇| is more than
+/// `st.growth` times the first stage's, by which h was chosen (the step is then taken again,
+/// shorter by that factor). The workspace holds the kinematics of q on entry and of the
+/// last stage on exit. q may come out non-finite.
 fn substep<M: StepMethod>(
     pb: &Problem,
     st: &Substep,
@@ -299,7 +329,7 @@ fn substep<M: StepMethod>(
     method: &mut M,
     ws: &mut DcmWorkspace,
     rk: &mut Rk4,
-) -> Result<(f64, bool)> {
+) -> Result<Outcome> {
     let (robot, opt) = (pb.robot, pb.options);
     let task = pb.reference.task();
     let mut limited = false;
@@ -344,8 +374,19 @@ fn substep<M: StepMethod>(
         qs[c] = q[c] + h * k3[c];
     }
     stage(ws, tau0 + h, Some(qs), k4)?;
+    if let Some(growth) = st.growth.filter(|_| !st.last) {
+        let norm2 = |k: &[f64]| k.iter().map(|x| x * x).sum::<f64>();
+        let first = norm2(k1);
+        let most = norm2(k2).max(norm2(k3)).max(norm2(k4));
+        if most > growth * growth * first {
+            let shorter = (h * (first / most).sqrt()).max(st.left / MAX_SUBSTEPS as f64);
+            if shorter < h {
+                return Ok(Retry { h: shorter });
+            }
+        }
+    }
     for c in 0..n {
         q[c] += h / 6.0 * (k1[c] + 2.0 * k2[c] + 2.0 * k3[c] + k4[c]);
     }
-    Ok((h, limited))
+    Ok(Taken { h, limited })
 }

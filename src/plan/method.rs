@@ -86,6 +86,14 @@ pub(crate) trait StepMethod {
         super::integrate::DISTANCE_STEP
     }
 
+    /// The integrator chooses a substep's length from q̇ at its start (the first RK4 stage);
+    /// with Some(g), a substep whose later stages ask for a q̇ more than g times larger (in
+    /// norm) is taken again, shorter by that factor (at most a few times). None: stages are
+    /// not checked.
+    fn stage_growth(&self) -> Option<f64> {
+        None
+    }
+
     /// A shortfall of the last step that makes the plan fail even if every sample is within
     /// tolerance (e.g. a relaxed hard constraint), described for the plan's `reason`; None
     /// when the method did what it was asked.

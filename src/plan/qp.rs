@@ -56,12 +56,8 @@ impl StepMethod for QpMethod {
     fn begin_step(&mut self, start: &StepStart) -> Result<()> {
         self.step_slack = 0.0;
         self.step_t = start.t;
-        self.law.hold_closest(
-            start.robot,
-            start.q,
-            start.clearance.exact(),
-            &self.options,
-        )?;
+        self.law
+            .hold_closest(start.robot, start.q, start.clearance.exact(), &self.options)?;
         Ok(())
     }
 
