@@ -1,6 +1,6 @@
 //! Runs the Fig 6 scene (m = 6, 3 obstacles, 1001 samples) with `method = "paper"` and
-//! `method = "qp"` in turn and prints the median on-CPU time of each and the substeps of a
-//! plan; with a second argument `qp` or `paper`, only that method (for a profiler):
+//! `method = "qp"` in turn and prints the median on-CPU time of each, the substeps of a plan
+//! and a checksum of its q (bits); with a second argument `qp` or `paper`, only that method (for a profiler):
 //! `cargo run --release --example profile_qp -- 50`.
 use tdcr::plan::PlanMethod;
 use tdcr::scenarios::fig6;
@@ -25,6 +25,7 @@ fn main() {
     let paper_points = std::mem::take(&mut sc.points);
     let mut times = [Vec::new(), Vec::new()];
     let mut substeps = [0; 2];
+    let mut checksum = [0u64; 2];
     for _ in 0..n {
         for (k, method) in [PlanMethod::Paper, PlanMethod::Qp].into_iter().enumerate() {
             if only.as_ref().is_some_and(|o| o != method.name()) {
@@ -40,6 +41,12 @@ fn main() {
             times[k].push((cpu_ns() - c0) as f64 * 1e-9);
             assert!(plan.success, "{method:?}: {}", plan.reason);
             substeps[k] = plan.substeps.iter().sum();
+            // a fingerprint of the planned q, bit for bit: equal across two builds when a
+            // change was meant to leave the plans as they were
+            checksum[k] = plan
+                .q
+                .iter()
+                .fold(0u64, |a, x| a.rotate_left(5) ^ x.to_bits());
             std::hint::black_box(plan);
         }
     }
@@ -50,9 +57,10 @@ fn main() {
         }
         t.sort_by(f64::total_cmp);
         println!(
-            "{name}: median {:.2} ms on-CPU over {n}, {} substeps",
+            "{name}: median {:.2} ms on-CPU over {n}, {} substeps, q checksum {:016x}",
             1e3 * t[t.len() / 2],
-            substeps[k]
+            substeps[k],
+            checksum[k]
         );
     }
 }
