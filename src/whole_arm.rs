@@ -44,9 +44,9 @@ use crate::dcm::Kinematics;
 use crate::error::{Error, Result};
 use crate::model::{Coordinates, Reference};
 use crate::obstacles::{Closest, LocalArc, Obstacle};
-use crate::qp::{DenseQp, QpStatus};
+use crate::qp::{DenseQp, QpStatus, FEASIBILITY_RTOL};
 use crate::robot::{Pose, Robot};
-use nalgebra::{DMatrix, Matrix6, Vector3, Vector6};
+use nalgebra::{Cholesky, DMatrix, Matrix6, Vector3, Vector6, U6};
 
 /// Tuning of the dampers (SI units).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -159,7 +159,18 @@ pub struct WholeArmLaw {
     held_nearest: f64,
     lengths: Vec<f64>,
     ljac: Vec<f64>,
+    /// The factor of JJᵀ + λI of the last damped least squares (6 × 6, identity-padded).
+    dls: Option<Cholesky<f64, U6>>,
+    /// Rows tried as the active set, and H⁻¹ applied to them (n values each).
+    guess: Vec<usize>,
+    w_rows: Vec<f64>,
+    /// Whether [`Self::violated_rows_active`] is tried before the QP (off in a test that
+    /// compares it with the QP).
+    shortcut: bool,
 }
+
+/// Most rows [`WholeArmLaw::violated_rows_active`] tries as an active set.
+const GUESS_ROWS: usize = 6;
 
 impl WholeArmLaw {
     pub fn new(robot: &Robot) -> Self {
@@ -186,6 +197,10 @@ impl WholeArmLaw {
             held_nearest: f64::INFINITY,
             lengths: vec![0.0; nt],
             ljac: vec![0.0; nt * n],
+            dls: None,
+            guess: Vec::with_capacity(GUESS_ROWS),
+            w_rows: Vec::with_capacity(GUESS_ROWS * n),
+            shortcut: true,
         }
     }
 
@@ -291,7 +306,12 @@ impl WholeArmLaw {
                 let s: f64 = row.iter().zip(out.iter()).map(|(a, x)| a * x).sum();
                 s >= self.b[k]
             });
-        if feasible {
+        // else the QP's active set is often the rows that velocity violates: try that first
+        if feasible
+            || (solved
+                && self.shortcut
+                && self.violated_rows_active(task_rows, options, &mut out[..n]))
+        {
             return Ok(outcome);
         }
         self.objective(xd, task_rows, options);
@@ -320,44 +340,175 @@ impl WholeArmLaw {
     /// q̇ = (JᵀJ + λI)⁻¹Jᵀẋ = Jᵀ(JJᵀ + λI)⁻¹ẋ, by the r × r Cholesky of the latter; false
     /// if that failed (non-finite entries), leaving the work to the QP and its checks.
     fn damped_least_squares(
-        &self,
+        &mut self,
         xd: &[f64; 6],
         rows: usize,
         options: &DamperOptions,
         out: &mut [f64],
     ) -> bool {
+        if rows == 6 {
+            self.damped_least_squares_r::<6>(xd, options, out)
+        } else {
+            self.damped_least_squares_r::<3>(xd, options, out)
+        }
+    }
+
+    /// The QP's solution when its active set is the rows the damped least-squares velocity
+    /// x0 (in `out`) violates, found without the QP: with A those rows, x = x0 + H⁻¹A ᵀμ and
+    /// (A H⁻¹Aᵀ) μ = b_A − A x0, H⁻¹ applied through the r × r factor of the least squares
+    /// (Woodbury: H⁻¹ = (I − Jᵀ(JJᵀ + λI)⁻¹J)/λ). If μ ≥ 0 and x satisfies every row, x is
+    /// the optimum (the KKT conditions of the strictly convex QP hold, and they determine it);
+    /// it is written to `out` and true returned. Otherwise `out` is left as it was.
+    fn violated_rows_active(
+        &mut self,
+        rows: usize,
+        options: &DamperOptions,
+        out: &mut [f64],
+    ) -> bool {
         let n = 2 * self.m;
+        let Some(chol) = self.dls.as_ref() else {
+            return false;
+        };
+        let lambda = options.regularization;
+        self.guess.clear();
+        for k in 0..self.b.len() {
+            let row = &self.c[k * n..(k + 1) * n];
+            let s: f64 = row.iter().zip(out.iter()).map(|(a, x)| a * x).sum();
+            if s < self.b[k] {
+                if self.guess.len() == GUESS_ROWS {
+                    return false;
+                }
+                self.guess.push(k);
+            }
+        }
+        let k = self.guess.len();
+        // W = H⁻¹Aᵀ, column by column
+        self.w_rows.resize(k * n, 0.0);
+        for (a, &row) in self.guess.iter().enumerate() {
+            let c = &self.c[row * n..(row + 1) * n];
+            let mut t = Vector6::zeros();
+            for (col, x) in self.jt[..n].iter().zip(c) {
+                for r in 0..rows {
+                    t[r] += col[r] * x;
+                }
+            }
+            let t = chol.solve(&t);
+            for (j, (col, x)) in self.jt[..n].iter().zip(c).enumerate() {
+                let mut v = 0.0;
+                for r in 0..rows {
+                    v += col[r] * t[r];
+                }
+                self.w_rows[a * n + j] = (x - v) / lambda;
+            }
+        }
+        // M = A W (k × k, padded with the identity), right-hand side b_A − A x0
+        let mut m = Matrix6::<f64>::identity();
+        let mut rhs = Vector6::zeros();
+        for (a, &ra) in self.guess.iter().enumerate() {
+            let ca = &self.c[ra * n..(ra + 1) * n];
+            for b in 0..k {
+                let wb = &self.w_rows[b * n..(b + 1) * n];
+                m[(a, b)] = ca.iter().zip(wb).map(|(x, y)| x * y).sum();
+            }
+            rhs[a] = self.b[ra] - ca.iter().zip(out.iter()).map(|(x, y)| x * y).sum::<f64>();
+        }
+        let Some(mc) = m.cholesky() else {
+            return false;
+        };
+        let mu = mc.solve(&rhs);
+        if !(0..k).all(|a| mu[a] >= 0.0) {
+            return false;
+        }
+        let x = &mut self.xs[..n];
+        x.copy_from_slice(out);
+        for a in 0..k {
+            for (xj, wj) in x.iter_mut().zip(&self.w_rows[a * n..(a + 1) * n]) {
+                *xj += mu[a] * wj;
+            }
+        }
+        let feasible = (0..self.b.len()).all(|r| {
+            let row = &self.c[r * n..(r + 1) * n];
+            let s: f64 = row.iter().zip(x.iter()).map(|(a, v)| a * v).sum();
+            let scale = 1f64.max(self.b[r].abs()).max(
+                row.iter().map(|a| a * a).sum::<f64>().sqrt()
+                    * x.iter().map(|v| v * v).sum::<f64>().sqrt(),
+            );
+            s - self.b[r] >= -FEASIBILITY_RTOL * scale
+        });
+        if feasible && x.iter().all(|v| v.is_finite()) {
+            out.copy_from_slice(x);
+        }
+        feasible
+    }
+
+    /// [`Self::damped_least_squares`] for R task rows (fixed sizes: the loops unroll).
+    fn damped_least_squares_r<const R: usize>(
+        &mut self,
+        xd: &[f64; 6],
+        options: &DamperOptions,
+        out: &mut [f64],
+    ) -> bool {
+        let jt = &self.jt[..2 * self.m];
+        // the lower triangle of JJᵀ, summed column by column (in column order, as a dot
+        // product per entry would)
+        let mut acc = [[0.0f64; R]; R];
+        for col in jt {
+            for i in 0..R {
+                for j in 0..=i {
+                    acc[i][j] += col[i] * col[j];
+                }
+            }
+        }
         // unused rows of a position task are an identity block with a zero right-hand side
         let mut g = Matrix6::<f64>::identity();
-        for i in 0..rows {
+        for i in 0..R {
             for j in 0..=i {
-                let v: f64 = (0..n).map(|c| self.jt[c][i] * self.jt[c][j]).sum();
-                g[(i, j)] = v;
-                g[(j, i)] = v;
+                g[(i, j)] = acc[i][j];
+                g[(j, i)] = acc[i][j];
             }
             g[(i, i)] += options.regularization;
         }
         let mut y = Vector6::zeros();
-        y.as_mut_slice()[..rows].copy_from_slice(&xd[..rows]);
+        y.as_mut_slice()[..R].copy_from_slice(&xd[..R]);
         let Some(ch) = g.cholesky() else {
             return false;
         };
         let y = ch.solve(&y);
-        for (c, o) in out.iter_mut().enumerate().take(n) {
-            *o = (0..rows).map(|r| self.jt[c][r] * y[r]).sum();
+        self.dls = Some(ch);
+        for (o, col) in out.iter_mut().zip(jt) {
+            let mut v = 0.0;
+            for r in 0..R {
+                v += col[r] * y[r];
+            }
+            *o = v;
         }
         out.iter().all(|v| v.is_finite())
     }
 
     /// H = JᵀJ + λI and g = −Jᵀẋ from the tip Jacobian of [`Self::tip_jacobian`].
     fn objective(&mut self, xd: &[f64; 6], rows: usize, options: &DamperOptions) {
+        if rows == 6 {
+            self.objective_r::<6>(xd, options);
+        } else {
+            self.objective_r::<3>(xd, options);
+        }
+    }
+
+    /// [`Self::objective`] for R task rows.
+    fn objective_r<const R: usize>(&mut self, xd: &[f64; 6], options: &DamperOptions) {
         let n = 2 * self.m;
+        let dot = |a: &[f64; 6], b: &[f64; 6]| {
+            let mut v = 0.0;
+            for r in 0..R {
+                v += a[r] * b[r];
+            }
+            v
+        };
         for i in 0..n {
             let ji = &self.jt[i];
-            self.g[i] = -(0..rows).map(|r| ji[r] * xd[r]).sum::<f64>();
+            self.g[i] = -dot(ji, xd);
             for j in 0..=i {
-                let jj = &self.jt[j];
-                let v = (0..rows).map(|r| ji[r] * jj[r]).sum::<f64>();
+                let v = dot(ji, &self.jt[j]);
                 self.h[(i, j)] = v;
                 self.h[(j, i)] = v;
             }
@@ -575,6 +726,73 @@ mod tests {
             .map(|_| Segment::new(0.1, 0.008, None, None, Some(0.012), kmax).unwrap())
             .collect();
         Robot::new(segs, Convention::TorsionFree).unwrap()
+    }
+
+    /// The active-set shortcut gives the QP's solution: on random configurations, tip
+    /// velocities and obstacles near the arm (pose and position tasks), every velocity the
+    /// shortcut returns equals the full QP's to 1e-9 of its norm, and the shortcut is taken
+    /// in a good share of the constrained cases.
+    #[test]
+    fn violated_rows_shortcut_equals_the_qp() {
+        use crate::scenarios::SplitMix;
+        let r = robot(5, Some(20.0));
+        let o = DamperOptions::default();
+        let mut g = SplitMix(11);
+        let (mut constrained, mut taken) = (0, 0);
+        for case in 0..400 {
+            let q: Vec<f64> = (0..10).map(|_| g.uniform(-6.0, 6.0)).collect();
+            let pose = case % 2 == 0;
+            let xd: [f64; 6] = std::array::from_fn(|_| g.uniform(-0.05, 0.05));
+            let frames = r.frames(&q, Coordinates::Curvature).unwrap();
+            // 1–3 spheres 5–25 mm from backbone points
+            let obs: Vec<Obstacle> = (0..1 + case % 3)
+                .map(|_| {
+                    let k = 1 + (g.next_u64() % 5) as usize;
+                    let p = frames[k].p + g.direction() * g.uniform(0.02, 0.04);
+                    Obstacle::sphere([p[0], p[1], p[2]], 0.01).unwrap()
+                })
+                .collect();
+            let mut out = [[0.0; 10]; 2];
+            let mut used = [0usize; 2];
+            for (k, shortcut) in [true, false].into_iter().enumerate() {
+                let mut law = WholeArmLaw::new(&r);
+                law.shortcut = shortcut;
+                let res = law.velocity(&r, &q, &obs, &o, pose, |_| xd, &mut out[k]);
+                let Ok(res) = res else { continue };
+                used[k] = res.obstacle_rows + res.limit_rows;
+            }
+            let (a, b) = (out[0], out[1]);
+            let norm = b.iter().map(|x| x * x).sum::<f64>().sqrt();
+            let diff = a
+                .iter()
+                .zip(&b)
+                .map(|(x, y)| (x - y) * (x - y))
+                .sum::<f64>()
+                .sqrt();
+            assert!(
+                diff <= 1e-9 * norm.max(1e-12),
+                "case {case}: {a:?} vs {b:?}"
+            );
+            // a constrained case: the unconstrained velocity was not the answer
+            let mut law = WholeArmLaw::new(&r);
+            let mut free = [0.0; 10];
+            law.velocity(&r, &q, &[], &o, pose, |_| xd, &mut free).ok();
+            if used[1] > 0 && free != b {
+                constrained += 1;
+                let mut probe = WholeArmLaw::new(&r);
+                probe
+                    .velocity(&r, &q, &obs, &o, pose, |_| xd, &mut [0.0; 10])
+                    .ok();
+                if probe.qp.iterations() == 0 {
+                    taken += 1;
+                }
+            }
+        }
+        assert!(constrained >= 50, "{constrained} constrained cases");
+        assert!(
+            taken * 4 >= constrained,
+            "shortcut taken {taken} of {constrained}"
+        );
     }
 
     #[test]
