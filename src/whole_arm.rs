@@ -610,7 +610,8 @@ impl WholeArmLaw {
         let rate = options.rate();
         for (i, &lim) in self.limits.iter().enumerate() {
             let (kx, ky) = (q[2 * i], q[2 * i + 1]);
-            let kappa = kx.hypot(ky);
+            // |κ| of a checked q is far inside the float range: no need for hypot's scaling
+            let kappa = (kx * kx + ky * ky).sqrt();
             let margin = lim - kappa;
             if !(lim.is_finite() && margin < options.limit_band * lim && kappa > 0.0) {
                 continue;

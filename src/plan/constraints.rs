@@ -106,13 +106,21 @@ pub(crate) enum Saturation {
     Stroke,
 }
 
+/// |(a, b)| = √(a² + b²), for rates far inside the float range (|a|, |b| < 1e150; the
+/// integrator stops at a non-finite q first): several times cheaper than `hypot`, whose
+/// overflow-safe scaling the planner's inner loop does not need; within an ulp of it.
+#[inline]
+pub(crate) fn norm2(a: f64, b: f64) -> f64 {
+    (a * a + b * b).sqrt()
+}
+
 /// |κ̇| of segment `seg` (1/(m·s)): the rate of the curvature vector, |(κ̇x, κ̇y)|, which is
 /// √(κ̇² + κ²φ̇²) in (κ, φ) coordinates.
 #[inline]
 pub(crate) fn segment_rate(q: &[f64], qdot: &[f64], coords: Coordinates, seg: usize) -> f64 {
     match coords {
-        Coordinates::Curvature => qdot[2 * seg].hypot(qdot[2 * seg + 1]),
-        Coordinates::KappaPhi => qdot[2 * seg].hypot(q[2 * seg] * qdot[2 * seg + 1]),
+        Coordinates::Curvature => norm2(qdot[2 * seg], qdot[2 * seg + 1]),
+        Coordinates::KappaPhi => norm2(qdot[2 * seg], q[2 * seg] * qdot[2 * seg + 1]),
     }
 }
 
