@@ -9,7 +9,9 @@
 //! [[`DISTANCE_FLOOR`], [`DISTANCE_STEP`]], c the current minimum clearance, by the bound v̄
 //! on the speed of every backbone point (see [`segment_speed_bounds`]). At most
 //! [`MAX_SUBSTEPS`] substeps are taken per interval. Every stage's q̇ is scaled down to
-//! `PlanOptions::max_curvature_rate` where it asks for more.
+//! `PlanOptions::max_curvature_rate` where it asks for more. A method may ask for substeps
+//! whose later stages outgrow the first to be taken again, shorter
+//! (`StepMethod::stage_growth`).
 
 use super::clearance::ClearanceTable;
 use super::constraints::{limit_rate, segment_rate, Limits};
