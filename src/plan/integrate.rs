@@ -9,7 +9,9 @@
 //! [[`DISTANCE_FLOOR`], [`DISTANCE_STEP`]], c the current minimum clearance, by the bound v̄
 //! on the speed of every backbone point (see [`segment_speed_bounds`]). At most
 //! [`MAX_SUBSTEPS`] substeps are taken per interval. Every stage's q̇ is scaled down to
-//! `PlanOptions::max_curvature_rate` where it asks for more.
+//! `PlanOptions::max_curvature_rate` where it asks for more. A method may ask for substeps
+//! whose later stages outgrow the first to be taken again, shorter
+//! (`StepMethod::stage_growth`).
 
 use super::clearance::ClearanceTable;
 use super::constraints::{limit_rate, segment_rate, Limits};
@@ -31,11 +33,12 @@ pub const DISTANCE_FRACTION: f64 = 0.25;
 /// ... but never less than this (m), so a substep is not shrunk to nothing at contact ...
 pub const DISTANCE_FLOOR: f64 = 1e-4;
 /// ... and never more than this (m): the DCM's repulsion is held over a substep, and its
-/// weight follows the clearance, so a coarser step lets the avoidance lag (the scene of
-/// `tests/test_plan_verdict.py` loses the tip at dt = 0.02 s with 1 mm).
+/// weight follows the clearance, so a coarser step lets the avoidance lag.
 pub const DISTANCE_STEP: f64 = 5e-4;
 /// Most substeps per sample interval (a bound on the cost; the verdict judges the result).
 pub const MAX_SUBSTEPS: usize = 256;
+/// Retries of one substep before it is taken whatever its stages.
+const MAX_RETRIES: usize = 4;
 
 /// Everything fixed over a plan.
 pub(crate) struct Problem<'a> {
@@ -62,7 +65,9 @@ pub(crate) fn run<M: StepMethod>(
     let (robot, opt) = (pb.robot, pb.options);
     let t_len = pb.reference.len();
     let n_points = method.alphas().len();
+    let influence = method.influence().unwrap_or(opt.influence);
     let mut rec = Recorder::new(robot, opt.coords, pb.reference, pb.obstacles, opt, n_points);
+    rec.influence = influence;
     let mut table = ClearanceTable::new(robot.n_segments(), pb.obstacles.len());
     let wanted = method.wanted_segments().to_vec();
     let mut q = q0.to_vec();
@@ -77,15 +82,16 @@ pub(crate) fn run<M: StepMethod>(
         let dt = pb.reference.dt;
         let t0 = i as f64 * dt;
         let (mut tau, mut count, mut limited) = (0.0, 0, false);
+        let (mut max_h, mut retries) = (f64::INFINITY, 0);
         loop {
-            if count > 0 {
+            if count > 0 && retries == 0 {
                 table.update(
                     robot,
                     &q,
                     opt.coords,
                     ws.frames(),
                     pb.obstacles,
-                    opt.influence,
+                    influence,
                     &wanted,
                 );
             }
@@ -93,17 +99,28 @@ pub(crate) fn run<M: StepMethod>(
             if count == 0 {
                 rec.alphas(i, method.alphas());
             }
-            let last = count + 1 >= MAX_SUBSTEPS;
             let step = Substep {
                 interval: &interval,
                 tau,
                 left: dt - tau,
                 t0,
                 clearance: &table,
+                influence,
                 distance_step: method.distance_step(),
-                last,
+                max_h,
+                last: count + 1 >= MAX_SUBSTEPS,
+                growth: method.stage_growth().filter(|_| retries < MAX_RETRIES),
             };
-            let (h, lim) = substep(pb, &step, &mut q, method, ws, &mut rk)?;
+            let (h, lim) = match substep(pb, &step, &mut q, method, ws, &mut rk)? {
+                Taken { h, limited } => (h, limited),
+                Retry { h } => {
+                    // the kinematics of q again, for the same start
+                    ws.load(robot, &q, opt.coords)?;
+                    (max_h, retries) = (h, retries + 1);
+                    continue;
+                }
+            };
+            (max_h, retries) = (f64::INFINITY, 0);
             limited |= lim;
             if let Some(j) = q.iter().position(|x| !x.is_finite()) {
                 return Err(Error::Singular {
@@ -172,11 +189,27 @@ struct Substep<'a> {
     t0: f64,
     /// Exact closest approaches at the start.
     clearance: &'a ClearanceTable,
+    /// The distance within which the method's pairs are exact and their change is capped (m).
+    influence: f64,
     /// The method's largest obstacle-distance change per substep (m).
     distance_step: f64,
+    /// Upper bound of h (s): +inf, or the length a rejected try of this substep asked for.
+    max_h: f64,
     /// Take the rest of the interval whatever the bounds.
     last: bool,
+    /// The growth of |q̇| over the stages that makes the substep be taken again
+    /// ([`StepMethod::stage_growth`]); None: not checked.
+    growth: Option<f64>,
 }
+
+/// What [`substep`] did.
+enum Outcome {
+    /// Taken: q advanced by h; whether a stage was rate-limited.
+    Taken { h: f64, limited: bool },
+    /// Not taken (q unchanged): a later stage's q̇ outgrew the first; try again with ≤ h.
+    Retry { h: f64 },
+}
+use Outcome::{Retry, Taken};
 
 /// The substep length for q̇ = `k1` at q (whose kinematics `kin` holds): the bounds of the
 /// module documentation. The distance of every exactly evaluated pair changes at most at the
@@ -186,7 +219,7 @@ fn step_length(pb: &Problem, q: &[f64], k1: &[f64], kin: &Kinematics, st: &Subst
         return Ok(st.left);
     }
     let (robot, coords) = (pb.robot, pb.options.coords);
-    let mut h = st.left;
+    let mut h = st.left.min(st.max_h);
     for (seg, s) in robot.segments().iter().enumerate() {
         let r = segment_rate(q, k1, coords, seg);
         if r * s.length * h > BEND_STEP {
@@ -204,7 +237,7 @@ fn step_length(pb: &Problem, q: &[f64], k1: &[f64], kin: &Kinematics, st: &Subst
     segment_speed_bounds(robot, q, k1, coords, kin, speed);
     for c in st.clearance.exact() {
         let v = speed[c.segment];
-        let dmax = if c.clearance < pb.options.influence {
+        let dmax = if c.clearance < st.influence {
             (DISTANCE_FRACTION * c.clearance).clamp(DISTANCE_FLOOR, st.distance_step)
         } else {
             (DISTANCE_FRACTION * c.clearance).max(DISTANCE_FLOOR)
@@ -234,11 +267,15 @@ const SPEED_STACK: usize = 16;
 
 /// For every segment i, a bound (m/s) on the speed of each of its backbone points under q̇,
 /// written to `out[i]`. The segments before i move frame Σi rigidly with the twist
-/// (v, ω) = Σ_{c < 2i} J_c q̇_c (`kin.cols`, spatial, in the base frame), so a point p of the
-/// segment moves at ≤ |v + ω × p_i| + |ω| |p − p_i| ≤ |ṗ_i| + |ω| ℓ_i (the chord is at most
-/// the arc); its own curvature vector moves it by ≤ |κ̇_i| σ²/2 ≤ |κ̇_i| ℓ_i²/2 relative to
-/// Σi. Unlike a sum of per-segment worst cases, the twist is the actual one, so motions of
-/// the segments that cancel (the tip held on its path) are not counted twice.
+/// (v, ω) = Σ_{c < 2i} J_c q̇_c (`kin.cols`, spatial, in the base frame), those up to i move
+/// Σi+1 likewise, so the speeds a = |ṗ(0)| of the segment's base and b = |ṗ(ℓ)| of its end
+/// are exact. Along the arc, ∂ṗ/∂σ = Ω(σ) × t(σ) (t the unit tangent, Ω the angular velocity
+/// of the backbone frame at σ), and |Ω(σ)| ≤ |ω| + σ|κ̇| (the bend rotates by σκ), so the
+/// speed s(σ) = |ṗ(σ)| has |s′| ≤ |ω| + σ|κ̇|; the bound is the largest s allowed by that
+/// from both ends ([`speed_from_ends`]). The twist is the actual one, so motions of the
+/// segments that cancel (the tip held on its path) are not counted twice, and the speed of
+/// the end (held on the path for the last segment) tightens the bound where the base moves
+/// faster than the rest of the segment.
 pub(crate) fn segment_speed_bounds(
     robot: &Robot,
     q: &[f64],
@@ -248,26 +285,45 @@ pub(crate) fn segment_speed_bounds(
     out: &mut [f64],
 ) {
     let mut tw = [0.0; 6];
-    for (i, seg) in robot.segments().iter().enumerate() {
-        let p = &kin.frames[i].p;
+    let point_speed = |tw: &[f64; 6], p: &Vector3<f64>| {
         let (v, w) = (
             Vector3::new(tw[0], tw[1], tw[2]),
             Vector3::new(tw[3], tw[4], tw[5]),
         );
-        let base = (v + w.cross(p)).norm();
-        let own = segment_rate(q, qdot, coords, i) * 0.5 * seg.length * seg.length;
-        out[i] = base + w.norm() * seg.length + own;
+        ((v + w.cross(p)).norm(), w.norm())
+    };
+    for (i, seg) in robot.segments().iter().enumerate() {
+        let (a, w) = point_speed(&tw, &kin.frames[i].p);
+        let (l, rate) = (seg.length, segment_rate(q, qdot, coords, i));
         for c in [2 * i, 2 * i + 1] {
             for (t, x) in tw.iter_mut().zip(kin.cols[c].iter()) {
                 *t += x * qdot[c];
             }
         }
+        let (b, _) = point_speed(&tw, &kin.frames[i + 1].p);
+        out[i] = speed_from_ends(a, b, w, rate, l);
     }
 }
 
-/// One RK4 substep; returns its length and whether any stage was rate-limited. The
-/// workspace holds the kinematics of q on entry and of the last stage on exit. q may come
-/// out non-finite.
+/// The largest speed over σ ∈ [0, ℓ] of a function s with s(0) = a, s(ℓ) = b and
+/// |s′(σ)| ≤ w + r σ: the crossing of the two envelopes a + wσ + rσ²/2 (from the base) and
+/// b + w(ℓ − σ) + r(ℓ² − σ²)/2 (from the end).
+fn speed_from_ends(a: f64, b: f64, w: f64, r: f64, l: f64) -> f64 {
+    // r σ² + 2w σ + c = 0 with c = a − b − wℓ − rℓ²/2 ≤ 0 (b is within a's envelope)
+    let c = (a - b - w * l - 0.5 * r * l * l).min(0.0);
+    let den = w + (w * w - r * c).sqrt();
+    let sigma = if den > 0.0 {
+        (-c / den).clamp(0.0, l)
+    } else {
+        0.0
+    };
+    a + w * sigma + 0.5 * r * sigma * sigma
+}
+
+/// One RK4 substep: q advanced, or left as it is when a later stage's |q̇| is more than
+/// `st.growth` times the first stage's, by which h was chosen (the step is then taken again,
+/// shorter by that factor). The workspace holds the kinematics of q on entry and of the
+/// last stage on exit. q may come out non-finite.
 fn substep<M: StepMethod>(
     pb: &Problem,
     st: &Substep,
@@ -275,7 +331,7 @@ fn substep<M: StepMethod>(
     method: &mut M,
     ws: &mut DcmWorkspace,
     rk: &mut Rk4,
-) -> Result<(f64, bool)> {
+) -> Result<Outcome> {
     let (robot, opt) = (pb.robot, pb.options);
     let task = pb.reference.task();
     let mut limited = false;
@@ -320,8 +376,19 @@ fn substep<M: StepMethod>(
         qs[c] = q[c] + h * k3[c];
     }
     stage(ws, tau0 + h, Some(qs), k4)?;
+    if let Some(growth) = st.growth.filter(|_| !st.last) {
+        let norm2 = |k: &[f64]| k.iter().map(|x| x * x).sum::<f64>();
+        let first = norm2(k1);
+        let most = norm2(k2).max(norm2(k3)).max(norm2(k4));
+        if most > growth * growth * first {
+            let shorter = (h * (first / most).sqrt()).max(st.left / MAX_SUBSTEPS as f64);
+            if shorter < h {
+                return Ok(Retry { h: shorter });
+            }
+        }
+    }
     for c in 0..n {
         q[c] += h / 6.0 * (k1[c] + 2.0 * k2[c] + 2.0 * k3[c] + k4[c]);
     }
-    Ok((h, limited))
+    Ok(Taken { h, limited })
 }

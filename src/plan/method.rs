@@ -61,6 +61,13 @@ pub(crate) trait StepMethod {
     /// needs exactly in [`StepStart::clearance`] (length m); the minimum is always exact.
     fn wanted_segments(&self) -> &[bool];
 
+    /// The distance (m) within which the pairs of [`Self::wanted_segments`] are evaluated
+    /// exactly, and beyond which the substep control does not cap their distance change;
+    /// None: `PlanOptions::influence`.
+    fn influence(&self) -> Option<f64> {
+        None
+    }
+
     /// Called at the start of every (sub)step.
     fn begin_step(&mut self, start: &StepStart) -> Result<()>;
 
@@ -77,6 +84,14 @@ pub(crate) trait StepMethod {
     /// allows (the integrator also bounds it by a fraction of the clearance).
     fn distance_step(&self) -> f64 {
         super::integrate::DISTANCE_STEP
+    }
+
+    /// The integrator chooses a substep's length from q̇ at its start (the first RK4 stage);
+    /// with Some(g), a substep whose later stages ask for a q̇ more than g times larger (in
+    /// norm) is taken again, shorter by that factor (at most a few times). None: stages are
+    /// not checked.
+    fn stage_growth(&self) -> Option<f64> {
+        None
     }
 
     /// A shortfall of the last step that makes the plan fail even if every sample is within
