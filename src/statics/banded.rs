@@ -35,8 +35,9 @@ impl Chain {
     /// smallest eigenvalue of its symmetric part).
     pub fn tridiagonal_with_diagonal(&self, s: &State) -> (Tridiag, f64) {
         let n = self.n();
-        let (diag, s_load) = self.blocks(s);
-        let min_diag = diag
+        let (world_diag, s_load) = self.blocks(s);
+        // W_i's diagonal entries are Rayleigh quotients of J (unit vectors U_iᵀe_r at joint i)
+        let min_diag = world_diag
             .iter()
             .flat_map(|d| (0..3).map(move |i| d[(i, i)]))
             .fold(f64::INFINITY, f64::min);
@@ -45,9 +46,6 @@ impl Chain {
         // and −S_iᵀ − [M] below; in DᵀCD the terms of joint a + 2 cancel, leaving
         // (a, a) = W_a + S_{a+1} + S_{a+1}ᵀ + [M] + W_{a+1}, (a, a+1) = −S_{a+1} − W_{a+1},
         // (a+1, a) = −S_{a+1}ᵀ − [M] − W_{a+1}
-        let world_diag: Vec<Matrix3<f64>> = (0..n)
-            .map(|i| s.world[i + 1] * diag[i] * s.world[i + 1].transpose())
-            .collect();
         let mut t = Tridiag {
             diag: Vec::with_capacity(n),
             upper: Vec::with_capacity(n.saturating_sub(1)),
@@ -143,13 +141,17 @@ impl Tridiag {
         for a in 0..n {
             let dd = if a + 1 < n { 2.0 } else { 1.0 };
             let p = self.diag[a] - carry - Matrix3::identity() * (sigma * dd);
-            // scalar LDLᵀ of the 3 × 3 pivot: the signs of its pivots are its inertia
+            // scalar LDLᵀ of the 3 × 3 pivot: the signs of its pivots are its inertia (one
+            // division per pivot: the chain of blocks is serial, so its latency is the cost)
             let d1 = p[(0, 0)];
-            let l10 = p[(1, 0)] / d1;
-            let l20 = p[(2, 0)] / d1;
+            let i1 = 1.0 / d1;
+            let l10 = p[(1, 0)] * i1;
+            let l20 = p[(2, 0)] * i1;
             let d2 = p[(1, 1)] - l10 * p[(1, 0)];
-            let l21 = (p[(2, 1)] - l20 * p[(1, 0)]) / d2;
+            let i2 = 1.0 / d2;
+            let l21 = (p[(2, 1)] - l20 * p[(1, 0)]) * i2;
             let d3 = p[(2, 2)] - l20 * p[(2, 0)] - l21 * l21 * d2;
+            let i3 = 1.0 / d3;
             for x in [d1, d2, d3] {
                 if x == 0.0 || !x.is_finite() {
                     return None;
@@ -162,9 +164,9 @@ impl Tridiag {
                 let y0 = u.row(0);
                 let y1 = u.row(1) - y0 * l10;
                 let y2 = u.row(2) - y0 * l20 - y1 * l21;
-                carry = y0.transpose() * (y0 / d1)
-                    + y1.transpose() * (y1 / d2)
-                    + y2.transpose() * (y2 / d3);
+                carry = y0.transpose() * (y0 * i1)
+                    + y1.transpose() * (y1 * i2)
+                    + y2.transpose() * (y2 * i3);
             }
         }
         Some(count)
@@ -172,44 +174,38 @@ impl Tridiag {
 }
 
 impl Factor {
-    pub fn solve(&self, rhs: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
-        let n = rhs.len();
-        let mut y: Vec<Vector3<f64>> = Vec::with_capacity(n);
-        for a in 0..n {
-            let v = if a == 0 {
-                rhs[0]
-            } else {
-                rhs[a] - self.mult[a] * y[a - 1]
-            };
-            y.push(v);
+    /// Solves in place: `x` holds the right-hand side on entry and the solution on return.
+    pub fn solve_in_place(&self, x: &mut [Vector3<f64>]) {
+        let n = x.len();
+        for a in 1..n {
+            x[a] -= self.mult[a] * x[a - 1];
         }
-        let mut x = vec![Vector3::zeros(); n];
         for a in (0..n).rev() {
-            let v = if a + 1 < n {
-                y[a] - self.upper[a] * x[a + 1]
-            } else {
-                y[a]
-            };
-            x[a] = self.pivot_inv[a] * v;
+            if a + 1 < n {
+                let next = x[a + 1];
+                x[a] -= self.upper[a] * next;
+            }
+            x[a] = self.pivot_inv[a] * x[a];
         }
-        x
     }
 }
 
 /// The joint-frame step ω for the local right-hand side `b` (3 per joint): solves
-/// (J + shift·I)·ω = b through the block-tridiagonal form.
-pub fn solve_local(s: &State, f: &Factor, b: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
+/// (J + shift·I)·ω = b through the block-tridiagonal form. Returns the solution in `b`.
+pub fn solve_local(s: &State, f: &Factor, b: &mut [Vector3<f64>]) {
     let n = b.len();
-    let h: Vec<Vector3<f64>> = (0..n).map(|j| s.world[j + 1] * b[j]).collect();
-    // Dᵀ·h
-    let rhs: Vec<Vector3<f64>> = (0..n)
-        .map(|a| if a + 1 < n { h[a] - h[a + 1] } else { h[a] })
-        .collect();
-    let x = f.solve(&rhs);
-    (0..n)
-        .map(|j| {
-            let om = if j > 0 { x[j] - x[j - 1] } else { x[0] };
-            s.world[j + 1].transpose() * om
-        })
-        .collect()
+    // Dᵀ·(U·b)
+    for j in 0..n {
+        b[j] = s.world[j + 1] * b[j];
+    }
+    for a in 0..n.saturating_sub(1) {
+        let next = b[a + 1];
+        b[a] -= next;
+    }
+    f.solve_in_place(b);
+    // ω_j = U_jᵀ(x_j − x_{j−1})
+    for j in (0..n).rev() {
+        let om = if j > 0 { b[j] - b[j - 1] } else { b[0] };
+        b[j] = s.world[j + 1].transpose() * om;
+    }
 }

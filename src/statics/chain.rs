@@ -106,17 +106,45 @@ impl Chain {
 
     /// Forward kinematics and the residual at the joint rotations `rot`.
     pub fn evaluate(&self, rot: Vec<UnitQuaternion<f64>>) -> State {
+        let mut s = State {
+            rot,
+            rmat: Vec::new(),
+            theta: Vec::new(),
+            world: Vec::new(),
+            origin: Vec::new(),
+            anchor: Vec::new(),
+            g: DVector::zeros(0),
+            g_conservative: DVector::zeros(0),
+            scale: 0.0,
+        };
+        self.evaluate_in_place(&mut s);
+        s
+    }
+
+    /// `s` evaluated at the joint rotations `s.rot` (its buffers reused: the line search
+    /// evaluates many trial points).
+    pub fn evaluate_in_place(&self, s: &mut State) {
         let n = self.n();
-        let mut world = Vec::with_capacity(n + 1);
-        let mut origin = Vec::with_capacity(n + 1);
-        let mut anchor = Vec::with_capacity(n);
+        let State {
+            rot,
+            rmat,
+            theta,
+            world,
+            origin,
+            anchor,
+            g,
+            g_conservative,
+            scale: _,
+        } = s;
+        world.clear();
+        origin.clear();
+        anchor.clear();
         world.push(Matrix3::identity());
         origin.push(Vector3::zeros());
-        let rmat: Vec<Matrix3<f64>> = rot
-            .iter()
-            .map(|q| q.to_rotation_matrix().into_inner())
-            .collect();
-        let theta: Vec<Vector3<f64>> = rot.iter().map(log).collect();
+        rmat.clear();
+        rmat.extend(rot.iter().map(|q| q.to_rotation_matrix().into_inner()));
+        theta.clear();
+        theta.extend(rot.iter().map(log));
         for j in 0..n {
             let half = 0.5 * self.ds[j];
             let a = origin[j] + world[j].column(2) * half;
@@ -125,7 +153,9 @@ impl Chain {
             world.push(w);
             anchor.push(a);
         }
-        let mut g = DVector::zeros(3 * n);
+        if g.len() != 3 * n {
+            *g = DVector::zeros(3 * n);
+        }
         let mut scale = 0.0f64;
         // suffix sums of the loads distal to joint j: ΣF and Σ p×F
         let mut fsum = self.tip_force;
@@ -145,7 +175,7 @@ impl Chain {
             g.fixed_rows_mut::<3>(3 * j)
                 .copy_from(&(spring + tendon + load));
         }
-        let g_conservative = g.clone();
+        g_conservative.clone_from(g);
         if self.tip_moment != Vector3::zeros() {
             for j in 0..n {
                 let m = world[j + 1].transpose() * self.tip_moment;
@@ -154,17 +184,7 @@ impl Chain {
                 gj -= m;
             }
         }
-        State {
-            rot,
-            rmat,
-            theta,
-            world,
-            origin,
-            anchor,
-            g,
-            g_conservative,
-            scale,
-        }
+        s.scale = scale;
     }
 
     /// Potential energy of the conservative loads (J): springs, tendons (T·L), weights and
@@ -213,26 +233,28 @@ impl Chain {
         out
     }
 
-    /// The joint's own 3 × 3 block from its spring and tendon chords: the second derivative of
-    /// ½k|θ|² + Σ T·L along R_j·exp([ω]).
-    fn local_block(&self, s: &State, j: usize) -> Matrix3<f64> {
-        let theta = s.theta[j];
-        let a = theta.norm();
+    /// The joint's own 3 × 3 block from its spring and tendon chords, the second derivative of
+    /// ½k|θ|² + Σ T·L along R_j·exp([ω]), turned into the base frame (W = U·H·Uᵀ with U disk
+    /// j's world rotation): every vector of the formula is turned instead of the matrix.
+    fn local_block_world(&self, s: &State, j: usize) -> Matrix3<f64> {
+        let a = s.theta[j].norm();
         // β = 1/θ² − (1 + cos θ)/(2θ sin θ), the [θ]² coefficient of J_r⁻¹(θ)
         let beta = if a < 1e-4 {
             1.0 / 12.0 + a * a / 720.0
         } else {
             1.0 / (a * a) - (1.0 + a.cos()) / (2.0 * a * a.sin())
         };
-        let th = skew(&theta);
+        let (parent, child) = (&s.world[j], &s.world[j + 1]);
+        let th = skew(&(child * s.theta[j]));
         let mut h = (Matrix3::identity() + th * th * beta) * self.stiffness[j];
-        let r = &s.rmat[j];
         for (hole, pull) in &self.pulls[j] {
-            let (c, v) = self.chord(r, j, hole);
+            let (c, v) = self.chord(&s.rmat[j], j, hole);
             let len = c.norm();
-            let w = r.transpose() * (c / len); // the chord direction in disk j's frame
-                                               // ∂c/∂ω = −R[v], so (∂c/∂ω)ᵀ(I − uuᵀ)(∂c/∂ω) = [v]ᵀ(I − wwᵀ)[v]
-                                               // = |v|²I − vvᵀ − (w × v)(w × v)ᵀ
+            // the chord direction and the lever, base frame
+            let w = parent * (c / len);
+            let v = child * v;
+            // ∂c/∂ω = −R[v], so (∂c/∂ω)ᵀ(I − uuᵀ)(∂c/∂ω) = [v]ᵀ(I − wwᵀ)[v]
+            // = |v|²I − vvᵀ − (w × v)(w × v)ᵀ
             let wxv = w.cross(&v);
             let wv = w * v.transpose();
             let hess = (Matrix3::identity() * v.norm_squared()
@@ -260,7 +282,9 @@ impl Chain {
         let moment = skew(&self.tip_moment);
         let has_moment = self.tip_moment != Vector3::zeros();
         for (j, d) in diag.iter().enumerate() {
-            jac.fixed_view_mut::<3, 3>(3 * j, 3 * j).copy_from(d);
+            let u = &s.world[j + 1];
+            jac.fixed_view_mut::<3, 3>(3 * j, 3 * j)
+                .copy_from(&(u.transpose() * d * u));
         }
         for i in 0..n {
             let rit = s.world[i + 1].transpose();
@@ -277,8 +301,8 @@ impl Chain {
         jac
     }
 
-    /// Each joint's diagonal Jacobian block (its own frame) and the load matrices S_j (base
-    /// frame) that couple it to the joints before it.
+    /// Each joint's diagonal Jacobian block turned into the base frame, U_j·J_jj·U_jᵀ, and the
+    /// load matrices S_j (base frame) that couple it to the joints before it.
     pub fn blocks(&self, s: &State) -> (Vec<Matrix3<f64>>, Vec<Matrix3<f64>>) {
         let n = self.n();
         // suffix sums: ΣF, Σ p Fᵀ, Σ p·F
@@ -295,10 +319,9 @@ impl Chain {
             dsum += s.origin[j + 1].dot(f);
             let a = &s.anchor[j];
             let sj = psum - a * fsum.transpose() - Matrix3::identity() * (dsum - a.dot(&fsum));
-            let rj = &s.world[j + 1];
-            diag[j] = self.local_block(s, j)
-                - rj.transpose() * (0.5 * (sj + sj.transpose()) + moment) * rj
-                + skew(&s.g_conservative.fixed_rows::<3>(3 * j).into_owned()) * 0.5;
+            let g = s.world[j + 1] * s.g_conservative.fixed_rows::<3>(3 * j);
+            diag[j] = self.local_block_world(s, j) - (0.5 * (sj + sj.transpose()) + moment)
+                + skew(&g) * 0.5;
             s_load[j] = sj;
         }
         (diag, s_load)
@@ -310,14 +333,24 @@ impl Chain {
         dw: &DVector<f64>,
         alpha: f64,
     ) -> Vec<UnitQuaternion<f64>> {
-        rot.iter()
-            .enumerate()
-            .map(|(j, q)| {
-                let w = dw.fixed_rows::<3>(3 * j).into_owned() * alpha;
-                let mut out = q * UnitQuaternion::from_scaled_axis(w);
-                out.renormalize();
-                out
-            })
-            .collect()
+        let mut out = Vec::with_capacity(rot.len());
+        Self::step_into(rot, dw, alpha, &mut out);
+        out
+    }
+
+    /// [`Chain::step`] into `out` (its buffer reused).
+    pub fn step_into(
+        rot: &[UnitQuaternion<f64>],
+        dw: &DVector<f64>,
+        alpha: f64,
+        out: &mut Vec<UnitQuaternion<f64>>,
+    ) {
+        out.clear();
+        out.extend(rot.iter().enumerate().map(|(j, q)| {
+            let w = dw.fixed_rows::<3>(3 * j).into_owned() * alpha;
+            let mut next = q * UnitQuaternion::from_scaled_axis(w);
+            next.renormalize();
+            next
+        }));
     }
 }

@@ -2,25 +2,33 @@
 //! (`Robot::disk_frames`, ERRATA E7) puts the segment's disks closest to the solved ones.
 
 use super::chain::log;
-use crate::model::{Arc, Coordinates};
 use crate::robot::{Pose, Robot};
 use nalgebra::{Matrix2, Rotation3, UnitQuaternion, Vector2, Vector3};
 
 /// Misfit of one segment's discrete constant-curvature chain (curvature vector k, pitch ds)
 /// to the disk origins `pts` (its base disk's frame), written into `out`: out_i = p_i(k) − pts_i.
+///
+/// The chain Trans(ds/2)·Rot(α)·Trans(ds/2) (α = κ·ds, ERRATA E7) is a regular polygon whose
+/// disk origins touch its incircle, of radius ρ = (ds/2)/tan(α/2): disk i sits at
+/// ρ(1 − cos iα) along the bending direction and ρ·sin iα along z. With β = α/2 and
+/// σ_i = sin(iβ)/sin β, c_i = cos(iβ) (advanced by the rotation through β: rounding grows
+/// linearly in i, not quadratically as in the three-term recurrence) that is
+/// (U_i·k, w_i), U_i = ds·cos β·σ_i²·sin β/κ and w_i = ds·cos β·σ_i·c_i, smooth through κ = 0.
 fn misfit(k: &Vector2<f64>, ds: f64, pts: &[Vector3<f64>], out: &mut Vec<Vector3<f64>>) {
-    let rot = Arc::from_pair(k.x, k.y, Coordinates::Curvature, ds).rotation_tf();
-    let half = Vector3::new(0.0, 0.0, 0.5 * ds);
-    // one disk step: Trans(ds/2)·Rot·Trans(ds/2)
-    let step = Pose {
-        r: rot,
-        p: half + rot * half,
-    };
-    let mut t = Pose::identity();
+    let kappa = k.norm();
+    let beta = 0.5 * kappa * ds;
+    let (sb, cb) = crate::simd::sincos_f64(beta);
+    // sin β / κ = (ds/2)·sinc β; below |β| = 1e-8 sinc β is 1 in f64
+    let sb_over_k = 0.5 * ds * if beta < 1e-8 { 1.0 } else { sb / beta };
+    let (u_scale, w_scale) = (ds * cb * sb_over_k, ds * cb);
+    let sb2 = sb * sb;
+    let (mut sig, mut c) = (1.0, cb);
     out.clear();
     out.extend(pts.iter().map(|b| {
-        t = t.compose(&step);
-        t.p - b
+        let u = u_scale * sig * sig;
+        let p = Vector3::new(u * k.x, u * k.y, w_scale * sig * c);
+        (sig, c) = (sig * cb + c, c * cb - sig * sb2);
+        p - b
     }));
 }
 
@@ -93,4 +101,32 @@ pub fn fit_segments(robot: &Robot, disks: &[usize], frames: &[Pose]) -> (Vec<f64
         start += n;
     }
     (q, resid)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::misfit;
+    use crate::model::{Arc, Coordinates};
+    use crate::robot::Pose;
+    use nalgebra::{Vector2, Vector3};
+
+    /// The closed form equals the composition of the disk steps Trans(ds/2)·Rot·Trans(ds/2).
+    #[test]
+    fn closed_form_misfit_is_the_composed_chain() {
+        let zero = vec![Vector3::zeros(); 40];
+        let mut out = Vec::new();
+        for (kx, ky) in [(0.0, 0.0), (1e-9, -2e-9), (3.0, 0.0), (-2.0, 5.0), (20.0, -11.0), (0.0, 31.0)] {
+            let ds = 0.01;
+            let k = Vector2::new(kx, ky);
+            misfit(&k, ds, &zero, &mut out);
+            let rot = Arc::from_pair(kx, ky, Coordinates::Curvature, ds).rotation_tf();
+            let half = Vector3::new(0.0, 0.0, 0.5 * ds);
+            let step = Pose { r: rot, p: half + rot * half };
+            let mut t = Pose::identity();
+            for p in &out {
+                t = t.compose(&step);
+                assert!((p - t.p).norm() <= 1e-14, "k = {k:?}: {p:?} vs {:?}", t.p);
+            }
+        }
+    }
 }

@@ -37,10 +37,10 @@ fn norm_inf(g: &DVector<f64>) -> f64 {
 /// else by a dense LU of J.
 fn direction(chain: &Chain, s: &State, tri: &Tridiag, damping: f64) -> Option<DVector<f64>> {
     if let Some(f) = tri.factor(damping) {
-        let b: Vec<Vector3<f64>> = (0..chain.n())
+        let mut x: Vec<Vector3<f64>> = (0..chain.n())
             .map(|j| -s.g.fixed_rows::<3>(3 * j))
             .collect();
-        let x = solve_local(s, &f, &b);
+        solve_local(s, &f, &mut x);
         let d = DVector::from_iterator(3 * x.len(), x.iter().flat_map(|v| v.iter().copied()));
         if d.iter().all(|x| x.is_finite()) {
             return Some(d);
@@ -60,9 +60,10 @@ fn dense_direction(jac: &DMatrix<f64>, g: &DVector<f64>, damping: f64) -> Option
     d.iter().all(|x| x.is_finite()).then_some(d)
 }
 
-/// Backtracking line search on ‖g‖² along `dir` (capped at MAX_STEP per joint); the accepted
-/// state, or None when no step length reduces the residual enough (Armijo, c = 1e-4).
-fn line_search(chain: &Chain, s: &State, dir: &DVector<f64>) -> Option<State> {
+/// Backtracking line search on ‖g‖² along `dir` (capped at MAX_STEP per joint): the accepted
+/// state in `trial` and true, or false when no step length reduces the residual enough
+/// (Armijo, c = 1e-4).
+fn line_search(chain: &Chain, s: &State, dir: &DVector<f64>, trial: &mut State) -> bool {
     let mut cap: f64 = 1.0;
     for j in 0..chain.n() {
         let w = dir.fixed_rows::<3>(3 * j).norm();
@@ -74,14 +75,15 @@ fn line_search(chain: &Chain, s: &State, dir: &DVector<f64>) -> Option<State> {
     // descent rate of ‖g‖² along the direction, from the model: d/dα ‖g + αJd‖² = 2 g·Jd
     let mut alpha = cap;
     for _ in 0..30 {
-        let trial = chain.evaluate(Chain::step(&s.rot, dir, alpha));
+        Chain::step_into(&s.rot, dir, alpha, &mut trial.rot);
+        chain.evaluate_in_place(trial);
         let phi = trial.g.norm_squared();
         if phi.is_finite() && phi <= phi0 * (1.0 - 2e-4 * alpha) {
-            return Some(trial);
+            return true;
         }
         alpha *= 0.5;
     }
-    None
+    false
 }
 
 /// Newton iterations from `rot0` until ‖g‖∞ ≤ tol_rel·scale, then the stability check and,
@@ -93,6 +95,7 @@ pub fn newton(
     max_iter: usize,
 ) -> Outcome {
     let mut s = chain.evaluate(rot0);
+    let mut trial = s.clone();
     let mut iterations = 0;
     let tol_of = |s: &State| tol_rel * s.scale.max(f64::MIN_POSITIVE);
     let mut failure: Option<String> = None;
@@ -115,19 +118,19 @@ pub fn newton(
         iterations += 1;
         let tri = chain.tridiagonal(&s);
         let kmax = chain.stiffness.iter().fold(0.0f64, |a, &k| a.max(k));
-        let mut next = None;
+        let mut accepted = false;
         // plain Newton first, then increasingly damped steps
         for damping in [0.0, 1e-6, 1e-4, 1e-2, 1.0, 1e2].map(|d| d * kmax) {
             if let Some(dir) = direction(chain, &s, &tri, damping) {
-                if let Some(t) = line_search(chain, &s, &dir) {
-                    next = Some(t);
+                if line_search(chain, &s, &dir, &mut trial) {
+                    accepted = true;
                     break;
                 }
             }
         }
-        match next {
-            Some(t) => s = t,
-            None => {
+        match accepted {
+            true => std::mem::swap(&mut s, &mut trial),
+            false => {
                 failure = Some(format!(
                     "the line search found no step that lowers the residual {r:.3e} N·m \
                      (a limit point: the load may exceed what the chain can hold)"
@@ -197,12 +200,14 @@ fn tip_jacobian(chain: &Chain, s: &State, tri: &Tridiag) -> Option<Vec<f64>> {
     let dw = match tri.factor(0.0) {
         Some(f) => {
             let mut dw = DMatrix::zeros(3 * n, nt);
+            let mut x = vec![Vector3::zeros(); n];
             for t in 0..nt {
-                let b: Vec<Vector3<f64>> = (0..n)
-                    .map(|j| rhs.fixed_view::<3, 1>(3 * j, t).into_owned())
-                    .collect();
-                for (j, x) in solve_local(s, &f, &b).iter().enumerate() {
-                    dw.fixed_view_mut::<3, 1>(3 * j, t).copy_from(x);
+                for (j, xj) in x.iter_mut().enumerate() {
+                    *xj = rhs.fixed_view::<3, 1>(3 * j, t).into_owned();
+                }
+                solve_local(s, &f, &mut x);
+                for (j, xj) in x.iter().enumerate() {
+                    dw.fixed_view_mut::<3, 1>(3 * j, t).copy_from(xj);
                 }
             }
             dw
@@ -229,8 +234,10 @@ fn tip_jacobian(chain: &Chain, s: &State, tri: &Tridiag) -> Option<Vec<f64>> {
 
 /// Smallest eigenvalue of the symmetrised stiffness ½(J + Jᵀ) in the joints' own coordinates,
 /// by bisection on the inertia of ½(J + Jᵀ) − σI (Sylvester: that of the block-tridiagonal
-/// form), to 1e-7 relative (23 inertia counts from a bracket [0, k]). Above: `min_diag`, the smallest diagonal entry (a Rayleigh
-/// quotient).
+/// form), to 1e-6 relative (the midpoint of a bracket at most 1.9e-6 wide; each decade more
+/// costs 3.3 inertia counts, and a stability margin needs no more). Above: `min_diag`, the
+/// smallest diagonal entry (a Rayleigh quotient). Below: a bracket 2 % wide, quadrupled until
+/// an inertia count says it holds (each count that fails lowers the upper end instead).
 fn min_eigenvalue(chain: &Chain, tri: &Tridiag, min_diag: f64) -> f64 {
     let sym = tri.symmetric();
     let mut hi = min_diag;
@@ -238,7 +245,7 @@ fn min_eigenvalue(chain: &Chain, tri: &Tridiag, min_diag: f64) -> f64 {
         return f64::NAN;
     }
     let kmax = chain.stiffness.iter().fold(0.0f64, |a, &k| a.max(k));
-    let mut width = hi.abs().max(1e-6 * kmax).max(f64::MIN_POSITIVE);
+    let mut width = (0.02 * hi.abs()).max(1e-6 * kmax).max(f64::MIN_POSITIVE);
     let mut lo = hi - width;
     let mut tries = 0;
     while sym.negative_count(lo) != Some(0) {
@@ -247,10 +254,10 @@ fn min_eigenvalue(chain: &Chain, tri: &Tridiag, min_diag: f64) -> f64 {
             return f64::NAN;
         }
         hi = lo;
-        width *= 2.0;
+        width *= 4.0;
         lo = hi - width;
     }
-    while hi - lo > 1e-7 * lo.abs().max(hi.abs()) {
+    while hi - lo > 1.9e-6 * lo.abs().max(hi.abs()) {
         let mid = 0.5 * (lo + hi);
         if mid <= lo || mid >= hi {
             break;

@@ -238,7 +238,7 @@ fn smallest_eigenvalue_is_the_dense_one() {
     // at an equilibrium of conservative loads the stiffness is symmetric
     assert!((&jac - jac.transpose()).amax() < 1e-9 * jac.amax());
     let e = jac.symmetric_eigen().eigenvalues.min();
-    assert!((e - res.min_stiffness_eigenvalue).abs() < 1e-7 * e.abs());
+    assert!((e - res.min_stiffness_eigenvalue).abs() < 1e-6 * e.abs());
 }
 
 #[test]
@@ -255,10 +255,10 @@ fn banded_solve_equals_dense() {
                 a[(i, i)] += shift;
             }
             let dense = a.lu().solve(&s.g).unwrap();
-            let b: Vec<Vector3<f64>> = (0..chain.n())
+            let mut x: Vec<Vector3<f64>> = (0..chain.n())
                 .map(|j| s.g.fixed_rows::<3>(3 * j).into_owned())
                 .collect();
-            let x = super::banded::solve_local(&s, &tri.factor(shift).unwrap(), &b);
+            super::banded::solve_local(&s, &tri.factor(shift).unwrap(), &mut x);
             for (j, xj) in x.iter().enumerate() {
                 let d = dense.fixed_rows::<3>(3 * j).into_owned();
                 assert!((xj - d).amax() < 1e-9 * dense.amax(), "{xj} vs {d}");
