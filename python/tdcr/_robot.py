@@ -9,10 +9,10 @@ import numpy.typing as npt
 
 from . import _core
 from ._validate import real_array
+from .statics import statics as _statics
 
 if TYPE_CHECKING:  # pragma: no cover
     from .ik import IkResult
-    from .statics import StaticsResult
 
 __all__ = ["Robot"]
 
@@ -152,41 +152,6 @@ class Robot(_core.Robot):
                 raise ValueError(f"displacements: {msg}") from None
             raise
 
-    def statics(
-        self,
-        tensions: Any,
-        *,
-        disks_per_segment: Union[int, Sequence[int], None] = None,
-        bending_stiffness: Union[float, Sequence[float]] = 0.01,
-        disk_mass: Union[float, Sequence[float]] = 1e-3,
-        gravity: Any = None,
-        tip_force: Any = None,
-        tip_moment: Any = None,
-        q0: Any = None,
-        tolerance: float = 1e-10,
-        max_iterations: int = 50,
-    ) -> StaticsResult:
-        """Static equilibrium of this robot's disk chain (the model of :meth:`to_mjcf`) under
-        tendon pulls ``tensions`` (N), gravity (m/s², a base-frame 3-vector) and a tip force
-        (N) and moment (N·m) at the end disk; see :func:`tdcr.statics.statics`.
-
-        Returns a frozen :class:`tdcr.statics.StaticsResult`: ``disk_frames``, the best-fit
-        ``q`` per segment, ``tendon_lengths`` (m, base-referenced), ``tip_pose``,
-        ``converged``/``reason`` (False for a buckled equilibrium or no convergence),
-        ``min_stiffness_eigenvalue`` and the compliance ``tip_jacobian`` (6, n_tendons).
-        """
-        from .statics import statics
-
-        return statics(
-            self,
-            tensions,
-            disks_per_segment=disks_per_segment,
-            bending_stiffness=bending_stiffness,
-            disk_mass=disk_mass,
-            gravity=gravity,
-            tip_force=tip_force,
-            tip_moment=tip_moment,
-            q0=q0,
-            tolerance=tolerance,
-            max_iterations=max_iterations,
-        )
+    # the function itself, not a wrapper that forwards its ten keywords (a fifth of the
+    # Python-side cost of a 2 × 10 solve); its docstring documents ``robot`` as ``self``
+    statics = _statics

@@ -93,12 +93,10 @@ class StaticsResult:
 
     @classmethod
     def _from_core(cls, d: dict) -> StaticsResult:
-        """The result from ``_core._statics``'s dict of every field (its arrays fresh, not
-        shared): the fields are set directly, without the dataclass ``__init__`` (a third of
-        the Python-side cost of a 2 × 10 solve)."""
+        """The result from ``_core._statics``'s dict of every field (its arrays fresh and
+        already read-only): the fields are set directly, without the dataclass ``__init__``
+        and ``setflags`` (most of the Python-side cost of a 2 × 10 solve)."""
         out = object.__new__(cls)
-        for name in _ARRAY_FIELDS:
-            d[name].setflags(write=False)
         out.__dict__.update(d)
         return out
 

@@ -4,7 +4,8 @@
 use super::convert::{guarded, input};
 use super::robot::PyRobot;
 use crate::statics::StaticsOptions;
-use numpy::{PyArray1, PyArrayMethods};
+use numpy::ndarray::Dimension;
+use numpy::{PyArray, PyArray1, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -112,12 +113,21 @@ fn statics<'py>(
     let d = PyDict::new(py);
     d.set_item(
         "disk_frames",
-        PyArray1::from_vec(py, frames).reshape([k, 4, 4])?,
+        read_only(PyArray1::from_vec(py, frames).reshape([k, 4, 4])?),
     )?;
-    d.set_item("q", PyArray1::from_vec(py, res.q))?;
-    d.set_item("fit_residual", PyArray1::from_vec(py, res.fit_residual))?;
-    d.set_item("tendon_lengths", PyArray1::from_vec(py, res.tendon_lengths))?;
-    d.set_item("tip_pose", PyArray1::from_vec(py, tip).reshape([4, 4])?)?;
+    d.set_item("q", read_only(PyArray1::from_vec(py, res.q)))?;
+    d.set_item(
+        "fit_residual",
+        read_only(PyArray1::from_vec(py, res.fit_residual)),
+    )?;
+    d.set_item(
+        "tendon_lengths",
+        read_only(PyArray1::from_vec(py, res.tendon_lengths)),
+    )?;
+    d.set_item(
+        "tip_pose",
+        read_only(PyArray1::from_vec(py, tip).reshape([4, 4])?),
+    )?;
     d.set_item("converged", res.converged)?;
     d.set_item("reason", res.reason)?;
     d.set_item("iterations", res.iterations)?;
@@ -126,7 +136,14 @@ fn statics<'py>(
     d.set_item("min_stiffness_eigenvalue", res.min_stiffness_eigenvalue)?;
     d.set_item(
         "tip_jacobian",
-        PyArray1::from_vec(py, res.tip_jacobian).reshape([6, nt])?,
+        read_only(PyArray1::from_vec(py, res.tip_jacobian).reshape([6, nt])?),
     )?;
     Ok(d)
+}
+
+/// A fresh array with its WRITEABLE flag cleared (the result's arrays are read-only; clearing
+/// it here costs less than `setflags` from Python).
+fn read_only<D: Dimension>(a: Bound<'_, PyArray<f64, D>>) -> Bound<'_, PyArray<f64, D>> {
+    let ro = a.readwrite().make_nonwriteable();
+    (*ro).clone()
 }

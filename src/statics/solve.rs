@@ -96,6 +96,19 @@ pub fn newton(
 ) -> Outcome {
     let mut s = chain.evaluate(rot0);
     let mut trial = s.clone();
+    // one step against the joints' spring alone, ω_j = −g_j/k_j: it takes up most of the
+    // moment of the loads the start ignores (gravity, tip wrench) for the price of one
+    // evaluation, and is kept only if it lowers the residual (capped at MAX_STEP per joint)
+    let dir = DVector::from_iterator(
+        3 * chain.n(),
+        (0..3 * chain.n()).map(|i| -s.g[i] / chain.stiffness[i / 3]),
+    );
+    let widest = (0..chain.n()).fold(0.0f64, |a, j| a.max(dir.fixed_rows::<3>(3 * j).norm()));
+    Chain::step_into(&s.rot, &dir, (MAX_STEP / widest).min(1.0), &mut trial.rot);
+    chain.evaluate_in_place(&mut trial);
+    if trial.g.norm_squared() < s.g.norm_squared() {
+        std::mem::swap(&mut s, &mut trial);
+    }
     let mut iterations = 0;
     let tol_of = |s: &State| tol_rel * s.scale.max(f64::MIN_POSITIVE);
     let mut failure: Option<String> = None;
