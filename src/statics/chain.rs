@@ -242,7 +242,8 @@ impl Chain {
         let beta = if a < 1e-4 {
             1.0 / 12.0 + a * a / 720.0
         } else {
-            1.0 / (a * a) - (1.0 + a.cos()) / (2.0 * a * a.sin())
+            let (sin, cos) = a.sin_cos();
+            1.0 / (a * a) - (1.0 + cos) / (2.0 * a * sin)
         };
         let (parent, child) = (&s.world[j], &s.world[j + 1]);
         let th = skew(&(child * s.theta[j]));
