@@ -174,6 +174,30 @@ impl Tridiag {
 }
 
 impl Factor {
+    /// Solves for `k` right-hand sides at once, in place: block a's k vectors are
+    /// `x[a·k .. (a+1)·k]` (the columns are independent, so their serial chains overlap).
+    pub fn solve_columns_in_place(&self, x: &mut [Vector3<f64>], k: usize) {
+        let n = x.len() / k;
+        for a in 1..n {
+            let (done, rest) = x.split_at_mut(a * k);
+            for (xa, prev) in rest[..k].iter_mut().zip(&done[(a - 1) * k..]) {
+                *xa -= self.mult[a] * prev;
+            }
+        }
+        for a in (0..n).rev() {
+            let (head, tail) = x.split_at_mut((a + 1) * k);
+            let xa = &mut head[a * k..];
+            if a + 1 < n {
+                for (v, next) in xa.iter_mut().zip(&tail[..k]) {
+                    *v -= self.upper[a] * next;
+                }
+            }
+            for v in xa.iter_mut() {
+                *v = self.pivot_inv[a] * *v;
+            }
+        }
+    }
+
     /// Solves in place: `x` holds the right-hand side on entry and the solution on return.
     pub fn solve_in_place(&self, x: &mut [Vector3<f64>]) {
         let n = x.len();

@@ -205,27 +205,42 @@ fn finish(
 }
 
 /// d(tip position, tip rotation)/dT (6 × n_tendons, row-major): dω = −J⁻¹ ∂g/∂T, then each
-/// joint's rotation U_j·dω_j moves the tip by (U_j dω_j) × (p_tip − a_j) and turns it by U_j dω_j.
+/// joint's base-frame rotation Ω_j = U_j dω_j moves the tip by Ω_j × (p_tip − a_j) and turns it
+/// by Ω_j. Through the block-tridiagonal form (every tendon's column at once) the solution is
+/// the disks' base-frame increments X, and Ω_j = X_j − X_{j−1} directly.
 fn tip_jacobian(chain: &Chain, s: &State, tri: &Tridiag) -> Option<Vec<f64>> {
     let n = chain.n();
     let nt = chain.span.len();
     let rhs = -chain.tendon_gradients(s);
-    let dw = match tri.factor(0.0) {
+    let omega: Vec<Vector3<f64>> = match tri.factor(0.0) {
         Some(f) => {
-            let mut dw = DMatrix::zeros(3 * n, nt);
-            let mut x = vec![Vector3::zeros(); n];
-            for t in 0..nt {
-                for (j, xj) in x.iter_mut().enumerate() {
-                    *xj = rhs.fixed_view::<3, 1>(3 * j, t).into_owned();
-                }
-                solve_local(s, &f, &mut x);
-                for (j, xj) in x.iter().enumerate() {
-                    dw.fixed_view_mut::<3, 1>(3 * j, t).copy_from(xj);
+            // Dᵀ·U·(−∂g/∂T), block a's columns contiguous
+            let mut x = vec![Vector3::zeros(); n * nt];
+            for j in 0..n {
+                for t in 0..nt {
+                    x[j * nt + t] = s.world[j + 1] * rhs.fixed_view::<3, 1>(3 * j, t);
                 }
             }
-            dw
+            for i in 0..(n.saturating_sub(1) * nt) {
+                let next = x[i + nt];
+                x[i] -= next;
+            }
+            f.solve_columns_in_place(&mut x, nt);
+            for i in (nt..n * nt).rev() {
+                let prev = x[i - nt];
+                x[i] -= prev;
+            }
+            x
         }
-        None => chain.jacobian(s).lu().solve(&rhs)?,
+        None => {
+            let dw = chain.jacobian(s).lu().solve(&rhs)?;
+            (0..n)
+                .flat_map(|j| {
+                    let dw = &dw;
+                    (0..nt).map(move |t| s.world[j + 1] * dw.fixed_view::<3, 1>(3 * j, t))
+                })
+                .collect()
+        }
     };
     let tip = s.origin[n];
     let mut out = vec![0.0; 6 * nt];
@@ -233,7 +248,7 @@ fn tip_jacobian(chain: &Chain, s: &State, tri: &Tridiag) -> Option<Vec<f64>> {
         let mut dp = Vector3::zeros();
         let mut dr = Vector3::zeros();
         for j in 0..n {
-            let w = s.world[j + 1] * dw.fixed_view::<3, 1>(3 * j, t);
+            let w = omega[j * nt + t];
             dp += w.cross(&(tip - s.anchor[j]));
             dr += w;
         }
@@ -249,7 +264,7 @@ fn tip_jacobian(chain: &Chain, s: &State, tri: &Tridiag) -> Option<Vec<f64>> {
 /// by bisection on the inertia of ½(J + Jᵀ) − σI (Sylvester: that of the block-tridiagonal
 /// form), to 1e-6 relative (the midpoint of a bracket at most 1.9e-6 wide; each decade more
 /// costs 3.3 inertia counts, and a stability margin needs no more). Above: `min_diag`, the
-/// smallest diagonal entry (a Rayleigh quotient). Below: a bracket 2 % wide, quadrupled until
+/// smallest diagonal entry (a Rayleigh quotient). Below: a bracket 5 % wide, quadrupled until
 /// an inertia count says it holds (each count that fails lowers the upper end instead).
 fn min_eigenvalue(chain: &Chain, tri: &Tridiag, min_diag: f64) -> f64 {
     let sym = tri.symmetric();
@@ -258,7 +273,7 @@ fn min_eigenvalue(chain: &Chain, tri: &Tridiag, min_diag: f64) -> f64 {
         return f64::NAN;
     }
     let kmax = chain.stiffness.iter().fold(0.0f64, |a, &k| a.max(k));
-    let mut width = (0.02 * hi.abs()).max(1e-6 * kmax).max(f64::MIN_POSITIVE);
+    let mut width = (0.05 * hi.abs()).max(1e-6 * kmax).max(f64::MIN_POSITIVE);
     let mut lo = hi - width;
     let mut tries = 0;
     while sym.negative_count(lo) != Some(0) {
