@@ -32,8 +32,52 @@ fn misfit(k: &Vector2<f64>, ds: f64, pts: &[Vector3<f64>], out: &mut Vec<Vector3
     }));
 }
 
-/// Least-squares fit (Gauss–Newton on the curvature vector, started from the end disk's
-/// bend) of every segment; returns physical [κ, φ] per segment and each fit's largest disk
+/// [`misfit`] and its derivatives: `out` as there, `cols[c]` = ∂out/∂k_c (forward-mode through
+/// the same recurrences, in κ = |k|; with u = U·κ the derivative terms vanish at κ = 0).
+fn misfit_jacobian(
+    k: &Vector2<f64>,
+    ds: f64,
+    pts: &[Vector3<f64>],
+    out: &mut Vec<Vector3<f64>>,
+    cols: &mut [Vec<Vector3<f64>>; 2],
+) {
+    let kappa = k.norm();
+    let (beta, db) = (0.5 * kappa * ds, 0.5 * ds);
+    let (sb, cb) = crate::simd::sincos_f64(beta);
+    let (dsb, dcb) = (cb * db, -sb * db);
+    // sinc β and its derivative (cos β − sinc β)/β, by series below |β| = 1e-4
+    let (sinc, dsinc) = if beta < 1e-4 {
+        (1.0 - beta * beta / 6.0, -beta / 3.0)
+    } else {
+        (sb / beta, (cb - sb / beta) / beta)
+    };
+    let (sbk, dsbk) = (0.5 * ds * sinc, 0.5 * ds * dsinc * db);
+    let (us, dus) = (ds * cb * sbk, ds * (dcb * sbk + cb * dsbk));
+    let (ws, dws) = (ds * cb, ds * dcb);
+    let (sb2, dsb2) = (sb * sb, 2.0 * sb * dsb);
+    let (mut sig, mut dsig) = (1.0, 0.0);
+    let (mut c, mut dc) = (cb, dcb);
+    let dir = if kappa > 0.0 { k / kappa } else { Vector2::zeros() };
+    out.clear();
+    cols.iter_mut().for_each(Vec::clear);
+    for b in pts {
+        let u = us * sig * sig;
+        let du = dus * sig * sig + 2.0 * us * sig * dsig;
+        let dw = dws * sig * c + ws * (dsig * c + sig * dc);
+        out.push(Vector3::new(u * k.x, u * k.y, ws * sig * c) - b);
+        // ∂/∂k_x and ∂/∂k_y: u·e_c plus the κ-derivatives times ∂κ/∂k_c = k_c/κ
+        cols[0].push(Vector3::new(u + k.x * du * dir.x, k.y * du * dir.x, dw * dir.x));
+        cols[1].push(Vector3::new(k.x * du * dir.y, u + k.y * du * dir.y, dw * dir.y));
+        let (s0, ds0, c0, dc0) = (sig, dsig, c, dc);
+        sig = s0 * cb + c0;
+        dsig = ds0 * cb + s0 * dcb + dc0;
+        c = c0 * cb - s0 * sb2;
+        dc = dc0 * cb + c0 * dcb - ds0 * sb2 - s0 * dsb2;
+    }
+}
+
+/// Least-squares fit (Gauss–Newton on the curvature vector with the analytic Jacobian of
+/// [`misfit_jacobian`], started from the end disk's bend) of every segment; returns physical [κ, φ] per segment and each fit's largest disk
 /// distance (m).
 pub fn fit_segments(robot: &Robot, disks: &[usize], frames: &[Pose]) -> (Vec<f64>, Vec<f64>) {
     let m = robot.n_segments();
@@ -55,22 +99,11 @@ pub fn fit_segments(robot: &Robot, disks: &[usize], frames: &[Pose]) -> (Vec<f64
         let th = log(&rel);
         // the bend δ = κℓ about (−sin φ, cos φ, 0): κ cos φ = θy/ℓ, κ sin φ = −θx/ℓ
         let mut k = Vector2::new(th.y, -th.x) / seg.length;
-        let (mut e, mut ep, mut em) = (Vec::new(), Vec::new(), Vec::new());
-        let mut cols = [Vec::new(), Vec::new()];
+        let mut e = Vec::with_capacity(n);
+        let mut cols = [Vec::with_capacity(n), Vec::with_capacity(n)];
         let mut last_step = f64::INFINITY;
         for _ in 0..10 {
-            misfit(&k, ds, &pts, &mut e);
-            let h = 1e-7 / seg.length;
-            for (c, col) in cols.iter_mut().enumerate() {
-                let mut kp = k;
-                let mut km = k;
-                kp[c] += h;
-                km[c] -= h;
-                misfit(&kp, ds, &pts, &mut ep);
-                misfit(&km, ds, &pts, &mut em);
-                col.clear();
-                col.extend(ep.iter().zip(&em).map(|(a, b)| (a - b) / (2.0 * h)));
-            }
+            misfit_jacobian(&k, ds, &pts, &mut e, &mut cols);
             let mut jtj = Matrix2::zeros();
             let mut jte = Vector2::zeros();
             for p in 0..n {
@@ -86,8 +119,8 @@ pub fn fit_segments(robot: &Robot, disks: &[usize], frames: &[Pose]) -> (Vec<f64
             };
             k += dk;
             // converged to rounding (zero-residual fits converge quadratically, loaded ones
-            // linearly at the rate of their small residual), or at the floor the rounding of
-            // the difference quotients sets (~1e-11: the step no longer shrinks)
+            // linearly at the rate of their small residual), or at the rounding floor (the
+            // step no longer shrinks)
             let step = dk.norm() * seg.length;
             if step <= 1e-13 * (1.0 + k.norm() * seg.length) || step >= last_step {
                 break;
@@ -105,7 +138,7 @@ pub fn fit_segments(robot: &Robot, disks: &[usize], frames: &[Pose]) -> (Vec<f64
 
 #[cfg(test)]
 mod tests {
-    use super::misfit;
+    use super::{misfit, misfit_jacobian};
     use crate::model::{Arc, Coordinates};
     use crate::robot::Pose;
     use nalgebra::{Vector2, Vector3};
@@ -126,6 +159,38 @@ mod tests {
             for p in &out {
                 t = t.compose(&step);
                 assert!((p - t.p).norm() <= 1e-14, "k = {k:?}: {p:?} vs {:?}", t.p);
+            }
+        }
+    }
+
+    /// The analytic columns equal central differences of the closed form (and the values agree).
+    #[test]
+    fn misfit_jacobian_is_the_difference_quotient() {
+        let pts: Vec<Vector3<f64>> = (0..25)
+            .map(|i| Vector3::new(0.001 * i as f64, -0.0005, 0.004 * i as f64))
+            .collect();
+        let (mut e, mut ep, mut em) = (Vec::new(), Vec::new(), Vec::new());
+        let mut j = [Vec::new(), Vec::new()];
+        for (kx, ky) in [(0.0, 0.0), (1e-6, 2e-6), (0.02, -0.01), (3.0, 1.0), (-12.0, 25.0)] {
+            let ds = 0.008;
+            let k = Vector2::new(kx, ky);
+            misfit_jacobian(&k, ds, &pts, &mut e, &mut j);
+            misfit(&k, ds, &pts, &mut ep);
+            for (a, b) in e.iter().zip(&ep) {
+                assert!((a - b).norm() <= 1e-16, "values at {k:?}");
+            }
+            let h = 1e-5;
+            for c in 0..2 {
+                let (mut kp, mut km) = (k, k);
+                kp[c] += h;
+                km[c] -= h;
+                misfit(&kp, ds, &pts, &mut ep);
+                misfit(&km, ds, &pts, &mut em);
+                for (i, col) in j[c].iter().enumerate() {
+                    let fd = (ep[i] - em[i]) / (2.0 * h);
+                    let scale = 1e-8 * (1.0 + fd.norm());
+                    assert!((col - fd).norm() <= scale, "k = {k:?}, col {c}, disk {i}: {col} vs {fd}");
+                }
             }
         }
     }
