@@ -5,10 +5,11 @@ use super::convert::{guarded, input};
 use super::robot::PyRobot;
 use crate::statics::StaticsOptions;
 use numpy::ndarray::Dimension;
-use numpy::{PyArray, PyArray1, PyArrayMethods};
+use numpy::{PyArray, PyArray1, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
+use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyFloat};
 
 /// Registers this file's functions on the extension module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -27,6 +28,10 @@ fn shape_err(arg: &str, expected: &str, got: &[usize]) -> PyErr {
 
 /// A scalar broadcast to every segment, or one value per segment.
 fn per_segment(arg: &'static str, obj: &Bound<'_, PyAny>, m: usize) -> PyResult<Vec<f64>> {
+    // a Python float (the defaults) without the trip through numpy.asarray
+    if let Ok(f) = obj.cast::<PyFloat>() {
+        return Ok(vec![f.value(); m]);
+    }
     let x = input(arg, obj)?;
     match x.shape.as_slice() {
         [] => Ok(vec![x.data[0]; m]),
@@ -112,30 +117,33 @@ fn statics<'py>(
     let tip = frames[16 * (k - 1)..].to_vec();
     let d = PyDict::new(py);
     d.set_item(
-        "disk_frames",
+        intern!(py, "disk_frames"),
         read_only(PyArray1::from_vec(py, frames).reshape([k, 4, 4])?),
     )?;
-    d.set_item("q", read_only(PyArray1::from_vec(py, res.q)))?;
+    d.set_item(intern!(py, "q"), read_only(PyArray1::from_vec(py, res.q)))?;
     d.set_item(
-        "fit_residual",
+        intern!(py, "fit_residual"),
         read_only(PyArray1::from_vec(py, res.fit_residual)),
     )?;
     d.set_item(
-        "tendon_lengths",
+        intern!(py, "tendon_lengths"),
         read_only(PyArray1::from_vec(py, res.tendon_lengths)),
     )?;
     d.set_item(
-        "tip_pose",
+        intern!(py, "tip_pose"),
         read_only(PyArray1::from_vec(py, tip).reshape([4, 4])?),
     )?;
-    d.set_item("converged", res.converged)?;
-    d.set_item("reason", res.reason)?;
-    d.set_item("iterations", res.iterations)?;
-    d.set_item("residual", res.residual)?;
-    d.set_item("tolerance", res.tolerance)?;
-    d.set_item("min_stiffness_eigenvalue", res.min_stiffness_eigenvalue)?;
+    d.set_item(intern!(py, "converged"), res.converged)?;
+    d.set_item(intern!(py, "reason"), res.reason)?;
+    d.set_item(intern!(py, "iterations"), res.iterations)?;
+    d.set_item(intern!(py, "residual"), res.residual)?;
+    d.set_item(intern!(py, "tolerance"), res.tolerance)?;
     d.set_item(
-        "tip_jacobian",
+        intern!(py, "min_stiffness_eigenvalue"),
+        res.min_stiffness_eigenvalue,
+    )?;
+    d.set_item(
+        intern!(py, "tip_jacobian"),
         read_only(PyArray1::from_vec(py, res.tip_jacobian).reshape([6, nt])?),
     )?;
     Ok(d)
@@ -144,6 +152,12 @@ fn statics<'py>(
 /// A fresh array with its WRITEABLE flag cleared (the result's arrays are read-only; clearing
 /// it here costs less than `setflags` from Python).
 fn read_only<D: Dimension>(a: Bound<'_, PyArray<f64, D>>) -> Bound<'_, PyArray<f64, D>> {
-    let ro = a.readwrite().make_nonwriteable();
-    (*ro).clone()
+    // SAFETY: `a` was created by the caller a moment ago and no Rust or Python reference to
+    // its data exists yet, so clearing the flag invalidates no borrow (this is what
+    // `PyReadwriteArray::make_nonwriteable` does, without the borrow tracking's lookups)
+    unsafe {
+        (*numpy::npyffi::objects::_PyArray_GET_ITEM_DATA(a.as_array_ptr())).flags &=
+            !numpy::npyffi::NPY_ARRAY_WRITEABLE;
+    }
+    a
 }

@@ -57,7 +57,11 @@ fn misfit_jacobian(
     let (sb2, dsb2) = (sb * sb, 2.0 * sb * dsb);
     let (mut sig, mut dsig) = (1.0, 0.0);
     let (mut c, mut dc) = (cb, dcb);
-    let dir = if kappa > 0.0 { k / kappa } else { Vector2::zeros() };
+    let dir = if kappa > 0.0 {
+        k / kappa
+    } else {
+        Vector2::zeros()
+    };
     out.clear();
     cols.iter_mut().for_each(Vec::clear);
     for b in pts {
@@ -66,8 +70,16 @@ fn misfit_jacobian(
         let dw = dws * sig * c + ws * (dsig * c + sig * dc);
         out.push(Vector3::new(u * k.x, u * k.y, ws * sig * c) - b);
         // ∂/∂k_x and ∂/∂k_y: u·e_c plus the κ-derivatives times ∂κ/∂k_c = k_c/κ
-        cols[0].push(Vector3::new(u + k.x * du * dir.x, k.y * du * dir.x, dw * dir.x));
-        cols[1].push(Vector3::new(k.x * du * dir.y, u + k.y * du * dir.y, dw * dir.y));
+        cols[0].push(Vector3::new(
+            u + k.x * du * dir.x,
+            k.y * du * dir.x,
+            dw * dir.x,
+        ));
+        cols[1].push(Vector3::new(
+            k.x * du * dir.y,
+            u + k.y * du * dir.y,
+            dw * dir.y,
+        ));
         let (s0, ds0, c0, dc0) = (sig, dsig, c, dc);
         sig = s0 * cb + c0;
         dsig = ds0 * cb + s0 * dcb + dc0;
@@ -148,13 +160,23 @@ mod tests {
     fn closed_form_misfit_is_the_composed_chain() {
         let zero = vec![Vector3::zeros(); 40];
         let mut out = Vec::new();
-        for (kx, ky) in [(0.0, 0.0), (1e-9, -2e-9), (3.0, 0.0), (-2.0, 5.0), (20.0, -11.0), (0.0, 31.0)] {
+        for (kx, ky) in [
+            (0.0, 0.0),
+            (1e-9, -2e-9),
+            (3.0, 0.0),
+            (-2.0, 5.0),
+            (20.0, -11.0),
+            (0.0, 31.0),
+        ] {
             let ds = 0.01;
             let k = Vector2::new(kx, ky);
             misfit(&k, ds, &zero, &mut out);
             let rot = Arc::from_pair(kx, ky, Coordinates::Curvature, ds).rotation_tf();
             let half = Vector3::new(0.0, 0.0, 0.5 * ds);
-            let step = Pose { r: rot, p: half + rot * half };
+            let step = Pose {
+                r: rot,
+                p: half + rot * half,
+            };
             let mut t = Pose::identity();
             for p in &out {
                 t = t.compose(&step);
@@ -171,7 +193,13 @@ mod tests {
             .collect();
         let (mut e, mut ep, mut em) = (Vec::new(), Vec::new(), Vec::new());
         let mut j = [Vec::new(), Vec::new()];
-        for (kx, ky) in [(0.0, 0.0), (1e-6, 2e-6), (0.02, -0.01), (3.0, 1.0), (-12.0, 25.0)] {
+        for (kx, ky) in [
+            (0.0, 0.0),
+            (1e-6, 2e-6),
+            (0.02, -0.01),
+            (3.0, 1.0),
+            (-12.0, 25.0),
+        ] {
             let ds = 0.008;
             let k = Vector2::new(kx, ky);
             misfit_jacobian(&k, ds, &pts, &mut e, &mut j);
@@ -189,7 +217,10 @@ mod tests {
                 for (i, col) in j[c].iter().enumerate() {
                     let fd = (ep[i] - em[i]) / (2.0 * h);
                     let scale = 1e-8 * (1.0 + fd.norm());
-                    assert!((col - fd).norm() <= scale, "k = {k:?}, col {c}, disk {i}: {col} vs {fd}");
+                    assert!(
+                        (col - fd).norm() <= scale,
+                        "k = {k:?}, col {c}, disk {i}: {col} vs {fd}"
+                    );
                 }
             }
         }
