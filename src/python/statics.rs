@@ -4,8 +4,8 @@
 use super::convert::{guarded, input};
 use super::robot::PyRobot;
 use crate::statics::StaticsOptions;
-use numpy::ndarray::Dimension;
-use numpy::{PyArray, PyArray1, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::ndarray::{ArrayD, Dimension, IxDyn};
+use numpy::{PyArray, PyArray1, PyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::intern;
 use pyo3::prelude::*;
@@ -116,10 +116,7 @@ fn statics<'py>(
     }
     let tip = frames[16 * (k - 1)..].to_vec();
     let d = PyDict::new(py);
-    d.set_item(
-        intern!(py, "disk_frames"),
-        read_only(PyArray1::from_vec(py, frames).reshape([k, 4, 4])?),
-    )?;
+    d.set_item(intern!(py, "disk_frames"), shaped(py, &[k, 4, 4], frames)?)?;
     d.set_item(intern!(py, "q"), read_only(PyArray1::from_vec(py, res.q)))?;
     d.set_item(
         intern!(py, "fit_residual"),
@@ -129,10 +126,7 @@ fn statics<'py>(
         intern!(py, "tendon_lengths"),
         read_only(PyArray1::from_vec(py, res.tendon_lengths)),
     )?;
-    d.set_item(
-        intern!(py, "tip_pose"),
-        read_only(PyArray1::from_vec(py, tip).reshape([4, 4])?),
-    )?;
+    d.set_item(intern!(py, "tip_pose"), shaped(py, &[4, 4], tip)?)?;
     d.set_item(intern!(py, "converged"), res.converged)?;
     d.set_item(intern!(py, "reason"), res.reason)?;
     d.set_item(intern!(py, "iterations"), res.iterations)?;
@@ -144,9 +138,20 @@ fn statics<'py>(
     )?;
     d.set_item(
         intern!(py, "tip_jacobian"),
-        read_only(PyArray1::from_vec(py, res.tip_jacobian).reshape([6, nt])?),
+        shaped(py, &[6, nt], res.tip_jacobian)?,
     )?;
     Ok(d)
+}
+
+/// A fresh read-only array of `shape` that owns `data` (one array object: no reshaped view).
+fn shaped<'py>(
+    py: Python<'py>,
+    shape: &[usize],
+    data: Vec<f64>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let a = ArrayD::from_shape_vec(IxDyn(shape), data)
+        .map_err(|e| PyValueError::new_err(format!("internal: result shape {shape:?}: {e}")))?;
+    Ok(read_only(PyArray::from_owned_array(py, a)))
 }
 
 /// A fresh array with its WRITEABLE flag cleared (the result's arrays are read-only; clearing
