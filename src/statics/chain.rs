@@ -238,16 +238,19 @@ impl Chain {
     /// j's world rotation): every vector of the formula is turned instead of the matrix.
     fn local_block_world(&self, s: &State, j: usize) -> Matrix3<f64> {
         let a = s.theta[j].norm();
-        // β = 1/θ² − (1 + cos θ)/(2θ sin θ), the [θ]² coefficient of J_r⁻¹(θ)
+        // β = 1/θ² − (1 + cos θ)/(2θ sin θ), the [θ]² coefficient of J_r⁻¹(θ); with
+        // (1 + cos θ)/sin θ = cot(θ/2) = |w|/|v| of the joint's quaternion: no trigonometry
         let beta = if a < 1e-4 {
             1.0 / 12.0 + a * a / 720.0
         } else {
-            let (sin, cos) = a.sin_cos();
-            1.0 / (a * a) - (1.0 + cos) / (2.0 * a * sin)
+            let q = s.rot[j].quaternion();
+            1.0 / (a * a) - q.w.abs() / (2.0 * a * q.imag().norm())
         };
         let (parent, child) = (&s.world[j], &s.world[j + 1]);
-        let th = skew(&(child * s.theta[j]));
-        let mut h = (Matrix3::identity() + th * th * beta) * self.stiffness[j];
+        // [θ]² = θθᵀ − |θ|²I
+        let th = child * s.theta[j];
+        let mut h = (Matrix3::identity() * (1.0 - beta * a * a) + th * th.transpose() * beta)
+            * self.stiffness[j];
         for (hole, pull) in &self.pulls[j] {
             let (c, v) = self.chord(&s.rmat[j], j, hole);
             let len = c.norm();
