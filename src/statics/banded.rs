@@ -219,8 +219,8 @@ impl Factor {
 pub fn solve_local(s: &State, f: &Factor, b: &mut [Vector3<f64>]) {
     let n = b.len();
     // Dᵀ·(U·b)
-    for j in 0..n {
-        b[j] = s.world[j + 1] * b[j];
+    for (bj, u) in b.iter_mut().zip(&s.world[1..]) {
+        *bj = u * *bj;
     }
     for a in 0..n.saturating_sub(1) {
         let next = b[a + 1];
