@@ -167,7 +167,8 @@ impl Chain {
             let mut tendon = Vector3::zeros();
             for (hole, pull) in &self.pulls[j] {
                 let (c, v) = self.chord(&rmat[j], j, hole);
-                tendon += v.cross(&(rmat[j].transpose() * c.normalize())) * *pull;
+                // one division: v × (Rᵀc)·T/|c|
+                tendon += v.cross(&rmat[j].tr_mul(&c)) * (*pull / c.norm());
             }
             // −Σ (p_k − a_j) × F_k in the base frame, then in disk j's frame
             let load = world[j + 1].transpose() * (anchor[j].cross(&fsum) - msum);
@@ -225,7 +226,7 @@ impl Chain {
             for t in 0..self.span.len() {
                 if self.span[t] > j {
                     let (c, v) = self.chord(&r, j, &self.hole[t]);
-                    let d = v.cross(&(r.transpose() * c.normalize()));
+                    let d = v.cross(&r.tr_mul(&c)) / c.norm();
                     out.fixed_view_mut::<3, 1>(3 * j, t).copy_from(&d);
                 }
             }
@@ -253,21 +254,19 @@ impl Chain {
             * self.stiffness[j];
         for (hole, pull) in &self.pulls[j] {
             let (c, v) = self.chord(&s.rmat[j], j, hole);
-            let len = c.norm();
+            let inv_len = 1.0 / c.norm();
             // the chord direction and the lever, base frame
-            let w = parent * (c / len);
+            let w = parent * (c * inv_len);
             let v = child * v;
             // ∂c/∂ω = −R[v], so (∂c/∂ω)ᵀ(I − uuᵀ)(∂c/∂ω) = [v]ᵀ(I − wwᵀ)[v]
             // = |v|²I − vvᵀ − (w × v)(w × v)ᵀ
             let wxv = w.cross(&v);
             let wv = w * v.transpose();
-            let hess = (Matrix3::identity() * v.norm_squared()
+            h += (Matrix3::identity() * v.norm_squared()
                 - v * v.transpose()
                 - wxv * wxv.transpose())
-                / len
-                + 0.5 * (wv + wv.transpose())
-                - Matrix3::identity() * w.dot(&v);
-            h += hess * *pull;
+                * (inv_len * *pull)
+                + (0.5 * (wv + wv.transpose()) - Matrix3::identity() * w.dot(&v)) * *pull;
         }
         h
     }
