@@ -159,12 +159,7 @@ impl Robot {
         for (k, seg) in segs.iter().enumerate() {
             let arc = self.arc(q, coords, k, seg.length);
             check_passage_domain(seg, &arc, k)?;
-            // tendons that pass through segment k: its own, and (base reference) all distal ones
-            let owners = match reference {
-                Reference::Segment => k..k + 1,
-                Reference::Base => k..segs.len(),
-            };
-            for i in owners {
+            for i in owners(reference, k, segs.len()) {
                 let owner = &segs[i];
                 check_physical(&arc, owner.tendon_radius, i, k)?;
                 for (j, &dir) in owner.tendon_directions().iter().enumerate() {
@@ -207,11 +202,7 @@ impl Robot {
                     (x.cos(), sinc(x))
                 }
             };
-            let owners = match reference {
-                Reference::Segment => k..k + 1,
-                Reference::Base => k..segs.len(),
-            };
-            for i in owners {
+            for i in owners(reference, k, segs.len()) {
                 let owner = &segs[i];
                 check_physical(&arc, owner.tendon_radius, i, k)?;
                 let start = self.tendon_range(i).start;
@@ -763,6 +754,15 @@ impl Robot {
             );
         }
         None
+    }
+}
+
+/// The segments whose tendons pass through segment k of m: its own, and with the base
+/// reference every distal one too.
+fn owners(reference: Reference, k: usize, m: usize) -> std::ops::Range<usize> {
+    match reference {
+        Reference::Segment => k..k + 1,
+        Reference::Base => k..m,
     }
 }
 
