@@ -15,6 +15,9 @@ use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
 /// Largest rotation of one joint in one Newton step (rad).
 const MAX_STEP: f64 = 0.5;
 
+/// Most spring-only steps before Newton.
+const SPRING_STEPS: usize = 3;
+
 pub struct Outcome {
     pub state: State,
     pub converged: bool,
@@ -86,6 +89,31 @@ fn line_search(chain: &Chain, s: &State, dir: &DVector<f64>, trial: &mut State) 
     false
 }
 
+/// Steps against the joints' springs alone, ω_j = −g_j/k_j (capped at MAX_STEP per joint),
+/// before Newton: they take up most of the moment of the loads the constant-curvature start
+/// ignores (gravity, tip wrench) for one evaluation each. A step is kept if it lowers the
+/// residual; the next is tried only if it lowered it tenfold, at most SPRING_STEPS (at 2 × 10
+/// with the benchmark's loads three steps leave one Newton iteration instead of three).
+fn spring_steps(chain: &Chain, s: &mut State, trial: &mut State) {
+    let n = chain.n();
+    for _ in 0..SPRING_STEPS {
+        let dir =
+            DVector::from_iterator(3 * n, (0..3 * n).map(|i| -s.g[i] / chain.stiffness[i / 3]));
+        let widest = (0..n).fold(0.0f64, |a, j| a.max(dir.fixed_rows::<3>(3 * j).norm()));
+        Chain::step_into(&s.rot, &dir, (MAX_STEP / widest).min(1.0), &mut trial.rot);
+        chain.evaluate_in_place(trial);
+        let (before, after) = (s.g.norm_squared(), trial.g.norm_squared());
+        // (NaN compares false: no step taken, and no further one)
+        let tenfold = after < 0.01 * before;
+        if after < before {
+            std::mem::swap(s, trial);
+        }
+        if !tenfold {
+            break;
+        }
+    }
+}
+
 /// Newton iterations from `rot0` until ‖g‖∞ ≤ tol_rel·scale, then the stability check and,
 /// at a stable equilibrium, the tip compliance by the implicit function theorem.
 pub fn newton(
@@ -96,19 +124,7 @@ pub fn newton(
 ) -> Outcome {
     let mut s = chain.evaluate(rot0);
     let mut trial = s.clone();
-    // one step against the joints' spring alone, ω_j = −g_j/k_j: it takes up most of the
-    // moment of the loads the start ignores (gravity, tip wrench) for the price of one
-    // evaluation, and is kept only if it lowers the residual (capped at MAX_STEP per joint)
-    let dir = DVector::from_iterator(
-        3 * chain.n(),
-        (0..3 * chain.n()).map(|i| -s.g[i] / chain.stiffness[i / 3]),
-    );
-    let widest = (0..chain.n()).fold(0.0f64, |a, j| a.max(dir.fixed_rows::<3>(3 * j).norm()));
-    Chain::step_into(&s.rot, &dir, (MAX_STEP / widest).min(1.0), &mut trial.rot);
-    chain.evaluate_in_place(&mut trial);
-    if trial.g.norm_squared() < s.g.norm_squared() {
-        std::mem::swap(&mut s, &mut trial);
-    }
+    spring_steps(chain, &mut s, &mut trial);
     let mut iterations = 0;
     let tol_of = |s: &State| tol_rel * s.scale.max(f64::MIN_POSITIVE);
     let mut failure: Option<String> = None;
