@@ -330,7 +330,9 @@ impl Chain {
         (diag, s_load)
     }
 
-    /// The joint rotations after the step `dw` (3 per joint, each in its disk's frame).
+    /// The joint rotations after the step `dw` (3 per joint, each in its disk's frame); the
+    /// solver uses [`Chain::step_into`], the tests this.
+    #[cfg(test)]
     pub fn step(
         rot: &[UnitQuaternion<f64>],
         dw: &DVector<f64>,
