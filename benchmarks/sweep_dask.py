@@ -103,8 +103,10 @@ def main() -> int:
             lambda: sum(tdcr.sweep(func, params, executor=ex, chunksize=2, progress=False)), a.repeat
         )
     load = os.getloadavg()
-    what = f"{a.sets} generated scenes, one qp plan each" if a.workload == "plans" else (
-        f"{a.sets} sets × {a.targets} pose targets = {total} IK solves"
+    what = (
+        f"{a.sets} generated scenes, one qp plan each"
+        if a.workload == "plans"
+        else (f"{a.sets} sets × {a.targets} pose targets = {total} IK solves")
     )
     print(f"{what}; median of {a.repeat} sweeps; load average {load[0]:.1f}")
     print(f"| run | wall s | {unit}/s | converged |")

@@ -2,6 +2,7 @@
 
 use crate::batch;
 use crate::error::shape_str;
+use numpy::npyffi;
 use numpy::{
     PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods,
 };
@@ -503,6 +504,88 @@ where
     map_items_batched(py, arg, what, obj, item_len, item_shape, out, &f, many)
 }
 
+/// numpy's ndarray type and its float64 descriptor, fetched once, so that the single-call
+/// fast path compares pointers instead of asking numpy on every call.
+struct NumpyStatics {
+    array_type: usize,
+    f64_descr: Py<numpy::PyArrayDescr>,
+}
+
+static NUMPY: PyOnceLock<NumpyStatics> = PyOnceLock::new();
+
+fn numpy_statics(py: Python<'_>) -> &NumpyStatics {
+    NUMPY.get_or_init(py, || NumpyStatics {
+        // SAFETY: the GIL is held; numpy's C API is loaded by rust-numpy on first use
+        array_type: unsafe { npyffi::get_type_object(py, npyffi::NpyTypes::PyArray_Type) } as usize,
+        f64_descr: numpy::dtype::<f64>(py).unbind(),
+    })
+}
+
+/// `obj` as `n` float64 values when it is exactly a numpy ndarray (no subclass), 1-D of
+/// length `n`, C-contiguous, aligned and of numpy's own float64 descriptor (native byte
+/// order); `None` sends the caller to the general [`input`] path, which accepts the rest.
+#[inline]
+fn fast_vector<'py>(obj: &Bound<'py, PyAny>, n: usize) -> Option<&'py [f64]> {
+    let st = numpy_statics(obj.py());
+    let p = obj.as_ptr();
+    // SAFETY: the GIL is held and `obj` is alive; the fields are read only after the exact
+    // type check says `p` is an ndarray
+    unsafe {
+        if pyo3::ffi::Py_TYPE(p) as usize != st.array_type {
+            return None;
+        }
+        let a = &*npyffi::_PyArray_GET_ITEM_DATA(p.cast::<npyffi::PyArrayObject>());
+        let need = npyffi::NPY_ARRAY_C_CONTIGUOUS | npyffi::NPY_ARRAY_ALIGNED;
+        if a.nd != 1
+            || *a.dimensions != n as npyffi::npy_intp
+            || a.flags & need != need
+            || a.descr.cast::<pyo3::ffi::PyObject>() != st.f64_descr.as_ptr()
+            || n == 0
+        {
+            return None;
+        }
+        // as in `input`: the GIL is held while the view lives and no Python code runs
+        Some(std::slice::from_raw_parts(a.data.cast::<f64>(), n))
+    }
+}
+
+/// A new uninitialised C-contiguous float64 array of `shape` (at most 8 dimensions, `size`
+/// values, not zero), and its values; callers write every one of them.
+#[inline]
+fn fast_new_array<'py>(
+    py: Python<'py>,
+    shape: &[usize],
+    size: usize,
+) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, &'py mut [f64])> {
+    let st = numpy_statics(py);
+    let mut dims = [0 as npyffi::npy_intp; 8];
+    for (d, &s) in dims.iter_mut().zip(shape) {
+        *d = s as npyffi::npy_intp;
+    }
+    // SAFETY: the GIL is held; PyArray_NewFromDescr steals the descriptor reference it is
+    // given, and returns a new reference or NULL with an exception set
+    unsafe {
+        let ptr = npyffi::PY_ARRAY_API.PyArray_NewFromDescr(
+            py,
+            st.array_type as *mut pyo3::ffi::PyTypeObject,
+            st.f64_descr.clone_ref(py).into_ptr().cast(),
+            shape.len() as std::ffi::c_int,
+            dims.as_mut_ptr(),
+            std::ptr::null_mut(),
+            std::ptr::null_mut(),
+            0,
+            std::ptr::null_mut(),
+        );
+        if ptr.is_null() {
+            return Err(PyErr::fetch(py));
+        }
+        let a = &*npyffi::_PyArray_GET_ITEM_DATA(ptr.cast::<npyffi::PyArrayObject>());
+        // the array is new and not shared with Python yet
+        let data = std::slice::from_raw_parts_mut(a.data.cast::<f64>(), size);
+        Ok((Bound::from_owned_ptr(py, ptr).cast_into_unchecked(), data))
+    }
+}
+
 /// [`map_items_into`] with a batch function of its own: `many(rows, out)` computes a whole
 /// (N, item_len) batch (a core batch kernel), `one` a single item.
 #[allow(clippy::too_many_arguments)]
@@ -521,6 +604,17 @@ where
     F: Fn(&[f64], &mut [f64]) -> crate::Result<()>,
     G: Fn(&[f64], &mut [f64]) -> crate::Result<()> + Sync,
 {
+    // the common single call: a float64 vector in, a new array out
+    if out.is_none_or(|o| o.is_none()) && item_shape.len() <= 8 {
+        if let Some(x) = fast_vector(obj, item_len) {
+            let size = checked_size(item_shape)?;
+            if size > 0 && size <= 1 << 20 {
+                let (y, o) = fast_new_array(py, item_shape, size)?;
+                guarded(|| f(x, o))?;
+                return Ok(y);
+            }
+        }
+    }
     let x = input(arg, obj)?;
     let batch = match x.shape.as_slice() {
         [n] if *n == item_len => None,
