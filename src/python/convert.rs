@@ -549,14 +549,36 @@ fn fast_vector<'py>(obj: &Bound<'py, PyAny>, n: usize) -> Option<&'py [f64]> {
     }
 }
 
-/// A new uninitialised C-contiguous float64 array of `shape` (at most 8 dimensions, `size`
-/// values, not zero), and its values; callers write every one of them.
+/// [`input`] for an argument whose expected shape is `(n,)`: an exact float64 vector of that
+/// length is borrowed without asking numpy (see [`fast_vector`]), anything else converted by
+/// [`input`] (whose shape the caller still checks).
 #[inline]
-fn fast_new_array<'py>(
+pub fn input_vector<'py>(
+    arg: &'static str,
+    obj: &Bound<'py, PyAny>,
+    n: usize,
+) -> PyResult<Input<'py>> {
+    match fast_vector(obj, n) {
+        Some(s) => Ok(Input {
+            shape: Shape::new(&[n]),
+            data: Cow::Borrowed(s),
+        }),
+        None => input(arg, obj),
+    }
+}
+
+/// A new array and its values, to be written by the caller.
+pub type NewArray<'py, D> = (Bound<'py, numpy::PyArray<f64, D>>, &'py mut [f64]);
+
+/// A new uninitialised C-contiguous float64 array of `shape` (at most 8 dimensions, as many as
+/// `D` has, `size` values), and its values; callers write every one of them.
+#[inline]
+pub fn fast_new_array<'py, D: numpy::ndarray::Dimension>(
     py: Python<'py>,
     shape: &[usize],
     size: usize,
-) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, &'py mut [f64])> {
+) -> PyResult<NewArray<'py, D>> {
+    assert!(shape.len() <= 8 && D::NDIM.is_none_or(|d| d == shape.len()));
     let st = numpy_statics(py);
     let mut dims = [0 as npyffi::npy_intp; 8];
     for (d, &s) in dims.iter_mut().zip(shape) {
@@ -581,7 +603,11 @@ fn fast_new_array<'py>(
         }
         let a = &*npyffi::_PyArray_GET_ITEM_DATA(ptr.cast::<npyffi::PyArrayObject>());
         // the array is new and not shared with Python yet
-        let data = std::slice::from_raw_parts_mut(a.data.cast::<f64>(), size);
+        let data: &mut [f64] = if size == 0 {
+            &mut []
+        } else {
+            std::slice::from_raw_parts_mut(a.data.cast::<f64>(), size)
+        };
         Ok((Bound::from_owned_ptr(py, ptr).cast_into_unchecked(), data))
     }
 }
@@ -608,7 +634,7 @@ where
     if out.is_none_or(|o| o.is_none()) && item_shape.len() <= 8 {
         if let Some(x) = fast_vector(obj, item_len) {
             let size = checked_size(item_shape)?;
-            if size > 0 && size <= 1 << 20 {
+            if size <= 1 << 20 {
                 let (y, o) = fast_new_array(py, item_shape, size)?;
                 guarded(|| f(x, o))?;
                 return Ok(y);

@@ -1,6 +1,8 @@
 //! DCM step, planner and scenario bindings.
 
-use super::convert::{guarded, input, int_arg, real, shape_error, value_error};
+use super::convert::{
+    fast_new_array, guarded, input, input_vector, int_arg, real, shape_error, value_error,
+};
 use super::options::Wrap;
 use super::robot::PyRobot;
 use crate::dcm::{DcmRequest, Method, Task};
@@ -8,7 +10,7 @@ use crate::obstacles::Obstacle;
 use crate::plan::{plan_dcm, Alphas, Plan, PlanMethod, PlanOptions, TipPath};
 use crate::whole_arm::DamperOptions;
 use crate::{Coordinates, Robot};
-use numpy::{PyArray1, PyArrayDyn, PyArrayMethods};
+use numpy::{Ix1, PyArray1, PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
@@ -96,7 +98,7 @@ pub fn dcm_step<'py>(
     let (coords, task, method) = (coordinates.0, task.0, method.0);
     let damping = damping.0;
     let n = r.n_config();
-    let qx = input("q", q)?;
+    let qx = input_vector("q", q, n)?;
     if qx.shape != [n] {
         return Err(shape_error(
             "q",
@@ -104,7 +106,7 @@ pub fn dcm_step<'py>(
             &qx.shape,
         ));
     }
-    let xd = input("tip_velocity", tip_velocity)?;
+    let xd = input_vector("tip_velocity", tip_velocity, task.rows())?;
     if xd.shape != [task.rows()] {
         return Err(shape_error(
             "tip_velocity",
@@ -130,11 +132,9 @@ pub fn dcm_step<'py>(
         None => vec![1.0; s],
         Some(a) => vector("alphas", a, &[s])?,
     };
-    // SAFETY: uninitialised f64s are never read: the core's step writes all n values of q̇
-    // or fails, and then the array is dropped.
-    let out = unsafe { PyArray1::<f64>::new(py, n, false) };
-    // SAFETY: `out` is new and not shared with Python yet.
-    let slice = unsafe { out.as_slice_mut() }.expect("new array is contiguous");
+    // uninitialised: the core's step writes all n values of q̇ or fails, and then the array
+    // is dropped
+    let (out, slice) = fast_new_array::<Ix1>(py, &[n], n)?;
     guarded(|| {
         let request = DcmRequest {
             tip_velocity: &xd.data,

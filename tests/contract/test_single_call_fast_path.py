@@ -1,4 +1,5 @@
-"""The binding's single-call fast path (src/python/convert.rs: `fast_vector`, `fast_new_array`).
+"""The binding's single-call fast path (src/python/convert.rs: `fast_vector`, `fast_new_array`,
+`input_vector`; used by the q-to-array methods and by `dcm_step`).
 
 A q (or tendon-length) argument that is exactly a 1-D, C-contiguous, aligned numpy float64
 array skips the general conversion, and its result array is made straight from numpy's C API.
@@ -109,3 +110,17 @@ def test_tendon_length_arguments_take_the_fast_path_too(robot, q):
         fast = getattr(robot, method)(lengths)
         slow = getattr(robot, method)(lengths.tolist())
         assert np.array_equal(fast.view(np.int64), slow.view(np.int64)), method
+
+
+def test_dcm_step_takes_the_fast_path_for_q_and_the_tip_velocity(robot, q):
+    v = np.array([0.01, -0.02, 0.005])
+    fast = tdcr.dcm_step(robot, q, v)
+    owned_result(fast, (2 * M,))
+    for name, x in general_path_inputs(q).items():
+        for vv in (v, v.tolist(), v.astype(">f8")):
+            slow = tdcr.dcm_step(robot, x, vv)
+            assert np.array_equal(slow.view(np.int64), fast.view(np.int64)), name
+    with pytest.raises(tdcr.ShapeError, match="tip_velocity"):
+        tdcr.dcm_step(robot, q, np.zeros(4))
+    with pytest.raises(tdcr.ShapeError, match="q"):
+        tdcr.dcm_step(robot, np.zeros(2 * M + 2), v)
