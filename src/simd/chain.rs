@@ -141,15 +141,40 @@ fn check_pair<S: Simd>(s: S, ok: S::m64s, kappa: V<S>, phi: V<S>, lim: f64) -> S
     )
 }
 
-/// The chain walk over `spec.lens` (eq 16, 39 with E9): `column(c, [v; ω])` gets the spatial
-/// twist columns when `TWISTS`, `frame(i + 1, T)` each segment-end frame. Returns the last.
+/// What the chain walk hands out: the spatial twist columns and the segment-end frames.
+///
+/// A trait with `#[inline(always)]` methods, not closures: a closure is compiled as a function
+/// of its own, and LLVM may leave it out of line, outside pulp's `#[target_feature]` body (one
+/// build of the extension ran the forward batch 5× slower so; benchmarks/profiling.md).
+trait Sink<S: Simd> {
+    /// Column `c` of the spatial Jacobian, [v; ω].
+    fn column(&mut self, c: usize, x: [V<S>; 6]);
+    /// Frame Σ_f (f = 1 … segments walked).
+    fn frame(&mut self, f: usize, t: &PoseV<S>);
+}
+
+/// The spatial twist [rv + p × rw; rw] of a column (a function: see [`Sink`] on closures).
+#[inline(always)]
+fn spatial<S: Simd>(p: V3<S>, rv: V3<S>, rw: V3<S>) -> [V<S>; 6] {
+    let v = rv.add(p.cross(rw));
+    [v.0[0], v.0[1], v.0[2], rw.0[0], rw.0[1], rw.0[2]]
+}
+
+/// c · y, summed as nalgebra's gemv does.
+#[inline(always)]
+fn dot<S: Simd>(c: &V3<S>, y: [V<S>; 3]) -> V<S> {
+    (c.0[0] * y[0] + c.0[1] * y[1]) + c.0[2] * y[2]
+}
+
+/// The chain walk over `spec.lens` (eq 16, 39 with E9): `sink.column(c, [v; ω])` gets the
+/// spatial twist columns when `TWISTS`, `sink.frame(i + 1, T)` each segment-end frame.
+/// Returns the last.
 #[inline(always)]
 fn walk<S: Simd, const TWISTS: bool>(
     s: S,
     qs: &[[f64; MAX_LANES]],
     spec: &GroupSpec,
-    mut column: impl FnMut(usize, [V<S>; 6]),
-    mut frame: impl FnMut(usize, &PoseV<S>),
+    sink: &mut impl Sink<S>,
 ) -> (PoseV<S>, bool) {
     let mut t = PoseV {
         r: [
@@ -173,26 +198,23 @@ fn walk<S: Simd, const TWISTS: bool>(
         let [r0, r1, z] = t.r;
         if TWISTS {
             let p = t.p;
-            let spatial = |rv: V3<S>, rw: V3<S>| {
-                let v = rv.add(p.cross(rw));
-                [v.0[0], v.0[1], v.0[2], rw.0[0], rw.0[1], rw.0[2]]
-            };
             let e1 = r0.scale(a.c).add(r1.scale(a.s));
             let e2 = r1.scale(a.c).sub(r0.scale(a.s));
             let ca = a.cosc2 * (-len * len);
             let cb = (a.t * (len * len)) * t_minus_sin_over_t3(a.t, a.sinc);
-            column(
+            sink.column(
                 2 * i,
-                spatial(e1.scale(ca).add(z.scale(cb)), e2.scale(V::splat(s, len))),
+                spatial(p, e1.scale(ca).add(z.scale(cb)), e2.scale(V::splat(s, len))),
             );
             let col = match spec.conv {
                 Convention::TorsionFree => spatial(
+                    p,
                     e2.scale((a.cosc2 * -len) * a.t),
                     z.scale((a.cosc2 * a.t) * a.t).sub(e1.scale(a.t * a.sinc)),
                 ),
-                Convention::Paper => spatial(V3::splat(s, [0.0; 3]), z),
+                Convention::Paper => spatial(p, V3::splat(s, [0.0; 3]), z),
             };
-            column(2 * i + 1, col);
+            sink.column(2 * i + 1, col);
         }
         // T_i = T_{i−1}·T_loc (eq 16) as in Robot::visit_chain
         let (ax, ay) = (a.kx * len, a.ky * len);
@@ -209,7 +231,7 @@ fn walk<S: Simd, const TWISTS: bool>(
             ),
         };
         t.r = [c0, c1, z1];
-        frame(i + 1, &t);
+        sink.frame(i + 1, &t);
     }
     // segments past the point are not walked but checked as the single call does
     for i in spec.lens.len()..spec.limits.len() {
@@ -218,6 +240,74 @@ fn walk<S: Simd, const TWISTS: bool>(
     }
     (t, all(s, ok))
 }
+
+/// Writes each frame of the walk into the row-major 4 × 4 blocks of `count` lanes' outputs
+/// (`no` values per lane from `base`; `out` of [`forward_group`] is not used while it lives).
+struct FrameSink {
+    base: *mut f64,
+    no: usize,
+    count: usize,
+    wide: bool,
+}
+
+impl<S: Simd> Sink<S> for FrameSink {
+    #[inline(always)]
+    fn column(&mut self, _: usize, _: [V<S>; 6]) {}
+
+    #[inline(always)]
+    fn frame(&mut self, f: usize, t: &PoseV<S>) {
+        // SAFETY: k < count and f ≤ m, so frame f of lane k is inside out[..count·no]
+        // (asserted by forward_group)
+        let frame_ptr = |k: usize| unsafe { self.base.add(k * self.no + 16 * f) };
+        for i in 0..3 {
+            let row = [t.r[0].0[i], t.r[1].0[i], t.r[2].0[i], t.p.0[i]];
+            if let Some(lane_rows) = transpose4(row).filter(|_| self.wide) {
+                // lane k's row i of frame f, written in place
+                for (k, v) in lane_rows.iter().enumerate() {
+                    // SAFETY: 4·i + 4 ≤ 16, inside frame f of lane k < count = 4
+                    unsafe { v.store_ptr(frame_ptr(k).add(4 * i)) };
+                }
+            } else {
+                let mut x = [[0.0; MAX_LANES]; 4];
+                for (v, x) in row.iter().zip(&mut x) {
+                    v.store(x);
+                }
+                for k in 0..self.count {
+                    for (j, x) in x.iter().enumerate() {
+                        // SAFETY: 4·i + j < 16, inside frame f of lane k < count
+                        unsafe { *frame_ptr(k).add(4 * i + j) = x[k] };
+                    }
+                }
+            }
+        }
+        for k in 0..self.count {
+            // SAFETY: the last row of frame f of lane k < count
+            let last = unsafe { frame_ptr(k).add(12) };
+            unsafe { core::ptr::copy_nonoverlapping(IDENTITY[12..].as_ptr(), last, 4) };
+        }
+    }
+}
+
+/// Writes the walk's twist columns into the structure-of-arrays image `soa` (6 per column).
+struct SoaSink<'a> {
+    soa: &'a mut [[f64; MAX_LANES]],
+}
+
+impl<S: Simd> Sink<S> for SoaSink<'_> {
+    #[inline(always)]
+    fn column(&mut self, c: usize, x: [V<S>; 6]) {
+        for (d, v) in self.soa[6 * c..6 * c + 6].iter_mut().zip(x) {
+            v.store(d);
+        }
+    }
+
+    #[inline(always)]
+    fn frame(&mut self, _: usize, _: &PoseV<S>) {}
+}
+
+const IDENTITY: [f64; 16] = [
+    1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+];
 
 /// Frames Σ0 … Σm of `count` ≤ lanes configurations `q` into `out` (16·(m+1) each).
 /// False when a lane fails the checks of the single call (then `out` is partly written).
@@ -232,52 +322,18 @@ pub(crate) fn forward_group<S: Simd>(
 ) -> bool {
     load_q(s, q, count, &mut scratch.q);
     let no = out.len() / count;
-    const IDENTITY: [f64; 16] = [
-        1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
-    ];
     for o in out.chunks_exact_mut(no) {
         o[..16].copy_from_slice(&IDENTITY);
     }
     let wide = count == lanes::<S>() && has_transpose4(s);
     assert!(out.len() == count * no && no >= 16 * (spec.lens.len() + 1));
-    // `out` is not used again while `base` is
-    let base = out.as_mut_ptr();
-    // SAFETY: k < count and f ≤ m, so frame f of lane k is inside out[..count·no] (asserted)
-    let frame_ptr = |k: usize, f: usize| unsafe { base.add(k * no + 16 * f) };
-    let (_, ok) = walk::<S, false>(
-        s,
-        &scratch.q,
-        spec,
-        |_, _| {},
-        |f, t| {
-            for i in 0..3 {
-                let row = [t.r[0].0[i], t.r[1].0[i], t.r[2].0[i], t.p.0[i]];
-                if let Some(lane_rows) = transpose4(row).filter(|_| wide) {
-                    // lane k's row i of frame f, written in place
-                    for (k, v) in lane_rows.iter().enumerate() {
-                        // SAFETY: 4·i + 4 ≤ 16, inside frame f of lane k < count = 4
-                        unsafe { v.store_ptr(frame_ptr(k, f).add(4 * i)) };
-                    }
-                } else {
-                    let mut x = [[0.0; MAX_LANES]; 4];
-                    for (v, x) in row.iter().zip(&mut x) {
-                        v.store(x);
-                    }
-                    for k in 0..count {
-                        for (j, x) in x.iter().enumerate() {
-                            // SAFETY: 4·i + j < 16, inside frame f of lane k < count
-                            unsafe { *frame_ptr(k, f).add(4 * i + j) = x[k] };
-                        }
-                    }
-                }
-            }
-            for k in 0..count {
-                // SAFETY: the last row of frame f of lane k < count
-                let last = unsafe { frame_ptr(k, f).add(12) };
-                unsafe { core::ptr::copy_nonoverlapping(IDENTITY[12..].as_ptr(), last, 4) };
-            }
-        },
-    );
+    let mut sink = FrameSink {
+        base: out.as_mut_ptr(),
+        no,
+        count,
+        wide,
+    };
+    let (_, ok) = walk::<S, false>(s, &scratch.q, spec, &mut sink);
     ok
 }
 
@@ -294,18 +350,11 @@ pub(crate) fn jacobian_group<S: Simd>(
     out: &mut [f64],
 ) -> bool {
     load_q(s, q, count, &mut scratch.q);
+    let mut sink = SoaSink {
+        soa: &mut scratch.soa,
+    };
+    let (t, ok) = walk::<S, true>(s, &scratch.q, spec, &mut sink);
     let soa = &mut scratch.soa;
-    let (t, ok) = walk::<S, true>(
-        s,
-        &scratch.q,
-        spec,
-        |c, x| {
-            for (d, v) in soa[6 * c..6 * c + 6].iter_mut().zip(x) {
-                v.store(d);
-            }
-        },
-        |_, _| {},
-    );
     let n = spec.n_config;
     let cols = 2 * spec.lens.len();
     let mut done = 0;
@@ -389,7 +438,6 @@ fn to_kind<S: Simd>(kind: JacobianKind, x: [V<S>; 6], t: &PoseV<S>) -> [V<S>; 6]
     ];
     if kind == JacobianKind::Body {
         // Rᵀ·ṗ and Rᵀ·ω, summed as nalgebra's gemv does
-        let dot = |c: &V3<S>, y: [V<S>; 3]| (c.0[0] * y[0] + c.0[1] * y[1]) + c.0[2] * y[2];
         let w = [wx, wy, wz];
         let [r0, r1, r2] = &t.r;
         [
