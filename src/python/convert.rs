@@ -630,7 +630,8 @@ where
     F: Fn(&[f64], &mut [f64]) -> crate::Result<()>,
     G: Fn(&[f64], &mut [f64]) -> crate::Result<()> + Sync,
 {
-    // the common single call: a float64 vector in, a new array out
+    // the common single call: a float64 vector in, a new array out (results of more than 2²⁰
+    // values keep the general path, which allocates them with numpy.empty)
     if out.is_none_or(|o| o.is_none()) && item_shape.len() <= 8 {
         if let Some(x) = fast_vector(obj, item_len) {
             let size = checked_size(item_shape)?;
