@@ -402,24 +402,32 @@ fn too_large(shape: &[usize]) -> PyErr {
     ))
 }
 
-/// An uninitialised float64 array of `size` = [`checked_size`]`(shape)` elements (callers
-/// write every one). Large ones are allocated by numpy itself, so that a failed allocation is
-/// a MemoryError, never a panic.
+/// An uninitialised float64 array of `size` = [`checked_size`]`(shape)` elements, and its
+/// values (callers write every one). Small ones come from [`fast_new_array`]; large ones are
+/// allocated by numpy itself, so that a failed allocation is a MemoryError, never a panic.
 #[inline]
 fn new_array_of<'py>(
     py: Python<'py>,
     shape: &[usize],
     size: usize,
-) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+) -> PyResult<NewArray<'py, numpy::ndarray::IxDyn>> {
     if size <= 1 << 20 {
-        // SAFETY: uninitialised f64s are never read: the caller writes all of them, or the
-        // array is dropped on error.
-        return Ok(unsafe { PyArrayDyn::<f64>::new(py, shape, false) });
+        return fast_new_array(py, shape, size);
     }
     let np = py.import("numpy")?;
-    let a = np.call_method1("empty", (shape.to_vec(),))?;
-    a.cast_into::<PyArrayDyn<f64>>()
-        .map_err(|_| PyRuntimeError::new_err("numpy.empty did not return a float64 array"))
+    let a = np
+        .call_method1("empty", (shape.to_vec(),))?
+        .cast_into::<PyArrayDyn<f64>>()
+        .map_err(|_| PyRuntimeError::new_err("numpy.empty did not return a float64 array"))?;
+    if !a.is_c_contiguous() {
+        return Err(PyRuntimeError::new_err(
+            "numpy.empty did not return a contiguous array",
+        ));
+    }
+    // SAFETY: `a` is new, C-contiguous with `size` values, and not shared with Python yet;
+    // it lives as long as the handle returned with the slice
+    let data = unsafe { std::slice::from_raw_parts_mut(a.data(), size) };
+    Ok((a, data))
 }
 
 thread_local! {
@@ -630,16 +638,12 @@ where
     F: Fn(&[f64], &mut [f64]) -> crate::Result<()>,
     G: Fn(&[f64], &mut [f64]) -> crate::Result<()> + Sync,
 {
-    // the common single call: a float64 vector in, a new array out (results of more than 2²⁰
-    // values keep the general path, which allocates them with numpy.empty)
+    // the common single call: a float64 vector in, a new array out
     if out.is_none_or(|o| o.is_none()) && item_shape.len() <= 8 {
         if let Some(x) = fast_vector(obj, item_len) {
-            let size = checked_size(item_shape)?;
-            if size <= 1 << 20 {
-                let (y, o) = fast_new_array(py, item_shape, size)?;
-                guarded(|| f(x, o))?;
-                return Ok(y);
-            }
+            let (y, o) = new_array_of(py, item_shape, checked_size(item_shape)?)?;
+            guarded(|| f(x, o))?;
+            return Ok(y);
         }
     }
     let x = input(arg, obj)?;
@@ -669,22 +673,21 @@ where
     dims[lead..nd].copy_from_slice(item_shape);
     let shape = &dims[..nd];
     let size = checked_size(shape)?;
-    let (out, mut guard) = match out.filter(|o| !o.is_none()) {
+    let mut guard = None;
+    let (out, slice): (_, &mut [f64]) = match out.filter(|o| !o.is_none()) {
         Some(o) => {
             let a = out_array(o, shape)?;
             // rust-numpy's borrow check: refuses a read-only array
-            let g = a
-                .try_readwrite()
-                .map_err(|_| value_error("out: expected a writeable array (not read-only)"))?;
-            (a, Some(g))
+            let g = guard.insert(
+                a.try_readwrite()
+                    .map_err(|_| value_error("out: expected a writeable array (not read-only)"))?,
+            );
+            let s = g
+                .as_slice_mut()
+                .map_err(|_| value_error("out: expected a C-contiguous array"))?;
+            (a, s)
         }
-        None => (new_array_of(py, shape, size)?, None),
-    };
-    let not_contiguous = |_| value_error("out: expected a C-contiguous array");
-    let slice: &mut [f64] = match guard.as_mut() {
-        Some(g) => g.as_slice_mut().map_err(not_contiguous)?,
-        // SAFETY: `out` is new and not shared with Python yet.
-        None => unsafe { out.as_slice_mut() }.map_err(not_contiguous)?,
+        None => new_array_of(py, shape, size)?,
     };
     match batch {
         None => {
