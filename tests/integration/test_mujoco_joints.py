@@ -14,7 +14,7 @@ from test_mujoco_import import build, external_model
 
 import tdcr
 from tdcr.mujoco import MujocoChain, from_model
-from tdcr.mujoco.chain import _xyz_angles
+from tdcr.mujoco._qpos import xyz_angles as _xyz_angles
 
 HINGED = ["1seg-3t", "1seg-4t-rot", "2seg-3t-4t", "3seg-triples", "3seg-rotated-base"]
 

@@ -42,16 +42,15 @@ def interval_joints(mp: Any) -> List[List[int]]:
     return out
 
 
-def read_hinges(mp: Any, d0: Any, r0: np.ndarray, o0: np.ndarray) -> Tuple[Optional[List[np.ndarray]], str]:
+def read_hinges(mp: Any) -> Tuple[Optional[List[np.ndarray]], str]:
     """The hinges of ``mp``'s model for :func:`tdcr.statics.statics` ``joints=`` (one (h, 4)
     array of rows (axis in the plane frame, stiffness N·m/rad) per plane interval), or None and
     ``""`` for a chain of one ball joint per interval (statics' default joints), or None and the
     reason why statics cannot model the joints.
 
-    ``d0`` is the model's ``MjData`` at ``qpos0`` after ``mj_kinematics``; ``r0``, ``o0`` the base
-    plane's rotation and origin there. At ``qpos0`` every plane frame has the base plane's
-    orientation, so a hinge's axis in the frame its predecessors leave is its world axis there,
-    turned into the base plane's frame.
+    At ``qpos0`` every plane frame has the base plane's orientation, so a hinge's axis in the
+    frame its predecessors leave is its axis there in the base plane's frame
+    (``mp.joint_axes``).
     """
     mj = import_mujoco()
     model = mp.model
@@ -80,7 +79,7 @@ def read_hinges(mp: Any, d0: Any, r0: np.ndarray, o0: np.ndarray) -> Tuple[Optio
         mid = np.array([0.0, 0.0, 0.5 * (s[k] + s[k + 1])])
         interval = []
         for j in ids:
-            anchor = r0.T @ (np.asarray(d0.xanchor)[j] - o0)
+            anchor = mp.joint_anchors[j]
             if np.linalg.norm(anchor - mid) > 1e-9 * scale:
                 return None, (
                     f"hinge {j} is at {np.round(anchor, 9).tolist()} m in the base plane's frame, "
@@ -90,7 +89,7 @@ def read_hinges(mp: Any, d0: Any, r0: np.ndarray, o0: np.ndarray) -> Tuple[Optio
             adr = int(model.jnt_qposadr[j])
             if abs(float(model.qpos_spring[adr]) - float(model.qpos0[adr])) > 1e-12:
                 return None, f"hinge {j} has a spring reference other than the straight pose (qpos0)"
-            axis = r0.T @ np.asarray(d0.xaxis)[j]
+            axis = mp.joint_axes[j]
             interval.append([*axis, float(model.jnt_stiffness[j])])
         rows.append(np.array(interval, dtype=np.float64).reshape(-1, 4))
     return rows, ""

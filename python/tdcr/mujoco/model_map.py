@@ -31,23 +31,26 @@ even spacing.
 
 Units are SI: m, rad, N, N·m.
 """
-
 from __future__ import annotations
 
 import copy
-import math
+import functools
 import types
 from dataclasses import dataclass, field
-from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
+from typing import Any, Callable, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 import numpy.typing as npt
 
 from .._validate import integer, real_array, real_scalar
+from . import _import_chain as chain_steps
+from . import _import_geometry as geometry_steps
+from ._qpos import BALL, qpos_from_q
+from ._tensions import TRN_TENDON, tendon_pulls
 from ._util import _readonly, _to_physical, import_mujoco
 from .equilibrium import EquilibriumResult, solve_equilibrium
 from .joint_model import read_stiffness, refit_assumption
-from .prediction import Prediction, check_tensions, external_statics_options, predict
+from .prediction import Prediction, predict_model
 from .report import ComparisonReport, _assemble, _Measured
 from .servo import solve_lengths
 
@@ -113,6 +116,55 @@ class MujocoModelMap:
     _joints: Tuple[Tuple[Tuple[int, ...], int, np.ndarray], ...] = field(repr=False, compare=False)
     termination_sites: Tuple[Tuple[int, ...], ...] = ()
     _length_offsets: Optional[np.ndarray] = field(default=None, repr=False, compare=False)
+    # -- the read-only interface of the sibling modules (prediction, servo, execute) -------------
+    @property
+    def plane_offsets(self) -> np.ndarray:
+        """Each site plane's frame in its body's frame (1 + Σ disks, 4, 4), read-only: the body
+        frame carried to the plane's centre with the base plane's orientation at ``qpos0``."""
+        return self._offsets
+
+    @property
+    def bending_joints(self) -> Tuple[Tuple[Tuple[int, ...], int, np.ndarray], ...]:
+        """Per plane interval, the joints that bend it: (joint ids, ``mjtJoint`` type of the
+        interval (ball or hinge), hinge axes (3, h) in the plane frame)."""
+        return self._joints
+
+    @property
+    def termination_lengths(self) -> np.ndarray:
+        """Per tdcr tendon, the constant length (m) of its chords through its termination sites:
+        MuJoCo's ``ten_length`` minus tdcr's base-referenced length (read-only)."""
+        if self._length_offsets is None:
+            return _readonly(np.zeros(len(self.tendon_ids)))
+        return self._length_offsets
+
+    @functools.cached_property
+    def _rest(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        mj = import_mujoco()
+        d0 = mj.MjData(self.model)
+        mj.mj_kinematics(self.model, d0)
+        base = np.eye(4)
+        base[:3, :3] = np.asarray(d0.xmat)[self.base_body].reshape(3, 3)
+        base[:3, 3] = np.asarray(d0.xpos)[self.base_body]
+        base = base @ self._offsets[0]
+        r0, o0 = base[:3, :3], base[:3, 3]
+        anchors = (np.asarray(d0.xanchor) - o0) @ r0
+        axes = np.asarray(d0.xaxis) @ r0
+        return _readonly(base), _readonly(anchors), _readonly(axes)
+
+    @property
+    def base_frame(self) -> np.ndarray:
+        """World pose (4, 4) of the base plane at ``qpos0`` (read-only)."""
+        return self._rest[0]
+
+    @property
+    def joint_anchors(self) -> np.ndarray:
+        """Every joint's anchor (njnt, 3) in the base plane's frame at ``qpos0`` (m, read-only)."""
+        return self._rest[1]
+
+    @property
+    def joint_axes(self) -> np.ndarray:
+        """Every joint's axis (njnt, 3) in the base plane's frame at ``qpos0`` (read-only)."""
+        return self._rest[2]
 
     # -- reading a state ------------------------------------------------------------------------
     def disk_frames(self, data: Any) -> np.ndarray:
@@ -129,14 +181,7 @@ class MujocoModelMap:
     def tensions(self, data: Any) -> np.ndarray:
         """Tendon pulls (N, tdcr order) of an evaluated ``data``: −Σ gear·actuator_force over the
         actuators on each tendon (MuJoCo's tendon force is negative when it pulls)."""
-        m = self.model
-        out = np.zeros(len(self.tendon_ids))
-        f = np.asarray(data.actuator_force)
-        for a in range(m.nu):
-            t = self.tendon_index.get(int(m.actuator_trnid[a, 0]))
-            if t is not None and int(m.actuator_trntype[a]) == _TRN_TENDON:
-                out[t] -= float(m.actuator_gear[a, 0]) * f[a]
-        return out
+        return tendon_pulls(self.model, data, self.tendon_index, len(self.tendon_ids))
 
     def ctrl_from_tensions(self, tensions: Sequence[float]) -> np.ndarray:
         """The ``ctrl`` of each tendon's motor (tdcr order) that pulls with ``tensions`` (N)."""
@@ -157,38 +202,14 @@ class MujocoModelMap:
                 f"tensions: tdcr tendon {k} (MuJoCo tendon {self.tendon_ids[k]}) has "
                 f"no motor ({self.actuator_kinds[k]}), so no tension can be set"
             )
+        for k, a in enumerate(self.actuator_ids):
+            lo, hi = sorted(float(x) * self.actuator_signs[k] for x in self.model.actuator_ctrlrange[a])
+            if bool(self.model.actuator_ctrllimited[a]) and not lo <= u[k] <= hi:
+                raise ValueError(
+                    f"tensions: tdcr tendon {k} (MuJoCo tendon {self.tendon_ids[k]}) can pull "
+                    f"{lo:g}…{hi:g} N (its motor's ctrlrange, where MuJoCo clamps ctrl), got {u[k]:g} N"
+                )
         return u
-
-    def _measure(self, data: Any) -> _Measured:
-        frames = self.disk_frames(data)
-        sites = np.asarray(data.site_xpos)
-        ends = (0,) + self.segment_end_disks
-        seg_len = np.zeros(len(self.tendon_ids))
-        k = 0
-        for i, seg in enumerate(self.robot.segments):
-            for _ in range(seg.n_tendons):
-                p = sites[list(self.disk_sites[k][ends[i] : ends[i + 1] + 1])]
-                seg_len[k] = float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
-                k += 1
-        ten_length = np.asarray(data.ten_length)[list(self.tendon_ids)]
-        return _Measured(
-            frames=frames,
-            ten_length=np.array(ten_length),
-            seg_len=seg_len,
-            tensions=self.tensions(data),
-            disk_s=np.asarray(self.disk_positions),
-        )
-
-    def _recover(self, seg_len: np.ndarray, law: Sequence[Optional[int]]) -> np.ndarray:
-        import tdcr
-
-        r = tdcr.Robot(
-            [
-                tdcr.Segment(s.length, s.tendon_radius, tendon_angles=list(s.tendon_angles), disks=law[i])
-                for i, s in enumerate(self.robot.segments)
-            ]
-        )
-        return np.asarray(r.configuration(seg_len, "segment", tolerance=0.5), dtype=np.float64)
 
     def compare(
         self, data: Any, *, equilibrium: Optional[EquilibriumResult] = None, points_per_segment: int = 40
@@ -214,7 +235,7 @@ class MujocoModelMap:
             raise ValueError(f"data: has nq = {data.qpos.shape[0]}, the model {self.model.nq}")
         d = copy.copy(data)
         mj.mj_forward(self.model, d)
-        meas = self._measure(d)
+        meas = measure_state(self, d)
         if not np.all(np.isfinite(meas.frames)):
             raise ValueError("data: the MuJoCo state is not finite")
         pred = self.predict(meas.tensions, data=d)
@@ -224,15 +245,12 @@ class MujocoModelMap:
         else:
             converged, reason, solve_time = True, "MuJoCo state compared as given", 0.0
         kinds = set(self.actuator_kinds)
-        actuation = "length" if kinds == {"position"} else "tension"
-        return _assemble(
+        return compare_state(
+            self,
+            meas,
             robot=self.robot,
-            phys=self.robot,
-            counts=[s.disks for s in self.robot.segments],
-            meas=meas,
-            recover=lambda law: self._recover(meas.seg_len, law),
             mode="state",
-            actuation=actuation,
+            actuation="length" if kinds == {"position"} else "tension",
             inputs=meas.tensions,
             converged=converged,
             reason=reason,
@@ -240,8 +258,8 @@ class MujocoModelMap:
             equilibrium=equilibrium,
             q_predicted=pred.q,
             prediction=pred.text,
-            points_per_segment=points_per_segment,
             statics=pred.statics,
+            points_per_segment=points_per_segment,
             refit_assumption=refit_assumption(self),
         )
 
@@ -256,42 +274,17 @@ class MujocoModelMap:
         is statics' tip force and moment, in the base plane's frame; otherwise (a wrench on
         another body, ``qfrc_applied``, …) the κ = M/EI fallback with the reason in its
         text (see :func:`tdcr.mujoco.prediction.external_statics_options`)."""
-        u = check_tensions(tensions, self.robot.n_tendons)
-        options, why = external_statics_options(self, data)
-        if why:
-            options = {
-                "disks_per_segment": [s.disks for s in self.robot.segments],
-                "bending_stiffness": list(self.bending_stiffness),
-                "disk_mass": [0.0] * self.robot.n_segments,
-                "gravity": [0.0, 0.0, 0.0],
-            }
-        return predict(self.robot, u, unsupported=why, **options)
+        return predict_model(self, tensions, data=data)
 
     # -- solving --------------------------------------------------------------------------------
     def qpos_from_q(self, q: npt.ArrayLike) -> np.ndarray:
-        """A qpos that bends the chain approximately as q (torsion-free [κ, φ] per segment):
-        each plane-to-plane rotation δ = κ·Δs about (−sin φ, cos φ, 0) is shared among the
-        joints between the planes (exact for one ball joint, first order for hinges). Other
-        coordinates keep ``qpos0``. Used as the starting point of :meth:`solve`."""
-        mj = import_mujoco()
+        """A qpos that bends the chain as q (torsion-free [κ, φ] per segment): each
+        plane-to-plane rotation δ = κ·Δs about (−sin φ, cos φ, 0) is given to the joints between
+        the planes, exactly to one ball joint or three hinges with orthonormal axes (e.g. x, y,
+        z), to first order to other hinges (e.g. a hinge pair). Other coordinates keep
+        ``qpos0``. Used as the starting point of :meth:`solve`."""
         q = np.asarray(q, dtype=np.float64).reshape(-1)
-        qpos = np.array(self.model.qpos0, dtype=np.float64)
-        seg_of = np.searchsorted(np.asarray(self.segment_end_disks), np.arange(1, len(self.disk_bodies)))
-        s = np.asarray(self.disk_positions)
-        for k, (jids, kind, axes) in enumerate(self._joints):
-            i = int(seg_of[k])
-            kappa, psi = q[2 * i], q[2 * i + 1]
-            rot = kappa * (s[k + 1] - s[k]) * np.array([-math.sin(psi), math.cos(psi), 0.0])
-            if kind == _BALL:
-                adr = int(self.model.jnt_qposadr[jids[0]])
-                quat = np.zeros(4)
-                mj.mju_axisAngle2Quat(quat, rot / max(np.linalg.norm(rot), 1e-300), float(np.linalg.norm(rot)))
-                qpos[adr : adr + 4] = quat
-            elif len(jids):
-                theta = np.linalg.lstsq(axes, rot, rcond=None)[0]
-                for j, th in zip(jids, theta):
-                    qpos[int(self.model.jnt_qposadr[j])] += th
-        return qpos
+        return qpos_from_q(self.model, q, self._joints, self.disk_positions, self.segment_end_disks)
 
     def solve(
         self,
@@ -329,15 +322,8 @@ class MujocoModelMap:
         elif not isinstance(data, mj.MjData):
             raise TypeError(f"data: expected a mujoco.MjData or None, got {type(data).__name__}")
         if tensions is None:
-            return solve_lengths(self, lengths, data, qpos, length_tolerance, solver_options)
-        u = self._check_tensions(tensions)
-        ctrl = u / np.asarray(self.actuator_signs)
-        for k, a in enumerate(self.actuator_ids):
-            data.ctrl[a] = ctrl[k]
-        if qpos is None:
-            q0 = _to_physical(self.predict(u, data=data).q, self.robot.convention)
-            qpos = self.qpos_from_q(q0)
-        return solve_equilibrium(self.model, data, qpos, **solver_options)
+            return solve_lengths(self, lengths, data, qpos, length_tolerance, solver_options)[0]
+        return solve_tensions(self, tensions, data, qpos, solver_options)[0]
 
     def execute(self, plan: Any, **options: Any) -> Any:
         """Runs ``plan`` (made on ``robot``) on this model with its own actuators: position
@@ -354,31 +340,87 @@ class MujocoModelMap:
         return execute_map(self, plan, **options)
 
 
-_TRN_TENDON = 3  # mjtTrn.mjTRN_TENDON, checked against mujoco in from_model
-_BALL = 1  # mjtJoint.mjJNT_BALL
+# -- the steps shared with MujocoChain (which is a map of tdcr's own model) ----------------------
 
 
-def _name(mj: Any, model: Any, obj: Any, i: int, what: str) -> str:
-    n = mj.mj_id2name(model, obj, int(i))
-    return f"{what} {int(i)}" + (f" ({n!r})" if n else "")
+def measure_state(mp: MujocoModelMap, data: Any) -> _Measured:
+    """What a comparison reads from an evaluated ``data``: the site-plane frames, the tendon
+    lengths (whole and within each tendon's own segment, split at the site planes) and pulls."""
+    sites = np.asarray(data.site_xpos)
+    ends = (0,) + mp.segment_end_disks
+    seg_len = np.zeros(len(mp.tendon_ids))
+    k = 0
+    for i, seg in enumerate(mp.robot.segments):
+        for _ in range(seg.n_tendons):
+            p = sites[list(mp.disk_sites[k][ends[i] : ends[i + 1] + 1])]
+            seg_len[k] = float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
+            k += 1
+    return _Measured(
+        frames=mp.disk_frames(data),
+        ten_length=np.array(np.asarray(data.ten_length)[list(mp.tendon_ids)]),
+        seg_len=seg_len,
+        tensions=mp.tensions(data),
+        disk_s=np.asarray(mp.disk_positions),
+    )
 
 
-def _rigidly_below(model: Any, a: int, b: int) -> bool:
-    """True if body b is a descendant of body a with no joint on b or between them."""
-    while b > 0 and b != a:
-        if int(model.body_jntnum[b]) > 0:
-            return False
-        b = int(model.body_parentid[b])
-    return b == a
+def recover_q(mp: MujocoModelMap, seg_len: np.ndarray, law: Sequence[Optional[int]]) -> np.ndarray:
+    """Torsion-free (κ, φ) from each tendon's length inside its own segment, by the core's
+    inverse map with segment i's tendon law ``law[i]`` (None: continuous arcs, eq 26 with
+    atan2 and 31, which returns κ′ = 2 tan(δ/2)/ds for disk chords; n: the disk chord law of
+    ERRATA E7). The tolerance is loose on purpose: chords are shorter than arcs, and reporting
+    that mismatch is the point of the comparison."""
+    import tdcr
+
+    r = tdcr.Robot(
+        [
+            tdcr.Segment(s.length, s.tendon_radius, tendon_angles=list(s.tendon_angles), disks=law[i])
+            for i, s in enumerate(mp.robot.segments)
+        ],
+        convention="torsion_free",
+    )
+    return np.asarray(r.configuration(seg_len, "segment", tolerance=0.5), dtype=np.float64)
 
 
-def _is_ancestor(model: Any, a: int, b: int) -> bool:
-    """True if body a is b or an ancestor of b."""
-    while b > 0:
-        if b == a:
-            return True
-        b = int(model.body_parentid[b])
-    return a == b
+def compare_state(mp: MujocoModelMap, meas: _Measured, *, robot: Any, **report: Any) -> ComparisonReport:
+    """The report of the state ``meas`` was read from, for ``robot`` (the map's robot, or the
+    robot a tdcr chain was written from, in its own convention and tendon laws); ``report``:
+    the rest of :func:`tdcr.mujoco.report._assemble`'s arguments."""
+    return _assemble(
+        robot=robot,
+        phys=mp.robot,
+        counts=[s.disks for s in mp.robot.segments],
+        meas=meas,
+        recover=lambda law: recover_q(mp, meas.seg_len, law),
+        **report,
+    )
+
+
+def solve_tensions(
+    mp: MujocoModelMap,
+    tensions: Any,
+    data: Any,
+    qpos: Any,
+    solver_options: Mapping[str, Any],
+    *,
+    robot: Any = None,
+    pick: Optional[Callable[[np.ndarray], np.ndarray]] = None,
+) -> Tuple[EquilibriumResult, Optional[Prediction]]:
+    """The equilibrium under motor pulls ``tensions`` (N, tdcr order), ``data`` left at it,
+    and tdcr's prediction (of ``robot``, default the map's) when it made the start: ``qpos``,
+    or :meth:`MujocoModelMap.qpos_from_q` of the prediction, passed through ``pick`` (e.g. a
+    warm start) if given."""
+    u = mp._check_tensions(tensions)
+    ctrl = u / np.asarray(mp.actuator_signs)
+    for k, a in enumerate(mp.actuator_ids):
+        data.ctrl[a] = ctrl[k]
+    pred = None
+    if qpos is None:
+        pred = predict_model(mp, u, data=data, robot=robot)
+        qpos = mp.qpos_from_q(_to_physical(pred.q, (robot or mp.robot).convention))
+        if pick is not None:
+            qpos = pick(qpos)
+    return solve_equilibrium(mp.model, data, qpos, **solver_options), pred
 
 
 def from_model(
@@ -404,277 +446,42 @@ def from_model(
         TypeError: ``model`` is not a ``mujoco.MjModel``.
     """
     mj = import_mujoco()
-    import tdcr
-
     if not isinstance(model, mj.MjModel):
         raise TypeError(f"model: expected a compiled mujoco.MjModel, got {type(model).__name__}")
     tol = real_scalar("tolerance", tolerance, unit="m", gt=0.0)
-    assert int(mj.mjtTrn.mjTRN_TENDON) == _TRN_TENDON and int(mj.mjtJoint.mjJNT_BALL) == _BALL
-    obj = mj.mjtObj
-    bname = lambda i: _name(mj, model, obj.mjOBJ_BODY, i, "body")  # noqa: E731
-    tname = lambda i: _name(mj, model, obj.mjOBJ_TENDON, i, "tendon")  # noqa: E731
-
-    def resolve(value: Any, kind: Any, what: str, count: int) -> int:
-        if isinstance(value, str):
-            i = mj.mj_name2id(model, kind, value)
-            if i < 0:
-                noun = what.split("[")[0].rstrip("s")
-                raise ValueError(f"{what}: the model has no {noun} named {value!r}")
-            return int(i)
-        i = integer(what, value, ge=0)
-        if i >= count:
-            raise ValueError(f"{what}: id {i} out of range (the model has {count})")
-        return i
-
-    site_wrap = int(mj.mjtWrap.mjWRAP_SITE)
-    if tendons is None:  # the spatial tendons through sites (fixed tendons wrap joints)
-        ids = [
-            t
-            for t in range(model.ntendon)
-            if int(model.tendon_num[t]) > 0 and int(model.wrap_type[int(model.tendon_adr[t])]) == site_wrap
-        ]
-    else:
-        if isinstance(tendons, (str, bytes)):
-            tendons = [tendons]
-        ids = [resolve(t, obj.mjOBJ_TENDON, f"tendons[{k}]", model.ntendon) for k, t in enumerate(tendons)]
-        if len(set(ids)) != len(ids):
-            raise ValueError(f"tendons: a tendon is given twice ({ids})")
-    if len(ids) < 3:
-        raise ValueError(f"model: found {len(ids)} spatial tendon(s); a TDCR segment needs at least 3 tendons")
-    paths: Dict[int, List[int]] = {}
-    for t in ids:
-        adr, num = int(model.tendon_adr[t]), int(model.tendon_num[t])
-        types_ = [int(model.wrap_type[adr + k]) for k in range(num)]
-        if any(x != site_wrap for x in types_):
-            raise ValueError(
-                f"{tname(t)} wraps a geometry or a pulley: only tendons through sites are read as TDCR tendons"
-            )
-        paths[t] = [int(model.wrap_objid[adr + k]) for k in range(num)]
-        if num < 2:
-            raise ValueError(f"{tname(t)} has {num} site: a TDCR tendon runs from the base through at least one disk")
-    bodies = {t: [int(model.site_bodyid[s]) for s in p] for t, p in paths.items()}
-    # a termination site: a tendon's last sites on the body of its last hole (e.g. at the far
-    # end of the last link). The chords between them are rigid (one body), so they add a
-    # constant length and no wrench: the tendon is read as ending at its last hole.
-    terminations: Dict[int, List[int]] = {}
-    for t in ids:
-        b = bodies[t]
-        k = len(b)
-        while k > 2 and b[k - 1] == b[k - 2]:
-            k -= 1
-        if k < len(b):
-            terminations[t] = paths[t][k:]
-            paths[t], bodies[t] = paths[t][:k], b[:k]
-    if base_body is None:
-        firsts = sorted({b[0] for b in bodies.values()})
-        if len(firsts) != 1:
-            raise ValueError(
-                f"model: the tendons start on different bodies "
-                f"({', '.join(bname(b) for b in firsts)}); pass base_body= and "
-                f"tendons= to choose one robot"
-            )
-        base = firsts[0]
-    else:
-        base = resolve(base_body, obj.mjOBJ_BODY, "base_body", model.nbody)
-        for t, b in bodies.items():
-            if b[0] != base and not _rigidly_below(model, base, b[0]):
-                raise ValueError(
-                    f"{tname(t)} starts on {bname(b[0])}, not on the base {bname(base)} (nor on a "
-                    f"body fixed to it without joints)"
-                )
-        # the base plane is the first holes' body (fixed to the given base)
-        base = bodies[ids[0]][0]
-    # the chain: the longest tendon's bodies; every other tendon runs along a prefix of it
-    longest = max(ids, key=lambda t: (len(bodies[t]), -t))
-    chain = bodies[longest]
-    for t in ids:
-        b = bodies[t]
-        if len(set(b)) != len(b):
-            dup = next(x for x in b if b.count(x) > 1)
-            raise ValueError(f"{tname(t)} has two sites on {bname(dup)}: a TDCR tendon has one hole per disk")
-        if b != chain[: len(b)]:
-            k = next(k for k in range(len(b)) if k >= len(chain) or b[k] != chain[k])
-            if k < len(chain) and b[k] in chain:
-                raise ValueError(
-                    f"{tname(t)} skips {bname(chain[k])} (goes on to "
-                    f"{bname(b[k])}): every tendon needs a hole in every disk up "
-                    f"to its end"
-                )
-            raise ValueError(
-                f"branching chains: {tname(t)} goes from {bname(b[k - 1])} to {bname(b[k])}, "
-                f"{tname(longest)} to {bname(chain[k]) if k < len(chain) else 'nowhere'}: the "
-                f"backbone must be one serial chain"
-            )
-    for k in range(1, len(chain)):
-        if not _is_ancestor(model, chain[k - 1], chain[k]) or chain[k - 1] == chain[k]:
-            raise ValueError(
-                f"{bname(chain[k])} is not a descendant of {bname(chain[k - 1])}: the "
-                f"tendon sites must run along a serial chain of bodies"
-            )
-    # bodies from the base to the last disk, and the ones carrying joints between the planes
-    path = [chain[-1]]
-    while path[-1] != base:
-        path.append(int(model.body_parentid[path[-1]]))
-    path.reverse()
-    on_path = set(path)
-    for body in path[:-1]:
-        if body == 0:  # a robot on the world body: the rest of the scene is not a branch
-            continue
-        kids = [c for c in range(1, model.nbody) if int(model.body_parentid[c]) == body and c not in on_path]
-        for c in kids:
-            sub = [x for x in range(1, model.nbody) if _is_ancestor(model, c, x)]
-            if any(int(model.body_jntnum[x]) for x in sub):
-                raise ValueError(
-                    f"branching chains: {bname(body)} has a second child {bname(c)} "
-                    f"with joints besides the backbone: the backbone must be one "
-                    f"serial chain"
-                )
-    # geometry at qpos0
+    assert int(mj.mjtTrn.mjTRN_TENDON) == TRN_TENDON and int(mj.mjtJoint.mjJNT_BALL) == BALL
+    r = chain_steps.Reader(mj, model, tol)
+    tp = chain_steps.tendon_paths(r, tendons)
+    base, chain = chain_steps.base_and_chain(r, tp, base_body)
+    path = chain_steps.backbone_path(r, base, chain)
     data = mj.MjData(model)
     mj.mj_kinematics(model, data)
-    xpos, xmat = np.asarray(data.xpos), np.asarray(data.xmat).reshape(-1, 3, 3)
-    r0, o0 = xmat[base], xpos[base]
-    site_local = {s: r0.T @ (np.asarray(data.site_xpos)[s] - o0) for p in paths.values() for s in p}
-    n_planes = len(chain)
-    plane_s = np.zeros(n_planes)
-    for k, body in enumerate(chain):
-        zs = [site_local[paths[t][k]][2] for t in ids if len(paths[t]) > k]
-        if max(zs) - min(zs) > tol:
-            raise ValueError(
-                f"sites not in planes: the tendon sites on {bname(body)} lie at axial "
-                f"positions {min(zs):.6g}…{max(zs):.6g} m along the base's z axis "
-                f"(spread {max(zs) - min(zs):.3g} m > {tol:g} m): a disk's holes "
-                f"lie in one plane perpendicular to the backbone"
-            )
-        plane_s[k] = float(np.mean(zs))
-    if np.any(np.diff(plane_s) <= tol):
-        k = int(np.argmax(np.diff(plane_s) <= tol))
-        raise ValueError(
-            f"the site planes of {bname(chain[k])} and {bname(chain[k + 1])} are at "
-            f"{plane_s[k]:.6g} and {plane_s[k + 1]:.6g} m along the base's z axis: "
-            f"the chain must run along +z of the base body, straight at qpos0"
-        )
-    holes: Dict[int, np.ndarray] = {}
-    for t in ids:
-        xy = np.array([site_local[s][:2] for s in paths[t]])
-        off = np.max(np.linalg.norm(xy - xy[0], axis=1))
-        if off > tol:
-            k = int(np.argmax(np.linalg.norm(xy - xy[0], axis=1)))
-            raise ValueError(
-                f"tendons not sharing holes: {tname(t)} has its hole at ({xy[0, 0]:.6g}, "
-                f"{xy[0, 1]:.6g}) m on {bname(chain[0])} but at ({xy[k, 0]:.6g}, {xy[k, 1]:.6g}) "
-                f"m on {bname(chain[k])}: a tendon keeps its hole through every disk (and the "
-                f"chain must be straight at qpos0)"
-            )
-        holes[t] = xy.mean(axis=0)
-    # segments end where tendons terminate
-    ends = sorted({len(paths[t]) - 1 for t in ids})
-    seg_tendons = [[t for t in ids if len(paths[t]) - 1 == e] for e in ends]
-    order = [t for group in seg_tendons for t in sorted(group)]
-    segments = []
-    uneven: List[str] = []
-    prev = 0
-    for i, (e, group) in enumerate(zip(ends, seg_tendons)):
-        group = sorted(group)
-        radii = np.array([float(np.hypot(*holes[t])) for t in group])
-        if len(group) < 3:
-            raise ValueError(
-                f"segment {i + 1} (ending on {bname(chain[e])}) has "
-                f"{len(group)} tendon(s) ({', '.join(tname(t) for t in group)}); "
-                f"tdcr needs at least 3 per segment"
-            )
-        if radii.max() - radii.min() > tol:
-            lo, hi = int(np.argmin(radii)), int(np.argmax(radii))
-            raise ValueError(
-                f"unequal hole radii within segment {i + 1}: {tname(group[lo])} at "
-                f"{radii[lo]:.6g} m, {tname(group[hi])} at {radii[hi]:.6g} m: tdcr's "
-                f"segment has one tendon radius"
-            )
-        angles = [float(math.atan2(holes[t][1], holes[t][0]) % (2.0 * math.pi)) for t in group]
-        gaps = np.diff(plane_s[prev : e + 1])
-        if gaps.max() - gaps.min() > tol:
-            uneven.append(f"segment {i + 1}: site planes {gaps.min():.6g}…{gaps.max():.6g} m apart")
-        try:
-            segments.append(
-                tdcr.Segment(
-                    float(plane_s[e] - plane_s[prev]), float(radii.mean()), tendon_angles=angles, disks=e - prev
-                )
-            )
-        except ValueError as exc:
-            raise ValueError(
-                f"segment {i + 1} (tendons {', '.join(tname(t) for t in group)}) is not a tdcr segment: {exc}"
-            ) from None
-        prev = e
-    robot = tdcr.Robot(segments)
-    # frames of the site planes: body frame → plane centre with the base plane's orientation
-    offsets = np.zeros((n_planes, 4, 4))
-    for k, body in enumerate(chain):
-        world = np.eye(4)
-        world[:3, :3] = r0
-        world[:3, 3] = o0 + r0 @ np.array([0.0, 0.0, plane_s[k]])
-        tb = np.eye(4)
-        tb[:3, :3], tb[:3, 3] = xmat[body], xpos[body]
-        offsets[k] = np.linalg.inv(tb) @ world
-    notes: List[str] = []
-    bend, tors, joints = read_stiffness(mj, model, path, chain, plane_s, ends, offsets, notes, bname)
-    # the disk law (ERRATA E7) has each chord's joint halfway between its two planes
-    anchor = np.asarray(data.xanchor)
-    prev = 0
-    for i, e in enumerate(ends):
-        off = [
-            abs(float((r0.T @ (anchor[j] - o0))[2]) - 0.5 * (plane_s[k] + plane_s[k + 1]))
-            for k in range(prev, e)
-            for j in joints[k][0]
-        ]
-        if off and max(off) > tol:
-            notes.append(
-                f"segment {i + 1}: joints up to {max(off):.3g} m off the midpoint between "
-                f"their site planes, where tdcr's disk law puts them"
-            )
-        prev = e
-    acts, kinds, signs = [], [], []
-    index = {t: k for k, t in enumerate(order)}
-    for t in order:
-        on = [
-            a
-            for a in range(model.nu)
-            if int(model.actuator_trntype[a]) == _TRN_TENDON and int(model.actuator_trnid[a, 0]) == t
-        ]
-        if len(on) > 1:
-            notes.append(f"{tname(t)} has {len(on)} actuators; the first, {on[0]}, is used to set tensions")
-        if not on:
-            acts.append(-1)
-            kinds.append("none")
-            signs.append(math.nan)
-            continue
-        a = on[0]
-        fixed = int(model.actuator_gaintype[a]) == int(mj.mjtGain.mjGAIN_FIXED)
-        nobias = int(model.actuator_biastype[a]) == int(mj.mjtBias.mjBIAS_NONE)
-        affine = int(model.actuator_biastype[a]) == int(mj.mjtBias.mjBIAS_AFFINE)
-        acts.append(a)
-        if fixed and nobias and int(model.actuator_dyntype[a]) == int(mj.mjtDyn.mjDYN_NONE):
-            kinds.append("motor")
-            signs.append(-float(model.actuator_gear[a, 0]) * float(model.actuator_gainprm[a, 0]))
-        else:
-            kinds.append("position" if fixed and affine else "other")
-            signs.append(math.nan)
+    planes = geometry_steps.site_planes(r, data, base, chain, tp)
+    segs = geometry_steps.segments(r, tp, planes, chain)
+    offsets = geometry_steps.plane_offsets(data, chain, planes)
+    notes: list = []
+    bend, tors, joints = read_stiffness(mj, model, path, chain, planes.s, segs.ends, offsets, notes, r.body)
+    notes += geometry_steps.joint_notes(r, data, planes, segs.ends, joints)
+    acts, kinds, signs = geometry_steps.actuators(r, segs.order, notes)
+    order = segs.order
+    uneven = "; ".join(segs.uneven)
     return MujocoModelMap(
-        robot=robot,
+        robot=segs.robot,
         model=model,
         base_body=int(base),
         tendon_ids=tuple(order),
-        tendon_index=types.MappingProxyType(index),
+        tendon_index=types.MappingProxyType({t: k for k, t in enumerate(order)}),
         disk_bodies=tuple(chain),
-        disk_positions=_readonly(plane_s - plane_s[0]),
-        disk_sites=tuple(tuple(paths[t]) for t in order),
-        segment_end_bodies=tuple(chain[e] for e in ends),
-        segment_end_disks=tuple(ends),
+        disk_positions=_readonly(planes.s - planes.s[0]),
+        disk_sites=tuple(tuple(tp.paths[t]) for t in order),
+        segment_end_bodies=tuple(chain[e] for e in segs.ends),
+        segment_end_disks=tuple(segs.ends),
         uniform_spacing=not uneven,
         spacing_message=(
-            "uneven site-plane spacing, which tdcr's disk law (even spacing ℓ/n) does not model: " + "; ".join(uneven)
-        )
-        if uneven
-        else "",
+            f"uneven site-plane spacing, which tdcr's disk law (even spacing ℓ/n) does not model: {uneven}"
+            if uneven
+            else ""
+        ),
         actuator_ids=tuple(acts),
         actuator_kinds=tuple(kinds),
         actuator_signs=tuple(signs),
@@ -683,20 +490,6 @@ def from_model(
         notes=tuple(notes),
         _offsets=_readonly(offsets),
         _joints=tuple(joints),
-        termination_sites=tuple(tuple(terminations.get(t, ())) for t in order),
-        _length_offsets=_readonly(
-            np.array(
-                [
-                    float(
-                        np.sum(
-                            np.linalg.norm(
-                                np.diff(np.asarray(data.site_xpos)[[paths[t][-1], *terminations.get(t, [])]], axis=0),
-                                axis=1,
-                            )
-                        )
-                    )
-                    for t in order
-                ]
-            )
-        ),
+        termination_sites=tuple(tuple(tp.terminations.get(t, ())) for t in order),
+        _length_offsets=_readonly(geometry_steps.termination_lengths(data, tp, order)),
     )

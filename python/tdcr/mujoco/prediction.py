@@ -27,10 +27,9 @@ import numpy as np
 from .. import _core
 from .._validate import real_array
 from ..statics import statics
-from ._util import import_mujoco
 from .joint_model import read_hinges
 
-__all__ = ["Prediction", "predict", "predict_moment_over_stiffness"]
+__all__ = ["Prediction", "predict", "predict_model", "predict_moment_over_stiffness"]
 
 STATICS = "disk-chain statics (tdcr.statics)"
 FALLBACK = "κ = M/EI (fallback"
@@ -201,28 +200,19 @@ def external_statics_options(mp: Any, data: Any = None) -> Tuple[dict, str]:
     moving mass on a site-plane body with its centre of mass at the plane centre, uniform in
     the segment; in ``data`` no ``qfrc_applied`` and ``xfrc_applied`` on the end disk's body
     only, at the plane centre (then statics' tip force and moment, see ``tip_wrench``)."""
-    mj = import_mujoco()
-
     model, robot = mp.model, mp.robot
-    counts = [s.disks for s in robot.segments]
     if not mp.uniform_spacing:
         return {}, mp.spacing_message
-    d0 = mj.MjData(model)
-    mj.mj_kinematics(model, d0)
-    base = np.eye(4)
-    base[:3, :3] = np.asarray(d0.xmat)[mp.base_body].reshape(3, 3)
-    base[:3, 3] = np.asarray(d0.xpos)[mp.base_body]
-    base = base @ mp._offsets[0]
-    r0, o0 = base[:3, :3], base[:3, 3]
-    hinges, why = read_hinges(mp, d0, r0, o0)
+    r0 = mp.base_frame[:3, :3]
+    hinges, why = read_hinges(mp)
     if why:
         return {}, why
-    force, moment, why = tip_wrench(model, data, mp.disk_bodies, mp._offsets[-1][:3, 3], r0)
+    force, moment, why = tip_wrench(model, data, mp.disk_bodies, mp.plane_offsets[-1][:3, 3], r0)
     if why:
         return {}, why
     ei = list(mp.bending_stiffness)
     if hinges is None:
-        why = _ball_joints(mp, d0, r0, o0)
+        why = _ball_joints(mp)
         if why:
             return {}, why
     if np.any(np.asarray(model.tendon_stiffness)[list(mp.tendon_ids)] != 0.0):
@@ -230,33 +220,11 @@ def external_statics_options(mp: Any, data: Any = None) -> Tuple[dict, str]:
     g = r0.T @ np.asarray(model.opt.gravity, dtype=np.float64)
     masses = [0.0] * robot.n_segments
     if np.any(g):
-        planes = {b: k for k, b in enumerate(mp.disk_bodies)}
-        for b in range(1, model.nbody):
-            moving = False
-            x = b
-            while x > 0 and x != mp.base_body:
-                moving = moving or int(model.body_jntnum[x]) > 0
-                x = int(model.body_parentid[x])
-            if x != mp.base_body or not moving or float(model.body_mass[b]) == 0.0:
-                continue
-            plane = planes.get(b)
-            if plane is None or plane == 0:
-                return {}, (
-                    f"body {b} has mass {float(model.body_mass[b]):.6g} kg off the "
-                    f"site-plane bodies; statics puts each disk's weight at its plane "
-                    f"centre"
-                )
-            if np.linalg.norm(np.asarray(model.body_ipos)[b] - mp._offsets[plane][:3, 3]) > 1e-9:
-                return {}, (
-                    f"body {b}'s centre of mass is not at its site plane's centre; "
-                    f"statics puts each disk's weight there"
-                )
-        body_mass = np.asarray(model.body_mass)[list(mp.disk_bodies[1:])]
-        masses, why = segment_masses(body_mass, counts)
+        masses, why = _plane_masses(mp)
         if why:
             return {}, why
     options = {
-        "disks_per_segment": counts,
+        "disks_per_segment": [s.disks for s in robot.segments],
         "bending_stiffness": ei,
         "disk_mass": masses,
         "gravity": g,
@@ -264,36 +232,85 @@ def external_statics_options(mp: Any, data: Any = None) -> Tuple[dict, str]:
         "tip_moment": moment,
     }
     if hinges is not None:
-        # EI only sets statics' start (κ = M/EI): any positive value where a segment has none
-        options["bending_stiffness"] = [x if math.isfinite(x) and x > 0 else 1.0 for x in ei]
+        # EI only sets statics' start (κ = M/EI): any positive value where a segment has no
+        # bending hinge; a zero EI (hinges without stiffness) stays, and predict falls back
+        options["bending_stiffness"] = [x if math.isfinite(x) else 1.0 for x in ei]
         options["joints"] = hinges
     return options, ""
 
 
-def _ball_joints(mp: Any, d0: Any, r0: np.ndarray, o0: np.ndarray) -> str:
+def _plane_masses(mp: Any) -> Tuple[List[float], str]:
+    """One disk mass per segment (kg), or the reason why statics cannot take the model's masses:
+    every moving mass on a site-plane body, its centre of mass at the plane centre, uniform in
+    the segment."""
+    model = mp.model
+    planes = {b: k for k, b in enumerate(mp.disk_bodies)}
+    # bodies are numbered parents first: one pass finds the ones below the base behind a joint
+    below = np.zeros(model.nbody, dtype=bool)
+    moving = np.zeros(model.nbody, dtype=bool)
+    below[0] = mp.base_body == 0
+    for b in range(1, model.nbody):
+        p = int(model.body_parentid[b])
+        below[b] = b == mp.base_body or below[p]
+        moving[b] = below[b] and b != mp.base_body and (moving[p] or int(model.body_jntnum[b]) > 0)
+    for b in (int(x) for x in np.nonzero(moving & (np.asarray(model.body_mass) != 0.0))[0]):
+        plane = planes.get(b)
+        if plane is None or plane == 0:
+            return [], (
+                f"body {b} has mass {float(model.body_mass[b]):.6g} kg off the "
+                f"site-plane bodies; statics puts each disk's weight at its plane "
+                f"centre"
+            )
+        if np.linalg.norm(np.asarray(model.body_ipos)[b] - mp.plane_offsets[plane][:3, 3]) > 1e-9:
+            return [], (
+                f"body {b}'s centre of mass is not at its site plane's centre; statics puts each disk's weight there"
+            )
+    body_mass = np.asarray(model.body_mass)[list(mp.disk_bodies[1:])]
+    return segment_masses(body_mass, [s.disks for s in mp.robot.segments])
+
+
+def _ball_joints(mp: Any) -> str:
     """Why the ball joints of ``mp``'s model (one per plane interval) are not statics' ball
     joints (on the axis halfway between the planes, EI/ds uniform per segment, spring reference
     the straight pose), or ``""``."""
     model = mp.model
     s = np.asarray(mp.disk_positions)
-    n_int = len(mp.disk_bodies) - 1
-    seg_of = np.searchsorted(np.asarray(mp.segment_end_disks), np.arange(1, n_int + 1))
-    ei = list(mp.bending_stiffness)
-    length = mp.robot.total_length
-    for k, (jids, _, _) in enumerate(mp._joints):
-        j = jids[0]
-        anchor = r0.T @ (np.asarray(d0.xanchor)[j] - o0)
-        mid = np.array([0.0, 0.0, 0.5 * (s[k] + s[k + 1])])
-        if np.linalg.norm(anchor - mid) > 1e-9 * max(length, 1.0):
+    seg_of = np.searchsorted(np.asarray(mp.segment_end_disks), np.arange(1, len(s)))
+    ei = np.asarray(mp.bending_stiffness, dtype=np.float64)[seg_of]
+    j = np.array([jids[0] for jids, _, _ in mp.bending_joints], dtype=np.int64)
+    mid = np.zeros((len(j), 3))
+    mid[:, 2] = 0.5 * (s[:-1] + s[1:])
+    off = np.linalg.norm(mp.joint_anchors[j] - mid, axis=1) > 1e-9 * max(mp.robot.total_length, 1.0)
+    ki = np.asarray(model.jnt_stiffness, dtype=np.float64)[j] * np.diff(s)
+    uneven = np.abs(ki - ei) > 1e-9 * np.abs(ei)
+    adr = np.asarray(model.jnt_qposadr)[j][:, None] + np.arange(4)
+    spring = np.max(np.abs(np.asarray(model.qpos_spring)[adr] - [1.0, 0.0, 0.0, 0.0]), axis=1) > 1e-12
+    for k in np.nonzero(off | uneven | spring)[0][:1]:
+        if off[k]:
             return (
-                f"ball joint {j} is at {np.round(anchor, 9).tolist()} m in the base "
+                f"ball joint {j[k]} is at {np.round(mp.joint_anchors[j[k]], 9).tolist()} m in the base "
                 f"plane's frame, not on the axis halfway between its site planes "
-                f"({mid.tolist()} m), where statics puts it"
+                f"({mid[k].tolist()} m), where statics puts it"
             )
-        ki = float(model.jnt_stiffness[j]) * (s[k + 1] - s[k])
-        if abs(ki - ei[seg_of[k]]) > 1e-9 * abs(ei[seg_of[k]]):
+        if uneven[k]:
             return f"joint stiffness varies within segment {seg_of[k] + 1}; statics takes one EI per segment"
-        adr = int(model.jnt_qposadr[j])
-        if np.max(np.abs(np.asarray(model.qpos_spring)[adr : adr + 4] - [1, 0, 0, 0])) > 1e-12:
-            return f"ball joint {j} has a spring reference other than the straight pose"
+        return f"ball joint {j[k]} has a spring reference other than the straight pose"
     return ""
+
+
+def predict_model(mp: Any, tensions: Any, *, data: Any = None, robot: Any = None) -> Prediction:
+    """:meth:`MujocoModelMap.predict` of ``mp`` under ``tensions`` (N, tdcr order) with the
+    wrench of ``data``, made for ``robot`` (default ``mp.robot``; a tdcr chain passes the robot
+    it was written from, so that q and the statics result are in that robot's convention): the
+    options of :func:`external_statics_options`, or the κ = M/EI fallback with their reason."""
+    robot = mp.robot if robot is None else robot
+    u = check_tensions(tensions, robot.n_tendons)
+    options, why = external_statics_options(mp, data)
+    if why:
+        options = {
+            "disks_per_segment": [s.disks for s in mp.robot.segments],
+            "bending_stiffness": list(mp.bending_stiffness),
+            "disk_mass": [0.0] * robot.n_segments,
+            "gravity": [0.0, 0.0, 0.0],
+        }
+    return predict(robot, u, unsupported=why, **options)
