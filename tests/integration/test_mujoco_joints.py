@@ -124,7 +124,7 @@ def _exact_chain_qpos(mp, model, q):
     qpos = np.array(model.qpos0)
     seg_of = np.searchsorted(np.asarray(mp.segment_end_disks), np.arange(1, len(mp.disk_bodies)))
     s = mp.disk_positions
-    for k, (jids, _, _) in enumerate(mp._joints):
+    for k, (jids, _, _) in enumerate(mp.bending_joints):
         i = seg_of[k]
         half = 0.5 * q[2 * i] * (s[k + 1] - s[k])
         psi = q[2 * i + 1]

@@ -3,7 +3,9 @@
 Two kinds of MuJoCo model are compared:
 
 * tdcr's own disk chain, written by :func:`tdcr.mjcf.to_mjcf` (see there for the model and the
-  element names): :class:`MujocoChain` and :func:`compare` build, solve and compare it;
+  element names): :class:`MujocoChain` and :func:`compare` build, solve and compare it (the
+  chain is that model read back by :func:`from_model`, its ``model_map``, with the exact robot
+  it was written from);
 * any model whose backbone is a serial chain of bodies carrying the sites of spatial tendons
   (a lab's MJCF, another package's generator): :func:`from_model` reads it as a
   :class:`tdcr.Robot` and returns a :class:`MujocoModelMap`, whose :meth:`~MujocoModelMap.compare`

@@ -18,10 +18,12 @@ import numpy as np
 import numpy.typing as npt
 
 from .._validate import boolean, integer, real_array, real_scalar
+from ._qpos import BALL
+from ._state import compare_state, measure_state, solve_tensions
 from ._util import _from_physical, _readonly, _to_physical, import_mujoco
 from .equilibrium import EquilibriumResult, _replace, _static_residual
 from .mjcf import DEFAULT_BENDING_STIFFNESS, _gravity, _per_segment, disk_counts, to_mjcf
-from .model_map import MujocoModelMap, compare_state, from_model, measure_state, solve_tensions
+from .model_map import MujocoModelMap, from_model
 from .prediction import Prediction, predict_model
 from .report import ComparisonReport
 from .servo import solve_lengths
@@ -184,7 +186,7 @@ class MujocoChain:
 
     def _solver_defaults(self, solver_options: Dict[str, Any]) -> Dict[str, Any]:
         applied = bool(np.any(np.asarray(self.data.xfrc_applied)) or np.any(np.asarray(self.data.qfrc_applied)))
-        hinges = any(kind != 1 for _, kind, _ in self.model_map.bending_joints)  # 1: mjJNT_BALL
+        hinges = any(kind != BALL for _, kind, _ in self.model_map.bending_joints)
         if hinges and not any(self.gravity) and not applied:
             # tdcr's hinge-triple chain: each chord spans one disk's joints, so the coloured
             # Jacobian is exact, as for ball joints

@@ -21,7 +21,9 @@ What is read, in the reference pose ``qpos0`` (which must be the straight robot)
 * **stiffness**: EI of a segment is the mean bending-joint stiffness (N·m/rad) times the plane
   spacing; a hinge along the backbone gives the torsion stiffness GJ the same way;
 * **actuators** on the tendons: a motor pulls with ``tension = sign·ctrl``, ``sign = −gear·gain``
-  (+1 for tdcr's own models, −1 for models with ``ctrl = −tension``).
+  (+1 for tdcr's own models, −1 for models with ``ctrl = −tension``); any actuator's pull on its
+  tendon is ``−gear·actuator_force`` (:mod:`~tdcr.mujoco._tensions`), and a tension outside a
+  motor's ``ctrlrange`` is refused rather than clamped by MuJoCo.
 
 Models that cannot be read so are refused with a ValueError that names what was found and why it
 breaks the reading (a branching chain, sites not in planes, holes not shared, unequal hole radii
@@ -29,15 +31,21 @@ within a segment, a tendon that skips a body or wraps a geometry). Uneven plane 
 segment is read, but flagged (``MujocoModelMap.uniform_spacing``): tdcr's disk law assumes
 even spacing.
 
+The steps of the reading live in :mod:`~tdcr.mujoco._import_chain` (tendons, base, body chain)
+and :mod:`~tdcr.mujoco._import_geometry` (site planes, segments, plane frames, actuators); the
+joints and stiffness in :mod:`~tdcr.mujoco.joint_model`. :class:`~tdcr.mujoco.MujocoChain` is
+this map of tdcr's own model (:func:`tdcr.mjcf.to_mjcf`).
+
 Units are SI: m, rad, N, N·m.
 """
+
 from __future__ import annotations
 
 import copy
 import functools
 import types
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Optional, Sequence, Tuple
+from typing import Any, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 import numpy.typing as npt
@@ -46,12 +54,13 @@ from .._validate import integer, real_array, real_scalar
 from . import _import_chain as chain_steps
 from . import _import_geometry as geometry_steps
 from ._qpos import BALL, qpos_from_q
+from ._state import compare_state, measure_state, solve_tensions
 from ._tensions import TRN_TENDON, tendon_pulls
-from ._util import _readonly, _to_physical, import_mujoco
-from .equilibrium import EquilibriumResult, solve_equilibrium
+from ._util import _readonly, import_mujoco
+from .equilibrium import EquilibriumResult
 from .joint_model import read_stiffness, refit_assumption
 from .prediction import Prediction, predict_model
-from .report import ComparisonReport, _assemble, _Measured
+from .report import ComparisonReport
 from .servo import solve_lengths
 
 __all__ = ["MujocoModelMap", "from_model"]
@@ -92,6 +101,12 @@ class MujocoModelMap:
             (a termination site, e.g. at the far end of the last link), or ``()``. The chords
             to them are rigid: MuJoCo's ``ten_length`` is tdcr's base-referenced length plus
             their constant length.
+
+    Read-only properties, what the prediction, the servo solve and ``execute`` read of the
+    model: ``plane_offsets`` (each site plane's frame in its body), ``bending_joints`` (the
+    joints of each plane interval), ``termination_lengths`` (m), and at ``qpos0``
+    ``base_frame`` (the base plane's world pose), ``joint_anchors`` and ``joint_axes`` (in the
+    base plane's frame).
     """
 
     robot: Any
@@ -116,6 +131,7 @@ class MujocoModelMap:
     _joints: Tuple[Tuple[Tuple[int, ...], int, np.ndarray], ...] = field(repr=False, compare=False)
     termination_sites: Tuple[Tuple[int, ...], ...] = ()
     _length_offsets: Optional[np.ndarray] = field(default=None, repr=False, compare=False)
+
     # -- the read-only interface of the sibling modules (prediction, servo, execute) -------------
     @property
     def plane_offsets(self) -> np.ndarray:
@@ -338,89 +354,6 @@ class MujocoModelMap:
         from ._execute_map import execute_map
 
         return execute_map(self, plan, **options)
-
-
-# -- the steps shared with MujocoChain (which is a map of tdcr's own model) ----------------------
-
-
-def measure_state(mp: MujocoModelMap, data: Any) -> _Measured:
-    """What a comparison reads from an evaluated ``data``: the site-plane frames, the tendon
-    lengths (whole and within each tendon's own segment, split at the site planes) and pulls."""
-    sites = np.asarray(data.site_xpos)
-    ends = (0,) + mp.segment_end_disks
-    seg_len = np.zeros(len(mp.tendon_ids))
-    k = 0
-    for i, seg in enumerate(mp.robot.segments):
-        for _ in range(seg.n_tendons):
-            p = sites[list(mp.disk_sites[k][ends[i] : ends[i + 1] + 1])]
-            seg_len[k] = float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
-            k += 1
-    return _Measured(
-        frames=mp.disk_frames(data),
-        ten_length=np.array(np.asarray(data.ten_length)[list(mp.tendon_ids)]),
-        seg_len=seg_len,
-        tensions=mp.tensions(data),
-        disk_s=np.asarray(mp.disk_positions),
-    )
-
-
-def recover_q(mp: MujocoModelMap, seg_len: np.ndarray, law: Sequence[Optional[int]]) -> np.ndarray:
-    """Torsion-free (κ, φ) from each tendon's length inside its own segment, by the core's
-    inverse map with segment i's tendon law ``law[i]`` (None: continuous arcs, eq 26 with
-    atan2 and 31, which returns κ′ = 2 tan(δ/2)/ds for disk chords; n: the disk chord law of
-    ERRATA E7). The tolerance is loose on purpose: chords are shorter than arcs, and reporting
-    that mismatch is the point of the comparison."""
-    import tdcr
-
-    r = tdcr.Robot(
-        [
-            tdcr.Segment(s.length, s.tendon_radius, tendon_angles=list(s.tendon_angles), disks=law[i])
-            for i, s in enumerate(mp.robot.segments)
-        ],
-        convention="torsion_free",
-    )
-    return np.asarray(r.configuration(seg_len, "segment", tolerance=0.5), dtype=np.float64)
-
-
-def compare_state(mp: MujocoModelMap, meas: _Measured, *, robot: Any, **report: Any) -> ComparisonReport:
-    """The report of the state ``meas`` was read from, for ``robot`` (the map's robot, or the
-    robot a tdcr chain was written from, in its own convention and tendon laws); ``report``:
-    the rest of :func:`tdcr.mujoco.report._assemble`'s arguments."""
-    return _assemble(
-        robot=robot,
-        phys=mp.robot,
-        counts=[s.disks for s in mp.robot.segments],
-        meas=meas,
-        recover=lambda law: recover_q(mp, meas.seg_len, law),
-        **report,
-    )
-
-
-def solve_tensions(
-    mp: MujocoModelMap,
-    tensions: Any,
-    data: Any,
-    qpos: Any,
-    solver_options: Mapping[str, Any],
-    *,
-    robot: Any = None,
-    pick: Optional[Callable[[np.ndarray], np.ndarray]] = None,
-) -> Tuple[EquilibriumResult, Optional[Prediction]]:
-    """The equilibrium under motor pulls ``tensions`` (N, tdcr order), ``data`` left at it,
-    and tdcr's prediction (of ``robot``, default the map's) when it made the start: ``qpos``,
-    or :meth:`MujocoModelMap.qpos_from_q` of the prediction, passed through ``pick`` (e.g. a
-    warm start) if given."""
-    u = mp._check_tensions(tensions)
-    ctrl = u / np.asarray(mp.actuator_signs)
-    for k, a in enumerate(mp.actuator_ids):
-        data.ctrl[a] = ctrl[k]
-    pred = None
-    if qpos is None:
-        pred = predict_model(mp, u, data=data, robot=robot)
-        qpos = mp.qpos_from_q(_to_physical(pred.q, (robot or mp.robot).convention))
-        if pick is not None:
-            qpos = pick(qpos)
-    return solve_equilibrium(mp.model, data, qpos, **solver_options), pred
 
 
 def from_model(
