@@ -132,15 +132,13 @@ def segments(r: Reader, tp: TendonPaths, planes: Planes, chain: List[int]) -> Se
 def plane_offsets(data: Any, chain: List[int], planes: Planes) -> np.ndarray:
     """Each site plane's frame in its body's frame (n_planes, 4, 4): the body frame carried to
     the plane's centre with the base plane's orientation at ``qpos0``."""
-    xpos, xmat = np.asarray(data.xpos), np.asarray(data.xmat).reshape(-1, 3, 3)
+    b = np.asarray(chain, dtype=np.int64)
+    rb = np.asarray(data.xmat).reshape(-1, 3, 3)[b]  # body rotations, world
+    centres = planes.o0 + np.outer(planes.s, planes.r0[:, 2])  # plane centres, world
     offsets = np.zeros((len(chain), 4, 4))
-    for k, body in enumerate(chain):
-        world = np.eye(4)
-        world[:3, :3] = planes.r0
-        world[:3, 3] = planes.o0 + planes.r0 @ np.array([0.0, 0.0, planes.s[k]])
-        tb = np.eye(4)
-        tb[:3, :3], tb[:3, 3] = xmat[body], xpos[body]
-        offsets[k] = np.linalg.inv(tb) @ world
+    offsets[:, :3, :3] = np.swapaxes(rb, 1, 2) @ planes.r0
+    offsets[:, :3, 3] = np.einsum("kji,kj->ki", rb, centres - np.asarray(data.xpos)[b])
+    offsets[:, 3, 3] = 1.0
     return offsets
 
 
