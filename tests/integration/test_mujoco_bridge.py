@@ -130,3 +130,25 @@ def test_a_zero_stiffness_hinge_chain_falls_back_on_its_stiffness():
 
 def test_prediction_reads_only_the_maps_public_interface():
     assert not re.search(r"\bmp\._", inspect.getsource(prediction))
+
+
+def _tdcr_xml_with(extra: str) -> str:
+    """tdcr's one-segment chain with ``extra`` bodies on its third disk."""
+    xml = MujocoChain(tdcr.Robot.uniform(1, 0.2, 0.01, disks=6)).xml
+    anchor = '<body name="disk_1_4"'
+    assert anchor in xml
+    return xml.replace(anchor, extra + anchor, 1)
+
+
+def test_a_jointed_branch_deep_below_the_backbone_is_refused_and_a_rigid_one_read():
+    deep = (
+        '<body name="arm" pos="0.05 0 0"><geom size="0.01"/><body name="hand" pos="0.01 0 0">'
+        '<joint type="hinge"/><inertial pos="0 0 0" mass="0.001" diaginertia="1e-7 1e-7 1e-7"/>'
+        "</body></body>"
+    )
+    with pytest.raises(ValueError, match=r"branching chains: body \d+ \('disk_1_3'\) has a second child.*'arm'"):
+        from_model(mujoco.MjModel.from_xml_string(_tdcr_xml_with(deep)))
+    rigid = '<body name="camera" pos="0.05 0 0"><geom size="0.01"/><body name="lens"><geom size="0.005"/></body></body>'
+    rigid = rigid.replace("<geom", '<inertial pos="0 0 0" mass="0.001" diaginertia="1e-7 1e-7 1e-7"/><geom')
+    mp = from_model(mujoco.MjModel.from_xml_string(_tdcr_xml_with(rigid)))
+    assert [s.disks for s in mp.robot.segments] == [6]
