@@ -422,7 +422,7 @@ def from_model(
         torsion_stiffness=tuple(tors),
         notes=tuple(notes),
         _offsets=_readonly(offsets),
-        _joints=tuple(joints),
+        _joints=tuple((ids, kind, _readonly(axes)) for ids, kind, axes in joints),
         termination_sites=tuple(tuple(tp.terminations.get(t, ())) for t in order),
         _length_offsets=_readonly(geometry_steps.termination_lengths(data, tp, order)),
     )
