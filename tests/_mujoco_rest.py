@@ -6,6 +6,7 @@ MuJoCo applies ``xfrc_applied``) to polish the rest state. SI units."""
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import mujoco
@@ -35,10 +36,32 @@ def _forces(model, data, qpos, force, moment):
     return data.qfrc_actuator + data.qfrc_passive - data.qfrc_bias + applied
 
 
-def damped_rest(robot, n, tensions, *, force=(0, 0, 0), moment=(0, 0, 0), gravity=(0, 0, 0), mass=1e-3, ramp=1.0):
-    """The rest state of ``robot.to_mjcf(disks_per_segment=n, disk_mass=mass)`` under the load,
+def universal_joints(xml):
+    """``to_mjcf``'s model with every ball joint replaced by a hinge pair about the disk's x
+    then y axis (a universal joint) of the ball joint's stiffness and damping, at its anchor:
+    the layout of :func:`tdcr.statics.hinge_joints` (``"universal"``)."""
+
+    def pair(m):
+        name, pos, damping, k = m.groups()
+        return "".join(
+            f'<joint name="{name}_{a}" type="hinge" axis="{axis}" pos="{pos}" damping="{damping}" stiffness="{k}"/>'
+            for a, axis in (("x", "1 0 0"), ("y", "0 1 0"))
+        )
+
+    pattern = r'<joint name="([^"]+)" type="ball" pos="([^"]+)" damping="([^"]+)" armature="0" stiffness="(\S+) 0 0"/>'
+    out, count = re.subn(pattern, pair, xml)
+    assert count > 0, "no ball joint found"
+    return out
+
+
+def damped_rest(
+    robot, n, tensions, *, force=(0, 0, 0), moment=(0, 0, 0), gravity=(0, 0, 0), mass=1e-3, ramp=1.0, universal=False
+):
+    """The rest state of ``robot.to_mjcf(disks_per_segment=n, disk_mass=mass)`` (with hinge
+    pairs for its ball joints if ``universal``, :func:`universal_joints`) under the load,
     ramped linearly over ``ramp`` seconds of simulated time, then held (at most 8 s)."""
-    model = mujoco.MjModel.from_xml_string(robot.to_mjcf(disks_per_segment=n, disk_mass=mass))
+    xml = robot.to_mjcf(disks_per_segment=n, disk_mass=mass)
+    model = mujoco.MjModel.from_xml_string(universal_joints(xml) if universal else xml)
     data = mujoco.MjData(model)
     end = model.nbody - 1
     force, moment = np.asarray(force, float), np.asarray(moment, float)

@@ -12,7 +12,7 @@
 
 use super::chain::{Chain, State};
 use super::solve::{direction, newton_from, norm_inf, Outcome, MAX_STEP};
-use nalgebra::{DVector, UnitQuaternion};
+use nalgebra::{DMatrix, DVector, UnitQuaternion};
 
 /// First load step, largest load step and the step below which the branch is taken to end.
 const FIRST_STEP: f64 = 0.125;
@@ -53,54 +53,117 @@ impl Path {
     }
 }
 
-/// `chain` with every load scaled by `lambda`.
-fn scaled(chain: &Chain, lambda: f64) -> Chain {
-    let mut c = chain.clone();
-    c.tension.iter_mut().for_each(|t| *t *= lambda);
-    c.weight.iter_mut().for_each(|w| *w *= lambda);
-    c.tip_force *= lambda;
-    c.tip_moment *= lambda;
-    for p in &mut c.pulls {
-        p.iter_mut().for_each(|(_, pull)| *pull *= lambda);
-    }
-    c
+/// A chain under a load that scales with a load fraction λ, as continuation sees it: the ball
+/// chain of `chain.rs` and the hinge chain of `joints.rs`. Its residual g is affine in λ
+/// (springs fixed, every load scaled), and λ = 0 with the joints at rest is an exact, stable
+/// equilibrium.
+pub(super) trait Equilibrium: Clone {
+    /// Joint coordinates, and their frames and residual.
+    type Config: Clone;
+    type State: Clone;
+    /// The same chain with every load (pulls, weights, tip force and moment) scaled by `lambda`.
+    fn scaled(&self, lambda: f64) -> Self;
+    /// The joints at their springs' rest.
+    fn rest(&self) -> Self::Config;
+    fn evaluate(&self, x: Self::Config) -> Self::State;
+    fn config(s: &Self::State) -> &Self::Config;
+    fn residual(s: &Self::State) -> &DVector<f64>;
+    /// The tolerance scale of `s` (N·m).
+    fn scale(s: &Self::State) -> f64;
+    /// Largest joint stiffness (N·m/rad).
+    fn max_stiffness(&self) -> f64;
+    /// −(J + μI)⁻¹·`g` at `s`; None where singular.
+    fn direction(&self, s: &Self::State, g: &DVector<f64>, mu: f64) -> Option<DVector<f64>>;
+    /// Whether ½(J + Jᵀ) + μI is positive definite at `s`.
+    fn definite(&self, s: &Self::State, mu: f64) -> bool;
+    /// `x` moved by `alpha`·`dir`.
+    fn step(x: &Self::Config, dir: &DVector<f64>, alpha: f64) -> Self::Config;
+    /// The widest joint rotation of a step (rad).
+    fn widest(dir: &DVector<f64>) -> f64;
+    /// Largest joint rotation between two configurations (rad).
+    fn distance(a: &Self::Config, b: &Self::Config) -> f64;
+    /// Newton from a warm start `x0`, with the stability check and the tip compliance.
+    fn newton(&self, x0: Self::Config, tol_rel: f64, max_iter: usize) -> Outcome<Self::State>;
 }
 
-/// The chain under load fraction `lambda` (the chain itself at 1).
-fn at(chain: &Chain, lambda: f64) -> Chain {
+impl Equilibrium for Chain {
+    type Config = Vec<UnitQuaternion<f64>>;
+    type State = State;
+    fn scaled(&self, lambda: f64) -> Self {
+        let mut c = self.clone();
+        c.tension.iter_mut().for_each(|t| *t *= lambda);
+        c.weight.iter_mut().for_each(|w| *w *= lambda);
+        c.tip_force *= lambda;
+        c.tip_moment *= lambda;
+        for p in &mut c.pulls {
+            p.iter_mut().for_each(|(_, pull)| *pull *= lambda);
+        }
+        c
+    }
+    fn rest(&self) -> Self::Config {
+        vec![UnitQuaternion::identity(); self.n()]
+    }
+    fn evaluate(&self, x: Self::Config) -> State {
+        Chain::evaluate(self, x)
+    }
+    fn config(s: &State) -> &Self::Config {
+        &s.rot
+    }
+    fn residual(s: &State) -> &DVector<f64> {
+        &s.g
+    }
+    fn scale(s: &State) -> f64 {
+        s.scale
+    }
+    fn max_stiffness(&self) -> f64 {
+        self.stiffness.iter().fold(0.0f64, |a, &k| a.max(k))
+    }
+    fn direction(&self, s: &State, g: &DVector<f64>, mu: f64) -> Option<DVector<f64>> {
+        let mut rhs = s.clone();
+        rhs.g = g.clone();
+        direction(self, &rhs, &self.tridiagonal(s), mu)
+    }
+    fn definite(&self, s: &State, mu: f64) -> bool {
+        self.tridiagonal(s).symmetric().negative_count(-mu) == Some(0)
+    }
+    fn step(x: &Self::Config, dir: &DVector<f64>, alpha: f64) -> Self::Config {
+        let mut out = Vec::with_capacity(x.len());
+        Chain::step_into(x, dir, alpha, &mut out);
+        out
+    }
+    fn widest(dir: &DVector<f64>) -> f64 {
+        (0..dir.len() / 3).fold(0.0f64, |a, j| a.max(dir.fixed_rows::<3>(3 * j).norm()))
+    }
+    fn distance(a: &Self::Config, b: &Self::Config) -> f64 {
+        a.iter()
+            .zip(b)
+            .fold(0.0f64, |d, (x, y)| d.max(x.angle_to(y)))
+    }
+    fn newton(&self, x0: Self::Config, tol_rel: f64, max_iter: usize) -> Outcome {
+        newton_from(self, x0, tol_rel, max_iter, false)
+    }
+}
+
+/// The system under load fraction `lambda` (the system itself at 1).
+fn at<E: Equilibrium>(sys: &E, lambda: f64) -> E {
     if lambda == 1.0 {
-        chain.clone()
+        sys.clone()
     } else {
-        scaled(chain, lambda)
+        sys.scaled(lambda)
     }
 }
 
-/// Largest joint rotation (rad) between two configurations.
-fn distance(a: &[UnitQuaternion<f64>], b: &[UnitQuaternion<f64>]) -> f64 {
-    a.iter()
-        .zip(b)
-        .fold(0.0f64, |d, (x, y)| d.max(x.angle_to(y)))
-}
-
-/// The widest joint rotation of a step (rad).
-fn widest(dir: &DVector<f64>) -> f64 {
-    (0..dir.len() / 3).fold(0.0f64, |a, j| a.max(dir.fixed_rows::<3>(3 * j).norm()))
-}
-
-/// The tangent prediction of the equilibrium under `chain`'s load fraction `lambda + dl`
-/// from the equilibrium `s` at `lambda` (`c` = the chain at `lambda`); None where J is singular.
-fn predict(chain: &Chain, c: &Chain, s: &State, dl: f64) -> Option<Vec<UnitQuaternion<f64>>> {
-    let g1 = chain.evaluate(s.rot.clone()).g;
-    let g0 = scaled(chain, 0.0).evaluate(s.rot.clone()).g;
-    let mut rhs = s.clone();
-    rhs.g = (g1 - g0) * dl;
-    let dir = direction(c, &rhs, &c.tridiagonal(s), 0.0)?;
-    if widest(&dir) > MAX_STEP {
+/// The tangent prediction of the equilibrium under `sys`'s load fraction `lambda + dl` from
+/// the equilibrium `s` at `lambda` (`c` = the system at `lambda`); None where J is singular.
+fn predict<E: Equilibrium>(sys: &E, c: &E, s: &E::State, dl: f64) -> Option<E::Config> {
+    let x = E::config(s);
+    let g1 = E::residual(&sys.evaluate(x.clone())).clone();
+    let g0 = E::residual(&sys.scaled(0.0).evaluate(x.clone())).clone();
+    let dir = c.direction(s, &((g1 - g0) * dl), 0.0)?;
+    if E::widest(&dir) > MAX_STEP {
         return None;
     }
-    let mut out = Vec::new();
-    Chain::step_into(&s.rot, &dir, 1.0, &mut out);
-    Some(out)
+    Some(E::step(x, &dir, 1.0))
 }
 
 /// The overdamped motion ω' = −g from `s` until rest (‖g‖∞ ≤ tol_rel·scale), by implicit
@@ -108,34 +171,30 @@ fn predict(chain: &Chain, c: &Chain, s: &State, dl: f64) -> Option<Vec<UnitQuate
 /// (switched evolution relaxation). μ stays above the most negative eigenvalue of the
 /// symmetrised stiffness, so the steps never head for a saddle. Returns the state at rest
 /// and the steps taken, or None.
-fn relax(chain: &Chain, mut s: State, tol_rel: f64) -> Option<(State, usize)> {
-    let kmax = chain.stiffness.iter().fold(0.0f64, |a, &k| a.max(k));
+pub(super) fn relax<E: Equilibrium>(sys: &E, mut s: E::State, tol_rel: f64) -> Option<(E::State, usize)> {
+    let kmax = sys.max_stiffness();
     let mut mu = kmax;
-    let mut trial = s.clone();
     for it in 0..SNAP_ITERATIONS {
-        let r = norm_inf(&s.g);
+        let r = norm_inf(E::residual(&s));
         if r.is_nan() {
             return None;
         }
-        if r <= tol_rel * s.scale.max(f64::MIN_POSITIVE) {
+        if r <= tol_rel * E::scale(&s).max(f64::MIN_POSITIVE) {
             return Some((s, it));
         }
-        let tri = chain.tridiagonal(&s);
-        let sym = tri.symmetric();
-        while sym.negative_count(-mu) != Some(0) {
+        while !sys.definite(&s, mu) {
             mu *= 4.0;
             if mu > 1e12 * kmax {
                 return None;
             }
         }
-        let Some(dir) = direction(chain, &s, &tri, mu) else {
+        let Some(dir) = sys.direction(&s, E::residual(&s), mu) else {
             mu *= 4.0;
             continue;
         };
-        let cap = (MAX_STEP / widest(&dir)).min(1.0);
-        Chain::step_into(&s.rot, &dir, cap, &mut trial.rot);
-        chain.evaluate_in_place(&mut trial);
-        let (before, after) = (s.g.norm(), trial.g.norm());
+        let cap = (MAX_STEP / E::widest(&dir)).min(1.0);
+        let trial = sys.evaluate(E::step(E::config(&s), &dir, cap));
+        let (before, after) = (E::residual(&s).norm(), E::residual(&trial).norm());
         if !after.is_finite() {
             mu *= 4.0;
             continue;
@@ -143,7 +202,7 @@ fn relax(chain: &Chain, mut s: State, tol_rel: f64) -> Option<(State, usize)> {
         mu = (mu * after / before)
             .clamp(0.25 * mu, 4.0 * mu)
             .max(1e-12 * kmax);
-        std::mem::swap(&mut s, &mut trial);
+        s = trial;
     }
     None
 }
@@ -152,12 +211,11 @@ fn relax(chain: &Chain, mut s: State, tol_rel: f64) -> Option<(State, usize)> {
 /// the straight chain, with `max_iter` Newton iterations over all its steps. Returns the
 /// final Newton outcome (its `iterations` the total over the path) or None, the path, why it
 /// stopped and the iterations spent before it did.
-pub fn continue_in_load(
-    chain: &Chain,
+pub(super) fn continue_in_load<E: Equilibrium>(
+    chain: &E,
     tol_rel: f64,
     max_iter: usize,
-) -> (Option<Outcome>, Path, String, usize) {
-    let n = chain.n();
+) -> (Option<Outcome<E::State>>, Path, String, usize) {
     let mut path = Path {
         steps: 0,
         load_fraction: 0.0,
@@ -167,8 +225,8 @@ pub fn continue_in_load(
     // pseudo-time steps of the snaps: a budget of their own (SNAP_ITERATIONS per snap)
     let mut relax_steps = 0;
     let mut lam = 0.0;
-    let mut c = scaled(chain, 0.0);
-    let mut s = c.evaluate(vec![UnitQuaternion::identity(); n]);
+    let mut c = chain.scaled(0.0);
+    let mut s = c.evaluate(chain.rest());
     let mut dl = FIRST_STEP;
     loop {
         if path.steps >= MAX_STEPS {
@@ -186,8 +244,8 @@ pub fn continue_in_load(
         let next = at(chain, target);
         let left = (max_iter - iterations).min(STEP_ITERATIONS);
         let step = predict(chain, &c, &s, target - lam).map(|pred| {
-            let out = newton_from(&next, pred.clone(), tol_rel, left, false);
-            let near = distance(&pred, &out.state.rot) <= MAX_CORRECTION;
+            let out = next.newton(pred.clone(), tol_rel, left);
+            let near = E::distance(&pred, E::config(&out.state)) <= MAX_CORRECTION;
             (out, near)
         });
         let accepted = match step {
@@ -222,14 +280,14 @@ pub fn continue_in_load(
                 // the stable branch ends here: snap under the load just past this point
                 let target = (lam + 2.0 * MIN_STEP).min(1.0);
                 let next = at(chain, target);
-                let rest = relax(&next, next.evaluate(s.rot.clone()), tol_rel);
+                let rest = relax(&next, next.evaluate(E::config(&s).clone()), tol_rel);
                 let Some((rest, k)) = rest else {
                     let spent = iterations + relax_steps + SNAP_ITERATIONS;
                     return (None, path, snap_failure(lam), spent);
                 };
                 relax_steps += k;
                 let left = max_iter.saturating_sub(iterations).max(1);
-                let out = newton_from(&next, rest.rot, tol_rel, left, false);
+                let out = next.newton(E::config(&rest).clone(), tol_rel, left);
                 iterations += out.iterations;
                 if !out.converged {
                     return (None, path, snap_failure(lam), iterations + relax_steps);
@@ -257,7 +315,12 @@ pub fn continue_in_load(
 /// after any small disturbance. Dense (Schur), so O(N³): run only where the symmetrised test
 /// has failed.
 pub fn nonconservative_stability(chain: &Chain, s: &State) -> f64 {
-    let jac = chain.jacobian(s);
+    nonconservative_eigenvalue(&chain.jacobian(s))
+}
+
+/// The smallest real part of the eigenvalues of the dense Jacobian `jac`; NaN if any is not
+/// finite.
+pub(super) fn nonconservative_eigenvalue(jac: &DMatrix<f64>) -> f64 {
     let eig = jac.complex_eigenvalues();
     if eig.iter().any(|c| !(c.re.is_finite() && c.im.is_finite())) {
         return f64::NAN;
@@ -275,7 +338,12 @@ fn snap_failure(lam: f64) -> String {
 
 /// Newton's outcome `plain` (from the start) if it converged, else the continuation's: the
 /// outcome, its path and the reason in words.
-pub fn rescue(chain: &Chain, plain: Outcome, tol_rel: f64, max_iter: usize) -> (Outcome, Path) {
+pub(super) fn rescue<E: Equilibrium>(
+    chain: &E,
+    plain: Outcome<E::State>,
+    tol_rel: f64,
+    max_iter: usize,
+) -> (Outcome<E::State>, Path) {
     if plain.converged {
         return (plain, Path::plain(true));
     }
@@ -346,7 +414,7 @@ mod tests {
         // a second method: the damped motion from the straight chain
         let s0 = chain.evaluate(vec![UnitQuaternion::identity(); chain.n()]);
         let (rest, _) = relax(&chain, s0, 1e-12).expect("the damped motion comes to rest");
-        let d = distance(&rest.rot, &res_rot(&res));
+        let d = <Chain as Equilibrium>::distance(&rest.rot, &res_rot(&res));
         assert!(d < 1e-8, "{d}");
     }
 
@@ -420,7 +488,7 @@ mod tests {
             .collect();
         let (rest, k) = relax(&chain, chain.evaluate(start), 1e-12).unwrap();
         assert!(k > 0);
-        let d = distance(&rest.rot, &res_rot(&res));
+        let d = <Chain as Equilibrium>::distance(&rest.rot, &res_rot(&res));
         assert!(d < 1e-8, "{d}");
     }
 }

@@ -20,9 +20,11 @@
 //! S_j = Σ_{k distal} ((x_k − a_j)F_kᵀ − ((x_k − a_j)·F_k) I). Symmetric without a tip moment.
 
 use super::chain::{skew, Chain};
-use super::{fit, Path, StaticsOptions, StaticsResult};
+use super::continuation::{nonconservative_eigenvalue, rescue, Equilibrium};
+use super::solve::Outcome;
+use super::{StaticsOptions, StaticsResult};
 use crate::error::{check_finite, Error, Result};
-use crate::robot::{Pose, Robot};
+use crate::robot::Robot;
 use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, Unit, Vector3};
 
 /// Largest rotation of one hinge in one Newton step (rad).
@@ -37,8 +39,9 @@ pub struct Hinge {
 }
 
 /// The chain of `chain.rs` with hinge joints; hinges flat, joint by joint.
-struct HingeChain<'a> {
-    chain: &'a Chain,
+#[derive(Debug, Clone)]
+struct HingeChain {
+    chain: Chain,
     axis: Vec<Vector3<f64>>,
     stiffness: Vec<f64>,
     joint_of: Vec<usize>,
@@ -75,7 +78,7 @@ fn norm_inf(g: &DVector<f64>) -> f64 {
     )
 }
 
-impl HingeChain<'_> {
+impl HingeChain {
     fn dofs(&self) -> usize {
         self.axis.len()
     }
@@ -89,7 +92,7 @@ impl HingeChain<'_> {
     }
 
     fn evaluate(&self, theta: DVector<f64>) -> HState {
-        let c = self.chain;
+        let c = &self.chain;
         let n = c.n();
         let mut s = HState {
             theta,
@@ -148,7 +151,7 @@ impl HingeChain<'_> {
 
     /// ∂g/∂θ (see the module docs).
     fn jacobian(&self, s: &HState) -> DMatrix<f64> {
-        let c = self.chain;
+        let c = &self.chain;
         let n = c.n();
         let mut t_mat = vec![Matrix3::zeros(); n];
         for (j, tj) in t_mat.iter_mut().enumerate() {
@@ -204,7 +207,7 @@ impl HingeChain<'_> {
 
     /// ∂g_i/∂T_t (dofs × tendons).
     fn tendon_gradients(&self, s: &HState) -> DMatrix<f64> {
-        let c = self.chain;
+        let c = &self.chain;
         let mut out = DMatrix::zeros(self.dofs(), c.span.len());
         for t in 0..c.span.len() {
             for j in 0..c.span[t] {
@@ -220,7 +223,7 @@ impl HingeChain<'_> {
     }
 
     fn tendon_lengths(&self, s: &HState) -> Vec<f64> {
-        let c = self.chain;
+        let c = &self.chain;
         (0..c.span.len())
             .map(|t| {
                 (0..c.span[t])
@@ -253,9 +256,16 @@ impl HingeChain<'_> {
         None
     }
 
+    /// Newton iterations from θ0, then the stability check and, at a stable equilibrium, the
+    /// tip compliance.
+    fn newton(&self, theta0: DVector<f64>, tol_rel: f64, max_iter: usize) -> Outcome<HState> {
+        let (s, iterations, failure) = self.iterate(theta0, tol_rel, max_iter);
+        self.finish(s, iterations, failure, tol_rel)
+    }
+
     /// Newton iterations from θ0; the state, the iterations and why it stopped early (None:
     /// the residual met the tolerance).
-    fn newton(
+    fn iterate(
         &self,
         theta0: DVector<f64>,
         tol_rel: f64,
@@ -340,7 +350,7 @@ impl HingeChain<'_> {
     /// The potential energy of the conservative loads (J): springs, tendons, weights, tip force.
     #[cfg(test)]
     fn energy(&self, s: &HState) -> f64 {
-        let c = self.chain;
+        let c = &self.chain;
         let n = c.n();
         let mut e: f64 = (0..self.dofs())
             .map(|i| 0.5 * self.stiffness[i] * s.theta[i] * s.theta[i])
@@ -358,11 +368,139 @@ impl HingeChain<'_> {
     }
 }
 
+impl HingeChain {
+    /// The outcome of Newton's iterations: at an equilibrium the stability check (the
+    /// symmetrised stiffness; under a tip moment, where that fails, J's own eigenvalues) and,
+    /// where stable, the tip compliance.
+    fn finish(
+        &self,
+        s: HState,
+        iterations: usize,
+        failure: Option<String>,
+        tol_rel: f64,
+    ) -> Outcome<HState> {
+        let nt = self.chain.span.len();
+        let residual = norm_inf(&s.g);
+        let tolerance = tol_rel * s.scale.max(f64::MIN_POSITIVE);
+        let mut out = Outcome {
+            converged: false,
+            reason: String::new(),
+            iterations,
+            residual,
+            tolerance,
+            min_eigenvalue: f64::NAN,
+            tip_jacobian: vec![f64::NAN; 6 * nt],
+            state: s,
+        };
+        if let Some(why) = failure {
+            out.reason = why;
+            return out;
+        }
+        let jac = self.jacobian(&out.state);
+        let mut kmin = if jac.nrows() == 0 {
+            f64::INFINITY
+        } else {
+            let sym = (&jac + jac.transpose()) * 0.5;
+            sym.symmetric_eigenvalues()
+                .iter()
+                .fold(
+                    f64::INFINITY,
+                    |a, &x| if x.is_nan() { f64::NAN } else { a.min(x) },
+                )
+        };
+        if (kmin.is_nan() || kmin <= 0.0) && self.chain.tip_moment != Vector3::zeros() {
+            kmin = nonconservative_eigenvalue(&jac);
+        }
+        out.min_eigenvalue = kmin;
+        if kmin.is_nan() || kmin <= 0.0 {
+            out.reason = format!(
+                "unstable equilibrium: the smallest stiffness eigenvalue is {kmin:.3e} N·m/rad ≤ 0 \
+                 (buckling, or a hinge without stiffness or load)"
+            );
+            return out;
+        }
+        match self.tip_jacobian(&out.state, &jac) {
+            Some(tj) => {
+                out.tip_jacobian = tj;
+                out.converged = true;
+                out.reason = format!(
+                    "converged: residual {residual:.3e} N·m ≤ {tolerance:.3e} after {iterations} \
+                     Newton iterations; stable (smallest stiffness eigenvalue {kmin:.3e} N·m/rad, \
+                     hinge joints)"
+                );
+            }
+            None => out.reason = "singular stiffness at the equilibrium".into(),
+        }
+        out
+    }
+}
+
+/// The hinge chain under a scaled load, for continuation: the coordinates are the hinge
+/// angles, a step adds to them.
+impl Equilibrium for HingeChain {
+    type Config = DVector<f64>;
+    type State = HState;
+    fn scaled(&self, lambda: f64) -> Self {
+        Self {
+            chain: self.chain.scaled(lambda),
+            ..self.clone()
+        }
+    }
+    fn rest(&self) -> DVector<f64> {
+        DVector::zeros(self.dofs())
+    }
+    fn evaluate(&self, x: DVector<f64>) -> HState {
+        HingeChain::evaluate(self, x)
+    }
+    fn config(s: &HState) -> &DVector<f64> {
+        &s.theta
+    }
+    fn residual(s: &HState) -> &DVector<f64> {
+        &s.g
+    }
+    fn scale(s: &HState) -> f64 {
+        s.scale
+    }
+    fn max_stiffness(&self) -> f64 {
+        self.stiffness.iter().fold(0.0f64, |a, &k| a.max(k))
+    }
+    fn direction(&self, s: &HState, g: &DVector<f64>, mu: f64) -> Option<DVector<f64>> {
+        let mut a = self.jacobian(s);
+        for i in 0..a.nrows() {
+            a[(i, i)] += mu;
+        }
+        let d = a.lu().solve(&(-g))?;
+        d.iter().all(|x| x.is_finite()).then_some(d)
+    }
+    fn definite(&self, s: &HState, mu: f64) -> bool {
+        let jac = self.jacobian(s);
+        let mut sym = (&jac + jac.transpose()) * 0.5;
+        for i in 0..sym.nrows() {
+            sym[(i, i)] += mu;
+        }
+        sym.cholesky().is_some()
+    }
+    fn step(x: &DVector<f64>, dir: &DVector<f64>, alpha: f64) -> DVector<f64> {
+        x + dir * alpha
+    }
+    fn widest(dir: &DVector<f64>) -> f64 {
+        dir.amax()
+    }
+    fn distance(a: &DVector<f64>, b: &DVector<f64>) -> f64 {
+        (a - b).amax()
+    }
+    fn newton(&self, x0: DVector<f64>, tol_rel: f64, max_iter: usize) -> Outcome<HState> {
+        HingeChain::newton(self, x0, tol_rel, max_iter)
+    }
+}
+
 impl Robot {
     /// [`Robot::statics`] with hinge joints: `joints[j]` are the hinges between moving disk j
     /// and the one before it (Σ disks entries, base side first; an empty joint is rigid). The
     /// hinge stiffnesses replace `opts.bending_stiffness`, which only sets the start (κ = M/EI).
-    /// `min_stiffness_eigenvalue` is in the hinge angles' coordinates.
+    /// `min_stiffness_eigenvalue` is in the hinge angles' coordinates. Newton from that start,
+    /// then from the straight chain; where both fail, continuation in the load as for ball
+    /// joints.
     pub fn statics_hinged(
         &self,
         tensions: &[f64],
@@ -371,7 +509,7 @@ impl Robot {
     ) -> Result<StaticsResult> {
         self.check_statics(tensions, opts)?;
         let chain = self.statics_chain(tensions, opts);
-        let hc = hinge_chain(&chain, joints)?;
+        let hc = hinge_chain(chain, joints)?;
         let rot0 = self.statics_start(tensions, opts);
         // the start's bend of every joint, to first order in its hinges (least squares)
         let mut theta0 = DVector::zeros(hc.dofs());
@@ -386,99 +524,32 @@ impl Robot {
                 theta0.rows_mut(a, b - a).copy_from(&x);
             }
         }
-        let (mut s, mut iterations, mut failure) =
-            hc.newton(theta0, opts.tolerance, opts.max_iterations);
-        if failure.is_some() {
+        let (tol, max_iter) = (opts.tolerance, opts.max_iterations);
+        let mut out = hc.newton(theta0, tol, max_iter);
+        if !out.converged {
             // from the straight chain instead of the constant-curvature start
-            let (s2, it2, f2) = hc.newton(
-                DVector::zeros(hc.dofs()),
-                opts.tolerance,
-                opts.max_iterations,
-            );
-            if f2.is_none() {
-                (s, failure) = (s2, None);
-            }
-            iterations += it2;
-        }
-        Ok(self.hinged_result(&hc, s, iterations, failure, opts))
-    }
-
-    fn hinged_result(
-        &self,
-        hc: &HingeChain<'_>,
-        s: HState,
-        iterations: usize,
-        failure: Option<String>,
-        opts: &StaticsOptions,
-    ) -> StaticsResult {
-        let nt = hc.chain.span.len();
-        let residual = norm_inf(&s.g);
-        let tolerance = opts.tolerance * s.scale.max(f64::MIN_POSITIVE);
-        let disk_frames: Vec<Pose> = s
-            .world
-            .iter()
-            .zip(&s.origin)
-            .map(|(r, p)| Pose { r: *r, p: *p })
-            .collect();
-        let (mut q, fit_residual) = fit::fit_segments(self, &opts.disks, &disk_frames);
-        self.convention().from_torsion_free(&mut q);
-        let mut out = StaticsResult {
-            disk_frames,
-            q,
-            fit_residual,
-            tendon_lengths: hc.tendon_lengths(&s),
-            converged: false,
-            reason: String::new(),
-            iterations,
-            residual,
-            tolerance,
-            min_stiffness_eigenvalue: f64::NAN,
-            tip_jacobian: vec![f64::NAN; 6 * nt],
-            path: Path::plain(false),
-        };
-        if let Some(why) = failure {
-            out.reason = why;
-            return out;
-        }
-        let jac = hc.jacobian(&s);
-        let kmin = if jac.nrows() == 0 {
-            f64::INFINITY
-        } else {
-            let sym = (&jac + jac.transpose()) * 0.5;
-            sym.symmetric_eigenvalues()
-                .iter()
-                .fold(
-                    f64::INFINITY,
-                    |a, &x| if x.is_nan() { f64::NAN } else { a.min(x) },
-                )
-        };
-        out.min_stiffness_eigenvalue = kmin;
-        if kmin.is_nan() || kmin <= 0.0 {
-            out.reason = format!(
-                "unstable equilibrium: the smallest stiffness eigenvalue is {kmin:.3e} N·m/rad ≤ 0 \
-                 (buckling, or a hinge without stiffness or load)"
-            );
-            return out;
-        }
-        match hc.tip_jacobian(&s, &jac) {
-            Some(tj) => {
-                out.tip_jacobian = tj;
-                out.converged = true;
-                out.path = Path::plain(true);
+            let straight = hc.newton(hc.rest(), tol, max_iter);
+            if straight.converged {
+                let first = std::mem::replace(&mut out, straight);
+                out.iterations += first.iterations;
                 out.reason = format!(
-                    "converged: residual {residual:.3e} N·m ≤ {tolerance:.3e} after {iterations} \
-                     Newton iterations; stable (smallest stiffness eigenvalue {kmin:.3e} N·m/rad, \
-                     hinge joints)"
+                    "{} from the straight chain ({} more from the constant-curvature start, \
+                     where: {})",
+                    out.reason, first.iterations, first.reason
                 );
+            } else {
+                out.iterations += straight.iterations;
             }
-            None => out.reason = "singular stiffness at the equilibrium".into(),
         }
-        out
+        let (out, path) = rescue(&hc, out, tol, max_iter);
+        let lengths = hc.tendon_lengths(&out.state);
+        let (world, origin) = (&out.state.world, &out.state.origin);
+        Ok(self.statics_result(opts, world, origin, lengths, &out, path))
     }
 }
 
 /// The hinge chain of `joints` on `chain`, or an error naming `joints`.
-fn hinge_chain<'a>(chain: &'a Chain, joints: &[Vec<Hinge>]) -> Result<HingeChain<'a>> {
+fn hinge_chain(chain: Chain, joints: &[Vec<Hinge>]) -> Result<HingeChain> {
     let n = chain.n();
     if joints.len() != n {
         return Err(Error::Shape {
@@ -588,7 +659,7 @@ mod tests {
             let tens = [1.0, 0.0, 0.5, 0.2, 0.0, 0.7, 0.3];
             let chain = r.statics_chain(&tens, &o);
             let joints = universal(&r, 0.2, 0.1);
-            let hc = hinge_chain(&chain, &joints).unwrap();
+            let hc = hinge_chain(chain.clone(), &joints).unwrap();
             let d = hc.dofs();
             let theta = DVector::from_fn(d, |i, _| 0.1 * ((i as f64) * 1.7).sin());
             let s = hc.evaluate(theta.clone());
@@ -620,7 +691,7 @@ mod tests {
                 let mut tp = tens;
                 tp[t] += 1e-3;
                 let c2 = r.statics_chain(&tp, &o);
-                let h2 = hinge_chain(&c2, &joints).unwrap();
+                let h2 = hinge_chain(c2, &joints).unwrap();
                 let dg = (h2.evaluate(theta.clone()).g - &s.g) / 1e-3;
                 for i in 0..d {
                     assert!((dg[i] - grads[(i, t)]).abs() <= 1e-9, "dg/dT[{i},{t}]");
@@ -698,6 +769,35 @@ mod tests {
                     dp[k]
                 );
             }
+        }
+    }
+
+    /// Three segments of universal joints, 0.5 N on each segment's first tendon and 2 N
+    /// sideways at the tip: Newton from κ = M/EI and from the straight chain both fail,
+    /// continuation reaches a stable equilibrium, and the overdamped motion from the straight
+    /// chain under the full load comes to rest there.
+    #[test]
+    fn continuation_finds_the_hinged_equilibrium_newton_misses() {
+        let segs = (0..3)
+            .map(|_| Segment::new(0.1, 0.008, None, Some(10), Some(0.012), None).unwrap())
+            .collect();
+        let r = Robot::new(segs, Convention::TorsionFree).unwrap();
+        let mut o = StaticsOptions::for_robot(&r);
+        o.tip_force = [2.0, 0.0, 0.0];
+        let t = [0.5, 0.0, 0.0, 0.5, 0.0, 0.0, 0.5, 0.0, 0.0];
+        let joints = universal(&r, 0.01 / 0.01, 0.0);
+        let hc = hinge_chain(r.statics_chain(&t, &o), &joints).unwrap();
+        let plain = hc.newton(hc.rest(), 1e-10, 50);
+        assert!(!plain.converged, "{}", plain.reason);
+        let res = r.statics_hinged(&t, &o, &joints).unwrap();
+        assert!(res.converged, "{}", res.reason);
+        assert!(res.path.steps >= 2 && res.path.load_fraction == 1.0);
+        assert!(res.reason.contains("continuation"), "{}", res.reason);
+        assert!(res.min_stiffness_eigenvalue > 0.0);
+        let s0 = hc.evaluate(hc.rest());
+        let (rest, _) = super::super::continuation::relax(&hc, s0, 1e-12).expect("at rest");
+        for (a, b) in rest.origin.iter().zip(&res.disk_frames) {
+            assert!((a - b.p).norm() < 1e-9, "{}", (a - b.p).norm());
         }
     }
 

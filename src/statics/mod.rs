@@ -25,7 +25,7 @@ pub use joints::Hinge;
 use crate::error::{check_finite, check_len, Error, Result};
 use crate::model::Coordinates;
 use crate::robot::{Pose, Robot};
-use nalgebra::{Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
 /// Options of [`Robot::statics`]; per-segment values have one entry per segment.
 #[derive(Debug, Clone, PartialEq)]
@@ -110,29 +110,43 @@ impl Robot {
         let tol_rel = opts.tolerance;
         let out = solve::newton(&chain, rot0, tol_rel, opts.max_iterations);
         let (out, path) = continuation::rescue(&chain, out, tol_rel, opts.max_iterations);
-        let s = &out.state;
-        let disk_frames: Vec<Pose> = s
-            .world
+        let lengths = chain.tendon_lengths(&out.state);
+        let (world, origin) = (&out.state.world, &out.state.origin);
+        Ok(self.statics_result(opts, world, origin, lengths, &out, path))
+    }
+
+    /// The result of either joint model from its disks' world rotations and origins (base disk
+    /// first), its tendon lengths, its solver's outcome and the path that reached it.
+    fn statics_result<S>(
+        &self,
+        opts: &StaticsOptions,
+        world: &[Matrix3<f64>],
+        origin: &[Vector3<f64>],
+        tendon_lengths: Vec<f64>,
+        out: &solve::Outcome<S>,
+        path: Path,
+    ) -> StaticsResult {
+        let disk_frames: Vec<Pose> = world
             .iter()
-            .zip(&s.origin)
+            .zip(origin)
             .map(|(r, p)| Pose { r: *r, p: *p })
             .collect();
         let (mut q, fit_residual) = fit::fit_segments(self, &opts.disks, &disk_frames);
         self.convention().from_torsion_free(&mut q);
-        Ok(StaticsResult {
+        StaticsResult {
             disk_frames,
             q,
             fit_residual,
-            tendon_lengths: chain.tendon_lengths(s),
+            tendon_lengths,
             converged: out.converged,
-            reason: out.reason,
+            reason: out.reason.clone(),
             iterations: out.iterations,
             residual: out.residual,
             tolerance: out.tolerance,
             min_stiffness_eigenvalue: out.min_eigenvalue,
-            tip_jacobian: out.tip_jacobian,
+            tip_jacobian: out.tip_jacobian.clone(),
             path,
-        })
+        }
     }
 
     fn check_statics(&self, tensions: &[f64], opts: &StaticsOptions) -> Result<()> {

@@ -18,8 +18,9 @@ pub(super) const MAX_STEP: f64 = 0.5;
 /// Most spring-only steps before Newton.
 const SPRING_STEPS: usize = 3;
 
-pub struct Outcome {
-    pub state: State,
+/// A Newton solve's result on a chain whose configurations are `S`.
+pub struct Outcome<S = State> {
+    pub state: S,
     pub converged: bool,
     pub reason: String,
     pub iterations: usize,

@@ -39,7 +39,7 @@ from ._actuation import (
     servo_gains,
 )
 from ._execution_report import ExecutionReport
-from ._run import Setup, check_plan, finish, sample_steps_of, start_at_rest, validate_common
+from ._run import Setup, check_plan, clearance, finish, sample_steps_of, start_at_rest, validate_common
 from ._scene import add_obstacles, stable_timestep
 from ._simulate import Probe, simulate
 from ._util import _to_physical, import_mujoco
@@ -172,6 +172,13 @@ def execute(
     n_steps = int(steps[-1]) + round(opts.settle / dt)
     ctrl = ctrl_schedule(plan.t, n_steps, dt, ctrl_samples)
     eq, initial_qpos, initial_qvel = start_at_rest(mj, model, data, ctrl_samples[0], qpos[0])
+    counts = chain.disks_per_segment
+    seg_lengths = [s.length for s in robot.segments]
+    radii = _piece_radii(robot, counts)
+
+    def polyline(f: np.ndarray) -> np.ndarray:
+        return _disk_chain_polyline(f, counts, seg_lengths)
+
     probe = Probe(
         frames=lambda d: _frames(d, chain),
         tendon_ids=np.arange(model.ntendon),
@@ -180,10 +187,12 @@ def execute(
         obstacle_of_geom=_obstacle_of_geom(mj, model, len(plan.obstacles)),
         body_names=tuple(mj.mj_id2name(model, mj.mjtObj.mjOBJ_BODY, b) or f"body {b}" for b in range(model.nbody)),
         reach=float(robot.total_length),
+        bodies=np.asarray(chain._disk_bodies, dtype=np.int64),
+        offsets=np.broadcast_to(np.eye(4), (len(chain._disk_bodies), 4, 4)),
+        base=np.eye(4),
+        clearance=(lambda f: clearance(polyline(f), radii, plan.obstacles)) if plan.obstacles else None,
     )
     run = simulate(mj, model, data, ctrl, steps, probe, progress=progress)
-    counts = chain.disks_per_segment
-    seg_lengths = [s.length for s in robot.segments]
     return finish(
         Setup(
             plan=plan,
@@ -203,10 +212,11 @@ def execute(
             kp=np.asarray(model.actuator_gainprm[:, 0], dtype=np.float64),
             kv=-np.asarray(model.actuator_biasprm[:, 2], dtype=np.float64),
             equilibrium=eq,
-            polyline=lambda f: _disk_chain_polyline(f, counts, seg_lengths),
-            piece_radii=_piece_radii(robot, counts),
+            polyline=polyline,
+            piece_radii=radii,
             tendon_label=lambda j: f"tendon {j} ({mj.mj_id2name(model, mj.mjtObj.mjOBJ_TENDON, j)})",
             wall0=wall0,
+            probe=probe,
         ),
         run,
     )

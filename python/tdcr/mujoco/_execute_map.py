@@ -25,7 +25,7 @@ import numpy as np
 
 from .._validate import boolean
 from ._actuation import balance_tensions, ctrl_schedule, feedforward_tensions
-from ._run import Setup, check_plan, finish, same_robot, sample_steps_of, start_at_rest, validate_common
+from ._run import Setup, check_plan, clearance, finish, same_robot, sample_steps_of, start_at_rest, validate_common
 from ._scene import add_obstacles, stable_timestep
 from ._simulate import Probe, simulate
 from ._util import _to_physical, import_mujoco
@@ -137,6 +137,7 @@ def execute_map(
     opts = dataclasses.replace(opts, pretension=pre)
     from ._execute import _obstacle_of_geom
 
+    radii = np.array([s.radius or 0.0 for s in plan.robot.segments for _ in range(s.disks)], dtype=np.float64)
     probe = Probe(
         frames=lambda d: _frames(mp, d),
         tendon_ids=tids,
@@ -145,6 +146,10 @@ def execute_map(
         obstacle_of_geom=_obstacle_of_geom(mj, model, len(plan.obstacles)),
         body_names=tuple(mj.mj_id2name(model, mj.mjtObj.mjOBJ_BODY, b) or f"body {b}" for b in range(model.nbody)),
         reach=float(plan.robot.total_length),
+        bodies=np.asarray(mp.disk_bodies, dtype=np.int64),
+        offsets=np.asarray(mp._offsets, dtype=np.float64),
+        base=base,
+        clearance=(lambda f: clearance(f[..., :, :3, 3], radii, plan.obstacles)) if plan.obstacles else None,
     )
     run = simulate(mj, model, data, ctrl, steps, probe, progress=progress)
     kp = np.where(is_motor, np.nan, np.asarray(model.actuator_gainprm[acts, 0], dtype=np.float64))
@@ -169,11 +174,10 @@ def execute_map(
             kv=kv,
             equilibrium=eq,
             polyline=lambda f: f[..., :, :3, 3],
-            piece_radii=np.array(
-                [s.radius or 0.0 for s in plan.robot.segments for _ in range(s.disks)], dtype=np.float64
-            ),
+            piece_radii=radii,
             tendon_label=lambda j: f"tdcr tendon {j} (MuJoCo tendon {mp.tendon_ids[j]})",
             wall0=wall0,
+            probe=probe,
         ),
         run,
     )

@@ -19,9 +19,10 @@ class ExecutionReport:
 
     Verdict:
         success: True only if the start was a stable static equilibrium, the simulation stayed
-            stable, the simulated tip was within ``tracking_tolerance`` of the planned tip at
-            every sample, no obstacle was touched and no tendon went slack (see ``slack``) or
-            saturated at any sample.
+            stable, no obstacle was touched, and at every MuJoCo step (not only at the samples)
+            the simulated tip was within ``tracking_tolerance`` of the plan's tip at that time
+            (over the plan's duration), no tendon went slack (see ``slack``) or saturated and
+            the backbone's clearance was ≥ 0 (over the whole run, settle phase included).
         reason: the first failure in time, with where (``"contact: obstacles[0] touched
             disk_1_5 at t = 0.412 s, depth 0.31 mm, 0.02 N"``), or a summary of the success.
 
@@ -50,7 +51,15 @@ class ExecutionReport:
 
     Over the run:
         contacts: every :class:`ContactEvent` (time, obstacle, body, depth, normal force).
-        max_tip_deviation: largest ``tip_deviation`` (m).
+        max_tip_deviation: largest ``tip_deviation`` (m), at the samples.
+        worst_tip_deviation, worst_tip_deviation_time: the largest tip deviation at any MuJoCo
+            step of the plan's duration (m), against the plan's tip at that step's time (q
+            interpolated linearly between the samples in the plan's coordinates), and when (s,
+            from the first sample); what ``success`` judges. ≥ ``max_tip_deviation``.
+        min_clearance, min_clearance_time: the smallest clearance of the simulated backbone at
+            any MuJoCo step of the run (m; +inf without obstacles) and when (s; NaN without);
+            ≤ ``min(clearance)``.
+        steps_checked: the MuJoCo steps checked (every step up to an instability).
         final_tip_position, final_tip_deviation, final_tensions, final_disk_frames: after
             holding the last sample's controls for ``settle`` s.
         unstable: None, or (time, why) of the first sample where the state was NaN, reset by
@@ -88,6 +97,11 @@ class ExecutionReport:
     plan_clearance: np.ndarray
     contacts: Tuple[ContactEvent, ...]
     max_tip_deviation: float
+    worst_tip_deviation: float
+    worst_tip_deviation_time: float
+    min_clearance: float
+    min_clearance_time: float
+    steps_checked: int
     final_tip_position: np.ndarray
     final_tip_deviation: float
     final_tensions: np.ndarray

@@ -13,6 +13,7 @@ import numpy as np
 from .._validate import real_scalar
 from ._execution_report import ExecutionReport
 from ._simulate import Run
+from ._whole_run import WholeRun, whole_run
 
 __all__ = ["Options", "Setup", "check_plan", "finish", "sample_steps_of", "validate_common"]
 
@@ -148,6 +149,7 @@ class Setup:
     piece_radii: np.ndarray
     tendon_label: Callable[[int], str]
     wall0: float
+    probe: Any
 
 
 def clearance(polylines: np.ndarray, radii: np.ndarray, obstacles: Sequence[Any]) -> np.ndarray:
@@ -165,9 +167,25 @@ def clearance(polylines: np.ndarray, radii: np.ndarray, obstacles: Sequence[Any]
     return out
 
 
-def _first_failure(setup: Setup, run: Run, dev: np.ndarray, slack: np.ndarray, sat: np.ndarray) -> List[Any]:
-    """(time, text) of the first failure of each kind."""
+def _earliest(*hits: Optional[Tuple[float, Any]]) -> Optional[Tuple[float, Any]]:
+    """The earliest of (time, detail) pairs that are not None."""
+    found = [h for h in hits if h is not None]
+    return min(found, key=lambda h: h[0]) if found else None
+
+
+def _sample_hit(t: np.ndarray, mask: np.ndarray) -> Optional[Tuple[float, int]]:
+    """(time, column) of the first True of a (T, c) sample mask, or None."""
+    hit = np.argwhere(mask)
+    return (float(t[hit[0, 0]]), int(hit[0, 1])) if len(hit) else None
+
+
+def _first_failure(
+    setup: Setup, run: Run, dev: np.ndarray, slack: np.ndarray, sat: np.ndarray, cl: np.ndarray, whole: WholeRun
+) -> List[Any]:
+    """(time, text) of the first failure of each kind, at the samples or between them (every
+    MuJoCo step, ``whole``)."""
     t = np.asarray(setup.plan.t, dtype=np.float64) - float(setup.plan.t[0])
+    dt = setup.timestep
     out: List[Tuple[float, str]] = []
     tol = setup.opts.tracking_tolerance
     if not setup.equilibrium.converged:
@@ -184,27 +202,48 @@ def _first_failure(setup: Setup, run: Run, dev: np.ndarray, slack: np.ndarray, s
                 f"depth {1e3 * c.depth:.3g} mm, normal force {c.normal_force:.3g} N",
             )
         )
-    for what, mask in (
-        ("slack (0 N) where the plan needs its pull", slack),
-        (f"saturated ({setup.opts.max_tension:g} N)", sat),
+    for what, mask, step_hit in (
+        ("slack (0 N) where the plan needs its pull", slack, whole.first_slack),
+        (f"saturated ({setup.opts.max_tension:g} N)", sat, whole.first_saturation),
     ):
-        hit = np.argwhere(mask)
-        if len(hit):
-            k, j = int(hit[0, 0]), int(hit[0, 1])
-            out.append((t[k], f"{setup.tendon_label(j)} {what} at t = {t[k]:.4g} s"))
+        hit = _earliest(_sample_hit(t, mask), None if step_hit is None else (step_hit[0] * dt, step_hit[1]))
+        if hit is not None:
+            out.append((hit[0], f"{setup.tendon_label(hit[1])} {what} at t = {hit[0]:.4g} s"))
     bad = np.nonzero(dev > tol)[0]
-    if len(bad):
-        k = int(bad[0])
+    sample_dev = (float(t[bad[0]]), float(dev[bad[0]])) if len(bad) else None
+    step_dev = None if whole.first_deviation is None else (whole.first_deviation[0] * dt, whole.first_deviation[1])
+    hit = _earliest(sample_dev, step_dev)
+    if hit is not None:
         out.append(
             (
-                t[k],
-                f"tracking lost at t = {t[k]:.4g} s: tip {1e3 * dev[k]:.4g} mm from the planned tip > "
+                hit[0],
+                f"tracking lost at t = {hit[0]:.4g} s: tip {1e3 * hit[1]:.4g} mm from the planned tip > "
                 f"{1e3 * tol:.4g} mm",
             )
+        )
+    inside = np.argwhere(np.nan_to_num(cl, nan=np.inf) < 0.0)
+    sample_pen = (float(t[inside[0, 0]]), int(inside[0, 1])) if len(inside) else None
+    step_pen = None if whole.first_penetration is None else (whole.first_penetration[0] * dt, whole.first_penetration[1])
+    hit = _earliest(sample_pen, step_pen)
+    if hit is not None:
+        kind = type(setup.plan.obstacles[hit[1]]).__name__
+        out.append(
+            (hit[0], f"clearance below 0: the backbone entered obstacles[{hit[1]}] ({kind}) at t = {hit[0]:.4g} s")
         )
     # by time; at equal times in the order above (a contact or a slack tendon explains a
     # tracking error, not the other way round)
     return sorted(out, key=lambda x: x[0])
+
+
+def _worst(sample: np.ndarray, t: np.ndarray, step_value: float, step_time: float, largest: bool) -> Tuple[float, float]:
+    """The worst of the samples' values (at times ``t``) and the steps' worst (value, time)."""
+    pairs = [(step_value, step_time)] if np.isfinite(step_value) else []
+    if len(sample) and np.any(np.isfinite(sample)):
+        k = int(np.nanargmax(sample) if largest else np.nanargmin(sample))
+        pairs.append((float(sample[k]), float(t[k])))
+    if not pairs:
+        return (math.nan, math.nan) if largest else (math.inf, math.nan)
+    return max(pairs, key=lambda p: p[0]) if largest else min(pairs, key=lambda p: p[0])
 
 
 def finish(setup: Setup, run: Run) -> ExecutionReport:
@@ -219,19 +258,24 @@ def finish(setup: Setup, run: Run) -> ExecutionReport:
     tens = run.tensions
     slack = tens <= 0.0
     sat = tens >= setup.opts.max_tension * (1.0 - 1e-12)
-    failures = _first_failure(setup, run, np.nan_to_num(dev, nan=np.inf), slack & setup.needed, sat)
+    whole = whole_run(setup, run)
+    failures = _first_failure(setup, run, np.nan_to_num(dev, nan=np.inf), slack & setup.needed, sat, obs_cl, whole)
     max_dev = float(np.max(dev)) if np.all(np.isfinite(dev)) else math.nan
+    t_rel = np.asarray(plan.t, dtype=np.float64) - float(plan.t[0])
+    worst_dev, worst_dev_t = _worst(dev, t_rel, whole.worst_tip_deviation, whole.worst_tip_deviation_time, True)
+    min_cl, min_cl_t = _worst(cl, t_rel, whole.min_clearance, whole.min_clearance_time, False)
     if failures:
         success, reason = False, failures[0][1]
         if len(failures) > 1:
             reason += f" (and {len(failures) - 1} later failure{'s' if len(failures) > 2 else ''})"
     else:
-        k = int(np.argmax(dev))
         success = True
+        clear = f", clearance ≥ {1e3 * min_cl:.4g} mm (t = {min_cl_t:.4g} s)" if plan.obstacles else ""
         reason = (
-            f"tracked within {1e3 * setup.opts.tracking_tolerance:.4g} mm at all {len(dev)} samples (largest "
-            f"{1e3 * max_dev:.4g} mm at t = {float(plan.t[k] - plan.t[0]):.4g} s), no contact, no slack or "
-            f"saturated tendon; {1e3 * final_dev:.4g} mm after settling {setup.opts.settle:g} s"
+            f"tracked within {1e3 * setup.opts.tracking_tolerance:.4g} mm at every MuJoCo step of the plan's "
+            f"{whole.steps_tracked} (largest {1e3 * worst_dev:.4g} mm at t = {worst_dev_t:.4g} s; "
+            f"{1e3 * max_dev:.4g} mm at the {len(dev)} samples), no contact, no slack or saturated tendon{clear}; "
+            f"{1e3 * final_dev:.4g} mm after settling {setup.opts.settle:g} s"
         )
     wall = time.perf_counter() - setup.wall0
     sim_time = len(setup.ctrl) * setup.timestep
@@ -255,6 +299,11 @@ def finish(setup: Setup, run: Run) -> ExecutionReport:
         plan_clearance=np.array(plan.clearance, dtype=np.float64),
         contacts=run.contacts,
         max_tip_deviation=max_dev,
+        worst_tip_deviation=worst_dev,
+        worst_tip_deviation_time=worst_dev_t,
+        min_clearance=min_cl,
+        min_clearance_time=min_cl_t,
+        steps_checked=whole.steps,
         final_tip_position=np.array(final_tip),
         final_tip_deviation=final_dev,
         final_tensions=np.array(run.final_tensions),

@@ -1,8 +1,13 @@
 """The stepping loop of :func:`tdcr.mujoco.execute`: plain ``mj_step`` with one precomputed
-control row per step, a measurement at every plan sample and contact events as they happen.
+control row per step, a measurement at every plan sample, contact events as they happen, and
+at every step the end disk's pose, the actuator forces and (with obstacles) the smallest
+clearance of the backbone, so that the verdict covers the whole run.
 
-The Python work per MuJoCo step is one row copy into ``data.ctrl``, the ``mj_step`` call and a
-check of ``data.ncon``; everything per body is done in numpy at the samples.
+The Python work per MuJoCo step is one row copy into ``data.ctrl``, the ``mj_step`` call, a
+check of ``data.ncon`` and two or three row copies out of ``data`` (after ``mj_step`` its
+kinematics and actuator forces are those of the state the step started from, at
+``i·timestep``). The chain's body poses are buffered in chunks of ``CHUNK`` steps, and each
+chunk's clearance is computed in one batched call, so memory stays bounded by the chunk.
 """
 
 from __future__ import annotations
@@ -13,10 +18,13 @@ from typing import Any, Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
-__all__ = ["ContactEvent", "Probe", "Run", "simulate"]
+__all__ = ["CHUNK", "ContactEvent", "Probe", "Run", "Steps", "frames_of", "simulate"]
 
 #: A state is called blown up when a joint speed exceeds this (rad/s or m/s).
 MAX_SPEED = 1e4
+
+#: Steps whose chain poses are buffered before their clearance is computed in one call.
+CHUNK = 1024
 
 
 @dataclass(frozen=True)
@@ -45,7 +53,13 @@ class ContactEvent:
 @dataclass(frozen=True)
 class Probe:
     """What is read at every sample: ``frames(data)`` (K, 4, 4) in the base frame, the MuJoCo ids
-    of the tendons (tdcr order) and the actuator of each tendon with its gear."""
+    of the tendons (tdcr order) and the actuator of each tendon with its gear.
+
+    What is read at every step: ``bodies`` (K,), the MuJoCo ids of the disk bodies (base
+    first), whose world poses times ``offsets`` (K, 4, 4) and seen from ``base`` (4, 4, the
+    world pose of the report's base frame) are the disk frames; the end disk's always, and all
+    of them when ``clearance`` is set: it maps a chunk of disk frames (c, K, 4, 4) to the
+    clearance (c, n_obstacles) (m)."""
 
     frames: Callable[[Any], np.ndarray]
     tendon_ids: np.ndarray
@@ -54,6 +68,35 @@ class Probe:
     obstacle_of_geom: np.ndarray
     body_names: Tuple[str, ...]
     reach: float
+    bodies: np.ndarray
+    offsets: np.ndarray
+    base: np.ndarray
+    clearance: Optional[Callable[[np.ndarray], np.ndarray]] = None
+
+
+def frames_of(probe: Probe, xpos: np.ndarray, xmat: np.ndarray, which: Any) -> np.ndarray:
+    """Disk frames (..., k, 4, 4) in the base frame from world body positions (..., k, 3) and
+    row-major rotations (..., k, 9) of the disks ``which`` (an index into ``probe.bodies``)."""
+    t = np.zeros((*xpos.shape[:-1], 4, 4))
+    t[..., :3, :3] = xmat.reshape(*xmat.shape[:-1], 3, 3)
+    t[..., :3, 3] = xpos
+    t[..., 3, 3] = 1.0
+    return np.linalg.inv(probe.base) @ (t @ probe.offsets[which])
+
+
+@dataclass(frozen=True)
+class Steps:
+    """What :func:`simulate` read at every MuJoCo step i (row i: the state at ``i·timestep``,
+    under the control ``ctrl[i]``; NaN after an instability): the end disk's world position
+    (n_steps, 3) and rotation (n_steps, 9), the actuator forces (n_steps, nu), and with
+    obstacles the smallest clearance (n_steps,) (m; +inf without) and its obstacle (−1
+    without)."""
+
+    tip_xpos: np.ndarray
+    tip_xmat: np.ndarray
+    actuator_force: np.ndarray
+    clearance: np.ndarray
+    obstacle: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -69,6 +112,7 @@ class Run:
     unstable: Optional[Tuple[float, str]]
     loop_time: float
     steps_done: int
+    steps: Steps
 
 
 class _Contacts:
@@ -141,6 +185,31 @@ def _instability(mj: Any, model: Any, data: Any, probe: Probe, frames: np.ndarra
     return None
 
 
+class _ChainChunks:
+    """The disk bodies' world poses of up to ``CHUNK`` steps, and the smallest clearance of
+    each step once its chunk is full (or the run ends)."""
+
+    def __init__(self, probe: Probe, n_steps: int) -> None:
+        b = np.asarray(probe.bodies, dtype=np.int64)
+        contiguous = len(b) > 0 and np.array_equal(b, np.arange(b[0], b[0] + len(b)))
+        self.sel: Any = slice(int(b[0]), int(b[-1]) + 1) if contiguous else b
+        self.probe = probe
+        self.pos = np.empty((CHUNK, len(b), 3))
+        self.mat = np.empty((CHUNK, len(b), 9))
+        self.clearance = np.full(n_steps, np.inf)
+        self.obstacle = np.full(n_steps, -1, dtype=np.int64)
+
+    def flush(self, first: int, n: int) -> None:
+        """Clearance of steps first … first + n − 1 (the chunk's rows 0 … n − 1)."""
+        if n <= 0 or self.probe.clearance is None:
+            return
+        frames = frames_of(self.probe, self.pos[:n], self.mat[:n], slice(None))
+        cl = self.probe.clearance(frames)
+        cl = np.where(np.isnan(cl), -np.inf, cl)
+        self.obstacle[first : first + n] = np.argmin(cl, axis=1)
+        self.clearance[first : first + n] = np.min(cl, axis=1)
+
+
 def simulate(
     mj: Any,
     model: Any,
@@ -151,7 +220,7 @@ def simulate(
     progress: bool = False,
 ) -> Run:
     """Steps ``data`` through every row of ``ctrl`` and measures it at ``sample_steps``
-    (sample 0 is the initial state, measured before stepping)."""
+    (sample 0 is the initial state, measured before stepping) and at every step (:class:`Steps`)."""
     dt = float(model.opt.timestep)
     n_s, n_steps = len(sample_steps), len(ctrl)
     k_disks = probe.frames(data).shape[0]
@@ -159,12 +228,20 @@ def simulate(
     frames = np.full((n_s, k_disks, 4, 4), np.nan)
     lengths = np.full((n_s, nt), np.nan)
     tensions = np.full((n_s, nt), np.nan)
+    tip_p = np.full((n_steps, 3), np.nan)
+    tip_r = np.full((n_steps, 9), np.nan)
+    force = np.full((n_steps, model.nu), np.nan)
+    chunks = _ChainChunks(probe, n_steps)
+    chain = probe.clearance is not None
+    tip = int(probe.bodies[-1])
+    xpos, xmat, act = data.xpos, data.xmat, data.actuator_force
     contacts = _Contacts(mj, model, probe)
     warn0 = int(data.warning[int(mj.mjtWarning.mjWARN_BADQACC)].number)
     frames[0], lengths[0], tensions[0] = _measure(mj, model, data, probe)
     bounds = [*list(np.asarray(sample_steps, dtype=np.int64)), n_steps]
     bar = _progress_bar(progress, n_s)
     step, u = mj.mj_step, data.ctrl
+    cpos, cmat, sel = chunks.pos, chunks.mat, chunks.sel
     unstable: Optional[Tuple[float, str]] = None
     t0 = time.perf_counter()
     i = 0
@@ -172,6 +249,16 @@ def simulate(
         for i in range(bounds[k - 1], bounds[k]):
             u[:] = ctrl[i]
             step(model, data)
+            # after mj_step: the kinematics and forces of the state at i·dt
+            tip_p[i] = xpos[tip]
+            tip_r[i] = xmat[tip]
+            force[i] = act
+            if chain:
+                j = i % CHUNK
+                cpos[j] = xpos[sel]
+                cmat[j] = xmat[sel]
+                if j == CHUNK - 1:
+                    chunks.flush(i - j, CHUNK)
             if data.ncon:
                 contacts.record(data, i, dt)
         f, ln, tn = _measure(mj, model, data, probe)
@@ -186,10 +273,16 @@ def simulate(
         if bar is not None:
             bar.update(1)
     loop_time = time.perf_counter() - t0
+    if chain and n_steps:
+        chunks.flush(i - i % CHUNK, i % CHUNK + 1)
     if bar is not None:
         bar.close()
     if unstable is not None:
         final = (np.full_like(frames[0], np.nan), np.full(nt, np.nan))
+        # the interval that blew up is not a measurement
+        lo = bounds[k - 1]
+        tip_p[lo:], tip_r[lo:], force[lo:] = np.nan, np.nan, np.nan
+        chunks.clearance[lo:], chunks.obstacle[lo:] = np.nan, -1
     return Run(
         frames=frames,
         tendon_lengths=lengths,
@@ -200,6 +293,13 @@ def simulate(
         unstable=unstable,
         loop_time=loop_time,
         steps_done=i + 1 if n_steps else 0,
+        steps=Steps(
+            tip_xpos=tip_p,
+            tip_xmat=tip_r,
+            actuator_force=force,
+            clearance=chunks.clearance,
+            obstacle=chunks.obstacle,
+        ),
     )
 
 
