@@ -60,19 +60,23 @@ def speed(repeat: int) -> None:
     robot = _robot()
     plan = _plan(robot)
     print(f"m = 3 × 10 disks, {len(plan.t)} samples over {plan.t[-1]:.2f} s, gravity on")
-    print(f"{'mode':8} {'timestep (s)':>13} {'steps':>7} {'loop (s)':>9} {'plain (s)':>10} {'RTF':>6} {'outside':>8}")
+    print(
+        f"{'mode':8} {'timestep (s)':>13} {'steps':>7} {'loop (s)':>9} {'plain (s)':>10} {'RTF':>6} {'outside':>8} "
+        f"{'wall (s)':>9}"
+    )
     for mode in ("length", "tension"):
-        loop, plain = [], []
+        loop, plain, wall = [], [], []
         for _ in range(repeat):  # interleaved; the fastest of each, on a shared machine
             r = execute(plan, actuation=mode, gravity=[0, 0, -9.81], disk_mass=2e-3, settle=0.0)
             loop.append(r.loop_time)
+            wall.append(r.wall_time)
             plain.append(_plain_step_time(r))
         best_loop, best_plain = min(loop), min(plain)
         share = (best_loop - best_plain) / best_loop
         rtf = len(r.ctrl) * r.timestep / best_loop
         print(
             f"{mode:8} {r.timestep:13.3e} {len(r.ctrl):7d} {best_loop:9.3f} {best_plain:10.3f} "
-            f"{rtf:6.3f} {100 * share:7.1f}%"
+            f"{rtf:6.3f} {100 * share:7.1f}% {min(wall):9.3f}"
         )
 
 

@@ -34,7 +34,8 @@ heavily damped simulation would). The result's ``continuation_steps``, ``load_fr
 ``limit_points`` report the path. Only when continuation fails too is the result
 ``converged=False``, its ``reason`` starting with "no stable equilibrium" and giving the load
 fraction where the stable path ended. The ordinary case, where Newton from the start
-converges, never runs the continuation.
+converges, never runs the continuation. Hinge joints (``joints=``) get the same continuation,
+after Newton from κ = M/EI and then from the straight chain have both failed.
 
 Units are SI: m, N, N·m, kg, m/s², rad.
 """

@@ -171,7 +171,11 @@ fn predict<E: Equilibrium>(sys: &E, c: &E, s: &E::State, dl: f64) -> Option<E::C
 /// (switched evolution relaxation). μ stays above the most negative eigenvalue of the
 /// symmetrised stiffness, so the steps never head for a saddle. Returns the state at rest
 /// and the steps taken, or None.
-pub(super) fn relax<E: Equilibrium>(sys: &E, mut s: E::State, tol_rel: f64) -> Option<(E::State, usize)> {
+pub(super) fn relax<E: Equilibrium>(
+    sys: &E,
+    mut s: E::State,
+    tol_rel: f64,
+) -> Option<(E::State, usize)> {
     let kmax = sys.max_stiffness();
     let mut mu = kmax;
     for it in 0..SNAP_ITERATIONS {

@@ -223,7 +223,9 @@ def _first_failure(
         )
     inside = np.argwhere(np.nan_to_num(cl, nan=np.inf) < 0.0)
     sample_pen = (float(t[inside[0, 0]]), int(inside[0, 1])) if len(inside) else None
-    step_pen = None if whole.first_penetration is None else (whole.first_penetration[0] * dt, whole.first_penetration[1])
+    step_pen = (
+        None if whole.first_penetration is None else (whole.first_penetration[0] * dt, whole.first_penetration[1])
+    )
     hit = _earliest(sample_pen, step_pen)
     if hit is not None:
         kind = type(setup.plan.obstacles[hit[1]]).__name__
@@ -235,7 +237,9 @@ def _first_failure(
     return sorted(out, key=lambda x: x[0])
 
 
-def _worst(sample: np.ndarray, t: np.ndarray, step_value: float, step_time: float, largest: bool) -> Tuple[float, float]:
+def _worst(
+    sample: np.ndarray, t: np.ndarray, step_value: float, step_time: float, largest: bool
+) -> Tuple[float, float]:
     """The worst of the samples' values (at times ``t``) and the steps' worst (value, time)."""
     pairs = [(step_value, step_time)] if np.isfinite(step_value) else []
     if len(sample) and np.any(np.isfinite(sample)):
