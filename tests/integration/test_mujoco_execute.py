@@ -141,6 +141,10 @@ def test_deviation_and_clearance_equal_a_recomputation_from_the_disk_frames(robo
     np.testing.assert_array_equal(r.clearance, r.obstacle_clearance.min(axis=1))
     np.testing.assert_array_equal(r.plan_clearance, obstacle_plan.clearance)
     assert np.all(r.clearance > 0.0) and r.contacts == ()
+    # the whole run contains the samples, and a densely sampled plan moves little between them
+    assert r.worst_tip_deviation >= r.max_tip_deviation
+    assert r.min_clearance <= r.clearance.min() and r.min_clearance > r.clearance.min() - 1e-3
+    assert r.steps_checked == len(r.ctrl)
 
 
 def test_slower_plans_lag_less_and_settle_on_statics(robot, plan):
@@ -254,6 +258,9 @@ def test_imported_model_executes_with_its_own_actuators(kind):
     plan = dataclasses.replace(plan, obstacles=(sphere,))
     r = mp.execute(plan, source=xml, settle=0.3)
     assert np.all(r.tensions >= -1e-12)
+    # the whole run's values in the base plane's frame, as the samples'
+    assert r.worst_tip_deviation >= r.max_tip_deviation and r.worst_tip_deviation < r.max_tip_deviation + 1e-3
+    assert r.min_clearance <= r.clearance.min() and r.min_clearance > r.clearance.min() - 1e-3
     # the model copy holds the obstacle where the base plane's frame puts it
     m2 = mujoco.MjModel.from_xml_string(r.xml)
     g = mujoco.mj_name2id(m2, mujoco.mjtObj.mjOBJ_GEOM, "obstacle_0")
