@@ -194,8 +194,9 @@ class _ChainChunks:
         contiguous = len(b) > 0 and np.array_equal(b, np.arange(b[0], b[0] + len(b)))
         self.sel: Any = slice(int(b[0]), int(b[-1]) + 1) if contiguous else b
         self.probe = probe
-        self.pos = np.empty((CHUNK, len(b), 3))
-        self.mat = np.empty((CHUNK, len(b), 9))
+        rows = CHUNK if probe.clearance is not None else 0
+        self.pos = np.empty((rows, len(b), 3))
+        self.mat = np.empty((rows, len(b), 9))
         self.clearance = np.full(n_steps, np.inf)
         self.obstacle = np.full(n_steps, -1, dtype=np.int64)
 
