@@ -10,10 +10,7 @@ use tdcr::Coordinates;
 
 /// The paper's method (eq 56) with the other defaults.
 fn paper_options() -> PlanOptions {
-    PlanOptions {
-        method: PlanMethod::Paper,
-        ..PlanOptions::default()
-    }
+    PlanOptions::with_method(PlanMethod::Paper)
 }
 
 fn bench(c: &mut Criterion) {
@@ -130,10 +127,7 @@ fn bench_issue12(c: &mut Criterion) {
         Obstacle::capsule([c3[0], c3[1], c3[2]], [e3[0], e3[1], e3[2]], 0.004).unwrap(),
     ];
     for method in [PlanMethod::Paper, PlanMethod::TaskPriority] {
-        let opt = PlanOptions {
-            method,
-            ..paper_options()
-        };
+        let opt = PlanOptions::with_method(method);
         c.bench_function(
             &format!("plan_issue12_501_samples_{}", method.name()),
             |b| {

@@ -23,6 +23,7 @@ fn main() {
     let mut sc = fig6();
     // the figure's characteristic point is the paper method's; "qp" takes none
     let paper_points = std::mem::take(&mut sc.points);
+    let paper_options = sc.options.method;
     let mut times = [Vec::new(), Vec::new()];
     let mut substeps = [0; 2];
     let mut checksum = [0u64; 2];
@@ -31,7 +32,10 @@ fn main() {
             if only.as_ref().is_some_and(|o| o != method.name()) {
                 continue;
             }
-            sc.options.method = method;
+            sc.options.method = match method {
+                PlanMethod::Paper => paper_options,
+                _ => method.into(),
+            };
             sc.points = match method {
                 PlanMethod::Qp => vec![],
                 _ => paper_points.clone(),

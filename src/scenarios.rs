@@ -11,8 +11,7 @@
 use crate::error::Result;
 use crate::model::{Convention, Coordinates, Segment};
 use crate::obstacles::Obstacle;
-use crate::plan::PlanMethod as Method;
-use crate::plan::{plan_dcm, Alphas, Plan, PlanOptions, TipPath};
+use crate::plan::{plan_dcm, Alphas, DcmOptions, MethodOptions, Plan, PlanMethod, PlanOptions, TipPath};
 use crate::robot::Robot;
 use nalgebra::Vector3;
 
@@ -134,10 +133,7 @@ pub fn fig4() -> Scenario {
         obstacles: vec![],
         points: vec![],
         alphas: None,
-        options: PlanOptions {
-            method: Method::Paper,
-            ..PlanOptions::default()
-        },
+        options: PlanOptions::with_method(PlanMethod::Paper),
     }
 }
 
@@ -151,7 +147,10 @@ pub fn fig5() -> Scenario {
     s.options.hold_orientation = true;
     // With the orientation held only 4 null-space DOF are left and the arm approaches the
     // sphere steadily: a stronger repulsion than the default 0.1 m/s is needed.
-    s.options.repulsion_speed = FIG56_REPULSION_SPEED;
+    s.options.method = MethodOptions::Paper(DcmOptions {
+        repulsion_speed: FIG56_REPULSION_SPEED,
+        ..DcmOptions::default()
+    });
     s
 }
 
@@ -209,8 +208,10 @@ pub fn fig6() -> Scenario {
         alphas: None,
         options: PlanOptions {
             hold_orientation: true,
-            repulsion_speed: FIG56_REPULSION_SPEED,
-            method: Method::Paper,
+            method: MethodOptions::Paper(DcmOptions {
+                repulsion_speed: FIG56_REPULSION_SPEED,
+                ..DcmOptions::default()
+            }),
             ..PlanOptions::default()
         },
     }
@@ -317,10 +318,7 @@ pub fn random_scene(seed: u64) -> Scenario {
             obstacles: vec![sphere],
             points: (1..m).collect(),
             alphas: None,
-            options: PlanOptions {
-                method: Method::Paper,
-                ..PlanOptions::default()
-            },
+            options: PlanOptions::with_method(PlanMethod::Paper),
         };
     }
 }

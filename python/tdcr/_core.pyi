@@ -392,26 +392,19 @@ def _plan_dcm(
     tip_path: ArrayLike,
     dt: float,
     obstacles: Sequence[tuple],
-    points: Sequence[int],
-    alphas: Optional[ArrayLike],
+    method: Any,
     *,
     hold_orientation: bool,
     gain: float,
-    damping: float,
-    margin: float,
-    influence: float,
-    repulsion_speed: float,
-    alpha_max: float,
-    method: Literal["paper", "task_priority", "qp"],
     coordinates: Coordinates,
     tracking_tolerance: float,
     orientation_tolerance: float,
     max_curvature_rate: float,
-    approach_speed: float,
-    damper_influence: float,
-    damper_safety: float,
 ) -> Dict[str, Any]:
-    """The planner's core (wrapped by tdcr.plan_dcm): a dict with t, q, tendon_lengths,
+    """The planner's core (wrapped by tdcr.plan_dcm): ``method`` is a tdcr.PaperOptions,
+    tdcr.TaskPriorityOptions or tdcr.QPOptions (the method's own options, for the DCM methods
+    with the points and alphas), or a method's name for its default options; the keywords are
+    the options every method shares. Returns a dict with t, q, tendon_lengths,
     tip_position_error, tip_orientation_error, clearance, alphas, collided, clipped,
     clip_count, substeps, rate_limited, success, reason."""
 

@@ -467,6 +467,16 @@ def plan_dcm(
         ),
     )
     core_robot, qc, core_coords = _core_problem(robot, q0, coordinates, method_name, hold_orientation, path)
+    core_method: Union[str, MethodOptions]
+    if isinstance(method, (PaperOptions, TaskPriorityOptions, QPOptions)):
+        core_method = method
+    elif method_name == "qp":
+        core_method = QPOptions(damping, approach_speed, damper_influence, damper_safety)
+    elif method_name in ("paper", "task_priority"):
+        cls = PaperOptions if method_name == "paper" else TaskPriorityOptions
+        core_method = cls(pts, alphas if al is None else al, damping, margin, influence, repulsion_speed, alpha_max)
+    else:
+        core_method = method_name  # the core refuses it, listing the methods
     start = time.perf_counter()
     d = _core._plan_dcm(
         core_robot,
@@ -474,20 +484,10 @@ def plan_dcm(
         path,
         dt,
         obs,
-        pts,
-        al,
+        core_method,
         hold_orientation=hold_orientation,
         gain=gain,
-        damping=damping,
-        margin=margin,
-        influence=influence,
-        repulsion_speed=repulsion_speed,
-        alpha_max=alpha_max,
-        method=cast(Literal["paper", "task_priority", "qp"], method_name),
         coordinates=core_coords,
-        approach_speed=approach_speed,
-        damper_influence=damper_influence,
-        damper_safety=damper_safety,
         tracking_tolerance=tracking_tolerance,
         orientation_tolerance=orientation_tolerance,
         max_curvature_rate=max_curvature_rate,

@@ -17,7 +17,7 @@
 //! (zero-order hold).
 
 use super::method::{Stage, StepMethod, StepStart};
-use super::validate::PlanOptions;
+use super::validate::DcmOptions;
 use super::Alphas;
 use crate::dcm::{DcmRequest, Method};
 use crate::error::Result;
@@ -56,7 +56,7 @@ pub(crate) struct DcmMethod<'a> {
     method: Method,
     points: &'a [usize],
     alphas: Alphas<'a>,
-    opt: PlanOptions,
+    opt: DcmOptions,
     wanted: Vec<bool>,
     /// Ṗ_k and α_k held over the current step.
     pvel: Vec<[f64; 3]>,
@@ -70,7 +70,7 @@ impl<'a> DcmMethod<'a> {
         m: usize,
         points: &'a [usize],
         alphas: Alphas<'a>,
-        opt: &PlanOptions,
+        opt: &DcmOptions,
     ) -> Self {
         // segments whose clearance feeds a characteristic point (they meet at its frame)
         let mut wanted = vec![false; m];
@@ -93,6 +93,11 @@ impl<'a> DcmMethod<'a> {
 impl StepMethod for DcmMethod<'_> {
     fn distance_step(&self) -> f64 {
         DISTANCE_STEP
+    }
+
+    /// The repulsion's influence distance `DcmOptions::influence`.
+    fn influence(&self) -> f64 {
+        self.opt.influence
     }
 
     fn wanted_segments(&self) -> &[bool] {

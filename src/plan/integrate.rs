@@ -87,7 +87,7 @@ pub(crate) fn run<M: StepMethod>(
     let (robot, opt) = (pb.robot, pb.options);
     let t_len = pb.reference.len();
     let n_points = method.alphas().len();
-    let influence = method.influence().unwrap_or(opt.influence);
+    let influence = method.influence();
     let mut rec = Recorder::new(robot, opt.coords, pb.reference, pb.obstacles, opt, n_points);
     rec.influence = influence;
     let mut table = ClearanceTable::new(robot.n_segments(), pb.obstacles.len());

@@ -62,11 +62,8 @@ pub(crate) trait StepMethod {
     fn wanted_segments(&self) -> &[bool];
 
     /// The distance (m) within which the pairs of [`Self::wanted_segments`] are evaluated
-    /// exactly, and beyond which the substep control does not cap their distance change;
-    /// None: `PlanOptions::influence`.
-    fn influence(&self) -> Option<f64> {
-        None
-    }
+    /// exactly, and beyond which the substep control does not cap their distance change.
+    fn influence(&self) -> f64;
 
     /// Called at the start of every (sub)step.
     fn begin_step(&mut self, start: &StepStart) -> Result<()>;

@@ -7,7 +7,8 @@
 //!
 //! The pieces, one module each:
 //!
-//! * [`validate`]: [`PlanOptions`] and the checks of every argument;
+//! * [`validate`]: [`PlanOptions`] (the shared options, and [`MethodOptions`]: the method with
+//!   its own options) and the checks of every argument;
 //! * `path`: the reference ([`TipPath`] parsed, interpolated between samples, and the
 //!   closed-loop tip-task velocity ẋ = [v_i + K·(x_d − p); ω_i + K·log(R_d Rᵀ)]);
 //! * `constraints`: the curvature and stroke limits, enforced after every step;
@@ -40,7 +41,7 @@ pub mod validate;
 pub use path::TipPath;
 pub use record::Plan;
 pub use validate::{
-    PlanOptions, ALPHA_MAX, DAMPING, GAIN, INFLUENCE, MARGIN, MAX_CURVATURE_RATE,
+    DcmOptions, MethodOptions, PlanOptions, QpOptions, ALPHA_MAX, DAMPING, GAIN, INFLUENCE, MARGIN, MAX_CURVATURE_RATE,
     ORIENTATION_TOLERANCE, REPULSION_SPEED, TRACKING_TOLERANCE,
 };
 
@@ -107,7 +108,7 @@ impl From<Method> for PlanMethod {
 /// Scale factors of the characteristic points.
 #[derive(Debug, Clone, Copy)]
 pub enum Alphas<'a> {
-    /// α_k grows with proximity up to `PlanOptions::alpha_max`.
+    /// α_k grows with proximity up to `DcmOptions::alpha_max`.
     Auto,
     /// One α per point, constant.
     Fixed(&'a [f64]),
@@ -135,19 +136,22 @@ pub fn plan_dcm(
     opt.validate(dt)?;
     let m = robot.n_segments();
     validate::check_points(points, m)?;
-    if opt.method == PlanMethod::Qp && !points.is_empty() {
-        return Err(Error::Domain {
-            arg: "points",
-            reason: "method 'qp' constrains the whole backbone and takes no characteristic \
-                     points; pass method 'paper' or 'task_priority' to use them"
-                .into(),
-        });
-    }
-    if opt.method == PlanMethod::Qp && !matches!(alphas, Alphas::Auto) {
-        return Err(Error::Domain {
-            arg: "alphas",
-            reason: "method 'qp' has no characteristic points to scale; leave alphas 'auto'".into(),
-        });
+    if let MethodOptions::Qp(_) = opt.method {
+        if !points.is_empty() {
+            return Err(Error::Domain {
+                arg: "points",
+                reason: "method 'qp' constrains the whole backbone and takes no characteristic \
+                         points; pass method 'paper' or 'task_priority' to use them"
+                    .into(),
+            });
+        }
+        if !matches!(alphas, Alphas::Auto) {
+            return Err(Error::Domain {
+                arg: "alphas",
+                reason: "method 'qp' has no characteristic points to scale; leave alphas 'auto'"
+                    .into(),
+            });
+        }
     }
     let mut ws = DcmWorkspace::new(robot);
     ws.reserve_points(robot, points.len());
@@ -166,11 +170,15 @@ pub fn plan_dcm(
         limits: &limits,
         options: &opt,
     };
-    let Some(dcm_method) = opt.method.point_method() else {
-        let mut method = qp::QpMethod::new(robot, &opt.dampers, opt.damping);
-        return integrate::run(&problem, q0, &mut method, &mut ws);
+    let (dcm_method, dcm_options) = match &opt.method {
+        MethodOptions::Qp(qp_options) => {
+            let mut method = qp::QpMethod::new(robot, qp_options);
+            return integrate::run(&problem, q0, &mut method, &mut ws);
+        }
+        MethodOptions::Paper(o) => (Method::Paper, o),
+        MethodOptions::TaskPriority(o) => (Method::TaskPriority, o),
     };
-    let mut method = dcm::DcmMethod::new(dcm_method, m, points, alphas, &opt);
+    let mut method = dcm::DcmMethod::new(dcm_method, m, points, alphas, dcm_options);
     integrate::run(&problem, q0, &mut method, &mut ws)
 }
 

@@ -13,6 +13,7 @@ use super::method::{Stage, StepMethod, StepStart};
 use crate::error::Result;
 use crate::model::Task;
 use crate::robot::Robot;
+use super::validate::QpOptions;
 use crate::whole_arm::{DamperOptions, WholeArmLaw};
 
 /// Largest obstacle-distance change per substep (m).
@@ -31,14 +32,11 @@ pub(crate) struct QpMethod {
 }
 
 impl QpMethod {
-    /// `damping` d gives the regulariser λ = d² of the law.
-    pub fn new(robot: &Robot, dampers: &DamperOptions, damping: f64) -> Self {
+    /// The law's options are [`QpOptions::dampers`] (λ = damping²).
+    pub fn new(robot: &Robot, options: &QpOptions) -> Self {
         Self {
             law: WholeArmLaw::new(robot),
-            options: DamperOptions {
-                regularization: damping * damping,
-                ..*dampers
-            },
+            options: options.dampers(),
             // every pair within the dampers' influence distance is a row: the integrator's
             // clearance table evaluates them exactly at the start of every substep
             wanted: vec![true; robot.n_segments()],
@@ -61,8 +59,9 @@ impl StepMethod for QpMethod {
         Ok(())
     }
 
-    fn influence(&self) -> Option<f64> {
-        Some(self.options.influence)
+    /// The dampers' influence distance d_i.
+    fn influence(&self) -> f64 {
+        self.options.influence
     }
 
     fn velocity(&mut self, stage: Stage<'_>, out: &mut [f64]) -> Result<()> {
@@ -114,7 +113,7 @@ mod tests {
     #[test]
     fn fig6_succeeds_and_keeps_the_safety_distance() {
         let mut sc = fig6();
-        sc.options.method = PlanMethod::Qp;
+        sc.options.method = PlanMethod::Qp.into();
         let plan = sc.run().unwrap_err();
         // fig6 defines a characteristic point, which qp refuses by name
         assert!(
@@ -144,7 +143,7 @@ mod tests {
             &[],
             Alphas::Fixed(&[]),
             &PlanOptions {
-                method: PlanMethod::Qp,
+                method: PlanMethod::Qp.into(),
                 ..sc.options
             },
         )

@@ -188,7 +188,8 @@ impl<'a> Recorder<'a> {
             coords,
             reference,
             obstacles,
-            influence: options.influence,
+            // the method's influence distance, set by the integrator
+            influence: f64::INFINITY,
             tolerance: options.tracking_tolerance,
             failure: None,
             uncertified: None,

@@ -4,8 +4,13 @@ use crate::model::{Convention, Coordinates, Segment};
 
 /// The paper's method (eq 56) with the other defaults.
 fn paper_options() -> PlanOptions {
+    PlanOptions::with_method(PlanMethod::Paper)
+}
+
+/// The paper's method with these DCM options.
+fn paper_with(dcm: DcmOptions) -> PlanOptions {
     PlanOptions {
-        method: PlanMethod::Paper,
+        method: MethodOptions::Paper(dcm),
         ..PlanOptions::default()
     }
 }
@@ -103,15 +108,18 @@ fn validation_errors() {
         )),
         "alphas"
     );
-    let o2 = PlanOptions {
+    let o2 = paper_with(DcmOptions {
         influence: 0.005,
-        ..o
-    };
+        ..DcmOptions::default()
+    });
     assert_eq!(
         arg(run(&q0, p, 0.01, &[], &[], Alphas::Auto, &o2)),
         "influence"
     );
-    let o3 = PlanOptions { damping: -1.0, ..o };
+    let o3 = paper_with(DcmOptions {
+        damping: -1.0,
+        ..DcmOptions::default()
+    });
     assert_eq!(
         arg(run(&q0, p, 0.01, &[], &[], Alphas::Auto, &o3)),
         "damping"
@@ -446,22 +454,33 @@ fn the_substep_budget_does_not_shrink_with_the_sampling() {
 #[test]
 fn default_options_are_the_exported_constants() {
     let o = PlanOptions::default();
-    assert_eq!(o.method, PlanMethod::Qp);
+    assert_eq!(o.method.method(), PlanMethod::Qp);
     assert_eq!(o.coords, Coordinates::Curvature);
     assert!(!o.hold_orientation);
+    let MethodOptions::Qp(qp) = o.method else {
+        panic!("{:?}", o.method)
+    };
+    let MethodOptions::Paper(dcm) = MethodOptions::from(PlanMethod::Paper) else {
+        panic!("not the paper's method")
+    };
+    assert_eq!(
+        MethodOptions::from(PlanMethod::TaskPriority),
+        MethodOptions::TaskPriority(dcm)
+    );
     let got = [
         o.gain,
-        o.damping,
-        o.margin,
-        o.influence,
-        o.repulsion_speed,
-        o.alpha_max,
+        dcm.damping,
+        dcm.margin,
+        dcm.influence,
+        dcm.repulsion_speed,
+        dcm.alpha_max,
         o.tracking_tolerance,
         o.orientation_tolerance,
         o.max_curvature_rate,
-        o.dampers.approach_speed,
-        o.dampers.influence,
-        o.dampers.safety,
+        qp.damping,
+        qp.approach_speed,
+        qp.damper_influence,
+        qp.damper_safety,
     ];
     let want = [
         GAIN,
@@ -473,9 +492,15 @@ fn default_options_are_the_exported_constants() {
         TRACKING_TOLERANCE,
         ORIENTATION_TOLERANCE,
         MAX_CURVATURE_RATE,
+        DAMPING,
         crate::whole_arm::APPROACH_SPEED,
         crate::whole_arm::DAMPER_INFLUENCE,
         crate::whole_arm::DAMPER_SAFETY,
     ];
     assert_eq!(got, want);
+    // the law gets λ = damping² and its own limit band and slack weight
+    let d = qp.dampers();
+    assert_eq!(d.regularization, DAMPING * DAMPING);
+    let law = crate::whole_arm::DamperOptions::default();
+    assert_eq!((d.limit_band, d.slack_weight), (law.limit_band, law.slack_weight));
 }

@@ -7,13 +7,14 @@ use super::options::Wrap;
 use super::robot::PyRobot;
 use crate::dcm::{DcmRequest, Method, Task};
 use crate::obstacles::Obstacle;
-use crate::plan::{plan_dcm, Alphas, Plan, PlanMethod, PlanOptions, TipPath};
-use crate::whole_arm::DamperOptions;
+use crate::plan::{
+    plan_dcm, Alphas, DcmOptions, MethodOptions, Plan, PlanMethod, PlanOptions, QpOptions, TipPath,
+};
 use crate::{Coordinates, Robot};
 use numpy::{Ix1, PyArray1, PyArrayDyn, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList, PyTuple};
+use pyo3::types::{PyDict, PyList, PyString, PyTuple};
 
 fn vector(arg: &'static str, obj: &Bound<'_, PyAny>, shape: &[usize]) -> PyResult<Vec<f64>> {
     let x = input(arg, obj)?;
@@ -239,9 +240,67 @@ fn plan_dict<'py>(py: Python<'py>, plan: Plan, m: usize) -> PyResult<Bound<'py, 
     Ok(d)
 }
 
+/// A field of a method's options object (`tdcr.QPOptions` …) as a real number.
+fn field(options: &Bound<'_, PyAny>, name: &'static str) -> PyResult<f64> {
+    real(name, &options.getattr(name)?)
+}
+
+/// The method's options from a `tdcr.PaperOptions`, `tdcr.TaskPriorityOptions` or
+/// `tdcr.QPOptions` (its `method` names the variant, its fields are the variant's), with the
+/// characteristic points and scale factors of the two DCM methods (none for the QP); a
+/// method's name gives its default options (no points).
+fn method_options<'py>(
+    options: &Bound<'py, PyAny>,
+) -> PyResult<(MethodOptions, Vec<usize>, Option<Bound<'py, PyAny>>)> {
+    if options.is_instance_of::<PyString>() {
+        let method: Wrap<PlanMethod> = options.extract()?;
+        return Ok((method.0.into(), Vec::new(), None));
+    }
+    let method: Wrap<PlanMethod> = options.getattr("method")?.extract()?;
+    if method.0 == PlanMethod::Qp {
+        let qp = QpOptions {
+            damping: field(options, "damping")?,
+            approach_speed: field(options, "approach_speed")?,
+            damper_influence: field(options, "damper_influence")?,
+            damper_safety: field(options, "damper_safety")?,
+        };
+        return Ok((MethodOptions::Qp(qp), Vec::new(), None));
+    }
+    let dcm = DcmOptions {
+        damping: field(options, "damping")?,
+        margin: field(options, "margin")?,
+        influence: field(options, "influence")?,
+        repulsion_speed: field(options, "repulsion_speed")?,
+        alpha_max: field(options, "alpha_max")?,
+    };
+    let points = points_arg(Some(&options.getattr("points")?))?;
+    let alphas = options.getattr("alphas")?;
+    let alphas = if alphas.is_instance_of::<PyString>() {
+        let name: String = alphas.extract()?;
+        if name != "auto" {
+            return Err(value_error(
+                "alphas",
+                format!("alphas: expected 'auto' or an array, got {name:?}"),
+            ));
+        }
+        None
+    } else {
+        Some(alphas)
+    };
+    let variant = match method.0 {
+        PlanMethod::Paper => MethodOptions::Paper(dcm),
+        _ => MethodOptions::TaskPriority(dcm),
+    };
+    Ok((variant, points, alphas))
+}
+
 /// The planner's core (see ``tdcr.plan_dcm``, which wraps it): returns a dict of arrays.
+///
+/// ``method`` is a ``tdcr.PaperOptions``, ``tdcr.TaskPriorityOptions`` or ``tdcr.QPOptions``:
+/// the method and its own options (for the DCM methods also the points and alphas), or a
+/// method's name for its default options; the keywords are the options every method shares.
 #[pyfunction]
-#[pyo3(signature = (robot, q0, tip_path, dt, obstacles, points, alphas, *, hold_orientation, gain, damping, margin, influence, repulsion_speed, alpha_max, method, coordinates, tracking_tolerance, orientation_tolerance, max_curvature_rate, approach_speed, damper_influence, damper_safety))]
+#[pyo3(signature = (robot, q0, tip_path, dt, obstacles, method, *, hold_orientation, gain, coordinates, tracking_tolerance, orientation_tolerance, max_curvature_rate))]
 #[allow(clippy::too_many_arguments)]
 pub fn _plan_dcm<'py>(
     py: Python<'py>,
@@ -250,25 +309,16 @@ pub fn _plan_dcm<'py>(
     tip_path: &Bound<'py, PyAny>,
     dt: f64,
     obstacles: &Bound<'py, PyList>,
-    points: &Bound<'py, PyAny>,
-    alphas: Option<&Bound<'py, PyAny>>,
+    method: &Bound<'py, PyAny>,
     hold_orientation: bool,
     gain: f64,
-    damping: f64,
-    margin: f64,
-    influence: f64,
-    repulsion_speed: f64,
-    alpha_max: f64,
-    method: Wrap<PlanMethod>,
     coordinates: Wrap<Coordinates>,
     tracking_tolerance: f64,
     orientation_tolerance: f64,
     max_curvature_rate: f64,
-    approach_speed: f64,
-    damper_influence: f64,
-    damper_safety: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let r: &Robot = &robot.get().inner;
+    let (method, pts, alphas) = method_options(method)?;
     let options = PlanOptions {
         tracking_tolerance,
         orientation_tolerance,
@@ -276,18 +326,7 @@ pub fn _plan_dcm<'py>(
         coords: coordinates.0,
         hold_orientation,
         gain,
-        damping,
-        margin,
-        influence,
-        repulsion_speed,
-        alpha_max,
-        method: method.0,
-        dampers: DamperOptions {
-            approach_speed,
-            influence: damper_influence,
-            safety: damper_safety,
-            ..DamperOptions::default()
-        },
+        method,
     };
     let q0 = input("q0", q0)?.data.into_owned();
     let path = input("tip_path", tip_path)?;
@@ -308,9 +347,8 @@ pub fn _plan_dcm<'py>(
         .enumerate()
         .map(|(i, o)| obstacle_of(i, &o))
         .collect::<PyResult<Vec<_>>>()?;
-    let pts = points_arg(Some(points))?;
     let s = pts.len();
-    let al: Option<(Vec<f64>, bool)> = match alphas {
+    let al: Option<(Vec<f64>, bool)> = match &alphas {
         None => None,
         Some(a) => {
             let x = input("alphas", a)?;
@@ -410,12 +448,22 @@ pub fn _scenario<'py>(py: Python<'py>, name: &str, seed: u64) -> PyResult<Bound<
     let opts = PyDict::new(py);
     opts.set_item("hold_orientation", o.hold_orientation)?;
     opts.set_item("gain", o.gain)?;
-    opts.set_item("damping", o.damping)?;
-    opts.set_item("margin", o.margin)?;
-    opts.set_item("influence", o.influence)?;
-    opts.set_item("repulsion_speed", o.repulsion_speed)?;
-    opts.set_item("alpha_max", o.alpha_max)?;
-    opts.set_item("method", o.method.name())?;
+    opts.set_item("method", o.method.method().name())?;
+    match &o.method {
+        MethodOptions::Paper(m) | MethodOptions::TaskPriority(m) => {
+            opts.set_item("damping", m.damping)?;
+            opts.set_item("margin", m.margin)?;
+            opts.set_item("influence", m.influence)?;
+            opts.set_item("repulsion_speed", m.repulsion_speed)?;
+            opts.set_item("alpha_max", m.alpha_max)?;
+        }
+        MethodOptions::Qp(m) => {
+            opts.set_item("damping", m.damping)?;
+            opts.set_item("approach_speed", m.approach_speed)?;
+            opts.set_item("damper_influence", m.damper_influence)?;
+            opts.set_item("damper_safety", m.damper_safety)?;
+        }
+    }
     opts.set_item("tracking_tolerance", o.tracking_tolerance)?;
     opts.set_item("orientation_tolerance", o.orientation_tolerance)?;
     opts.set_item("max_curvature_rate", o.max_curvature_rate)?;
