@@ -564,7 +564,7 @@ thread_local! {
 /// The request holds ẋ, the characteristic points with their Ṗ_k and α_k, the damping d of
 /// every pseudo-inverse and the method; see [`DcmRequest`]. A single step is exact by default
 /// (d = 0, the Moore–Penrose inverse of eq (56), refused at a singular J); the planner damps
-/// by default instead (`PlanOptions::damping` = 1e-4), because its integration passes near
+/// by default instead (`DcmOptions::damping` = 1e-4), because its integration passes near
 /// singular configurations.
 ///
 /// Uses a thread-local [`DcmWorkspace`]; hold one yourself to control its lifetime.

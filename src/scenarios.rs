@@ -11,7 +11,9 @@
 use crate::error::Result;
 use crate::model::{Convention, Coordinates, Segment};
 use crate::obstacles::Obstacle;
-use crate::plan::{plan_dcm, Alphas, DcmOptions, MethodOptions, Plan, PlanMethod, PlanOptions, TipPath};
+use crate::plan::{
+    plan_dcm, Alphas, DcmOptions, MethodOptions, Plan, PlanMethod, PlanOptions, TipPath,
+};
 use crate::robot::Robot;
 use nalgebra::Vector3;
 

@@ -41,8 +41,8 @@ pub mod validate;
 pub use path::TipPath;
 pub use record::Plan;
 pub use validate::{
-    DcmOptions, MethodOptions, PlanOptions, QpOptions, ALPHA_MAX, DAMPING, GAIN, INFLUENCE, MARGIN, MAX_CURVATURE_RATE,
-    ORIENTATION_TOLERANCE, REPULSION_SPEED, TRACKING_TOLERANCE,
+    DcmOptions, MethodOptions, PlanOptions, QpOptions, ALPHA_MAX, DAMPING, GAIN, INFLUENCE, MARGIN,
+    MAX_CURVATURE_RATE, ORIENTATION_TOLERANCE, REPULSION_SPEED, TRACKING_TOLERANCE,
 };
 
 use crate::dcm::{DcmWorkspace, Method};

@@ -10,10 +10,10 @@
 //! is a [`StepMethod::shortfall`] that fails the plan.
 
 use super::method::{Stage, StepMethod, StepStart};
+use super::validate::QpOptions;
 use crate::error::Result;
 use crate::model::Task;
 use crate::robot::Robot;
-use super::validate::QpOptions;
 use crate::whole_arm::{DamperOptions, WholeArmLaw};
 
 /// Largest obstacle-distance change per substep (m).

@@ -502,5 +502,122 @@ fn default_options_are_the_exported_constants() {
     let d = qp.dampers();
     assert_eq!(d.regularization, DAMPING * DAMPING);
     let law = crate::whole_arm::DamperOptions::default();
-    assert_eq!((d.limit_band, d.slack_weight), (law.limit_band, law.slack_weight));
+    assert_eq!(
+        (d.limit_band, d.slack_weight),
+        (law.limit_band, law.slack_weight)
+    );
+}
+
+#[test]
+fn method_options_are_validated_per_variant() {
+    let arg = |o: MethodOptions| match o.validate() {
+        Err(Error::Domain { arg, .. }) => arg,
+        other => panic!("{other:?}"),
+    };
+    let qp = QpOptions::default();
+    let dcm = DcmOptions::default();
+    assert!(MethodOptions::Qp(qp).validate().is_ok());
+    assert!(MethodOptions::Paper(dcm).validate().is_ok());
+    // the DCM may be undamped (d = 0), the QP needs λ = damping² > 0
+    let undamped = DcmOptions {
+        damping: 0.0,
+        ..dcm
+    };
+    assert!(MethodOptions::TaskPriority(undamped).validate().is_ok());
+    for damping in [0.0, -1.0, f64::NAN] {
+        assert_eq!(
+            arg(MethodOptions::Qp(QpOptions { damping, ..qp })),
+            "damping"
+        );
+    }
+    assert_eq!(
+        arg(MethodOptions::Qp(QpOptions {
+            damper_safety: qp.damper_influence,
+            ..qp
+        })),
+        "damper_safety"
+    );
+    assert_eq!(
+        arg(MethodOptions::Qp(QpOptions {
+            approach_speed: 0.0,
+            ..qp
+        })),
+        "approach_speed"
+    );
+    assert_eq!(
+        arg(MethodOptions::Qp(QpOptions {
+            damper_influence: f64::INFINITY,
+            ..qp
+        })),
+        "damper_influence"
+    );
+    assert_eq!(
+        arg(MethodOptions::Paper(DcmOptions {
+            influence: dcm.margin,
+            ..dcm
+        })),
+        "influence"
+    );
+    for (o, name) in [
+        (
+            DcmOptions {
+                margin: -1e-3,
+                ..dcm
+            },
+            "margin",
+        ),
+        (
+            DcmOptions {
+                repulsion_speed: f64::NAN,
+                ..dcm
+            },
+            "repulsion_speed",
+        ),
+        (
+            DcmOptions {
+                alpha_max: -1.0,
+                ..dcm
+            },
+            "alpha_max",
+        ),
+    ] {
+        assert_eq!(arg(MethodOptions::TaskPriority(o)), name);
+    }
+    // plan_dcm refuses a variant's bad option by name, and curvature coordinates for the QP
+    let r = robot(2);
+    let q0 = [2.0, 0.5, 1.0, -1.0];
+    let path = line(&r, &q0, [0.0, 0.0, 0.02], 5);
+    let plan = |o: &PlanOptions| {
+        plan_dcm(
+            &r,
+            &q0,
+            TipPath::Positions(&path),
+            0.01,
+            &[],
+            &[],
+            Alphas::Auto,
+            o,
+        )
+    };
+    let bad = PlanOptions {
+        method: MethodOptions::Qp(QpOptions { damping: 0.0, ..qp }),
+        ..PlanOptions::default()
+    };
+    assert!(matches!(
+        plan(&bad),
+        Err(Error::Domain { arg: "damping", .. })
+    ));
+    let kappa_phi = PlanOptions {
+        coords: Coordinates::KappaPhi,
+        ..PlanOptions::default()
+    };
+    assert!(matches!(
+        plan(&kappa_phi),
+        Err(Error::Domain {
+            arg: "coordinates",
+            ..
+        })
+    ));
+    // the defaults are accepted (the plan runs)
+    plan(&PlanOptions::default()).unwrap();
 }
