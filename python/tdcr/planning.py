@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Any, Dict, Literal, Optional, Sequence, Tuple, Union, cast
+from typing import Any, Dict, Literal, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -474,7 +474,8 @@ def plan_dcm(
         core_method = QPOptions(damping, approach_speed, damper_influence, damper_safety)
     elif method_name in ("paper", "task_priority"):
         cls = PaperOptions if method_name == "paper" else TaskPriorityOptions
-        core_method = cls(pts, alphas if al is None else al, damping, margin, influence, repulsion_speed, alpha_max)
+        given_alphas: Any = "auto" if al is None else al  # the class stores arrays as tuples
+        core_method = cls(pts, given_alphas, damping, margin, influence, repulsion_speed, alpha_max)
     else:
         core_method = method_name  # the core refuses it, listing the methods
     start = time.perf_counter()
