@@ -4,8 +4,13 @@ use crate::model::{Convention, Coordinates, Segment};
 
 /// The paper's method (eq 56) with the other defaults.
 fn paper_options() -> PlanOptions {
+    PlanOptions::with_method(PlanMethod::Paper)
+}
+
+/// The paper's method with these DCM options.
+fn paper_with(dcm: DcmOptions) -> PlanOptions {
     PlanOptions {
-        method: PlanMethod::Paper,
+        method: MethodOptions::Paper(dcm),
         ..PlanOptions::default()
     }
 }
@@ -103,15 +108,18 @@ fn validation_errors() {
         )),
         "alphas"
     );
-    let o2 = PlanOptions {
+    let o2 = paper_with(DcmOptions {
         influence: 0.005,
-        ..o
-    };
+        ..DcmOptions::default()
+    });
     assert_eq!(
         arg(run(&q0, p, 0.01, &[], &[], Alphas::Auto, &o2)),
         "influence"
     );
-    let o3 = PlanOptions { damping: -1.0, ..o };
+    let o3 = paper_with(DcmOptions {
+        damping: -1.0,
+        ..DcmOptions::default()
+    });
     assert_eq!(
         arg(run(&q0, p, 0.01, &[], &[], Alphas::Auto, &o3)),
         "damping"
@@ -446,22 +454,33 @@ fn the_substep_budget_does_not_shrink_with_the_sampling() {
 #[test]
 fn default_options_are_the_exported_constants() {
     let o = PlanOptions::default();
-    assert_eq!(o.method, PlanMethod::Qp);
+    assert_eq!(o.method.method(), PlanMethod::Qp);
     assert_eq!(o.coords, Coordinates::Curvature);
     assert!(!o.hold_orientation);
+    let MethodOptions::Qp(qp) = o.method else {
+        panic!("{:?}", o.method)
+    };
+    let MethodOptions::Paper(dcm) = MethodOptions::from(PlanMethod::Paper) else {
+        panic!("not the paper's method")
+    };
+    assert_eq!(
+        MethodOptions::from(PlanMethod::TaskPriority),
+        MethodOptions::TaskPriority(dcm)
+    );
     let got = [
         o.gain,
-        o.damping,
-        o.margin,
-        o.influence,
-        o.repulsion_speed,
-        o.alpha_max,
+        dcm.damping,
+        dcm.margin,
+        dcm.influence,
+        dcm.repulsion_speed,
+        dcm.alpha_max,
         o.tracking_tolerance,
         o.orientation_tolerance,
         o.max_curvature_rate,
-        o.dampers.approach_speed,
-        o.dampers.influence,
-        o.dampers.safety,
+        qp.damping,
+        qp.approach_speed,
+        qp.damper_influence,
+        qp.damper_safety,
     ];
     let want = [
         GAIN,
@@ -473,9 +492,132 @@ fn default_options_are_the_exported_constants() {
         TRACKING_TOLERANCE,
         ORIENTATION_TOLERANCE,
         MAX_CURVATURE_RATE,
+        DAMPING,
         crate::whole_arm::APPROACH_SPEED,
         crate::whole_arm::DAMPER_INFLUENCE,
         crate::whole_arm::DAMPER_SAFETY,
     ];
     assert_eq!(got, want);
+    // the law gets λ = damping² and its own limit band and slack weight
+    let d = qp.dampers();
+    assert_eq!(d.regularization, DAMPING * DAMPING);
+    let law = crate::whole_arm::DamperOptions::default();
+    assert_eq!(
+        (d.limit_band, d.slack_weight),
+        (law.limit_band, law.slack_weight)
+    );
+}
+
+#[test]
+fn method_options_are_validated_per_variant() {
+    let arg = |o: MethodOptions| match o.validate() {
+        Err(Error::Domain { arg, .. }) => arg,
+        other => panic!("{other:?}"),
+    };
+    let qp = QpOptions::default();
+    let dcm = DcmOptions::default();
+    assert!(MethodOptions::Qp(qp).validate().is_ok());
+    assert!(MethodOptions::Paper(dcm).validate().is_ok());
+    // the DCM may be undamped (d = 0), the QP needs λ = damping² > 0
+    let undamped = DcmOptions {
+        damping: 0.0,
+        ..dcm
+    };
+    assert!(MethodOptions::TaskPriority(undamped).validate().is_ok());
+    for damping in [0.0, -1.0, f64::NAN] {
+        assert_eq!(
+            arg(MethodOptions::Qp(QpOptions { damping, ..qp })),
+            "damping"
+        );
+    }
+    assert_eq!(
+        arg(MethodOptions::Qp(QpOptions {
+            damper_safety: qp.damper_influence,
+            ..qp
+        })),
+        "damper_safety"
+    );
+    assert_eq!(
+        arg(MethodOptions::Qp(QpOptions {
+            approach_speed: 0.0,
+            ..qp
+        })),
+        "approach_speed"
+    );
+    assert_eq!(
+        arg(MethodOptions::Qp(QpOptions {
+            damper_influence: f64::INFINITY,
+            ..qp
+        })),
+        "damper_influence"
+    );
+    assert_eq!(
+        arg(MethodOptions::Paper(DcmOptions {
+            influence: dcm.margin,
+            ..dcm
+        })),
+        "influence"
+    );
+    for (o, name) in [
+        (
+            DcmOptions {
+                margin: -1e-3,
+                ..dcm
+            },
+            "margin",
+        ),
+        (
+            DcmOptions {
+                repulsion_speed: f64::NAN,
+                ..dcm
+            },
+            "repulsion_speed",
+        ),
+        (
+            DcmOptions {
+                alpha_max: -1.0,
+                ..dcm
+            },
+            "alpha_max",
+        ),
+    ] {
+        assert_eq!(arg(MethodOptions::TaskPriority(o)), name);
+    }
+    // plan_dcm refuses a variant's bad option by name, and curvature coordinates for the QP
+    let r = robot(2);
+    let q0 = [2.0, 0.5, 1.0, -1.0];
+    let path = line(&r, &q0, [0.0, 0.0, 0.02], 5);
+    let plan = |o: &PlanOptions| {
+        plan_dcm(
+            &r,
+            &q0,
+            TipPath::Positions(&path),
+            0.01,
+            &[],
+            &[],
+            Alphas::Auto,
+            o,
+        )
+    };
+    let bad = PlanOptions {
+        method: MethodOptions::Qp(QpOptions { damping: 0.0, ..qp }),
+        ..PlanOptions::default()
+    };
+    assert!(matches!(
+        plan(&bad),
+        Err(Error::Domain { arg: "damping", .. })
+    ));
+    let kappa_phi = PlanOptions {
+        coords: Coordinates::KappaPhi,
+        ..PlanOptions::default()
+    };
+    assert!(matches!(
+        plan(&kappa_phi),
+        Err(Error::Domain {
+            arg: "coordinates",
+            ..
+        })
+    ));
+    // the defaults are accepted (the plan runs)
+    plan(&PlanOptions::default()).unwrap();
 }
