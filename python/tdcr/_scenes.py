@@ -23,8 +23,9 @@ of arc length and 0.1 s.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
-from typing import Any, Optional, Tuple
+from typing import Any, List, Optional, Tuple
 
 import numpy as np
 
@@ -40,9 +41,11 @@ DURATION = 10.0
 _SEG_LENGTH = 0.1
 _OUTER = 0.012
 _KMAX = 30.0
+_SAMPLES = 501  # reference samples (every 0.02 s)
 _POINTS = 10  # candidate backbone samples per segment: spacing 1 cm
 _STRIDE = 5  # candidate samples in time: every 5th reference sample (0.1 s)
 _MIN_RADIUS = 0.004
+_TRIES = 30  # candidate centres tried per attempt
 _MAX_RADIUS = 0.02
 
 
@@ -90,18 +93,27 @@ def _kappa(qc: np.ndarray) -> np.ndarray:
     return np.hypot(qc[..., 0::2], qc[..., 1::2])
 
 
-def _motion(coef: Tuple[np.ndarray, np.ndarray, np.ndarray], t: np.ndarray) -> np.ndarray:
-    """q_ref at the times t, (T, 2m) curvature coordinates."""
+@functools.lru_cache(maxsize=8)
+def _time_law(n: int) -> Tuple[np.ndarray, np.ndarray]:
+    """s(u) and b(u) as (n, 1) columns at n samples over DURATION (read-only, cached)."""
+    u = (np.linspace(0.0, DURATION, n) / DURATION)[:, None]
+    s, b = _quintic(u), _bump(u)
+    s.setflags(write=False)
+    b.setflags(write=False)
+    return s, b
+
+
+def _motion(coef: Tuple[np.ndarray, np.ndarray, np.ndarray], n: int) -> np.ndarray:
+    """q_ref at n samples over DURATION, (n, 2m) curvature coordinates."""
     q0, delta, bump = coef
-    u = (np.asarray(t) / DURATION)[:, None]
-    return q0 + _quintic(u) * delta + _bump(u) * bump
+    s, b = _time_law(n)
+    return q0 + s * delta + b * bump
 
 
 def _reference(rng: np.random.Generator, robot: Any, m: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """q0, Δ and W of a reference motion within 0.5 ≤ |κ| ≤ 0.8 κ_max (curvature
     coordinates). W lies in the null space of the tip's position Jacobian at q0, so the bump
     moves the arm more than the tip: that is where a tip-only plan parts from it."""
-    t = np.linspace(0.0, DURATION, 501)
     while True:
         mag = rng.uniform(3.0, 12.0, m)
         ang = rng.uniform(-np.pi, np.pi, m)
@@ -110,20 +122,36 @@ def _reference(rng: np.random.Generator, robot: Any, m: int) -> Tuple[np.ndarray
         jp = robot.jacobian(q0, coordinates="curvature")[:3]
         null = np.eye(2 * m) - np.linalg.pinv(jp) @ jp
         coef = (q0, rng.normal(0.0, 1.0, 2 * m), null @ rng.normal(0.0, 6.0, 2 * m))
-        k = _kappa(_motion(coef, t))
+        k = _kappa(_motion(coef, _SAMPLES))
         if k.max() <= 0.8 * _KMAX and k.min() > 0.5:
             return coef
 
 
-def _room(robot: Any, q_ref: np.ndarray, obstacle: tuple) -> float:
+def _room(robot: Any, q_ref: np.ndarray, obstacle: tuple, strides: Tuple[int, ...] = (50, 10, 1)) -> float:
     """How much larger (m) a core obstacle tuple of radius 0 can grow while every row of the
     reference motion q_ref (curvature coordinates) keeps CLEARANCE: its exact clearance less
-    CLEARANCE. Every 10th row first: that upper bound rejects most candidates cheaply."""
-    for rows in (q_ref[::10], q_ref):
-        room = float(robot._clearance(rows, [obstacle], coordinates="curvature")["clearance"].min()) - CLEARANCE
+    CLEARANCE. Every 50th and every 10th row first (``strides``): those upper bounds reject
+    most candidates cheaply (a candidate they reject has less room than _MIN_RADIUS over all
+    rows too)."""
+    for k in strides:
+        room = float(robot._clearance(q_ref[::k], [obstacle], coordinates="curvature")["clearance"].min()) - CLEARANCE
         if room < _MIN_RADIUS:
             break
     return room
+
+
+def _coarse_rooms(robot: Any, q_ref: np.ndarray, centres: np.ndarray) -> np.ndarray:
+    """_room's first bound (every 50th row) of spheres at the centres (n, 3), in one call."""
+    spheres = [("sphere", c, 0.0) for c in centres]
+    return robot._clearance(q_ref[::50], spheres, coordinates="curvature")["clearance"].min(axis=0) - CLEARANCE
+
+
+def _lookahead(rng: np.random.Generator, pool: np.ndarray, n: int) -> List[int]:
+    """The next n values ``rng.choice(pool)`` will draw, drawn from a copy of rng."""
+    bits = type(rng.bit_generator)()
+    bits.state = rng.bit_generator.state
+    twin = np.random.Generator(bits)
+    return [int(twin.choice(pool)) for _ in range(n)]
 
 
 def _place(
@@ -144,23 +172,33 @@ def _place(
     gap = np.linalg.norm(plan_pts - ref_pts, axis=2)
     gap[:, : p_len // 5] = 0.0
     gap[:, -1] = 0.0
-    order = np.argsort(gap, axis=None)[::-1]
-    order = order[gap.flat[order] > keep + _MIN_RADIUS]
+    order = np.flatnonzero(gap > keep + _MIN_RADIUS)
+    order = order[np.argsort(gap.flat[order])[::-1]]
     if len(order) == 0:
         return ()
     pool = order[: max(1, len(order) // 4)]
     obstacles: list = []
     used: list = []
     tries = 0
-    while len(obstacles) < n_obstacles and tries < 30:
+    # the coarse room of the candidates the next draws pick, computed in one call; valid until
+    # rng draws anything else (a candidate passed it)
+    ahead: List[int] = []
+    coarse: List[float] = []
+    while len(obstacles) < n_obstacles and tries < _TRIES:
+        if not ahead:
+            ahead = _lookahead(rng, pool, _TRIES - tries)
+            coarse = list(_coarse_rooms(robot, q_ref, plan_pts.reshape(-1, 3)[ahead]))
         tries += 1
-        ti, pi = np.unravel_index(int(rng.choice(pool)), gap.shape)
+        index = int(rng.choice(pool))
+        assert index == ahead.pop(0)
+        ti, pi = np.unravel_index(index, gap.shape)
         centre = plan_pts[ti, pi]
-        if any(np.linalg.norm(centre - c) < 0.03 for c in used):
+        if coarse.pop(0) < _MIN_RADIUS or any(np.linalg.norm(centre - c) < 0.03 for c in used):
             continue
-        room = _room(robot, q_ref, ("sphere", centre, 0.0))
+        room = _room(robot, q_ref, ("sphere", centre, 0.0), strides=(10, 1))
         if room < _MIN_RADIUS:
             continue
+        ahead, coarse = [], []  # rng draws more below
         if rng.uniform() < 0.5:
             obs: Obstacle = Sphere(np.array(centre), float(min(room, _MAX_RADIUS)))
         else:
@@ -210,7 +248,7 @@ def generate(seed: int, *, dt: float = 0.02, n_obstacles: Optional[int] = None) 
         if n_obstacles is None and attempt in (15, 30):
             n_obs = max(1, n_obs - 1)  # a short arm may not have room for three
         coef = _reference(rng, robot, m)
-        q_ref = _motion(coef, np.linspace(0.0, DURATION, 501))
+        q_ref = _motion(coef, _SAMPLES)
         frames = robot.forward(q_ref, coordinates="curvature")
         path = np.ascontiguousarray(frames[:, -1, :3, 3])
         q0 = _core.to_kappa_phi(q_ref[0])
@@ -222,18 +260,22 @@ def generate(seed: int, *, dt: float = 0.02, n_obstacles: Optional[int] = None) 
         obstacles = _place(rng, robot, plan_pts, ref_pts, q_ref, n_obs)
         if len(obstacles) < n_obs:
             continue
-        if _clearance(robot, q_ref, obstacles) < CLEARANCE:
+        ref_clearance = _clearance(robot, q_ref, obstacles)
+        if ref_clearance < CLEARANCE:
             continue
-        hit = plan_dcm(robot, q0, path, dt=0.02, obstacles=obstacles, method="paper")
-        if not hit.collided:
+        # without characteristic points the tip-only plan does not depend on the obstacles
+        # (only its substeps might): the plan without them is the plan with them
+        tip_only = robot.clearance(free.q, obstacles).min_clearance
+        if tip_only >= 0.0:
             continue
         break
     else:  # pragma: no cover - every seed tried so far succeeds within a few attempts
         raise RuntimeError(f"seed {seed}: no feasible scene found")
-    # resample the same reference at dt
-    q_fine = _motion(coef, np.linspace(0.0, DURATION, round(steps) + 1))
-    path = np.ascontiguousarray(robot.forward(q_fine, coordinates="curvature")[:, -1, :3, 3])
-    for a in (q0, path, q_fine):
+    if round(steps) + 1 != len(q_ref):  # resample the same reference at dt
+        q_ref = _motion(coef, round(steps) + 1)
+        path = np.ascontiguousarray(robot.forward(q_ref, coordinates="curvature")[:, -1, :3, 3])
+        ref_clearance = _clearance(robot, q_ref, obstacles)
+    for a in (q0, path, q_ref):
         a.setflags(write=False)
     return GeneratedScene(
         seed=int(seed),
@@ -242,7 +284,7 @@ def generate(seed: int, *, dt: float = 0.02, n_obstacles: Optional[int] = None) 
         tip_path=path,
         dt=float(dt),
         obstacles=obstacles,
-        q_reference=q_fine,
-        reference_clearance=_clearance(robot, q_fine, obstacles),
-        tip_only_clearance=hit.min_clearance,
+        q_reference=q_ref,
+        reference_clearance=ref_clearance,
+        tip_only_clearance=tip_only,
     )
