@@ -21,7 +21,12 @@
   against ``"task_priority"`` the same way (goal: task_priority ≤ 3× paper), with the
   substeps each took (a count that does not depend on the machine's load).
 
-    python benchmarks/planner.py [--scenes 100] [--rounds 15]
+* **Scene generation**: ``tdcr.scenarios.generate(seed)`` for seed = 0 … N−1, each timed by
+  the process's CPU time (``time.process_time``: the generator's batches run on rayon
+  workers, so the calling thread's time would miss them) and by wall time; the result is the
+  median over the seeds (goal: ≤ 10 ms per scene).
+
+    python benchmarks/planner.py [--scenes 100] [--rounds 15] [--generate 50]
 
 ``benchmarks/run.py`` imports :func:`plan_case` (its table's plan rows); :func:`speed` and
 :func:`success_rate` are this script's own report.
@@ -137,6 +142,25 @@ def plan_case(method: str):
     return lambda: sc.run(method=method)
 
 
+def generation_speed(scenes: int = 50) -> Dict[str, float]:
+    """Median CPU and wall time (ms) of ``scenarios.generate(seed)`` over seeds 0 … scenes−1,
+    and the slowest CPU time (ms)."""
+    scenarios.generate(0)  # warm-up (imports, caches)
+    cpu: List[float] = []
+    wall: List[float] = []
+    for seed in range(scenes):
+        c0, w0 = time.process_time(), time.perf_counter()
+        scenarios.generate(seed)
+        cpu.append((time.process_time() - c0) * 1e3)
+        wall.append((time.perf_counter() - w0) * 1e3)
+    return {
+        "scenes": scenes,
+        "cpu_ms": statistics.median(cpu),
+        "wall_ms": statistics.median(wall),
+        "max_cpu_ms": max(cpu),
+    }
+
+
 def success_rate(scenes: int = 100) -> Dict[str, object]:
     """Plan.success counts of "paper", "task_priority" (all interior frames as characteristic
     points) and "qp" on ``scenes`` generated scenes, with the seeds that failed."""
@@ -159,7 +183,13 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--scenes", type=int, default=100)
     ap.add_argument("--rounds", type=int, default=15)
+    ap.add_argument("--generate", type=int, default=50, help="scenes timed by generation_speed")
     args = ap.parse_args()
+    g = generation_speed(args.generate)
+    print(
+        f"scenarios.generate over {g['scenes']} seeds: median {g['cpu_ms']:.1f} ms CPU, "
+        f"{g['wall_ms']:.1f} ms wall (slowest {g['max_cpu_ms']:.1f} ms CPU; goal ≤ 10 ms)"
+    )
     sp = speed(args.rounds)
     print(
         f"Fig 6 (m = {sp['segments']}, {sp['obstacles']} obstacles, {sp['samples']} samples), "
