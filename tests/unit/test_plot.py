@@ -475,8 +475,8 @@ def test_ax_comes_right_after_what_is_drawn(fig5_plan):
     assert plot.plot_robot(plan.robot, plan_q(plan)[0], ax).ax is ax
     assert plot.plot_obstacles(plan.obstacles, ax).ax is ax
     times = [0.0, plan.t[-1]]
-    new = plot.plot_plan(plan, ax, times)
-    with pytest.warns(DeprecationWarning, match="old argument order"):
+    new = plot.plot_plan(plan, ax, times=times)
+    with pytest.warns(DeprecationWarning, match=r"pass times=\.\.\., ax=\.\.\. by keyword"):
         old = plot.plot_plan(plan, times, ax)
     with pytest.warns(DeprecationWarning):
         old_none = plot.plot_plan(plan, None, ax)

@@ -7,6 +7,7 @@ from typing import Any, Dict, Optional, Sequence, Tuple
 
 import numpy as np
 
+from .._positional import legacy_positional
 from ._simulate import ContactEvent
 
 __all__ = ["ContactEvent", "ExecutionReport"]
@@ -117,13 +118,15 @@ class ExecutionReport:
             if isinstance(v, np.ndarray):
                 v.setflags(write=False)
 
+    @legacy_positional(("times",))
     def plot(
-        self, times: Optional[Sequence[float]] = None, *, n_snapshots: int = 3, figure: Any = None
+        self, *, times: Optional[Sequence[float]] = None, n_snapshots: int = 3, figure: Any = None
     ) -> Dict[str, Any]:
         """Planned (solid) against simulated (dashed, with disks) backbone at ``times`` (s;
         default ``n_snapshots`` evenly spaced samples), with the obstacles, and the tip
         deviation (mm) and clearance (mm, simulated and planned) against time, in the style of
         :func:`tdcr.plot.plot_plan` and :func:`tdcr.plot.plot_metrics`. Needs matplotlib.
+        Every argument is keyword-only (``report.plot(times)`` still works and warns).
         Returns a dict with the ``figure``, the 3-D axes ``ax3d`` and the ``axes`` of the panels.
         """
         from ._execution_plot import plot_execution

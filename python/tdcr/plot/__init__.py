@@ -19,6 +19,17 @@ returns the matplotlib objects it made, in a small frozen result. Lengths in m, 
 - ``plot_comparison``: :func:`tdcr.mujoco.plot_comparison`, tdcr against MuJoCo (loaded on first
   use).
 
+**Arguments.** Every function that draws into matplotlib axes takes what it draws first
+(``plot_robot(robot, q, ...)``, ``plot_plan(plan, ...)``, ``plot_obstacles(obstacles, ...)``,
+``plot_workspace(result, ...)``, ``plot_comparison(report, ...)``), then the axes to draw on,
+``ax`` (``axes``, a sequence, for :func:`plot_metrics`), default None for a new figure; every
+other option is keyword-only, and so is ``figure`` wherever it is taken. Functions that make
+their own figure (:func:`animate_plan`, :func:`interactive`, ``ExecutionReport.plot``,
+:mod:`tdcr.viz`) take no ``ax``. :func:`set_axes_equal` acts on an axes and takes it first.
+Calls in an older argument order (``plot_plan(plan, times, ax)``,
+``plot_workspace_slice(result, "z", 0.1)``, ``plot_workspace(result, ax, "condition")``,
+``report.plot(times)``) still work and raise a ``DeprecationWarning``.
+
 The modules: :mod:`tdcr.plot.geometry` (sample points, axes helpers), :mod:`tdcr.plot.static`,
 :mod:`tdcr.plot.animation`, :mod:`tdcr.plot.widgets` and :mod:`tdcr.plot.workspace`.
 """

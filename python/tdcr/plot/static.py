@@ -15,6 +15,7 @@ import numpy as np
 from mpl_toolkits.mplot3d import Axes3D  # also registers the 3-D projection
 from mpl_toolkits.mplot3d.art3d import Line3D, Poly3DCollection
 
+from .._positional import legacy_positional
 from .._robot import Robot
 from ..obstacles import Box, Capsule, Sphere
 from .geometry import (
@@ -407,11 +408,19 @@ def _is_axes(x: Any) -> bool:
     return hasattr(x, "get_figure") and hasattr(x, "plot")
 
 
+def _old_plan_order(args: tuple) -> bool:
+    """plot_plan(plan, times, ax), the old order: the second argument is not an axes (nor
+    None), or the third is one."""
+    return (args[1] is not None and not _is_axes(args[1])) or (len(args) > 2 and _is_axes(args[2]))
+
+
+@legacy_positional(("times", "ax"), start=1, when=_old_plan_order)
+@legacy_positional(("times",))
 def plot_plan(
     plan: Any,
     ax: Optional[Axes3D] = None,
-    times: Optional[Sequence[float]] = None,
     *,
+    times: Optional[Sequence[float]] = None,
     n_snapshots: int = 5,
     tube: bool = True,
     disks: bool = False,
@@ -425,8 +434,9 @@ def plot_plan(
 
     As in every ``plot_*`` function, ``ax`` comes right after what is drawn
     (``plot_robot(robot, q, ax)``, ``plot_plan(plan, ax)``, ``plot_comparison(report, ax)``);
-    pass the rest by keyword. The older order ``plot_plan(plan, times, ax)`` still works
-    (recognised by which argument is the axes) and warns.
+    pass the rest by keyword (``plot_plan(plan, ax, times=[0, 5])``). The older calls
+    ``plot_plan(plan, ax, times)`` and ``plot_plan(plan, times, ax)`` still work (the latter
+    recognised by which argument is the axes) and warn.
 
     Args:
         plan: a :class:`tdcr.Plan` from :func:`tdcr.plan_dcm` (or ``Scenario.run()``).
@@ -444,15 +454,6 @@ def plot_plan(
     Returns:
         :class:`PlanArtists`.
     """
-    if (ax is not None and not _is_axes(ax)) or _is_axes(times):
-        import warnings
-
-        warnings.warn(
-            "plot_plan(plan, times, ax) is the old argument order: use plot_plan(plan, ax, times=...)",
-            DeprecationWarning,
-            stacklevel=2,
-        )
-        ax, times = times, ax
     ax = _new_axes3d(ax)
     obs = tuple(getattr(plan, "obstacles", ()) or ())
     obs_art = plot_obstacles(obs, ax, equal=False) if obs else None

@@ -12,6 +12,8 @@ from typing import TYPE_CHECKING, Any, Literal, Optional, Union
 import numpy as np
 import numpy.typing as npt
 
+from .._positional import legacy_positional
+
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.axes import Axes
     from matplotlib.collections import PathCollection
@@ -53,15 +55,19 @@ def _new_axes(projection: Optional[str]) -> Any:
     return fig.add_subplot(projection=projection) if projection else fig.add_subplot()
 
 
+@legacy_positional(("color_by",))
 def plot_workspace(
     result: WorkspaceResult,
     ax: Optional[Axes3D] = None,
-    color_by: Union[ColorBy, npt.ArrayLike] = "manipulability",
     *,
+    color_by: Union[ColorBy, npt.ArrayLike] = "manipulability",
     s: float = 1.0,
     **scatter_kwargs: Any,
 ) -> PathCollection:
     """3-D point cloud of the sampled tip positions (m).
+
+    ``ax`` comes right after what is drawn, the other options by keyword (as in every
+    ``plot_*`` function); ``plot_workspace(result, ax, color_by)`` still works and warns.
 
     Args:
         result: a :class:`tdcr.WorkspaceResult`.
@@ -95,14 +101,21 @@ def plot_workspace(
     return art
 
 
+def _old_slice_order(args: tuple) -> bool:
+    """plot_workspace_slice(result, axis, value, thickness, ax, color_by), the old order: the
+    second argument is not an axes (an axis name, typically)."""
+    return not (args[1] is None or (hasattr(args[1], "get_figure") and hasattr(args[1], "scatter")))
+
+
+@legacy_positional(("axis", "value", "thickness", "ax", "color_by"), start=1, when=_old_slice_order)
 def plot_workspace_slice(
     result: WorkspaceResult,
+    ax: Optional[Axes] = None,
+    *,
     axis: Literal["x", "y", "z"] = "y",
     value: float = 0.0,
     thickness: Optional[float] = None,
-    ax: Optional[Axes] = None,
     color_by: Union[ColorBy, npt.ArrayLike] = "manipulability",
-    *,
     s: float = 2.0,
     **scatter_kwargs: Any,
 ) -> PathCollection:
@@ -111,12 +124,17 @@ def plot_workspace_slice(
     The points are projected onto the other two axes (for axis="y": x horizontal, z
     vertical), with equal aspect.
 
+    ``ax`` comes right after what is drawn, the other options by keyword (as in every
+    ``plot_*`` function): ``plot_workspace_slice(result, ax, axis="z", value=0.1)``. The old
+    order ``plot_workspace_slice(result, axis, value, thickness, ax, color_by)`` still works
+    (recognised by the second argument not being an axes) and warns.
+
     Args:
         result: a :class:`tdcr.WorkspaceResult`.
+        ax: a 2-D axes; default a new headless Figure's.
         axis: normal of the slab.
         value: position of the slab (m).
         thickness: slab thickness (m); default 2% of the cloud's extent along ``axis``.
-        ax: a 2-D axes; default a new headless Figure's.
         color_by: as for :func:`plot_workspace`.
         s: marker size (points²).
         **scatter_kwargs: passed to ``Axes.scatter``.
