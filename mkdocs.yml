@@ -28,6 +28,7 @@ nav:
       - Planning a motion: guides/planning.md
       - Statics under load: guides/statics.md
       - Comparing with MuJoCo: guides/mujoco.md
+      - Plotting: guides/plotting.md
       - Running a plan in MuJoCo: execute.md
       - Inverse kinematics: ik.md
       - Sweeps and Dask: sweeps.md
