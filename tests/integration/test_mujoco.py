@@ -11,7 +11,6 @@ import dataclasses
 import math
 import subprocess
 import sys
-import time
 
 import mujoco
 import numpy as np
@@ -352,16 +351,17 @@ def test_zero_stiffness_is_not_converged():
     assert rep.equilibrium.method == "none"
 
 
-def test_time_and_iteration_limits_return_quickly():
+def test_iteration_and_step_limits_are_kept():
+    """max_iter and max_steps bound the work done (counted, not timed)."""
     robot = tdcr.Robot.uniform(2, 0.2, 0.01, disks=10)
     chain = MujocoChain(robot)
     chain.data.ctrl[:] = [2, 0, 0, 0, 2, 0]
-    t = time.perf_counter()
     res = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q([0, 0, 0, 0]), method="newton", max_iter=1)
     assert not res.converged and "did not converge" in res.reason
+    assert res.iterations == 1 and res.simulation_steps == 0
     res = solve_equilibrium(chain.model, chain.data, chain.qpos_from_q([0, 0, 0, 0]), method="simulate", max_steps=10)
     assert not res.converged and "rest" in res.reason
-    assert time.perf_counter() - t < 1.0
+    assert res.simulation_steps == 10 and res.iterations == 0
 
 
 def test_input_validation():
@@ -414,26 +414,31 @@ def test_plot_comparison_headless():
 
 
 @pytest.mark.parametrize("m", [1, 2, 3])
-def test_small_cases_run_well_under_a_second(m):
+def test_small_cases_converge_by_newton_in_a_few_evaluations(m):
+    """Small cases converge by Newton's method from the tdcr prediction, without the damped
+    simulation and in a handful of force evaluations: the work that keeps them fast (their
+    time is measured in benchmarks/mujoco_solve.py)."""
     robot = tdcr.Robot.uniform(m, 0.2, 0.01, disks=10)
     rng = np.random.default_rng(m)
-    t = time.perf_counter()
     rep = compare(robot, tensions=rng.uniform(0, 2, robot.n_tendons))
-    elapsed = time.perf_counter() - t
-    assert rep.converged and elapsed < 0.5, elapsed
+    eq = rep.equilibrium
+    assert rep.converged, rep.reason
+    assert eq.method == "newton" and eq.simulation_steps == 0
+    assert eq.iterations <= 5 and eq.forward_calls <= 40, (eq.iterations, eq.forward_calls)
 
 
-def test_six_segments_warm_started_solve_time():
+def test_six_segments_warm_started_solves_stay_cheap():
+    """Warm-started solves of a 6-segment chain under slowly changing tensions converge by
+    Newton without the simulation, in a few evaluations (timed in benchmarks/mujoco_solve.py,
+    target 20 ms)."""
     robot = tdcr.Robot.uniform(6, 0.2, 0.01, disks=10)
     chain = MujocoChain(robot)
     rng = np.random.default_rng(6)
     tensions = rng.uniform(0, 2, robot.n_tendons)
     chain.solve(tensions=tensions)
-    times = []
     for _ in range(10):
         tensions = np.clip(tensions + 0.05 * rng.standard_normal(tensions.shape), 0, None)
         res, _ = chain.solve(tensions=tensions)
         assert res.converged, res.reason
-        times.append(res.solve_time)
-    # target 20 ms; generous here for loaded CI machines
-    assert float(np.median(times)) < 0.1
+        assert res.method == "newton" and res.simulation_steps == 0
+        assert res.iterations <= 5 and res.forward_calls <= 40, (res.iterations, res.forward_calls)

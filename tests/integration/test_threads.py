@@ -141,7 +141,6 @@ def test_shared_robot_across_threads():
         f"threads: {TOTAL_CALLS} calls each of {sorted(work)} on {N_THREADS} threads and "
         f"{batch_runs[0]} rounds of batch calls in {elapsed:.2f} s"
     )
-    assert elapsed < 30
 
 
 def test_batch_input_is_copied_before_the_gil_is_released():

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -384,9 +383,7 @@ def test_set_axes_equal_keeps_tick_labels_few(robot):
 def test_animate_plan_gif(fig5_plan, tmp_path):
     plan = fig5_plan
     path = tmp_path / "sub" / "plan.gif"
-    t0 = time.perf_counter()
     res = plot.animate_plan(plan, path, fps=10, max_frames=12, tube=False)
-    elapsed = time.perf_counter() - t0
     assert res.path == path and path.is_file()
     assert res.n_frames == 12 and res.indices[0] == 0 and res.indices[-1] == len(plan.t) - 1
     with Image.open(path) as im:
@@ -396,16 +393,31 @@ def test_animate_plan_gif(fig5_plan, tmp_path):
     tip = plan.robot.forward(plan_q(plan))[:, -1, :3, 3]
     np.testing.assert_allclose(line_xyz(res.tip_trail), tip, atol=1e-12)
     np.testing.assert_allclose(line_xyz(res.robot.backbone[-1])[-1], tip[-1], atol=1e-12)
-    assert elapsed < 30.0
 
 
-def test_animate_plan_default_is_fast(fig5_plan, tmp_path):
-    """1,000 steps render in seconds: frames are subsampled to max_frames (default 60)."""
+def test_animate_plan_default_renders_60_frames_once_each(fig5_plan, tmp_path, monkeypatch):
+    """A 1,000-step plan is subsampled to max_frames (default 60) evenly spaced frames, first
+    and last included, and each is rendered once: the work that sets the time (the time itself
+    is measured in benchmarks/plot.py)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
     assert len(fig5_plan.t) >= 1000
-    t0 = time.perf_counter()
+    draws = []
+    real_draw = FigureCanvasAgg.draw
+
+    def counting_draw(self, *args, **kwargs):
+        draws.append(self.figure)
+        return real_draw(self, *args, **kwargs)
+
+    monkeypatch.setattr(FigureCanvasAgg, "draw", counting_draw)
     res = plot.animate_plan(fig5_plan, tmp_path / "default.gif")
-    assert res.n_frames == 60
-    assert time.perf_counter() - t0 < 30.0
+    assert res.n_frames == 60 and len(draws) == 60
+    assert all(f is res.figure for f in draws)
+    idx = res.indices
+    assert idx[0] == 0 and idx[-1] == len(fig5_plan.t) - 1
+    assert np.ptp(np.diff(idx)) <= 1  # evenly spaced
+    with Image.open(res.path) as im:
+        assert im.n_frames == 60
 
 
 def test_animate_plan_errors(fig5_plan, tmp_path, monkeypatch):
