@@ -6,7 +6,12 @@ A seeded scene is built in four steps (units SI: m, s, 1/m):
    |κ| ≤ 30 1/m) and a bent start q0 (curvature coordinates, |κ| ∈ [3, 12] 1/m per segment).
 2. A smooth **reference motion** q_ref(u) = q0 + s(u)·Δ + b(u)·W over 10 s, with the quintic
    time law s(u) = 10u³ − 15u⁴ + 6u⁵ and the bump b(u) = 16u²(1 − u)² (zero velocity at both
-   ends), |κ| ≤ 24 1/m throughout. Its tip positions, sampled every ``dt``, are the tip path.
+   ends), |κ| ≤ 24 1/m throughout (drawn again until it holds). Δ ~ N(0, 1) per coordinate
+   (1/m); W = N·w, w ~ N(0, 12²), with N the projector onto the null space of the tip's
+   position Jacobian at q0: the bump swings the arm while the tip hardly moves, so the
+   tip-only plan parts from the reference (a larger bump parts them more, and fewer draws
+   are rejected in step 4 for want of room). Its tip positions, sampled every ``dt``, are
+   the tip path.
 3. The **tip-only plan** (minimum-norm damped least squares, ``method="paper"`` without
    characteristic points) along that path.
 4. 1–3 obstacles (spheres and capsules) are put on the tip-only plan's backbone, at random
@@ -14,6 +19,7 @@ A seeded scene is built in four steps (units SI: m, s, 1/m):
    while every sample of the reference motion keeps ≥ 8 mm of clearance from it. The tip-only
    plan then collides (the obstacle contains one of its backbone points), while the reference
    motion proves the scene feasible: it follows the path exactly and keeps its clearance.
+   Where too few obstacles fit, steps 2–4 are drawn again.
 
 The reference clearance is the exact clearance of the whole backbone (its arcs,
 :meth:`tdcr.Robot.clearance`) at every 0.02 s sample of the reference motion, required to be
@@ -45,6 +51,7 @@ _SAMPLES = 501  # reference samples (every 0.02 s)
 _POINTS = 10  # candidate backbone samples per segment: spacing 1 cm
 _STRIDE = 5  # candidate samples in time: every 5th reference sample (0.1 s)
 _MIN_RADIUS = 0.004
+_BUMP = 12.0  # standard deviation (1/m) of the bump's null-space draw w
 _TRIES = 30  # candidate centres tried per attempt
 _MAX_RADIUS = 0.02
 
@@ -110,6 +117,14 @@ def _motion(coef: Tuple[np.ndarray, np.ndarray, np.ndarray], n: int) -> np.ndarr
     return q0 + s * delta + b * bump
 
 
+def _within_bounds(coef: Tuple[np.ndarray, np.ndarray, np.ndarray], stride: int) -> bool:
+    """0.5 < |κ| ≤ 0.8 κ_max at every ``stride``-th of the _SAMPLES reference samples."""
+    q0, delta, bump = coef
+    s, b = _time_law(_SAMPLES)
+    k = _kappa(q0 + s[::stride] * delta + b[::stride] * bump)
+    return bool(k.max() <= 0.8 * _KMAX and k.min() > 0.5)
+
+
 def _reference(rng: np.random.Generator, robot: Any, m: int) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """q0, Δ and W of a reference motion within 0.5 ≤ |κ| ≤ 0.8 κ_max (curvature
     coordinates). W lies in the null space of the tip's position Jacobian at q0, so the bump
@@ -121,18 +136,17 @@ def _reference(rng: np.random.Generator, robot: Any, m: int) -> Tuple[np.ndarray
         q0[0::2], q0[1::2] = mag * np.cos(ang), mag * np.sin(ang)
         jp = robot.jacobian(q0, coordinates="curvature")[:3]
         null = np.eye(2 * m) - np.linalg.pinv(jp) @ jp
-        coef = (q0, rng.normal(0.0, 1.0, 2 * m), null @ rng.normal(0.0, 6.0, 2 * m))
-        k = _kappa(_motion(coef, _SAMPLES))
-        if k.max() <= 0.8 * _KMAX and k.min() > 0.5:
+        coef = (q0, rng.normal(0.0, 1.0, 2 * m), null @ rng.normal(0.0, _BUMP, 2 * m))
+        # every 10th sample first: rows of the same grid, so a draw it rejects fails on all
+        if _within_bounds(coef, 10) and _within_bounds(coef, 1):
             return coef
 
 
-def _room(robot: Any, q_ref: np.ndarray, obstacle: tuple, strides: Tuple[int, ...] = (50, 10, 1)) -> float:
+def _room(robot: Any, q_ref: np.ndarray, obstacle: tuple, strides: Tuple[int, ...] = (50, 1)) -> float:
     """How much larger (m) a core obstacle tuple of radius 0 can grow while every row of the
     reference motion q_ref (curvature coordinates) keeps CLEARANCE: its exact clearance less
-    CLEARANCE. Every 50th and every 10th row first (``strides``): those upper bounds reject
-    most candidates cheaply (a candidate they reject has less room than _MIN_RADIUS over all
-    rows too)."""
+    CLEARANCE. Every 50th row first (``strides``): that upper bound rejects most candidates
+    cheaply (a candidate it rejects has less room than _MIN_RADIUS over all rows too)."""
     for k in strides:
         room = float(robot._clearance(q_ref[::k], [obstacle], coordinates="curvature")["clearance"].min()) - CLEARANCE
         if room < _MIN_RADIUS:
@@ -195,7 +209,7 @@ def _place(
         centre = plan_pts[ti, pi]
         if coarse.pop(0) < _MIN_RADIUS or any(np.linalg.norm(centre - c) < 0.03 for c in used):
             continue
-        room = _room(robot, q_ref, ("sphere", centre, 0.0), strides=(10, 1))
+        room = _room(robot, q_ref, ("sphere", centre, 0.0), strides=(1,))
         if room < _MIN_RADIUS:
             continue
         ahead, coarse = [], []  # rng draws more below
@@ -255,18 +269,19 @@ def generate(seed: int, *, dt: float = 0.02, n_obstacles: Optional[int] = None) 
         free = plan_dcm(robot, q0, path, dt=0.02, method="paper")
         if free.max_tip_position_error > 1e-4:
             continue  # a reference that even the unobstructed tip-only plan cannot follow
-        plan_pts = robot.backbone(free.q[::_STRIDE], _POINTS)
-        ref_pts = robot.backbone(q_ref[::_STRIDE], _POINTS, coordinates="curvature")
+        q_free = _core.to_curvature(free.q)
+        rows = np.concatenate([q_free[::_STRIDE], q_ref[::_STRIDE]])
+        pts = robot.backbone(rows, _POINTS, coordinates="curvature")
+        plan_pts, ref_pts = pts[: len(pts) // 2], pts[len(pts) // 2 :]
         obstacles = _place(rng, robot, plan_pts, ref_pts, q_ref, n_obs)
         if len(obstacles) < n_obs:
             continue
-        ref_clearance = _clearance(robot, q_ref, obstacles)
-        if ref_clearance < CLEARANCE:
-            continue
-        # without characteristic points the tip-only plan does not depend on the obstacles
-        # (only its substeps might): the plan without them is the plan with them
-        tip_only = robot.clearance(free.q, obstacles).min_clearance
-        if tip_only >= 0.0:
+        # the reference's and the tip-only plan's exact clearances, in one call; without
+        # characteristic points the tip-only plan does not depend on the obstacles (only its
+        # substeps might): the plan without them is the plan with them
+        both = robot.clearance(np.concatenate([q_ref, q_free]), obstacles, coordinates="curvature").clearance
+        ref_clearance, tip_only = float(both[: len(q_ref)].min()), float(both[len(q_ref) :].min())
+        if ref_clearance < CLEARANCE or tip_only >= 0.0:
             continue
         break
     else:  # pragma: no cover - every seed tried so far succeeds within a few attempts

@@ -74,7 +74,7 @@ def test_scene_generator_clearance_is_exact():
     """The generator's reference clearance is the exact backbone clearance (≤ the dense sampled
     one, within half a spacing), and every obstacle below the size cap is as large as the
     reference allows: its own clearance is exactly CLEARANCE."""
-    s = scene(0)
+    s = scene(7)  # a capsule and a sphere, both below the size cap
     qk = tdcr.to_kappa_phi(s.q_reference)
     sampled = clearance_of(s.robot, qk, s.obstacles).min()
     assert s.reference_clearance <= sampled + 1e-12
@@ -84,6 +84,7 @@ def test_scene_generator_clearance_is_exact():
         if o.radius < 0.02:
             assert abs(c - scenarios.CLEARANCE) < 1e-12, (o, c)
     assert [type(o).__name__ for o in s.obstacles] == ["Capsule", "Sphere"]
+    assert all(o.radius < 0.02 for o in s.obstacles)
 
 
 def test_qp_succeeds_on_generated_scenes():
