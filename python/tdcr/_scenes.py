@@ -53,6 +53,7 @@ _STRIDE = 5  # candidate samples in time: every 5th reference sample (0.1 s)
 _MIN_RADIUS = 0.004
 _BUMP = 12.0  # standard deviation (1/m) of the bump's null-space draw w
 _TRIES = 30  # candidate centres tried per attempt
+_AHEAD = 10  # candidates whose coarse room is computed in one call
 _MAX_RADIUS = 0.02
 
 
@@ -175,9 +176,11 @@ def _place(
     ref_pts: np.ndarray,
     q_ref: np.ndarray,
     n_obstacles: int,
-) -> Tuple[Obstacle, ...]:
+) -> Tuple[Tuple[Obstacle, ...], float]:
     """Obstacles on the tip-only backbone (T, P, 3) away from the reference motion q_ref (all
-    samples; ref_pts its backbone points at the same arc lengths)."""
+    samples; ref_pts its backbone points at the same arc lengths), and the reference's exact
+    clearance from them (m; inf without any): each one's exact clearance at radius 0 (over
+    every row of q_ref) less its radius, which is at most that less CLEARANCE."""
     _t_len, p_len, _ = plan_pts.shape
     # the reference must keep CLEARANCE + its outer radius
     keep = CLEARANCE + _OUTER
@@ -189,10 +192,11 @@ def _place(
     order = np.flatnonzero(gap > keep + _MIN_RADIUS)
     order = order[np.argsort(gap.flat[order])[::-1]]
     if len(order) == 0:
-        return ()
+        return (), float("inf")
     pool = order[: max(1, len(order) // 4)]
     obstacles: list = []
     used: list = []
+    ref_clearance = float("inf")
     tries = 0
     # the coarse room of the candidates the next draws pick, computed in one call; valid until
     # rng draws anything else (a candidate passed it)
@@ -200,7 +204,7 @@ def _place(
     coarse: List[float] = []
     while len(obstacles) < n_obstacles and tries < _TRIES:
         if not ahead:
-            ahead = _lookahead(rng, pool, _TRIES - tries)
+            ahead = _lookahead(rng, pool, min(_AHEAD, _TRIES - tries))
             coarse = list(_coarse_rooms(robot, q_ref, plan_pts.reshape(-1, 3)[ahead]))
         tries += 1
         index = int(rng.choice(pool))
@@ -215,6 +219,7 @@ def _place(
         ahead, coarse = [], []  # rng draws more below
         if rng.uniform() < 0.5:
             obs: Obstacle = Sphere(np.array(centre), float(min(room, _MAX_RADIUS)))
+            gap0 = room
         else:
             # a capsule across the backbone there: axis ⟂ to the local tangent
             tangent = plan_pts[ti, pi + 1] - plan_pts[ti, pi - 1]
@@ -223,13 +228,16 @@ def _place(
             axis /= np.linalg.norm(axis)
             half = rng.uniform(0.01, 0.03)
             a, b = centre - half * axis, centre + half * axis
-            r_cap = min(_room(robot, q_ref, ("capsule", a, b, 0.0)), _MAX_RADIUS)
+            gap0 = _room(robot, q_ref, ("capsule", a, b, 0.0))
+            r_cap = min(gap0, _MAX_RADIUS)
             if r_cap < _MIN_RADIUS:
                 continue
             obs = Capsule(np.array(a), np.array(b), float(r_cap))
         obstacles.append(obs)
         used.append(centre)
-    return tuple(obstacles)
+        # the clearance of a sphere or capsule of radius r is that at radius 0 less r
+        ref_clearance = min(ref_clearance, gap0 + CLEARANCE - obs.radius)
+    return tuple(obstacles), ref_clearance
 
 
 def _clearance(robot: Any, q: np.ndarray, obstacles: Tuple[Obstacle, ...]) -> float:
@@ -273,15 +281,14 @@ def generate(seed: int, *, dt: float = 0.02, n_obstacles: Optional[int] = None) 
         rows = np.concatenate([q_free[::_STRIDE], q_ref[::_STRIDE]])
         pts = robot.backbone(rows, _POINTS, coordinates="curvature")
         plan_pts, ref_pts = pts[: len(pts) // 2], pts[len(pts) // 2 :]
-        obstacles = _place(rng, robot, plan_pts, ref_pts, q_ref, n_obs)
+        obstacles, ref_clearance = _place(rng, robot, plan_pts, ref_pts, q_ref, n_obs)
         if len(obstacles) < n_obs:
             continue
-        # the reference's and the tip-only plan's exact clearances, in one call; without
-        # characteristic points the tip-only plan does not depend on the obstacles (only its
-        # substeps might): the plan without them is the plan with them
-        both = robot.clearance(np.concatenate([q_ref, q_free]), obstacles, coordinates="curvature").clearance
-        ref_clearance, tip_only = float(both[: len(q_ref)].min()), float(both[len(q_ref) :].min())
-        if ref_clearance < CLEARANCE or tip_only >= 0.0:
+        # without characteristic points the tip-only plan does not depend on the obstacles
+        # (only its substeps might): the plan without them is the plan with them, and it
+        # collides (each obstacle contains one of its backbone points; checked all the same)
+        tip_only = robot.clearance(q_free, obstacles, coordinates="curvature").min_clearance
+        if tip_only >= 0.0:  # pragma: no cover - impossible by construction
             continue
         break
     else:  # pragma: no cover - every seed tried so far succeeds within a few attempts
