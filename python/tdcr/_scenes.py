@@ -218,8 +218,8 @@ def _place(
             continue
         ahead, coarse = [], []  # rng draws more below
         if rng.uniform() < 0.5:
-            obs: Obstacle = Sphere(np.array(centre), float(min(room, _MAX_RADIUS)))
-            gap0 = room
+            gap0, radius = room, float(min(room, _MAX_RADIUS))
+            obs: Obstacle = Sphere(np.array(centre), radius)
         else:
             # a capsule across the backbone there: axis ⟂ to the local tangent
             tangent = plan_pts[ti, pi + 1] - plan_pts[ti, pi - 1]
@@ -229,14 +229,14 @@ def _place(
             half = rng.uniform(0.01, 0.03)
             a, b = centre - half * axis, centre + half * axis
             gap0 = _room(robot, q_ref, ("capsule", a, b, 0.0))
-            r_cap = min(gap0, _MAX_RADIUS)
-            if r_cap < _MIN_RADIUS:
+            radius = float(min(gap0, _MAX_RADIUS))
+            if radius < _MIN_RADIUS:
                 continue
-            obs = Capsule(np.array(a), np.array(b), float(r_cap))
+            obs = Capsule(np.array(a), np.array(b), radius)
         obstacles.append(obs)
         used.append(centre)
         # the clearance of a sphere or capsule of radius r is that at radius 0 less r
-        ref_clearance = min(ref_clearance, gap0 + CLEARANCE - obs.radius)
+        ref_clearance = min(ref_clearance, gap0 + CLEARANCE - radius)
     return tuple(obstacles), ref_clearance
 
 
