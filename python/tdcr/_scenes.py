@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
-from typing import Any, List, Optional, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -53,7 +53,6 @@ _STRIDE = 5  # candidate samples in time: every 5th reference sample (0.1 s)
 _MIN_RADIUS = 0.004
 _BUMP = 12.0  # standard deviation (1/m) of the bump's null-space draw w
 _TRIES = 30  # candidate centres tried per attempt
-_AHEAD = 10  # candidates whose coarse room is computed in one call
 _MAX_RADIUS = 0.02
 
 
@@ -143,30 +142,36 @@ def _reference(rng: np.random.Generator, robot: Any, m: int) -> Tuple[np.ndarray
             return coef
 
 
-def _room(robot: Any, q_ref: np.ndarray, obstacle: tuple, strides: Tuple[int, ...] = (50, 1)) -> float:
-    """How much larger (m) a core obstacle tuple of radius 0 can grow while every row of the
-    reference motion q_ref (curvature coordinates) keeps CLEARANCE: its exact clearance less
-    CLEARANCE. Every 50th row first (``strides``): that upper bound rejects most candidates
-    cheaply (a candidate it rejects has less room than _MIN_RADIUS over all rows too)."""
-    for k in strides:
-        room = float(robot._clearance(q_ref[::k], [obstacle], coordinates="curvature")["clearance"].min()) - CLEARANCE
-        if room < _MIN_RADIUS:
-            break
-    return room
+def _rooms(robot: Any, q_ref: np.ndarray, cores: List[tuple], stride: int) -> np.ndarray:
+    """How much larger (m) each core obstacle tuple of radius 0 can grow while every
+    ``stride``-th row of the reference motion q_ref (curvature coordinates) keeps CLEARANCE:
+    its exact clearance there less CLEARANCE, all in one call. With stride > 1 an upper bound
+    of the room over every row: a candidate it rejects has less room over all rows too."""
+    d = robot._clearance(q_ref[::stride], cores, coordinates="curvature")
+    return np.asarray(d["clearance"]).min(axis=0) - CLEARANCE
 
 
-def _coarse_rooms(robot: Any, q_ref: np.ndarray, centres: np.ndarray) -> np.ndarray:
-    """_room's first bound (every 50th row) of spheres at the centres (n, 3), in one call."""
-    spheres = [("sphere", c, 0.0) for c in centres]
-    return robot._clearance(q_ref[::50], spheres, coordinates="curvature")["clearance"].min(axis=0) - CLEARANCE
-
-
-def _lookahead(rng: np.random.Generator, pool: np.ndarray, n: int) -> List[int]:
-    """The next n values ``rng.choice(pool)`` will draw, drawn from a copy of rng."""
-    bits = type(rng.bit_generator)()
-    bits.state = rng.bit_generator.state
-    twin = np.random.Generator(bits)
-    return [int(twin.choice(pool)) for _ in range(n)]
+def _candidates(rng: np.random.Generator, plan_pts: np.ndarray, pool: np.ndarray) -> List[Tuple[np.ndarray, tuple]]:
+    """_TRIES candidates (centre, core obstacle tuple of radius 0) on the tip-only backbone
+    plan_pts (T, P, 3), each drawn with all its randomness up front: a point of the pool (flat
+    indices), a sphere or (even odds) a capsule across the backbone there, its axis ⟂ to the
+    local tangent and its half-length 1–3 cm."""
+    picks = rng.integers(len(pool), size=_TRIES)
+    capsule = rng.uniform(size=_TRIES) >= 0.5
+    normals = rng.normal(size=(_TRIES, 3))
+    halves = rng.uniform(0.01, 0.03, _TRIES)
+    out: List[Tuple[np.ndarray, tuple]] = []
+    for k in range(_TRIES):
+        ti, pi = np.unravel_index(int(pool[picks[k]]), plan_pts.shape[:2])
+        centre = np.array(plan_pts[ti, pi])
+        if not capsule[k]:
+            out.append((centre, ("sphere", centre, 0.0)))
+            continue
+        tangent = plan_pts[ti, pi + 1] - plan_pts[ti, pi - 1]
+        axis = np.cross(tangent / np.linalg.norm(tangent), normals[k])
+        axis /= np.linalg.norm(axis)
+        out.append((centre, ("capsule", centre - halves[k] * axis, centre + halves[k] * axis, 0.0)))
+    return out
 
 
 def _place(
@@ -180,7 +185,12 @@ def _place(
     """Obstacles on the tip-only backbone (T, P, 3) away from the reference motion q_ref (all
     samples; ref_pts its backbone points at the same arc lengths), and the reference's exact
     clearance from them (m; inf without any): each one's exact clearance at radius 0 (over
-    every row of q_ref) less its radius, which is at most that less CLEARANCE."""
+    every row of q_ref) less its radius, which is at most that less CLEARANCE.
+
+    The candidates (:func:`_candidates`) are taken in the order drawn: one is placed if its
+    room is ≥ _MIN_RADIUS (first bounded at every 50th row for all of them in one call, then
+    exact over every row, a few candidates per call) and its centre is ≥ 3 cm from those
+    placed; it gets the radius of its room, up to _MAX_RADIUS."""
     _t_len, p_len, _ = plan_pts.shape
     # the reference must keep CLEARANCE + its outer radius
     keep = CLEARANCE + _OUTER
@@ -193,50 +203,33 @@ def _place(
     order = order[np.argsort(gap.flat[order])[::-1]]
     if len(order) == 0:
         return (), float("inf")
-    pool = order[: max(1, len(order) // 4)]
-    obstacles: list = []
-    used: list = []
+    cands = _candidates(rng, plan_pts, order[: max(1, len(order) // 4)])
+    coarse = _rooms(robot, q_ref, [core for _, core in cands], 50)
+    open_ = [k for k in range(_TRIES) if coarse[k] >= _MIN_RADIUS]
+    obstacles: List[Obstacle] = []
+    used: List[np.ndarray] = []
+    room: Dict[int, float] = {}
     ref_clearance = float("inf")
-    tries = 0
-    # the coarse room of the candidates the next draws pick, computed in one call; valid until
-    # rng draws anything else (a candidate passed it)
-    ahead: List[int] = []
-    coarse: List[float] = []
-    while len(obstacles) < n_obstacles and tries < _TRIES:
-        if not ahead:
-            ahead = _lookahead(rng, pool, min(_AHEAD, _TRIES - tries))
-            coarse = list(_coarse_rooms(robot, q_ref, plan_pts.reshape(-1, 3)[ahead]))
-        tries += 1
-        index = int(rng.choice(pool))
-        assert index == ahead.pop(0)
-        ti, pi = np.unravel_index(index, gap.shape)
-        centre = plan_pts[ti, pi]
-        if coarse.pop(0) < _MIN_RADIUS or any(np.linalg.norm(centre - c) < 0.03 for c in used):
+
+    def free(k: int) -> bool:
+        return all(np.linalg.norm(cands[k][0] - c) >= 0.03 for c in used)
+
+    for pos, k in enumerate(open_):
+        if len(obstacles) == n_obstacles:
+            break
+        if not free(k):
             continue
-        room = _room(robot, q_ref, ("sphere", centre, 0.0), strides=(1,))
-        if room < _MIN_RADIUS:
+        if k not in room:  # the exact room of the next few free candidates, in one call
+            batch = [j for j in open_[pos:] if free(j)][: n_obstacles - len(obstacles)]
+            room.update(zip(batch, _rooms(robot, q_ref, [cands[j][1] for j in batch], 1).tolist()))
+        if room[k] < _MIN_RADIUS:
             continue
-        ahead, coarse = [], []  # rng draws more below
-        if rng.uniform() < 0.5:
-            gap0, radius = room, float(min(room, _MAX_RADIUS))
-            obs: Obstacle = Sphere(np.array(centre), radius)
-        else:
-            # a capsule across the backbone there: axis ⟂ to the local tangent
-            tangent = plan_pts[ti, pi + 1] - plan_pts[ti, pi - 1]
-            tangent /= np.linalg.norm(tangent)
-            axis = np.cross(tangent, rng.normal(size=3))
-            axis /= np.linalg.norm(axis)
-            half = rng.uniform(0.01, 0.03)
-            a, b = centre - half * axis, centre + half * axis
-            gap0 = _room(robot, q_ref, ("capsule", a, b, 0.0))
-            radius = float(min(gap0, _MAX_RADIUS))
-            if radius < _MIN_RADIUS:
-                continue
-            obs = Capsule(np.array(a), np.array(b), radius)
-        obstacles.append(obs)
+        centre, core = cands[k]
+        radius = min(room[k], _MAX_RADIUS)
+        obstacles.append(Sphere(centre, radius) if core[0] == "sphere" else Capsule(core[1], core[2], radius))
         used.append(centre)
         # the clearance of a sphere or capsule of radius r is that at radius 0 less r
-        ref_clearance = min(ref_clearance, gap0 + CLEARANCE - radius)
+        ref_clearance = min(ref_clearance, room[k] + CLEARANCE - radius)
     return tuple(obstacles), ref_clearance
 
 

@@ -74,17 +74,20 @@ def test_scene_generator_clearance_is_exact():
     """The generator's reference clearance is the exact backbone clearance (≤ the dense sampled
     one, within half a spacing), and every obstacle below the size cap is as large as the
     reference allows: its own clearance is exactly CLEARANCE."""
-    s = scene(7)  # a capsule and a sphere, both below the size cap
-    qk = tdcr.to_kappa_phi(s.q_reference)
-    sampled = clearance_of(s.robot, qk, s.obstacles).min()
-    assert s.reference_clearance <= sampled + 1e-12
-    assert sampled - s.reference_clearance < 0.6e-3
-    per = s.robot.clearance(s.q_reference, s.obstacles, coordinates="curvature").clearance.min(axis=0)
-    for o, c in zip(s.obstacles, per):
-        if o.radius < 0.02:
-            assert abs(c - scenarios.CLEARANCE) < 1e-12, (o, c)
-    assert [type(o).__name__ for o in s.obstacles] == ["Capsule", "Sphere"]
-    assert all(o.radius < 0.02 for o in s.obstacles)
+    checked = []
+    for seed in (0, 12):  # two spheres below the cap; a capsule below it and a capped sphere
+        s = scene(seed)
+        qk = tdcr.to_kappa_phi(s.q_reference)
+        sampled = clearance_of(s.robot, qk, s.obstacles).min()
+        assert s.reference_clearance <= sampled + 1e-12
+        assert sampled - s.reference_clearance < 0.6e-3
+        per = s.robot.clearance(s.q_reference, s.obstacles, coordinates="curvature").clearance.min(axis=0)
+        assert abs(s.reference_clearance - per.min()) < 1e-15
+        for o, c in zip(s.obstacles, per):
+            if o.radius < 0.02:
+                assert abs(c - scenarios.CLEARANCE) < 1e-12, (o, c)
+                checked.append(type(o).__name__)
+    assert sorted(checked) == ["Capsule", "Sphere", "Sphere"]
 
 
 def test_qp_succeeds_on_generated_scenes():
