@@ -15,8 +15,9 @@ A seeded scene is built in four steps (units SI: m, s, 1/m):
 3. The **tip-only plan** (minimum-norm damped least squares, ``method="paper"`` without
    characteristic points) along that path.
 4. 1–3 obstacles (spheres and capsules) are put on the tip-only plan's backbone, at random
-   samples and arc lengths (mid-segment points too), each as large as it can be (up to a cap)
-   while every sample of the reference motion keeps ≥ 8 mm of clearance from it. The tip-only
+   samples and arc lengths (mid-segment points too; a capsule lies across the backbone,
+   2–6 cm long), each as large as it can be (radius 4–20 mm) while every sample of the
+   reference motion keeps ≥ 8 mm of clearance from it. The tip-only
    plan then collides (the obstacle contains one of its backbone points), while the reference
    motion proves the scene feasible: it follows the path exactly and keeps its clearance.
    Where too few obstacles fit, steps 2–4 are drawn again.
