@@ -420,44 +420,25 @@ def _plan_to(
     q0: ArrayLike,
     goal: ArrayLike,
     obstacles: Sequence[tuple],
-    *,
-    time_limit: float,
-    seed: int,
-    goal_tolerance: float,
-    orientation_tolerance: float,
-    margin: float,
-    max_curvature_rate: float,
-    max_tip_speed: Optional[float],
-    dt: Optional[float],
-    max_sample_step: float,
-    step: Optional[float],
-    ik_attempts: int,
-    goal_configs: int,
+    options: Dict[str, Any],
 ) -> Dict[str, Any]:
     """The core of tdcr.plan_to (which wraps it and checks its arguments): q0 and a
-    configuration goal in curvature-vector coordinates; returns a dict of arrays."""
+    configuration goal in curvature-vector coordinates, the options as one dict of the
+    core's keywords (time_limit, seed, goal_tolerance, orientation_tolerance, margin,
+    max_curvature_rate, max_tip_speed, dt, max_sample_step, step, ik_attempts,
+    goal_configs; a key left out takes its default, an unknown one is a TypeError); returns
+    a dict of arrays."""
 
 def _plan_to_batch(
     robot: Robot,
     q0s: ArrayLike,
     goals: Sequence[ArrayLike],
     obstacles: Sequence[tuple],
-    *,
-    time_limit: float,
-    seed: int,
-    goal_tolerance: float,
-    orientation_tolerance: float,
-    margin: float,
-    max_curvature_rate: float,
-    max_tip_speed: Optional[float],
-    dt: Optional[float],
-    max_sample_step: float,
-    step: Optional[float],
-    ik_attempts: int,
-    goal_configs: int,
+    options: Dict[str, Any],
 ) -> List[Dict[str, Any]]:
     """The core of tdcr.plan_to_many: N starts (N, 2m) and a list of N goals, planned in
-    parallel on rayon with the GIL released (seed + i for query i); returns a list of dicts."""
+    parallel on rayon with the GIL released (seed + i for query i), the options as for
+    _plan_to; returns a list of dicts."""
 
 @final
 class _GoalChecks:
@@ -469,7 +450,8 @@ class _GoalChecks:
     def state(self, q: ArrayLike) -> bool:
         """Whether q is within every limit and keeps more than the margin from every obstacle."""
     def motion(self, qa: ArrayLike, qb: ArrayLike) -> bool:
-        """Whether the straight edge qa → qb (both valid states) is certified collision-free."""
+        """Whether the straight edge qa → qb (both valid states) is certified collision-free
+        and within every stroke range."""
     def distance(self, qa: ArrayLike, qb: ArrayLike) -> float:
         """The certificate's bound on the largest backbone displacement from qa to qb (m)."""
 

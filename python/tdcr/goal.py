@@ -19,7 +19,7 @@ import numpy as np
 from . import _core
 from ._validate import integer, real_array, real_scalar
 from .obstacles import Obstacle
-from .planning import MAX_CURVATURE_RATE, ORIENTATION_TOLERANCE, Plan, _obstacle_tuple, _readonly
+from .planning import MAX_CURVATURE_RATE, ORIENTATION_TOLERANCE, Plan, _obstacle_tuple, _readonly, _user_q
 
 __all__ = ["GOAL_TOLERANCE", "plan_to", "plan_to_many"]
 
@@ -42,9 +42,40 @@ def _goal_array(robot: Any, goal: Any, coordinates: str) -> np.ndarray:
         )
     if not np.all(np.isfinite(g)):
         raise ValueError("goal: must be finite")
-    if g.shape == (n,) and coordinates == "kappa_phi":
-        g = _core.to_curvature(g)
+    if g.shape == (4, 4) and robot.convention == "paper":
+        raise ValueError(
+            "goal: a tip pose cannot be planned for a paper-convention robot: plan_to plans its "
+            "torsion-free twin (the same backbone), whose tip frame differs from the paper's by "
+            "the roll ψ_m = φ_1 + … + φ_m (ERRATA E17); give a tip position or a configuration, "
+            "or use convention='torsion_free'"
+        )
+    if g.shape == (n,):
+        g = _core_q(robot, g, coordinates)
     return np.ascontiguousarray(g, dtype=np.float64)
+
+
+def _core_robot(robot: Any) -> Any:
+    """The robot the core plans: itself if torsion-free, else its torsion-free twin (same
+    segments, the same backbone for ψ_i = φ_1 + … + φ_i, ERRATA E17). A paper-convention robot
+    with stroke ranges is refused: the paper's tendon law (relative φ) differs from the twin's."""
+    if robot.convention != "paper":
+        return robot
+    if any(seg.stroke is not None for seg in robot.segments):
+        raise ValueError(
+            "robot: a paper-convention robot with stroke ranges cannot be planned by plan_to: it "
+            "plans the torsion-free twin, whose tendon lengths differ from the paper law's "
+            "(relative φ, ERRATA E17.1); use convention='torsion_free'"
+        )
+    return _core.Robot(robot.segments, convention="torsion_free")
+
+
+def _core_q(robot: Any, q: np.ndarray, coordinates: str) -> np.ndarray:
+    """A configuration of ``robot`` in ``coordinates`` as the core's curvature vector (of
+    the twin for a paper-convention robot: x_i = κ_i (cos ψ_i, sin ψ_i))."""
+    if robot.convention != "paper":
+        return np.asarray(_core.to_curvature(q) if coordinates == "kappa_phi" else q, dtype=np.float64)
+    kp = q if coordinates == "kappa_phi" else _core.to_kappa_phi(q)
+    return np.asarray(_core.to_curvature(np.asarray(_core._to_torsion_free(kp, "paper"))), dtype=np.float64)
 
 
 def _obstacles(obstacles: Any) -> tuple:
@@ -113,7 +144,13 @@ def plan_to(
     """Plans a collision-free motion of ``robot`` from ``q0`` to ``goal``.
 
     Args:
-        robot: a :class:`tdcr.Robot` in the torsion-free convention.
+        robot: a :class:`tdcr.Robot`. A paper-convention robot is planned on its torsion-free
+            twin (the same segments; the same backbone, clearance and limits for ψ_i = φ_1 + … +
+            φ_i, ERRATA E17) and the plan converted back (``q``, ``waypoints`` and the paper
+            law's ``tendon_lengths``; ``tip_orientation_error`` is that of the twin's
+            parallel-transported tip frame). Its tip frame rolls by ψ_m relative to the
+            twin's, so a pose goal is refused, and so is a robot with stroke ranges (the
+            paper's tendon law differs from the twin's), both naming the argument.
         q0: the start (2m,) in ``coordinates``; the motion starts there (bit for bit in
             curvature coordinates; in kappa_phi to rounding, κ ≥ 0 and φ normalised).
         goal: a tip position (3,) m, a tip pose (4, 4) (rigid transform, base frame), or a
@@ -132,8 +169,10 @@ def plan_to(
         max_tip_speed: largest tip speed (m/s, > 0) or None.
         dt: sampling interval (s, > 0); None (default): the largest with which no backbone
             point moves more than ``max_sample_step`` between samples (by the certificate's
-            bound).
-        max_sample_step: see ``dt`` (m, > 0; 2 mm).
+            displacement bound). A given dt keeps that spacing too: an edge that would move
+            farther in one dt is traversed more slowly (more samples), never faster.
+        max_sample_step: the largest motion (m, > 0; 2 mm) of any backbone point between two
+            samples, by the certificate's bound, whatever ``dt``.
         step: largest extension of the search (m of backbone displacement bound, > 0);
             None: 0.3 × the robot's length.
         ik_attempts: IK solves tried for a tip goal (≥ 1).
@@ -143,7 +182,13 @@ def plan_to(
     Returns:
         A frozen :class:`tdcr.Plan` with ``method="rrt_connect"``. ``success`` is True only if
         every sample keeps a positive exact clearance and every curvature, bend and stroke
-        limit, every edge was certified, and the last sample reaches the goal; otherwise
+        limit, every edge was certified (a positive clearance and every stroke range proven
+        along the whole straight edge, not only at samples), and the last sample reaches the
+        goal. ``clearance_bound`` is the certified lower bound on the clearance over the whole
+        continuous motion (the least bound the edge certificates proved; +inf without
+        obstacles) and ``clearance_bound_time`` the start of the edge where it is least;
+        ``worst_clearance`` the least sample clearance; the ``worst_tip_*`` fields the goal
+        errors where the motion ends. Otherwise
         ``reason`` says why: ``"start in collision: …"``, ``"start beyond the limits: …"``,
         ``"goal unreachable: the best IK solution came within … mm …"``, ``"goal inside an
         obstacle: …"``, ``"no path found within time_limit = … s …"``. A failed query
@@ -164,7 +209,8 @@ def plan_to(
         raise ValueError(f"q0: expected shape ({robot.n_config},), got {q0.shape}")
     if not np.all(np.isfinite(q0)):
         raise ValueError("q0: must be finite")
-    qc = np.ascontiguousarray(_core.to_curvature(q0) if coordinates == "kappa_phi" else q0, dtype=np.float64)
+    core = _core_robot(robot)
+    qc = np.ascontiguousarray(_core_q(robot, q0, coordinates), dtype=np.float64)
     g = _goal_array(robot, goal, coordinates)
     kw = _options(
         time_limit=time_limit,
@@ -183,18 +229,30 @@ def plan_to(
     obstacles = _obstacles(obstacles)
     obs = [_obstacle_tuple(i, o) for i, o in enumerate(obstacles)]
     start = time.perf_counter()
-    d = _core._plan_to(robot, qc, g, obs, **kw)
+    d = _core._plan_to(core, qc, g, obs, kw)
     run_time = time.perf_counter() - start
     return _plan_of(d, robot, obstacles, coordinates, kw, run_time)
 
 
+def _user_rows(robot: Any, q: np.ndarray, coordinates: str) -> np.ndarray:
+    """The core's (T, 2m) curvature vectors in the user's robot and ``coordinates``."""
+    if not len(q):
+        return q
+    return _user_q(q, robot.convention == "paper", "curvature", coordinates)
+
+
 def _plan_of(d: dict, robot: Any, obstacles: tuple, coordinates: str, kw: dict, run_time: float) -> Plan:
-    conv = (lambda a: a) if coordinates == "curvature" else (lambda a: _core.to_kappa_phi(a) if len(a) else a)
     t_len = len(d["t"])
+    q = _user_rows(robot, d["q"], coordinates)
+    lengths = d["tendon_lengths"]
+    if robot.convention == "paper":
+        # the paper law's lengths (relative φ) of the user's robot
+        kp = q if coordinates == "kappa_phi" else _core.to_kappa_phi(q)
+        lengths = np.array([robot.tendon_lengths(row) for row in kp]).reshape(t_len, -1)
     return Plan(
         t=_readonly(d["t"]),
-        q=_readonly(conv(d["q"])),
-        tendon_lengths=_readonly(d["tendon_lengths"]),
+        q=_readonly(q),
+        tendon_lengths=_readonly(lengths),
         tip_position_error=_readonly(d["tip_position_error"]),
         tip_orientation_error=_readonly(d["tip_orientation_error"]),
         clearance=_readonly(d["clearance"]),
@@ -204,7 +262,7 @@ def _plan_of(d: dict, robot: Any, obstacles: tuple, coordinates: str, kw: dict, 
         clip_count=int(np.count_nonzero(d["beyond_limits"])),
         substeps=_readonly(np.zeros(t_len, dtype=np.int64)),
         rate_limited=_readonly(np.zeros(t_len, dtype=bool)),
-        **_whole_motion(d, t_len),
+        **_whole_motion(d),
         success=bool(d["success"]),
         reason=str(d["reason"]),
         tracking_tolerance=kw["goal_tolerance"],
@@ -218,33 +276,25 @@ def _plan_of(d: dict, robot: Any, obstacles: tuple, coordinates: str, kw: dict, 
         hold_orientation=False,
         run_time=run_time,
         planning_time=float(d["planning_time"]),
-        waypoints=_readonly(conv(d["waypoints"])),
+        waypoints=_readonly(_user_rows(robot, d["waypoints"], coordinates)),
         state_checks=int(d["state_checks"]),
         motion_checks=int(d["motion_checks"]),
         seed=int(d["seed"]),
     )
 
 
-def _whole_motion(d: Dict[str, Any], t_len: int) -> Dict[str, float]:
-    """The Plan's whole-motion fields for a goal-directed plan: the goal errors at the last
-    sample (the motion is judged by where it ends); the least exact clearance over the samples;
-    ``clearance_bound`` 0 where every edge was certified (the certificate proves a positive
-    clearance along the whole C-space edge each sample lies on), NaN otherwise."""
-    t = np.asarray(d["t"], dtype=np.float64)
-    c = np.asarray(d["clearance"], dtype=np.float64)
-    last = float(t[-1]) if t_len else float("nan")
-    k = int(np.argmin(c)) if c.size and np.isfinite(c).any() else -1
-    certified = bool(d["success"])
-    return {
-        "worst_tip_position_error": float(np.asarray(d["tip_position_error"])[-1]) if t_len else float("nan"),
-        "worst_tip_position_error_time": last,
-        "worst_tip_orientation_error": float(np.asarray(d["tip_orientation_error"])[-1]) if t_len else float("nan"),
-        "worst_tip_orientation_error_time": last,
-        "worst_clearance": float(c[k]) if k >= 0 else float("inf"),
-        "worst_clearance_time": float(t[k]) if k >= 0 else float("nan"),
-        "clearance_bound": float("inf") if k < 0 else (0.0 if certified else float("nan")),
-        "clearance_bound_time": float("nan"),
-    }
+def _whole_motion(d: Dict[str, Any]) -> Dict[str, float]:
+    """The Plan's whole-motion fields, as the core computed them: the goal errors where the
+    motion ends (a goal plan is judged by where it ends), the least exact sample clearance,
+    and ``clearance_bound``, the certified lower bound on the clearance over the whole
+    continuous motion (the least bound the edge certificates proved; +inf without obstacles,
+    NaN without a planned motion) at the start time of its edge."""
+    keys = ("worst_clearance", "worst_clearance_time", "clearance_bound", "clearance_bound_time")
+    out = {k: float(d[k]) for k in keys}
+    for k in ("worst_tip_position_error", "worst_tip_orientation_error"):
+        out[k] = float(d[k])
+        out[k + "_time"] = float(d["worst_tip_error_time"])
+    return out
 
 
 def plan_to_many(
@@ -272,7 +322,10 @@ def plan_to_many(
         raise ValueError(f"q0s: expected shape (N, {robot.n_config}), got {q.shape}")
     if not np.all(np.isfinite(q)):
         raise ValueError("q0s: must be finite")
-    qc = np.ascontiguousarray(_core.to_curvature(q) if coordinates == "kappa_phi" and len(q) else q, dtype=np.float64)
+    core = _core_robot(robot)
+    qc = np.ascontiguousarray(
+        np.array([_core_q(robot, row, coordinates) for row in q]).reshape(len(q), robot.n_config), dtype=np.float64
+    )
     if isinstance(goals, np.ndarray) or not isinstance(goals, (list, tuple)):
         raise TypeError("goals: expected a list or tuple of goals, one per row of q0s")
     if len(goals) != len(q):
@@ -282,7 +335,7 @@ def plan_to_many(
     obstacles = _obstacles(obstacles)
     obs = [_obstacle_tuple(i, o) for i, o in enumerate(obstacles)]
     start = time.perf_counter()
-    ds = _core._plan_to_batch(robot, qc, gs, obs, **kw)
+    ds = _core._plan_to_batch(core, qc, gs, obs, kw)
     run_time = time.perf_counter() - start
     plans = []
     for i, d in enumerate(ds):

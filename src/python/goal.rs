@@ -68,74 +68,80 @@ fn plan_dict<'py>(py: Python<'py>, p: GoalPlan, m: usize) -> PyResult<Bound<'py,
     )?;
     d.set_item("goal_configs", p.goal_configs)?;
     d.set_item("max_sample_step", p.max_sample_step)?;
+    d.set_item("clearance_bound", p.clearance_bound)?;
+    d.set_item("clearance_bound_time", p.clearance_bound_time)?;
+    d.set_item("worst_clearance", p.worst_clearance)?;
+    d.set_item("worst_clearance_time", p.worst_clearance_time)?;
+    d.set_item("worst_tip_position_error", p.worst_tip_position_error)?;
+    d.set_item("worst_tip_orientation_error", p.worst_tip_orientation_error)?;
+    d.set_item("worst_tip_error_time", p.worst_tip_error_time)?;
     d.set_item("state_checks", p.state_checks)?;
     d.set_item("motion_checks", p.motion_checks)?;
     d.set_item("nodes", p.nodes)?;
     d.set_item("planning_time", p.planning_time)?;
+    d.set_item("phase_time", p.phase_time.to_vec())?;
+    d.set_item("certify_time", p.certify_time)?;
     d.set_item("seed", p.seed)?;
     d.set_item("success", p.success)?;
     d.set_item("reason", p.reason)?;
     Ok(d)
 }
 
-/// The options from the keywords, defaults of [`PlanToOptions::new`] where None.
-#[allow(clippy::too_many_arguments)]
-fn options(
-    r: &Robot,
-    time_limit: f64,
-    seed: u64,
-    goal_tolerance: f64,
-    orientation_tolerance: f64,
-    margin: f64,
-    max_curvature_rate: f64,
-    max_tip_speed: Option<f64>,
-    dt: Option<f64>,
-    max_sample_step: f64,
-    step: Option<f64>,
-    ik_attempts: usize,
-    goal_configs: usize,
-) -> PlanToOptions {
+/// The options from one dict of the core's keywords (`tdcr.goal._options`), defaults of
+/// [`PlanToOptions::new`] for a key left out or None (`max_tip_speed`, `dt`: None is none);
+/// an unknown key or a wrong type is refused naming it.
+fn options_of(r: &Robot, d: &Bound<'_, PyDict>) -> PyResult<PlanToOptions> {
     let mut o = PlanToOptions::new(r);
-    o.time_limit = time_limit;
-    o.seed = seed;
-    o.goal_tolerance = goal_tolerance;
-    o.orientation_tolerance = orientation_tolerance;
-    o.margin = margin;
-    o.max_curvature_rate = max_curvature_rate;
-    o.max_tip_speed = max_tip_speed;
-    o.dt = dt;
-    o.max_sample_step = max_sample_step;
-    if let Some(s) = step {
-        o.step = s;
+    for (k, v) in d.iter() {
+        let key: String = k.extract()?;
+        let some = !v.is_none();
+        let f = |v: &Bound<'_, PyAny>| -> PyResult<f64> {
+            v.extract::<f64>().map_err(|_| {
+                pyo3::exceptions::PyTypeError::new_err(format!("{key}: expected a number"))
+            })
+        };
+        let u = |v: &Bound<'_, PyAny>| -> PyResult<u64> {
+            v.extract::<u64>().map_err(|_| {
+                pyo3::exceptions::PyTypeError::new_err(format!(
+                    "{key}: expected an integer ≥ 0"
+                ))
+            })
+        };
+        match key.as_str() {
+            "time_limit" => o.time_limit = f(&v)?,
+            "seed" => o.seed = u(&v)?,
+            "goal_tolerance" => o.goal_tolerance = f(&v)?,
+            "orientation_tolerance" => o.orientation_tolerance = f(&v)?,
+            "margin" => o.margin = f(&v)?,
+            "max_curvature_rate" => o.max_curvature_rate = f(&v)?,
+            "max_tip_speed" => o.max_tip_speed = if some { Some(f(&v)?) } else { None },
+            "dt" => o.dt = if some { Some(f(&v)?) } else { None },
+            "max_sample_step" => o.max_sample_step = f(&v)?,
+            "step" if some => o.step = f(&v)?,
+            "step" => {}
+            "ik_attempts" => o.ik_attempts = u(&v)? as usize,
+            "goal_configs" => o.goal_configs = u(&v)? as usize,
+            _ => {
+                return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+                    "options: unknown option {key:?}"
+                )))
+            }
+        }
     }
-    o.ik_attempts = ik_attempts;
-    o.goal_configs = goal_configs;
-    o
+    Ok(o)
 }
 
 /// The core of ``tdcr.plan_to`` (which wraps it and checks its arguments): q0 and a
-/// configuration goal in curvature-vector coordinates; returns a dict of arrays.
+/// configuration goal in curvature-vector coordinates, the options as one dict; returns a
+/// dict of arrays.
 #[pyfunction]
-#[pyo3(signature = (robot, q0, goal, obstacles, *, time_limit, seed, goal_tolerance, orientation_tolerance, margin, max_curvature_rate, max_tip_speed, dt, max_sample_step, step, ik_attempts, goal_configs))]
-#[allow(clippy::too_many_arguments)]
 pub fn _plan_to<'py>(
     py: Python<'py>,
     robot: &Bound<'py, PyRobot>,
     q0: &Bound<'py, PyAny>,
     goal: &Bound<'py, PyAny>,
     obstacles: &Bound<'py, PyList>,
-    time_limit: f64,
-    seed: u64,
-    goal_tolerance: f64,
-    orientation_tolerance: f64,
-    margin: f64,
-    max_curvature_rate: f64,
-    max_tip_speed: Option<f64>,
-    dt: Option<f64>,
-    max_sample_step: f64,
-    step: Option<f64>,
-    ik_attempts: usize,
-    goal_configs: usize,
+    options: &Bound<'py, PyDict>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let r: &Robot = &robot.get().inner;
     let q0 = input("q0", q0)?;
@@ -148,53 +154,30 @@ pub fn _plan_to<'py>(
     }
     let q0 = q0.data.into_owned();
     let goal = goal_of(goal, r.n_config())?;
-    let obs = obstacles
+    let obs = obstacles_of(obstacles)?;
+    let opt = options_of(r, options)?;
+    let plan = py.detach(|| guarded(|| plan_to(r, &q0, &goal, &obs, &opt)))?;
+    plan_dict(py, plan, r.n_segments())
+}
+
+fn obstacles_of(obstacles: &Bound<'_, PyList>) -> PyResult<Vec<Obstacle>> {
+    obstacles
         .iter()
         .enumerate()
         .map(|(i, o)| obstacle_of(i, &o))
-        .collect::<PyResult<Vec<Obstacle>>>()?;
-    let opt = options(
-        r,
-        time_limit,
-        seed,
-        goal_tolerance,
-        orientation_tolerance,
-        margin,
-        max_curvature_rate,
-        max_tip_speed,
-        dt,
-        max_sample_step,
-        step,
-        ik_attempts,
-        goal_configs,
-    );
-    let plan = py.detach(|| guarded(|| plan_to(r, &q0, &goal, &obs, &opt)))?;
-    plan_dict(py, plan, r.n_segments())
+        .collect()
 }
 
 /// The core of ``tdcr.plan_to_many``: N starts (N, 2m) and a list of N goals, planned in
 /// parallel on rayon with the GIL released (seed + i for query i); returns a list of dicts.
 #[pyfunction]
-#[pyo3(signature = (robot, q0s, goals, obstacles, *, time_limit, seed, goal_tolerance, orientation_tolerance, margin, max_curvature_rate, max_tip_speed, dt, max_sample_step, step, ik_attempts, goal_configs))]
-#[allow(clippy::too_many_arguments)]
 pub fn _plan_to_batch<'py>(
     py: Python<'py>,
     robot: &Bound<'py, PyRobot>,
     q0s: &Bound<'py, PyAny>,
     goals: &Bound<'py, PyList>,
     obstacles: &Bound<'py, PyList>,
-    time_limit: f64,
-    seed: u64,
-    goal_tolerance: f64,
-    orientation_tolerance: f64,
-    margin: f64,
-    max_curvature_rate: f64,
-    max_tip_speed: Option<f64>,
-    dt: Option<f64>,
-    max_sample_step: f64,
-    step: Option<f64>,
-    ik_attempts: usize,
-    goal_configs: usize,
+    options: &Bound<'py, PyDict>,
 ) -> PyResult<Bound<'py, PyList>> {
     let r: &Robot = &robot.get().inner;
     let n = r.n_config();
@@ -217,26 +200,8 @@ pub fn _plan_to_batch<'py>(
         .iter()
         .map(|g| goal_of(&g, n))
         .collect::<PyResult<Vec<Goal>>>()?;
-    let obs = obstacles
-        .iter()
-        .enumerate()
-        .map(|(i, o)| obstacle_of(i, &o))
-        .collect::<PyResult<Vec<Obstacle>>>()?;
-    let opt = options(
-        r,
-        time_limit,
-        seed,
-        goal_tolerance,
-        orientation_tolerance,
-        margin,
-        max_curvature_rate,
-        max_tip_speed,
-        dt,
-        max_sample_step,
-        step,
-        ik_attempts,
-        goal_configs,
-    );
+    let obs = obstacles_of(obstacles)?;
+    let opt = options_of(r, options)?;
     let plans = py.detach(|| guarded(|| plan_to_batch(r, &q0s, &goals, &obs, &opt)))?;
     let out = PyList::empty(py);
     for p in plans {
@@ -276,11 +241,7 @@ impl PyGoalChecks {
         obstacles: &Bound<'_, PyList>,
         margin: f64,
     ) -> PyResult<Self> {
-        let obstacles = obstacles
-            .iter()
-            .enumerate()
-            .map(|(i, o)| obstacle_of(i, &o))
-            .collect::<PyResult<Vec<Obstacle>>>()?;
+        let obstacles = obstacles_of(obstacles)?;
         if !(margin.is_finite() && margin >= 0.0) {
             return Err(super::convert::value_error(
                 "margin",
@@ -302,7 +263,8 @@ impl PyGoalChecks {
         Ok(checker.valid(&q, &mut c))
     }
 
-    /// Whether the straight edge qa → qb (both valid states) is certified collision-free.
+    /// Whether the straight edge qa → qb (both valid states) is certified collision-free
+    /// and within every stroke range.
     fn motion(&self, qa: &Bound<'_, PyAny>, qb: &Bound<'_, PyAny>) -> PyResult<bool> {
         let (qa, qb) = (self.config("qa", qa)?, self.config("qb", qb)?);
         let mut checker = Checker::new(&self.robot, &self.obstacles, self.margin);

@@ -20,13 +20,19 @@
 //! is > 0 for every segment, the piece is proven collision-free; otherwise its midpoint is
 //! evaluated exactly and both halves are tried. A midpoint within the margin (or beyond a
 //! limit) rejects the edge; since valid midpoints keep more than the margin, the bisection
-//! ends once D_i·(λb − λa) < 2·margin. The curvature disks and (for the continuous tendon
-//! law, linear in κx, κy) the stroke ranges are convex, so an edge between states within
-//! them stays within them; the midpoints are checked as well.
+//! ends once D_i·(λb − λa) < 2·margin. The proven piece bounds give the edge's certified
+//! clearance: min over its proven pieces and segments of (c_i(λa) + c_i(λb) − D_i h)/2.
+//!
+//! **The limits.** The curvature and bend limits are disks in each segment's (κx, κy), which
+//! are convex, so an edge between states within them stays within them. The stroke ranges
+//! are proven along the whole edge by [`super::stroke`] (exact for the continuous-arc law,
+//! whose tendon lengths are linear in q; a Lipschitz bound on the disk law's remainder).
 
 use super::state::Checker;
+use super::stroke::StrokeCertifier;
 use crate::robot::Robot;
 use std::collections::VecDeque;
+use std::time::{Duration, Instant};
 
 /// Deepest bisection of one edge (pieces of 2⁻⁴⁰ of it): a guard, never reached when the
 /// margin is positive.
@@ -41,8 +47,12 @@ pub(crate) struct Certifier {
     m: usize,
     /// m × m, row i: displacement of segment i's points per unit |δ_j| (m²·… = m per 1/m).
     weights: Vec<f64>,
+    /// The stroke certificate; None without stroke ranges.
+    stroke: Option<StrokeCertifier>,
     /// Edges certified or rejected (motion checks).
     pub motion_checks: usize,
+    /// Wall time spent certifying.
+    pub time: Duration,
 }
 
 impl Certifier {
@@ -60,7 +70,9 @@ impl Certifier {
         Self {
             m,
             weights,
+            stroke: StrokeCertifier::new(robot),
             motion_checks: 0,
+            time: Duration::ZERO,
         }
     }
 
@@ -89,23 +101,45 @@ impl Certifier {
             .sum()
     }
 
-    /// Whether the edge qa → qb is proven collision-free (see the module documentation);
-    /// `ca`, `cb` are the per-segment clearances at its ends.
-    pub fn certify(
+    /// Proves the edge qa → qb collision-free and within every stroke range (see the module
+    /// documentation); `ca`, `cb` are the per-segment clearances at its ends. Returns what it
+    /// proved, the lower bound (m) on the clearance over the whole edge (+inf without
+    /// obstacles), or None if the edge is not certified.
+    pub fn certify_bound(
         &mut self,
         checker: &mut Checker,
         qa: &[f64],
         ca: &[f64],
         qb: &[f64],
         cb: &[f64],
-    ) -> bool {
+    ) -> Option<f64> {
+        let clock = Instant::now();
+        let proved = self.prove(checker, qa, ca, qb, cb);
+        self.time += clock.elapsed();
+        proved
+    }
+
+    fn prove(
+        &mut self,
+        checker: &mut Checker,
+        qa: &[f64],
+        ca: &[f64],
+        qb: &[f64],
+        cb: &[f64],
+    ) -> Option<f64> {
         self.motion_checks += 1;
+        if let Some(s) = &self.stroke {
+            if !s.certify(qa, qb) {
+                return None;
+            }
+        }
         let m = self.m;
         let mut d = vec![0.0; m];
         self.bounds(qa, qb, &mut d);
         if checker.obstacles.is_empty() {
-            return true;
+            return Some(f64::INFINITY);
         }
+        let mut bound = f64::INFINITY;
         let mut qm = vec![0.0; qa.len()];
         let mut queue = VecDeque::new();
         let mut evaluated = 0;
@@ -113,35 +147,56 @@ impl Certifier {
         // breadth first: a blocked edge is usually found blocked near its middle, early
         while let Some((la, lb, ca, cb, depth)) = queue.pop_front() {
             let h = lb - la;
-            let proven = (0..m).all(|i| ca[i] + cb[i] - d[i] * h > 0.0);
-            if proven {
+            let piece = (0..m)
+                .map(|i| 0.5 * (ca[i] + cb[i] - d[i] * h))
+                .fold(f64::INFINITY, f64::min);
+            if piece > 0.0 {
+                bound = bound.min(piece);
                 continue;
             }
             if depth >= MAX_DEPTH || evaluated >= MAX_MIDPOINTS {
-                return false;
+                return None;
             }
             evaluated += 1;
             let lm = 0.5 * (la + lb);
             lerp(qa, qb, lm, &mut qm);
             let mut cm = vec![0.0; m];
             if !checker.valid(&qm, &mut cm) {
-                return false;
+                return None;
             }
             queue.push_back((la, lm, ca, cm.clone(), depth + 1));
             queue.push_back((lm, lb, cm, cb, depth + 1));
         }
-        true
+        Some(bound)
     }
 
-    /// [`Self::certify`] evaluating the ends' clearances first (two state checks); false if
-    /// either end is not valid.
+    /// Whether [`Self::certify_bound`] certifies the edge, evaluating the ends' clearances
+    /// first (two state checks); false if either end is not valid.
     pub fn certify_ends(&mut self, checker: &mut Checker, qa: &[f64], qb: &[f64]) -> bool {
+        self.certify_ends_bound(checker, qa, qb).is_some()
+    }
+
+    /// [`Self::certify_bound`] evaluating the ends first; None if either is not valid.
+    pub fn certify_ends_bound(
+        &mut self,
+        checker: &mut Checker,
+        qa: &[f64],
+        qb: &[f64],
+    ) -> Option<f64> {
         let (mut ca, mut cb) = (vec![0.0; self.m], vec![0.0; self.m]);
         if !checker.valid(qa, &mut ca) || !checker.valid(qb, &mut cb) {
-            return false;
+            return None;
         }
-        self.certify(checker, qa, &ca, qb, &cb)
+        self.certify_bound(checker, qa, &ca, qb, &cb)
     }
+}
+
+/// A path of certified edges: the waypoints, and per edge the lower bound on its clearance
+/// that its certificate proved (m; +inf without obstacles).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Path {
+    pub q: Vec<Vec<f64>>,
+    pub bounds: Vec<f64>,
 }
 
 /// qa + λ (qb − qa) into `out`.

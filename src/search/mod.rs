@@ -25,6 +25,7 @@ mod rrt;
 pub mod sampler;
 mod smooth;
 pub mod state;
+mod stroke;
 mod timing;
 pub mod verdict;
 
@@ -180,33 +181,33 @@ pub fn plan_to(
     let mut out = Outcome {
         waypoints: Vec::new(),
         path: Vec::new(),
+        bounds: Vec::new(),
         goal_configs: 0,
         nodes: 0,
         planning_time: 0.0,
+        phase_time: [0.0; 4],
+        certify_time: 0.0,
         failure: None,
     };
     let found = search(&mut checker, &mut cert, q0, goal, opt, deadline, &mut out);
     out.planning_time = began.elapsed().as_secs_f64();
-    let (t, q, dt, step) = match found {
-        Some(path) => {
-            let timed = timing::parametrise(&cert, &path, opt)
-                .map_err(|reason| Error::Domain { arg: "dt", reason })?;
-            (timed.t, timed.q, timed.dt, timed.max_step)
-        }
-        None => (vec![0.0], q0.to_vec(), opt.dt.unwrap_or(0.0), 0.0),
+    out.certify_time = cert.time.as_secs_f64();
+    let clock = Instant::now();
+    let timed = match found {
+        Some(path) => timing::parametrise(&cert, &path, opt)
+            .map_err(|reason| Error::Domain { arg: "dt", reason })?,
+        None => timing::Timed {
+            t: vec![0.0],
+            q: q0.to_vec(),
+            dt: opt.dt.unwrap_or(0.0),
+            max_step: 0.0,
+            edge_start: Vec::new(),
+        },
     };
     let motion_checks = cert.motion_checks;
-    Ok(verdict::record(
-        &mut checker,
-        goal,
-        opt,
-        t,
-        q,
-        dt,
-        step,
-        out,
-        motion_checks,
-    ))
+    let mut plan = verdict::record(&mut checker, goal, opt, timed, out, motion_checks);
+    plan.phase_time[3] = clock.elapsed().as_secs_f64();
+    Ok(plan)
 }
 
 /// Plans N queries in parallel on rayon: query i goes from `q0s[i]` to `goals[i]` with the
@@ -255,7 +256,10 @@ fn search(
         out.failure = Some(reason);
         return None;
     }
-    let configs = match goals::goal_configs(checker, cert, goal, q0, opt, deadline) {
+    let clock = Instant::now();
+    let configs = goals::goal_configs(checker, cert, goal, q0, opt, deadline);
+    out.phase_time[0] = clock.elapsed().as_secs_f64();
+    let configs = match configs {
         Goals::Found(g) => g,
         Goals::Infeasible(reason) => {
             out.failure = Some(reason);
@@ -271,9 +275,11 @@ fn search(
             (g, c)
         })
         .collect();
+    let clock = Instant::now();
     let mut search = rrt::Search::new(checker, cert, opt, deadline);
     let found = search.run(q0, &c0, &roots);
     out.nodes = search.nodes;
+    out.phase_time[1] = clock.elapsed().as_secs_f64();
     let Some(mut path) = found else {
         out.failure = Some(format!(
             "no path found within time_limit = {} s ({} tree nodes, {} goal configurations)",
@@ -283,10 +289,13 @@ fn search(
         ));
         return None;
     };
-    out.waypoints = path.clone();
+    out.waypoints = path.q.clone();
+    let clock = Instant::now();
     smooth::shortcut(checker, cert, &mut path, opt.seed, deadline);
-    out.path = path.clone();
-    Some(path)
+    out.phase_time[2] = clock.elapsed().as_secs_f64();
+    out.path = path.q.clone();
+    out.bounds = path.bounds;
+    Some(path.q)
 }
 
 /// Why q0 cannot start a plan: beyond a limit, in collision, or within the margin.

@@ -3,7 +3,7 @@
 //! is a certified one ([`super::certify`]). The metric is the certificate's displacement
 //! bound (m of backbone motion), and the step is `PlanToOptions::step` of it.
 
-use super::certify::{lerp, Certifier};
+use super::certify::{lerp, Certifier, Path};
 use super::sampler::{Sampler, SEARCH_STREAM};
 use super::state::Checker;
 use super::PlanToOptions;
@@ -15,6 +15,8 @@ struct Node {
     q: Vec<f64>,
     clear: Vec<f64>,
     parent: usize,
+    /// The certified clearance bound of the edge to the parent (+inf at a root).
+    bound: f64,
 }
 
 struct Tree {
@@ -39,11 +41,11 @@ impl Tree {
         best.1
     }
 
-    /// Configurations from node i back to its root.
-    fn to_root(&self, mut i: usize) -> Vec<Vec<f64>> {
+    /// (configuration, bound of its edge to the parent) from node i back to its root.
+    fn to_root(&self, mut i: usize) -> Vec<(Vec<f64>, f64)> {
         let mut out = Vec::new();
         while i != ROOT {
-            out.push(self.nodes[i].q.clone());
+            out.push((self.nodes[i].q.clone(), self.nodes[i].bound));
             i = self.nodes[i].parent;
         }
         out
@@ -94,13 +96,14 @@ impl<'c, 'a> Search<'c, 'a> {
             return Extend::Trapped;
         }
         let (fq, fc) = (from.q.clone(), from.clear.clone());
-        if !self.cert.certify(self.checker, &fq, &fc, &qn, &cn) {
+        let Some(bound) = self.cert.certify_bound(self.checker, &fq, &fc, &qn, &cn) else {
             return Extend::Trapped;
-        }
+        };
         tree.nodes.push(Node {
             q: qn,
             clear: cn,
             parent: near,
+            bound,
         });
         let i = tree.nodes.len() - 1;
         if reached {
@@ -127,11 +130,12 @@ impl<'c, 'a> Search<'c, 'a> {
         q0: &[f64],
         c0: &[f64],
         goals: &[(Vec<f64>, Vec<f64>)],
-    ) -> Option<Vec<Vec<f64>>> {
+    ) -> Option<Path> {
         let root = |q: &[f64], c: &[f64]| Node {
             q: q.to_vec(),
             clear: c.to_vec(),
             parent: ROOT,
+            bound: f64::INFINITY,
         };
         let mut start = Tree {
             nodes: vec![root(q0, c0)],
@@ -176,11 +180,16 @@ impl<'c, 'a> Search<'c, 'a> {
 }
 
 /// The path start root → start node si = goal node gj → goal root (the meeting
-/// configuration once).
-fn join(start: &Tree, si: usize, goal: &Tree, gj: usize) -> Vec<Vec<f64>> {
-    let mut path = start.to_root(si);
-    path.reverse();
+/// configuration once), with every edge's bound.
+fn join(start: &Tree, si: usize, goal: &Tree, gj: usize) -> Path {
+    let up: Vec<(Vec<f64>, f64)> = start.to_root(si).into_iter().rev().collect();
+    // up[0] is the root; edge k (up[k] → up[k + 1]) is up[k + 1]'s edge to its parent
+    let mut bounds: Vec<f64> = up.iter().skip(1).map(|n| n.1).collect();
+    let mut q: Vec<Vec<f64>> = up.into_iter().map(|n| n.0).collect();
     let back = goal.to_root(gj);
-    path.extend(back.into_iter().skip(1));
-    path
+    for w in back.windows(2) {
+        bounds.push(w[0].1);
+        q.push(w[1].0.clone());
+    }
+    Path { q, bounds }
 }

@@ -2,9 +2,9 @@
 //! farthest later one reachable by a certified edge), then by random shortcuts between
 //! points on two edges (Geraerts & Overmars 2007). Every edge kept is certified: a new edge
 //! is certified before it replaces anything, and the pieces left of an old edge are parts of
-//! a certified edge.
+//! a certified edge (they keep its proven clearance bound).
 
-use super::certify::{lerp, Certifier};
+use super::certify::{lerp, Certifier, Path};
 use super::sampler::{Sampler, SHORTCUT_STREAM};
 use super::state::Checker;
 use std::time::Instant;
@@ -16,14 +16,14 @@ pub(crate) const RANDOM_SHORTCUTS: usize = 60;
 pub(crate) fn shortcut(
     checker: &mut Checker,
     cert: &mut Certifier,
-    path: &mut Vec<Vec<f64>>,
+    path: &mut Path,
     seed: u64,
     deadline: Instant,
 ) {
     greedy(checker, cert, path, deadline);
     let mut sampler = Sampler::new(seed, SHORTCUT_STREAM, &checker.limits);
     for _ in 0..RANDOM_SHORTCUTS {
-        if path.len() < 3 || Instant::now() >= deadline {
+        if path.q.len() < 3 || Instant::now() >= deadline {
             break;
         }
         random_shortcut(checker, cert, path, &mut sampler);
@@ -31,26 +31,26 @@ pub(crate) fn shortcut(
 }
 
 /// From each waypoint, the farthest later waypoint a certified edge reaches.
-fn greedy(
-    checker: &mut Checker,
-    cert: &mut Certifier,
-    path: &mut Vec<Vec<f64>>,
-    deadline: Instant,
-) {
-    let mut out = vec![path[0].clone()];
+fn greedy(checker: &mut Checker, cert: &mut Certifier, path: &mut Path, deadline: Instant) {
+    let p = &path.q;
+    let mut out = Path {
+        q: vec![p[0].clone()],
+        bounds: Vec::new(),
+    };
     let mut i = 0;
-    while i + 1 < path.len() {
-        let mut next = i + 1;
-        for j in (i + 2..path.len()).rev() {
+    while i + 1 < p.len() {
+        let (mut next, mut bound) = (i + 1, path.bounds[i]);
+        for j in (i + 2..p.len()).rev() {
             if Instant::now() >= deadline {
                 break;
             }
-            if cert.certify_ends(checker, &path[i], &path[j]) {
-                next = j;
+            if let Some(b) = cert.certify_ends_bound(checker, &p[i], &p[j]) {
+                (next, bound) = (j, b);
                 break;
             }
         }
-        out.push(path[next].clone());
+        out.q.push(p[next].clone());
+        out.bounds.push(bound);
         i = next;
     }
     *path = out;
@@ -60,9 +60,10 @@ fn greedy(
 fn random_shortcut(
     checker: &mut Checker,
     cert: &mut Certifier,
-    path: &mut Vec<Vec<f64>>,
+    path: &mut Path,
     sampler: &mut Sampler,
 ) {
+    let Path { q: path, bounds } = path;
     let edges = path.len() - 1;
     let (mut i, mut j) = (sampler.index(edges), sampler.index(edges));
     if i == j {
@@ -77,12 +78,21 @@ fn random_shortcut(
     lerp(&path[j], &path[j + 1], sampler.uniform(), &mut b);
     let old: f64 = (i..=j).map(|k| cert.distance(&path[k], &path[k + 1])).sum();
     let new = cert.distance(&path[i], &a) + cert.distance(&a, &b) + cert.distance(&b, &path[j + 1]);
-    if new >= old - 1e-9 || !cert.certify_ends(checker, &a, &b) {
+    if new >= old - 1e-9 {
         return;
     }
+    let Some(bound) = cert.certify_ends_bound(checker, &a, &b) else {
+        return;
+    };
     let tail = path.split_off(j + 1);
     path.truncate(i + 1);
     path.push(a);
     path.push(b);
     path.extend(tail);
+    // path[i] → a is part of edge i, b → path[j + 1] part of edge j
+    let tail = bounds.split_off(j + 1);
+    let (bi, bj) = (bounds[i], bounds[j]);
+    bounds.truncate(i);
+    bounds.extend([bi, bound, bj]);
+    bounds.extend(tail);
 }

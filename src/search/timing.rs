@@ -4,8 +4,12 @@
 //! `max_curvature_rate` (|κ̇_j| = |δ_j| ṡ) and, when given, `max_tip_speed` (the tip moves
 //! at most at D·ṡ, D the certificate's displacement bound of the edge). The motion is
 //! sampled every dt, each edge's duration rounded up to a whole number of samples so that
-//! every waypoint is a sample; the default dt keeps the displacement bound of every backbone
-//! point between two samples at most `max_sample_step`.
+//! every waypoint is a sample. No backbone point moves more than `max_sample_step` between
+//! two samples (by the certificate's displacement bound D of the edge: a sample interval
+//! covers at most ṡ_max·dt = 15/(8k) of an edge sampled k times): the default dt is the
+//! largest that keeps it at the fastest edge; with a given dt, an edge whose k = ⌈T_e/dt⌉
+//! samples would move farther gets k = ⌈15 D/(8 · max_sample_step)⌉ instead (it is slowed
+//! down, which keeps every rate limit).
 
 use super::certify::{lerp, Certifier};
 use super::PlanToOptions;
@@ -24,6 +28,8 @@ pub(crate) struct Timed {
     pub dt: f64,
     /// Largest displacement bound of any backbone point between two samples (m).
     pub max_step: f64,
+    /// The time at which the motion starts each edge of the path (s).
+    pub edge_start: Vec<f64>,
 }
 
 fn quintic(tau: f64) -> f64 {
@@ -66,20 +72,24 @@ pub(crate) fn parametrise(
     } else {
         1.0
     });
-    let samples: usize = 1 + edges
-        .iter()
-        .map(|e| (e.0 / dt).ceil().max(1.0) as usize)
-        .sum::<usize>();
+    let count = |te: f64, d: f64| {
+        let k = (te / dt).ceil().max((PEAK * d / opt.max_sample_step).ceil());
+        k.clamp(1.0, MAX_SAMPLES as f64) as usize
+    };
+    let samples: usize = 1 + edges.iter().map(|e| count(e.0, e.1)).sum::<usize>();
     if samples > MAX_SAMPLES {
         return Err(format!(
-            "the motion would take {samples} samples of dt = {dt:e} s, more than {MAX_SAMPLES}"
+            "the motion would take {samples} samples of dt = {dt:e} s, more than {MAX_SAMPLES} \
+             (a larger dt or max_sample_step)"
         ));
     }
     let mut q = Vec::with_capacity(samples * n);
     q.extend_from_slice(&path[0]);
     let mut buf = vec![0.0; n];
     let mut max_step: f64 = 0.0;
+    let mut edge_start = Vec::with_capacity(path.len().saturating_sub(1));
     for w in path.windows(2) {
+        edge_start.push((q.len() / n - 1) as f64 * dt);
         let (te, d) = (
             duration(cert, &w[0], &w[1], opt),
             cert.distance(&w[0], &w[1]),
@@ -87,7 +97,7 @@ pub(crate) fn parametrise(
         if d <= 0.0 {
             continue;
         }
-        let k = (te / dt).ceil().max(1.0) as usize;
+        let k = count(te, d);
         let mut prev = 0.0;
         for s in 1..=k {
             let lam = if s == k {
@@ -112,5 +122,6 @@ pub(crate) fn parametrise(
         q,
         dt,
         max_step,
+        edge_start,
     })
 }

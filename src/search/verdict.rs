@@ -5,6 +5,7 @@
 
 use super::goals::Goal;
 use super::state::{describe, Checker};
+use super::timing::Timed;
 use super::PlanToOptions;
 use crate::model::{Coordinates, Reference};
 
@@ -40,6 +41,19 @@ pub struct GoalPlan {
     pub goal_configs: usize,
     /// Largest displacement bound of any backbone point between two samples (m).
     pub max_sample_step: f64,
+    /// The certified lower bound (m) on the clearance over the whole continuous motion: the
+    /// least bound the edge certificates proved (+inf without obstacles; NaN without a
+    /// motion), and the time (s) at which the motion starts the edge where it is least.
+    pub clearance_bound: f64,
+    pub clearance_bound_time: f64,
+    /// The least sample clearance (m) and its time (s; NaN when +inf).
+    pub worst_clearance: f64,
+    pub worst_clearance_time: f64,
+    /// The goal errors where the motion ends (m, rad) and that time (s): a goal plan is judged
+    /// by where it ends.
+    pub worst_tip_position_error: f64,
+    pub worst_tip_orientation_error: f64,
+    pub worst_tip_error_time: f64,
     /// Exact clearance evaluations and edge certificates of the goal configurations, the
     /// search and the shortcuts (the verdict's own re-evaluation of the samples not counted).
     pub state_checks: usize,
@@ -48,6 +62,11 @@ pub struct GoalPlan {
     pub nodes: usize,
     /// Wall time (s) of the goal configurations, the search and the shortcuts.
     pub planning_time: f64,
+    /// Wall time (s) of each phase: the goal configurations (IK), the search, the shortcuts,
+    /// and the time law with the verdict (not part of `planning_time`).
+    pub phase_time: [f64; 4],
+    /// Wall time (s) inside the edge certificates (their midpoint state checks included).
+    pub certify_time: f64,
     pub seed: u64,
     pub success: bool,
     pub reason: String,
@@ -57,26 +76,33 @@ pub struct GoalPlan {
 pub(crate) struct Outcome {
     pub waypoints: Vec<Vec<f64>>,
     pub path: Vec<Vec<f64>>,
+    /// Per edge of `path`, the clearance bound its certificate proved (m).
+    pub bounds: Vec<f64>,
     pub goal_configs: usize,
     pub nodes: usize,
     pub planning_time: f64,
+    pub phase_time: [f64; 4],
+    pub certify_time: f64,
     /// Why no motion was found; None when `q` is the planned motion.
     pub failure: Option<String>,
 }
 
-/// Records the samples (t, q flat T × 2m) and judges them.
-#[allow(clippy::too_many_arguments)]
+/// Records the samples (q flat T × 2m) and judges them.
 pub(crate) fn record(
     checker: &mut Checker,
     goal: &Goal,
     opt: &PlanToOptions,
-    t: Vec<f64>,
-    q: Vec<f64>,
-    dt: f64,
-    max_sample_step: f64,
+    timed: Timed,
     out: Outcome,
     motion_checks: usize,
 ) -> GoalPlan {
+    let Timed {
+        t,
+        q,
+        dt,
+        max_step: max_sample_step,
+        edge_start,
+    } = timed;
     let robot = checker.robot;
     let (m, n, nt) = (robot.n_segments(), robot.n_config(), robot.n_tendons());
     let t_len = q.len() / n;
@@ -97,10 +123,19 @@ pub(crate) fn record(
         goal_position: goal.tip_position(robot).into(),
         goal_configs: out.goal_configs,
         max_sample_step,
+        clearance_bound: f64::NAN,
+        clearance_bound_time: f64::NAN,
+        worst_clearance: f64::INFINITY,
+        worst_clearance_time: f64::NAN,
+        worst_tip_position_error: f64::NAN,
+        worst_tip_orientation_error: f64::NAN,
+        worst_tip_error_time: f64::NAN,
         state_checks: 0,
         motion_checks,
         nodes: out.nodes,
         planning_time: out.planning_time,
+        phase_time: out.phase_time,
+        certify_time: out.certify_time,
         seed: opt.seed,
         success: false,
         reason: String::new(),
@@ -126,6 +161,13 @@ pub(crate) fn record(
             failure = sample_failure(checker, &qi, c, limit, plan.t[i]);
         }
     }
+    whole_motion(&mut plan, &out.bounds, &edge_start, out.failure.is_none());
+    if failure.is_none() && !(plan.clearance_bound > 0.0) {
+        failure = Some(format!(
+            "the certified clearance bound {:.3e} m is not positive",
+            plan.clearance_bound
+        ));
+    }
     if failure.is_none() && !goal.reached(robot, &plan.q[(t_len - 1) * n..], opt) {
         failure = Some(format!(
             "the last sample misses the goal by {:.3} mm",
@@ -140,6 +182,37 @@ pub(crate) fn record(
         }
     };
     plan
+}
+
+/// The whole-motion fields: the worst sample clearance, the goal errors at the end, and the
+/// certified bound, the least of the edges' (and of the samples', which only matters for a
+/// motion without edges); NaN without a planned motion.
+fn whole_motion(plan: &mut GoalPlan, bounds: &[f64], edge_start: &[f64], planned: bool) {
+    let last = plan.n_steps - 1;
+    plan.worst_tip_position_error = plan.tip_position_error[last];
+    plan.worst_tip_orientation_error = plan.tip_orientation_error[last];
+    plan.worst_tip_error_time = plan.t[last];
+    let (mut k, mut worst) = (None, f64::INFINITY);
+    for (i, &c) in plan.clearance.iter().enumerate() {
+        if c < worst || (c.is_nan() && !worst.is_nan()) {
+            (k, worst) = (Some(i), c);
+        }
+    }
+    plan.worst_clearance = worst;
+    if let Some(i) = k {
+        plan.worst_clearance_time = plan.t[i];
+    }
+    if !planned {
+        return;
+    }
+    let (mut bound, mut time) = (worst, k.map_or(f64::NAN, |i| plan.t[i]));
+    for (e, &b) in bounds.iter().enumerate() {
+        if b < bound || (b.is_nan() && !bound.is_nan()) {
+            (bound, time) = (b, edge_start[e]);
+        }
+    }
+    plan.clearance_bound = bound;
+    plan.clearance_bound_time = time;
 }
 
 fn mark_limits(checker: &Checker, q: &[f64], out: &mut [bool]) {

@@ -144,8 +144,8 @@ def test_bad_input_is_refused_naming_the_argument(scenes):
     with pytest.raises(TypeError):
         tdcr.plan_to(r, q0, s.goal, coordinates="curvature", tolerance=1e-3)  # unknown option
     paper = tdcr.Robot.uniform(3, 0.1, 0.008, convention="paper")
-    with pytest.raises(ValueError, match="robot"):
-        tdcr.plan_to(paper, np.zeros(6), [0.0, 0.0, 0.3])
+    with pytest.raises(ValueError, match="goal: a tip pose"):  # the paper frame rolls the tip
+        tdcr.plan_to(paper, np.zeros(6), np.eye(4))
     goal = np.array(s.goal)
     tdcr.plan_to(r, q0, goal, coordinates="curvature", time_limit=0.5, seed=1)
     assert np.array_equal(goal, s.goal)  # inputs are not mutated
