@@ -1,21 +1,28 @@
 """Goal-directed planning benchmark (tdcr.plan_to) against OMPL's RRTConnect driven from
-Python through tdcr's own checks.
+Python through tdcr's own checks, with the time of each broken down.
 
 * **Scenes**: ``tdcr.scenarios.goal_scenes(n, seed)`` (feasible by construction: a hidden
   start → via → goal motion keeps ≥ 8 mm of clearance; one obstacle blocks the straight tip
-  line or the straight C-space motion; m = 3, 4, 5; position, pose and configuration goals).
-* **tdcr**: ``plan_to(time_limit=5)`` with seed i; its ``planning_time`` (the core's wall
-  time: goal IK, search, shortcuts) and ``success``. "Success within x s": success and
-  planning_time ≤ x.
-* **OMPL** (the ``ompl`` PyPI package, if installed): ``og.RRTConnect`` on the 2m-dimensional
-  box of the curvature limits, its state validity checker and motion validator
-  ``tdcr._core._GoalChecks.state`` / ``.motion`` (the very checks of plan_to: the exact
-  clearance > margin and the certified edge), one goal configuration from tdcr's IK (timed
-  into OMPL's total, like plan_to's own IK), no simplification. Success: OMPL reports an
-  exact solution within 5 s. Times are wall times on a shared machine; the ratio is the
-  median of per-scene ratios on scenes both solve.
+  line or the straight C-space motion; m = 3, 4, 5; position, pose and configuration goals)
+  and ``goal_scenes(n, seed, hard=True)`` (up to four blocking spheres and 3–5 distractors).
+* **The same goal configuration for both.** For a tip goal, tdcr's IK (from random starts,
+  the first collision-free solution) gives one goal configuration G per scene, timed apart
+  ("ik"). **Search only**: ``plan_to`` and OMPL both plan q0 → G (a configuration goal, no
+  IK inside either). **Whole query**: ``plan_to`` on the scene's own goal (its IK inside)
+  against OMPL's search plus the time of G's IK.
+* **tdcr**: ``time_limit=5``, seed i. Its time is ``planning_time`` (the core's wall time:
+  goal IK, search, shortcuts), broken into those phases, the time inside the edge
+  certificates, and the counts of state and motion checks.
+* **OMPL** (the ``ompl`` PyPI package): ``og.RRTConnect`` on the 2m-dimensional box of the
+  curvature limits, with ``tdcr._core._GoalChecks.state`` / ``.motion`` as its state
+  validity checker and motion validator (the very checks of plan_to: the exact clearance >
+  margin, the certified edge), no simplification; success is an exact solution within 5 s.
+  Its time is setup + solve, broken into the time inside tdcr's check calls, the rest of
+  the Python callbacks (state → numpy conversion), and OMPL itself (the remainder).
+* Times are wall times on a shared machine, medians over the scenes; "ratio" is the median of
+  per-scene OMPL/tdcr ratios on scenes both solve.
 
-    python benchmarks/plan_to.py [--scenes 30] [--seed 0]
+    python benchmarks/plan_to.py [--scenes 12] [--hard 12] [--seed 0]
 """
 
 from __future__ import annotations
@@ -23,11 +30,12 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
-from typing import Any, Dict, List, Optional
+from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
 from tdcr import _core
+from tdcr.goal import _options
 from tdcr.planning import _obstacle_tuple
 from tdcr.scenarios import GoalScene, goal_scenes
 
@@ -35,31 +43,50 @@ LIMIT = 5.0
 THRESHOLDS = (0.1, 1.0, 5.0)
 
 
-def _goal_config(scene: GoalScene, checks: Any) -> Optional[np.ndarray]:
-    """A valid goal configuration: the goal itself, or tdcr's IK from random starts."""
+def _obs(scene: GoalScene) -> list:
+    return [_obstacle_tuple(i, o) for i, o in enumerate(scene.obstacles)]
+
+
+def goal_config(scene: GoalScene, checks: Any) -> Tuple[Optional[np.ndarray], float]:
+    """A valid goal configuration (the goal itself, or tdcr's IK from random starts) and the
+    time (s) it took."""
+    t0 = time.perf_counter()
     g = np.asarray(scene.goal)
     if g.shape == (scene.robot.n_config,):
-        return g
+        return g, time.perf_counter() - t0
     task = "pose" if g.shape == (4, 4) else "position"
     for seed in range(24):
         r = scene.robot.inverse_kinematics(g, task=task, tol=2.5e-4, seed=seed, coordinates="curvature", restarts=2)
         if r.converged and checks.state(r.q):
-            return np.asarray(r.q)
-    return None
+            return np.asarray(r.q), time.perf_counter() - t0
+    return None, time.perf_counter() - t0
 
 
-def ompl_plan(scene: GoalScene, seed: int, limit: float = LIMIT) -> Dict[str, Any]:
-    """OMPL RRTConnect through tdcr's checks: success and wall time (s)."""
+def tdcr_plan(scene: GoalScene, goal: np.ndarray, seed: int) -> Dict[str, Any]:
+    """plan_to's core on (q0 → goal): success, planning time and its breakdown (s)."""
+    kw = _options(time_limit=LIMIT, seed=seed)
+    d = _core._plan_to(scene.robot, np.asarray(scene.q0), np.asarray(goal), _obs(scene), kw)
+    ik, search, shortcut, _ = d["phase_time"]
+    return {
+        "success": bool(d["success"]),
+        "time": float(d["planning_time"]),
+        "ik": ik,
+        "search": search,
+        "shortcut": shortcut,
+        "certify": float(d["certify_time"]),
+        "states": int(d["state_checks"]),
+        "motions": int(d["motion_checks"]),
+    }
+
+
+def ompl_plan(scene: GoalScene, goal: np.ndarray, checks: Any, limit: float = LIMIT) -> Dict[str, Any]:
+    """OMPL RRTConnect q0 → goal through tdcr's checks: success, time and its breakdown (s)."""
     from ompl import base as ob
     from ompl import geometric as og
 
     t0 = time.perf_counter()
     robot = scene.robot
     n = robot.n_config
-    checks = _core._GoalChecks(robot, [_obstacle_tuple(i, o) for i, o in enumerate(scene.obstacles)], 1e-3)
-    goal = _goal_config(scene, checks)
-    if goal is None:
-        return {"success": False, "time": time.perf_counter() - t0, "goal": False}
     space = ob.RealVectorStateSpace(n)
     bounds = ob.RealVectorBounds(n)
     for j, s in enumerate(robot.segments):
@@ -69,12 +96,35 @@ def ompl_plan(scene: GoalScene, seed: int, limit: float = LIMIT) -> Dict[str, An
             bounds.setHigh(c, lim)
     space.setBounds(bounds)
     si = ob.SpaceInformation(space)
-    vec = lambda st: np.array([st[i] for i in range(n)])  # noqa: E731
-    si.setStateValidityChecker(lambda st: bool(checks.state(vec(st))))
+    acc = {"states": 0, "motions": 0, "inside": 0.0, "callbacks": 0.0}
+
+    def vec(st: Any) -> np.ndarray:
+        return np.array([st[i] for i in range(n)])
+
+    def state_ok(st: Any) -> bool:
+        c0 = time.perf_counter()
+        q = vec(st)
+        c1 = time.perf_counter()
+        ok = bool(checks.state(q))
+        c2 = time.perf_counter()
+        acc["states"] += 1
+        acc["inside"] += c2 - c1
+        acc["callbacks"] += c2 - c0
+        return ok
+
+    si.setStateValidityChecker(state_ok)
 
     class Certified(ob.MotionValidator):
         def checkMotion(self, a: Any, b: Any, *rest: Any) -> bool:
-            return bool(checks.motion(vec(a), vec(b)))
+            c0 = time.perf_counter()
+            qa, qb = vec(a), vec(b)
+            c1 = time.perf_counter()
+            ok = bool(checks.motion(qa, qb))
+            c2 = time.perf_counter()
+            acc["motions"] += 1
+            acc["inside"] += c2 - c1
+            acc["callbacks"] += c2 - c0
+            return ok
 
     mv = Certified(si)
     si.setMotionValidator(mv)
@@ -87,68 +137,117 @@ def ompl_plan(scene: GoalScene, seed: int, limit: float = LIMIT) -> Dict[str, An
     planner = og.RRTConnect(si)
     planner.setProblemDefinition(pdef)
     planner.setup()
-    left = max(0.0, limit - (time.perf_counter() - t0))
-    status = planner.solve(left)
+    setup = time.perf_counter() - t0
+    status = planner.solve(max(0.0, limit - setup))
+    total = time.perf_counter() - t0
     ok = bool(status) and pdef.hasExactSolution()
-    return {"success": ok, "time": time.perf_counter() - t0, "goal": True}
+    return {"success": ok, "time": total, "setup": setup, **acc}
 
 
-def tdcr_plan(scene: GoalScene, seed: int, limit: float = LIMIT) -> Dict[str, Any]:
-    p = scene.run(time_limit=limit, seed=seed)
-    return {"success": p.success, "time": p.planning_time, "reason": p.reason}
+def _median(rows: List[Dict[str, Any]], key: str) -> float:
+    return statistics.median(r[key] for r in rows)
 
 
-def _summary(rows: List[Dict[str, Any]]) -> Dict[str, Any]:
-    times = sorted(r["time"] for r in rows)
-    out: Dict[str, Any] = {
-        "scenes": len(rows),
-        "median_ms": 1e3 * statistics.median(times),
-        "p95_ms": 1e3 * float(np.percentile(times, 95)),
-    }
-    for x in THRESHOLDS:
-        out[f"success_{x:g}s"] = sum(r["success"] and r["time"] <= x for r in rows) / len(rows)
-    return out
+def _success(rows: List[Dict[str, Any]], key: str = "time") -> Dict[str, float]:
+    return {f"ok≤{x:g}s": sum(r["success"] and r[key] <= x for r in rows) / len(rows) for x in THRESHOLDS}
 
 
-def run(n: int, seed: int, peer: bool) -> Dict[str, Any]:
-    scenes = goal_scenes(n, seed)
-    if peer:
-        from ompl import util as ou
+def _ratio(ours: List[Dict[str, Any]], theirs: List[Dict[str, Any]], a: str, b: str) -> float:
+    both = [t[b] / o[a] for o, t in zip(ours, theirs) if o["success"] and t["success"] and o[a] > 0]
+    return statistics.median(both) if both else float("nan")
 
-        ou.RNG.setSeed(seed + 1)  # once, before OMPL draws anything
-    results: Dict[str, Any] = {}
-    for m in (3, 4, 5):
-        sub = [(i, s) for i, s in enumerate(scenes) if s.robot.n_segments == m]
-        if not sub:
+
+def run_group(scenes: List[GoalScene], seed: int, peer: bool) -> Dict[str, Dict[str, Any]]:
+    """Both planners on the same scenes: whole-query and search-only rows."""
+    full, same, theirs, iks = [], [], [], []
+    for i, s in enumerate(scenes):
+        checks = _core._GoalChecks(s.robot, _obs(s), 1e-3)
+        g, t_ik = goal_config(s, checks)
+        full.append(tdcr_plan(s, np.asarray(s.goal), seed + i))
+        if g is None:  # no goal configuration: both fail the search-only query
+            same.append({"success": False, "time": LIMIT, "search": LIMIT, "certify": 0.0, "states": 0, "motions": 0})
+            theirs.append({"success": False, "time": LIMIT, "setup": 0.0, "states": 0, "motions": 0, "inside": 0.0})
+            iks.append(t_ik)
             continue
-        ours = [tdcr_plan(s, i) for i, s in sub]
-        results[f"tdcr m={m}"] = _summary(ours)
+        iks.append(t_ik)
+        same.append(tdcr_plan(s, g, seed + i))
         if peer:
-            theirs = [ompl_plan(s, i) for i, s in sub]
-            results[f"ompl m={m}"] = _summary(theirs)
-            results[f"ompl m={m}"]["no_goal_config"] = sum(not t["goal"] for t in theirs)
-            both = [t["time"] / o["time"] for o, t in zip(ours, theirs) if o["success"] and t["success"]]
-            if both:
-                results[f"ompl/tdcr m={m}"] = {"median_time_ratio": statistics.median(both), "scenes": len(both)}
-    return results
+            theirs.append(ompl_plan(s, g, checks))
+    out: Dict[str, Dict[str, Any]] = {}
+    ms = lambda x: 1e3 * x  # noqa: E731
+    out["tdcr whole query"] = {
+        "median_ms": ms(_median(full, "time")),
+        "p95_ms": ms(float(np.percentile([r["time"] for r in full], 95))),
+        **_success(full),
+        "ik_ms": ms(_median(full, "ik")),
+        "search_ms": ms(_median(full, "search")),
+        "shortcut_ms": ms(_median(full, "shortcut")),
+        "certify_ms": ms(_median(full, "certify")),
+        "states": _median(full, "states"),
+        "motions": _median(full, "motions"),
+    }
+    for m in (3, 4, 5):
+        sub = [r for r, s in zip(full, scenes) if s.robot.n_segments == m]
+        if sub:
+            out[f"tdcr whole query m={m}"] = {
+                "scenes": len(sub),
+                "median_ms": ms(_median(sub, "time")),
+                "p95_ms": ms(float(np.percentile([r["time"] for r in sub], 95))),
+                **_success(sub),
+            }
+    out["tdcr search only"] = {
+        "median_ms": ms(_median(same, "time")),
+        "search_ms": ms(_median(same, "search")),
+        "certify_ms": ms(_median(same, "certify")),
+        **_success(same),
+        "states": _median(same, "states"),
+        "motions": _median(same, "motions"),
+    }
+    out["goal IK (for OMPL)"] = {"median_ms": ms(statistics.median(iks))}
+    if peer:
+        whole = [dict(t, time=t["time"] + k) for t, k in zip(theirs, iks)]
+        out["ompl search only"] = {
+            "median_ms": ms(_median(theirs, "time")),
+            "p95_ms": ms(float(np.percentile([r["time"] for r in theirs], 95))),
+            **_success(theirs),
+            "setup_ms": ms(_median(theirs, "setup")),
+            "inside_checks_ms": ms(_median(theirs, "inside")),
+            "callbacks_ms": ms(_median([t for t in theirs if "callbacks" in t], "callbacks")),
+            "inside_share": statistics.median(t["inside"] / t["time"] for t in theirs if t["time"] > 0),
+            "states": _median(theirs, "states"),
+            "motions": _median(theirs, "motions"),
+        }
+        out["ompl whole query (+ IK)"] = {"median_ms": ms(_median(whole, "time")), **_success(whole)}
+        out["ratio ompl/tdcr"] = {
+            "whole": _ratio(full, whole, "time", "time"),
+            "search_only": _ratio(same, theirs, "time", "time"),
+            "search_only_vs_tdcr_search": _ratio(same, theirs, "search", "time"),
+        }
+    return out
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--scenes", type=int, default=30)
+    ap.add_argument("--scenes", type=int, default=12, help="generated scenes (m = 3, 4, 5 mixed)")
+    ap.add_argument("--hard", type=int, default=12, help="hard generated scenes")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     try:
-        import ompl  # noqa: F401
+        from ompl import util as ou
 
+        ou.RNG.setSeed(args.seed + 1)  # once, before OMPL draws anything
         peer = True
     except ImportError:
         peer = False
         print("ompl is not installed (pip install ompl): tdcr alone")
-    for name, row in run(args.scenes, args.seed, peer).items():
-        print(
-            f"{name:16s} " + ", ".join(f"{k} {v:.3g}" if isinstance(v, float) else f"{k} {v}" for k, v in row.items())
-        )
+    groups = [("scenes", goal_scenes(args.scenes, args.seed)), ("hard", goal_scenes(args.hard, args.seed, hard=True))]
+    for label, scenes in groups:
+        if not scenes:
+            continue
+        print(f"== {label}: {len(scenes)} scenes")
+        for name, row in run_group(scenes, args.seed, peer).items():
+            cells = ", ".join(f"{k} {v:.3g}" if isinstance(v, float) else f"{k} {v}" for k, v in row.items())
+            print(f"{name:26s} {cells}")
 
 
 if __name__ == "__main__":

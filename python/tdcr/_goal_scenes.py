@@ -15,6 +15,12 @@ A feasible scene (units SI: m, 1/m, rad):
 4. The goal is the goal's tip position (3,), its tip pose (4, 4) or q_g itself (2m,), in
    turn.
 
+A **hard** scene (``goal_scenes(n, seed, hard=True)``, another random stream) blocks more:
+up to four well-separated blocking spheres on the straight tip line and on the straight
+motion's backbone (each as large as the reference allows, up to 3 cm), then 3–5 distractors
+of up to 3 cm, so that neither straight way nor its neighbourhood is free and the search,
+not the goal IK, takes most of the time.
+
 The reference clearance is the exact clearance of the whole backbone (its arcs,
 :meth:`tdcr.Robot.clearance`) at samples along the motion no more than 4 mm of backbone
 displacement apart (by the displacement bound of ``src/search/certify.rs``), and required to
@@ -111,6 +117,32 @@ def _config(rng: np.random.Generator, limits: np.ndarray, scale: float) -> np.nd
     return q
 
 
+def _candidates(robot: Any, qs: np.ndarray, qg: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """Centres on the straight tip line and on the straight motion's backbone, and which."""
+    a = robot.forward(qs, coordinates="curvature")[-1, :3, 3]
+    b = robot.forward(qg, coordinates="curvature")[-1, :3, 3]
+    line = a + np.linspace(0.15, 0.85, 9)[:, None] * (b - a)
+    qline = qs + np.linspace(0.2, 0.8, 7)[:, None] * (qg - qs)
+    motion = robot.backbone(qline, 4, coordinates="curvature")[:, 2:, :].reshape(-1, 3)
+    return np.vstack([line, motion]), np.array(["tip_line"] * len(line) + ["straight_motion"] * len(motion))
+
+
+def _blockers(robot: Any, qs: np.ndarray, qg: np.ndarray, ref: np.ndarray, k: int) -> Tuple[List[Sphere], str]:
+    """Up to k blocking spheres, at least 4 cm apart, largest room first (hard scenes)."""
+    cand, kind = _candidates(robot, qs, qg)
+    room = _room(robot, cand, ref)
+    out: List[Sphere] = []
+    what = ""
+    for i in np.argsort(-room):
+        if len(out) >= k or room[i] < _MIN_R:
+            break
+        if any(np.linalg.norm(cand[i] - np.asarray(o.center)) < 0.04 for o in out):
+            continue
+        out.append(Sphere(cand[i], float(min(room[i], _MAX_R))))
+        what = what or str(kind[i])
+    return out, what
+
+
 def _blocker(
     rng: np.random.Generator, robot: Any, qs: np.ndarray, qg: np.ndarray, ref: np.ndarray
 ) -> Tuple[Optional[Sphere], str]:
@@ -136,7 +168,13 @@ def _blocker(
 
 
 def _distractors(
-    rng: np.random.Generator, robot: Any, limits: np.ndarray, ref: np.ndarray, used: List[Sphere], k: int
+    rng: np.random.Generator,
+    robot: Any,
+    limits: np.ndarray,
+    ref: np.ndarray,
+    used: List[Sphere],
+    k: int,
+    largest: float = 0.02,
 ) -> List[Sphere]:
     out: List[Sphere] = []
     for _ in range(20 * k):
@@ -148,7 +186,7 @@ def _distractors(
             continue
         room = _room(robot, c[None, :], ref)[0]
         if room >= _MIN_R:
-            out.append(Sphere(c, float(min(room, 0.02))))
+            out.append(Sphere(c, float(min(room, largest))))
     return out
 
 
@@ -164,8 +202,8 @@ def _goal_of(robot: Any, qg: np.ndarray, kind: str) -> np.ndarray:
     return t[:3, 3].copy() if kind == "position" else t.copy()
 
 
-def _scene(seed: int, index: int) -> GoalScene:
-    rng = np.random.default_rng([20261224, seed, index])
+def _scene(seed: int, index: int, hard: bool = False) -> GoalScene:
+    rng = np.random.default_rng([20261224, seed, index, 1] if hard else [20261224, seed, index])
     m = int(rng.integers(3, 6))
     robot = Robot.uniform(m, _L, 0.008, radius=_OUTER, max_bend=float(rng.uniform(1.6, 2.4)))
     limits = np.array([s.curvature_limit() for s in robot.segments])
@@ -176,12 +214,18 @@ def _scene(seed: int, index: int) -> GoalScene:
         ref_pts = _points(robot, ref)
         if ref_pts[:, 2].min() < 0.0:
             continue  # keep the arm above the base plane
-        block, what = _blocker(rng, robot, qs, qg, ref)
-        if block is None:
-            continue
-        obstacles: Tuple[Obstacle, ...] = tuple(
-            [block] + _distractors(rng, robot, limits, ref, [block], int(rng.integers(0, 3)))
-        )
+        if hard:
+            blocks, what = _blockers(robot, qs, qg, ref, 4)
+            if len(blocks) < 2:
+                continue
+            more = _distractors(rng, robot, limits, ref, blocks, int(rng.integers(3, 6)), _MAX_R)
+        else:
+            block, what = _blocker(rng, robot, qs, qg, ref)
+            if block is None:
+                continue
+            blocks = [block]
+            more = _distractors(rng, robot, limits, ref, blocks, int(rng.integers(0, 3)))
+        obstacles: Tuple[Obstacle, ...] = tuple(blocks + more)
         clear = _reference_clearance(robot, ref, obstacles)
         if clear < _KEEP:
             continue
@@ -193,14 +237,15 @@ def _scene(seed: int, index: int) -> GoalScene:
     raise RuntimeError(f"seed {seed}, scene {index}: no feasible scene found")  # pragma: no cover
 
 
-def goal_scenes(n: int, seed: int) -> List[GoalScene]:
-    """``n`` feasible goal scenes (see the module docstring); the same (n, seed) gives the
-    same scenes, and scene i does not depend on n."""
+def goal_scenes(n: int, seed: int, hard: bool = False) -> List[GoalScene]:
+    """``n`` feasible goal scenes (see the module docstring; ``hard``: the hard ones, several
+    blocking obstacles); the same (n, seed, hard) gives the same scenes, and scene i does not
+    depend on n."""
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
         raise ValueError(f"n: expected an integer ≥ 0, got {n!r}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed: expected an integer ≥ 0, got {seed!r}")
-    return [_scene(int(seed), i) for i in range(int(n))]
+    return [_scene(int(seed), i, bool(hard)) for i in range(int(n))]
 
 
 def infeasible_goal_scenes(seed: int) -> List[GoalScene]:

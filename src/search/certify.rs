@@ -41,6 +41,10 @@ const MAX_DEPTH: u32 = 40;
 /// of an edge grazing an obstacle with margin 0; with a positive margin the bisection needs
 /// about D/margin of them).
 const MAX_MIDPOINTS: usize = 1 << 16;
+/// Most midpoints of one shortcut's edge: a shortcut is optional, so one that is not proven
+/// within this budget (a long edge grazing an obstacle) is given up, rejected, which keeps
+/// the smoothing's cost bounded; an edge of the search itself gets [`MAX_MIDPOINTS`].
+pub(crate) const SHORTCUT_MIDPOINTS: usize = 1 << 9;
 
 /// The displacement weights of one robot.
 pub(crate) struct Certifier {
@@ -53,6 +57,8 @@ pub(crate) struct Certifier {
     pub motion_checks: usize,
     /// Wall time spent certifying.
     pub time: Duration,
+    /// Most midpoints per edge before it is rejected unproven.
+    pub budget: usize,
 }
 
 impl Certifier {
@@ -73,6 +79,7 @@ impl Certifier {
             stroke: StrokeCertifier::new(robot),
             motion_checks: 0,
             time: Duration::ZERO,
+            budget: MAX_MIDPOINTS,
         }
     }
 
@@ -154,7 +161,7 @@ impl Certifier {
                 bound = bound.min(piece);
                 continue;
             }
-            if depth >= MAX_DEPTH || evaluated >= MAX_MIDPOINTS {
+            if depth >= MAX_DEPTH || evaluated >= self.budget {
                 return None;
             }
             evaluated += 1;

@@ -1,10 +1,11 @@
-//! Shortcutting of a path of certified edges: first greedily (from each waypoint, the
+//! Shortcutting of a path of certified edges (each new one within a budget of
+//! [`SHORTCUT_MIDPOINTS`] bisection midpoints): first greedily (from each waypoint, the
 //! farthest later one reachable by a certified edge), then by random shortcuts between
 //! points on two edges (Geraerts & Overmars 2007). Every edge kept is certified: a new edge
 //! is certified before it replaces anything, and the pieces left of an old edge are parts of
 //! a certified edge (they keep its proven clearance bound).
 
-use super::certify::{lerp, Certifier, Path};
+use super::certify::{lerp, Certifier, Path, SHORTCUT_MIDPOINTS};
 use super::sampler::{Sampler, SHORTCUT_STREAM};
 use super::state::Checker;
 use std::time::Instant;
@@ -20,6 +21,7 @@ pub(crate) fn shortcut(
     seed: u64,
     deadline: Instant,
 ) {
+    let budget = std::mem::replace(&mut cert.budget, SHORTCUT_MIDPOINTS);
     greedy(checker, cert, path, deadline);
     let mut sampler = Sampler::new(seed, SHORTCUT_STREAM, &checker.limits);
     for _ in 0..RANDOM_SHORTCUTS {
@@ -28,6 +30,7 @@ pub(crate) fn shortcut(
         }
         random_shortcut(checker, cert, path, &mut sampler);
     }
+    cert.budget = budget;
 }
 
 /// From each waypoint, the farthest later waypoint a certified edge reaches.

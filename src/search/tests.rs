@@ -1,7 +1,7 @@
 use super::certify::Certifier;
 use super::*;
 use crate::math::SplitMix64;
-use crate::model::{Coordinates, Segment};
+use crate::model::{Coordinates, Reference, Segment};
 use nalgebra::Vector3;
 
 fn robot(m: usize, max_bend: f64) -> Robot {
@@ -145,4 +145,101 @@ fn certified_edges_keep_clearance_at_dense_samples() {
         accepted > 20 && rejected > 20,
         "{accepted} accepted, {rejected} rejected"
     );
+}
+
+fn disk_robot() -> Robot {
+    let segs = (0..2)
+        .map(|_| {
+            Segment::new(0.1, 0.005, None, Some(3), Some(0.006), None)
+                .unwrap()
+                .with_stroke(-0.004, 0.004)
+                .unwrap()
+        })
+        .collect();
+    Robot::new(segs, Convention::TorsionFree).unwrap()
+}
+
+#[test]
+fn stroke_parts_are_the_tendon_length_changes() {
+    // A + N of the stroke certificate is the base-referenced change of the disk law
+    let r = disk_robot();
+    let s = super::stroke::StrokeCertifier::new(&r).unwrap();
+    let lim = r.curvature_limits();
+    let mut rng = SplitMix64::new(11);
+    let (mut q, mut len, mut straight) = (vec![0.0; 4], vec![0.0; 6], vec![0.0; 6]);
+    r.tendon_lengths_into(&[0.0; 4], Coordinates::Curvature, Reference::Base, &mut straight)
+        .unwrap();
+    for _ in 0..100 {
+        r.random_curvature_config(&lim, 1.0, &mut rng, &mut q);
+        r.tendon_lengths_into(&q, Coordinates::Curvature, Reference::Base, &mut len)
+            .unwrap();
+        for (j, (a, n)) in s.parts(&q).into_iter().enumerate() {
+            assert!((a + n - (len[j] - straight[j])).abs() < 1e-15, "tendon {j}");
+        }
+        let inside = (0..6).all(|j| (len[j] - straight[j]).abs() <= 0.004);
+        assert_eq!(s.within(&q), inside);
+    }
+}
+
+#[test]
+fn stroke_lipschitz_bound_holds_on_random_edges() {
+    // |N(λ1) − N(λ2)| ≤ L |λ1 − λ2| for the disk law's remainder N, and the bound is not vacuous
+    let r = disk_robot();
+    let s = super::stroke::StrokeCertifier::new(&r).unwrap();
+    let lim = r.curvature_limits();
+    let mut rng = SplitMix64::new(5);
+    let (mut qa, mut qb, mut q) = (vec![0.0; 4], vec![0.0; 4], vec![0.0; 4]);
+    let mut worst: f64 = 0.0;
+    for _ in 0..200 {
+        r.random_curvature_config(&lim, 1.0, &mut rng, &mut qa);
+        r.random_curvature_config(&lim, 1.0, &mut rng, &mut qb);
+        let lip = s.lipschitz(&qa, &qb);
+        let n: Vec<Vec<f64>> = (0..=64)
+            .map(|k| {
+                certify::lerp(&qa, &qb, k as f64 / 64.0, &mut q);
+                s.parts(&q).into_iter().map(|p| p.1).collect()
+            })
+            .collect();
+        for w in n.windows(2) {
+            for j in 0..6 {
+                let slope = (w[1][j] - w[0][j]).abs() * 64.0;
+                assert!(slope <= lip[j] * (1.0 + 1e-9) + 1e-15, "{slope} > {}", lip[j]);
+                if lip[j] > 0.0 {
+                    worst = worst.max(slope / lip[j]);
+                }
+            }
+        }
+    }
+    assert!(worst > 0.2, "worst ratio {worst}");
+}
+
+#[test]
+fn certified_edges_keep_the_stroke_ranges_at_dense_samples() {
+    let r = disk_robot();
+    let mut checker = Checker::new(&r, &[], 1e-3);
+    let mut cert = Certifier::new(&r);
+    let lim: Vec<f64> = r.curvature_limits().iter().map(|l| l.min(10.0)).collect();
+    let mut rng = SplitMix64::new(9);
+    let (mut qa, mut qb, mut q) = (vec![0.0; 4], vec![0.0; 4], vec![0.0; 4]);
+    let stroke = super::stroke::StrokeCertifier::new(&r).unwrap();
+    let (mut accepted, mut closest) = (0, f64::INFINITY);
+    while accepted < 100 {
+        r.random_curvature_config(&lim, 1.0, &mut rng, &mut qa);
+        r.random_curvature_config(&lim, 1.0, &mut rng, &mut qb);
+        if !checker.within_limits(&qa) || !checker.within_limits(&qb) {
+            continue;
+        }
+        if cert.certify_ends(&mut checker, &qa, &qb) {
+            accepted += 1;
+            for k in 0..=400 {
+                certify::lerp(&qa, &qb, k as f64 / 400.0, &mut q);
+                assert!(checker.within_limits(&q), "λ = {}", k as f64 / 400.0);
+                for (a, n) in stroke.parts(&q) {
+                    closest = closest.min(0.004 - (a + n).abs());
+                }
+            }
+        }
+    }
+    // not vacuous: accepted edges come close to a stroke limit
+    assert!(closest < 3e-4, "closest {closest}");
 }
