@@ -174,7 +174,7 @@ def plan_to(
         max_sample_step: the largest motion (m, > 0; 2 mm) of any backbone point between two
             samples, by the certificate's bound, whatever ``dt``.
         step: largest extension of the search (m of backbone displacement bound, > 0);
-            None: 0.3 × the robot's length.
+            None: the robot's length.
         ik_attempts: IK solves tried for a tip goal (≥ 1).
         goal_configs: distinct collision-free goal configurations kept (≥ 1).
         coordinates: of ``q0``, a configuration ``goal`` and the returned ``Plan.q``.

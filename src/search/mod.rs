@@ -71,7 +71,7 @@ pub struct PlanToOptions {
 
 impl PlanToOptions {
     /// The defaults for `robot`: 1 s, 1 mm, 0.5°, margin 1 mm, 100 1/(m·s), no tip speed
-    /// limit, steps of 2 mm, extension 0.3·L, 24 IK solves, 6 goal configurations.
+    /// limit, steps of 2 mm, extension L (the robot's length), 24 IK solves, 6 goal configurations.
     pub fn new(robot: &Robot) -> Self {
         Self {
             time_limit: 1.0,
@@ -83,7 +83,7 @@ impl PlanToOptions {
             max_tip_speed: None,
             dt: None,
             max_sample_step: 2e-3,
-            step: 0.3 * robot.total_length(),
+            step: robot.total_length(),
             ik_attempts: 24,
             goal_configs: 6,
         }

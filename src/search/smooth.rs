@@ -10,8 +10,10 @@ use super::sampler::{Sampler, SHORTCUT_STREAM};
 use super::state::Checker;
 use std::time::Instant;
 
-/// Random shortcut attempts after the greedy pass.
+/// Random shortcut attempts after the greedy pass, and how many unsuccessful ones in a row
+/// end them earlier (the path is then about as short as random shortcuts make it).
 pub(crate) const RANDOM_SHORTCUTS: usize = 60;
+pub(crate) const SHORTCUT_PATIENCE: usize = 12;
 
 /// The path shortened in place; stops at the deadline.
 pub(crate) fn shortcut(
@@ -24,11 +26,16 @@ pub(crate) fn shortcut(
     let budget = std::mem::replace(&mut cert.budget, SHORTCUT_MIDPOINTS);
     greedy(checker, cert, path, deadline);
     let mut sampler = Sampler::new(seed, SHORTCUT_STREAM, &checker.limits);
+    let mut misses = 0;
     for _ in 0..RANDOM_SHORTCUTS {
-        if path.q.len() < 3 || Instant::now() >= deadline {
+        if path.q.len() < 3 || misses >= SHORTCUT_PATIENCE || Instant::now() >= deadline {
             break;
         }
-        random_shortcut(checker, cert, path, &mut sampler);
+        if random_shortcut(checker, cert, path, &mut sampler) {
+            misses = 0;
+        } else {
+            misses += 1;
+        }
     }
     cert.budget = budget;
 }
@@ -59,18 +66,19 @@ fn greedy(checker: &mut Checker, cert: &mut Certifier, path: &mut Path, deadline
     *path = out;
 }
 
-/// One random shortcut: points a on edge i and b on edge j > i, joined if certified.
+/// One random shortcut: points a on edge i and b on edge j > i, joined if certified;
+/// whether the path was shortened.
 fn random_shortcut(
     checker: &mut Checker,
     cert: &mut Certifier,
     path: &mut Path,
     sampler: &mut Sampler,
-) {
+) -> bool {
     let Path { q: path, bounds } = path;
     let edges = path.len() - 1;
     let (mut i, mut j) = (sampler.index(edges), sampler.index(edges));
     if i == j {
-        return;
+        return false;
     }
     if i > j {
         std::mem::swap(&mut i, &mut j);
@@ -82,10 +90,10 @@ fn random_shortcut(
     let old: f64 = (i..=j).map(|k| cert.distance(&path[k], &path[k + 1])).sum();
     let new = cert.distance(&path[i], &a) + cert.distance(&a, &b) + cert.distance(&b, &path[j + 1]);
     if new >= old - 1e-9 {
-        return;
+        return false;
     }
     let Some(bound) = cert.certify_ends_bound(checker, &a, &b) else {
-        return;
+        return false;
     };
     let tail = path.split_off(j + 1);
     path.truncate(i + 1);
@@ -98,4 +106,5 @@ fn random_shortcut(
     bounds.truncate(i);
     bounds.extend([bi, bound, bj]);
     bounds.extend(tail);
+    true
 }
