@@ -18,7 +18,8 @@ Python through tdcr's own checks, with the time of each broken down.
   validity checker and motion validator (the very checks of plan_to: the exact clearance >
   margin, the certified edge), no simplification; success is an exact solution within 5 s.
   Its time is setup + solve, broken into the time inside tdcr's check calls, the rest of
-  the Python callbacks (state → numpy conversion), and OMPL itself (the remainder).
+  the Python callbacks (state → numpy conversion), and OMPL itself (the remainder); its
+  ``PathSimplifier.ropeShortcutPath`` on the solution is timed apart ("shortcut").
 * Times are wall times on a shared machine, medians over the scenes; "ratio" is the median of
   per-scene OMPL/tdcr ratios on scenes both solve.
 
@@ -141,7 +142,14 @@ def ompl_plan(scene: GoalScene, goal: np.ndarray, checks: Any, limit: float = LI
     status = planner.solve(max(0.0, limit - setup))
     total = time.perf_counter() - t0
     ok = bool(status) and pdef.hasExactSolution()
-    return {"success": ok, "time": total, "setup": setup, **acc}
+    searched = dict(acc)
+    simplify = 0.0
+    if ok:  # OMPL's shortcutting, to compare with plan_to's (not part of "time")
+        path = pdef.getSolutionPath()
+        c0 = time.perf_counter()
+        og.PathSimplifier(si).ropeShortcutPath(path)
+        simplify = time.perf_counter() - c0
+    return {"success": ok, "time": total, "setup": setup, "simplify": simplify, **searched}
 
 
 def _median(rows: List[Dict[str, Any]], key: str) -> float:
@@ -160,14 +168,14 @@ def _ratio(ours: List[Dict[str, Any]], theirs: List[Dict[str, Any]], a: str, b: 
 def run_group(scenes: List[GoalScene], seed: int, peer: bool) -> Dict[str, Dict[str, Any]]:
     """Both planners on the same scenes: whole-query and search-only rows."""
     full, same, theirs, iks = [], [], [], []
+    no_goal, found = 0, []
     for i, s in enumerate(scenes):
         checks = _core._GoalChecks(s.robot, _obs(s), 1e-3)
         g, t_ik = goal_config(s, checks)
         full.append(tdcr_plan(s, np.asarray(s.goal), seed + i))
-        if g is None:  # no goal configuration: both fail the search-only query
-            same.append({"success": False, "time": LIMIT, "search": LIMIT, "certify": 0.0, "states": 0, "motions": 0})
-            theirs.append({"success": False, "time": LIMIT, "setup": 0.0, "states": 0, "motions": 0, "inside": 0.0})
-            iks.append(t_ik)
+        found.append(g is not None)
+        if g is None:  # the harness's IK found no goal configuration: no search-only query
+            no_goal += 1
             continue
         iks.append(t_ik)
         same.append(tdcr_plan(s, g, seed + i))
@@ -196,6 +204,7 @@ def run_group(scenes: List[GoalScene], seed: int, peer: bool) -> Dict[str, Dict[
                 **_success(sub),
             }
     out["tdcr search only"] = {
+        "scenes": len(same),
         "median_ms": ms(_median(same, "time")),
         "search_ms": ms(_median(same, "search")),
         "certify_ms": ms(_median(same, "certify")),
@@ -203,23 +212,27 @@ def run_group(scenes: List[GoalScene], seed: int, peer: bool) -> Dict[str, Dict[
         "states": _median(same, "states"),
         "motions": _median(same, "motions"),
     }
-    out["goal IK (for OMPL)"] = {"median_ms": ms(statistics.median(iks))}
+    out["goal IK (for OMPL)"] = {"median_ms": ms(statistics.median(iks)), "no_goal_config": no_goal}
     if peer:
         whole = [dict(t, time=t["time"] + k) for t, k in zip(theirs, iks)]
+        # OMPL's whole query fails where the harness's IK found no goal configuration
+        with_g = [f for f, has in zip(full, found) if has]
         out["ompl search only"] = {
             "median_ms": ms(_median(theirs, "time")),
             "p95_ms": ms(float(np.percentile([r["time"] for r in theirs], 95))),
             **_success(theirs),
             "setup_ms": ms(_median(theirs, "setup")),
+            "shortcut_ms": ms(_median(theirs, "simplify")),
             "inside_checks_ms": ms(_median(theirs, "inside")),
-            "callbacks_ms": ms(_median([t for t in theirs if "callbacks" in t], "callbacks")),
+            "callbacks_ms": ms(_median(theirs, "callbacks")),
             "inside_share": statistics.median(t["inside"] / t["time"] for t in theirs if t["time"] > 0),
             "states": _median(theirs, "states"),
             "motions": _median(theirs, "motions"),
         }
-        out["ompl whole query (+ IK)"] = {"median_ms": ms(_median(whole, "time")), **_success(whole)}
+        fails = [{"success": False, "time": LIMIT}] * no_goal
+        out["ompl whole query (+ IK)"] = {"median_ms": ms(_median(whole + fails, "time")), **_success(whole + fails)}
         out["ratio ompl/tdcr"] = {
-            "whole": _ratio(full, whole, "time", "time"),
+            "whole": _ratio(with_g, whole, "time", "time"),
             "search_only": _ratio(same, theirs, "time", "time"),
             "search_only_vs_tdcr_search": _ratio(same, theirs, "search", "time"),
         }
