@@ -102,9 +102,7 @@ fn options_of(r: &Robot, d: &Bound<'_, PyDict>) -> PyResult<PlanToOptions> {
         };
         let u = |v: &Bound<'_, PyAny>| -> PyResult<u64> {
             v.extract::<u64>().map_err(|_| {
-                pyo3::exceptions::PyTypeError::new_err(format!(
-                    "{key}: expected an integer ≥ 0"
-                ))
+                pyo3::exceptions::PyTypeError::new_err(format!("{key}: expected an integer ≥ 0"))
             })
         };
         match key.as_str() {

@@ -125,12 +125,7 @@ impl<'c, 'a> Search<'c, 'a> {
 
     /// A path of certified edges from q0 (clearances c0) to one of the goals (each with its
     /// clearances), or None by the deadline.
-    pub fn run(
-        &mut self,
-        q0: &[f64],
-        c0: &[f64],
-        goals: &[(Vec<f64>, Vec<f64>)],
-    ) -> Option<Path> {
+    pub fn run(&mut self, q0: &[f64], c0: &[f64], goals: &[(Vec<f64>, Vec<f64>)]) -> Option<Path> {
         let root = |q: &[f64], c: &[f64]| Node {
             q: q.to_vec(),
             clear: c.to_vec(),

@@ -124,7 +124,9 @@ impl StrokeCertifier {
                 let Some(h) = half else {
                     return (0.0, 0.0);
                 };
-                let kmax = qa[2 * k].hypot(qa[2 * k + 1]).max(qb[2 * k].hypot(qb[2 * k + 1]));
+                let kmax = qa[2 * k]
+                    .hypot(qa[2 * k + 1])
+                    .max(qb[2 * k].hypot(qb[2 * k + 1]));
                 let x = h * kmax;
                 // ℓ (ds/2) x |δ| and ℓ x²/2 |δ| (times R per tendon)
                 (l * h * x * delta, 0.5 * l * x * x * delta)

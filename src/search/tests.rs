@@ -167,8 +167,13 @@ fn stroke_parts_are_the_tendon_length_changes() {
     let lim = r.curvature_limits();
     let mut rng = SplitMix64::new(11);
     let (mut q, mut len, mut straight) = (vec![0.0; 4], vec![0.0; 6], vec![0.0; 6]);
-    r.tendon_lengths_into(&[0.0; 4], Coordinates::Curvature, Reference::Base, &mut straight)
-        .unwrap();
+    r.tendon_lengths_into(
+        &[0.0; 4],
+        Coordinates::Curvature,
+        Reference::Base,
+        &mut straight,
+    )
+    .unwrap();
     for _ in 0..100 {
         r.random_curvature_config(&lim, 1.0, &mut rng, &mut q);
         r.tendon_lengths_into(&q, Coordinates::Curvature, Reference::Base, &mut len)
@@ -203,7 +208,11 @@ fn stroke_lipschitz_bound_holds_on_random_edges() {
         for w in n.windows(2) {
             for j in 0..6 {
                 let slope = (w[1][j] - w[0][j]).abs() * 64.0;
-                assert!(slope <= lip[j] * (1.0 + 1e-9) + 1e-15, "{slope} > {}", lip[j]);
+                assert!(
+                    slope <= lip[j] * (1.0 + 1e-9) + 1e-15,
+                    "{slope} > {}",
+                    lip[j]
+                );
                 if lip[j] > 0.0 {
                     worst = worst.max(slope / lip[j]);
                 }

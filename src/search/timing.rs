@@ -73,7 +73,9 @@ pub(crate) fn parametrise(
         1.0
     });
     let count = |te: f64, d: f64| {
-        let k = (te / dt).ceil().max((PEAK * d / opt.max_sample_step).ceil());
+        let k = (te / dt)
+            .ceil()
+            .max((PEAK * d / opt.max_sample_step).ceil());
         k.clamp(1.0, MAX_SAMPLES as f64) as usize
     };
     let samples: usize = 1 + edges.iter().map(|e| count(e.0, e.1)).sum::<usize>();

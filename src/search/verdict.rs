@@ -162,7 +162,8 @@ pub(crate) fn record(
         }
     }
     whole_motion(&mut plan, &out.bounds, &edge_start, out.failure.is_none());
-    if failure.is_none() && !(plan.clearance_bound > 0.0) {
+    let bound_positive = plan.clearance_bound > 0.0; // NaN fails too
+    if failure.is_none() && !bound_positive {
         failure = Some(format!(
             "the certified clearance bound {:.3e} m is not positive",
             plan.clearance_bound
