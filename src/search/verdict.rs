@@ -253,9 +253,12 @@ fn success_summary(p: &GoalPlan, opt: &PlanToOptions) -> String {
     } else {
         format!(" and {:.3}°", ori.to_degrees())
     };
-    let clear = p.clearance.iter().copied().fold(f64::INFINITY, f64::min);
-    let clear = if clear.is_finite() {
-        format!(", clearance ≥ {:.2} mm", clear * 1e3)
+    let clear = if p.worst_clearance.is_finite() {
+        format!(
+            ", clearance ≥ {:.2} mm at the samples and ≥ {:.2} mm certified between them",
+            p.worst_clearance * 1e3,
+            p.clearance_bound * 1e3
+        )
     } else {
         String::new()
     };
