@@ -17,9 +17,10 @@ A feasible scene (units SI: m, 1/m, rad):
 
 A **hard** scene (``goal_scenes(n, seed, hard=True)``, another random stream) blocks more:
 up to four well-separated blocking spheres on the straight tip line and on the straight
-motion's backbone (each as large as the reference allows, up to 3 cm), then 3–5 distractors
-of up to 3 cm, so that neither straight way nor its neighbourhood is free and the search,
-not the goal IK, takes most of the time.
+motion's backbone (each as large as the reference allows, up to 3 cm), then 6–10 spheres
+close around the reference motion (on the backbones of reference configurations pushed
+aside, as large as the reference allows, up to 3 cm): a corridor, so that neither straight
+way nor most detours are free.
 
 The reference clearance is the exact clearance of the whole backbone (its arcs,
 :meth:`tdcr.Robot.clearance`) at samples along the motion no more than 4 mm of backbone
@@ -47,6 +48,7 @@ _STEP = 0.004  # largest displacement bound between reference samples (m)
 _KEEP = CLEARANCE + 0.5 * _STEP  # clearance (m) every reference sample keeps
 _MIN_R, _MAX_R = 0.006, 0.03
 KINDS = ("position", "pose", "config")
+_SHAVE = 1e-6  # m off a hard scene's sphere radius, so that rounding keeps the reference's _KEEP
 
 
 @dataclass(frozen=True)
@@ -138,7 +140,7 @@ def _blockers(robot: Any, qs: np.ndarray, qg: np.ndarray, ref: np.ndarray, k: in
             break
         if any(np.linalg.norm(cand[i] - np.asarray(o.center)) < 0.04 for o in out):
             continue
-        out.append(Sphere(cand[i], float(min(room[i], _MAX_R))))
+        out.append(Sphere(cand[i], float(min(room[i] - _SHAVE, _MAX_R))))
         what = what or str(kind[i])
     return out, what
 
@@ -190,6 +192,27 @@ def _distractors(
     return out
 
 
+def _corridor(
+    rng: np.random.Generator, robot: Any, limits: np.ndarray, ref: np.ndarray, used: List[Sphere], k: int
+) -> List[Sphere]:
+    """Up to k spheres close around the reference motion (hard scenes): centred on the
+    backbone of a reference configuration pushed aside by up to 0.35 of the curvature limits,
+    each as large as the reference allows (up to 3 cm), at least 3 cm apart."""
+    out: List[Sphere] = []
+    for _ in range(30 * k):
+        if len(out) >= k:
+            break
+        q = ref[rng.integers(len(ref))] + _config(rng, limits, 0.35)
+        pts = _points(robot, q)
+        c = pts[rng.integers(len(pts) // 4, len(pts))]
+        if any(np.linalg.norm(c - np.asarray(o.center)) < 0.03 for o in used + out):
+            continue
+        room = _room(robot, c[None, :], ref)[0]
+        if room >= _MIN_R:
+            out.append(Sphere(c, float(min(room - _SHAVE, _MAX_R))))
+    return out
+
+
 def _reference_clearance(robot: Any, q: np.ndarray, obstacles: Tuple[Obstacle, ...]) -> float:
     """Smallest exact backbone clearance (m) over the rows of q (curvature coordinates)."""
     return robot.clearance(q, obstacles, coordinates="curvature").min_clearance
@@ -218,7 +241,7 @@ def _scene(seed: int, index: int, hard: bool = False) -> GoalScene:
             blocks, what = _blockers(robot, qs, qg, ref, 4)
             if len(blocks) < 2:
                 continue
-            more = _distractors(rng, robot, limits, ref, blocks, int(rng.integers(3, 6)), _MAX_R)
+            more = _corridor(rng, robot, limits, ref, blocks, int(rng.integers(6, 11)))
         else:
             block, what = _blocker(rng, robot, qs, qg, ref)
             if block is None:

@@ -167,3 +167,19 @@ def test_core_takes_one_options_dict():
         _core._plan_to(r, np.zeros(4), g, [], {"time_limit": -1.0})
     (b,) = _core._plan_to_batch(r, np.zeros((1, 4)), [g], [], {"seed": 5})
     assert np.array_equal(b["q"], d["q"])
+
+
+def test_hard_scenes_are_feasible_by_construction_and_planned():
+    hard = goal_scenes(3, 0, hard=True)
+    assert [s.q0.tolist() for s in hard] != [s.q0.tolist() for s in goal_scenes(3, 0)]
+    for s in hard:
+        assert len(s.obstacles) >= 8
+        assert s.reference_clearance >= 0.008
+        assert s.robot.clearance(s.q_reference, s.obstacles, coordinates="curvature").min_clearance >= 0.008
+        p = s.run(time_limit=2.0, seed=1)
+        assert p.success, p.reason
+        assert recheck(s, p) == ""
+    again = goal_scenes(3, 0, hard=True)
+    for a, b in zip(hard, again):
+        assert np.array_equal(a.q0, b.q0) and np.array_equal(a.goal, b.goal)
+        assert [(tuple(o.center), o.radius) for o in a.obstacles] == [(tuple(o.center), o.radius) for o in b.obstacles]
