@@ -6,7 +6,10 @@
 //!
 //! * [`state`]: the state check (limits and the exact whole-backbone clearance > margin);
 //! * [`certify`]: the edge certificate, adaptive bisection on a sound bound of the
-//!   backbone's displacement, so every edge is proven collision-free, not sampled;
+//!   backbone's displacement, so every edge is proven collision-free, not sampled, with the
+//!   clearance bound it proved;
+//! * [`stroke`]: the stroke ranges proven along every edge (a Lipschitz bound on the disk
+//!   law's nonlinear remainder);
 //! * [`sampler`]: seeded uniform configurations within the curvature disks;
 //! * [`goals`]: the goal configurations, from tdcr's IK (several starts, valid ones only);
 //! * [`rrt`]: RRT-Connect between the start and the goal configurations;
@@ -59,7 +62,8 @@ pub struct PlanToOptions {
     /// Largest tip speed (m/s), None for none.
     pub max_tip_speed: Option<f64>,
     /// Sampling interval (s); None: the largest keeping every backbone point's displacement
-    /// between samples ≤ `max_sample_step`.
+    /// between samples ≤ `max_sample_step`. A given dt keeps that spacing too (an edge that
+    /// would move farther per sample gets more samples).
     pub dt: Option<f64>,
     pub max_sample_step: f64,
     /// Largest extension of the search per step (m of backbone displacement bound).
