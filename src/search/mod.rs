@@ -6,7 +6,10 @@
 //!
 //! * [`state`]: the state check (limits and the exact whole-backbone clearance > margin);
 //! * [`certify`]: the edge certificate, adaptive bisection on a sound bound of the
-//!   backbone's displacement, so every edge is proven collision-free, not sampled;
+//!   backbone's displacement, so every edge is proven collision-free, not sampled, with the
+//!   clearance bound it proved;
+//! * [`stroke`]: the stroke ranges proven along every edge (a Lipschitz bound on the disk
+//!   law's nonlinear remainder);
 //! * [`sampler`]: seeded uniform configurations within the curvature disks;
 //! * [`goals`]: the goal configurations, from tdcr's IK (several starts, valid ones only);
 //! * [`rrt`]: RRT-Connect between the start and the goal configurations;
@@ -25,6 +28,7 @@ mod rrt;
 pub mod sampler;
 mod smooth;
 pub mod state;
+mod stroke;
 mod timing;
 pub mod verdict;
 
@@ -58,7 +62,8 @@ pub struct PlanToOptions {
     /// Largest tip speed (m/s), None for none.
     pub max_tip_speed: Option<f64>,
     /// Sampling interval (s); None: the largest keeping every backbone point's displacement
-    /// between samples ≤ `max_sample_step`.
+    /// between samples ≤ `max_sample_step`. A given dt keeps that spacing too (an edge that
+    /// would move farther per sample gets more samples).
     pub dt: Option<f64>,
     pub max_sample_step: f64,
     /// Largest extension of the search per step (m of backbone displacement bound).
@@ -70,7 +75,7 @@ pub struct PlanToOptions {
 
 impl PlanToOptions {
     /// The defaults for `robot`: 1 s, 1 mm, 0.5°, margin 1 mm, 100 1/(m·s), no tip speed
-    /// limit, steps of 2 mm, extension 0.3·L, 24 IK solves, 6 goal configurations.
+    /// limit, steps of 2 mm, extension L (the robot's length), 24 IK solves, 6 goal configurations.
     pub fn new(robot: &Robot) -> Self {
         Self {
             time_limit: 1.0,
@@ -82,7 +87,7 @@ impl PlanToOptions {
             max_tip_speed: None,
             dt: None,
             max_sample_step: 2e-3,
-            step: 0.3 * robot.total_length(),
+            step: robot.total_length(),
             ik_attempts: 24,
             goal_configs: 6,
         }
@@ -180,33 +185,33 @@ pub fn plan_to(
     let mut out = Outcome {
         waypoints: Vec::new(),
         path: Vec::new(),
+        bounds: Vec::new(),
         goal_configs: 0,
         nodes: 0,
         planning_time: 0.0,
+        phase_time: [0.0; 4],
+        certify_time: 0.0,
         failure: None,
     };
     let found = search(&mut checker, &mut cert, q0, goal, opt, deadline, &mut out);
     out.planning_time = began.elapsed().as_secs_f64();
-    let (t, q, dt, step) = match found {
-        Some(path) => {
-            let timed = timing::parametrise(&cert, &path, opt)
-                .map_err(|reason| Error::Domain { arg: "dt", reason })?;
-            (timed.t, timed.q, timed.dt, timed.max_step)
-        }
-        None => (vec![0.0], q0.to_vec(), opt.dt.unwrap_or(0.0), 0.0),
+    out.certify_time = cert.time.as_secs_f64();
+    let clock = Instant::now();
+    let timed = match found {
+        Some(path) => timing::parametrise(&cert, &path, opt)
+            .map_err(|reason| Error::Domain { arg: "dt", reason })?,
+        None => timing::Timed {
+            t: vec![0.0],
+            q: q0.to_vec(),
+            dt: opt.dt.unwrap_or(0.0),
+            max_step: 0.0,
+            edge_start: Vec::new(),
+        },
     };
     let motion_checks = cert.motion_checks;
-    Ok(verdict::record(
-        &mut checker,
-        goal,
-        opt,
-        t,
-        q,
-        dt,
-        step,
-        out,
-        motion_checks,
-    ))
+    let mut plan = verdict::record(&mut checker, goal, opt, timed, out, motion_checks);
+    plan.phase_time[3] = clock.elapsed().as_secs_f64();
+    Ok(plan)
 }
 
 /// Plans N queries in parallel on rayon: query i goes from `q0s[i]` to `goals[i]` with the
@@ -255,7 +260,10 @@ fn search(
         out.failure = Some(reason);
         return None;
     }
-    let configs = match goals::goal_configs(checker, cert, goal, q0, opt, deadline) {
+    let clock = Instant::now();
+    let configs = goals::goal_configs(checker, cert, goal, q0, opt, deadline);
+    out.phase_time[0] = clock.elapsed().as_secs_f64();
+    let configs = match configs {
         Goals::Found(g) => g,
         Goals::Infeasible(reason) => {
             out.failure = Some(reason);
@@ -271,9 +279,11 @@ fn search(
             (g, c)
         })
         .collect();
+    let clock = Instant::now();
     let mut search = rrt::Search::new(checker, cert, opt, deadline);
     let found = search.run(q0, &c0, &roots);
     out.nodes = search.nodes;
+    out.phase_time[1] = clock.elapsed().as_secs_f64();
     let Some(mut path) = found else {
         out.failure = Some(format!(
             "no path found within time_limit = {} s ({} tree nodes, {} goal configurations)",
@@ -283,10 +293,13 @@ fn search(
         ));
         return None;
     };
-    out.waypoints = path.clone();
+    out.waypoints = path.q.clone();
+    let clock = Instant::now();
     smooth::shortcut(checker, cert, &mut path, opt.seed, deadline);
-    out.path = path.clone();
-    Some(path)
+    out.phase_time[2] = clock.elapsed().as_secs_f64();
+    out.path = path.q.clone();
+    out.bounds = path.bounds;
+    Some(path.q)
 }
 
 /// Why q0 cannot start a plan: beyond a limit, in collision, or within the margin.
