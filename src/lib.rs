@@ -11,6 +11,7 @@
 //! vector [κx1, κy1, …]; twists are [v; ω].
 
 pub mod batch;
+pub mod clearance;
 pub mod dcm;
 pub mod disks;
 pub mod error;

@@ -22,6 +22,8 @@ use crate::error::{check_finite, Error, Result};
 use crate::model::Coordinates;
 use crate::robot::{Pose, Robot};
 use crate::special::atanc;
+
+pub use crate::clearance::{clearances, clearances_batch, min_clearance};
 use nalgebra::{Matrix3, Vector3};
 
 /// An obstacle. Build with [`Obstacle::sphere`], [`Obstacle::capsule`] or
@@ -288,98 +290,6 @@ impl Obstacle {
             robot.arc_start(i),
         ))
     }
-}
-
-/// The closest approach of the whole backbone to each obstacle (one entry per obstacle, in
-/// order): the exact arc distance minimised over the segments, minus the closest segment's
-/// outer radius. Ties go to the lower segment index. A segment is skipped when the lower
-/// bound of its arc (every point lies within ℓ/2 of the arc's midpoint) already exceeds the
-/// best exact value, so the minimum stays exact.
-pub fn clearances(
-    robot: &Robot,
-    q: &[f64],
-    coords: Coordinates,
-    obstacles: &[Obstacle],
-) -> Result<Vec<Closest>> {
-    robot.check_q(q)?;
-    let frames = robot.frames(q, coords)?;
-    let segs = robot.segments();
-    let arcs: Vec<_> = (0..segs.len())
-        .map(|i| robot.arc(q, coords, i, segs[i].length))
-        .collect();
-    let mids: Vec<Vector3<f64>> = (0..segs.len())
-        .map(|i| {
-            let la = LocalArc::new(arcs[i].kx, arcs[i].ky, segs[i].length);
-            frames[i].p + frames[i].r * la.point(0.5 * segs[i].length).0
-        })
-        .collect();
-    let mut order: Vec<(f64, usize)> = Vec::with_capacity(segs.len());
-    Ok(obstacles
-        .iter()
-        .map(|obs| {
-            order.clear();
-            order.extend(segs.iter().enumerate().map(|(i, seg)| {
-                let lb =
-                    obs.ball_lower_bound(&mids[i], 0.5 * seg.length) - seg.radius.unwrap_or(0.0);
-                (lb, i)
-            }));
-            order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            let mut best: Option<Closest> = None;
-            for &(lb, i) in order.iter() {
-                if best.as_ref().is_some_and(|b| lb > b.clearance) {
-                    break;
-                }
-                let c = obs.closest_on_arc(
-                    &frames[i],
-                    arcs[i].kx,
-                    arcs[i].ky,
-                    segs[i].length,
-                    segs[i].radius.unwrap_or(0.0),
-                    i,
-                    robot.arc_start(i),
-                );
-                let better = best.as_ref().is_none_or(|b| {
-                    c.clearance < b.clearance || (c.clearance == b.clearance && i < b.segment)
-                });
-                if better {
-                    best = Some(c);
-                }
-            }
-            best.expect("a robot has at least one segment")
-        })
-        .collect())
-}
-
-/// The smallest clearance over all obstacles and segments (None without obstacles).
-pub fn min_clearance(
-    robot: &Robot,
-    q: &[f64],
-    coords: Coordinates,
-    obstacles: &[Obstacle],
-) -> Result<Option<(usize, Closest)>> {
-    let mut best: Option<(usize, Closest)> = None;
-    for (o, c) in clearances(robot, q, coords, obstacles)?
-        .into_iter()
-        .enumerate()
-    {
-        if best.as_ref().is_none_or(|b| c.clearance < b.1.clearance) {
-            best = Some((o, c));
-        }
-    }
-    Ok(best)
-}
-
-/// [`clearances`] of each row of an (N, 2m) batch `q` (row-major), in parallel.
-pub fn clearances_batch(
-    robot: &Robot,
-    q: &[f64],
-    coords: Coordinates,
-    obstacles: &[Obstacle],
-) -> Result<Vec<Vec<Closest>>> {
-    use rayon::prelude::*;
-    q.par_chunks(robot.n_config().max(1))
-        .map(|row| clearances(robot, row, coords, obstacles))
-        .collect()
 }
 
 /// Safeguarded root search of the derivative on [lo, hi] with d(lo) ≤ 0 ≤ d(hi) expected.

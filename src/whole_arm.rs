@@ -40,11 +40,12 @@
 //!
 //! The QP (2m or 2m + 1 unknowns, a few rows) is solved by [`crate::qp::DenseQp`].
 
+use crate::clearance::ClearanceTable;
 use crate::error::{Error, Result};
 use crate::kinematics::Kinematics;
 use crate::math::checked_cholesky;
 use crate::model::{Coordinates, Reference};
-use crate::obstacles::{Closest, LocalArc, Obstacle};
+use crate::obstacles::{Closest, Obstacle};
 use crate::qp::{DenseQp, QpStatus, FEASIBILITY_RTOL};
 use crate::robot::{Pose, Robot};
 use nalgebra::{Cholesky, DMatrix, Matrix6, Vector3, Vector6, U6};
@@ -137,8 +138,8 @@ pub struct LawOutcome {
     /// Number of obstacle rows and of limit rows in the problem.
     pub obstacle_rows: usize,
     pub limit_rows: usize,
-    /// Smallest clearance found among the pairs checked (m; +inf when none is within reach of
-    /// the influence distance: a lower bound then exceeded it).
+    /// Smallest clearance of the whole backbone from the obstacles, exact (m; +inf without
+    /// obstacles).
     pub nearest: f64,
 }
 
@@ -165,6 +166,9 @@ pub struct WholeArmLaw {
     od: Vec<f64>,
     held_q: Vec<f64>,
     held_nearest: f64,
+    /// The clearance table of [`Self::velocity`], every segment's pairs within d_i wanted.
+    table: ClearanceTable,
+    every_segment: Vec<bool>,
     lengths: Vec<f64>,
     ljac: Vec<f64>,
     /// The factor of JJᵀ + λI of the last damped least squares (6 × 6, identity-padded).
@@ -203,6 +207,8 @@ impl WholeArmLaw {
             od: Vec::new(),
             held_q: vec![0.0; n],
             held_nearest: f64::INFINITY,
+            table: ClearanceTable::new(m, 0),
+            every_segment: vec![true; m],
             lengths: vec![0.0; nt],
             ljac: vec![0.0; nt * n],
             dls: None,
@@ -247,31 +253,25 @@ impl WholeArmLaw {
         self.fit(robot);
         let mut kin = std::mem::replace(&mut self.kin, Kinematics::new(0));
         let res = kin.update(robot, q, Coordinates::Curvature).and_then(|_| {
-            self.hold_obstacles(robot, q, &kin.frames, obstacles, options)?;
+            // the planner's path: the clearance table at q, its exact pairs held
+            let mut table = std::mem::take(&mut self.table);
+            table.update(
+                robot,
+                q,
+                Coordinates::Curvature,
+                &kin.frames,
+                obstacles,
+                options.influence,
+                &self.every_segment,
+            );
+            let held = self.hold_closest(robot, q, table.exact(), options);
+            self.table = table;
+            held?;
             let xd = task(kin.tip());
             self.velocity_held(robot, &kin, q, options, pose_task, &xd, out)
         });
         self.kin = kin;
         res
-    }
-
-    /// Computes the obstacle rows exactly at q (frames Σ0 … Σm of q given) and holds them:
-    /// until the next call, [`Self::velocity_held`] uses them with the first-order clearance
-    /// d(q') = d(q) + (∂d/∂q)(q' − q) (the closest points held, as the planner holds them over
-    /// one integration substep). Returns the smallest clearance computed.
-    pub(crate) fn hold_obstacles(
-        &mut self,
-        robot: &Robot,
-        q: &[f64],
-        frames: &[Pose],
-        obstacles: &[Obstacle],
-        options: &DamperOptions,
-    ) -> Result<f64> {
-        self.oc.clear();
-        self.od.clear();
-        self.held_q.copy_from_slice(q);
-        self.held_nearest = self.obstacle_rows(robot, q, frames, obstacles, options)?;
-        Ok(self.held_nearest)
     }
 
     /// Evaluates the law at q with the kinematics `kin` of q (twist columns and frames, e.g.
@@ -534,44 +534,13 @@ impl WholeArmLaw {
         }
     }
 
-    /// Holds one row ∂d/∂q and clearance d per (segment, obstacle) pair closer than d_i;
-    /// returns the smallest clearance computed.
-    fn obstacle_rows(
-        &mut self,
-        robot: &Robot,
-        q: &[f64],
-        frames: &[Pose],
-        obstacles: &[Obstacle],
-        options: &DamperOptions,
-    ) -> Result<f64> {
-        let mut nearest = f64::INFINITY;
-        for (i, seg) in robot.segments().iter().enumerate() {
-            let (kx, ky) = (q[2 * i], q[2 * i + 1]);
-            let base = frames[i];
-            let la = LocalArc::new(kx, ky, seg.length);
-            let mid = base.p + base.r * la.point(0.5 * seg.length).0;
-            let rad = seg.radius.unwrap_or(0.0);
-            for obs in obstacles {
-                // every point of the arc is within ℓ/2 (arc length) of its midpoint
-                if obs.ball_lower_bound(&mid, 0.5 * seg.length) - rad >= options.influence {
-                    continue;
-                }
-                let cl = obs.closest_on_arc(&base, kx, ky, seg.length, rad, i, robot.arc_start(i));
-                nearest = nearest.min(cl.clearance);
-                if cl.clearance < options.influence {
-                    self.push_obstacle_row(robot, q, &cl)?;
-                }
-            }
-        }
-        Ok(nearest)
-    }
-
-    /// Holds the obstacle rows of closest approaches already computed exactly at q (the
-    /// planner's clearance table, which evaluates every pair whose lower bound is below d_i):
-    /// the rows of [`Self::hold_obstacles`] without computing the closest points again.
-    /// `closest` must hold every (segment, obstacle) pair with clearance < d_i, in the order
-    /// segment by segment, obstacle by obstacle, as `hold_obstacles` adds them. Returns the
-    /// smallest clearance among them.
+    /// Holds the obstacle rows ∂d/∂q and clearances d of closest approaches computed exactly
+    /// at q (a [`ClearanceTable`] that evaluated every pair whose lower bound is below d_i):
+    /// until the next call, [`Self::velocity_held`] uses them with the first-order clearance
+    /// d(q') = d(q) + (∂d/∂q)(q' − q) (the closest points held, as the planner holds them over
+    /// one integration substep). `closest` must hold every (segment, obstacle) pair with
+    /// clearance < d_i, segment by segment, obstacle by obstacle ([`ClearanceTable::exact`]).
+    /// Returns the smallest clearance among them.
     pub(crate) fn hold_closest<'c>(
         &mut self,
         robot: &Robot,
@@ -737,7 +706,7 @@ fn not_convex() -> Error {
 mod tests {
     use super::*;
     use crate::model::{Convention, JacobianKind, Segment};
-    use crate::obstacles::min_clearance;
+    use crate::obstacles::{min_clearance, LocalArc};
     use crate::robot::Point;
 
     fn robot(m: usize, kmax: Option<f64>) -> Robot {

@@ -17,12 +17,12 @@
 //! more. A method may ask for substeps whose later stages outgrow the first to be taken
 //! again, shorter (`StepMethod::stage_growth`).
 
-use super::clearance::ClearanceTable;
 use super::constraints::{limit_rate, segment_rate, Limits};
 use super::method::{Stage, StepMethod, StepStart};
 use super::path::{Interval, TipReference};
 use super::record::{Plan, Recorder};
 use super::validate::PlanOptions;
+use crate::clearance::ClearanceTable;
 use crate::dcm::DcmWorkspace;
 use crate::error::{Error, Result};
 use crate::kinematics::Kinematics;

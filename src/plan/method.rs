@@ -12,7 +12,7 @@
 //!   velocity ẋ = ẋ_d + K·e of that stage; it writes q̇ (2m values, in the plan's
 //!   coordinates).
 
-use super::clearance::ClearanceTable;
+use crate::clearance::ClearanceTable;
 use crate::dcm::DcmWorkspace;
 use crate::error::Result;
 use crate::model::{Coordinates, Task};

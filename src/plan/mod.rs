@@ -26,7 +26,6 @@
 //! segment whose tendons leave their declared stroke range (`Robot::saturate_stroke`).
 //! Saturation breaks tip tracking while it is active.
 
-mod clearance;
 mod constraints;
 mod dcm;
 mod integrate;

@@ -12,9 +12,9 @@
 //! usually follows); a tracking loss whose target IK cannot reach either is reported as the
 //! path leaving the reachable workspace ([`super::reach`]).
 
-use super::clearance::ClearanceTable;
 use super::constraints::Saturation;
 use super::path::{Interval, TipReference};
+use crate::clearance::ClearanceTable;
 use crate::dcm::DcmWorkspace;
 use crate::error::Result;
 use crate::model::{Coordinates, Reference};

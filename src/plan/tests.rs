@@ -333,7 +333,6 @@ fn tracks_a_line_and_saturates_curvature() {
 fn segment_speed_bounds_cover_finite_differences() {
     use crate::kinematics::Kinematics;
     use crate::obstacles::LocalArc;
-    use crate::plan::clearance::{q_kx, q_ky};
     use crate::scenarios::SplitMix;
     let r = robot(4);
     let mut cases: Vec<(Coordinates, [f64; 8], [f64; 8])> = vec![
@@ -386,7 +385,8 @@ fn segment_speed_bounds_cover_finite_differences() {
             for k in 0..=100 {
                 let sigma = seg.length * k as f64 / 100.0;
                 let point = |qx: &[f64], f: &[crate::robot::Pose]| {
-                    let la = LocalArc::new(q_kx(qx, coords, i), q_ky(qx, coords, i), seg.length);
+                    let arc = r.arc(qx, coords, i, seg.length);
+                    let la = LocalArc::new(arc.kx, arc.ky, seg.length);
                     f[i].p + f[i].r * la.point(sigma).0
                 };
                 let v = (point(&qp, &fp) - point(&qm, &fm)).norm() / (2.0 * eps);
