@@ -483,6 +483,7 @@ fn frame_with_z(d: &Vector3<f64>, len: f64) -> Matrix3<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::SplitMix64;
     use crate::model::{Convention, Segment};
 
     #[test]
@@ -525,13 +526,6 @@ mod tests {
         Robot::new(segs, Convention::TorsionFree).unwrap()
     }
 
-    struct Lcg(crate::math::SplitMix64);
-    impl Lcg {
-        fn r(&mut self, a: f64, b: f64) -> f64 {
-            a + (b - a) * self.0.uniform()
-        }
-    }
-
     /// Dense sampling of the backbone (5 001 points per segment, spacing ≤ 4e-5 m).
     fn dense(robot: &Robot, q: &[f64], obs: &Obstacle, i: usize) -> (f64, f64) {
         let seg = &robot.segments()[i];
@@ -551,16 +545,29 @@ mod tests {
         best
     }
 
-    fn random_obstacle(g: &mut Lcg, near: Vector3<f64>) -> Obstacle {
-        let c = near + Vector3::new(g.r(-0.15, 0.15), g.r(-0.15, 0.15), g.r(-0.15, 0.15));
-        match (g.0.uniform() * 3.0) as usize {
-            0 => Obstacle::sphere(c.into(), g.r(0.0, 0.08)).unwrap(),
+    fn random_obstacle(g: &mut SplitMix64, near: Vector3<f64>) -> Obstacle {
+        let c = near
+            + Vector3::new(
+                g.uniform_in(-0.15, 0.15),
+                g.uniform_in(-0.15, 0.15),
+                g.uniform_in(-0.15, 0.15),
+            );
+        match (g.uniform() * 3.0) as usize {
+            0 => Obstacle::sphere(c.into(), g.uniform_in(0.0, 0.08)).unwrap(),
             1 => {
-                let d = Vector3::new(g.r(-0.2, 0.2), g.r(-0.2, 0.2), g.r(-0.2, 0.2));
-                Obstacle::capsule((c - d).into(), (c + d).into(), g.r(0.0, 0.05)).unwrap()
+                let d = Vector3::new(
+                    g.uniform_in(-0.2, 0.2),
+                    g.uniform_in(-0.2, 0.2),
+                    g.uniform_in(-0.2, 0.2),
+                );
+                Obstacle::capsule((c - d).into(), (c + d).into(), g.uniform_in(0.0, 0.05)).unwrap()
             }
             _ => {
-                let w = Vector3::new(g.r(-2.0, 2.0), g.r(-2.0, 2.0), g.r(-2.0, 2.0));
+                let w = Vector3::new(
+                    g.uniform_in(-2.0, 2.0),
+                    g.uniform_in(-2.0, 2.0),
+                    g.uniform_in(-2.0, 2.0),
+                );
                 let r = nalgebra::Rotation3::new(w).into_inner();
                 let rot = [
                     [r[(0, 0)], r[(0, 1)], r[(0, 2)]],
@@ -569,7 +576,11 @@ mod tests {
                 ];
                 Obstacle::oriented_box(
                     c.into(),
-                    [g.r(0.0, 0.08), g.r(0.0, 0.08), g.r(0.0, 0.08)],
+                    [
+                        g.uniform_in(0.0, 0.08),
+                        g.uniform_in(0.0, 0.08),
+                        g.uniform_in(0.0, 0.08),
+                    ],
                     rot,
                 )
                 .unwrap()
@@ -579,7 +590,7 @@ mod tests {
 
     #[test]
     fn arc_distance_matches_dense_sampling() {
-        let mut g = Lcg(crate::math::SplitMix64::new(42));
+        let mut g = SplitMix64::new(42);
         let r = robot(3, Some(0.01));
         let mut worst: f64 = 0.0;
         for case in 0..300 {
@@ -589,9 +600,9 @@ mod tests {
                 q[2 * i] = match case % 5 {
                     0 => 0.0,
                     1 => 1e-9,
-                    _ => g.r(-12.0, 12.0),
+                    _ => g.uniform_in(-12.0, 12.0),
                 };
-                q[2 * i + 1] = g.r(-3.2, 3.2);
+                q[2 * i + 1] = g.uniform_in(-3.2, 3.2);
             }
             let frames = r.frames(&q, Coordinates::KappaPhi).unwrap();
             for i in 0..3 {
@@ -721,7 +732,7 @@ mod tests {
     fn pruned_clearances_equal_every_segment_evaluated() {
         // the lower-bound pruning returns the same minimum as evaluating every segment
         let r = robot(4, Some(0.01));
-        let mut g = Lcg(crate::math::SplitMix64::new(7));
+        let mut g = SplitMix64::new(7);
         let obs = [
             Obstacle::sphere([0.1, 0.05, 0.3], 0.02).unwrap(),
             Obstacle::capsule([-0.2, 0.0, 0.5], [0.1, 0.1, 0.6], 0.01).unwrap(),
@@ -733,7 +744,7 @@ mod tests {
             .unwrap(),
         ];
         for _ in 0..50 {
-            let q: Vec<f64> = (0..8).map(|_| g.r(-5.0, 5.0)).collect();
+            let q: Vec<f64> = (0..8).map(|_| g.uniform_in(-5.0, 5.0)).collect();
             let got = clearances(&r, &q, Coordinates::Curvature, &obs).unwrap();
             for (o, c) in obs.iter().zip(&got) {
                 let brute = (0..4)

@@ -9,6 +9,7 @@
 //! * q0 is bent (S6): a straight arm is singular.
 
 use crate::error::Result;
+use crate::math::SplitMix64;
 use crate::model::{Convention, Coordinates, Segment};
 use crate::obstacles::Obstacle;
 use crate::plan::PlanMethod as Method;
@@ -216,31 +217,6 @@ pub fn fig6() -> Scenario {
     }
 }
 
-/// A small deterministic generator (splitmix64) for the robustness scenes.
-#[derive(Debug, Clone)]
-pub struct SplitMix(pub u64);
-
-impl SplitMix {
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [a, b).
-    pub fn uniform(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
-    }
-    /// Uniform on the unit sphere.
-    pub fn direction(&mut self) -> Vector3<f64> {
-        let z = self.uniform(-1.0, 1.0);
-        let a = self.uniform(0.0, 2.0 * std::f64::consts::PI);
-        let r = (1.0 - z * z).sqrt();
-        Vector3::new(r * a.cos(), r * a.sin(), z)
-    }
-}
-
 /// A robustness scene: 5 segments from a random bent q0 (|κ| in [0.5, 2] 1/m per segment),
 /// the tip following a random straight line (length 5–15 cm) or a full circle (radius 3–5 cm,
 /// random plane) through its start, a sphere (radius 3–5 cm) beside the middle of the arm
@@ -250,22 +226,22 @@ impl SplitMix {
 pub fn random_scene(seed: u64) -> Scenario {
     let robot = paper_robot(5);
     let m = robot.n_segments();
-    let mut g = SplitMix(seed);
+    let mut g = SplitMix64::new(seed);
     loop {
         let q0: Vec<f64> = (0..m)
             .flat_map(|_| {
-                let k = g.uniform(0.5, 2.0);
-                let a = g.uniform(0.0, 2.0 * std::f64::consts::PI);
+                let k = g.uniform_in(0.5, 2.0);
+                let a = g.uniform_in(0.0, 2.0 * std::f64::consts::PI);
                 [k * a.cos(), k * a.sin()]
             })
             .collect();
         let p0 = tip(&robot, &q0);
         let is_line = g.next_u64() % 2 == 0;
         let path = if is_line {
-            line_path(p0, g.direction() * g.uniform(0.05, 0.15))
+            line_path(p0, g.direction() * g.uniform_in(0.05, 0.15))
         } else {
             let n = g.direction();
-            let c = n.cross(&g.direction()).normalize() * g.uniform(0.03, 0.05);
+            let c = n.cross(&g.direction()).normalize() * g.uniform_in(0.03, 0.05);
             circle_path(p0, c, n)
         };
         let reach = 0.9 * robot.total_length();
@@ -291,8 +267,8 @@ pub fn random_scene(seed: u64) -> Scenario {
             continue;
         }
         let side = side.normalize();
-        let radius = g.uniform(0.03, 0.05);
-        let clearance0 = g.uniform(0.01, 0.04);
+        let radius = g.uniform_in(0.03, 0.05);
+        let clearance0 = g.uniform_in(0.01, 0.04);
         let center = mid.p + side * (radius + 0.02 + clearance0);
         let sphere = Obstacle::sphere(center.into(), radius).expect("valid sphere");
         let _ = frames;

@@ -774,21 +774,21 @@ mod tests {
     /// in a good share of the constrained cases.
     #[test]
     fn violated_rows_shortcut_equals_the_qp() {
-        use crate::scenarios::SplitMix;
+        use crate::math::SplitMix64;
         let r = robot(5, Some(20.0));
         let o = DamperOptions::default();
-        let mut g = SplitMix(11);
+        let mut g = SplitMix64::new(11);
         let (mut constrained, mut taken) = (0, 0);
         for case in 0..400 {
-            let q: Vec<f64> = (0..10).map(|_| g.uniform(-6.0, 6.0)).collect();
+            let q: Vec<f64> = (0..10).map(|_| g.uniform_in(-6.0, 6.0)).collect();
             let pose = case % 2 == 0;
-            let xd: [f64; 6] = std::array::from_fn(|_| g.uniform(-0.05, 0.05));
+            let xd: [f64; 6] = std::array::from_fn(|_| g.uniform_in(-0.05, 0.05));
             let frames = r.frames(&q, Coordinates::Curvature).unwrap();
             // 1–3 spheres 5–25 mm from backbone points
             let obs: Vec<Obstacle> = (0..1 + case % 3)
                 .map(|_| {
                     let k = 1 + (g.next_u64() % 5) as usize;
-                    let p = frames[k].p + g.direction() * g.uniform(0.02, 0.04);
+                    let p = frames[k].p + g.direction() * g.uniform_in(0.02, 0.04);
                     Obstacle::sphere([p[0], p[1], p[2]], 0.01).unwrap()
                 })
                 .collect();

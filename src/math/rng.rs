@@ -28,4 +28,16 @@ impl SplitMix64 {
     pub fn uniform(&mut self) -> f64 {
         (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
+    /// Uniform in [a, b).
+    #[inline]
+    pub fn uniform_in(&mut self, a: f64, b: f64) -> f64 {
+        a + (b - a) * self.uniform()
+    }
+    /// A direction uniform on the unit sphere (z uniform in [−1, 1), azimuth in [0, 2π)).
+    pub fn direction(&mut self) -> nalgebra::Vector3<f64> {
+        let z = self.uniform_in(-1.0, 1.0);
+        let a = self.uniform_in(0.0, 2.0 * std::f64::consts::PI);
+        let r = (1.0 - z * z).sqrt();
+        nalgebra::Vector3::new(r * a.cos(), r * a.sin(), z)
+    }
 }

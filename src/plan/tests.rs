@@ -332,8 +332,8 @@ fn tracks_a_line_and_saturates_curvature() {
 #[test]
 fn segment_speed_bounds_cover_finite_differences() {
     use crate::kinematics::Kinematics;
+    use crate::math::SplitMix64;
     use crate::obstacles::LocalArc;
-    use crate::scenarios::SplitMix;
     let r = robot(4);
     let mut cases: Vec<(Coordinates, [f64; 8], [f64; 8])> = vec![
         (
@@ -357,15 +357,15 @@ fn segment_speed_bounds_cover_finite_differences() {
             [0.0, 0.0, 0.0, 0.0, 2.0, -1.0, 0.0, 0.0],
         ),
     ];
-    let mut g = SplitMix(7);
+    let mut g = SplitMix64::new(7);
     for k in 0..40 {
         let coords = if k % 2 == 0 {
             Coordinates::Curvature
         } else {
             Coordinates::KappaPhi
         };
-        let q: [f64; 8] = std::array::from_fn(|_| g.uniform(-6.0, 6.0));
-        let qd: [f64; 8] = std::array::from_fn(|_| g.uniform(-3.0, 3.0));
+        let q: [f64; 8] = std::array::from_fn(|_| g.uniform_in(-6.0, 6.0));
+        let qd: [f64; 8] = std::array::from_fn(|_| g.uniform_in(-3.0, 3.0));
         cases.push((coords, q, qd));
     }
     for (coords, q, qd) in cases {
