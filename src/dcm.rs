@@ -667,7 +667,7 @@ mod tests {
                 for method in [Method::Paper, Method::TaskPriority] {
                     let rows = task.rows();
                     let mut out = vec![0.0; 2 * m];
-                    let res = dcm_step(&r, &q, coords, &DcmRequest { tip_velocity: &v[..rows], task, points: &points, point_velocities: &pv, alphas: &alphas, damping: 0.0, point_damping: 0.0, method }, &mut out);
+                    let res = dcm_step(&r, &q, coords, &DcmRequest { points: &points, point_velocities: &pv, alphas: &alphas, method, ..DcmRequest::tip(&v[..rows], task) }, &mut out);
                     if let Err(Error::Singular { .. }) = res { continue; }
                     res.unwrap();
                     let j = hybrid(&r, &q, coords, m);
@@ -694,14 +694,10 @@ mod tests {
                     &q,
                     Coordinates::KappaPhi,
                     &DcmRequest {
-                        tip_velocity: &zero[..task.rows()],
-                        task,
                         points: &[3],
                         point_velocities: &[[0.1, 0.2, -0.3]],
                         alphas: &[2.0],
-                        damping: 0.0,
-                        point_damping: 0.0,
-                        method: Method::Paper,
+                        ..DcmRequest::tip(&zero[..task.rows()], task)
                     },
                     &mut out,
                 )
@@ -735,14 +731,11 @@ mod tests {
             &q,
             coords,
             &DcmRequest {
-                tip_velocity: &xd,
-                task: Task::Position,
                 points: &points,
                 point_velocities: &pv,
                 alphas: &alphas,
-                damping: 0.0,
-                point_damping: 0.0,
                 method: Method::TaskPriority,
+                ..DcmRequest::tip(&xd, Task::Position)
             },
             &mut out,
         )
@@ -759,14 +752,10 @@ mod tests {
             &q,
             coords,
             &DcmRequest {
-                tip_velocity: &xd,
-                task: Task::Position,
                 points: &points[..1],
                 point_velocities: &pv[..1],
                 alphas: &alphas[..1],
-                damping: 0.0,
-                point_damping: 0.0,
-                method: Method::Paper,
+                ..DcmRequest::tip(&xd, Task::Position)
             },
             &mut paper,
         )
@@ -802,14 +791,13 @@ mod tests {
                     &q,
                     coords,
                     &DcmRequest {
-                        tip_velocity: &xd,
-                        task: Task::Position,
                         points: &points,
                         point_velocities: &pv,
                         alphas: &alphas,
                         damping: d,
                         point_damping: c,
                         method: Method::TaskPriority,
+                        ..DcmRequest::tip(&xd, Task::Position)
                     },
                     &mut out,
                 )
@@ -887,14 +875,10 @@ mod tests {
                         &q,
                         coords,
                         &DcmRequest {
-                            tip_velocity: xd,
-                            task,
                             points: &[1],
                             point_velocities: &pv,
                             alphas: &[alpha],
-                            damping: 0.0,
-                            point_damping: 0.0,
-                            method: Method::Paper,
+                            ..DcmRequest::tip(xd, task)
                         },
                         &mut out,
                     )
@@ -962,14 +946,11 @@ mod tests {
                                 &q,
                                 coords,
                                 &DcmRequest {
-                                    tip_velocity: &xd,
-                                    task,
                                     points,
                                     point_velocities: pv,
                                     alphas: &alphas,
-                                    damping: 0.0,
-                                    point_damping: 0.0,
                                     method: Method::TaskPriority,
+                                    ..DcmRequest::tip(&xd, task)
                                 },
                                 &mut out,
                             )
@@ -1024,14 +1005,11 @@ mod tests {
             &q,
             coords,
             &DcmRequest {
-                tip_velocity: &xd,
-                task: Task::Position,
                 points: &[1],
                 point_velocities: &pv,
                 alphas: &[1.0],
-                damping: 0.0,
-                point_damping: 0.0,
                 method: Method::TaskPriority,
+                ..DcmRequest::tip(&xd, Task::Position)
             },
             &mut out,
         )
@@ -1054,14 +1032,11 @@ mod tests {
                 &q,
                 Coordinates::Curvature,
                 &DcmRequest {
-                    tip_velocity: &[0.0, 0.0, 0.01],
-                    task: Task::Position,
                     points: &[1],
                     point_velocities: &[[0.0, 0.01, 0.0]],
                     alphas: &[1.0],
-                    damping: 0.0,
-                    point_damping: 0.0,
                     method,
+                    ..DcmRequest::tip(&[0.0, 0.0, 0.01], Task::Position)
                 },
                 &mut out,
             );
@@ -1084,14 +1059,7 @@ mod tests {
             &q,
             Coordinates::Curvature,
             &DcmRequest {
-                tip_velocity: &[0.0, 0.0, 0.01],
-                task: Task::Position,
-                points: &[],
-                point_velocities: &[],
-                alphas: &[],
-                damping: 0.0,
-                point_damping: 0.0,
-                method: Method::Paper,
+                ..DcmRequest::tip(&[0.0, 0.0, 0.01], Task::Position)
             },
             &mut out,
         );
@@ -1101,14 +1069,12 @@ mod tests {
             &q,
             Coordinates::Curvature,
             &DcmRequest {
-                tip_velocity: &[0.01, 0.0, 0.0],
-                task: Task::Position,
                 points: &[1],
                 point_velocities: &[[0.0, 0.01, 0.0]],
                 alphas: &[1.0],
                 damping: 1e-3,
-                point_damping: 0.0,
                 method: Method::TaskPriority,
+                ..DcmRequest::tip(&[0.01, 0.0, 0.0], Task::Position)
             },
             &mut out,
         )
@@ -1141,14 +1107,11 @@ mod tests {
                 q,
                 c,
                 &DcmRequest {
-                    tip_velocity: v,
-                    task: Task::Position,
                     points: pts,
                     point_velocities: pv,
                     alphas: al,
                     damping: d,
-                    point_damping: 0.0,
-                    method: Method::Paper,
+                    ..DcmRequest::tip(v, Task::Position)
                 },
                 out,
             )
