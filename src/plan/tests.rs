@@ -28,176 +28,125 @@ fn line(robot: &Robot, q0: &[f64], dir: [f64; 3], t: usize) -> Vec<f64> {
         .collect()
 }
 
+/// One bad input of `plan_dcm` and the argument its error must name.
+#[derive(Clone, Copy)]
+struct BadInput<'a> {
+    what: &'a str,
+    q0: &'a [f64],
+    path: TipPath<'a>,
+    dt: f64,
+    points: &'a [usize],
+    alphas: Alphas<'a>,
+    options: PlanOptions,
+    arg: &'static str,
+}
+
+/// Plans every case on `robot` and checks that it fails naming its argument.
+fn assert_refused(robot: &Robot, cases: &[BadInput]) {
+    for c in cases {
+        let e = plan_dcm(
+            robot,
+            c.q0,
+            c.path,
+            c.dt,
+            &[],
+            c.points,
+            c.alphas,
+            &c.options,
+        )
+        .expect_err(c.what);
+        let arg = match e {
+            Error::Shape { arg, .. } | Error::Domain { arg, .. } | Error::NonFinite { arg, .. } => {
+                arg
+            }
+            other => panic!("{}: {other:?}", c.what),
+        };
+        assert_eq!(arg, c.arg, "{}", c.what);
+    }
+}
+
+/// The identity pose at each of `t` samples (row-major 4 × 4).
+fn identity_poses(t: usize) -> Vec<f64> {
+    let mut id = vec![0.0; 16 * t];
+    for c in id.chunks_exact_mut(16) {
+        (c[0], c[5], c[10], c[15]) = (1.0, 1.0, 1.0, 1.0);
+    }
+    id
+}
+
 #[test]
 fn validation_errors() {
     let r = robot(3);
     let q0 = [2.0, 0.5, 1.0, -1.0, 1.5, 0.2];
     let path = line(&r, &q0, [0.0, 0.0, 0.05], 11);
     let o = paper_options();
-    let arg = |e: Error| match e {
-        Error::Shape { arg, .. } | Error::Domain { arg, .. } | Error::NonFinite { arg, .. } => arg,
-        other => panic!("{other:?}"),
+    let ok = BadInput {
+        what: "",
+        q0: &q0,
+        path: TipPath::Positions(&path),
+        dt: 0.01,
+        points: &[],
+        alphas: Alphas::Auto,
+        options: o,
+        arg: "",
     };
-    let p = TipPath::Positions(&path);
-    let run =
-        |q0: &[f64],
-         p: TipPath,
-         dt: f64,
-         obs: &[Obstacle],
-         pts: &[usize],
-         a: Alphas,
-         o: &PlanOptions| { plan_dcm(&r, q0, p, dt, obs, pts, a, o).unwrap_err() };
-    assert_eq!(
-        arg(run(&q0[..4], p, 0.01, &[], &[], Alphas::Auto, &o)),
-        "q0"
-    );
-    assert_eq!(arg(run(&q0, p, 0.0, &[], &[], Alphas::Auto, &o)), "dt");
-    assert_eq!(arg(run(&q0, p, -1.0, &[], &[], Alphas::Auto, &o)), "dt");
-    assert_eq!(
-        arg(run(
-            &q0,
-            TipPath::Positions(&path[..31]),
-            0.01,
-            &[],
-            &[],
-            Alphas::Auto,
-            &o
-        )),
-        "tip_path"
-    );
-    let mut bad = path.clone();
-    bad[7] = f64::NAN;
-    assert_eq!(
-        arg(run(
-            &q0,
-            TipPath::Positions(&bad),
-            0.01,
-            &[],
-            &[],
-            Alphas::Auto,
-            &o
-        )),
-        "tip_path"
-    );
-    assert_eq!(
-        arg(run(&q0, p, 0.01, &[], &[3], Alphas::Auto, &o)),
-        "points"
-    );
-    assert_eq!(
-        arg(run(&q0, p, 0.01, &[], &[1, 1], Alphas::Auto, &o)),
-        "points"
-    );
-    assert_eq!(
-        arg(run(&q0, p, 0.01, &[], &[1], Alphas::Fixed(&[1.0, 2.0]), &o)),
-        "alphas"
-    );
-    assert_eq!(
-        arg(run(
-            &q0,
-            p,
-            0.01,
-            &[],
-            &[1],
-            Alphas::Schedule(&[1.0; 10]),
-            &o
-        )),
-        "alphas"
-    );
-    let o2 = PlanOptions {
-        influence: 0.005,
-        ..o
-    };
-    assert_eq!(
-        arg(run(&q0, p, 0.01, &[], &[], Alphas::Auto, &o2)),
-        "influence"
-    );
-    let o3 = PlanOptions { damping: -1.0, ..o };
-    assert_eq!(
-        arg(run(&q0, p, 0.01, &[], &[], Alphas::Auto, &o3)),
-        "damping"
-    );
-    let poses = vec![0.0; 16 * 11];
-    let o4 = PlanOptions {
-        hold_orientation: true,
-        ..o
-    };
-    assert_eq!(
-        arg(run(
-            &q0,
-            TipPath::Poses(&poses),
-            0.01,
-            &[],
-            &[],
-            Alphas::Auto,
-            &o
-        )),
-        "tip_path"
-    );
-    let mut id = vec![0.0; 16 * 11];
-    for c in id.chunks_exact_mut(16) {
-        c[0] = 1.0;
-        c[5] = 1.0;
-        c[10] = 1.0;
-        c[15] = 1.0;
-    }
-    assert_eq!(
-        arg(run(
-            &q0,
-            TipPath::Poses(&id),
-            0.01,
-            &[],
-            &[],
-            Alphas::Auto,
-            &o4
-        )),
-        "hold_orientation"
-    );
-    // B21 in the planner: the range check of the configuration names q0
-    assert_eq!(
-        arg(run(&[1e150; 6], p, 0.01, &[], &[], Alphas::Auto, &o)),
-        "q0"
-    );
-    // B15: samples beyond MAX_TIP_DISTANCE, and a feed-forward velocity that overflows
-    for far in [1.000001e150, 1e154, 1e300, 1.7976931348623157e308] {
-        let mut bad = path.clone();
-        bad[4] = far;
-        let e = run(
-            &q0,
-            TipPath::Positions(&bad),
-            0.01,
-            &[],
-            &[],
-            Alphas::Auto,
-            &o,
-        );
-        assert_eq!(arg(e), "tip_path");
-        let mut poses = id.clone();
-        poses[16 * 3 + 7] = -far;
-        let e = run(
-            &q0,
-            TipPath::Poses(&poses),
-            0.01,
-            &[],
-            &[],
-            Alphas::Auto,
-            &o,
-        );
-        assert_eq!(arg(e), "tip_path");
-    }
+    let mut nan = path.clone();
+    nan[7] = f64::NAN;
+    let (zeros, id) = (vec![0.0; 16 * 11], identity_poses(11));
     let mut jump = path.clone();
     jump[3] = 1e10;
-    assert_eq!(
-        arg(run(
-            &q0,
-            TipPath::Positions(&jump),
-            1e-300,
-            &[],
-            &[],
-            Alphas::Auto,
-            &o
-        )),
-        "tip_path"
-    );
+    #[rustfmt::skip]
+    let cases = [
+        BadInput { what: "short q0", q0: &q0[..4], arg: "q0", ..ok },
+        // B21 in the planner: the range check of the configuration names q0
+        BadInput { what: "q0 out of range", q0: &[1e150; 6], arg: "q0", ..ok },
+        BadInput { what: "dt = 0", dt: 0.0, arg: "dt", ..ok },
+        BadInput { what: "dt < 0", dt: -1.0, arg: "dt", ..ok },
+        BadInput { what: "ragged path", path: TipPath::Positions(&path[..31]), arg: "tip_path", ..ok },
+        BadInput { what: "NaN in the path", path: TipPath::Positions(&nan), arg: "tip_path", ..ok },
+        BadInput { what: "zero poses", path: TipPath::Poses(&zeros), arg: "tip_path", ..ok },
+        BadInput { what: "a jump at dt = 1e-300", path: TipPath::Positions(&jump), dt: 1e-300, arg: "tip_path", ..ok },
+        BadInput { what: "point at the tip", points: &[3], arg: "points", ..ok },
+        BadInput { what: "repeated point", points: &[1, 1], arg: "points", ..ok },
+        BadInput { what: "two alphas, one point", points: &[1], alphas: Alphas::Fixed(&[1.0, 2.0]), arg: "alphas", ..ok },
+        BadInput { what: "short alpha schedule", points: &[1], alphas: Alphas::Schedule(&[1.0; 10]), arg: "alphas", ..ok },
+        BadInput { what: "small influence", options: PlanOptions { influence: 0.005, ..o }, arg: "influence", ..ok },
+        BadInput { what: "negative damping", options: PlanOptions { damping: -1.0, ..o }, arg: "damping", ..ok },
+        BadInput { what: "orientation held on a pose path", path: TipPath::Poses(&id), options: PlanOptions { hold_orientation: true, ..o }, arg: "hold_orientation", ..ok },
+    ];
+    assert_refused(&r, &cases);
+}
+
+/// B15: samples beyond MAX_TIP_DISTANCE, and a feed-forward velocity that overflows, name
+/// the tip path (positions and poses).
+#[test]
+fn far_tip_paths_are_refused() {
+    let r = robot(3);
+    let q0 = [2.0, 0.5, 1.0, -1.0, 1.5, 0.2];
+    let path = line(&r, &q0, [0.0, 0.0, 0.05], 11);
+    for far in [1.000001e150, 1e154, 1e300, 1.7976931348623157e308] {
+        let mut positions = path.clone();
+        positions[4] = far;
+        let mut poses = identity_poses(11);
+        poses[16 * 3 + 7] = -far;
+        let case = |what, path| BadInput {
+            what,
+            q0: &q0,
+            path,
+            dt: 0.01,
+            points: &[],
+            alphas: Alphas::Auto,
+            options: paper_options(),
+            arg: "tip_path",
+        };
+        assert_refused(
+            &r,
+            &[
+                case("far position", TipPath::Positions(&positions)),
+                case("far pose", TipPath::Poses(&poses)),
+            ],
+        );
+    }
 }
 
 #[test]
