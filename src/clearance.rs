@@ -10,9 +10,10 @@
 //! more: every pair of chosen segments whose bound is below an influence distance.
 
 use crate::error::Result;
-use crate::model::Coordinates;
+use crate::model::{to_curvature, Coordinates};
 use crate::obstacles::{Closest, LocalArc, Obstacle};
 use crate::robot::{Pose, Robot};
+use std::cmp::Ordering;
 
 /// Which minimum an update keeps exact.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -31,14 +32,15 @@ pub struct ClearanceTable {
     n_obs: usize,
     /// m × n_obs, None when pruned (then its clearance exceeds the kept minimum).
     entries: Vec<Option<Closest>>,
-    /// (κx, κy) of every segment at the last update.
-    arcs: Vec<(f64, f64)>,
+    /// The curvature vector [κx1, κy1, …] of the last update.
+    kxy: Vec<f64>,
     /// (lower bound, pair index) of every pair.
     bounds: Vec<(f64, usize)>,
     /// The obstacle index and closest approach of the overall minimum, None without obstacles.
     nearest: Option<(usize, Closest)>,
-    /// Per obstacle, the pair index of its smallest clearance among the evaluated pairs.
-    per_obstacle: Vec<Option<usize>>,
+    /// Per obstacle, (clearance, segment, pair index) of its smallest clearance among the
+    /// evaluated pairs.
+    per_obstacle: Vec<Option<(f64, usize, usize)>>,
     /// The smallest lower bound of the pairs not evaluated exactly (+inf if none).
     skipped: f64,
 }
@@ -55,7 +57,7 @@ impl ClearanceTable {
         Self {
             n_obs,
             entries: vec![None; m * n_obs],
-            arcs: Vec::with_capacity(m),
+            kxy: Vec::with_capacity(2 * m),
             bounds: Vec::with_capacity(m * n_obs),
             nearest: None,
             per_obstacle: vec![None; n_obs],
@@ -126,13 +128,17 @@ impl ClearanceTable {
     /// The closest approach of obstacle `o` among the evaluated pairs: its exact minimum over
     /// the segments after [`Self::update_per_obstacle`] (ties go to the lower segment index).
     pub fn obstacle_nearest(&self, o: usize) -> Option<&Closest> {
-        self.per_obstacle[o].and_then(|idx| self.entries[idx].as_ref())
+        self.per_obstacle[o].and_then(|(_, _, idx)| self.entries[idx].as_ref())
     }
 
     fn resize(&mut self, m: usize, n_obs: usize) {
         self.n_obs = n_obs;
-        self.entries.clear();
-        self.entries.resize(m * n_obs, None);
+        if self.entries.len() == m * n_obs {
+            self.entries.fill(None);
+        } else {
+            self.entries.clear();
+            self.entries.resize(m * n_obs, None);
+        }
         self.per_obstacle.clear();
         self.per_obstacle.resize(n_obs, None);
     }
@@ -146,12 +152,13 @@ impl ClearanceTable {
         frames: &[Pose],
         obstacles: &[Obstacle],
     ) {
-        self.arcs.clear();
+        self.kxy.clear();
+        self.kxy.resize(q.len(), 0.0);
+        to_curvature(q, coords, &mut self.kxy);
         self.bounds.clear();
         for (i, seg) in robot.segments().iter().enumerate() {
-            let arc = robot.arc(q, coords, i, seg.length);
-            self.arcs.push((arc.kx, arc.ky));
-            let la = LocalArc::new(arc.kx, arc.ky, seg.length);
+            let (kx, ky) = (self.kxy[2 * i], self.kxy[2 * i + 1]);
+            let la = LocalArc::new(kx, ky, seg.length);
             let mid = frames[i].p + frames[i].r * la.point(0.5 * seg.length).0;
             let rad = seg.radius.unwrap_or(0.0);
             for (o, obs) in obstacles.iter().enumerate() {
@@ -159,9 +166,10 @@ impl ClearanceTable {
                 self.bounds.push((lb, i * self.n_obs + o));
             }
         }
-        // by bound, ties by pair index: for one obstacle, by segment index
+        // by bound (the order among equal bounds changes neither the pairs evaluated nor the
+        // minimum: a pair tied with the best is always evaluated, and ties go by segment)
         self.bounds
-            .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            .sort_unstable_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(Ordering::Equal));
     }
 
     /// Evaluates the pairs `minimum` needs and those `extra` (influence, wanted segments)
@@ -189,14 +197,12 @@ impl ClearanceTable {
         for k in 0..self.bounds.len() {
             let (lb, idx) = self.bounds[k];
             let (i, o) = (idx / self.n_obs, idx % self.n_obs);
-            // (clearance, segment) of the obstacle's best so far
-            let of_obstacle = self.per_obstacle[o]
-                .and_then(|j| self.entries[j].as_ref())
-                .map(|b| (b.clearance, b.segment));
+            // (clearance, segment, _) of the obstacle's best so far
+            let of_obstacle = self.per_obstacle[o];
             // a NaN bound is evaluated, never pruned
             let needed = match minimum {
                 Minimum::Overall => lb < best || lb.is_nan(),
-                Minimum::PerObstacle => !of_obstacle.is_some_and(|(d, _)| lb > d),
+                Minimum::PerObstacle => !of_obstacle.is_some_and(|(d, _, _)| lb > d),
             };
             let asked = extra.is_some_and(|(influence, wanted)| wanted[i] && lb < influence);
             if !(needed || asked) {
@@ -204,7 +210,7 @@ impl ClearanceTable {
                 continue;
             }
             let seg = &robot.segments()[i];
-            let (kx, ky) = self.arcs[i];
+            let (kx, ky) = (self.kxy[2 * i], self.kxy[2 * i + 1]);
             let c = obstacles[o].closest_on_arc(
                 &frames[i],
                 kx,
@@ -214,10 +220,10 @@ impl ClearanceTable {
                 i,
                 robot.arc_start(i),
             );
-            let better =
-                of_obstacle.is_none_or(|(d, seg)| c.clearance < d || (c.clearance == d && i < seg));
+            let better = of_obstacle
+                .is_none_or(|(d, seg, _)| c.clearance < d || (c.clearance == d && i < seg));
             if better {
-                self.per_obstacle[o] = Some(idx);
+                self.per_obstacle[o] = Some((c.clearance, i, idx));
             }
             if c.clearance < best || self.nearest.is_none() {
                 self.nearest = Some((o, c));
