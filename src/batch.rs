@@ -74,7 +74,7 @@ pub fn forward(robot: &Robot, input: &[f64], coords: Coordinates, out: &mut [f64
     if coords != Coordinates::KappaPhi {
         return for_each(input, nq, out, no, |x, y| robot.forward_into(x, coords, y));
     }
-    let lens: Vec<f64> = robot.segments().iter().map(|s| s.length).collect();
+    let lens: Vec<f64> = robot.segments().iter().map(|s| s.length()).collect();
     let limits: Vec<f64> = lens.iter().map(|l| l.max(1.0)).collect();
     let spec = GroupSpec {
         lens: &lens,
@@ -111,8 +111,15 @@ pub fn jacobian(
     let (Coordinates::KappaPhi, Some((last, sigma))) = (coords, located) else {
         return for_each(input, nq, out, no, single);
     };
-    let mut lens: Vec<f64> = robot.segments()[..=last].iter().map(|s| s.length).collect();
-    let limits: Vec<f64> = robot.segments().iter().map(|s| s.length.max(1.0)).collect();
+    let mut lens: Vec<f64> = robot.segments()[..=last]
+        .iter()
+        .map(|s| s.length())
+        .collect();
+    let limits: Vec<f64> = robot
+        .segments()
+        .iter()
+        .map(|s| s.length().max(1.0))
+        .collect();
     lens[last] = sigma;
     let spec = GroupSpec {
         lens: &lens,

@@ -158,11 +158,11 @@ impl ClearanceTable {
         self.bounds.clear();
         for (i, seg) in robot.segments().iter().enumerate() {
             let (kx, ky) = (self.kxy[2 * i], self.kxy[2 * i + 1]);
-            let la = LocalArc::new(kx, ky, seg.length);
-            let mid = frames[i].p + frames[i].r * la.point(0.5 * seg.length).0;
-            let rad = seg.radius.unwrap_or(0.0);
+            let la = LocalArc::new(kx, ky, seg.length());
+            let mid = frames[i].p + frames[i].r * la.point(0.5 * seg.length()).0;
+            let rad = seg.radius().unwrap_or(0.0);
             for (o, obs) in obstacles.iter().enumerate() {
-                let lb = obs.ball_lower_bound(&mid, 0.5 * seg.length) - rad;
+                let lb = obs.ball_lower_bound(&mid, 0.5 * seg.length()) - rad;
                 self.bounds.push((lb, i * self.n_obs + o));
             }
         }
@@ -215,8 +215,8 @@ impl ClearanceTable {
                 &frames[i],
                 kx,
                 ky,
-                seg.length,
-                seg.radius.unwrap_or(0.0),
+                seg.length(),
+                seg.radius().unwrap_or(0.0),
                 i,
                 robot.arc_start(i),
             );

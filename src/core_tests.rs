@@ -165,7 +165,7 @@ fn forward_matches_backbone_ode() {
         let u = Vector3::new(-k * phi.sin(), k * phi.cos(), 0.0);
         let uh = u.cross_matrix();
         let steps = 2000;
-        let h = seg.length / steps as f64;
+        let h = seg.length() / steps as f64;
         let f = |rr: &Matrix3<f64>| (rr * Vector3::z(), rr * uh);
         for _ in 0..steps {
             let (p1, r1) = f(&rot);

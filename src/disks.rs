@@ -21,7 +21,7 @@ impl Robot {
             .iter()
             .enumerate()
             .map(|(i, s)| {
-                override_n.or(s.disks).ok_or_else(|| Error::Domain {
+                override_n.or(s.disks()).ok_or_else(|| Error::Domain {
                     arg: "disks_per_segment",
                     reason: format!(
                         "segment {} declares no disks; pass disks_per_segment",
@@ -54,7 +54,7 @@ impl Robot {
         out.push(t);
         for (i, seg) in self.segments().iter().enumerate() {
             let n = counts[i];
-            let ds = seg.length / n as f64;
+            let ds = seg.length() / n as f64;
             let arc = self.arc(q, coords, i, ds);
             let half = Pose {
                 r: Matrix3::identity(),

@@ -664,7 +664,7 @@ impl Robot {
         let draw_limits = limits
             .iter()
             .zip(self.segments())
-            .map(|(&k, s)| k.min(std::f64::consts::PI / s.length))
+            .map(|(&k, s)| k.min(std::f64::consts::PI / s.length()))
             .collect();
         Problem {
             robot: self,

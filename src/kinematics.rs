@@ -36,7 +36,7 @@ impl Kinematics {
             coords,
             robot.convention(),
             m - 1,
-            robot.segments()[m - 1].length,
+            robot.segments()[m - 1].length(),
             |c, x| cols[c] = [x[0], x[1], x[2], x[3], x[4], x[5]],
             |k, t| frames[k] = *t,
         )?;

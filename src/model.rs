@@ -187,28 +187,31 @@ impl Reference {
     }
 }
 
-/// One constant-curvature segment and its tendon routing.
+/// One constant-curvature segment and its tendon routing. Built by [`Segment::new`] (and
+/// [`Segment::with_stroke`], [`Segment::with_max_bend`]), which validate every value; the
+/// fields are read through accessors of the same names, so that the values derived from
+/// them (hole angles, tendon directions, the fit pseudo-inverse) cannot fall out of step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Segment {
     /// Backbone arc length ℓ (m), inextensible.
-    pub length: f64,
+    length: f64,
     /// Radius R of the tendon holes (m).
-    pub tendon_radius: f64,
+    tendon_radius: f64,
     /// Hole angles β_j in the base disk, from x about z (rad), as given (any turn: the model
     /// uses [`Segment::hole_angles`], the same angles mod 2π).
-    pub tendon_angles: Vec<f64>,
+    tendon_angles: Vec<f64>,
     /// Number of spacer disks (gaps of ℓ/n); `None` is the continuous-arc tendon law.
-    pub disks: Option<usize>,
+    disks: Option<usize>,
     /// Outer radius for collision checks (m).
-    pub radius: Option<f64>,
+    radius: Option<f64>,
     /// Largest |κ| allowed to the planner (1/m).
-    pub max_curvature: Option<f64>,
+    max_curvature: Option<f64>,
     /// Stroke range (lo, hi) of this segment's tendons (m): the allowed change of each one's
     /// base-referenced length from its straight-robot value, lo ≤ 0 ≤ hi. `None`: unlimited.
-    pub stroke: Option<(f64, f64)>,
+    stroke: Option<(f64, f64)>,
     /// Largest bend angle |κℓ| (rad) allowed to IK, `workspace` and the planner; default
     /// [`DEFAULT_MAX_BEND`] = π, so that no segment curls beyond a half turn (a loop).
-    pub max_bend: f64,
+    max_bend: f64,
     /// β_j mod 2π, in [0, 2π): the angles the model computes with.
     hole_angles: Vec<f64>,
     /// (cos β_j, sin β_j), precomputed.
@@ -320,6 +323,46 @@ impl Segment {
     pub fn curvature_limit(&self) -> f64 {
         let bend = self.max_bend / self.length;
         self.max_curvature.map_or(bend, |k| k.min(bend))
+    }
+
+    /// Backbone arc length ℓ (m).
+    pub fn length(&self) -> f64 {
+        self.length
+    }
+
+    /// Radius R of the tendon holes (m).
+    pub fn tendon_radius(&self) -> f64 {
+        self.tendon_radius
+    }
+
+    /// Hole angles β_j as given (rad); the model uses [`Self::hole_angles`].
+    pub fn tendon_angles(&self) -> &[f64] {
+        &self.tendon_angles
+    }
+
+    /// Number of spacer disks; `None` is the continuous-arc tendon law.
+    pub fn disks(&self) -> Option<usize> {
+        self.disks
+    }
+
+    /// Outer radius for collision checks (m).
+    pub fn radius(&self) -> Option<f64> {
+        self.radius
+    }
+
+    /// Largest |κ| allowed to the planner (1/m).
+    pub fn max_curvature(&self) -> Option<f64> {
+        self.max_curvature
+    }
+
+    /// Stroke range (lo, hi) of this segment's tendons (m); `None`: unlimited.
+    pub fn stroke(&self) -> Option<(f64, f64)> {
+        self.stroke
+    }
+
+    /// Largest bend angle |κℓ| (rad).
+    pub fn max_bend(&self) -> f64 {
+        self.max_bend
     }
 
     pub fn n_tendons(&self) -> usize {

@@ -279,13 +279,13 @@ impl Obstacle {
         }
         let frames = robot.frames(q, coords)?;
         let seg = &robot.segments()[i];
-        let arc = robot.arc(q, coords, i, seg.length);
+        let arc = robot.arc(q, coords, i, seg.length());
         Ok(self.closest_on_arc(
             &frames[i],
             arc.kx,
             arc.ky,
-            seg.length,
-            seg.radius.unwrap_or(0.0),
+            seg.length(),
+            seg.radius().unwrap_or(0.0),
             i,
             robot.arc_start(i),
         ))
@@ -530,14 +530,14 @@ mod tests {
     fn dense(robot: &Robot, q: &[f64], obs: &Obstacle, i: usize) -> (f64, f64) {
         let seg = &robot.segments()[i];
         let frames = robot.frames(q, Coordinates::KappaPhi).unwrap();
-        let arc = robot.arc(q, Coordinates::KappaPhi, i, seg.length);
-        let la = LocalArc::new(arc.kx, arc.ky, seg.length);
+        let arc = robot.arc(q, Coordinates::KappaPhi, i, seg.length());
+        let la = LocalArc::new(arc.kx, arc.ky, seg.length());
         let n = 5_000;
         let mut best = (f64::INFINITY, 0.0);
         for j in 0..=n {
-            let sigma = seg.length * j as f64 / n as f64;
+            let sigma = seg.length() * j as f64 / n as f64;
             let x = frames[i].p + frames[i].r * la.point(sigma).0;
-            let d = obs.signed_distance(&x).0 - seg.radius.unwrap_or(0.0);
+            let d = obs.signed_distance(&x).0 - seg.radius().unwrap_or(0.0);
             if d < best.0 {
                 best = (d, sigma);
             }

@@ -77,12 +77,12 @@ impl Robot {
         // the tendons of distal segments run through the proximal disks: each disk must hold
         // every hole that passes it (the MJCF export refuses a smaller disk)
         for (k, seg) in segments.iter().enumerate() {
-            let Some(r) = seg.radius else { continue };
+            let Some(r) = seg.radius() else { continue };
             if let Some((i, owner)) = segments
                 .iter()
                 .enumerate()
                 .skip(k + 1)
-                .find(|(_, s)| s.tendon_radius > r)
+                .find(|(_, s)| s.tendon_radius() > r)
             {
                 return Err(Error::Domain {
                     arg: "segments",
@@ -90,7 +90,7 @@ impl Robot {
                         "segment {} has outer radius {r} m, smaller than the hole radius {} m \
                          of the tendons of segment {} that run through it",
                         k + 1,
-                        owner.tendon_radius,
+                        owner.tendon_radius(),
                         i + 1
                     ),
                 });
@@ -103,7 +103,7 @@ impl Robot {
             tendon_offsets.push(n);
             arc_starts.push(s);
             n += seg.n_tendons();
-            s += seg.length;
+            s += seg.length();
         }
         tendon_offsets.push(n);
         arc_starts.push(s);
@@ -154,7 +154,7 @@ impl Robot {
         }
         check_finite("q", q)?;
         for (i, seg) in self.segments.iter().enumerate() {
-            let big = q[2 * i].abs().max(q[2 * i + 1].abs()) * seg.length.max(1.0);
+            let big = q[2 * i].abs().max(q[2 * i + 1].abs()) * seg.length().max(1.0);
             if big > MAX_ANGLE {
                 return Err(Error::Domain {
                     arg: "q",
@@ -174,7 +174,7 @@ impl Robot {
     #[inline]
     pub(crate) fn angles_in_range(&self, q: &[f64]) -> bool {
         self.segments.iter().zip(q.chunks_exact(2)).all(|(seg, x)| {
-            let l = seg.length.max(1.0);
+            let l = seg.length().max(1.0);
             x[0].abs() * l <= MAX_ANGLE && x[1].abs() * l <= MAX_ANGLE
         })
     }
@@ -190,7 +190,7 @@ impl Robot {
         let m = self.n_segments();
         debug_assert_eq!(out.len(), 16 * (m + 1));
         Pose::identity().write_matrix(&mut out[0..16]);
-        let last = self.segments[m - 1].length;
+        let last = self.segments[m - 1].length();
         self.visit_chain::<false>(
             q,
             coords,
@@ -208,7 +208,7 @@ impl Robot {
         self.check_q(q)?;
         let m = self.n_segments();
         let mut out = vec![Pose::identity(); m + 1];
-        let last = self.segments[m - 1].length;
+        let last = self.segments[m - 1].length();
         self.visit_chain::<false>(
             q,
             coords,
@@ -226,7 +226,7 @@ impl Robot {
         let m = self.n_segments();
         match point {
             Point::Frame(0) => Ok(None),
-            Point::Frame(k) if k <= m => Ok(Some((k - 1, self.segments[k - 1].length))),
+            Point::Frame(k) if k <= m => Ok(Some((k - 1, self.segments[k - 1].length()))),
             Point::Frame(k) => Err(Error::Domain {
                 arg: "point",
                 reason: format!("frame index must be in 0..={m}, got {k}"),
@@ -246,7 +246,7 @@ impl Robot {
                 let i = (0..m)
                     .find(|&i| s <= self.arc_starts[i + 1])
                     .unwrap_or(m - 1);
-                let sigma = (s - self.arc_starts[i]).clamp(0.0, self.segments[i].length);
+                let sigma = (s - self.arc_starts[i]).clamp(0.0, self.segments[i].length());
                 Ok(Some((i, sigma)))
             }
         }
@@ -284,7 +284,7 @@ impl Robot {
         for (i, seg) in self.segments.iter().enumerate() {
             let base = &frames[i];
             for j in 1..=per_segment {
-                let sigma = seg.length * (j as f64) / (per_segment as f64);
+                let sigma = seg.length() * (j as f64) / (per_segment as f64);
                 let p = base.r * self.arc(q, coords, i, sigma).position() + base.p;
                 out[3 * k..3 * k + 3].copy_from_slice(p.as_slice());
                 k += 1;
@@ -316,7 +316,7 @@ impl Robot {
             let len = if i == last {
                 sigma
             } else {
-                self.segments[i].length
+                self.segments[i].length()
             };
             let arc = self.arc(q, coords, i, len);
             let (r0, r1, z) = (
@@ -493,11 +493,11 @@ impl Robot {
                 let phys = segs[k..]
                     .iter()
                     .map(|owner| {
-                        let r = owner.tendon_radius;
-                        match seg.disks {
+                        let r = owner.tendon_radius();
+                        match seg.disks() {
                             None => 1.0 / r,
                             Some(n) => {
-                                let ds = seg.length / n as f64;
+                                let ds = seg.length() / n as f64;
                                 2.0 * (ds / (2.0 * r)).atan() / ds
                             }
                         }

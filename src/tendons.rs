@@ -28,9 +28,9 @@ pub const STRAIGHT_BELOW: f64 = 1e-12;
 /// to (κx, κy) of that segment.
 #[inline]
 fn passage(seg: &Segment, arc: &Arc, radius: f64, (cb, sb): (f64, f64)) -> (f64, [f64; 2]) {
-    let l = seg.length;
+    let l = seg.length();
     let u = arc.kx * cb + arc.ky * sb;
-    match seg.disks {
+    match seg.disks() {
         None => (l * (1.0 - radius * u), [-l * radius * cb, -l * radius * sb]),
         Some(n) => {
             let ds = l / n as f64;
@@ -62,8 +62,8 @@ fn to_coords(d: [f64; 2], arc: &Arc, coords: Coordinates) -> [f64; 2] {
 }
 
 fn check_passage_domain(seg: &Segment, arc: &Arc, i: usize) -> Result<()> {
-    if let Some(n) = seg.disks {
-        let delta = arc.kappa * seg.length / n as f64;
+    if let Some(n) = seg.disks() {
+        let delta = arc.kappa * seg.length() / n as f64;
         if delta.abs() >= PI {
             return Err(Error::Domain {
                 arg: "q",
@@ -157,13 +157,13 @@ impl Robot {
         self.check_q(q)?;
         let segs = self.segments();
         for (k, seg) in segs.iter().enumerate() {
-            let arc = self.arc(q, coords, k, seg.length);
+            let arc = self.arc(q, coords, k, seg.length());
             check_passage_domain(seg, &arc, k)?;
             for i in owners(reference, k, segs.len()) {
                 let owner = &segs[i];
-                check_physical(&arc, owner.tendon_radius, i, k)?;
+                check_physical(&arc, owner.tendon_radius(), i, k)?;
                 for (j, &dir) in owner.tendon_directions().iter().enumerate() {
-                    let (len, grad) = passage(seg, &arc, owner.tendon_radius, dir);
+                    let (len, grad) = passage(seg, &arc, owner.tendon_radius(), dir);
                     if len <= 0.0 {
                         return Err(nonpositive_length(len, j, i, k));
                     }
@@ -191,11 +191,11 @@ impl Robot {
         out.fill(0.0);
         let segs = self.segments();
         for (k, seg) in segs.iter().enumerate() {
-            let arc = self.arc(q, coords, k, seg.length);
+            let arc = self.arc(q, coords, k, seg.length());
             check_passage_domain(seg, &arc, k)?;
-            let l = seg.length;
+            let l = seg.length();
             // L = ℓ·(c − R·h·u), u = κx cos β + κy sin β (eq 19; E7 for disks)
-            let (c, h) = match seg.disks {
+            let (c, h) = match seg.disks() {
                 None => (1.0, 1.0),
                 Some(n) => {
                     let x = 0.5 * arc.kappa * (l / n as f64);
@@ -204,11 +204,11 @@ impl Robot {
             };
             for i in owners(reference, k, segs.len()) {
                 let owner = &segs[i];
-                check_physical(&arc, owner.tendon_radius, i, k)?;
+                check_physical(&arc, owner.tendon_radius(), i, k)?;
                 let start = self.tendon_range(i).start;
                 for (j, &(cb, sb)) in owner.tendon_directions().iter().enumerate() {
                     let u = arc.kx * cb + arc.ky * sb;
-                    let len = l * (c - owner.tendon_radius * h * u);
+                    let len = l * (c - owner.tendon_radius() * h * u);
                     if len <= 0.0 {
                         return Err(nonpositive_length(len, j, i, k));
                     }
@@ -238,14 +238,14 @@ impl Robot {
 
     /// Whether any segment declares a tendon stroke range.
     pub fn has_stroke_limits(&self) -> bool {
-        self.segments().iter().any(|s| s.stroke.is_some())
+        self.segments().iter().any(|s| s.stroke().is_some())
     }
 
     /// Largest change (m) beyond the stroke range of segment i's tendons, from the
     /// straight-robot base-referenced lengths; ≤ 0 when all are within range.
     fn stroke_excess(&self, q: &[f64], coords: Coordinates, i: usize) -> Result<f64> {
         let segs = self.segments();
-        let Some((lo, hi)) = segs[i].stroke else {
+        let Some((lo, hi)) = segs[i].stroke() else {
             return Ok(f64::NEG_INFINITY);
         };
         let owner = &segs[i];
@@ -254,8 +254,8 @@ impl Robot {
             // base-referenced change: Σ_{k ≤ i} (passage length − ℓ_k), the straight length
             let mut change = 0.0;
             for (k, seg) in segs.iter().enumerate().take(i + 1) {
-                let arc = self.arc(q, coords, k, seg.length);
-                change += passage(seg, &arc, owner.tendon_radius, dir).0 - seg.length;
+                let arc = self.arc(q, coords, k, seg.length());
+                change += passage(seg, &arc, owner.tendon_radius(), dir).0 - seg.length();
             }
             worst = worst.max(change - hi).max(lo - change);
         }
@@ -275,7 +275,7 @@ impl Robot {
     ) -> Result<()> {
         self.check_q(q)?;
         for i in 0..self.n_segments() {
-            if self.segments()[i].stroke.is_none() || self.stroke_excess(q, coords, i)? <= 0.0 {
+            if self.segments()[i].stroke().is_none() || self.stroke_excess(q, coords, i)? <= 0.0 {
                 continue;
             }
             let (a, b) = (q[2 * i], q[2 * i + 1]);
@@ -345,12 +345,12 @@ impl Robot {
                 "the mean tendon length {a:.3e} m is not positive"
             )));
         }
-        let r = seg.tendon_radius;
-        let l = seg.length;
+        let r = seg.tendon_radius();
+        let l = seg.length();
         // eq (26) with atan2 and eq (31), generalised to n tendons: homogeneous of degree 0.
         let (x, y) = (b / (r * a), c / (r * a));
         let kp = x.hypot(y);
-        let (g, big_g, expected_a) = match seg.disks {
+        let (g, big_g, expected_a) = match seg.disks() {
             None => (1.0, 0.0, l),
             Some(n) => {
                 // E7: the chord law returns 2 tan(δ/2)/ds; invert with δ = 2 atan(κ′ds/2).
@@ -366,7 +366,7 @@ impl Robot {
         if (a - expected_a).abs() > tol {
             // chords between disks are shorter than the arcs they span (E7): lengths of a disk
             // chain read by the continuous-arc law imply a backbone shorter than ℓ
-            let chords = if seg.disks.is_none() && a < expected_a {
+            let chords = if seg.disks().is_none() && a < expected_a {
                 "; if these are chord lengths of a disk chain (e.g. MuJoCo's), build the \
                  segment with Segment(disks=n) for the chord law, or pass a looser tolerance="
             } else {
@@ -576,9 +576,14 @@ impl Robot {
         let segs = self.segments();
         let owner = &segs[i];
         for (k, seg) in segs.iter().enumerate().take(i) {
-            let arc = Arc::from_pair(qc[2 * k], qc[2 * k + 1], Coordinates::Curvature, seg.length);
+            let arc = Arc::from_pair(
+                qc[2 * k],
+                qc[2 * k + 1],
+                Coordinates::Curvature,
+                seg.length(),
+            );
             for (j, &dir) in owner.tendon_directions().iter().enumerate() {
-                let (len, d) = passage(seg, &arc, owner.tendon_radius, dir);
+                let (len, d) = passage(seg, &arc, owner.tendon_radius(), dir);
                 own[j] -= len;
                 d_prox[(j, 2 * k)] = d[0];
                 d_prox[(j, 2 * k + 1)] = d[1];
@@ -610,7 +615,7 @@ impl Robot {
                     let kappa = kx.hypot(ky);
                     // Below round-off level (κR ≤ 1e-12) the bending direction is noise:
                     // report a straight segment with φ = 0 (ERRATA E4, C.5).
-                    if kappa * seg.tendon_radius <= STRAIGHT_BELOW {
+                    if kappa * seg.tendon_radius() <= STRAIGHT_BELOW {
                         q_out[2 * i] = 0.0;
                         q_out[2 * i + 1] = 0.0;
                     } else {
@@ -634,7 +639,8 @@ impl Robot {
         for (i, seg) in self.segments().iter().enumerate() {
             let (kx, ky) = (qc[2 * i], qc[2 * i + 1]);
             let k2 = kx * kx + ky * ky;
-            if coords == Coordinates::KappaPhi && k2.sqrt() * seg.tendon_radius <= STRAIGHT_BELOW {
+            if coords == Coordinates::KappaPhi && k2.sqrt() * seg.tendon_radius() <= STRAIGHT_BELOW
+            {
                 return Err(Error::Domain {
                     arg: "lengths",
                     reason: format!(
@@ -667,7 +673,7 @@ impl Robot {
         let mut out = Vec::with_capacity(self.n_tendons());
         let mut s = 0.0;
         for seg in self.segments() {
-            s += seg.length;
+            s += seg.length();
             out.extend(std::iter::repeat_n(s, seg.n_tendons()));
         }
         out
@@ -739,7 +745,7 @@ impl Robot {
         let shifted: Vec<f64> = lengths.iter().zip(&straight).map(|(d, s)| d + s).collect();
         // every tendon far shorter than its own segment: no physical length is
         let own_lengths = (0..self.n_segments()).flat_map(|i| {
-            std::iter::repeat_n(self.segments()[i].length, self.tendon_range(i).len())
+            std::iter::repeat_n(self.segments()[i].length(), self.tendon_range(i).len())
         });
         let tiny = lengths
             .iter()

@@ -626,7 +626,7 @@ impl WholeArmLaw {
             &mut self.ljac,
         )?;
         for (i, seg) in robot.segments().iter().enumerate() {
-            let Some((lo, hi)) = seg.stroke else {
+            let Some((lo, hi)) = seg.stroke() else {
                 continue;
             };
             let band = options.limit_band * (hi - lo);

@@ -238,7 +238,7 @@ pub(crate) fn tip_pose_and_jacobian(robot: &Robot, x: &[f64], jac: Option<&mut [
     // NaN, as the arithmetic would give, so the caller's residual test rejects the step
     let result = match jac {
         None => {
-            let len = robot.segments()[m - 1].length;
+            let len = robot.segments()[m - 1].length();
             robot.visit_chain::<false>(x, coords, conv, m - 1, len, |_, _| {}, |_, _| {})
         }
         Some(out) => {

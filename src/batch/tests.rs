@@ -73,7 +73,7 @@ fn edge_phis() -> Vec<f64> {
 fn rows(r: &Robot, n: usize, seed: u64, wild: bool) -> Vec<f64> {
     let mut u = lcg(seed);
     let tame = |x: &f64| wild || x.abs() < 1e5;
-    let ks: Vec<f64> = edge_kappas(r.segments()[0].length)
+    let ks: Vec<f64> = edge_kappas(r.segments()[0].length())
         .into_iter()
         .filter(tame)
         .collect();

@@ -263,8 +263,8 @@ fn step_length(
     }
     for (seg, s) in robot.segments().iter().enumerate() {
         let r = segment_rate(q, k1, coords, seg);
-        if r * s.length * h > BEND_STEP {
-            h = BEND_STEP / (r * s.length);
+        if r * s.length() * h > BEND_STEP {
+            h = BEND_STEP / (r * s.length());
         }
     }
     let mut speed = [0.0; SPEED_STACK];
@@ -346,7 +346,7 @@ pub(crate) fn segment_speed_bounds(
     };
     for (i, seg) in robot.segments().iter().enumerate() {
         let (a, w) = point_speed(&tw, &kin.frames[i].p);
-        let (l, rate) = (seg.length, segment_rate(q, qdot, coords, i));
+        let (l, rate) = (seg.length(), segment_rate(q, qdot, coords, i));
         for c in [2 * i, 2 * i + 1] {
             for (t, x) in tw.iter_mut().zip(kin.cols[c].iter()) {
                 *t += x * qdot[c];

@@ -332,10 +332,10 @@ fn segment_speed_bounds_cover_finite_differences() {
         for (i, seg) in r.segments().iter().enumerate() {
             let mut fastest: f64 = 0.0;
             for k in 0..=100 {
-                let sigma = seg.length * k as f64 / 100.0;
+                let sigma = seg.length() * k as f64 / 100.0;
                 let point = |qx: &[f64], f: &[crate::robot::Pose]| {
-                    let arc = r.arc(qx, coords, i, seg.length);
-                    let la = LocalArc::new(arc.kx, arc.ky, seg.length);
+                    let arc = r.arc(qx, coords, i, seg.length());
+                    let la = LocalArc::new(arc.kx, arc.ky, seg.length());
                     f[i].p + f[i].r * la.point(sigma).0
                 };
                 let v = (point(&qp, &fp) - point(&qm, &fm)).norm() / (2.0 * eps);

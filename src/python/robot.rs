@@ -82,42 +82,42 @@ impl PySegment {
     /// Backbone arc length ℓ (m).
     #[getter]
     fn length(&self) -> f64 {
-        self.inner.length
+        self.inner.length()
     }
     /// Tendon hole radius R (m).
     #[getter]
     fn tendon_radius(&self) -> f64 {
-        self.inner.tendon_radius
+        self.inner.tendon_radius()
     }
     /// Tendon hole angles β_j (rad), as a tuple.
     #[getter]
     fn tendon_angles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        PyTuple::new(py, &self.inner.tendon_angles)
+        PyTuple::new(py, self.inner.tendon_angles())
     }
     /// Number of spacer disks, or None for the continuous-arc tendon law.
     #[getter]
     fn disks(&self) -> Option<usize> {
-        self.inner.disks
+        self.inner.disks()
     }
     /// Outer radius (m) for collision checks, or None.
     #[getter]
     fn radius(&self) -> Option<f64> {
-        self.inner.radius
+        self.inner.radius()
     }
     /// Largest |κ| (1/m) the planner may command, or None.
     #[getter]
     fn max_curvature(&self) -> Option<f64> {
-        self.inner.max_curvature
+        self.inner.max_curvature()
     }
     /// Stroke range (lo, hi) in m of this segment's tendons, or None (see class doc).
     #[getter]
     fn stroke(&self) -> Option<(f64, f64)> {
-        self.inner.stroke
+        self.inner.stroke()
     }
     /// Largest bend angle |κℓ| (rad) allowed to IK, workspace and the planner (default π).
     #[getter]
     fn max_bend(&self) -> f64 {
-        self.inner.max_bend
+        self.inner.max_bend()
     }
     /// The segment's curvature limit (1/m): min(max_curvature, max_bend/length). The tendons'
     /// physical κR < 1 comes on top (``IkResult.curvature_limits`` lists the limits applied).
@@ -134,14 +134,14 @@ impl PySegment {
         let s = &self.inner;
         format!(
             "Segment(length={}, tendon_radius={}, tendon_angles={:?}, disks={}, radius={}, max_curvature={}, stroke={}, max_bend={})",
-            s.length,
-            s.tendon_radius,
-            s.tendon_angles,
-            opt(s.disks),
-            opt(s.radius),
-            opt(s.max_curvature),
-            s.stroke.map_or_else(|| "None".to_string(), |(a, b)| format!("({a}, {b})")),
-            s.max_bend
+            s.length(),
+            s.tendon_radius(),
+            s.tendon_angles(),
+            opt(s.disks()),
+            opt(s.radius()),
+            opt(s.max_curvature()),
+            s.stroke().map_or_else(|| "None".to_string(), |(a, b)| format!("({a}, {b})")),
+            s.max_bend()
         )
     }
 
@@ -151,14 +151,14 @@ impl PySegment {
         let py = slf.py();
         let s = &slf.get().inner;
         let args = (
-            s.length,
-            s.tendon_radius,
-            PyTuple::new(py, &s.tendon_angles)?,
-            s.disks,
-            s.radius,
-            s.max_curvature,
-            s.stroke,
-            s.max_bend,
+            s.length(),
+            s.tendon_radius(),
+            PyTuple::new(py, s.tendon_angles())?,
+            s.disks(),
+            s.radius(),
+            s.max_curvature(),
+            s.stroke(),
+            s.max_bend(),
         )
             .into_pyobject(py)?;
         Ok((slf.get_type(), args))

@@ -52,7 +52,7 @@ impl Certifier {
         for i in 0..m {
             let end_i = robot.arc_start(i + 1);
             for j in 0..=i {
-                let l = robot.segments()[j].length;
+                let l = robot.segments()[j].length();
                 let end_j = robot.arc_start(j + 1);
                 weights[i * m + j] = 0.5 * l * l + l * (end_i - end_j);
             }

@@ -180,7 +180,7 @@ fn no_goal_reason(
 /// A goal tip position inside an obstacle (by more than the tip segment's radius) or within
 /// the margin: no configuration reaches it without collision.
 fn tip_inside(checker: &Checker, p: &Vector3<f64>) -> Option<String> {
-    let rad = checker.robot.segments().last()?.radius.unwrap_or(0.0);
+    let rad = checker.robot.segments().last()?.radius().unwrap_or(0.0);
     for (o, obs) in checker.obstacles.iter().enumerate() {
         let c = obs.signed_distance(p).0 - rad;
         if c <= checker.margin {

@@ -89,8 +89,8 @@ impl<'a> Checker<'a> {
                     &frames[i],
                     q[2 * i],
                     q[2 * i + 1],
-                    seg.length,
-                    seg.radius.unwrap_or(0.0),
+                    seg.length(),
+                    seg.radius().unwrap_or(0.0),
                     i,
                     self.robot.arc_start(i),
                 );
@@ -117,8 +117,8 @@ impl<'a> Checker<'a> {
                     &frames[i],
                     q[2 * i],
                     q[2 * i + 1],
-                    seg.length,
-                    seg.radius.unwrap_or(0.0),
+                    seg.length(),
+                    seg.radius().unwrap_or(0.0),
                     i,
                     self.robot.arc_start(i),
                 );

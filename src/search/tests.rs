@@ -22,8 +22,8 @@ fn points(r: &Robot, q: &[f64], k: usize) -> Vec<(usize, Vector3<f64>)> {
     let mut out = Vec::new();
     for (i, seg) in r.segments().iter().enumerate() {
         for s in 0..=k {
-            let sigma = seg.length * s as f64 / k as f64;
-            let la = crate::obstacles::LocalArc::new(q[2 * i], q[2 * i + 1], seg.length);
+            let sigma = seg.length() * s as f64 / k as f64;
+            let la = crate::obstacles::LocalArc::new(q[2 * i], q[2 * i + 1], seg.length());
             out.push((i, frames[i].p + frames[i].r * la.point(sigma).0));
         }
     }

@@ -98,7 +98,7 @@ pub fn fit_segments(robot: &Robot, disks: &[usize], frames: &[Pose]) -> (Vec<f64
     let mut start = 0;
     for (i, seg) in robot.segments().iter().enumerate() {
         let n = disks[i];
-        let ds = seg.length / n as f64;
+        let ds = seg.length() / n as f64;
         let base = frames[start];
         let pts: Vec<Vector3<f64>> = frames[start + 1..=start + n]
             .iter()
@@ -110,7 +110,7 @@ pub fn fit_segments(robot: &Robot, disks: &[usize], frames: &[Pose]) -> (Vec<f64
         ));
         let th = log(&rel);
         // the bend δ = κℓ about (−sin φ, cos φ, 0): κ cos φ = θy/ℓ, κ sin φ = −θx/ℓ
-        let mut k = Vector2::new(th.y, -th.x) / seg.length;
+        let mut k = Vector2::new(th.y, -th.x) / seg.length();
         let mut e = Vec::with_capacity(n);
         let mut cols = [Vec::with_capacity(n), Vec::with_capacity(n)];
         let mut last_step = f64::INFINITY;
@@ -133,8 +133,8 @@ pub fn fit_segments(robot: &Robot, disks: &[usize], frames: &[Pose]) -> (Vec<f64
             // converged to rounding (zero-residual fits converge quadratically, loaded ones
             // linearly at the rate of their small residual), or at the rounding floor (the
             // step no longer shrinks)
-            let step = dk.norm() * seg.length;
-            if step <= 1e-13 * (1.0 + k.norm() * seg.length) || step >= last_step {
+            let step = dk.norm() * seg.length();
+            if step <= 1e-13 * (1.0 + k.norm() * seg.length()) || step >= last_step {
                 break;
             }
             last_step = step;

@@ -544,7 +544,7 @@ mod tests {
     }
 
     fn universal(robot: &Robot, k: f64, twist: f64) -> Vec<Vec<Hinge>> {
-        let n: usize = robot.segments().iter().map(|s| s.disks.unwrap()).sum();
+        let n: usize = robot.segments().iter().map(|s| s.disks().unwrap()).sum();
         let mut out = vec![
             vec![
                 Hinge {

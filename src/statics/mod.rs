@@ -57,7 +57,7 @@ impl StaticsOptions {
             disks: robot
                 .segments()
                 .iter()
-                .map(|s| s.disks.unwrap_or(10))
+                .map(|s| s.disks().unwrap_or(10))
                 .collect(),
             bending_stiffness: vec![0.01; m],
             disk_mass: vec![1e-3; m],
@@ -214,7 +214,7 @@ impl Robot {
         };
         for (i, seg) in self.segments().iter().enumerate() {
             let n = opts.disks[i];
-            let ds = seg.length / n as f64;
+            let ds = seg.length() / n as f64;
             for _ in 0..n {
                 chain.ds.push(ds);
                 chain.segment.push(i);
@@ -222,7 +222,7 @@ impl Robot {
                 chain.weight.push(g * opts.disk_mass[i]);
             }
             for &beta in seg.hole_angles() {
-                let r = seg.tendon_radius;
+                let r = seg.tendon_radius();
                 chain
                     .hole
                     .push(Vector3::new(r * beta.cos(), r * beta.sin(), 0.0));
@@ -247,8 +247,8 @@ impl Robot {
                 let seg = &self.segments()[i];
                 for (j, &beta) in seg.hole_angles().iter().enumerate() {
                     let t = tensions[self.tendon_range(i).start + j];
-                    mom[0] += t * seg.tendon_radius * beta.cos();
-                    mom[1] += t * seg.tendon_radius * beta.sin();
+                    mom[0] += t * seg.tendon_radius() * beta.cos();
+                    mom[1] += t * seg.tendon_radius() * beta.sin();
                 }
             }
             if bending_stiffness[k] > 0.0 {
@@ -275,7 +275,7 @@ impl Robot {
         for (i, seg) in self.segments().iter().enumerate() {
             let n = opts.disks[i];
             let r = self
-                .arc(&qp, Coordinates::KappaPhi, i, seg.length / n as f64)
+                .arc(&qp, Coordinates::KappaPhi, i, seg.length() / n as f64)
                 .rotation_tf();
             // r is orthonormal (a closed form): the direct conversion, not the iterative fit
             let qr = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
