@@ -22,6 +22,8 @@ use crate::error::{check_finite, Error, Result};
 use crate::model::Coordinates;
 use crate::robot::{Pose, Robot};
 use crate::special::atanc;
+
+pub use crate::clearance::{clearances, clearances_batch, min_clearance};
 use nalgebra::{Matrix3, Vector3};
 
 /// An obstacle. Build with [`Obstacle::sphere`], [`Obstacle::capsule`] or
@@ -277,109 +279,17 @@ impl Obstacle {
         }
         let frames = robot.frames(q, coords)?;
         let seg = &robot.segments()[i];
-        let arc = robot.arc(q, coords, i, seg.length);
+        let arc = robot.arc(q, coords, i, seg.length());
         Ok(self.closest_on_arc(
             &frames[i],
             arc.kx,
             arc.ky,
-            seg.length,
-            seg.radius.unwrap_or(0.0),
+            seg.length(),
+            seg.radius().unwrap_or(0.0),
             i,
             robot.arc_start(i),
         ))
     }
-}
-
-/// The closest approach of the whole backbone to each obstacle (one entry per obstacle, in
-/// order): the exact arc distance minimised over the segments, minus the closest segment's
-/// outer radius. Ties go to the lower segment index. A segment is skipped when the lower
-/// bound of its arc (every point lies within ℓ/2 of the arc's midpoint) already exceeds the
-/// best exact value, so the minimum stays exact.
-pub fn clearances(
-    robot: &Robot,
-    q: &[f64],
-    coords: Coordinates,
-    obstacles: &[Obstacle],
-) -> Result<Vec<Closest>> {
-    robot.check_q(q)?;
-    let frames = robot.frames(q, coords)?;
-    let segs = robot.segments();
-    let arcs: Vec<_> = (0..segs.len())
-        .map(|i| robot.arc(q, coords, i, segs[i].length))
-        .collect();
-    let mids: Vec<Vector3<f64>> = (0..segs.len())
-        .map(|i| {
-            let la = LocalArc::new(arcs[i].kx, arcs[i].ky, segs[i].length);
-            frames[i].p + frames[i].r * la.point(0.5 * segs[i].length).0
-        })
-        .collect();
-    let mut order: Vec<(f64, usize)> = Vec::with_capacity(segs.len());
-    Ok(obstacles
-        .iter()
-        .map(|obs| {
-            order.clear();
-            order.extend(segs.iter().enumerate().map(|(i, seg)| {
-                let lb =
-                    obs.ball_lower_bound(&mids[i], 0.5 * seg.length) - seg.radius.unwrap_or(0.0);
-                (lb, i)
-            }));
-            order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            let mut best: Option<Closest> = None;
-            for &(lb, i) in order.iter() {
-                if best.as_ref().is_some_and(|b| lb > b.clearance) {
-                    break;
-                }
-                let c = obs.closest_on_arc(
-                    &frames[i],
-                    arcs[i].kx,
-                    arcs[i].ky,
-                    segs[i].length,
-                    segs[i].radius.unwrap_or(0.0),
-                    i,
-                    robot.arc_start(i),
-                );
-                let better = best.as_ref().is_none_or(|b| {
-                    c.clearance < b.clearance || (c.clearance == b.clearance && i < b.segment)
-                });
-                if better {
-                    best = Some(c);
-                }
-            }
-            best.expect("a robot has at least one segment")
-        })
-        .collect())
-}
-
-/// The smallest clearance over all obstacles and segments (None without obstacles).
-pub fn min_clearance(
-    robot: &Robot,
-    q: &[f64],
-    coords: Coordinates,
-    obstacles: &[Obstacle],
-) -> Result<Option<(usize, Closest)>> {
-    let mut best: Option<(usize, Closest)> = None;
-    for (o, c) in clearances(robot, q, coords, obstacles)?
-        .into_iter()
-        .enumerate()
-    {
-        if best.as_ref().is_none_or(|b| c.clearance < b.1.clearance) {
-            best = Some((o, c));
-        }
-    }
-    Ok(best)
-}
-
-/// [`clearances`] of each row of an (N, 2m) batch `q` (row-major), in parallel.
-pub fn clearances_batch(
-    robot: &Robot,
-    q: &[f64],
-    coords: Coordinates,
-    obstacles: &[Obstacle],
-) -> Result<Vec<Vec<Closest>>> {
-    use rayon::prelude::*;
-    q.par_chunks(robot.n_config().max(1))
-        .map(|row| clearances(robot, row, coords, obstacles))
-        .collect()
 }
 
 /// Safeguarded root search of the derivative on [lo, hi] with d(lo) ≤ 0 ≤ d(hi) expected.
@@ -573,6 +483,7 @@ fn frame_with_z(d: &Vector3<f64>, len: f64) -> Matrix3<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::SplitMix64;
     use crate::model::{Convention, Segment};
 
     #[test]
@@ -615,25 +526,18 @@ mod tests {
         Robot::new(segs, Convention::TorsionFree).unwrap()
     }
 
-    struct Lcg(crate::math::SplitMix64);
-    impl Lcg {
-        fn r(&mut self, a: f64, b: f64) -> f64 {
-            a + (b - a) * self.0.uniform()
-        }
-    }
-
     /// Dense sampling of the backbone (5 001 points per segment, spacing ≤ 4e-5 m).
     fn dense(robot: &Robot, q: &[f64], obs: &Obstacle, i: usize) -> (f64, f64) {
         let seg = &robot.segments()[i];
         let frames = robot.frames(q, Coordinates::KappaPhi).unwrap();
-        let arc = robot.arc(q, Coordinates::KappaPhi, i, seg.length);
-        let la = LocalArc::new(arc.kx, arc.ky, seg.length);
+        let arc = robot.arc(q, Coordinates::KappaPhi, i, seg.length());
+        let la = LocalArc::new(arc.kx, arc.ky, seg.length());
         let n = 5_000;
         let mut best = (f64::INFINITY, 0.0);
         for j in 0..=n {
-            let sigma = seg.length * j as f64 / n as f64;
+            let sigma = seg.length() * j as f64 / n as f64;
             let x = frames[i].p + frames[i].r * la.point(sigma).0;
-            let d = obs.signed_distance(&x).0 - seg.radius.unwrap_or(0.0);
+            let d = obs.signed_distance(&x).0 - seg.radius().unwrap_or(0.0);
             if d < best.0 {
                 best = (d, sigma);
             }
@@ -641,16 +545,29 @@ mod tests {
         best
     }
 
-    fn random_obstacle(g: &mut Lcg, near: Vector3<f64>) -> Obstacle {
-        let c = near + Vector3::new(g.r(-0.15, 0.15), g.r(-0.15, 0.15), g.r(-0.15, 0.15));
-        match (g.0.uniform() * 3.0) as usize {
-            0 => Obstacle::sphere(c.into(), g.r(0.0, 0.08)).unwrap(),
+    fn random_obstacle(g: &mut SplitMix64, near: Vector3<f64>) -> Obstacle {
+        let c = near
+            + Vector3::new(
+                g.uniform_in(-0.15, 0.15),
+                g.uniform_in(-0.15, 0.15),
+                g.uniform_in(-0.15, 0.15),
+            );
+        match (g.uniform() * 3.0) as usize {
+            0 => Obstacle::sphere(c.into(), g.uniform_in(0.0, 0.08)).unwrap(),
             1 => {
-                let d = Vector3::new(g.r(-0.2, 0.2), g.r(-0.2, 0.2), g.r(-0.2, 0.2));
-                Obstacle::capsule((c - d).into(), (c + d).into(), g.r(0.0, 0.05)).unwrap()
+                let d = Vector3::new(
+                    g.uniform_in(-0.2, 0.2),
+                    g.uniform_in(-0.2, 0.2),
+                    g.uniform_in(-0.2, 0.2),
+                );
+                Obstacle::capsule((c - d).into(), (c + d).into(), g.uniform_in(0.0, 0.05)).unwrap()
             }
             _ => {
-                let w = Vector3::new(g.r(-2.0, 2.0), g.r(-2.0, 2.0), g.r(-2.0, 2.0));
+                let w = Vector3::new(
+                    g.uniform_in(-2.0, 2.0),
+                    g.uniform_in(-2.0, 2.0),
+                    g.uniform_in(-2.0, 2.0),
+                );
                 let r = nalgebra::Rotation3::new(w).into_inner();
                 let rot = [
                     [r[(0, 0)], r[(0, 1)], r[(0, 2)]],
@@ -659,7 +576,11 @@ mod tests {
                 ];
                 Obstacle::oriented_box(
                     c.into(),
-                    [g.r(0.0, 0.08), g.r(0.0, 0.08), g.r(0.0, 0.08)],
+                    [
+                        g.uniform_in(0.0, 0.08),
+                        g.uniform_in(0.0, 0.08),
+                        g.uniform_in(0.0, 0.08),
+                    ],
                     rot,
                 )
                 .unwrap()
@@ -669,7 +590,7 @@ mod tests {
 
     #[test]
     fn arc_distance_matches_dense_sampling() {
-        let mut g = Lcg(crate::math::SplitMix64::new(42));
+        let mut g = SplitMix64::new(42);
         let r = robot(3, Some(0.01));
         let mut worst: f64 = 0.0;
         for case in 0..300 {
@@ -679,9 +600,9 @@ mod tests {
                 q[2 * i] = match case % 5 {
                     0 => 0.0,
                     1 => 1e-9,
-                    _ => g.r(-12.0, 12.0),
+                    _ => g.uniform_in(-12.0, 12.0),
                 };
-                q[2 * i + 1] = g.r(-3.2, 3.2);
+                q[2 * i + 1] = g.uniform_in(-3.2, 3.2);
             }
             let frames = r.frames(&q, Coordinates::KappaPhi).unwrap();
             for i in 0..3 {
@@ -811,7 +732,7 @@ mod tests {
     fn pruned_clearances_equal_every_segment_evaluated() {
         // the lower-bound pruning returns the same minimum as evaluating every segment
         let r = robot(4, Some(0.01));
-        let mut g = Lcg(crate::math::SplitMix64::new(7));
+        let mut g = SplitMix64::new(7);
         let obs = [
             Obstacle::sphere([0.1, 0.05, 0.3], 0.02).unwrap(),
             Obstacle::capsule([-0.2, 0.0, 0.5], [0.1, 0.1, 0.6], 0.01).unwrap(),
@@ -823,7 +744,7 @@ mod tests {
             .unwrap(),
         ];
         for _ in 0..50 {
-            let q: Vec<f64> = (0..8).map(|_| g.r(-5.0, 5.0)).collect();
+            let q: Vec<f64> = (0..8).map(|_| g.uniform_in(-5.0, 5.0)).collect();
             let got = clearances(&r, &q, Coordinates::Curvature, &obs).unwrap();
             for (o, c) in obs.iter().zip(&got) {
                 let brute = (0..4)

@@ -60,11 +60,11 @@ impl StrokeCertifier {
         let segments = robot.segments();
         let mut tendons = Vec::new();
         for (i, s) in segments.iter().enumerate() {
-            let Some((lo, hi)) = s.stroke else { continue };
+            let Some((lo, hi)) = s.stroke() else { continue };
             for &dir in s.tendon_directions() {
                 tendons.push(Tendon {
                     owner: i,
-                    radius: s.tendon_radius,
+                    radius: s.tendon_radius(),
                     dir,
                     lo,
                     hi,
@@ -194,5 +194,5 @@ impl StrokeCertifier {
 
 /// (ℓ, ds/2) of a disk segment, (ℓ, None) for the continuous-arc law.
 fn half_gap(s: &Segment) -> (f64, Option<f64>) {
-    (s.length, s.disks.map(|n| 0.5 * s.length / n as f64))
+    (s.length(), s.disks().map(|n| 0.5 * s.length() / n as f64))
 }
