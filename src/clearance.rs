@@ -22,6 +22,8 @@ enum Minimum {
     Overall,
     /// The smallest clearance of each obstacle over the segments (ties to the lower segment).
     PerObstacle,
+    /// Every pair exactly (each segment's minimum over the obstacles).
+    Every,
 }
 
 /// The exact closest approaches of the (segment, obstacle) pairs that matter at one
@@ -125,6 +127,28 @@ impl ClearanceTable {
         );
     }
 
+    /// Re-evaluates every (segment, obstacle) pair at q exactly; `out[i]` gets segment i's
+    /// smallest clearance over the obstacles (+inf without any). Returns the overall minimum
+    /// ([`Self::nearest`] holds its approach).
+    #[allow(clippy::too_many_arguments)]
+    pub fn update_every(
+        &mut self,
+        robot: &Robot,
+        q: &[f64],
+        coords: Coordinates,
+        frames: &[Pose],
+        obstacles: &[Obstacle],
+        out: &mut [f64],
+    ) -> f64 {
+        let best = self.evaluate(robot, q, coords, frames, obstacles, Minimum::Every, None);
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = (0..self.n_obs)
+                .filter_map(|k| self.entry(i, k))
+                .fold(f64::INFINITY, |d, c| d.min(c.clearance));
+        }
+        best
+    }
+
     /// The closest approach of obstacle `o` among the evaluated pairs: its exact minimum over
     /// the segments after [`Self::update_per_obstacle`] (ties go to the lower segment index).
     pub fn obstacle_nearest(&self, o: usize) -> Option<&Closest> {
@@ -203,6 +227,7 @@ impl ClearanceTable {
             let needed = match minimum {
                 Minimum::Overall => lb < best || lb.is_nan(),
                 Minimum::PerObstacle => !of_obstacle.is_some_and(|(d, _, _)| lb > d),
+                Minimum::Every => true,
             };
             let asked = extra.is_some_and(|(influence, wanted)| wanted[i] && lb < influence);
             if !(needed || asked) {

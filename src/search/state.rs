@@ -1,8 +1,11 @@
 //! The state check: a configuration (curvature-vector coordinates) is valid when every segment
 //! respects its curvature and bend limit ([`Robot::curvature_limits`]) and its tendons their
 //! stroke ranges, and the exact clearance of every segment's arc from every obstacle
-//! ([`Obstacle::closest_on_arc`]) exceeds the margin.
+//! ([`ClearanceTable`], the one clearance implementation) exceeds the margin.
 
+use std::cell::RefCell;
+
+use crate::clearance::ClearanceTable;
 use crate::model::Coordinates;
 use crate::obstacles::{Closest, Obstacle};
 use crate::robot::Robot;
@@ -20,6 +23,8 @@ pub(crate) struct Checker<'a> {
     has_stroke: bool,
     /// Clearance evaluations made (every one is exact on the arcs).
     pub state_checks: usize,
+    /// The one clearance implementation's buffers, reused across checks.
+    table: RefCell<ClearanceTable>,
 }
 
 impl<'a> Checker<'a> {
@@ -31,6 +36,7 @@ impl<'a> Checker<'a> {
             margin,
             has_stroke: robot.has_stroke_limits(),
             state_checks: 0,
+            table: RefCell::new(ClearanceTable::new(robot.n_segments(), obstacles.len())),
         }
     }
 
@@ -83,21 +89,8 @@ impl<'a> Checker<'a> {
             out.fill(f64::NEG_INFINITY);
             return f64::NEG_INFINITY;
         };
-        for (i, seg) in self.robot.segments().iter().enumerate() {
-            for obs in self.obstacles {
-                let c = obs.closest_on_arc(
-                    &frames[i],
-                    q[2 * i],
-                    q[2 * i + 1],
-                    seg.length(),
-                    seg.radius().unwrap_or(0.0),
-                    i,
-                    self.robot.arc_start(i),
-                );
-                out[i] = out[i].min(c.clearance);
-            }
-        }
-        out.iter().copied().fold(f64::INFINITY, f64::min)
+        let table = self.table.get_mut();
+        table.update_every(self.robot, q, CC, &frames, self.obstacles, out)
     }
 
     /// Within the limits and every segment's clearance above the margin; `out` gets the
@@ -110,21 +103,14 @@ impl<'a> Checker<'a> {
     /// None without obstacles.
     pub fn nearest(&self, q: &[f64]) -> Option<(usize, Closest)> {
         let frames = self.robot.frames(q, CC).ok()?;
+        let mut table = self.table.borrow_mut();
+        table.update_per_obstacle(self.robot, q, CC, &frames, self.obstacles);
+        // the smallest of the obstacles' minima, ties to the lower obstacle index
         let mut best: Option<(usize, Closest)> = None;
-        for (i, seg) in self.robot.segments().iter().enumerate() {
-            for (o, obs) in self.obstacles.iter().enumerate() {
-                let c = obs.closest_on_arc(
-                    &frames[i],
-                    q[2 * i],
-                    q[2 * i + 1],
-                    seg.length(),
-                    seg.radius().unwrap_or(0.0),
-                    i,
-                    self.robot.arc_start(i),
-                );
-                if best.as_ref().is_none_or(|b| c.clearance < b.1.clearance) {
-                    best = Some((o, c));
-                }
+        for o in 0..self.obstacles.len() {
+            let c = *table.obstacle_nearest(o)?;
+            if best.as_ref().is_none_or(|b| c.clearance < b.1.clearance) {
+                best = Some((o, c));
             }
         }
         best
