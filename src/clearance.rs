@@ -303,6 +303,10 @@ pub fn min_clearance(
     Ok(best)
 }
 
+/// Below this many rows [`clearances_batch`] runs on the calling thread: a row costs a few
+/// µs, less than handing work to other threads.
+const SERIAL_BELOW: usize = 8;
+
 /// [`clearances`] of each row of an (N, 2m) batch `q` (row-major), in parallel.
 pub fn clearances_batch(
     robot: &Robot,
@@ -311,7 +315,15 @@ pub fn clearances_batch(
     obstacles: &[Obstacle],
 ) -> Result<Vec<Vec<Closest>>> {
     use rayon::prelude::*;
-    q.par_chunks(robot.n_config().max(1))
+    let stride = robot.n_config().max(1);
+    if q.len() < SERIAL_BELOW * stride {
+        return q
+            .chunks(stride)
+            .map(|row| clearances(robot, row, coords, obstacles))
+            .collect();
+    }
+    q.par_chunks(stride)
+        .with_min_len(4)
         .map(|row| clearances(robot, row, coords, obstacles))
         .collect()
 }
