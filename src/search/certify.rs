@@ -178,7 +178,9 @@ impl Certifier {
     }
 
     /// Whether [`Self::certify_bound`] certifies the edge, evaluating the ends' clearances
-    /// first (two state checks); false if either end is not valid.
+    /// first (two state checks); false if either end is not valid. (The binding's edge check
+    /// and the tests; the planner itself keeps the bound.)
+    #[cfg(any(test, feature = "python"))]
     pub fn certify_ends(&mut self, checker: &mut Checker, qa: &[f64], qb: &[f64]) -> bool {
         self.certify_ends_bound(checker, qa, qb).is_some()
     }

@@ -33,16 +33,6 @@ from ._util import _to_physical, import_mujoco
 __all__ = ["execute_map"]
 
 
-def _base_pose(mj: Any, mp: Any) -> np.ndarray:
-    """World pose (4, 4) of the base plane at qpos0 (the base is fixed)."""
-    d0 = mj.MjData(mp.model)
-    mj.mj_kinematics(mp.model, d0)
-    base = np.eye(4)
-    base[:3, :3] = np.asarray(d0.xmat)[mp.base_body].reshape(3, 3)
-    base[:3, 3] = np.asarray(d0.xpos)[mp.base_body]
-    return base @ np.asarray(mp._offsets[0])
-
-
 def _check_actuators(mp: Any) -> None:
     for k, kind in enumerate(mp.actuator_kinds):
         if kind not in ("motor", "position"):
@@ -93,7 +83,7 @@ def execute_map(
     progress = boolean("progress", progress)
     pre = 1.0 if opts.pretension is None else opts.pretension
     _check_actuators(mp)
-    base = _base_pose(mj, mp)
+    base = np.asarray(mp.base_frame)
     spec = _spec_of(mj, mp.model, source)
     geoms = [
         mj.mj_id2name(mp.model, mj.mjtObj.mjOBJ_GEOM, g)
@@ -147,7 +137,7 @@ def execute_map(
         body_names=tuple(mj.mj_id2name(model, mj.mjtObj.mjOBJ_BODY, b) or f"body {b}" for b in range(model.nbody)),
         reach=float(plan.robot.total_length),
         bodies=np.asarray(mp.disk_bodies, dtype=np.int64),
-        offsets=np.asarray(mp._offsets, dtype=np.float64),
+        offsets=np.asarray(mp.plane_offsets, dtype=np.float64),
         base=base,
         clearance=(lambda f: clearance(f[..., :, :3, 3], radii, plan.obstacles)) if plan.obstacles else None,
     )

@@ -18,6 +18,8 @@ from typing import Any, Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
+from ._tensions import pulls
+
 __all__ = ["CHUNK", "ContactEvent", "Probe", "Run", "Steps", "frames_of", "simulate"]
 
 #: A state is called blown up when a joint speed exceeds this (rad/s or m/s).
@@ -166,7 +168,7 @@ class _Contacts:
 def _measure(mj: Any, model: Any, data: Any, probe: Probe) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     mj.mj_forward(model, data)
     lengths = np.asarray(data.ten_length)[probe.tendon_ids]
-    tensions = -probe.gears * np.asarray(data.actuator_force)[probe.actuator_ids]
+    tensions = pulls(probe.gears, np.asarray(data.actuator_force)[probe.actuator_ids])
     return probe.frames(data), lengths, tensions
 
 

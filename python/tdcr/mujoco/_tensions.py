@@ -15,7 +15,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-__all__ = ["TRN_TENDON", "actuator_pull", "motor_sign", "tendon_pulls"]
+__all__ = ["TRN_TENDON", "actuator_pull", "motor_sign", "pulls", "tendon_pulls"]
 
 TRN_TENDON = 3  # mjtTrn.mjTRN_TENDON, checked against mujoco in from_model
 
@@ -28,6 +28,12 @@ def motor_sign(model: Any, a: int) -> float:
 def actuator_pull(model: Any, data: Any, a: int) -> float:
     """The pull (N) actuator ``a`` exerts on its tendon in ``data``: −gear·actuator_force."""
     return -float(model.actuator_gear[a, 0]) * float(data.actuator_force[a])
+
+
+def pulls(gears: np.ndarray, actuator_force: np.ndarray) -> np.ndarray:
+    """Pulls (N) of actuators with ``gears`` (k,) from their forces (..., k): −gear·actuator_force,
+    batched (:func:`actuator_pull` of one actuator)."""
+    return -np.asarray(gears, dtype=np.float64) * np.asarray(actuator_force, dtype=np.float64)
 
 
 def tendon_pulls(model: Any, data: Any, index: Mapping[int, int], n: int) -> np.ndarray:

@@ -19,6 +19,7 @@ from typing import Any, Optional, Tuple
 import numpy as np
 
 from ._simulate import Run, frames_of
+from ._tensions import pulls
 
 __all__ = ["WholeRun", "whole_run"]
 
@@ -111,8 +112,7 @@ def whole_run(setup: Any, run: Run) -> WholeRun:
     over = np.nonzero(np.nan_to_num(dev, nan=-np.inf) > setup.opts.tracking_tolerance)[0]
     first_dev = (int(over[0]), float(dev[over[0]])) if len(over) else None
     # pulls
-    gears = np.asarray(setup.probe.gears, dtype=np.float64)
-    tens = -gears * st.actuator_force[:, np.asarray(setup.probe.actuator_ids)]
+    tens = pulls(setup.probe.gears, st.actuator_force[:, np.asarray(setup.probe.actuator_ids)])
     fin = np.all(np.isfinite(tens), axis=1)[:, None]
     needed = _needed(np.asarray(setup.needed, dtype=bool), steps, n)
     first_slack = _first(fin & (tens <= 0.0) & needed)
