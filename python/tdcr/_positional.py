@@ -2,7 +2,7 @@
 
 The plotting functions take what they draw, then ``ax`` (or ``axes``), and every other option
 by keyword. Older versions took some options by position; :func:`legacy_positional` keeps
-those calls working, with a :class:`DeprecationWarning`, instead of letting them fail or,
+those calls working, with a ``DeprecationWarning``, instead of letting them fail or,
 worse, bind a value to the wrong parameter.
 """
 

@@ -105,7 +105,7 @@ class MujocoChain:
         gravity, EI = 0, applied wrenches other than one on the end disk) or did not converge. A
         wrench in ``self.data.xfrc_applied`` on the end disk's body (world frame, at its origin)
         is statics' ``tip_force`` and ``tip_moment``, as :func:`solve_equilibrium` balances it.
-        This is :meth:`MujocoModelMap.predict` of ``model_map``, made for ``robot``."""
+        This is :meth:`tdcr.mujoco.MujocoModelMap.predict` of ``model_map``, made for ``robot``."""
         return predict_model(self.model_map, tensions, data=self.data, robot=self.robot)
 
     # -- public -------------------------------------------------------------------------------

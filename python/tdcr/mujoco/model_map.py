@@ -22,7 +22,7 @@ What is read, in the reference pose ``qpos0`` (which must be the straight robot)
   spacing; a hinge along the backbone gives the torsion stiffness GJ the same way;
 * **actuators** on the tendons: a motor pulls with ``tension = sign·ctrl``, ``sign = −gear·gain``
   (+1 for tdcr's own models, −1 for models with ``ctrl = −tension``); any actuator's pull on its
-  tendon is ``−gear·actuator_force`` (:mod:`~tdcr.mujoco._tensions`), and a tension outside a
+  tendon is ``−gear·actuator_force`` (``tdcr.mujoco._tensions``), and a tension outside a
   motor's ``ctrlrange`` is refused rather than clamped by MuJoCo.
 
 Models that cannot be read so are refused with a ValueError that names what was found and why it
@@ -31,8 +31,8 @@ within a segment, a tendon that skips a body or wraps a geometry). Uneven plane 
 segment is read, but flagged (``MujocoModelMap.uniform_spacing``): tdcr's disk law assumes
 even spacing.
 
-The steps of the reading live in :mod:`~tdcr.mujoco._import_chain` (tendons, base, body chain)
-and :mod:`~tdcr.mujoco._import_geometry` (site planes, segments, plane frames, actuators); the
+The steps of the reading live in ``tdcr.mujoco._import_chain`` (tendons, base, body chain)
+and ``tdcr.mujoco._import_geometry`` (site planes, segments, plane frames, actuators); the
 joints and stiffness in :mod:`~tdcr.mujoco.joint_model`. :class:`~tdcr.mujoco.MujocoChain` is
 this map of tdcr's own model (:func:`tdcr.mjcf.to_mjcf`).
 
