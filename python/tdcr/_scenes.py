@@ -161,17 +161,19 @@ def _candidates(rng: np.random.Generator, plan_pts: np.ndarray, pool: np.ndarray
     capsule = rng.uniform(size=_TRIES) >= 0.5
     normals = rng.normal(size=(_TRIES, 3))
     halves = rng.uniform(0.01, 0.03, _TRIES)
+    ti, pi = np.unravel_index(pool[picks], plan_pts.shape[:2])
+    centres = plan_pts[ti, pi]
+    # every candidate's capsule axis at once (the spheres' are computed and not used)
+    tangent = plan_pts[ti, np.minimum(pi + 1, plan_pts.shape[1] - 1)] - plan_pts[ti, pi - 1]
+    tangent /= np.linalg.norm(tangent, axis=1)[:, None]
+    axis = np.cross(tangent, normals)
+    axis /= np.linalg.norm(axis, axis=1)[:, None]
+    ends = halves[:, None] * axis
     out: List[Tuple[np.ndarray, tuple]] = []
     for k in range(_TRIES):
-        ti, pi = np.unravel_index(int(pool[picks[k]]), plan_pts.shape[:2])
-        centre = np.array(plan_pts[ti, pi])
-        if not capsule[k]:
-            out.append((centre, ("sphere", centre, 0.0)))
-            continue
-        tangent = plan_pts[ti, pi + 1] - plan_pts[ti, pi - 1]
-        axis = np.cross(tangent / np.linalg.norm(tangent), normals[k])
-        axis /= np.linalg.norm(axis)
-        out.append((centre, ("capsule", centre - halves[k] * axis, centre + halves[k] * axis, 0.0)))
+        c = centres[k]
+        core = ("capsule", c - ends[k], c + ends[k], 0.0) if capsule[k] else ("sphere", c, 0.0)
+        out.append((c, core))
     return out
 
 
@@ -197,7 +199,8 @@ def _place(
     keep = CLEARANCE + _OUTER
     # candidates where the two motions part most at the same time and arc length (an upper
     # bound of the room there), away from the base and the tip
-    gap = np.linalg.norm(plan_pts - ref_pts, axis=2)
+    d = plan_pts - ref_pts
+    gap = np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2])  # = norm(d, axis=2)
     gap[:, : p_len // 5] = 0.0
     gap[:, -1] = 0.0
     order = np.flatnonzero(gap > keep + _MIN_RADIUS)
@@ -280,8 +283,9 @@ def generate(seed: int, *, dt: float = 0.02, n_obstacles: Optional[int] = None) 
             continue
         # without characteristic points the tip-only plan does not depend on the obstacles
         # (only its substeps might): the plan without them is the plan with them, and it
-        # collides (each obstacle contains one of its backbone points; checked all the same)
-        tip_only = robot.clearance(q_free, obstacles, coordinates="curvature").min_clearance
+        # collides (each obstacle contains one of its backbone points; checked all the same,
+        # on the rows the centres were drawn from: a collision there is one of the plan)
+        tip_only = robot.clearance(q_free[::_STRIDE], obstacles, coordinates="curvature").min_clearance
         if tip_only >= 0.0:  # pragma: no cover - impossible by construction
             continue
         break
