@@ -262,14 +262,14 @@ fn success_summary(p: &GoalPlan, opt: &PlanToOptions) -> String {
     } else {
         String::new()
     };
-    let k = p.path.len() / p.n_config.max(1);
+    let edges = (p.path.len() / p.n_config.max(1)).saturating_sub(1);
+    let plural = if edges == 1 { "" } else { "s" };
     format!(
         "goal reached within {:.3} mm{ori} (goal_tolerance = {} mm) at t = {:.3} s: {} samples{clear}, \
-         no limit reached, {} certified edges",
+         no limit reached, {edges} certified edge{plural}",
         p.tip_position_error[last] * 1e3,
         opt.goal_tolerance * 1e3,
         p.t[last],
         p.n_steps,
-        k.saturating_sub(1)
     )
 }
