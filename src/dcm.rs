@@ -15,9 +15,11 @@
 //!   uses the identical column form (J_1ᵀJ_1 + d²I)⁻¹J_1ᵀ, at d = 0 the Moore–Penrose
 //!   (J_1ᵀJ_1)⁻¹J_1ᵀ of a full-column-rank J_1.
 //! * Task priority: J_s N may be row-rank-deficient (a k = 1 point, or 3s > the rank the tip
-//!   leaves). Its solve is the only one that never refuses: when the Cholesky test fails, the
-//!   SVD of (J_s N)ᵀ gives the minimum-norm least-squares solution (singular values with
-//!   σ² ≤ 1e-13 σ_max² dropped). The result is projected into N(J), so the tip task stays
+//!   leaves). Its solve is the only one that never refuses: when the stack is rank-deficient
+//!   by structure (at d = 0) or the Cholesky test fails, a rank-revealing QR of (J_s N)ᵀ gives
+//!   the minimum-norm least-squares solution (directions with σ² ≲ 1e-13 σ_max² dropped;
+//!   [`crate::math::min_norm_solve`], not nalgebra's SVD, which loses digits on some of these
+//!   matrices). The result is projected into N(J), so the tip task stays
 //!   exact; only the (infeasible part of the) point task is approximated. The planner damps
 //!   that solve more strongly, relative to ‖J_s N‖_F ([`DcmRequest::point_damping`]), so
 //!   that nearly infeasible point directions do not make its motion stiff.
@@ -44,13 +46,13 @@
 
 use crate::error::{check_finite, check_len, Error, Result};
 use crate::kinematics::Kinematics;
-use crate::math::{checked_cholesky, SINGULAR_RTOL};
+use crate::math::{checked_cholesky, min_norm_solve, SINGULAR_RTOL};
 use crate::model::Coordinates;
 use crate::robot::{Pose, Robot};
 use nalgebra::allocator::Allocator;
 use nalgebra::{
     Cholesky, DMatrix, DVector, DVectorViewMut, DefaultAllocator, Dim, Dyn, Matrix2, Matrix3,
-    OMatrix, SMatrix, SVector, Vector2, Vector3, SVD, U3, U6,
+    OMatrix, SMatrix, SVector, Vector2, Vector3, U3, U6,
 };
 use std::cell::RefCell;
 
@@ -455,8 +457,19 @@ impl DcmWorkspace {
         }
         let at = self.jst.columns(0, rs);
         let ds = rq.damping.max(rq.point_damping * at.norm());
+        // rank J_s N ≤ Σ_k min(3, 2k), ≤ 2·k_max (the columns J_s has) and ≤ n − R (N's rank):
+        // below rs the undamped Gram is singular by structure, whatever its rounded pivots say
+        let k_max = self.active.iter().map(|&i| rq.points[i]).max().unwrap_or(0);
+        let rank_bound = (self
+            .active
+            .iter()
+            .map(|&i| (2 * rq.points[i]).min(3))
+            .sum::<usize>())
+        .min(2 * k_max)
+        .min(at.nrows().saturating_sub(R));
+        let deficient = ds == 0.0 && rank_bound < rs;
         let mut gs_buf = std::mem::take(&mut self.gs);
-        let res = stacked_solve(&at, &mut b, ds, &mut gs_buf, &mut self.w);
+        let res = stacked_solve(&at, &mut b, ds, deficient, &mut gs_buf, &mut self.w);
         self.gs = gs_buf;
         res?;
         // A⁺b lies in the null space of J in exact arithmetic; when A is ill-conditioned it is
@@ -489,19 +502,25 @@ type Chol<const R: usize> = Cholesky<f64, nalgebra::Const<R>>;
 
 /// w = A⁺b = Aᵀ(AAᵀ + d²I)⁻¹b given Aᵀ (n × rs), by Cholesky when AAᵀ + d²I is numerically
 /// regular. A is rank-deficient at d = 0 when a k = 1 point contributes (rank J_1 ≤ 2) or 3s
-/// exceeds the rank left by the tip: then the rank-revealing SVD of Aᵀ gives the
-/// minimum-norm least-squares (damped) solution, singular values with
-/// σ² ≤ SINGULAR_RTOL·σ_max² treated as zero. That branch allocates (nalgebra's SVD); the
-/// regular path does not (`buf` keeps the Gram storage). `b` is overwritten.
+/// exceeds the rank left by the tip: then the rank-revealing QR of Aᵀ gives the
+/// minimum-norm least-squares (damped) solution, directions with σ² ≲ SINGULAR_RTOL·σ_max²
+/// treated as zero ([`min_norm_solve`]). `deficient`: A is known to be rank-deficient (by
+/// structure, at d = 0), so Cholesky, whose pivot test can pass on a rounded Gram matrix
+/// that is singular in exact arithmetic, is not tried. That branch allocates; the regular
+/// path does not (`buf` keeps the Gram storage). `b` is overwritten.
 fn stacked_solve(
     at: &nalgebra::DMatrixView<f64>,
     b: &mut DVectorViewMut<f64>,
     damping: f64,
+    deficient: bool,
     buf: &mut Vec<f64>,
     w: &mut DVector<f64>,
 ) -> Result<()> {
     let rs = at.ncols();
     let d2 = damping * damping;
+    if deficient {
+        return deficient_solve(at, b, d2, w);
+    }
     let mut storage = std::mem::take(buf);
     storage.clear();
     storage.resize(rs * rs, 0.0);
@@ -518,29 +537,29 @@ fn stacked_solve(
         }
         Err(gs) => {
             *buf = gs.data.into();
-            // nalgebra's SVD loops forever on NaN: never hand it one, although finite q and
-            // velocities give a finite A here
-            if !at.iter().all(|x| x.is_finite()) {
-                return Err(Error::Domain {
-                    arg: "q",
-                    reason: "the characteristic points' Jacobian is not finite at this \
-                             configuration"
-                        .into(),
-                });
-            }
-            // Aᵀ = U Σ Vᵀ, so A⁺b = U Σ⁺ Vᵀ b (damped: σ/(σ² + d²))
-            let svd = SVD::new(at.clone_owned(), true, true);
-            let (u, v_t) = (svd.u.as_ref().unwrap(), svd.v_t.as_ref().unwrap());
-            let sv = &svd.singular_values;
-            let tol = SINGULAR_RTOL * sv.max().powi(2);
-            let mut t = v_t * &*b;
-            for (ti, &sg) in t.iter_mut().zip(sv.iter()) {
-                let sg2 = sg * sg;
-                *ti *= if sg2 > tol { sg / (sg2 + d2) } else { 0.0 };
-            }
-            w.gemv(1.0, u, &t, 0.0);
+            return deficient_solve(at, b, d2, w);
         }
     }
+    Ok(())
+}
+
+/// w = A⁺b (damped by d2) for a rank-deficient or nearly singular A, given Aᵀ (n × rs):
+/// [`min_norm_solve`], after refusing a non-finite A.
+fn deficient_solve(
+    at: &nalgebra::DMatrixView<f64>,
+    b: &DVectorViewMut<f64>,
+    d2: f64,
+    w: &mut DVector<f64>,
+) -> Result<()> {
+    // finite q and velocities give a finite A here; checked all the same
+    if !at.iter().all(|x| x.is_finite()) {
+        return Err(Error::Domain {
+            arg: "q",
+            reason: "the characteristic points' Jacobian is not finite at this configuration"
+                .into(),
+        });
+    }
+    w.copy_from(&min_norm_solve(at, &b.as_view(), d2));
     Ok(())
 }
 
@@ -962,10 +981,7 @@ mod tests {
                                 "{task:?} {points:?}: {got:?} vs {xd:?}"
                             );
                             if exact {
-                                // the one point k = 1 of a position task falls short of
-                                // 1e-8 at some configurations (see the ignored test below)
-                                let single = task == Task::Position && points.len() == 1;
-                                let tol = if single { 1e-6 } else { 1e-8 };
+                                let tol = 1e-8;
                                 for (i, &k) in points.iter().enumerate() {
                                     let gk = matvec(&hybrid(&r, &q, coords, k), 3, n, &out);
                                     assert!(
@@ -984,12 +1000,11 @@ mod tests {
     }
 
     /// A feasible point task at the one point k = 1 of a position task (J_1 N of rank 2, the
-    /// SVD branch) should be realised as exactly as the other stacks (1e-8). It is not: at
-    /// q = bent(4, 109), Ṗ_1 = J_1·bent(4, 1009) (curvature coordinates) the step misses
-    /// it by 1.9e-7 relative, where the exact task-priority formula (numpy's pinv) gives
-    /// 1.6e-15; about 1 in 40 such configurations falls short. Ignored until fixed.
+    /// rank-deficient branch) is realised as exactly as the other stacks (1e-8). At
+    /// q = bent(4, 109), Ṗ_1 = J_1·bent(4, 1009) (curvature coordinates) nalgebra's SVD,
+    /// which that branch used, missed it by 1.9e-7 relative (numpy's pinv: 1.6e-15); about 1
+    /// in 40 such configurations fell short ([`min_norm_solve`] replaced it).
     #[test]
-    #[ignore = "known shortfall of the rank-2 k = 1 point stack: 1.9e-7 > 1e-8"]
     fn k1_single_point_position_task_is_exact() {
         let (m, n) = (4, 8);
         let r = robot(m, Convention::TorsionFree);
