@@ -456,3 +456,24 @@ def test_ik_and_plan_dcm_name_q0_for_an_out_of_range_start(coordinates):
     with pytest.raises(ValueError) as info:
         tdcr.plan_dcm(ROBOT, [1e150, 1e150] * 3, np.tile([0.1, 0.0, 0.4], (3, 1)), dt=0.01, coordinates=coordinates)
     assert_names(info.value, "q0")
+
+
+# --- B22: task priority's rank-deficient point stack ---------------------------------------------------------
+def test_task_priority_realises_a_feasible_k1_point_task_exactly():
+    """B22 (fixed): a k = 1 point makes J_1 N rank 2 (3 rows), which the step solved with
+    nalgebra's SVD; on some of these matrices that SVD is off by up to 31 % (U Σ Vᵀ against the
+    matrix), and the feasible point task Ṗ_1 = J_1·q̇_ref was missed by up to 5.6e-3 relative
+    over these 200 configurations. The rank-revealing QR meets it to rounding, and the tip task
+    stays exact."""
+    robot = tdcr.Robot.uniform(4, 0.2, 0.015)
+    rng = np.random.default_rng(22)
+    for _ in range(200):
+        q, qref = rng.uniform(-8.0, 8.0, 8), rng.uniform(-8.0, 8.0, 8)
+        jt = robot.jacobian(q, coordinates="curvature")[:3]
+        j1 = robot.jacobian(q, 1, coordinates="curvature")[:3]
+        pv = j1 @ qref
+        qd = tdcr.dcm_step(
+            robot, q, jt @ qref, points=[1], point_velocities=[pv], method="task_priority", coordinates="curvature"
+        )
+        assert np.linalg.norm(j1 @ qd - pv) <= 1e-10 * np.linalg.norm(pv)
+        assert np.linalg.norm(jt @ qd - jt @ qref) <= 1e-10 * np.linalg.norm(jt @ qref)
