@@ -22,8 +22,6 @@ enum Minimum {
     Overall,
     /// The smallest clearance of each obstacle over the segments (ties to the lower segment).
     PerObstacle,
-    /// Every pair exactly (each segment's minimum over the obstacles).
-    Every,
 }
 
 /// The exact closest approaches of the (segment, obstacle) pairs that matter at one
@@ -127,28 +125,6 @@ impl ClearanceTable {
         );
     }
 
-    /// Re-evaluates every (segment, obstacle) pair at q exactly; `out[i]` gets segment i's
-    /// smallest clearance over the obstacles (+inf without any). Returns the overall minimum
-    /// ([`Self::nearest`] holds its approach).
-    #[allow(clippy::too_many_arguments)]
-    pub fn update_every(
-        &mut self,
-        robot: &Robot,
-        q: &[f64],
-        coords: Coordinates,
-        frames: &[Pose],
-        obstacles: &[Obstacle],
-        out: &mut [f64],
-    ) -> f64 {
-        let best = self.evaluate(robot, q, coords, frames, obstacles, Minimum::Every, None);
-        for (i, o) in out.iter_mut().enumerate() {
-            *o = (0..self.n_obs)
-                .filter_map(|k| self.entry(i, k))
-                .fold(f64::INFINITY, |d, c| d.min(c.clearance));
-        }
-        best
-    }
-
     /// The closest approach of obstacle `o` among the evaluated pairs: its exact minimum over
     /// the segments after [`Self::update_per_obstacle`] (ties go to the lower segment index).
     pub fn obstacle_nearest(&self, o: usize) -> Option<&Closest> {
@@ -227,7 +203,6 @@ impl ClearanceTable {
             let needed = match minimum {
                 Minimum::Overall => lb < best || lb.is_nan(),
                 Minimum::PerObstacle => !of_obstacle.is_some_and(|(d, _, _)| lb > d),
-                Minimum::Every => true,
             };
             let asked = extra.is_some_and(|(influence, wanted)| wanted[i] && lb < influence);
             if !(needed || asked) {
@@ -258,6 +233,37 @@ impl ClearanceTable {
         }
         best
     }
+}
+
+/// Every (segment, obstacle) pair's exact clearance at q (curvature-vector coordinates, its
+/// frames Σ0 … Σm in `frames`), without bounds: `out[i]` gets segment i's smallest clearance
+/// over the obstacles (+inf without any). Returns the overall minimum. (The state check of
+/// the goal planner, which needs every segment's minimum.)
+pub fn segment_minima(
+    robot: &Robot,
+    kxy: &[f64],
+    frames: &[Pose],
+    obstacles: &[Obstacle],
+    out: &mut [f64],
+) -> f64 {
+    let mut best = f64::INFINITY;
+    for (i, (seg, o_i)) in robot.segments().iter().zip(out.iter_mut()).enumerate() {
+        let (kx, ky) = (kxy[2 * i], kxy[2 * i + 1]);
+        let (len, rad, start) = (
+            seg.length(),
+            seg.radius().unwrap_or(0.0),
+            robot.arc_start(i),
+        );
+        *o_i = obstacles
+            .iter()
+            .map(|obs| {
+                obs.closest_on_arc(&frames[i], kx, ky, len, rad, i, start)
+                    .clearance
+            })
+            .fold(f64::INFINITY, f64::min);
+        best = best.min(*o_i);
+    }
+    best
 }
 
 /// The closest approach of the whole backbone to each obstacle (one entry per obstacle, in
@@ -413,6 +419,34 @@ mod tests {
         }
         // not vacuous: pairs were pruned and pairs were asked for
         assert!(pruned > 100 && asked > 10, "pruned {pruned}, asked {asked}");
+    }
+
+    /// Every segment's minimum (the goal planner's state check) equals the brute-force pairs'
+    /// (through `closest_to_segment`), and without obstacles it is +inf.
+    #[test]
+    fn segment_minima_match_every_pair_evaluated() {
+        let (r, obs) = (robot(4), scene());
+        let mut g = SplitMix64::new(5);
+        for case in 0..40 {
+            let q: Vec<f64> = (0..8).map(|_| -6.0 + 12.0 * g.uniform()).collect();
+            let frames = r.frames(&q, Coordinates::Curvature).unwrap();
+            let mut out = [0.0; 4];
+            let min = segment_minima(&r, &q, &frames, &obs, &mut out);
+            let all = brute(&r, &q, &obs);
+            for (i, row) in all.iter().enumerate() {
+                let want = row
+                    .iter()
+                    .map(|c| c.clearance)
+                    .fold(f64::INFINITY, f64::min);
+                assert_eq!(out[i], want, "case {case} segment {i}");
+            }
+            assert_eq!(min, out.iter().copied().fold(f64::INFINITY, f64::min));
+            assert_eq!(
+                segment_minima(&r, &q, &frames, &[], &mut out),
+                f64::INFINITY
+            );
+            assert!(out.iter().all(|d| *d == f64::INFINITY));
+        }
     }
 
     /// The per-obstacle update (behind [`clearances`]): each obstacle's brute-force minimum,

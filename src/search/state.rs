@@ -5,7 +5,7 @@
 
 use std::cell::RefCell;
 
-use crate::clearance::ClearanceTable;
+use crate::clearance::{segment_minima, ClearanceTable};
 use crate::model::Coordinates;
 use crate::obstacles::{Closest, Obstacle};
 use crate::robot::Robot;
@@ -89,8 +89,7 @@ impl<'a> Checker<'a> {
             out.fill(f64::NEG_INFINITY);
             return f64::NEG_INFINITY;
         };
-        let table = self.table.get_mut();
-        table.update_every(self.robot, q, CC, &frames, self.obstacles, out)
+        segment_minima(self.robot, q, &frames, self.obstacles, out)
     }
 
     /// Within the limits and every segment's clearance above the margin; `out` gets the
