@@ -4,7 +4,8 @@ Python through tdcr's own checks, with the time of each broken down.
 * **Scenes**: ``tdcr.scenarios.goal_scenes(n, seed)`` (feasible by construction: a hidden
   start → via → goal motion keeps ≥ 8 mm of clearance; one obstacle blocks the straight tip
   line or the straight C-space motion; m = 3, 4, 5; position, pose and configuration goals)
-  and ``goal_scenes(n, seed, hard=True)`` (up to four blocking spheres and 3–5 distractors).
+  and ``goal_scenes(n, seed, hard=True)`` (up to four blocking spheres and a corridor of
+  6–10 spheres around the reference motion).
 * **The same goal configuration for both.** For a tip goal, tdcr's IK (from random starts,
   the first collision-free solution) gives one goal configuration G per scene, timed apart
   ("ik"). **Search only**: ``plan_to`` and OMPL both plan q0 → G (a configuration goal, no

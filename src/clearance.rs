@@ -1,6 +1,6 @@
 //! Clearance of the whole backbone (its arcs, not sampled points) from obstacles: the one
 //! implementation behind [`clearances`] (`Robot.clearance` in Python), the planners' clearance
-//! table and the whole-arm law.
+//! table, the whole-arm law and the goal planner's state check ([`segment_minima`]).
 //!
 //! Every (segment, obstacle) pair gets a cheap lower bound: every point of an arc lies within
 //! ℓ/2 (arc length) of the arc's midpoint, so sd(midpoint) − ℓ/2 − outer radius bounds the
