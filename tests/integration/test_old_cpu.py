@@ -55,17 +55,26 @@ def emulator() -> str:
     return qemu
 
 
-def run(tmp_path, name, prefix):
+# numpy's bundled OpenBLAS (scipy-openblas 0.3.31) picks its kernels at import time, and under
+# `qemu-x86_64 -cpu Nehalem` on some hosts it picks Haswell's ("Core: Haswell" with
+# OPENBLAS_VERBOSE=2), whose AVX dies with SIGILL in numpy's import-time dot product, before
+# tdcr is loaded. OpenBLAS's own override names the emulated CPU; tdcr uses no BLAS.
+EMULATED_ENV = {"OPENBLAS_CORETYPE": "Nehalem"}
+
+
+def run(tmp_path, name, prefix, env=None):
     script = tmp_path / "calls.py"
     script.write_text(SCRIPT)
     out = tmp_path / f"{name}.npz"
-    subprocess.run([*prefix, sys.executable, str(script), str(out)], check=True, timeout=600)
+    full_env = {**os.environ, **(env or {})}
+    cmd = [*prefix, sys.executable, str(script), str(out)]
+    subprocess.run(cmd, check=True, timeout=600, env=full_env)
     return np.load(out)
 
 
 def test_the_extension_runs_without_avx_and_matches_bit_for_bit(tmp_path):
     qemu = emulator()
-    old = run(tmp_path, "nehalem", [qemu, "-cpu", "Nehalem"])
+    old = run(tmp_path, "nehalem", [qemu, "-cpu", "Nehalem"], EMULATED_ENV)
     here = run(tmp_path, "here", [])
     assert not old["avx"].any(), "the emulated CPU must not report AVX"
     assert set(old.files) == set(here.files)
