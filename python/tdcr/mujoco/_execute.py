@@ -179,16 +179,17 @@ def execute(
     def polyline(f: np.ndarray) -> np.ndarray:
         return _disk_chain_polyline(f, counts, seg_lengths)
 
+    bodies = np.asarray(chain.model_map.disk_bodies, dtype=np.int64)
     probe = Probe(
-        frames=lambda d: _frames(d, chain),
+        frames=lambda d: _frames(d, bodies),
         tendon_ids=np.arange(model.ntendon),
         actuator_ids=np.arange(model.nu),
         gears=np.asarray(model.actuator_gear[:, 0], dtype=np.float64),
         obstacle_of_geom=_obstacle_of_geom(mj, model, len(plan.obstacles)),
         body_names=tuple(mj.mj_id2name(model, mj.mjtObj.mjOBJ_BODY, b) or f"body {b}" for b in range(model.nbody)),
         reach=float(robot.total_length),
-        bodies=np.asarray(chain._disk_bodies, dtype=np.int64),
-        offsets=np.broadcast_to(np.eye(4), (len(chain._disk_bodies), 4, 4)),
+        bodies=bodies,
+        offsets=np.broadcast_to(np.eye(4), (len(bodies), 4, 4)),
         base=np.eye(4),
         clearance=(lambda f: clearance(polyline(f), radii, plan.obstacles)) if plan.obstacles else None,
     )
@@ -228,18 +229,18 @@ def _references(
     """(L_ref, T_ff, needed) per sample and tendon: the servo references (m), the feed-forward
     pulls (N) and where the plan needs a tendon's pull (slack there is a failure)."""
     if opts.actuation == "length":
-        l_ref = np.asarray(chain._phys.tendon_lengths(qp, reference="base"), dtype=np.float64)
+        l_ref = np.asarray(chain.model_map.robot.tendon_lengths(qp, reference="base"), dtype=np.float64)
         needed = balance_tensions(mj, model, data, qpos, 0.0) > 0.0
         return l_ref, np.full_like(l_ref, opts.pretension), needed
     options = _statics_options(chain, model, opts.gravity)
     t_ff, l_ref, _ = feedforward_tensions(
-        mj, model, data, qpos, tips, chain._phys, options, opts.pretension, opts.max_tension
+        mj, model, data, qpos, tips, chain.model_map.robot, options, opts.pretension, opts.max_tension
     )
     return l_ref, t_ff, np.ones_like(t_ff, dtype=bool)
 
 
-def _frames(data: Any, chain: Any) -> np.ndarray:
-    b = chain._disk_bodies
+def _frames(data: Any, b: np.ndarray) -> np.ndarray:
+    """The world frames (K + 1, 4, 4) of the disk bodies ``b`` in ``data``."""
     out = np.zeros((len(b), 4, 4))
     out[:, :3, :3] = np.asarray(data.xmat)[b].reshape(-1, 3, 3)
     out[:, :3, 3] = np.asarray(data.xpos)[b]
@@ -260,7 +261,8 @@ def _statics_options(chain: Any, model: Any, gravity: Sequence[float]) -> dict:
     """The options of :func:`tdcr.statics.statics` for the same chain as the MuJoCo model."""
     from .prediction import segment_masses
 
-    masses, why = segment_masses(np.asarray(model.body_mass)[chain._disk_bodies[1:]], chain.disks_per_segment)
+    disks = np.asarray(chain.model_map.disk_bodies[1:], dtype=np.int64)
+    masses, why = segment_masses(np.asarray(model.body_mass)[disks], chain.disks_per_segment)
     if why and any(gravity):
         raise ValueError(f"disk_mass: actuation='tension' under gravity needs one mass per segment for statics ({why})")
     return {

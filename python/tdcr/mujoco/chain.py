@@ -82,9 +82,8 @@ class MujocoChain:
         )
         self.model = mj.MjModel.from_xml_string(self.xml)
         self.data = mj.MjData(self.model)
-        self._phys = _physical_robot(robot, counts)
-        self.model_map = _exact_map(from_model(self.model), self._phys, self.bending_stiffness)
-        self._disk_bodies = np.asarray(self.model_map.disk_bodies)
+        phys = _physical_robot(robot, counts)
+        self.model_map = _exact_map(from_model(self.model), phys, self.bending_stiffness)
         self._last_qpos: Optional[np.ndarray] = None
         self._last_prediction: Optional[Prediction] = None
 
