@@ -161,6 +161,12 @@ def _success(rows: List[Dict[str, Any]], key: str = "time") -> Dict[str, float]:
     return {f"ok≤{x:g}s": sum(r["success"] and r[key] <= x for r in rows) / len(rows) for x in THRESHOLDS}
 
 
+def _times(rows: List[Dict[str, Any]]) -> Dict[str, float]:
+    """Median and p95 wall time (ms) of ``rows``, and their success within each threshold."""
+    t = [r["time"] for r in rows]
+    return {"median_ms": 1e3 * statistics.median(t), "p95_ms": 1e3 * float(np.percentile(t, 95)), **_success(rows)}
+
+
 def _ratio(ours: List[Dict[str, Any]], theirs: List[Dict[str, Any]], a: str, b: str) -> float:
     both = [t[b] / o[a] for o, t in zip(ours, theirs) if o["success"] and t["success"] and o[a] > 0]
     return statistics.median(both) if both else float("nan")
@@ -185,9 +191,7 @@ def run_group(scenes: List[GoalScene], seed: int, peer: bool) -> Dict[str, Dict[
     out: Dict[str, Dict[str, Any]] = {}
     ms = lambda x: 1e3 * x  # noqa: E731
     out["tdcr whole query"] = {
-        "median_ms": ms(_median(full, "time")),
-        "p95_ms": ms(float(np.percentile([r["time"] for r in full], 95))),
-        **_success(full),
+        **_times(full),
         "ik_ms": ms(_median(full, "ik")),
         "search_ms": ms(_median(full, "search")),
         "shortcut_ms": ms(_median(full, "shortcut")),
@@ -198,12 +202,7 @@ def run_group(scenes: List[GoalScene], seed: int, peer: bool) -> Dict[str, Dict[
     for m in (3, 4, 5):
         sub = [r for r, s in zip(full, scenes) if s.robot.n_segments == m]
         if sub:
-            out[f"tdcr whole query m={m}"] = {
-                "scenes": len(sub),
-                "median_ms": ms(_median(sub, "time")),
-                "p95_ms": ms(float(np.percentile([r["time"] for r in sub], 95))),
-                **_success(sub),
-            }
+            out[f"tdcr whole query m={m}"] = {"scenes": len(sub), **_times(sub)}
     out["tdcr search only"] = {
         "scenes": len(same),
         "median_ms": ms(_median(same, "time")),
@@ -219,9 +218,7 @@ def run_group(scenes: List[GoalScene], seed: int, peer: bool) -> Dict[str, Dict[
         # OMPL's whole query fails where the harness's IK found no goal configuration
         with_g = [f for f, has in zip(full, found) if has]
         out["ompl search only"] = {
-            "median_ms": ms(_median(theirs, "time")),
-            "p95_ms": ms(float(np.percentile([r["time"] for r in theirs], 95))),
-            **_success(theirs),
+            **_times(theirs),
             "setup_ms": ms(_median(theirs, "setup")),
             "shortcut_ms": ms(_median(theirs, "simplify")),
             "inside_checks_ms": ms(_median(theirs, "inside")),
