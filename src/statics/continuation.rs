@@ -119,9 +119,7 @@ impl Equilibrium for Chain {
         self.stiffness.iter().fold(0.0f64, |a, &k| a.max(k))
     }
     fn direction(&self, s: &State, g: &DVector<f64>, mu: f64) -> Option<DVector<f64>> {
-        let mut rhs = s.clone();
-        rhs.g = g.clone();
-        direction(self, &rhs, &self.tridiagonal(s), mu)
+        direction(self, s, g, &self.tridiagonal(s), mu)
     }
     fn definite(&self, s: &State, mu: f64) -> bool {
         self.tridiagonal(s).symmetric().negative_count(-mu) == Some(0)
@@ -154,11 +152,18 @@ fn at<E: Equilibrium>(sys: &E, lambda: f64) -> E {
 }
 
 /// The tangent prediction of the equilibrium under `sys`'s load fraction `lambda + dl` from
-/// the equilibrium `s` at `lambda` (`c` = the system at `lambda`); None where J is singular.
-fn predict<E: Equilibrium>(sys: &E, c: &E, s: &E::State, dl: f64) -> Option<E::Config> {
+/// the equilibrium `s` at `lambda` (`c` = the system at `lambda`, `unloaded` at 0); None
+/// where J is singular.
+fn predict<E: Equilibrium>(
+    sys: &E,
+    unloaded: &E,
+    c: &E,
+    s: &E::State,
+    dl: f64,
+) -> Option<E::Config> {
     let x = E::config(s);
     let g1 = E::residual(&sys.evaluate(x.clone())).clone();
-    let g0 = E::residual(&sys.scaled(0.0).evaluate(x.clone())).clone();
+    let g0 = E::residual(&unloaded.evaluate(x.clone())).clone();
     let dir = c.direction(s, &((g1 - g0) * dl), 0.0)?;
     if E::widest(&dir) > MAX_STEP {
         return None;
@@ -229,7 +234,8 @@ pub(super) fn continue_in_load<E: Equilibrium>(
     // pseudo-time steps of the snaps: a budget of their own (SNAP_ITERATIONS per snap)
     let mut relax_steps = 0;
     let mut lam = 0.0;
-    let mut c = chain.scaled(0.0);
+    let unloaded = chain.scaled(0.0);
+    let mut c = unloaded.clone();
     let mut s = c.evaluate(chain.rest());
     let mut dl = FIRST_STEP;
     loop {
@@ -247,7 +253,7 @@ pub(super) fn continue_in_load<E: Equilibrium>(
         let target = (lam + dl).min(1.0);
         let next = at(chain, target);
         let left = (max_iter - iterations).min(STEP_ITERATIONS);
-        let step = predict(chain, &c, &s, target - lam).map(|pred| {
+        let step = predict(chain, &unloaded, &c, &s, target - lam).map(|pred| {
             let out = next.newton(pred.clone(), tol_rel, left);
             let near = E::distance(&pred, E::config(&out.state)) <= MAX_CORRECTION;
             (out, near)

@@ -37,25 +37,25 @@ pub(super) fn norm_inf(g: &DVector<f64>) -> f64 {
     )
 }
 
-/// A Newton step −J⁻¹g, or −(J + μI)⁻¹g with μ = `damping`: by the block-tridiagonal form,
-/// else by a dense LU of J.
+/// A Newton step −J⁻¹g, or −(J + μI)⁻¹g with μ = `damping`, for the residual `g` (`s.g` for
+/// Newton, another right-hand side for continuation's predictor): by the block-tridiagonal
+/// form `tri` of J at `s`, else by a dense LU of J.
 pub(super) fn direction(
     chain: &Chain,
     s: &State,
+    g: &DVector<f64>,
     tri: &Tridiag,
     damping: f64,
 ) -> Option<DVector<f64>> {
     if let Some(f) = tri.factor(damping) {
-        let mut x: Vec<Vector3<f64>> = (0..chain.n())
-            .map(|j| -s.g.fixed_rows::<3>(3 * j))
-            .collect();
+        let mut x: Vec<Vector3<f64>> = (0..chain.n()).map(|j| -g.fixed_rows::<3>(3 * j)).collect();
         solve_local(s, &f, &mut x);
         let d = DVector::from_iterator(3 * x.len(), x.iter().flat_map(|v| v.iter().copied()));
         if d.iter().all(|x| x.is_finite()) {
             return Some(d);
         }
     }
-    dense_direction(&chain.jacobian(s), &s.g, damping)
+    dense_direction(&chain.jacobian(s), g, damping)
 }
 
 fn dense_direction(jac: &DMatrix<f64>, g: &DVector<f64>, damping: f64) -> Option<DVector<f64>> {
@@ -170,7 +170,7 @@ pub(super) fn newton_from(
         let mut accepted = false;
         // plain Newton first, then increasingly damped steps
         for damping in [0.0, 1e-6, 1e-4, 1e-2, 1.0, 1e2].map(|d| d * kmax) {
-            if let Some(dir) = direction(chain, &s, &tri, damping) {
+            if let Some(dir) = direction(chain, &s, &s.g, &tri, damping) {
                 if line_search(chain, &s, &dir, &mut trial) {
                     accepted = true;
                     break;
