@@ -13,7 +13,6 @@ use crate::error::Result;
 use crate::model::{to_curvature, Coordinates};
 use crate::obstacles::{Closest, LocalArc, Obstacle};
 use crate::robot::{Pose, Robot};
-use std::cmp::Ordering;
 
 /// Which minimum an update keeps exact.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -166,10 +165,12 @@ impl ClearanceTable {
                 self.bounds.push((lb, i * self.n_obs + o));
             }
         }
-        // by bound (the order among equal bounds changes neither the pairs evaluated nor the
-        // minimum: a pair tied with the best is always evaluated, and ties go by segment)
+        // by bound, then pair (the order among equal bounds changes neither the pairs evaluated
+        // nor the minimum: a pair tied with the best is always evaluated, and ties go by
+        // segment); a total order (a NaN bound sorts to an end and is still evaluated), so the
+        // sort cannot panic
         self.bounds
-            .sort_unstable_by(|a, b| a.0.partial_cmp(&b.0).unwrap_or(Ordering::Equal));
+            .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     }
 
     /// Evaluates the pairs `minimum` needs and those `extra` (influence, wanted segments)
@@ -376,7 +377,9 @@ mod tests {
     /// exact clearances and above the minimum.
     #[test]
     fn overall_update_keeps_the_minimum_and_the_wanted_pairs_exact() {
-        let (r, obs) = (robot(4), scene());
+        let r = robot(4);
+        // many pairs: the standard library's sorts check the order only on longer inputs
+        let obs: Vec<Obstacle> = (0..16).flat_map(|_| scene()).collect();
         let mut g = SplitMix64::new(11);
         let mut table = ClearanceTable::default();
         let influence = 0.03;
@@ -446,6 +449,32 @@ mod tests {
                 f64::INFINITY
             );
             assert!(out.iter().all(|d| *d == f64::INFINITY));
+        }
+    }
+
+    /// NaN bounds among numbers (a NaN curvature in some segments, either sign of NaN): the
+    /// sort by bound takes them, and every pair with a NaN bound is evaluated, never pruned.
+    #[test]
+    fn nan_bounds_sort_and_are_evaluated() {
+        let r = robot(4);
+        // many pairs: the standard library's sorts check the order only on longer inputs
+        let obs: Vec<Obstacle> = (0..16).flat_map(|_| scene()).collect();
+        let mut g = SplitMix64::new(11);
+        let mut table = ClearanceTable::new(4, obs.len());
+        for case in 0..200 {
+            let mut q: Vec<f64> = (0..8).map(|_| -6.0 + 12.0 * g.uniform()).collect();
+            let frames = r.frames(&q, Coordinates::Curvature).unwrap();
+            let bad = [case % 4, (case / 4 + 1 + case) % 4];
+            for i in bad {
+                q[2 * i] = if case % 2 == 0 { f64::NAN } else { -f64::NAN };
+            }
+            let wanted = [false; 4];
+            table.update(&r, &q, Coordinates::Curvature, &frames, &obs, 0.0, &wanted);
+            for i in bad {
+                for o in 0..obs.len() {
+                    assert!(table.entry(i, o).is_some(), "case {case}: pair ({i}, {o})");
+                }
+            }
         }
     }
 

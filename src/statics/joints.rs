@@ -21,7 +21,7 @@
 
 use super::chain::{skew, Chain};
 use super::continuation::{nonconservative_eigenvalue, rescue, Equilibrium};
-use super::solve::Outcome;
+use super::solve::{norm_inf, Outcome};
 use super::{StaticsOptions, StaticsResult};
 use crate::error::{check_finite, Error, Result};
 use crate::robot::Robot;
@@ -69,13 +69,6 @@ struct HState {
 
 fn rotation(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
     Rotation3::from_axis_angle(&Unit::new_unchecked(*axis), angle).into_inner()
-}
-
-fn norm_inf(g: &DVector<f64>) -> f64 {
-    g.iter().fold(
-        0.0f64,
-        |a, x| if x.is_nan() { f64::NAN } else { a.max(x.abs()) },
-    )
 }
 
 impl HingeChain {

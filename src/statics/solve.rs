@@ -30,11 +30,13 @@ pub struct Outcome<S = State> {
     pub tip_jacobian: Vec<f64>,
 }
 
+/// ‖g‖∞, NaN if any entry is NaN (a fold of `f64::max` would drop a NaN before a number).
 pub(super) fn norm_inf(g: &DVector<f64>) -> f64 {
-    g.iter().fold(
-        0.0f64,
-        |a, x| if x.is_nan() { f64::NAN } else { a.max(x.abs()) },
-    )
+    if g.iter().any(|x| x.is_nan()) {
+        f64::NAN
+    } else {
+        g.amax()
+    }
 }
 
 /// A Newton step −J⁻¹g, or −(J + μI)⁻¹g with μ = `damping`, for the residual `g` (`s.g` for

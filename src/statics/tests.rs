@@ -274,3 +274,18 @@ fn banded_solve_equals_dense() {
         }
     }
 }
+
+#[test]
+fn residual_norm_is_nan_wherever_an_entry_is() {
+    use super::solve::norm_inf;
+    // a NaN before a number: a fold of f64::max would return 1 and let a NaN residual pass
+    for v in [
+        [f64::NAN, 1.0, 0.5],
+        [1.0, f64::NAN, 0.5],
+        [0.5, 1.0, f64::NAN],
+    ] {
+        assert!(norm_inf(&DVector::from_row_slice(&v)).is_nan(), "{v:?}");
+    }
+    assert_eq!(norm_inf(&DVector::from_row_slice(&[0.5, -2.0, 1.0])), 2.0);
+    assert_eq!(norm_inf(&DVector::zeros(0)), 0.0);
+}
