@@ -342,3 +342,25 @@ def test_obstacles_touch_only_the_disks():
             touch = (m2.geom_contype[g] & m2.geom_conaffinity[h]) or (m2.geom_contype[h] & m2.geom_conaffinity[g])
             expected = ob in (g, h) and int(m2.geom_bodyid[g if h == ob else h]) in chain
             assert bool(touch) == expected, (g, h)
+
+
+@pytest.mark.parametrize("gravity", [None, [0.0, 0.0, -9.81]])
+def test_tension_feedforward_models_the_torsion_hinges_mujoco_simulates(robot, gravity):
+    """With ``torsion_stiffness`` the chain's joints are hinge triples (finite GJ), and the
+    feed-forward's statics must model them as MuJoCo does: MuJoCo's own equilibrium under the
+    last sample's feed-forward tensions lands where that statics put it, 0.07–0.21 mm from the
+    planned tip (the twist the tendons cannot undo). A statics of ball joints (GJ = EI) put it
+    0.78–0.92 mm away."""
+    from tdcr.mujoco.chain import MujocoChain
+
+    plan = _plan(robot, move=(0.006, 0.012, -0.004), q0=(6.0, 0.3, 6.0, 2.0))
+    gj = 0.3 * EI
+    r = execute(
+        plan, actuation="tension", disks_per_segment=DISKS, bending_stiffness=EI, disk_mass=MASS,
+        settle=0.05, torsion_stiffness=gj, gravity=gravity,
+    )  # fmt: skip
+    chain = MujocoChain(robot, DISKS, EI, "tension", gravity or False, disk_mass=MASS, torsion_stiffness=gj)
+    res, _ = chain.solve(tensions=r.feedforward_tensions[-1])
+    assert res.converged, res.reason
+    tip = chain.data.xpos[chain.model_map.disk_bodies[-1]]
+    assert np.linalg.norm(tip - r.planned_tip_position[-1]) < 0.3e-3

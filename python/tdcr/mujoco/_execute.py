@@ -232,7 +232,7 @@ def _references(
         l_ref = np.asarray(chain.model_map.robot.tendon_lengths(qp, reference="base"), dtype=np.float64)
         needed = balance_tensions(mj, model, data, qpos, 0.0) > 0.0
         return l_ref, np.full_like(l_ref, opts.pretension), needed
-    options = _statics_options(chain, model, opts.gravity)
+    options = _statics_options(chain, opts.gravity)
     t_ff, l_ref, _ = feedforward_tensions(
         mj, model, data, qpos, tips, chain.model_map.robot, options, opts.pretension, opts.max_tension
     )
@@ -257,17 +257,14 @@ def _obstacle_of_geom(mj: Any, model: Any, n: int) -> np.ndarray:
     return out
 
 
-def _statics_options(chain: Any, model: Any, gravity: Sequence[float]) -> dict:
-    """The options of :func:`tdcr.statics.statics` for the same chain as the MuJoCo model."""
-    from .prediction import segment_masses
+def _statics_options(chain: Any, gravity: Sequence[float]) -> Optional[dict]:
+    """The options of :func:`tdcr.statics.statics` for the chain MuJoCo simulates, read from its
+    model as for any imported model (:func:`~tdcr.mujoco.prediction.external_statics_options`:
+    its joints, torsion hinges included, its disk masses and gravity), or None where statics
+    cannot model it (the feed-forward is then the least-squares balance alone)."""
+    from .prediction import external_statics_options
 
-    disks = np.asarray(chain.model_map.disk_bodies[1:], dtype=np.int64)
-    masses, why = segment_masses(np.asarray(model.body_mass)[disks], chain.disks_per_segment)
+    options, why = external_statics_options(chain.model_map)
     if why and any(gravity):
-        raise ValueError(f"disk_mass: actuation='tension' under gravity needs one mass per segment for statics ({why})")
-    return {
-        "disks_per_segment": list(chain.disks_per_segment),
-        "bending_stiffness": list(chain.bending_stiffness),
-        "disk_mass": masses if not why else [0.0] * len(chain.disks_per_segment),
-        "gravity": list(gravity) if any(gravity) else None,
-    }
+        raise ValueError(f"disk_mass: actuation='tension' under gravity needs a chain statics models ({why})")
+    return None if why else options
