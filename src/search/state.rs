@@ -1,11 +1,10 @@
 //! The state check: a configuration (curvature-vector coordinates) is valid when every segment
 //! respects its curvature and bend limit ([`Robot::curvature_limits`]) and its tendons their
-//! stroke ranges, and the exact clearance of every segment's arc from every obstacle
-//! ([`ClearanceTable`], the one clearance implementation) exceeds the margin.
+//! stroke ranges, and the exact clearance of every segment's arc from every obstacle exceeds
+//! the margin ([`segment_minima`]: every pair evaluated, as the edge certificate needs each
+//! segment's exact value; [`min_clearance`] names the nearest approach in messages).
 
-use std::cell::RefCell;
-
-use crate::clearance::{segment_minima, ClearanceTable};
+use crate::clearance::{min_clearance, segment_minima};
 use crate::model::Coordinates;
 use crate::obstacles::{Closest, Obstacle};
 use crate::robot::Robot;
@@ -23,8 +22,6 @@ pub(crate) struct Checker<'a> {
     has_stroke: bool,
     /// Clearance evaluations made (every one is exact on the arcs).
     pub state_checks: usize,
-    /// The one clearance implementation's buffers, reused across checks.
-    table: RefCell<ClearanceTable>,
 }
 
 impl<'a> Checker<'a> {
@@ -36,7 +33,6 @@ impl<'a> Checker<'a> {
             margin,
             has_stroke: robot.has_stroke_limits(),
             state_checks: 0,
-            table: RefCell::new(ClearanceTable::new(robot.n_segments(), obstacles.len())),
         }
     }
 
@@ -101,18 +97,10 @@ impl<'a> Checker<'a> {
     /// The closest approach of q's backbone over every obstacle: (obstacle index, approach);
     /// None without obstacles.
     pub fn nearest(&self, q: &[f64]) -> Option<(usize, Closest)> {
-        let frames = self.robot.frames(q, CC).ok()?;
-        let mut table = self.table.borrow_mut();
-        table.update_per_obstacle(self.robot, q, CC, &frames, self.obstacles);
-        // the smallest of the obstacles' minima, ties to the lower obstacle index
-        let mut best: Option<(usize, Closest)> = None;
-        for o in 0..self.obstacles.len() {
-            let c = *table.obstacle_nearest(o)?;
-            if best.as_ref().is_none_or(|b| c.clearance < b.1.clearance) {
-                best = Some((o, c));
-            }
-        }
-        best
+        // ties to the lower obstacle index
+        min_clearance(self.robot, q, CC, self.obstacles)
+            .ok()
+            .flatten()
     }
 }
 
