@@ -203,6 +203,9 @@ def run_group(scenes: List[GoalScene], seed: int, peer: bool) -> Dict[str, Dict[
         sub = [r for r, s in zip(full, scenes) if s.robot.n_segments == m]
         if sub:
             out[f"tdcr whole query m={m}"] = {"scenes": len(sub), **_times(sub)}
+    if not same:  # the harness's IK found no goal configuration on any scene: no peer rows
+        out["goal IK (for OMPL)"] = {"no_goal_config": no_goal}
+        return out
     out["tdcr search only"] = {
         "scenes": len(same),
         "median_ms": ms(_median(same, "time")),

@@ -176,7 +176,6 @@ def _distractors(
     ref: np.ndarray,
     used: List[Sphere],
     k: int,
-    largest: float = 0.02,
 ) -> List[Sphere]:
     out: List[Sphere] = []
     for _ in range(20 * k):
@@ -188,7 +187,7 @@ def _distractors(
             continue
         room = _room(robot, c[None, :], ref)[0]
         if room >= _MIN_R:
-            out.append(Sphere(c, float(min(room, largest))))
+            out.append(Sphere(c, float(min(room, 0.02))))
     return out
 
 

@@ -269,7 +269,7 @@ def test_imported_model_executes_with_its_own_actuators(kind):
     base = np.eye(4)
     base[:3, :3] = d0.xmat[mp.base_body].reshape(3, 3)
     base[:3, 3] = d0.xpos[mp.base_body]
-    base = base @ mp._offsets[0]
+    base = base @ mp.plane_offsets[0]
     np.testing.assert_allclose(m2.geom_pos[g], base[:3, :3] @ sphere.center + base[:3, 3], atol=1e-12)
     assert model.ngeom == m2.ngeom - 1  # the map's own model is not changed
     if kind == "motor":

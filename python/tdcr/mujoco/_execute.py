@@ -40,7 +40,7 @@ from ._actuation import (
 )
 from ._execution_report import ExecutionReport
 from ._run import Setup, check_plan, clearance, finish, sample_steps_of, start_at_rest, validate_common
-from ._scene import add_obstacles, stable_timestep
+from ._scene import add_obstacles, obstacle_of_geom, stable_timestep
 from ._simulate import Probe, simulate
 from ._util import _to_physical, import_mujoco
 from .mjcf import DEFAULT_BENDING_STIFFNESS, disk_name
@@ -185,7 +185,7 @@ def execute(
         tendon_ids=np.arange(model.ntendon),
         actuator_ids=np.arange(model.nu),
         gears=np.asarray(model.actuator_gear[:, 0], dtype=np.float64),
-        obstacle_of_geom=_obstacle_of_geom(mj, model, len(plan.obstacles)),
+        obstacle_of_geom=obstacle_of_geom(mj, model, len(plan.obstacles)),
         body_names=tuple(mj.mj_id2name(model, mj.mjtObj.mjOBJ_BODY, b) or f"body {b}" for b in range(model.nbody)),
         reach=float(robot.total_length),
         bodies=bodies,
@@ -245,15 +245,6 @@ def _frames(data: Any, b: np.ndarray) -> np.ndarray:
     out[:, :3, :3] = np.asarray(data.xmat)[b].reshape(-1, 3, 3)
     out[:, :3, 3] = np.asarray(data.xpos)[b]
     out[:, 3, 3] = 1.0
-    return out
-
-
-def _obstacle_of_geom(mj: Any, model: Any, n: int) -> np.ndarray:
-    from ._scene import obstacle_geom_name
-
-    out = np.full(model.ngeom, -1, dtype=np.int64)
-    for k in range(n):
-        out[mj.mj_name2id(model, mj.mjtObj.mjOBJ_GEOM, obstacle_geom_name(k))] = k
     return out
 
 

@@ -26,7 +26,7 @@ import numpy as np
 from .._validate import boolean
 from ._actuation import balance_tensions, ctrl_schedule, feedforward_tensions
 from ._run import Setup, check_plan, clearance, finish, same_robot, sample_steps_of, start_at_rest, validate_common
-from ._scene import add_obstacles, stable_timestep
+from ._scene import add_obstacles, obstacle_of_geom, stable_timestep
 from ._simulate import Probe, simulate
 from ._util import _to_physical, import_mujoco
 
@@ -125,7 +125,6 @@ def execute_map(
     ctrl = ctrl_schedule(plan.t, n_steps, dt, ctrl_samples)
     eq, initial_qpos, initial_qvel = start_at_rest(mj, model, data, ctrl_samples[0], qpos[0])
     opts = dataclasses.replace(opts, pretension=pre)
-    from ._execute import _obstacle_of_geom
 
     radii = np.array([s.radius or 0.0 for s in plan.robot.segments for _ in range(s.disks)], dtype=np.float64)
     probe = Probe(
@@ -133,7 +132,7 @@ def execute_map(
         tendon_ids=tids,
         actuator_ids=acts,
         gears=gear,
-        obstacle_of_geom=_obstacle_of_geom(mj, model, len(plan.obstacles)),
+        obstacle_of_geom=obstacle_of_geom(mj, model, len(plan.obstacles)),
         body_names=tuple(mj.mj_id2name(model, mj.mjtObj.mjOBJ_BODY, b) or f"body {b}" for b in range(model.nbody)),
         reach=float(plan.robot.total_length),
         bodies=np.asarray(mp.disk_bodies, dtype=np.int64),

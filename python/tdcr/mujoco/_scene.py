@@ -13,7 +13,7 @@ import numpy as np
 
 from ..obstacles import Box, Capsule, Sphere
 
-__all__ = ["CONTACT_BIT", "add_obstacles", "obstacle_geom_name", "stable_timestep"]
+__all__ = ["CONTACT_BIT", "add_obstacles", "obstacle_geom_name", "obstacle_of_geom", "stable_timestep"]
 
 #: The contype/conaffinity bit of disk–obstacle contacts: disk geoms get it in ``contype``,
 #: obstacle geoms in ``conaffinity`` (and ``contype = 0``), so obstacles touch disks only.
@@ -28,6 +28,14 @@ _MAX_TIMESTEP = 1e-3
 def obstacle_geom_name(k: int) -> str:
     """Name of the geom of ``obstacles[k]`` in the simulated scene."""
     return f"obstacle_{int(k)}"
+
+
+def obstacle_of_geom(mj: Any, model: Any, n: int) -> np.ndarray:
+    """Per geom of ``model``, the index of the obstacle it is (of ``n``), or −1."""
+    out = np.full(model.ngeom, -1, dtype=np.int64)
+    for k in range(n):
+        out[mj.mj_name2id(model, mj.mjtObj.mjOBJ_GEOM, obstacle_geom_name(k))] = k
+    return out
 
 
 def _quat(mj: Any, rotation: np.ndarray) -> np.ndarray:

@@ -276,7 +276,7 @@ def simulate(
         if bar is not None:
             bar.update(1)
     loop_time = time.perf_counter() - t0
-    if chain and n_steps:
+    if chain and n_steps and (i + 1) % CHUNK:  # a full last chunk was flushed in the loop
         chunks.flush(i - i % CHUNK, i % CHUNK + 1)
     if bar is not None:
         bar.close()
