@@ -20,6 +20,7 @@ from typing import Any, Dict, List, Optional, Tuple, Union
 import numpy as np
 
 from ._robot import Robot
+from ._twin import to_torsion_free, twin
 from .obstacles import Box, Capsule, Sphere
 
 Obstacle = Union[Sphere, Capsule, Box]
@@ -48,10 +49,7 @@ def _physical(robot: Robot, q: np.ndarray) -> Tuple[Robot, np.ndarray]:
     """The torsion-free twin of ``robot`` and its configuration: the physical disk frames."""
     if robot.convention == "torsion_free":
         return robot, q
-    twin = Robot(list(robot.segments))
-    qt = np.array(q, dtype=float)
-    qt[1::2] = np.cumsum(q[1::2])
-    return twin, qt
+    return twin(robot), to_torsion_free(q, robot.convention)
 
 
 def _check_q(robot: Robot, q: Any) -> np.ndarray:

@@ -17,6 +17,8 @@ from typing import Any, Dict, List, Literal, Optional, Sequence
 import numpy as np
 
 from . import _core
+from ._twin import to_torsion_free
+from ._twin import twin as torsion_free_twin
 from ._validate import integer, real_array, real_scalar
 from .obstacles import Obstacle
 from .planning import MAX_CURVATURE_RATE, ORIENTATION_TOLERANCE, Plan, _obstacle_tuple, _readonly, _user_q
@@ -66,16 +68,16 @@ def _core_robot(robot: Any) -> Any:
             "plans the torsion-free twin, whose tendon lengths differ from the paper law's "
             "(relative φ, ERRATA E17.1); use convention='torsion_free'"
         )
-    return _core.Robot(robot.segments, convention="torsion_free")
+    return torsion_free_twin(robot)
 
 
 def _core_q(robot: Any, q: np.ndarray, coordinates: str) -> np.ndarray:
-    """A configuration of ``robot`` in ``coordinates`` as the core's curvature vector (of
-    the twin for a paper-convention robot: x_i = κ_i (cos ψ_i, sin ψ_i))."""
+    """Configurations (…, 2m) of ``robot`` in ``coordinates`` as the core's curvature vectors
+    (of the twin for a paper-convention robot: x_i = κ_i (cos ψ_i, sin ψ_i))."""
     if robot.convention != "paper":
         return np.asarray(_core.to_curvature(q) if coordinates == "kappa_phi" else q, dtype=np.float64)
     kp = q if coordinates == "kappa_phi" else _core.to_kappa_phi(q)
-    return np.asarray(_core.to_curvature(np.asarray(_core._to_torsion_free(kp, "paper"))), dtype=np.float64)
+    return np.asarray(_core.to_curvature(to_torsion_free(kp, "paper")), dtype=np.float64)
 
 
 def _obstacles(obstacles: Any) -> tuple:
@@ -247,8 +249,7 @@ def _plan_of(d: dict, robot: Any, obstacles: tuple, coordinates: str, kw: dict, 
     lengths = d["tendon_lengths"]
     if robot.convention == "paper":
         # the paper law's lengths (relative φ) of the user's robot
-        kp = q if coordinates == "kappa_phi" else _core.to_kappa_phi(q)
-        lengths = np.array([robot.tendon_lengths(row) for row in kp]).reshape(t_len, -1)
+        lengths = np.asarray(robot.tendon_lengths(q, coordinates=coordinates)).reshape(t_len, -1)
     return Plan(
         t=_readonly(d["t"]),
         q=_readonly(q),
@@ -323,9 +324,7 @@ def plan_to_many(
     if not np.all(np.isfinite(q)):
         raise ValueError("q0s: must be finite")
     core = _core_robot(robot)
-    qc = np.ascontiguousarray(
-        np.array([_core_q(robot, row, coordinates) for row in q]).reshape(len(q), robot.n_config), dtype=np.float64
-    )
+    qc = np.ascontiguousarray(_core_q(robot, q, coordinates), dtype=np.float64)
     if isinstance(goals, np.ndarray) or not isinstance(goals, (list, tuple)):
         raise TypeError("goals: expected a list or tuple of goals, one per row of q0s")
     if len(goals) != len(q):

@@ -21,6 +21,8 @@ from typing import Any, Dict, Literal, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from . import _core
+from ._twin import from_torsion_free, to_torsion_free
+from ._twin import twin as torsion_free_twin
 from ._validate import boolean, integer, real_array, real_scalar
 from .obstacles import Box, Capsule, Obstacle, Sphere
 from .plan_options import MethodOptions, PaperOptions, QPOptions, TaskPriorityOptions, refuse_foreign, resolve
@@ -244,29 +246,16 @@ def _core_problem(
             "tendon strokes differ (the paper frame rolls the disks); use method='paper' or "
             "convention='torsion_free' with stroke limits"
         )
-    twin = _core.Robot(robot.segments, convention="torsion_free")
-    psi = np.cumsum(kappa_phi[1::2])
-    x = np.empty_like(kappa_phi)
-    x[0::2] = kappa_phi[0::2] * np.cos(psi)
-    x[1::2] = kappa_phi[0::2] * np.sin(psi)
-    return twin, x, "curvature"
+    x = _core.to_curvature(to_torsion_free(kappa_phi, "paper"))
+    return torsion_free_twin(robot), np.asarray(x, dtype=np.float64), "curvature"
 
 
 def _user_q(q: np.ndarray, twin: bool, core_coords: str, coordinates: str) -> np.ndarray:
     """The core's (T, 2m) q in the user's robot and ``coordinates``."""
     if twin:
-        # torsion-free curvature vectors → paper (κ, φ_rel); a straight segment adds no roll
-        kappa = np.hypot(q[:, 0::2], q[:, 1::2])
-        psi = np.arctan2(q[:, 1::2], q[:, 0::2])
-        kp = np.empty_like(q)
-        kp[:, 0::2] = kappa
-        prev = np.zeros(len(q))
-        for i in range(kappa.shape[1]):
-            bent = kappa[:, i] > 0.0
-            d = np.where(bent, psi[:, i] - prev, 0.0)
-            kp[:, 2 * i + 1] = np.arctan2(np.sin(d), np.cos(d))
-            prev = np.where(bent, psi[:, i], prev)
-        q, core_coords = kp, "kappa_phi"
+        # the twin's curvature vectors → paper (κ, φ_rel); a straight segment adds no roll
+        kp = q if core_coords == "kappa_phi" else _core.to_kappa_phi(q)
+        q, core_coords = from_torsion_free(kp, "paper"), "kappa_phi"
     if core_coords == coordinates:
         return q
     return _core.to_kappa_phi(q) if coordinates == "kappa_phi" else _core.to_curvature(q)
@@ -497,7 +486,7 @@ def plan_dcm(
     q = _user_q(d["q"], core_robot is not robot, core_coords, coordinates)
     if core_robot is not robot:
         # the twin's tendons are routed through torsion-free disks: the robot's own lengths
-        d["tendon_lengths"] = np.stack([robot.tendon_lengths(row, coordinates=coordinates) for row in q])
+        d["tendon_lengths"] = np.asarray(robot.tendon_lengths(q, coordinates=coordinates), dtype=np.float64)
     worst: Dict[str, Any] = {name: float(d[name]) for name in _WORST}
     p = np.asarray(path, dtype=np.float64)
     target = p[:, :3, 3] if p.ndim == 3 else p

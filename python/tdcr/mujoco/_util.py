@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import _core
+from .._twin import from_torsion_free, to_torsion_free
 
 _INSTALL_HINT = "pip install 'tdcr[mujoco]'"
 
@@ -79,7 +79,7 @@ def _circle_residual(points: np.ndarray) -> float:
 
 def _to_physical(q: np.ndarray, convention: str) -> np.ndarray:
     """q in the robot's convention → torsion-free (physical) [κ_i, ψ_i] (ERRATA E17)."""
-    return np.asarray(_core._to_torsion_free(np.asarray(q, dtype=np.float64), convention), dtype=np.float64)
+    return to_torsion_free(q, convention)
 
 
 def _from_physical(qp: np.ndarray, convention: str) -> np.ndarray:
@@ -88,4 +88,4 @@ def _from_physical(qp: np.ndarray, convention: str) -> np.ndarray:
     Angles are wrapped to (−π, π]; a straight segment gets φ = 0 (``Convention::from_torsion_free``
     in the Rust core).
     """
-    return np.asarray(_core._from_torsion_free(np.asarray(qp, dtype=np.float64), convention), dtype=np.float64)
+    return from_torsion_free(qp, convention)
