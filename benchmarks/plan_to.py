@@ -177,7 +177,7 @@ def run_group(scenes: List[GoalScene], seed: int, peer: bool) -> Dict[str, Dict[
     full, same, theirs, iks = [], [], [], []
     no_goal, found = 0, []
     for i, s in enumerate(scenes):
-        checks = _core._GoalChecks(s.robot, _obs(s), 1e-3)
+        checks = _core._GoalChecks(s.robot, _obs(s), _core.GOAL_MARGIN)
         g, t_ik = goal_config(s, checks)
         full.append(tdcr_plan(s, np.asarray(s.goal), seed + i))
         found.append(g is not None)

@@ -14,6 +14,12 @@ __all__ = [
     "DAMPING",
     "DEFAULT_TOLERANCE",
     "GAIN",
+    "GOAL_CONFIGS",
+    "GOAL_IK_ATTEMPTS",
+    "GOAL_MARGIN",
+    "GOAL_MAX_SAMPLE_STEP",
+    "GOAL_TIME_LIMIT",
+    "GOAL_TOLERANCE",
     "INFLUENCE",
     "MARGIN",
     "MAX_CURVATURE_RATE",
@@ -72,6 +78,18 @@ DEFAULT_TOLERANCE: float
 """Default relative tolerance (of the segment length) of ``configuration``: 1e-6."""
 GAIN: float
 """Default closed-loop ``gain`` K of ``tdcr.plan_dcm`` (1/s)."""
+GOAL_CONFIGS: int
+"""Default ``goal_configs`` of ``tdcr.plan_to``: distinct valid goal configurations kept."""
+GOAL_IK_ATTEMPTS: int
+"""Default ``ik_attempts`` of ``tdcr.plan_to``: IK solves tried for a tip goal."""
+GOAL_MARGIN: float
+"""Default ``margin`` of ``tdcr.plan_to`` (m): the clearance every valid state keeps."""
+GOAL_MAX_SAMPLE_STEP: float
+"""Default ``max_sample_step`` of ``tdcr.plan_to`` (m): the largest backbone motion between samples."""
+GOAL_TIME_LIMIT: float
+"""Default ``time_limit`` of ``tdcr.plan_to`` (s)."""
+GOAL_TOLERANCE: float
+"""Default ``goal_tolerance`` of ``tdcr.plan_to`` (m)."""
 INFLUENCE: float
 """Default ``influence`` of ``tdcr.plan_dcm`` (m), the DCM methods."""
 MARGIN: float

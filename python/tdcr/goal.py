@@ -26,13 +26,13 @@ from .planning import MAX_CURVATURE_RATE, ORIENTATION_TOLERANCE, Plan, _obstacle
 __all__ = ["GOAL_TOLERANCE", "plan_to", "plan_to_many"]
 
 #: Default ``goal_tolerance`` of :func:`plan_to` (m).
-GOAL_TOLERANCE = 1e-3
-# The other defaults of plan_to and plan_to_many, written once for both signatures.
-_TIME_LIMIT = 1.0  # s
-_MARGIN = 1e-3  # m, the clearance every valid state keeps
-_MAX_SAMPLE_STEP = 2e-3  # m, the largest backbone motion between samples
-_IK_ATTEMPTS = 24
-_GOAL_CONFIGS = 6
+GOAL_TOLERANCE: float = _core.GOAL_TOLERANCE
+# The other defaults of plan_to and plan_to_many, the core's (src/search/mod.rs)
+_TIME_LIMIT: float = _core.GOAL_TIME_LIMIT  # s
+_MARGIN: float = _core.GOAL_MARGIN  # m, the clearance every valid state keeps
+_MAX_SAMPLE_STEP: float = _core.GOAL_MAX_SAMPLE_STEP  # m, the largest backbone motion between samples
+_IK_ATTEMPTS: int = _core.GOAL_IK_ATTEMPTS
+_GOAL_CONFIGS: int = _core.GOAL_CONFIGS
 
 
 def _goal_array(robot: Any, goal: Any, coordinates: str) -> np.ndarray:

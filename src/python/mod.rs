@@ -49,9 +49,15 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         ("TRACKING_TOLERANCE", crate::plan::TRACKING_TOLERANCE),
         ("ORIENTATION_TOLERANCE", crate::plan::ORIENTATION_TOLERANCE),
         ("MAX_CURVATURE_RATE", crate::plan::MAX_CURVATURE_RATE),
+        ("GOAL_TIME_LIMIT", crate::search::TIME_LIMIT),
+        ("GOAL_TOLERANCE", crate::search::GOAL_TOLERANCE),
+        ("GOAL_MARGIN", crate::search::GOAL_MARGIN),
+        ("GOAL_MAX_SAMPLE_STEP", crate::search::MAX_SAMPLE_STEP),
     ] {
         m.add(name, value)?;
     }
+    m.add("GOAL_IK_ATTEMPTS", crate::search::IK_ATTEMPTS)?;
+    m.add("GOAL_CONFIGS", crate::search::GOAL_CONFIGS)?;
     convert::register_exceptions(m)?;
     Ok(())
 }

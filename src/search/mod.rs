@@ -45,6 +45,18 @@ use state::{describe, Checker};
 use std::time::{Duration, Instant};
 use verdict::Outcome;
 
+/// Default `time_limit` (s).
+pub const TIME_LIMIT: f64 = 1.0;
+/// Default `goal_tolerance` (m).
+pub const GOAL_TOLERANCE: f64 = 1e-3;
+/// Default `margin` (m): the clearance every valid state keeps.
+pub const GOAL_MARGIN: f64 = 1e-3;
+/// Default `max_sample_step` (m): the largest backbone motion between samples.
+pub const MAX_SAMPLE_STEP: f64 = 2e-3;
+/// Default `ik_attempts` and `goal_configs`.
+pub const IK_ATTEMPTS: usize = 24;
+pub const GOAL_CONFIGS: usize = 6;
+
 /// The options of [`plan_to`] (SI units).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanToOptions {
@@ -78,18 +90,18 @@ impl PlanToOptions {
     /// limit, steps of 2 mm, extension L (the robot's length), 24 IK solves, 6 goal configurations.
     pub fn new(robot: &Robot) -> Self {
         Self {
-            time_limit: 1.0,
+            time_limit: TIME_LIMIT,
             seed: 0,
-            goal_tolerance: 1e-3,
-            orientation_tolerance: 0.5f64.to_radians(),
-            margin: 1e-3,
-            max_curvature_rate: 100.0,
+            goal_tolerance: GOAL_TOLERANCE,
+            orientation_tolerance: crate::plan::ORIENTATION_TOLERANCE,
+            margin: GOAL_MARGIN,
+            max_curvature_rate: crate::plan::MAX_CURVATURE_RATE,
             max_tip_speed: None,
             dt: None,
-            max_sample_step: 2e-3,
+            max_sample_step: MAX_SAMPLE_STEP,
             step: robot.total_length(),
-            ik_attempts: 24,
-            goal_configs: 6,
+            ik_attempts: IK_ATTEMPTS,
+            goal_configs: GOAL_CONFIGS,
         }
     }
 
