@@ -181,7 +181,6 @@ def execute(
 
     bodies = np.asarray(chain.model_map.disk_bodies, dtype=np.int64)
     probe = Probe(
-        frames=lambda d: _frames(d, bodies),
         tendon_ids=np.arange(model.ntendon),
         actuator_ids=np.arange(model.nu),
         gears=np.asarray(model.actuator_gear[:, 0], dtype=np.float64),
@@ -237,15 +236,6 @@ def _references(
         mj, model, data, qpos, tips, chain.model_map.robot, options, opts.pretension, opts.max_tension
     )
     return l_ref, t_ff, np.ones_like(t_ff, dtype=bool)
-
-
-def _frames(data: Any, b: np.ndarray) -> np.ndarray:
-    """The world frames (K + 1, 4, 4) of the disk bodies ``b`` in ``data``."""
-    out = np.zeros((len(b), 4, 4))
-    out[:, :3, :3] = np.asarray(data.xmat)[b].reshape(-1, 3, 3)
-    out[:, :3, 3] = np.asarray(data.xpos)[b]
-    out[:, 3, 3] = 1.0
-    return out
 
 
 def _statics_options(chain: Any, gravity: Sequence[float]) -> Optional[dict]:

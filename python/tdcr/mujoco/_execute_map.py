@@ -128,7 +128,6 @@ def execute_map(
 
     radii = np.array([s.radius or 0.0 for s in plan.robot.segments for _ in range(s.disks)], dtype=np.float64)
     probe = Probe(
-        frames=lambda d: _frames(mp, d),
         tendon_ids=tids,
         actuator_ids=acts,
         gears=gear,
@@ -170,10 +169,6 @@ def execute_map(
         ),
         run,
     )
-
-
-def _frames(mp: Any, data: Any) -> np.ndarray:
-    return mp.disk_frames(data)
 
 
 def _spec_of(mj: Any, model: Any, source: Any) -> Any:

@@ -54,16 +54,13 @@ class ContactEvent:
 
 @dataclass(frozen=True)
 class Probe:
-    """What is read at every sample: ``frames(data)`` (K, 4, 4) in the base frame, the MuJoCo ids
-    of the tendons (tdcr order) and the actuator of each tendon with its gear.
+    """What is read: ``bodies`` (K,), the MuJoCo ids of the disk bodies (base first), whose world
+    poses times ``offsets`` (K, 4, 4) and seen from ``base`` (4, 4, the world pose of the
+    report's base frame) are the disk frames (:func:`frames_of`); at every sample all of them,
+    the tendons ``tendon_ids`` (tdcr order) and the actuator of each tendon with its gear; at
+    every step the end disk's, and all of them when ``clearance`` is set: it maps a chunk of
+    disk frames (c, K, 4, 4) to the clearance (c, n_obstacles) (m)."""
 
-    What is read at every step: ``bodies`` (K,), the MuJoCo ids of the disk bodies (base
-    first), whose world poses times ``offsets`` (K, 4, 4) and seen from ``base`` (4, 4, the
-    world pose of the report's base frame) are the disk frames; the end disk's always, and all
-    of them when ``clearance`` is set: it maps a chunk of disk frames (c, K, 4, 4) to the
-    clearance (c, n_obstacles) (m)."""
-
-    frames: Callable[[Any], np.ndarray]
     tendon_ids: np.ndarray
     actuator_ids: np.ndarray
     gears: np.ndarray
@@ -169,7 +166,9 @@ def _measure(mj: Any, model: Any, data: Any, probe: Probe) -> Tuple[np.ndarray, 
     mj.mj_forward(model, data)
     lengths = np.asarray(data.ten_length)[probe.tendon_ids]
     tensions = pulls(probe.gears, np.asarray(data.actuator_force)[probe.actuator_ids])
-    return probe.frames(data), lengths, tensions
+    b = probe.bodies
+    frames = frames_of(probe, np.asarray(data.xpos)[b], np.asarray(data.xmat)[b], slice(None))
+    return frames, lengths, tensions
 
 
 def _instability(mj: Any, model: Any, data: Any, probe: Probe, frames: np.ndarray, warn0: int) -> Optional[str]:
@@ -226,7 +225,7 @@ def simulate(
     (sample 0 is the initial state, measured before stepping) and at every step (:class:`Steps`)."""
     dt = float(model.opt.timestep)
     n_s, n_steps = len(sample_steps), len(ctrl)
-    k_disks = probe.frames(data).shape[0]
+    k_disks = len(probe.bodies)
     nt = len(probe.tendon_ids)
     frames = np.full((n_s, k_disks, 4, 4), np.nan)
     lengths = np.full((n_s, nt), np.nan)
