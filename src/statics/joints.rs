@@ -21,7 +21,7 @@
 
 use super::chain::{skew, Chain};
 use super::continuation::{nonconservative_eigenvalue, rescue, Equilibrium};
-use super::solve::{norm_inf, Outcome};
+use super::solve::{judge, min_or_nan, norm_inf, Outcome};
 use super::{StaticsOptions, StaticsResult};
 use crate::error::{check_finite, Error, Result};
 use crate::robot::Robot;
@@ -394,36 +394,19 @@ impl HingeChain {
             f64::INFINITY
         } else {
             let sym = (&jac + jac.transpose()) * 0.5;
-            sym.symmetric_eigenvalues()
-                .iter()
-                .fold(
-                    f64::INFINITY,
-                    |a, &x| if x.is_nan() { f64::NAN } else { a.min(x) },
-                )
+            min_or_nan(sym.symmetric_eigenvalues().iter().copied())
         };
         if (kmin.is_nan() || kmin <= 0.0) && self.chain.tip_moment != Vector3::zeros() {
             kmin = nonconservative_eigenvalue(&jac);
         }
-        out.min_eigenvalue = kmin;
-        if kmin.is_nan() || kmin <= 0.0 {
-            out.reason = format!(
-                "unstable equilibrium: the smallest stiffness eigenvalue is {kmin:.3e} N·m/rad ≤ 0 \
-                 (buckling, or a hinge without stiffness or load)"
-            );
-            return out;
-        }
-        match self.tip_jacobian(&out.state, &jac) {
-            Some(tj) => {
-                out.tip_jacobian = tj;
-                out.converged = true;
-                out.reason = format!(
-                    "converged: residual {residual:.3e} N·m ≤ {tolerance:.3e} after {iterations} \
-                     Newton iterations; stable (smallest stiffness eigenvalue {kmin:.3e} N·m/rad, \
-                     hinge joints)"
-                );
-            }
-            None => out.reason = "singular stiffness at the equilibrium".into(),
-        }
+        let tip = |s: &HState| self.tip_jacobian(s, &jac);
+        judge(
+            &mut out,
+            kmin,
+            tip,
+            "buckling, or a hinge without stiffness or load",
+            ", hinge joints",
+        );
         out
     }
 }

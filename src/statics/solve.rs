@@ -223,27 +223,61 @@ fn finish(
         // a space-fixed moment: J is not symmetric, and its own eigenvalues decide
         kmin = super::continuation::nonconservative_stability(chain, &out.state);
     }
+    let tip = |s: &State| tip_jacobian(chain, s, &tri);
+    judge(
+        &mut out,
+        kmin,
+        tip,
+        "buckling: a neighbouring shape has lower energy",
+        "",
+    );
+    out
+}
+
+/// The verdict of a Newton solve that reached the tolerance, for the ball and the hinge
+/// chains alike: stable where the smallest stiffness eigenvalue `kmin` is > 0 (NaN, a
+/// non-finite stiffness, counts as unstable; `unstable_cause` says the usual cause), then
+/// converged where `tip` gives the tip compliance (J regular). `model` ends the success
+/// sentence (", hinge joints").
+pub(super) fn judge<S>(
+    out: &mut Outcome<S>,
+    kmin: f64,
+    tip: impl FnOnce(&S) -> Option<Vec<f64>>,
+    unstable_cause: &str,
+    model: &str,
+) {
     out.min_eigenvalue = kmin;
-    // NaN (a non-finite stiffness) counts as unstable
     if kmin.is_nan() || kmin <= 0.0 {
         out.reason = format!(
             "unstable equilibrium: the smallest stiffness eigenvalue is {kmin:.3e} N·m/rad ≤ 0 \
-             (buckling: a neighbouring shape has lower energy)"
+             ({unstable_cause})"
         );
-        return out;
+        return;
     }
-    match tip_jacobian(chain, &out.state, &tri) {
+    match tip(&out.state) {
         Some(tj) => {
             out.tip_jacobian = tj;
             out.converged = true;
             out.reason = format!(
-                "converged: residual {residual:.3e} N·m ≤ {tolerance:.3e} after {iterations} \
-                 Newton iterations; stable (smallest stiffness eigenvalue {kmin:.3e} N·m/rad)"
+                "converged: residual {:.3e} N·m ≤ {:.3e} after {} Newton iterations; stable \
+                 (smallest stiffness eigenvalue {kmin:.3e} N·m/rad{model})",
+                out.residual, out.tolerance, out.iterations
             );
         }
         None => out.reason = "singular stiffness at the equilibrium".into(),
     }
-    out
+}
+
+/// The smallest of `values`, NaN if any is NaN (a fold of `f64::min` would drop a NaN before a
+/// number).
+pub(super) fn min_or_nan(values: impl IntoIterator<Item = f64>) -> f64 {
+    values.into_iter().fold(f64::INFINITY, |a, x| {
+        if a.is_nan() || x.is_nan() {
+            f64::NAN
+        } else {
+            a.min(x)
+        }
+    })
 }
 
 /// d(tip position, tip rotation)/dT (6 × n_tendons, row-major): dω = −J⁻¹ ∂g/∂T, then each

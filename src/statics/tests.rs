@@ -289,3 +289,18 @@ fn residual_norm_is_nan_wherever_an_entry_is() {
     assert_eq!(norm_inf(&DVector::from_row_slice(&[0.5, -2.0, 1.0])), 2.0);
     assert_eq!(norm_inf(&DVector::zeros(0)), 0.0);
 }
+
+#[test]
+fn smallest_eigenvalue_is_nan_wherever_one_is() {
+    use super::solve::min_or_nan;
+    // a NaN eigenvalue before a positive one: a fold of f64::min would call it stable
+    for v in [
+        [f64::NAN, 1.0, 0.5],
+        [1.0, f64::NAN, 0.5],
+        [0.5, 1.0, f64::NAN],
+    ] {
+        assert!(min_or_nan(v).is_nan(), "{v:?}");
+    }
+    assert_eq!(min_or_nan([0.5, -2.0, 1.0]), -2.0);
+    assert_eq!(min_or_nan([]), f64::INFINITY);
+}
